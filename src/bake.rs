@@ -16,9 +16,10 @@ use crate::manifest;
 use crate::mesh::{self, gltf_load};
 use crate::mocap::{self, MarkerClip};
 use crate::morph::{self, MorphTarget, WeightTrack};
+use crate::normalize;
 use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
-use crate::recipe::{ApexSpec, Format, Method, TargetsMode};
+use crate::recipe::{ApexSpec, Format, Method, Normalize, TargetsMode};
 use crate::report::{BakeReport, CharacterReport, ClipReport};
 use crate::retarget;
 use crate::solve::{Constraint, Deformer};
@@ -342,7 +343,35 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
         if align.rotation_deg > 45.0 {
             report.warnings.push(format!("clip `{}`: the capture is rotated {:.0} degrees against the target; check the marker map and up_axis", cp.name, align.rotation_deg));
         }
-        let disp = retarget::displacements(&cleaned, &order, &xf);
+        let fapu = match plan.solve.normalize {
+            Normalize::Global => None,
+            Normalize::Fapu => {
+                let aligned: Vec<V3> = neutral.iter().map(|&p| xf.apply(p)).collect();
+                match normalize::region_scales(&feature_names, &aligned, &target_points) {
+                    Ok(rs) => {
+                        if !rs.report.clamped.is_empty() {
+                            report.warnings.push(format!(
+                                "clip `{}`: FAPU ratios clamped to {:?}: {}",
+                                cp.name,
+                                normalize::RATIO_RANGE,
+                                rs.report.clamped.join(", ")
+                            ));
+                        }
+                        Some(rs)
+                    }
+                    Err(e) => {
+                        problems.push(clean_err(e));
+                        continue;
+                    }
+                }
+            }
+        };
+        let disp = retarget::displacements(
+            &cleaned,
+            &order,
+            &xf,
+            fapu.as_ref().map(|r| r.matrices.as_slice()),
+        );
         let max_motion = disp
             .iter()
             .flatten()
@@ -374,6 +403,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
                 rate_hz: cleaned.rate_hz,
                 clean: cleaned.report.clone(),
                 align: Some(align),
+                fapu: fapu.map(|r| r.report),
                 max_marker_motion_mm: max_motion * 1e3,
                 ..Default::default()
             },

@@ -30,6 +30,7 @@ pub mod manifest;
 pub mod mesh;
 pub mod mocap;
 pub mod morph;
+pub mod normalize;
 pub mod preview;
 pub mod rbf;
 pub mod recipe;

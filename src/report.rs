@@ -59,6 +59,8 @@ pub struct ClipReport {
     pub apex_frame: usize,
     pub clean: CleanReport,
     pub align: Option<AlignReport>,
+    /// Per-region normalization (`solve.normalize: fapu`).
+    pub fapu: Option<crate::normalize::FapuReport>,
     pub max_constraint_residual_mm: f64,
     /// Keyshape mode: RMS per-vertex distance between the blend of keyshapes and the
     /// solved frame, worst frame, mm.

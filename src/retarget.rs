@@ -280,14 +280,27 @@ pub fn align(
 }
 
 /// Per-frame displacements of the feature points (#T × #M), target space.
-/// `order[k]` is the clip's marker index of feature point k.
-pub fn displacements(clip: &CleanClip, order: &[usize], xf: &Similarity) -> Vec<Vec<V3>> {
+/// `order[k]` is the clip's marker index of feature point k; `regions`, when given, holds
+/// one map per feature point applied after the alignment (see `normalize`).
+pub fn displacements(
+    clip: &CleanClip,
+    order: &[usize],
+    xf: &Similarity,
+    regions: Option<&[geom::M3]>,
+) -> Vec<Vec<V3>> {
     clip.frames
         .iter()
         .map(|frame| {
             order
                 .iter()
-                .map(|&k| xf.apply_vector(geom::sub(frame[k], clip.neutral[k])))
+                .enumerate()
+                .map(|(i, &k)| {
+                    let d = xf.apply_vector(geom::sub(frame[k], clip.neutral[k]));
+                    match regions {
+                        Some(m) => geom::mat_vec(&m[i], d),
+                        None => d,
+                    }
+                })
                 .collect()
         })
         .collect()

@@ -218,7 +218,7 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
         "{rep:?}"
     );
     let order: Vec<usize> = (0..41).collect();
-    let disp = facebake::retarget::displacements(&clean, &order, &xf);
+    let disp = facebake::retarget::displacements(&clean, &order, &xf, None);
     let apex = &disp[30]; // frame a + 30: the hold
     let mut worst: f64 = 0.0;
     for (k, m) in fixtures::MARKERS.iter().enumerate() {
@@ -228,6 +228,104 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
         }
     }
     assert!(worst < 0.25, "displacement off by {worst} mm");
+}
+
+/// The demo head's markers as a performer with a 30% wider and 25% longer lower face
+/// (a smooth warp below the nose), holding each expression's apex in turn. Returns the
+/// clip (mm) and, per expression, the true displacement on the demo head itself.
+fn wide_mouthed_performer() -> (facebake::mocap::MarkerClip, Vec<Vec<[f64; 3]>>) {
+    use facebake::geom;
+    let s = |y: f64| ((-0.004 - y) / 0.02).clamp(0.0, 1.0); // 0 at the nose, 1 at the mouth
+    let warp = |p: [f64; 3]| {
+        let t = s(p[1]);
+        let t = t * t * (3.0 - 2.0 * t);
+        [
+            p[0] * (1.0 + 0.3 * t),
+            p[1] + 0.25 * t * (p[1] + 0.004),
+            p[2],
+        ]
+    };
+    let rest: Vec<[f64; 3]> = fixtures::MARKERS
+        .iter()
+        .map(|m| fixtures::surface(m.1, m.2, 1.0))
+        .collect();
+    let mut positions: Vec<[f64; 3]> = rest.iter().map(|&p| geom::scale(warp(p), 1e3)).collect();
+    let mut truth = Vec::new();
+    for e in fixtures::EXPRESSIONS {
+        let d: Vec<[f64; 3]> = fixtures::MARKERS
+            .iter()
+            .map(|m| geom::scale(fixtures::expression_displacement(e, m.0, m.1), 1e-3))
+            .collect();
+        for (p, dk) in rest.iter().zip(&d) {
+            positions.push(geom::scale(warp(geom::add(*p, *dk)), 1e3));
+        }
+        truth.push(d);
+    }
+    let frames = positions.len() / rest.len();
+    let clip = facebake::mocap::MarkerClip {
+        names: fixtures::MARKERS.iter().map(|m| m.0.to_string()).collect(),
+        rate_hz: 60.0,
+        units: Some(facebake::mocap::Units::Mm),
+        present: vec![true; positions.len()],
+        positions,
+        warnings: Vec::new(),
+    };
+    assert_eq!(clip.frame_count(), frames);
+    (clip, truth)
+}
+
+#[test]
+fn fapu_normalization_undoes_a_performers_wider_mouth() {
+    // Global alignment gives the performer's lower-face motion 30% too wide and 25% too
+    // tall on the demo head; per-region FAPU ratios must take most of that error away.
+    let (clip, truth) = wide_mouthed_performer();
+    let names = clip.names.clone();
+    let opts = facebake::clean::CleanOptions {
+        markers: &names,
+        stable_markers: &[],
+        frames: None,
+        neutral: facebake::clean::NeutralSpec::Frame(0),
+        units: None,
+        up_axis: facebake::recipe::UpAxis::Y,
+        gaps: Default::default(),
+        smoothing: None,
+    };
+    let clean = facebake::clean::clean(&clip, &opts).unwrap();
+    let target: Vec<[f64; 3]> = fixtures::MARKERS
+        .iter()
+        .map(|m| fixtures::surface(m.1, m.2, 1.0))
+        .collect();
+    let (xf, _) =
+        facebake::retarget::align(&clean.neutral, &target, facebake::recipe::Align::Similarity)
+            .unwrap();
+    let aligned: Vec<[f64; 3]> = clean.neutral.iter().map(|&p| xf.apply(p)).collect();
+    let rs = facebake::normalize::region_scales(&names, &aligned, &target).unwrap();
+    let order: Vec<usize> = (0..names.len()).collect();
+    let rms_mm = |disp: &[Vec<[f64; 3]>]| {
+        let (mut sum, mut n) = (0.0, 0);
+        for (frame, want) in disp[1..].iter().zip(&truth) {
+            for (d, w) in frame.iter().zip(want) {
+                sum += facebake::geom::dist(*d, *w).powi(2);
+                n += 1;
+            }
+        }
+        (sum / n as f64).sqrt() * 1e3
+    };
+    let global = rms_mm(&facebake::retarget::displacements(
+        &clean, &order, &xf, None,
+    ));
+    let fapu = rms_mm(&facebake::retarget::displacements(
+        &clean,
+        &order,
+        &xf,
+        Some(&rs.matrices),
+    ));
+    util::note(&format!(
+        "wide-mouthed performer: marker displacement RMS error {global:.3} mm (global) -> {fapu:.3} mm (fapu); ratios {:?}",
+        rs.report.ratio
+    ));
+    assert!(rs.report.ratio.mw < 0.85, "{:?}", rs.report);
+    assert!(fapu < 0.6 * global, "global {global} mm, fapu {fapu} mm");
 }
 
 #[test]

@@ -234,6 +234,17 @@ pub enum Align {
     None,
 }
 
+/// How marker motion is brought into the target's proportions after `align`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Normalize {
+    /// The alignment's one global scale.
+    #[default]
+    Global,
+    /// Per-region MPEG-4 FAPU ratios (needs the eye, nose and mouth landmark markers).
+    Fapu,
+}
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolveSpec {
@@ -249,6 +260,11 @@ pub struct SolveSpec {
     pub unconstrained: UnconstrainedPolicy,
     #[serde(default = "default_align")]
     pub align: Align,
+    /// After `align`: `global` keeps its one scale; `fapu` rescales each face region's
+    /// motion by the target's MPEG-4 distances (eye separation, eye–nose, mouth–nose,
+    /// mouth width) over the performer's (see src/normalize.rs).
+    #[serde(default)]
+    pub normalize: Normalize,
     /// Vertices farther than this many marker spacings from every marker are softly held
     /// at rest (the back of the head, the neck). 0 turns anchoring off.
     #[serde(default = "default_anchor_beyond")]
@@ -298,6 +314,7 @@ impl Default for SolveSpec {
             rbf_kernel: default_kernel(),
             unconstrained: default_unconstrained(),
             align: default_align(),
+            normalize: Normalize::default(),
             anchor_beyond: default_anchor_beyond(),
             anchor_weight: default_anchor_weight(),
         }

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::{
-    Align, ApexSpec, Format, MarkerSpec, Method, NeutralSpec, Recipe, TargetsMode, UpAxis,
+    Align, ApexSpec, Format, MarkerSpec, Method, NeutralSpec, Normalize, Recipe, TargetsMode,
+    UpAxis,
 };
 use crate::clean::{GapOptions, OneEuro};
 use crate::error::{Error, Result};
@@ -70,6 +71,7 @@ pub struct SolvePlan {
     pub rbf_kernel: RbfKernel,
     pub unconstrained: UnconstrainedPolicy,
     pub align: Align,
+    pub normalize: Normalize,
     pub anchor_beyond: f64,
     pub anchor_weight: f64,
 }
@@ -381,6 +383,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             rbf_kernel: s.rbf_kernel,
             unconstrained: s.unconstrained,
             align: s.align,
+            normalize: s.normalize,
             anchor_beyond: s.anchor_beyond,
             anchor_weight: s.anchor_weight,
         },
