@@ -71,9 +71,11 @@ fn region_of(name: &str) -> Region {
         Region::Lower
     } else if n.ends_with("cheek_outside") {
         Region::Between
-    } else if n.ends_with("cheek_up") {
-        Region::Upper
-    } else if n.contains("eye") || n.starts_with("nose") || n.starts_with("forehead") {
+    } else if n.ends_with("cheek_up")
+        || n.contains("eye")
+        || n.starts_with("nose")
+        || n.starts_with("forehead")
+    {
         Region::Upper
     } else {
         Region::Unscaled
