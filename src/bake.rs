@@ -89,16 +89,21 @@ pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
             todo.push(*ch);
         }
     }
+    // Inputs are hashed before they are read and again before anything is written.
+    let before = todo
+        .iter()
+        .map(|ch| manifest::hash_inputs(plan, ch))
+        .collect::<Result<Vec<_>>>()?;
     let baked = bake_characters(plan, &todo)?;
-    std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::io(&plan.output.dir, e))?;
-    for (mut b, ch) in baked.into_iter().zip(&todo) {
+    if !todo.is_empty() {
+        std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
+            path: plan.output.dir.clone(),
+            source: e,
+        })?;
+    }
+    for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
         let t = Instant::now();
-        let res = match plan.output.format {
-            Format::Glb => write::write_glb(&b.path, &b.document),
-            Format::Gltf => write::write_gltf(&b.path, &b.document),
-        };
-        res.map_err(|e| Error::io(&b.path, e))?;
-        manifest::write(plan, ch)?;
+        commit_character(plan, ch, &b, before)?;
         b.report.export_s += t.elapsed().as_secs_f64();
         b.report.status = "baked".into();
         report.characters.push(b.report);
@@ -109,6 +114,61 @@ pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
         .sort_by_key(|c| plan.characters.iter().position(|p| p.name == c.name));
     report.total_s = t0.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// Writes one character's files so that, whenever the process stops, every file is
+/// either its old or its new complete self and the lock never vouches for a file that
+/// is not on disk:
+/// 1. every output is written in full to a temporary file (a full disk or a read-only
+///    folder fails here, with nothing replaced);
+/// 2. the inputs are hashed again: one that changed since the bake read it stops the
+///    character here;
+/// 3. the old lock is removed, the outputs are renamed into place, the new lock written.
+fn commit_character(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    b: &BakedCharacter,
+    before: &manifest::InputHashes,
+) -> Result<()> {
+    let files = write::document_files(&b.path, &b.document, plan.output.format);
+    let lock_path = manifest::lock_path(plan, ch);
+    let mut staged = Vec::new();
+    for (path, bytes) in &files {
+        write::remove_stale_temps(path);
+        staged.push(write::stage(path, bytes).map_err(|e| Error::Write {
+            path: path.clone(),
+            source: e,
+        })?);
+    }
+    write::remove_stale_temps(&lock_path);
+    let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, &files));
+    let staged_lock = write::stage(&lock_path, &lock).map_err(|e| Error::Write {
+        path: lock_path.clone(),
+        source: e,
+    })?;
+    if let Some(path) = manifest::changed_since(before) {
+        return Err(Error::InputChanged {
+            path,
+            character: ch.name.clone(),
+        });
+    }
+    match std::fs::remove_file(&lock_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(Error::Write {
+                path: lock_path,
+                source: e,
+            });
+        }
+        _ => {}
+    }
+    for s in staged {
+        let path = s.path().to_path_buf();
+        s.commit().map_err(|e| Error::Write { path, source: e })?;
+    }
+    staged_lock.commit().map_err(|e| Error::Write {
+        path: lock_path,
+        source: e,
+    })
 }
 
 /// Everything but writing: one document per character.

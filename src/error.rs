@@ -66,6 +66,22 @@ pub enum Error {
     #[error("{0} stale output(s)")]
     Stale(usize),
 
+    /// An input's content changed between the moment the bake read it and the moment
+    /// it would have written its outputs: nothing was written for that character.
+    #[error(
+        "{}: changed while the bake of `{character}` was reading it; nothing was written for `{character}` (bake again)",
+        path.display()
+    )]
+    InputChanged { path: PathBuf, character: String },
+
+    /// Writing an output failed; the previous file (if any) is untouched.
+    #[error("{}: cannot write it: {source}{}; nothing was replaced", path.display(), write_hint(source))]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {
@@ -98,6 +114,19 @@ impl Error {
             path: path.into(),
             source,
         }
+    }
+}
+
+/// What to look at for the write errors people meet in asset builds.
+fn write_hint(e: &std::io::Error) -> &'static str {
+    use std::io::ErrorKind as K;
+    match e.kind() {
+        K::StorageFull | K::QuotaExceeded | K::FileTooLarge => {
+            " (the disk is full, or a quota or file-size limit was reached)"
+        }
+        K::PermissionDenied | K::ReadOnlyFilesystem => " (the output folder is not writable)",
+        K::NotADirectory => " (a part of the output path is a file, not a folder)",
+        _ => "",
     }
 }
 

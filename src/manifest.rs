@@ -64,7 +64,12 @@ impl std::fmt::Display for Stale {
 /// SHA-256 of a file, hex.
 pub fn hash_file(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    Ok(hex(&Sha256::digest(&bytes)))
+    Ok(hash_bytes(&bytes))
+}
+
+/// SHA-256 of bytes, hex.
+pub fn hash_bytes(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -156,31 +161,80 @@ fn recipe_dir(plan: &Plan) -> PathBuf {
         .unwrap_or_default()
 }
 
-fn hashes(files: &[PathBuf], base: &Path) -> Result<Vec<FileHash>> {
-    files
-        .iter()
-        .map(|f| {
-            Ok(FileHash {
-                path: relative(f, base),
-                sha256: hash_file(f)?,
-            })
-        })
-        .collect()
+/// The hashes of a character's inputs, taken before the bake reads them (the recipe and
+/// marker files: of the bytes the plan parsed). Compared again with [`changed_since`]
+/// before anything is written, so a lock never records an input the output was not made
+/// from.
+#[derive(Debug, Clone)]
+pub struct InputHashes {
+    character: String,
+    recipe: FileHash,
+    inputs: Vec<FileHash>,
+    /// The files of `recipe` and `inputs`, in that order.
+    files: Vec<PathBuf>,
 }
 
-/// The lock a bake of `ch` with the current inputs and outputs on disk would have.
-pub fn current(plan: &Plan, ch: &CharacterPlan) -> Result<Lock> {
+/// Hashes every input of `ch` as it is now.
+pub fn hash_inputs(plan: &Plan, ch: &CharacterPlan) -> Result<InputHashes> {
     let base = recipe_dir(plan);
-    Ok(Lock {
-        facebake: env!("CARGO_PKG_VERSION").into(),
+    let hash = |f: &Path| match plan.read_hashes.get(f) {
+        Some(h) => Ok(h.clone()),
+        None => hash_file(f),
+    };
+    let files = character_inputs(plan, ch);
+    Ok(InputHashes {
         character: ch.name.clone(),
         recipe: FileHash {
             path: relative(&plan.recipe_path, &base),
-            sha256: hash_file(&plan.recipe_path)?,
+            sha256: hash(&plan.recipe_path)?,
         },
-        inputs: hashes(&character_inputs(plan, ch), &base)?,
-        outputs: hashes(&character_outputs(plan, ch), &plan.output.dir)?,
+        inputs: files
+            .iter()
+            .map(|f| {
+                Ok(FileHash {
+                    path: relative(f, &base),
+                    sha256: hash(f)?,
+                })
+            })
+            .collect::<Result<_>>()?,
+        files: std::iter::once(plan.recipe_path.clone())
+            .chain(files)
+            .collect(),
     })
+}
+
+/// The first input whose content on disk is no longer what `before` recorded (or that is
+/// gone).
+pub fn changed_since(before: &InputHashes) -> Option<PathBuf> {
+    let hashes = std::iter::once(&before.recipe).chain(&before.inputs);
+    before
+        .files
+        .iter()
+        .zip(hashes)
+        .find(|(f, h)| hash_file(f).map_or(true, |now| now != h.sha256))
+        .map(|(f, _)| f.clone())
+}
+
+/// The lock of a bake that read `before` and wrote `outputs` (path and bytes).
+pub fn lock_for(plan: &Plan, before: &InputHashes, outputs: &[(PathBuf, Vec<u8>)]) -> Lock {
+    Lock {
+        facebake: env!("CARGO_PKG_VERSION").into(),
+        character: before.character.clone(),
+        recipe: before.recipe.clone(),
+        inputs: before.inputs.clone(),
+        outputs: outputs
+            .iter()
+            .map(|(p, bytes)| FileHash {
+                path: relative(p, &plan.output.dir),
+                sha256: hash_bytes(bytes),
+            })
+            .collect(),
+    }
+}
+
+/// The bytes of a lock file.
+pub fn lock_bytes(lock: &Lock) -> Vec<u8> {
+    (serde_json::to_string_pretty(lock).expect("lock serializes") + "\n").into_bytes()
 }
 
 /// Compares the lock on disk with the inputs and outputs on disk.
@@ -228,14 +282,6 @@ pub fn check(plan: &Plan, ch: &CharacterPlan) -> Result<Option<Stale>> {
         }
     }
     Ok(None)
-}
-
-/// Writes the lock of a freshly baked character (atomically).
-pub fn write(plan: &Plan, ch: &CharacterPlan) -> Result<()> {
-    let lock = current(plan, ch)?;
-    let path = lock_path(plan, ch);
-    let text = serde_json::to_string_pretty(&lock).expect("lock serializes") + "\n";
-    crate::export::write::write_atomic(&path, text.as_bytes()).map_err(|e| Error::io(&path, e))
 }
 
 /// A Make/Ninja depfile: one rule per output, listing every file its bake read.

@@ -7,7 +7,7 @@ use std::process::Command;
 use crate::bake::demo_recipe;
 use crate::util::temp_dir;
 
-fn facebake(args: &[&str]) -> (i32, String, String) {
+pub(crate) fn facebake(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_facebake"))
         .args(args)
         .output()
@@ -19,7 +19,7 @@ fn facebake(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-fn s(p: &Path) -> &str {
+pub(crate) fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
@@ -186,7 +186,7 @@ fn inspect_summarises_mocap_and_gltf_and_fails_on_garbage() {
 }
 
 /// A copy of the demo fixtures and recipe in `dir`, so a test can edit the inputs.
-fn private_demo(dir: &Path) -> std::path::PathBuf {
+pub(crate) fn private_demo(dir: &Path) -> std::path::PathBuf {
     let fx = dir.join("fixtures");
     std::fs::create_dir_all(&fx).unwrap();
     for f in [

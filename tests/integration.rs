@@ -17,3 +17,6 @@ mod real_data;
 // Real glTF clients: Khronos validator, three.js, Blender (skipped when not installed,
 // required in CI via FACEBAKE_REQUIRE_CLIENTS=1).
 mod clients;
+// Faults during a bake: kill -9 while writing, read-only folder, full disk, inputs
+// edited mid-bake, one output named twice.
+mod faults;

@@ -1,11 +1,17 @@
 //! Serializing a document to .glb or .gltf + .bin, atomically: everything is written to a
-//! temporary file in the destination folder and renamed over the target, so a reader (or
-//! an interrupted bake) never sees half a file and an old output survives a failed write.
+//! temporary file in the destination folder, fsynced, and renamed over the target, so a
+//! reader (or an interrupted bake) never sees half a file and an old output survives a
+//! failed write.
+//!
+//! The two steps are separate ([`stage`], then [`Staged::commit`]) so that a bake can
+//! write every byte of a character's files first (a full disk or a read-only folder fails
+//! here, with nothing touched) and only then replace the old files.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Document;
+use crate::recipe::Format;
 
 /// Writes `doc` as a binary glTF.
 pub fn write_glb(path: &Path, doc: &Document) -> std::io::Result<()> {
@@ -38,38 +44,128 @@ pub fn glb_bytes(doc: &Document) -> Vec<u8> {
     out
 }
 
-/// Writes `doc` as `path` (.gltf JSON) plus `<stem>.bin` beside it. The .bin is written
-/// first, so a .gltf on disk always has its buffer.
+/// The files of `doc` written as `path` in `format`, in commit order, with their bytes:
+/// `[path]` for .glb; `[<stem>.bin, path]` for .gltf (the buffer first, so a .gltf on
+/// disk always has its buffer).
+pub fn document_files(path: &Path, doc: &Document, format: Format) -> Vec<(PathBuf, Vec<u8>)> {
+    match format {
+        Format::Glb => vec![(path.to_path_buf(), glb_bytes(doc))],
+        Format::Gltf => {
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("asset");
+            let bin_name = format!("{stem}.bin");
+            let mut json = doc.json.clone();
+            json["buffers"][0]["uri"] = serde_json::json!(bin_name);
+            let mut text = serde_json::to_vec_pretty(&json).expect("JSON values always serialize");
+            text.push(b'\n');
+            vec![
+                (path.with_file_name(&bin_name), doc.bin.clone()),
+                (path.to_path_buf(), text),
+            ]
+        }
+    }
+}
+
+/// Writes `doc` as `path` (.gltf JSON) plus `<stem>.bin` beside it.
 pub fn write_gltf(path: &Path, doc: &Document) -> std::io::Result<()> {
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("asset");
-    let bin_name = format!("{stem}.bin");
-    let mut json = doc.json.clone();
-    json["buffers"][0]["uri"] = serde_json::json!(bin_name);
-    write_atomic(&path.with_file_name(&bin_name), &doc.bin)?;
-    let mut text = serde_json::to_vec_pretty(&json).expect("JSON values always serialize");
-    text.push(b'\n');
-    write_atomic(path, &text)
+    let staged = document_files(path, doc, Format::Gltf)
+        .iter()
+        .map(|(p, bytes)| stage(p, bytes))
+        .collect::<std::io::Result<Vec<_>>>()?;
+    staged.into_iter().try_for_each(Staged::commit)
 }
 
 /// Temp file + fsync + rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
+    stage(path, bytes)?.commit()
+}
+
+/// A file written in full (and fsynced) under a temporary name beside its destination,
+/// not yet in place. Dropped without [`Staged::commit`], the temporary file is removed.
+#[derive(Debug)]
+pub struct Staged {
+    tmp: PathBuf,
+    path: PathBuf,
+    committed: bool,
+}
+
+fn folder(path: &Path) -> &Path {
+    path.parent()
         .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+        .unwrap_or(Path::new("."))
+}
+
+fn file_name(path: &Path) -> &str {
+    path.file_name().and_then(|n| n.to_str()).unwrap_or("out")
+}
+
+/// Prefix of the temporary names of `path`: `.<name>.tmp-` (the process id follows).
+fn temp_prefix(path: &Path) -> String {
+    format!(".{}.tmp-", file_name(path))
+}
+
+/// Writes `bytes` to a temporary file beside `path` and fsyncs it.
+pub fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<Staged> {
+    let tmp = folder(path).join(format!("{}{}", temp_prefix(path), std::process::id()));
+    let staged = Staged {
+        tmp,
+        path: path.to_path_buf(),
+        committed: false,
+    };
+    let mut f = std::fs::File::create(&staged.tmp)?;
+    // On error `staged` is dropped and the partial file removed.
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    Ok(staged)
+}
+
+impl Staged {
+    /// The destination.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
-    result
+
+    /// Renames the temporary file over the destination and fsyncs the folder, so the
+    /// rename itself survives a power cut.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        std::fs::rename(&self.tmp, &self.path)?;
+        self.committed = true;
+        #[cfg(unix)]
+        if let Ok(dir) = std::fs::File::open(folder(&self.path)) {
+            let _ = dir.sync_all();
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Removes temporary files of `path` left by a facebake process that no longer runs
+/// (killed while writing). Only where `/proc` tells which processes run (Linux); a live
+/// process's file is never touched.
+pub fn remove_stale_temps(path: &Path) {
+    let proc = Path::new("/proc");
+    if !proc.join("self").exists() {
+        return;
+    }
+    let prefix = temp_prefix(path);
+    let Ok(entries) = std::fs::read_dir(folder(path)) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        if pid.parse::<u32>().is_ok() && !proc.join(pid).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// Standard base64 (RFC 4648, with or without padding); `None` on bad input.

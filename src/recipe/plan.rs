@@ -22,6 +22,9 @@ use crate::solve::UnconstrainedPolicy;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     pub recipe_path: PathBuf,
+    /// SHA-256 of the files read while resolving (the recipe, marker files), of the bytes
+    /// that were parsed: a lock records these, not a later re-read.
+    pub read_hashes: BTreeMap<PathBuf, String>,
     pub characters: Vec<CharacterPlan>,
     pub clips: Vec<ClipPlan>,
     pub solve: SolvePlan,
@@ -97,7 +100,12 @@ pub fn load(recipe_path: &Path, out_override: Option<&Path>) -> Result<Plan> {
         message: format!("cannot read the recipe: {e}"),
     })?;
     let recipe = super::parse(&text, recipe_path)?;
-    resolve(recipe, recipe_path, out_override)
+    let mut plan = resolve(recipe, recipe_path, out_override)?;
+    plan.read_hashes.insert(
+        recipe_path.to_path_buf(),
+        crate::manifest::hash_bytes(text.as_bytes()),
+    );
+    Ok(plan)
 }
 
 /// Resolves a parsed recipe against the folder of `recipe_path`.
@@ -256,6 +264,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
 
     let mut characters = Vec::new();
     let mut seen_names = Vec::new();
+    let mut read_hashes = BTreeMap::new();
     for (i, c) in recipe.characters.iter().enumerate() {
         let key = format!("characters[{i}]");
         if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
@@ -292,6 +301,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             (None, Some(f)) => {
                 let p = existing(format!("{key}.marker_file"), f)?;
                 let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+                read_hashes.insert(p.clone(), crate::manifest::hash_bytes(text.as_bytes()));
                 (super::parse_marker_map(&text, &p)?, p)
             }
         };
@@ -372,8 +382,9 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             return Err(key_err(key.into(), format!("{v} must be a number >= 0")));
         }
     }
-    Ok(Plan {
+    let plan = Plan {
         recipe_path: recipe_path.to_path_buf(),
+        read_hashes,
         characters,
         clips,
         solve: SolvePlan {
@@ -399,7 +410,60 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             zero_below: out.zero_below_mm * 1e-3,
             key_tolerance: out.key_tolerance_mm * 1e-3,
         },
-    })
+    };
+    check_outputs(&plan)?;
+    Ok(plan)
+}
+
+/// Every file a bake would write must be written once and must not be one of the bake's
+/// inputs. Paths are compared absolute and case-insensitively: `Head.glb` and `head.glb`
+/// are one file on macOS and Windows, and a recipe must bake the same everywhere.
+fn check_outputs(plan: &Plan) -> Result<()> {
+    use crate::manifest::{character_inputs, character_outputs, lock_path};
+    let same = |p: &Path| {
+        let abs = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            std::env::current_dir().unwrap_or_default().join(p)
+        };
+        normalize(&abs).to_string_lossy().to_lowercase()
+    };
+    let mut inputs: BTreeMap<String, PathBuf> = BTreeMap::new();
+    inputs.insert(same(&plan.recipe_path), plan.recipe_path.clone());
+    for ch in &plan.characters {
+        for f in character_inputs(plan, ch) {
+            inputs.insert(same(&f), f);
+        }
+    }
+    let mut written: BTreeMap<String, (PathBuf, usize)> = BTreeMap::new();
+    for (i, ch) in plan.characters.iter().enumerate() {
+        let mut outs = character_outputs(plan, ch);
+        outs.push(lock_path(plan, ch));
+        for out in outs {
+            let k = same(&out);
+            let err = |message: String| Error::RecipeKey {
+                path: plan.recipe_path.clone(),
+                key: format!("characters[{i}].name"),
+                message,
+            };
+            if let Some(input) = inputs.get(&k) {
+                return Err(err(format!(
+                    "its output {} would overwrite the input {} (choose another output.dir or name)",
+                    out.display(),
+                    input.display()
+                )));
+            }
+            if let Some((other, j)) = written.get(&k) {
+                return Err(err(format!(
+                    "its output {} is also written by characters[{j}] as {} (names that differ only in case are one file on macOS and Windows)",
+                    out.display(),
+                    other.display()
+                )));
+            }
+            written.insert(k, (out, i));
+        }
+    }
+    Ok(())
 }
 
 /// Removes `.` and `name/..` components without touching the file system, so messages
