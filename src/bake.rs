@@ -12,6 +12,7 @@ use crate::clean::{self, CleanOptions};
 use crate::error::{Error, Result};
 use crate::export::{self, write};
 use crate::geom::{self, V3};
+use crate::head;
 use crate::manifest;
 use crate::mesh::{self, gltf_load};
 use crate::mocap::{self, MarkerClip};
@@ -272,6 +273,8 @@ struct PreparedClip {
     rate: f64,
     /// Feature point displacements: #T × #M, target space.
     disp: Vec<Vec<V3>>,
+    /// Head pose per frame, target mesh space (empty without stabilization).
+    head: Vec<geom::Similarity>,
     report: ClipReport,
 }
 
@@ -455,6 +458,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
             apex: 0,
             rate: cleaned.rate_hz,
             disp,
+            head: head::to_target(&cleaned.head, &xf),
             report: ClipReport {
                 name: cp.name.clone(),
                 set: cp.set.clone(),
@@ -718,11 +722,23 @@ fn finish(
                 })
                 .collect()
         });
+    let head_motion: Vec<head::HeadTrack> = if plan.output.head_motion {
+        clips
+            .iter()
+            .map(|c| head::HeadTrack {
+                times: morph::row_times(&c.rows, c.first, c.rate),
+                poses: c.head.clone(),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let bake = export::Bake {
         zero_below: plan.output.zero_below,
         targets: &targets,
         normal_deltas: normal_deltas.as_deref(),
         animations: &tracks,
+        head_motion: if tracks.is_empty() { &[] } else { &head_motion },
     };
     let document = export::build(&asset, &bake).map_err(|message| Error::Mesh {
         path: ch.mesh_path.clone(),

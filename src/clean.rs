@@ -126,6 +126,10 @@ pub struct CleanClip {
     pub neutral: Vec<V3>,
     /// Positions: #T frames × #M markers.
     pub frames: Vec<Vec<V3>>,
+    /// The head motion stabilization removed, per kept frame: the rigid map from the
+    /// stabilized (neutral-pose) skull to where the stable markers were in that frame
+    /// (metres, glTF axes). Empty without stable markers.
+    pub head: Vec<geom::Similarity>,
     pub report: CleanReport,
 }
 
@@ -448,6 +452,7 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
     }
 
     // Head stabilization: rigid fit of the stable markers to the neutral frame.
+    let mut head = Vec::new();
     if !opts.stable_markers.is_empty() {
         let idx: Vec<usize> =
             opts.stable_markers
@@ -476,6 +481,7 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             for p in frame.iter_mut() {
                 *p = fit.apply(*p);
             }
+            head.push(fit.inverse());
         }
         report.stabilization_rms_mm_mean = sum / frames.len() as f64;
         let mut sorted = report.stabilization_rms_mm.clone();
@@ -502,6 +508,7 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
         rows,
         neutral,
         frames,
+        head,
         report,
     })
 }

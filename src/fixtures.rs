@@ -446,42 +446,51 @@ pub const DROPPED: [(&str, usize, usize); 3] = [
 /// Performer's face scale relative to the demo head.
 pub const PERFORMER_SCALE: f64 = 1.08;
 
+/// The performer's rigid head pose at capture frame `f`: rotation and sway (mm, capture
+/// axes) applied to the face-local marker positions (mm), before `CAPTURE_ORIGIN_MM`.
+pub fn head_pose(f: usize) -> (geom::M3, V3) {
+    let t = f as f64 / CAPTURE_RATE_HZ;
+    // Rigid head motion: yaw, pitch and roll of a few degrees and a sway of ~1 cm.
+    let (yaw, pitch, roll) = (
+        (6.0 * (2.0 * PI * t / 5.0).sin()).to_radians(),
+        (4.0 * (2.0 * PI * t / 3.3 + 1.0).sin()).to_radians(),
+        (2.0 * (2.0 * PI * t / 4.1).sin()).to_radians(),
+    );
+    let ry = [
+        [yaw.cos(), 0.0, yaw.sin()],
+        [0.0, 1.0, 0.0],
+        [-yaw.sin(), 0.0, yaw.cos()],
+    ];
+    let rx = [
+        [1.0, 0.0, 0.0],
+        [0.0, pitch.cos(), -pitch.sin()],
+        [0.0, pitch.sin(), pitch.cos()],
+    ];
+    let rz = [
+        [roll.cos(), -roll.sin(), 0.0],
+        [roll.sin(), roll.cos(), 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    let rot = geom::mat_mul(&ry, &geom::mat_mul(&rx, &rz));
+    let sway = [
+        8.0 * (2.0 * PI * t / 6.0).sin(),
+        3.0 * (2.0 * PI * t / 2.7).sin(),
+        5.0 * (2.0 * PI * t / 4.4).sin(),
+    ];
+    (rot, sway)
+}
+
+/// Where the performer's head sits in the capture volume, mm (added after `head_pose`).
+pub const CAPTURE_ORIGIN_MM: V3 = [120.0, 1650.0, 40.0];
+
 /// Synthetic capture: positions (#T × 41, mm, Y up) and presence.
 pub fn capture() -> (Vec<Vec<V3>>, Vec<Vec<bool>>) {
     let frames = NEUTRAL_FRAMES + EXPRESSIONS.len() * FRAMES_PER_EXPRESSION;
     let mut rng = Rng(2016);
-    let origin_mm = [120.0, 1650.0, 40.0];
     let mut pos = Vec::with_capacity(frames);
     let mut present = Vec::with_capacity(frames);
     for f in 0..frames {
-        let t = f as f64 / CAPTURE_RATE_HZ;
-        // Rigid head motion: yaw, pitch and roll of a few degrees and a sway of ~1 cm.
-        let (yaw, pitch, roll) = (
-            (6.0 * (2.0 * PI * t / 5.0).sin()).to_radians(),
-            (4.0 * (2.0 * PI * t / 3.3 + 1.0).sin()).to_radians(),
-            (2.0 * (2.0 * PI * t / 4.1).sin()).to_radians(),
-        );
-        let ry = [
-            [yaw.cos(), 0.0, yaw.sin()],
-            [0.0, 1.0, 0.0],
-            [-yaw.sin(), 0.0, yaw.cos()],
-        ];
-        let rx = [
-            [1.0, 0.0, 0.0],
-            [0.0, pitch.cos(), -pitch.sin()],
-            [0.0, pitch.sin(), pitch.cos()],
-        ];
-        let rz = [
-            [roll.cos(), -roll.sin(), 0.0],
-            [roll.sin(), roll.cos(), 0.0],
-            [0.0, 0.0, 1.0],
-        ];
-        let rot = geom::mat_mul(&ry, &geom::mat_mul(&rx, &rz));
-        let sway = [
-            8.0 * (2.0 * PI * t / 6.0).sin(),
-            3.0 * (2.0 * PI * t / 2.7).sin(),
-            5.0 * (2.0 * PI * t / 4.4).sin(),
-        ];
+        let (rot, sway) = head_pose(f);
         let (expr, i) = if f < NEUTRAL_FRAMES {
             (None, 0)
         } else {
@@ -507,7 +516,10 @@ pub fn capture() -> (Vec<Vec<V3>>, Vec<Vec<bool>>) {
                 rng.next_f64() - 0.5,
             ];
             let local = geom::add(geom::add(rest, d), geom::scale(noise, 0.1));
-            let p = geom::add(geom::add(geom::mat_vec(&rot, local), sway), origin_mm);
+            let p = geom::add(
+                geom::add(geom::mat_vec(&rot, local), sway),
+                CAPTURE_ORIGIN_MM,
+            );
             row.push(p);
             ok.push(
                 !DROPPED

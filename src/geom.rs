@@ -84,6 +84,68 @@ pub fn rotation_angle(r: &M3) -> f64 {
     c.clamp(-1.0, 1.0).acos()
 }
 
+/// Unit quaternion `[x, y, z, w]` (glTF order) of a rotation matrix (Shepperd's method).
+pub fn quaternion(r: &M3) -> [f64; 4] {
+    let t = r[0][0] + r[1][1] + r[2][2];
+    let q = if t > 0.0 {
+        let s = (t + 1.0).sqrt() * 2.0;
+        [
+            (r[2][1] - r[1][2]) / s,
+            (r[0][2] - r[2][0]) / s,
+            (r[1][0] - r[0][1]) / s,
+            0.25 * s,
+        ]
+    } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
+        let s = (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt() * 2.0;
+        [
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[2][1] - r[1][2]) / s,
+        ]
+    } else if r[1][1] > r[2][2] {
+        let s = (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt() * 2.0;
+        [
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+            (r[0][2] - r[2][0]) / s,
+        ]
+    } else {
+        let s = (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt() * 2.0;
+        [
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+            (r[1][0] - r[0][1]) / s,
+        ]
+    };
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    q.map(|x| x / n)
+}
+
+/// Rotation matrix of a unit quaternion `[x, y, z, w]`.
+pub fn quaternion_matrix(q: [f64; 4]) -> M3 {
+    let [x, y, z, w] = q;
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
 /// Mean of a set of points (zero for an empty set).
 pub fn centroid(points: &[V3]) -> V3 {
     if points.is_empty() {
@@ -120,6 +182,26 @@ impl Similarity {
     #[inline]
     pub fn apply_vector(&self, v: V3) -> V3 {
         scale(mat_vec(&self.rotation, v), self.scale)
+    }
+
+    /// The inverse map (`scale` must be non-zero).
+    pub fn inverse(&self) -> Similarity {
+        let rt = transpose(&self.rotation);
+        let inv = 1.0 / self.scale;
+        Similarity {
+            rotation: rt,
+            scale: inv,
+            translation: scale(mat_vec(&rt, self.translation), -inv),
+        }
+    }
+
+    /// `self ∘ other`: applies `other` first.
+    pub fn then_after(&self, other: &Similarity) -> Similarity {
+        Similarity {
+            rotation: mat_mul(&self.rotation, &other.rotation),
+            scale: self.scale * other.scale,
+            translation: self.apply(other.translation),
+        }
     }
 
     /// Root-mean-square distance between `apply(from[k])` and `to[k]`.
@@ -222,6 +304,37 @@ pub fn fit_transform(from: &[V3], to: &[V3], with_scale: bool) -> Result<Similar
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quaternions_round_trip_and_similarities_invert() {
+        for (axis, angle) in [
+            ([0.0, 1.0, 0.0], 0.3),
+            ([1.0, 1.0, 0.0], 3.1),
+            ([0.2, -1.0, 0.5], 1.7),
+        ] {
+            let a = normalize(axis);
+            let h = [
+                a[0] * (angle / 2.0f64).sin(),
+                a[1] * (angle / 2.0f64).sin(),
+                a[2] * (angle / 2.0f64).sin(),
+                (angle / 2.0f64).cos(),
+            ];
+            let r = quaternion_matrix(h);
+            let q = quaternion(&r);
+            let same = q.iter().zip(&h).all(|(x, y)| (x - y).abs() < 1e-12);
+            let negated = q.iter().zip(&h).all(|(x, y)| (x + y).abs() < 1e-12);
+            assert!(same || negated, "{q:?} vs {h:?}");
+            let s = Similarity {
+                rotation: r,
+                scale: 1.7,
+                translation: [0.1, -2.0, 3.0],
+            };
+            let id = s.then_after(&s.inverse());
+            let p = [0.3, 0.4, -0.5];
+            assert!(dist(id.apply(p), p) < 1e-12);
+            assert!(dist(s.inverse().apply(s.apply(p)), p) < 1e-12);
+        }
+    }
 
     fn rot_z(a: f64) -> M3 {
         [

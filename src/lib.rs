@@ -24,6 +24,7 @@ pub mod eval;
 pub mod export;
 pub mod fixtures;
 pub mod geom;
+pub mod head;
 pub mod inspect;
 pub mod laplacian;
 pub mod manifest;

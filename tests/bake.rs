@@ -583,3 +583,70 @@ fn obj_target_in_cm_with_point_markers_bakes_like_the_glb() {
         "OBJ (cm) and glb (m) bakes differ by {worst} m"
     );
 }
+
+#[test]
+fn head_motion_is_written_as_the_nodes_rotation_and_translation() {
+    // The synthetic performer's head turns by a few degrees and sways by ~1 cm. With
+    // `head_motion: true` every clip's animation also moves the Head node by that motion,
+    // brought onto the demo head: rotation R0ᵀ Rf and translation R0ᵀ (sway_f - sway_0)
+    // scaled by 1/1.08 (mm -> m), where frame 0 is the neutral.
+    let dir = temp_dir("head_motion");
+    let recipe = demo_recipe(
+        &dir,
+        &[(
+            "animations: true ",
+            "animations: true\n  head_motion: true ",
+        )],
+    );
+    let (bytes, report) = glb_of(&recipe, &dir);
+    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let (r0, s0) = fixtures::head_pose(0);
+    let mut worst_deg: f64 = 0.0;
+    let mut worst_mm: f64 = 0.0;
+    for (anim, clip) in doc.animations().zip(&report.clips) {
+        let mut rotations = None;
+        let mut translations = None;
+        for ch in anim.channels() {
+            assert_eq!(ch.target().node().name(), Some("Head"));
+            let reader = ch.reader(|b| Some(&buffers[b.index()]));
+            match reader.read_outputs().unwrap() {
+                gltf::animation::util::ReadOutputs::Rotations(r) => {
+                    rotations = Some(r.into_f32().collect::<Vec<_>>())
+                }
+                gltf::animation::util::ReadOutputs::Translations(t) => {
+                    translations = Some(t.collect::<Vec<_>>())
+                }
+                _ => {}
+            }
+        }
+        let (rotations, translations) = (rotations.unwrap(), translations.unwrap());
+        assert_eq!(rotations.len(), clip.frames);
+        for (i, (q, t)) in rotations.iter().zip(&translations).enumerate().step_by(7) {
+            let row = clip.clean.first_frame + i;
+            let (rf, sf) = fixtures::head_pose(row);
+            let want_r = facebake::geom::mat_mul(&facebake::geom::transpose(&r0), &rf);
+            let got_r = facebake::geom::quaternion_matrix(q.map(f64::from));
+            let diff = facebake::geom::mat_mul(&facebake::geom::transpose(&want_r), &got_r);
+            worst_deg = worst_deg.max(facebake::geom::rotation_angle(&diff).to_degrees());
+            let want_t = facebake::geom::scale(
+                facebake::geom::mat_vec(
+                    &facebake::geom::transpose(&r0),
+                    facebake::geom::sub(sf, s0),
+                ),
+                1e-3 / fixtures::PERFORMER_SCALE,
+            );
+            // Where the motion takes the face: the markers' places on the demo head.
+            for m in fixtures::MARKERS {
+                let p = fixtures::surface(m.1, m.2, 1.0);
+                let want = facebake::geom::add(facebake::geom::mat_vec(&want_r, p), want_t);
+                let got = facebake::geom::add(facebake::geom::mat_vec(&got_r, p), t.map(f64::from));
+                worst_mm = worst_mm.max(facebake::geom::dist(got, want) * 1e3);
+            }
+        }
+    }
+    util::note(&format!(
+        "head motion on the demo head: worst rotation error {worst_deg:.3} deg, worst error at a face marker {worst_mm:.3} mm"
+    ));
+    assert!(worst_deg < 0.25, "{worst_deg} deg");
+    assert!(worst_mm < 0.4, "{worst_mm} mm");
+}

@@ -13,7 +13,7 @@ use crate::util::{self, clients, temp_dir};
 /// every file written.
 fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    let variants: [(&str, &[(&str, &str)]); 4] = [
+    let variants: [(&str, &[(&str, &str)]); 5] = [
         ("keyshapes", &[]),
         (
             "frames",
@@ -24,6 +24,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         ),
         ("rbf", &[("method: laplacian", "method: rbf")]),
         ("gltf", &[("format: glb", "format: gltf")]),
+        ("head_motion", HEAD_MOTION),
     ];
     for (name, edits) in variants {
         let sub = dir.join(name);
@@ -40,6 +41,45 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         }
     }
     files
+}
+
+/// The demo recipe with the head motion written as node channels.
+const HEAD_MOTION: &[(&str, &str)] = &[(
+    "animations: true ",
+    "animations: true\n  head_motion: true ",
+)];
+
+#[test]
+fn three_plays_the_head_motion_on_the_head_node() {
+    let Some(c) = clients("three") else { return };
+    let dir = temp_dir("clients-three-head");
+    let recipe = demo_recipe(&dir, HEAD_MOTION);
+    let plan = facebake::recipe::plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+    let rep = facebake::bake::bake(&plan).unwrap();
+    let file = PathBuf::from(&rep.characters[0].output);
+    let j = c.three(&file, &[]);
+    for (clip, ours) in j["clips"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(&rep.characters[0].clips)
+    {
+        assert_eq!(clip["valid"], true, "{clip}");
+        let tracks: Vec<(&str, u64)> = clip["tracks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["name"].as_str().unwrap(), t["times"].as_u64().unwrap()))
+            .collect();
+        let frames = ours.frames as u64;
+        assert!(tracks.contains(&("Head.position", frames)), "{tracks:?}");
+        assert!(tracks.contains(&("Head.quaternion", frames)), "{tracks:?}");
+    }
+    assert!(
+        j["messages"].as_array().unwrap().is_empty(),
+        "{}",
+        j["messages"]
+    );
 }
 
 /// The first primitive's positions and morph-target POSITION deltas, read with the gltf crate.

@@ -126,6 +126,19 @@ impl BufferWriter<'_> {
         }))
     }
 
+    /// A VEC3 or VEC4 FLOAT accessor for animation outputs (translations, rotations).
+    pub fn push_output<const N: usize>(&mut self, data: &[[f32; N]]) -> usize {
+        let bytes: Vec<u8> = data
+            .iter()
+            .flat_map(|v| v.iter().flat_map(|c| c.to_le_bytes()))
+            .collect();
+        let view = self.push_view(&bytes, None);
+        self.push_accessor(json!({
+            "bufferView": view, "componentType": FLOAT, "count": data.len(),
+            "type": format!("VEC{N}"),
+        }))
+    }
+
     /// A SCALAR FLOAT accessor with min/max (animation times and weights).
     pub fn push_scalars(&mut self, data: &[f32]) -> usize {
         let bytes: Vec<u8> = data.iter().flat_map(|c| c.to_le_bytes()).collect();

@@ -27,6 +27,9 @@ pub struct Bake<'a> {
     /// NORMAL deltas per target (welded vertices), written when the primitive has normals.
     pub normal_deltas: Option<&'a [Vec<V3>]>,
     pub animations: &'a [WeightTrack],
+    /// Head motion per animation (same order), written as rotation/translation channels
+    /// of every node that instances the mesh; empty for none.
+    pub head_motion: &'a [crate::head::HeadTrack],
 }
 
 /// A finished document: JSON plus the single binary buffer.
@@ -196,14 +199,33 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
             out.extend_from_slice(&track.weights[t * new_k..(t + 1) * new_k]);
         }
         let output = w.push_scalars(&out);
-        let channels: Vec<Value> = asset
+        let mut channels: Vec<Value> = asset
             .nodes
             .iter()
             .map(|&node| json!({ "sampler": 0, "target": { "node": node, "path": "weights" } }))
             .collect();
+        let mut samplers =
+            vec![json!({ "input": input, "output": output, "interpolation": "LINEAR" })];
+        if let Some(head) = bake.head_motion.get(anims.len()) {
+            let input = w.push_scalars(&head.times);
+            for &node in &asset.nodes {
+                let own = crate::head::node_transform(&w.json["nodes"][node])
+                    .map_err(|e| format!("node {node}: head motion: {e}"))?;
+                let (t, r) = crate::head::node_keys(&own, &head.poses);
+                for (path, output) in [
+                    ("translation", w.push_output(&t)),
+                    ("rotation", w.push_output(&r)),
+                ] {
+                    channels.push(json!({ "sampler": samplers.len(), "target": { "node": node, "path": path } }));
+                    samplers.push(
+                        json!({ "input": input, "output": output, "interpolation": "LINEAR" }),
+                    );
+                }
+            }
+        }
         anims.push(json!({
             "name": track.name,
-            "samplers": [{ "input": input, "output": output, "interpolation": "LINEAR" }],
+            "samplers": samplers,
             "channels": channels,
         }));
     }

@@ -361,6 +361,10 @@ pub struct OutputSpec {
     /// are dropped, mm (0 keeps every key).
     #[serde(default = "default_key_tolerance_mm")]
     pub key_tolerance_mm: f64,
+    /// Write the head motion removed by stabilization as rotation/translation channels of
+    /// the mesh's node(s), in each clip's animation (default false).
+    #[serde(default)]
+    pub head_motion: bool,
 }
 
 fn default_zero_below_mm() -> f64 {
@@ -393,6 +397,7 @@ impl Default for OutputSpec {
             normals: true,
             zero_below_mm: default_zero_below_mm(),
             key_tolerance_mm: default_key_tolerance_mm(),
+            head_motion: false,
         }
     }
 }

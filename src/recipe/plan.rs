@@ -90,6 +90,8 @@ pub struct OutputPlan {
     pub zero_below: f64,
     /// Metres.
     pub key_tolerance: f64,
+    /// Write the head motion removed by stabilization as node rotation/translation.
+    pub head_motion: bool,
 }
 
 /// Reads, parses and resolves a recipe file. `out_override` is `--out`.
@@ -175,6 +177,12 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             }
         }
         let stable = set.stable_markers.clone().unwrap_or_default();
+        if recipe.output.head_motion && stable.is_empty() {
+            return Err(key_err(
+                format!("{skey}.stable_markers"),
+                "output.head_motion writes the head motion that stabilization removes, so every expression set needs stable_markers".into(),
+            ));
+        }
         if !stable.is_empty() && stable.len() < 3 {
             return Err(key_err(
                 format!("{skey}.stable_markers"),
@@ -409,6 +417,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             normals: out.normals,
             zero_below: out.zero_below_mm * 1e-3,
             key_tolerance: out.key_tolerance_mm * 1e-3,
+            head_motion: out.head_motion,
         },
     };
     check_outputs(&plan)?;
