@@ -546,7 +546,7 @@ fn nearest_recorded(clip: &MarkerClip, col: usize, row: usize) -> Option<usize> 
 /// The frame nearest to the median pose among the low-motion frames (speed at or below
 /// the 25th percentile), using only frames where every marker is present. Positions are
 /// taken relative to each frame's centroid, so head translation does not count as motion.
-fn auto_neutral(data: &[Vec<Option<V3>>]) -> Option<usize> {
+pub(crate) fn auto_neutral(data: &[Vec<Option<V3>>]) -> Option<usize> {
     let complete: Vec<usize> = (0..data.len())
         .filter(|&f| data[f].iter().all(Option::is_some))
         .collect();

@@ -16,6 +16,10 @@ pub enum Error {
         message: String,
     },
 
+    /// A command-line request that cannot be carried out as asked (exit code 2).
+    #[error("{0}")]
+    Usage(String),
+
     /// A key of the recipe names something invalid (a missing file, an unknown marker...).
     /// `key` is a path such as `characters[0].mesh` (exit code 2).
     #[error("{}: {key}: {message}", path.display())]
@@ -96,7 +100,10 @@ impl Error {
     pub fn is_usage(&self) -> bool {
         match self {
             Error::Many(all) => all.iter().all(Error::is_usage),
-            e => matches!(e, Error::Recipe { .. } | Error::RecipeKey { .. }),
+            e => matches!(
+                e,
+                Error::Recipe { .. } | Error::RecipeKey { .. } | Error::Usage(_)
+            ),
         }
     }
 

@@ -25,6 +25,7 @@ pub mod export;
 pub mod fixtures;
 pub mod geom;
 pub mod head;
+pub mod init;
 pub mod inspect;
 pub mod laplacian;
 pub mod manifest;

@@ -56,6 +56,29 @@ enum Command {
         #[arg(long, value_parser = parse_shard)]
         shard: Option<(usize, usize)>,
     },
+    /// Write a commented starter recipe for one target mesh and one capture, with the
+    /// neutral frame, stable markers and clips suggested from the capture.
+    Init {
+        /// Target mesh (.glb, .gltf or .obj).
+        #[arg(long)]
+        mesh: PathBuf,
+        /// Motion capture (.trc, .c3d or .csv).
+        #[arg(long)]
+        mocap: PathBuf,
+        /// Marker map (YAML with a `markers:` mapping); without it the recipe lists the
+        /// capture's markers to be mapped.
+        #[arg(long)]
+        markers: Option<PathBuf>,
+        /// Character name (default: the mesh's file name).
+        #[arg(long)]
+        name: Option<String>,
+        /// The recipe to write.
+        #[arg(long, short = 'o', default_value = "recipe.yaml")]
+        out: PathBuf,
+        /// Overwrite an existing file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Check a recipe without solving: parse it, load its meshes and clips, map markers.
     Check { recipe: PathBuf },
     /// Time the solve on a case in the Python peer's format (DIR/mesh.obj,
@@ -218,6 +241,36 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 );
                 return Err(facebake::Error::Stale(stale));
             }
+            Ok(())
+        }
+        Command::Init {
+            mesh,
+            mocap,
+            markers,
+            name,
+            out,
+            force,
+        } => {
+            if out.exists() && !force {
+                return Err(facebake::Error::Usage(format!(
+                    "{} exists; use --force to overwrite it",
+                    out.display()
+                )));
+            }
+            let opts = facebake::init::InitOptions {
+                mesh,
+                mocap,
+                markers,
+                recipe: out.clone(),
+                name,
+            };
+            let (text, notes) = facebake::init::starter_recipe(&opts)?;
+            facebake::export::write::write_atomic(&out, text.as_bytes())
+                .map_err(|e| facebake::Error::io(&out, e))?;
+            for n in notes {
+                eprintln!("note: {n}");
+            }
+            println!("wrote {}", out.display());
             Ok(())
         }
         Command::Check { recipe } => {

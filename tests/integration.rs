@@ -20,3 +20,5 @@ mod clients;
 // Faults during a bake: kill -9 while writing, read-only folder, full disk, inputs
 // edited mid-bake, one output named twice.
 mod faults;
+// facebake init: starter recipes that check.
+mod init;

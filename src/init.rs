@@ -1,0 +1,536 @@
+//! `facebake init`: a commented starter recipe for one target and one capture.
+//!
+//! What can be read from the files is filled in (paths relative to the new recipe, the
+//! mesh to deform, the capture's units); what can be measured is suggested with the
+//! measurement beside it: the neutral frame (as `neutral_frame: auto` would pick it), the
+//! stable markers (the set whose mutual distances vary least over the take, i.e. the one
+//! that moves most like a rigid skull) and the clips (the stretches where the stabilized
+//! face moves away from the neutral pose). Everything else is a commented default.
+
+use std::path::{Path, PathBuf};
+
+use crate::clean::auto_neutral;
+use crate::error::{Error, Result};
+use crate::geom::{self, V3};
+use crate::inspect::{self, Summary};
+use crate::manifest::relative;
+use crate::mesh::gltf_load::{self, MeshSelect};
+use crate::mocap::{self, MarkerClip};
+
+/// What `facebake init` was given.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitOptions {
+    pub mesh: PathBuf,
+    pub mocap: PathBuf,
+    pub markers: Option<PathBuf>,
+    /// Where the recipe will be written (paths in it are relative to its folder).
+    pub recipe: PathBuf,
+    /// Character name (default: the mesh's file stem).
+    pub name: Option<String>,
+}
+
+/// A suggested clip: inclusive 0-based rows and where it moves most.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClipGuess {
+    pub first: usize,
+    pub last: usize,
+    pub peak_row: usize,
+    /// Distance from the neutral pose at the peak (90th-percentile marker), file units.
+    pub peak: f64,
+}
+
+/// What the capture suggests.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaptureGuess {
+    pub neutral: usize,
+    /// Up to 4 markers, and the largest standard deviation of a distance between two of
+    /// them over the take (file units).
+    pub stable: Vec<String>,
+    pub stable_spread: f64,
+    /// Threshold used for the clips (distance from neutral, file units).
+    pub threshold: f64,
+    pub clips: Vec<ClipGuess>,
+    /// `z` when the capture's height above the floor is along Z.
+    pub z_up: bool,
+}
+
+/// Frames as rows of optional positions.
+fn rows(clip: &MarkerClip) -> Vec<Vec<Option<V3>>> {
+    let m = clip.names.len();
+    (0..clip.frame_count())
+        .map(|f| {
+            (0..m)
+                .map(|k| clip.present[f * m + k].then(|| clip.positions[f * m + k]))
+                .collect()
+        })
+        .collect()
+}
+
+/// The most rigid set of (up to) 4 markers: starting from the pair whose distance varies
+/// least (among pairs at least half the median pair distance apart, so the set spans
+/// the head), add the marker whose largest distance variation to the set is smallest
+/// (again among markers that far from every member: a spread set gives a well-posed fit).
+///
+/// Markers named like skull landmarks (forehead, nose top or bridge, temples) are taken
+/// first when there are at least 3: a take that moves only the brows would otherwise
+/// make the still chin look rigid. Markers missing in more than 5% of the frames are
+/// never taken.
+fn stable_markers(data: &[Vec<Option<V3>>], names: &[String]) -> (Vec<usize>, f64) {
+    let m = data.first().map_or(0, Vec::len);
+    if m < 3 {
+        return (Vec::new(), 0.0);
+    }
+    let recorded = |k: usize| data.iter().filter(|r| r[k].is_some()).count();
+    let usable: Vec<bool> = (0..m)
+        .map(|k| recorded(k) * 20 >= data.len() * 19)
+        .collect();
+    let skull: Vec<usize> = (0..m)
+        .filter(|&k| usable[k])
+        .filter(|&k| {
+            let n = names[k].to_ascii_lowercase().replace(['_', ' ', '-'], "");
+            ["forehead", "nosetop", "nosebridge", "nasion", "temple"]
+                .iter()
+                .any(|p| n.contains(p))
+        })
+        .collect();
+    // Standard deviation and mean of every pair's distance over frames where both exist.
+    let mut sd = vec![f64::INFINITY; m * m];
+    let mut mean = vec![0.0; m * m];
+    for i in 0..m {
+        for j in i + 1..m {
+            let d: Vec<f64> = data
+                .iter()
+                .filter_map(|r| Some(geom::dist(r[i]?, r[j]?)))
+                .collect();
+            if d.len() < 2 {
+                continue;
+            }
+            let mu = d.iter().sum::<f64>() / d.len() as f64;
+            let var = d.iter().map(|x| (x - mu) * (x - mu)).sum::<f64>() / d.len() as f64;
+            for (a, b) in [(i, j), (j, i)] {
+                sd[a * m + b] = var.sqrt();
+                mean[a * m + b] = mu;
+            }
+        }
+    }
+    if skull.len() >= 3 {
+        let spread = skull
+            .iter()
+            .flat_map(|&i| skull.iter().map(move |&j| (i, j)))
+            .filter(|(i, j)| i < j)
+            .map(|(i, j)| sd[i * m + j])
+            .fold(0.0, f64::max);
+        return (skull, spread);
+    }
+    let mut means: Vec<f64> = (0..m)
+        .flat_map(|i| (i + 1..m).map(move |j| (i, j)))
+        .map(|(i, j)| mean[i * m + j])
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let far = 0.5 * means[means.len() / 2];
+    let Some((a, b)) = (0..m)
+        .flat_map(|i| (i + 1..m).map(move |j| (i, j)))
+        .filter(|&(i, j)| usable[i] && usable[j] && mean[i * m + j] >= far)
+        .filter(|&(i, j)| sd[i * m + j].is_finite())
+        .min_by(|&(i, j), &(k, l)| sd[i * m + j].total_cmp(&sd[k * m + l]))
+    else {
+        return (Vec::new(), 0.0);
+    };
+    let mut set = vec![a, b];
+    let mut spread = sd[a * m + b];
+    while set.len() < 4 {
+        let worst = |k: usize| set.iter().map(|&s| sd[k * m + s]).fold(0.0, f64::max);
+        let Some(k) = (0..m)
+            .filter(|&k| usable[k] && !set.contains(&k))
+            .filter(|&k| set.iter().all(|&s| mean[k * m + s] >= far))
+            .min_by(|&x, &y| worst(x).total_cmp(&worst(y)))
+        else {
+            break;
+        };
+        if !worst(k).is_finite() {
+            break;
+        }
+        spread = spread.max(worst(k));
+        set.push(k);
+    }
+    (set, spread)
+}
+
+/// How far each frame's face is from the neutral pose: the 90th percentile of the marker
+/// distances (a jaw or a brow moves a few markers a lot, so a mean would dilute it),
+/// after fitting the stable markers rigidly onto their neutral places (head motion
+/// removed); `None` where fewer than 3 stable markers are recorded.
+fn motion(data: &[Vec<Option<V3>>], neutral: usize, stable: &[usize]) -> Vec<Option<f64>> {
+    let n0 = &data[neutral];
+    data.iter()
+        .map(|r| {
+            let pairs: Vec<(V3, V3)> = stable
+                .iter()
+                .filter_map(|&k| Some((r[k]?, n0[k]?)))
+                .collect();
+            let from: Vec<V3> = pairs.iter().map(|p| p.0).collect();
+            let to: Vec<V3> = pairs.iter().map(|p| p.1).collect();
+            let xf = geom::fit_transform(&from, &to, false).ok()?;
+            let mut d: Vec<f64> = r
+                .iter()
+                .zip(n0)
+                .filter_map(|(p, q)| Some(geom::dist(xf.apply((*p)?), (*q)?)))
+                .collect();
+            d.sort_by(f64::total_cmp);
+            (!d.is_empty()).then(|| d[(d.len() - 1) * 9 / 10])
+        })
+        .collect()
+}
+
+/// Stretches where `motion` exceeds 12% of the way from its calm level (10th percentile)
+/// to its peak level (99th): runs closer than 0.3 s merged, runs shorter than 0.25 s
+/// dropped, 0.1 s of padding on each side.
+fn segment(motion: &[Option<f64>], rate_hz: f64) -> (f64, Vec<ClipGuess>) {
+    let mut v: Vec<f64> = motion.iter().flatten().copied().collect();
+    if v.is_empty() {
+        return (0.0, Vec::new());
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    let threshold = q(0.10) + 0.12 * (q(0.99) - q(0.10));
+    let frames = |s: f64| (s * rate_hz).round() as usize;
+    let (merge, shortest, pad) = (frames(0.3), frames(0.25).max(2), frames(0.1));
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for (f, m) in motion.iter().enumerate() {
+        if !m.is_some_and(|m| m > threshold) {
+            continue;
+        }
+        match runs.last_mut() {
+            Some(r) if f - r.1 <= merge => r.1 = f,
+            _ => runs.push((f, f)),
+        }
+    }
+    let last_row = motion.len() - 1;
+    let clips = runs
+        .into_iter()
+        .filter(|(a, b)| b - a + 1 >= shortest)
+        .map(|(a, b)| {
+            let (first, last) = (a.saturating_sub(pad), (b + pad).min(last_row));
+            let (peak_row, peak) = (first..=last)
+                .filter_map(|f| Some((f, motion[f]?)))
+                .max_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap_or((a, threshold));
+            ClipGuess {
+                first,
+                last,
+                peak_row,
+                peak,
+            }
+        })
+        .collect();
+    (threshold, clips)
+}
+
+/// Neutral frame, stable markers, clips and up axis suggested by a capture.
+pub fn guess(clip: &MarkerClip) -> Result<CaptureGuess, String> {
+    let data = rows(clip);
+    if data.len() < 2 {
+        return Err("the capture has fewer than 2 frames".into());
+    }
+    let neutral = auto_neutral(&data).ok_or("no frame has every marker recorded")?;
+    let (stable, stable_spread) = stable_markers(&data, &clip.names);
+    let (threshold, clips) = if stable.len() >= 3 {
+        segment(&motion(&data, neutral, &stable), clip.rate_hz)
+    } else {
+        (0.0, Vec::new())
+    };
+    let c = geom::centroid(&data[neutral].iter().flatten().copied().collect::<Vec<_>>());
+    Ok(CaptureGuess {
+        neutral,
+        stable: stable.iter().map(|&k| clip.names[k].clone()).collect(),
+        stable_spread,
+        threshold,
+        clips,
+        z_up: c[2] > 2.0 * c[1].abs(),
+    })
+}
+
+/// A name usable as a file stem and a YAML plain scalar.
+fn slug(s: &str) -> String {
+    let t: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let t = t.trim_matches('_').to_string();
+    if t.is_empty() { "character".into() } else { t }
+}
+
+fn stem(p: &Path) -> String {
+    slug(
+        &p.file_stem()
+            .map(|s| s.to_string_lossy())
+            .unwrap_or_default(),
+    )
+}
+
+/// YAML-quoted when needed.
+fn scalar(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./".contains(c))
+        && !s.starts_with('-')
+        && s.parse::<f64>().is_err()
+        && !["true", "false", "null", "yes", "no", "on", "off", "auto"]
+            .contains(&s.to_ascii_lowercase().as_str());
+    if plain {
+        s.to_string()
+    } else {
+        serde_json::to_string(s).expect("strings serialize")
+    }
+}
+
+/// The mesh part: which mesh, how big, and a `mesh_name:` line when the file has several.
+struct MeshInfo {
+    select_line: Option<String>,
+    description: String,
+    obj_span: Option<f64>,
+}
+
+fn mesh_info(path: &Path) -> Result<MeshInfo> {
+    let is_obj = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let mut select = MeshSelect::default();
+    let mut select_line = None;
+    if !is_obj {
+        let Summary::Gltf(g) = inspect::inspect(path)? else {
+            unreachable!("glTF files summarise as glTF")
+        };
+        let with_vertices =
+            |m: &inspect::MeshSummary| m.primitives.first().map_or(0, |p| p.vertices);
+        if g.meshes.len() > 1 {
+            let (i, m) = g
+                .meshes
+                .iter()
+                .enumerate()
+                .max_by_key(|(i, m)| (with_vertices(m), std::cmp::Reverse(*i)))
+                .expect("several meshes");
+            let others: Vec<String> = g
+                .meshes
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, m)| m.name.clone().unwrap_or_else(|| "(unnamed)".into()))
+                .collect();
+            let comment = format!(
+                "the largest of {} meshes ({} vertices); the others: {}",
+                g.meshes.len(),
+                with_vertices(m),
+                others.join(", ")
+            );
+            if let Some(name) = &m.name {
+                select.mesh = Some(name.clone());
+                select_line = Some(format!("mesh_name: {}   # {comment}", scalar(name)));
+            } else if let Some(node) = m.nodes.first() {
+                select.node = Some(node.clone());
+                select_line = Some(format!("node: {}   # {comment}", scalar(node)));
+            }
+        }
+    }
+    let asset = gltf_load::load(path, &select, 1.0)?;
+    let mesh = &asset.mesh;
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in &mesh.positions {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let span = geom::dist(lo, hi);
+    Ok(MeshInfo {
+        select_line,
+        description: format!(
+            "{} vertices, {} triangles, {} across",
+            mesh.render_to_weld.len(),
+            mesh.triangles.len(),
+            if is_obj {
+                format!("{span:.3} units")
+            } else {
+                format!("{:.0} mm", span * 1e3)
+            }
+        ),
+        obj_span: is_obj.then_some(span),
+    })
+}
+
+/// The text of a starter recipe, and notes for the user (stderr).
+pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
+    let base = opts
+        .recipe
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    let rel = |p: &Path| scalar(&relative(p, &base));
+    let mut notes = Vec::new();
+    let mesh = mesh_info(&opts.mesh)?;
+    let clip = mocap::load(&opts.mocap)?;
+    let g = guess(&clip).map_err(|message| Error::Mocap {
+        path: opts.mocap.clone(),
+        line: None,
+        column: None,
+        message,
+    })?;
+    let units = clip.units.map(|u| u.as_str()).unwrap_or("file units");
+    let mm = clip.units.map_or(1.0, |u| u.to_m() * 1e3);
+    let frames = clip.frame_count();
+    let name = scalar(
+        &opts
+            .name
+            .clone()
+            .map_or_else(|| stem(&opts.mesh), |n| slug(&n)),
+    );
+
+    let mut s = String::new();
+    s += "# facebake starter recipe, written by `facebake init` from\n";
+    s += &format!(
+        "#   mesh:  {} ({})\n",
+        relative(&opts.mesh, &base),
+        mesh.description
+    );
+    s += &format!(
+        "#   mocap: {} ({} markers, {} frames at {} Hz, {})\n",
+        relative(&opts.mocap, &base),
+        clip.names.len(),
+        frames,
+        clip.rate_hz,
+        units
+    );
+    s += "# Suggestions measured on the capture are marked `suggested`: check them with\n";
+    s += "# `facebake inspect` and rename the clips. Every path is relative to this file;\n";
+    s += "# every key, its default and unit: docs/recipe.md. Then `facebake check` and\n";
+    s += "# `facebake bake` this file.\n";
+    s += "version: 1\n\ncharacters:\n";
+    s += &format!("  - name: {name}                  # output file stem: <name>.glb\n");
+    s += &format!("    mesh: {}\n", rel(&opts.mesh));
+    if let Some(line) = &mesh.select_line {
+        s += &format!("    {line}\n");
+    }
+    if let Some(span) = mesh.obj_span {
+        s += &format!(
+            "    units: m                      # OBJ coordinates: mm, cm or m (the mesh is {span:.3} units across)\n"
+        );
+    }
+    match &opts.markers {
+        Some(map) => {
+            let text = std::fs::read_to_string(map).map_err(|e| Error::io(map, e))?;
+            let markers = crate::recipe::parse_marker_map(&text, map)?;
+            let unknown: Vec<&str> = markers
+                .keys()
+                .filter(|k| clip.marker_index(k).is_none())
+                .map(String::as_str)
+                .collect();
+            s += &format!(
+                "    marker_file: {}   # {} of the capture's {} markers are mapped\n",
+                rel(map),
+                markers.len() - unknown.len(),
+                clip.names.len()
+            );
+            if !unknown.is_empty() {
+                notes.push(format!(
+                    "{}: {} mapped marker(s) are not in the capture: {} (check will fail until they are renamed or removed)",
+                    map.display(),
+                    unknown.len(),
+                    unknown.join(", ")
+                ));
+            }
+        }
+        None => {
+            s += "    # No marker map was given (facebake init --markers MAP). Map the capture's\n";
+            s +=
+                "    # markers to places on the mesh, here or in a file (`marker_file: MAP.yaml`\n";
+            s += "    # with a `markers:` mapping): a vertex index, { triangle: T, bary: [a, b, c] }\n";
+            s += "    # or { point: [x, y, z] } (projected onto the surface).\n";
+            s += "    # markers:\n";
+            for n in &clip.names {
+                s += &format!("    #   {}: VERTEX\n", scalar(n));
+            }
+            notes.push(
+                "no --markers: fill in characters[0].markers before baking (check fails until then)"
+                    .into(),
+            );
+        }
+    }
+    s += "\nexpressions:\n";
+    s += &format!("  - name: {}\n", scalar(&stem(&opts.mocap)));
+    s += &format!("    file: {}\n", rel(&opts.mocap));
+    match clip.units {
+        Some(u) => {
+            s += &format!(
+                "    # units: {}                    # stated by the file\n",
+                u.as_str()
+            )
+        }
+        None => {
+            s += "    units: mm                       # the file does not state its units: set them\n";
+            notes.push(format!(
+                "{} does not state its units: `units: mm` is a guess",
+                opts.mocap.display()
+            ));
+        }
+    }
+    s += &format!(
+        "    up_axis: {}                      # suggested: the capture's height above the floor is along {}\n",
+        if g.z_up { "z" } else { "y" },
+        if g.z_up { "Z" } else { "Y" }
+    );
+    s += &format!(
+        "    neutral_frame: {}                # suggested: the calmest frame near the median pose (what `auto` picks)\n",
+        g.neutral
+    );
+    if g.stable.len() >= 3 {
+        s += &format!(
+            "    stable_markers: [{}]   # suggested: skull markers; their distances vary <= {:.2} mm in this take\n",
+            g.stable
+                .iter()
+                .map(|n| scalar(n))
+                .collect::<Vec<_>>()
+                .join(", "),
+            g.stable_spread * mm
+        );
+    } else {
+        s +=
+            "    # stable_markers: [A, B, C]      # markers that move only with the skull (>= 3)\n";
+    }
+    if g.clips.is_empty() {
+        s += "    # clips: none found; the whole file is one clip named after the set\n";
+    } else {
+        s += &format!(
+            "    clips:   # suggested: where a tenth of the markers are over {:.1} mm from neutral (head motion removed); rows are 0-based, inclusive\n",
+            g.threshold * mm
+        );
+        for (i, c) in g.clips.iter().enumerate() {
+            s += &format!(
+                "      - {{ name: clip_{:02}, frames: [{}, {}] }}   # {:.2} s, peak {:.1} mm at row {}\n",
+                i + 1,
+                c.first,
+                c.last,
+                (c.last - c.first + 1) as f64 / clip.rate_hz,
+                c.peak * mm,
+                c.peak_row
+            );
+        }
+    }
+    s += "\nsolve:\n";
+    s += "  method: laplacian        # or rbf\n";
+    s += "  weights: convex          # mean-value weights (the seed paper's); cotangent, uniform\n";
+    s += "  constraint_weight: 5.0   # soft-constraint weight; marker residual falls as 1/w^2\n";
+    s += "\noutput:\n";
+    s += "  dir: out                 # relative to this file; --out overrides it\n";
+    s += "  format: glb              # or gltf (.gltf + .bin)\n";
+    s += "  targets: keyshapes       # one morph target per clip (its apex); or frames\n";
+    s += "  animations: true         # one weights animation per clip\n";
+    Ok((s, notes))
+}

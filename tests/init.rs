@@ -1,0 +1,130 @@
+//! `facebake init`: a starter recipe that `facebake check` accepts, with clips and stable
+//! markers found in the capture.
+
+use std::path::Path;
+
+use crate::cli::{facebake, s};
+use crate::util::{fixtures, shared_data, temp_dir};
+
+/// The `frames: [a, b]` of every `clip_NN` line of a recipe written by init.
+fn suggested_clips(text: &str) -> Vec<(usize, usize)> {
+    text.lines()
+        .filter(|l| l.contains("name: clip_"))
+        .map(|l| {
+            let f = &l[l.find("frames: [").unwrap() + 9..];
+            let (a, b) = f[..f.find(']').unwrap()].split_once(", ").unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        })
+        .collect()
+}
+
+/// Every true clip overlaps exactly one suggestion by at least half its length.
+fn assert_found(found: &[(usize, usize)], truth: &[(usize, usize)]) {
+    for &(a, b) in truth {
+        let hits: Vec<_> = found
+            .iter()
+            .filter(|&&(c, d)| {
+                let overlap = (b.min(d) + 1).saturating_sub(a.max(c));
+                2 * overlap > b - a
+            })
+            .collect();
+        assert_eq!(hits.len(), 1, "clip [{a}, {b}]: suggestions {found:?}");
+    }
+}
+
+fn init(
+    mesh: &Path,
+    mocap: &Path,
+    markers: Option<&Path>,
+    out: &Path,
+    more: &[&str],
+) -> (i32, String, String) {
+    let mut args = vec!["init", "--mesh", s(mesh), "--mocap", s(mocap), "-o", s(out)];
+    if let Some(m) = markers {
+        args.extend(["--markers", s(m)]);
+    }
+    args.extend_from_slice(more);
+    facebake(&args)
+}
+
+#[test]
+fn init_writes_a_recipe_that_checks_and_finds_the_six_expressions() {
+    let dir = temp_dir("init-demo");
+    let recipe = dir.join("sub/recipe.yaml");
+    std::fs::create_dir_all(recipe.parent().unwrap()).unwrap();
+    let fx = fixtures();
+    let (mesh, trc, map) = (
+        fx.join("demo_head.glb"),
+        fx.join("demo_expressions.trc"),
+        fx.join("demo_head.markers.yaml"),
+    );
+    let (code, out, err) = init(&mesh, &trc, Some(&map), &recipe, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("wrote"), "{out}");
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    assert!(
+        text.contains("stable_markers: [ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]"),
+        "{text}"
+    );
+    // The synthetic capture holds six 70-frame expressions from row 30 on.
+    let truth: Vec<(usize, usize)> = (0..6).map(|i| (30 + 70 * i, 99 + 70 * i)).collect();
+    assert_found(&suggested_clips(&text), &truth);
+    let (code, out, err) = facebake(&["check", s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("41 markers mapped, 6 clips") && out.ends_with("ok\n"),
+        "{out}"
+    );
+
+    // An existing file is kept unless --force.
+    std::fs::write(&recipe, "mine\n").unwrap();
+    let (code, _, err) = init(&mesh, &trc, Some(&map), &recipe, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("exists") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&recipe).unwrap(), "mine\n");
+    let (code, _, err) = init(&mesh, &trc, Some(&map), &recipe, &["--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(&recipe).unwrap(), text);
+
+    // Without a marker map: every capture marker is listed to be mapped, and check says
+    // which key is missing.
+    let bare = dir.join("bare.yaml");
+    let (code, _, err) = init(&mesh, &trc, None, &bare, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("characters[0].markers"), "{err}");
+    let text = std::fs::read_to_string(&bare).unwrap();
+    assert_eq!(text.matches(": VERTEX").count(), 41, "{text}");
+    let (code, _, err) = facebake(&["check", s(&bare)]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("characters[0].markers: no marker map"),
+        "{err}"
+    );
+}
+
+#[test]
+fn init_on_the_real_jaw_take_finds_the_hand_picked_clips() {
+    let Some(data) = shared_data("init_on_the_real_jaw_take") else {
+        return;
+    };
+    let dir = temp_dir("init-real");
+    let recipe = dir.join("jaw.yaml");
+    let (code, _, err) = init(
+        &data.join("lee_perry_smith/LeePerrySmith.obj"),
+        &data.join("animface_mocap/JawMoCap.trc"),
+        Some(&crate::util::root().join("recipes/maps/lee_perry_smith.markers.yaml")),
+        &recipe,
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    // recipes/real/jaw_lee_perry_smith.yaml: open, forward, right, left.
+    assert_found(
+        &suggested_clips(&text),
+        &[(330, 500), (540, 700), (920, 1040), (1100, 1210)],
+    );
+    assert!(text.contains("# units: cm "), "{text}");
+    let (code, out, err) = facebake(&["check", s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.ends_with("ok\n"), "{out}");
+}
