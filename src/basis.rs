@@ -12,6 +12,10 @@ use crate::geom::V3;
 /// output bytes) do not depend on the number of threads.
 pub const FRAMES_PER_CHUNK: usize = 64;
 
+/// Rows of B per dense product in [`ResponseBasis::apply_frames_into`]: the scratch
+/// (GEMM_ROWS × 3 × FRAMES_PER_CHUNK doubles, 3 MiB) stays in L2/L3 and is reused.
+pub const GEMM_ROWS: usize = 2048;
+
 /// `U = B d`: #V × #M, column-major (column k = response of vertex positions to a unit
 /// displacement of constraint k, in every coordinate).
 #[derive(Debug, Clone)]
@@ -56,9 +60,10 @@ impl ResponseBasis {
 
     /// Displacements for many frames, `frames[f]` being #M constraint displacements.
     /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel; the result is in frame order
-    /// and bit-identical for any thread count.
+    /// and bit-identical for any thread count. A wrapper over [`Self::apply_frames_into`]
+    /// for callers that want one `Vec` per frame.
     pub fn apply_frames(&self, frames: &[Vec<V3>]) -> Vec<Vec<V3>> {
-        let m = self.constraints();
+        let (n, m) = (self.vertices(), self.constraints());
         for f in frames {
             assert_eq!(
                 f.len(),
@@ -67,31 +72,85 @@ impl ResponseBasis {
                 f.len()
             );
         }
-        frames
-            .par_chunks(FRAMES_PER_CHUNK)
-            .flat_map_iter(|chunk| self.apply_chunk(chunk))
-            .collect()
+        let flat: Vec<V3> = frames.iter().flatten().copied().collect();
+        let mut out = vec![[0.0; 3]; frames.len() * n];
+        self.apply_frames_into(&flat, None, out.as_flattened_mut());
+        if n == 0 {
+            return vec![Vec::new(); frames.len()];
+        }
+        out.chunks_exact(n).map(<[V3]>::to_vec).collect()
     }
 
-    fn apply_chunk(&self, chunk: &[Vec<V3>]) -> Vec<Vec<V3>> {
-        let (n, m, k) = (self.vertices(), self.constraints(), chunk.len());
+    /// `out[f] = base + B d_f` for every frame, written straight into the caller's buffer:
+    /// `frames` is frame-major (#F × #M), `out` is #F × #V × 3 (C order: the layout of a
+    /// glTF VEC3 array and of a NumPy (F, n, 3) array), `base` is #V or none (zero).
+    ///
+    /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. Per chunk, D is #M × 3k and
+    /// B is multiplied in blocks of [`GEMM_ROWS`] rows into one small scratch (it stays in
+    /// L2) that is interleaved into `out`, so nothing of the size of a frame is allocated
+    /// and no fresh memory is faulted in per call (docs/performance.md: 2.3× faster than
+    /// the former per-chunk n × 192 scratch at 50k vertices, 9× at 200k). The bytes are
+    /// those of one faer product per chunk and do not depend on the thread count.
+    pub fn apply_frames_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
+        let (n, m) = (self.vertices(), self.constraints());
+        assert!(m > 0 && frames.len() % m == 0, "frames are F × {m}");
+        let count = frames.len() / m;
+        assert_eq!(out.len(), count * n * 3, "out is F × n × 3");
+        if let Some(b) = base {
+            assert_eq!(b.len(), n, "base is n positions");
+        }
+        if count == 0 || n == 0 {
+            return;
+        }
+        out.par_chunks_mut(FRAMES_PER_CHUNK * n * 3)
+            .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
+            .for_each(|(o, d)| self.apply_chunk_into(d, base, o));
+    }
+
+    fn apply_chunk_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
+        use faer::reborrow::{Reborrow, ReborrowMut};
+        let (n, m) = (self.vertices(), self.constraints());
+        let k = frames.len() / m;
         // D: #M × 3k, column 3f + c = coordinate c of frame f.
-        let d = Mat::<f64>::from_fn(m, 3 * k, |j, col| chunk[col / 3][j][col % 3]);
-        let mut u = Mat::<f64>::zeros(n, 3 * k);
-        matmul(
-            u.as_mut(),
-            Accum::Replace,
-            self.mat.as_ref(),
-            d.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        (0..k)
-            .map(|f| {
-                let (cx, cy, cz) = (u.col(3 * f), u.col(3 * f + 1), u.col(3 * f + 2));
-                (0..n).map(|i| [cx[i], cy[i], cz[i]]).collect()
-            })
-            .collect()
+        let d = Mat::<f64>::from_fn(m, 3 * k, |j, col| frames[(col / 3) * m + j][col % 3]);
+        let mut scratch = Mat::<f64>::zeros(GEMM_ROWS.min(n), 3 * k);
+        for i0 in (0..n).step_by(GEMM_ROWS) {
+            let rows = GEMM_ROWS.min(n - i0);
+            let mut s = scratch.as_mut().subrows_mut(0, rows);
+            matmul(
+                s.rb_mut(),
+                Accum::Replace,
+                self.mat.as_ref().subrows(i0, rows),
+                d.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            for f in 0..k {
+                let (cx, cy, cz) = (
+                    s.rb().col(3 * f),
+                    s.rb().col(3 * f + 1),
+                    s.rb().col(3 * f + 2),
+                );
+                let o = &mut out[(f * n + i0) * 3..(f * n + i0 + rows) * 3];
+                match base {
+                    Some(b) => {
+                        for (i, (o, p)) in o.chunks_exact_mut(3).zip(&b[i0..i0 + rows]).enumerate()
+                        {
+                            o[0] = p[0] + cx[i];
+                            o[1] = p[1] + cy[i];
+                            o[2] = p[2] + cz[i];
+                        }
+                    }
+                    None => {
+                        for (i, o) in o.chunks_exact_mut(3).enumerate() {
+                            o[0] = cx[i];
+                            o[1] = cy[i];
+                            o[2] = cz[i];
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// Gram matrix `Bᵀ B` (#M × #M, row-major): inner products of vertex-space responses,
@@ -108,5 +167,46 @@ impl ResponseBasis {
             Par::Seq,
         );
         (0..m * m).map(|k| g[(k / m, k % m)]).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn apply_frames_into_is_the_plain_product() {
+        // n not a multiple of GEMM_ROWS, frames not a multiple of FRAMES_PER_CHUNK.
+        let (n, m, frames) = (GEMM_ROWS + 37, 5, FRAMES_PER_CHUNK + 3);
+        let vals: Vec<f64> = (0..n * m)
+            .map(|i| ((i * 7919) % 101) as f64 / 101.0 - 0.5)
+            .collect();
+        let b = ResponseBasis::from_col_major(n, m, &vals);
+        let d: Vec<V3> = (0..frames * m)
+            .map(|i| [(i % 13) as f64 * 0.1, 0.2, -((i % 7) as f64)])
+            .collect();
+        let base: Vec<V3> = (0..n).map(|i| [i as f64, 1.0, -2.0]).collect();
+        let mut out = vec![f64::NAN; frames * n * 3];
+        b.apply_frames_into(&d, Some(&base), &mut out);
+        let mut plain = vec![f64::NAN; frames * n * 3];
+        b.apply_frames_into(&d, None, &mut plain);
+        for f in 0..frames {
+            for i in 0..n {
+                for c in 0..3 {
+                    let want: f64 = (0..m).map(|k| vals[k * n + i] * d[f * m + k][c]).sum();
+                    let u = plain[(f * n + i) * 3 + c];
+                    assert!(
+                        (u - want).abs() < 1e-12,
+                        "frame {f} vertex {i}: {u} vs {want}"
+                    );
+                    assert_eq!(out[(f * n + i) * 3 + c], base[i][c] + u);
+                }
+            }
+        }
+        let per_frame: Vec<Vec<V3>> = d.chunks(m).map(<[V3]>::to_vec).collect();
+        assert_eq!(
+            b.apply_frames(&per_frame).concat().as_flattened(),
+            &plain[..]
+        );
     }
 }

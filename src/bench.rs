@@ -5,14 +5,14 @@
 //!
 //! The solve is the bake's: [`Deformer::new`] (Laplacian, `A = LᵀL + W²`, sparse Cholesky),
 //! [`Deformer::response_basis`] (m solves), then [`ResponseBasis::apply_frames`] for every
-//! frame, positions = V0 + U. The plain triangular-solve path ([`Deformer::solve_frame`]) is
+//! frame, positions = V0 + U (and [`ResponseBasis::apply_frames_into`], the bake's
+//! allocation-free product, into one reused `(F, n, 3)` buffer). The plain triangular-solve path ([`Deformer::solve_frame`]) is
 //! timed on a subset of frames and checked against the basis path.
 //!
-//! Two private prototypes of a faster per-frame product, both writing V0 + B d straight
-//! into one `(F, n, 3)` buffer, are timed beside `apply_frames` so that
-//! docs/performance.md can say what a change to `basis.rs` would buy: [`GemmBasis`] (faer's
-//! matmul on row blocks of B, the same bytes as `apply_frames`) and [`BlockedBasis`]
-//! (a hand loop without FMA, the same bytes on any CPU). A private refactorization
+//! Two per-frame products writing V0 + B d straight into one `(F, n, 3)` buffer are timed
+//! beside `apply_frames`: `apply_frames_into` (faer's matmul on row blocks of B, what
+//! the bake uses) and the private prototype [`BlockedBasis`] (a hand loop without FMA, the
+//! same bytes on any CPU). A private refactorization
 //! ([`Direct`]) reports what `Deformer` does not expose: fill, symbolic vs numeric time,
 //! and the triangular solve with reused buffers, one and 32 frames per solve.
 //! See docs/performance.md for the measurements against the peer.
@@ -23,7 +23,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::basis::ResponseBasis;
+use crate::basis::{FRAMES_PER_CHUNK, GEMM_ROWS, ResponseBasis};
 use crate::error::{Error, Result};
 use crate::geom::V3;
 use crate::laplacian::{self, WeightScheme};
@@ -1207,20 +1207,16 @@ fn run_prototypes(
     disp: &[Vec<V3>],
     positions: &[f64],
 ) -> Vec<Prototype> {
-    let t0 = Instant::now();
-    let gemm = GemmBasis::new(basis);
-    let prepare_s = t0.elapsed().as_secs_f64();
     let a = run_prototype(
         format!(
-            "faer matmul on {GEMM_ROWS}-row blocks of B into a reused scratch, then V0 + U interleaved straight into one (F, n, 3) buffer; {FRAMES_PER_TASK} frames per rayon task"
+            "ResponseBasis::apply_frames_into (the bake's path): faer matmul on {GEMM_ROWS}-row blocks of B into a reused scratch, then V0 + U interleaved straight into one (F, n, 3) buffer; {FRAMES_PER_CHUNK} frames per rayon task"
         ),
-        prepare_s,
-        &|r, d, o| gemm.apply_into(r, d, o),
+        0.0,
+        &|r, d, o| basis.apply_frames_into(d, Some(r), o),
         case,
         disp,
         positions,
     );
-    drop(gemm);
     let t0 = Instant::now();
     let blocked = BlockedBasis::new(basis);
     let prepare_s = t0.elapsed().as_secs_f64();
@@ -1236,73 +1232,6 @@ fn run_prototypes(
         positions,
     );
     vec![a, b]
-}
-
-/// Rows of B per faer product in [`GemmBasis`]: the scratch (GEMM_ROWS × 3 × frames per
-/// task) and the block of B stay in L2.
-const GEMM_ROWS: usize = 2048;
-
-/// `U = B D` by faer's matmul (its runtime-dispatched SIMD kernels), one block of rows at
-/// a time into a small reused scratch, written out as V0 + U in (F, n, 3) order.
-pub(crate) struct GemmBasis {
-    b: faer::Mat<f64>,
-}
-
-impl GemmBasis {
-    pub(crate) fn new(b: &ResponseBasis) -> Self {
-        Self {
-            b: faer::Mat::from_fn(b.vertices(), b.constraints(), |i, k| b.get(i, k)),
-        }
-    }
-
-    /// `out[f] = rest + B disp[f]`, `out` being frames × n × 3 (C order), `disp` frames × m.
-    pub(crate) fn apply_into(&self, rest: &[V3], disp: &[V3], out: &mut [f64]) {
-        let (n, m) = (self.b.nrows(), self.b.ncols());
-        assert_eq!(rest.len(), n);
-        assert!(m > 0 && disp.len() % m == 0);
-        let frames = disp.len() / m;
-        assert_eq!(out.len(), frames * n * 3);
-        if frames == 0 || n == 0 {
-            return;
-        }
-        out.par_chunks_mut(FRAMES_PER_TASK * n * 3)
-            .zip(disp.par_chunks(FRAMES_PER_TASK * m))
-            .for_each(|(o, d)| self.task(rest, d, o));
-    }
-
-    fn task(&self, rest: &[V3], disp: &[V3], out: &mut [f64]) {
-        use faer::linalg::matmul::matmul;
-        use faer::reborrow::{Reborrow, ReborrowMut};
-        let (n, m) = (self.b.nrows(), self.b.ncols());
-        let k = disp.len() / m;
-        let d = faer::Mat::<f64>::from_fn(m, 3 * k, |j, col| disp[(col / 3) * m + j][col % 3]);
-        let mut scratch = faer::Mat::<f64>::zeros(GEMM_ROWS.min(n), 3 * k);
-        for i0 in (0..n).step_by(GEMM_ROWS) {
-            let rows = GEMM_ROWS.min(n - i0);
-            let mut s = scratch.as_mut().subrows_mut(0, rows);
-            matmul(
-                s.rb_mut(),
-                faer::Accum::Replace,
-                self.b.as_ref().subrows(i0, rows),
-                d.as_ref(),
-                1.0,
-                faer::Par::Seq,
-            );
-            for f in 0..k {
-                let (cx, cy, cz) = (
-                    s.rb().col(3 * f),
-                    s.rb().col(3 * f + 1),
-                    s.rb().col(3 * f + 2),
-                );
-                let o = &mut out[(f * n + i0) * 3..(f * n + i0 + rows) * 3];
-                for (i, (o, p)) in o.chunks_exact_mut(3).zip(&rest[i0..i0 + rows]).enumerate() {
-                    o[0] = p[0] + cx[i];
-                    o[1] = p[1] + cy[i];
-                    o[2] = p[2] + cz[i];
-                }
-            }
-        }
-    }
 }
 
 // ------------------------------------------------------------------ measuring
@@ -2134,7 +2063,7 @@ mod tests {
         let mut out = vec![f64::NAN; frames * n * 3];
         BlockedBasis::new(&b).apply_into(&rest, &flat, &mut out);
         let mut out2 = vec![f64::NAN; frames * n * 3];
-        GemmBasis::new(&b).apply_into(&rest, &flat, &mut out2);
+        b.apply_frames_into(&flat, Some(&rest), &mut out2);
         for f in 0..frames {
             for i in 0..n {
                 for c in 0..3 {
