@@ -20,9 +20,10 @@ use crate::morph::{self, MorphTarget, WeightTrack};
 use crate::normalize;
 use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
-use crate::recipe::{ApexSpec, Format, Method, Normalize, TargetsMode};
-use crate::report::{BakeReport, CharacterReport, ClipReport};
+use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
+use crate::report::{BakeReport, CharacterReport, ClipReport, PartReport};
 use crate::retarget;
+use crate::scatter::Scatter;
 use crate::solve::{Constraint, Deformer};
 
 /// A baked character, ready to write.
@@ -302,7 +303,22 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
     let mut report = CharacterReport {
         name: ch.name.clone(),
         mesh: display(&ch.mesh_path),
-        vertices: mesh.render_to_weld.len(),
+        vertices: asset.render_vertices,
+        mesh_check: Some(asset.check.clone()),
+        parts: asset
+            .parts
+            .iter()
+            .map(|p| PartReport {
+                part: p.label.clone(),
+                role: p.role.name().into(),
+                vertices: p.vertex_count,
+                markers: match &p.role {
+                    gltf_load::Role::Rigid(m) => m.clone(),
+                    _ => Vec::new(),
+                },
+                marker_rms_mm_max: None,
+            })
+            .collect(),
         welded_vertices: mesh.vertex_count(),
         triangles: mesh.triangles.len(),
         method: format!("{:?}", plan.solve.method).to_lowercase(),
@@ -311,8 +327,24 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
         ..Default::default()
     };
 
-    // Marker map on the target.
-    let features = retarget::resolve_markers(mesh, &ch.markers).map_err(|bad| {
+    // Marker map on the target, in solve space (scene points brought into it).
+    let scene_to_solve = asset
+        .solve_to_scene
+        .inverse()
+        .expect("the loader checked that the solve space is invertible");
+    let specs: Vec<(String, MarkerSpec)> = match ch.marker_space {
+        MarkerSpace::Mesh => ch.markers.clone(),
+        MarkerSpace::Scene => ch
+            .markers
+            .iter()
+            .map(|(n, m)| {
+                let mut m = m.clone();
+                m.point = m.point.map(|p| scene_to_solve.apply(p));
+                (n.clone(), m)
+            })
+            .collect(),
+    };
+    let features = retarget::resolve_markers(mesh, &specs).map_err(|bad| {
         Error::from_many(
             bad.into_iter()
                 .map(|(marker, message)| Error::Marker {
@@ -327,6 +359,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
     for f in &features {
         if let Some(d) = f.projected_from {
             if d > 0.02 * diag {
+                // (reported in mesh units of the solve space)
                 report.warnings.push(format!(
                     "marker `{}`: its point was {:.1} mm from the surface before projection",
                     f.marker,
@@ -337,7 +370,12 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
     }
     report.constraints = features.len();
     let feature_names: Vec<String> = features.iter().map(|f| f.marker.clone()).collect();
-    let target_points: Vec<V3> = features.iter().map(|f| f.position).collect();
+    // The capture is aligned to the feature points in the scene (where a face has its real
+    // proportions, whatever the node transforms), and its motion brought into solve space.
+    let target_points: Vec<V3> = features
+        .iter()
+        .map(|f| asset.solve_to_scene.apply(f.position))
+        .collect();
 
     // Clips: clean, align, displacements. Problems are collected clip by clip.
     let mut clips = Vec::new();
@@ -429,7 +467,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
                 }
             }
         };
-        let disp = retarget::displacements(
+        let mut disp = retarget::displacements(
             &cleaned,
             &order,
             &xf,
@@ -440,6 +478,11 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
             .flatten()
             .map(|&d| geom::norm(d))
             .fold(0.0, f64::max);
+        if !asset.solve_to_scene.is_identity() {
+            for d in disp.iter_mut().flatten() {
+                *d = scene_to_solve.apply_vector(*d);
+            }
+        }
         for w in &source.warnings {
             report.warnings.push(format!(
                 "{}{}: {}",
@@ -458,7 +501,11 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
             apex: 0,
             rate: cleaned.rate_hz,
             disp,
-            head: head::to_target(&cleaned.head, &xf),
+            head: to_solve_space(
+                &head::to_target(&cleaned.head, &xf),
+                &asset.solve_to_scene,
+                &scene_to_solve,
+            ),
             report: ClipReport {
                 name: cp.name.clone(),
                 set: cp.set.clone(),
@@ -483,6 +530,26 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
         clips,
         report,
     })
+}
+
+/// Head poses fitted in the scene, as maps of solve (mesh) space: `S⁻¹ ∘ P ∘ S`. Rigid
+/// when the node transforms are similarities (head motion already needs a uniform scale).
+fn to_solve_space(
+    poses: &[geom::Similarity],
+    s: &crate::mesh::transform::Affine,
+    inv: &crate::mesh::transform::Affine,
+) -> Vec<geom::Similarity> {
+    if s.is_identity() {
+        return poses.to_vec();
+    }
+    poses
+        .iter()
+        .map(|p| geom::Similarity {
+            rotation: geom::mat_mul(&inv.m, &geom::mat_mul(&p.rotation, &s.m)),
+            scale: p.scale,
+            translation: inv.apply(p.apply(s.t)),
+        })
+        .collect()
 }
 
 fn finish(
@@ -591,6 +658,8 @@ fn finish(
     // Targets and animations.
     let ts = Instant::now();
     let mut targets: Vec<MorphTarget> = Vec::new();
+    // Feature point displacements of each target (for the rigid parts).
+    let mut target_disp: Vec<Vec<V3>> = Vec::new();
     let mut tracks: Vec<WeightTrack> = Vec::new();
     for clip in clips.iter_mut() {
         let apex_local = match plan.clips[clip.index].apex {
@@ -619,6 +688,7 @@ fn finish(
     match plan.output.targets {
         TargetsMode::Keyshapes => {
             let keys: Vec<Vec<V3>> = clips.iter().map(|c| c.disp[c.apex].clone()).collect();
+            target_disp = keys.clone();
             let shapes = basis.apply_frames(&keys);
             for (c, u) in clips.iter().zip(shapes) {
                 targets.push(MorphTarget {
@@ -660,6 +730,7 @@ fn finish(
             let mut offset = 0;
             for c in clips.iter_mut() {
                 let shapes = basis.apply_frames(&c.disp);
+                target_disp.extend(c.disp.iter().cloned());
                 for (f, u) in shapes.into_iter().enumerate() {
                     targets.push(MorphTarget {
                         name: format!("{}_{:04}", c.report.name, c.rows[f]),
@@ -684,7 +755,17 @@ fn finish(
         }
     }
     report.solve_s = ts.elapsed().as_secs_f64();
-    let attributes = if asset.has_normals && plan.output.normals {
+    // Never a NaN in a file: the solve is finite by construction, and this says so.
+    if let Some(t) = targets
+        .iter()
+        .find(|t| t.displacement.iter().flatten().any(|x| !x.is_finite()))
+    {
+        return Err(solve_err(format!(
+            "target `{}` has a non-finite displacement (please report this with the mesh)",
+            t.name
+        )));
+    }
+    let attributes = if asset.has_normals() && plan.output.normals {
         2
     } else {
         1
@@ -702,9 +783,9 @@ fn finish(
 
     // NORMAL deltas from the deformed surface.
     let te = Instant::now();
+    let rest_normals = mesh::vertex_normals(&mesh.positions, &mesh.triangles);
     let normal_deltas: Option<Vec<Vec<V3>>> =
-        (asset.has_normals && plan.output.normals).then(|| {
-            let rest = mesh::vertex_normals(&mesh.positions, &mesh.triangles);
+        (asset.has_normals() && plan.output.normals).then(|| {
             targets
                 .iter()
                 .map(|t| {
@@ -716,7 +797,7 @@ fn finish(
                         .collect();
                     let n = mesh::vertex_normals(&moved, &mesh.triangles);
                     n.iter()
-                        .zip(&rest)
+                        .zip(&rest_normals)
                         .map(|(&a, &b)| geom::sub(a, b))
                         .collect()
                 })
@@ -733,10 +814,36 @@ fn finish(
     } else {
         Vec::new()
     };
+    let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+    let displacements: Vec<Vec<V3>> = std::mem::take(&mut targets)
+        .into_iter()
+        .map(|t| t.displacement)
+        .collect();
+    let scatter = Scatter::new(
+        &asset,
+        &features,
+        &target_disp,
+        &displacements,
+        normal_deltas
+            .as_deref()
+            .map(|d| (rest_normals.as_slice(), d)),
+        plan.output.zero_below,
+    )
+    .map_err(solve_err)?;
+    for r in &scatter.rigid {
+        let worst = r.marker_rms.iter().copied().fold(0.0, f64::max) * 1e3;
+        if let Some(pr) = report
+            .parts
+            .iter_mut()
+            .find(|p| p.part == asset.parts[r.part].label)
+        {
+            pr.marker_rms_mm_max = Some(worst);
+        }
+    }
+    let deltas = |p: usize, t: usize| scatter.part_target(p, t);
     let bake = export::Bake {
-        zero_below: plan.output.zero_below,
-        targets: &targets,
-        normal_deltas: normal_deltas.as_deref(),
+        names: &names,
+        deltas: &deltas,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
     };
@@ -753,8 +860,8 @@ fn finish(
     let path = plan.output.dir.join(format!("{}.{ext}", ch.name));
     report.output = display(&path);
     report.output_bytes = document.bin.len();
-    report.targets = targets.len();
-    report.target_names = targets.iter().map(|t| t.name.clone()).collect();
+    report.targets = names.len();
+    report.target_names = names;
     report.clips = clips.iter().map(|c| c.report.clone()).collect();
     Ok(BakedCharacter {
         path,

@@ -38,6 +38,7 @@ pub mod rbf;
 pub mod recipe;
 pub mod report;
 pub mod retarget;
+pub mod scatter;
 pub mod solve;
 
 pub use error::{Error, Result};

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::clean::CleanReport;
+use crate::mesh::check::MeshCheck;
 use crate::retarget::AlignReport;
 use crate::solve::DeformerStats;
 
@@ -29,6 +30,10 @@ pub struct CharacterReport {
     /// Vertices after welding by position: what the solve sees.
     pub welded_vertices: usize,
     pub triangles: usize,
+    /// Defects of the deformed primitives, and how they were handled.
+    pub mesh_check: Option<MeshCheck>,
+    /// The primitives that got targets (deformed or rigid).
+    pub parts: Vec<PartReport>,
     pub constraints: usize,
     pub method: String,
     pub weights: Option<String>,
@@ -46,6 +51,21 @@ pub struct CharacterReport {
     pub max_constraint_residual_mm: f64,
     pub clips: Vec<ClipReport>,
     pub warnings: Vec<String>,
+}
+
+/// One primitive that got targets.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct PartReport {
+    /// `mesh `Head` primitive 1 (material `teeth`)`.
+    pub part: String,
+    /// `deform` or `rigid`.
+    pub role: String,
+    pub vertices: usize,
+    /// Rigid: the markers it follows.
+    pub markers: Vec<String>,
+    /// Rigid: worst RMS distance, over the targets, between its markers' goals and the
+    /// rigid motion fitted to them (how far they moved from rigid), mm.
+    pub marker_rms_mm_max: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]

@@ -74,6 +74,8 @@ pub struct DeformerStats {
     pub solved_vertices: usize,
     pub held_vertices: usize,
     pub held_pieces: usize,
+    /// Vertices on no usable triangle and under no constraint: held at rest, any policy.
+    pub loose_vertices: usize,
     /// Vertices softly held at rest (anchors).
     pub anchored_vertices: usize,
     pub nnz_laplacian: usize,
@@ -144,8 +146,29 @@ impl Deformer {
             }
         }
 
+        // Zero-area and repeated-index triangles carry no weights: leave them out before
+        // finding pieces, or a sliver could join an unconstrained piece to a constrained
+        // one and leave its block of A singular.
+        let usable: Vec<[u32; 3]> = triangles
+            .iter()
+            .filter(|t| {
+                !laplacian::is_degenerate(
+                    positions[t[0] as usize],
+                    positions[t[1] as usize],
+                    positions[t[2] as usize],
+                )
+            })
+            .copied()
+            .collect();
+        let degenerate = triangles.len() - usable.len();
+        let mut on_triangle = vec![false; n];
+        for t in &usable {
+            for &v in t {
+                on_triangle[v as usize] = true;
+            }
+        }
         // Pieces: keep those with a constraint, hold the others at rest.
-        let (comp, count) = mesh::components(n, triangles);
+        let (comp, count) = mesh::components(n, &usable);
         let mut constrained = vec![false; count];
         for c in constraints {
             for &(v, b) in &c.stencil {
@@ -154,10 +177,19 @@ impl Deformer {
                 }
             }
         }
+        // Loose vertices (on no usable triangle) without a constraint are held at rest
+        // whatever the policy: they are not a piece of the surface.
+        let loose = (0..n)
+            .filter(|&v| !on_triangle[v] && !constrained[comp[v] as usize])
+            .count();
         let held: Vec<u32> = (0..n as u32)
-            .filter(|&v| !constrained[comp[v as usize] as usize])
+            .filter(|&v| on_triangle[v as usize] && !constrained[comp[v as usize] as usize])
             .collect();
-        let held_pieces = constrained.iter().filter(|&&c| !c).count();
+        let mut held_comps: Vec<u32> = held.iter().map(|&v| comp[v as usize]).collect();
+        held_comps.dedup();
+        held_comps.sort_unstable();
+        held_comps.dedup();
+        let held_pieces = held_comps.len();
         if !held.is_empty() && policy == UnconstrainedPolicy::Fail {
             return Err(SolveError::Unconstrained {
                 pieces: held_pieces,
@@ -174,7 +206,7 @@ impl Deformer {
             }
         }
         let sub_positions: Vec<V3> = active.iter().map(|&v| positions[v as usize]).collect();
-        let sub_triangles: Vec<[u32; 3]> = triangles
+        let sub_triangles: Vec<[u32; 3]> = usable
             .iter()
             .filter(|t| reduced_of[t[0] as usize] != u32::MAX)
             .map(|t| t.map(|v| reduced_of[v as usize]))
@@ -192,7 +224,8 @@ impl Deformer {
             .collect();
 
         let t0 = Instant::now();
-        let lap = laplacian::assemble(scheme, &sub_positions, &sub_triangles)?;
+        let mut lap = laplacian::assemble(scheme, &sub_positions, &sub_triangles)?;
+        lap.stats.degenerate_triangles += degenerate;
         let laplacian_s = t0.elapsed().as_secs_f64();
 
         let t0 = Instant::now();
@@ -221,6 +254,7 @@ impl Deformer {
             solved_vertices: active.len(),
             held_vertices: held.len(),
             held_pieces,
+            loose_vertices: loose,
             anchored_vertices: anchored,
             nnz_laplacian: lap.val.len(),
             nnz_normal_matrix_lower: nnz_a,

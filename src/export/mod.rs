@@ -1,6 +1,7 @@
-//! Writing the baked asset: the input document passes through, the chosen primitive gains
-//! morph targets, the mesh gains `weights` and `extras.targetNames`, and each clip becomes
-//! an animation with a `weights` channel on every node that instances the mesh.
+//! Writing the baked asset: the input document passes through, every deformed or rigid
+//! primitive gains morph targets (the other primitives of its mesh all-zero ones), each
+//! such mesh gains `weights` and `extras.targetNames`, and each clip becomes an animation
+//! with a `weights` channel on every node that instances one of those meshes.
 //!
 //! All buffers of the input are merged into one (buffer 0) and external or data-URI
 //! images are embedded, so the output is self-contained wherever it is written.
@@ -10,22 +11,17 @@ pub mod write;
 
 use serde_json::{Value, json};
 
-use crate::geom::V3;
-use crate::mesh::gltf_load::TargetAsset;
-use crate::morph::{MorphTarget, WeightTrack};
+use crate::mesh::gltf_load::{MeshTargets, TargetAsset};
+use crate::morph::WeightTrack;
+use crate::scatter::PrimitiveTarget;
 use buffer::{BufferWriter, FLOAT, array_mut};
-
-/// NORMAL deltas shorter than this (unit-normal lengths, ~0.006 degrees) are written as 0.
-pub const NORMAL_ZERO_BELOW: f64 = 1e-4;
 
 /// What to add to the asset.
 pub struct Bake<'a> {
-    /// Position deltas shorter than this (mesh units) are written as exactly 0, so that
-    /// still regions are stored sparsely.
-    pub zero_below: f64,
-    pub targets: &'a [MorphTarget],
-    /// NORMAL deltas per target (welded vertices), written when the primitive has normals.
-    pub normal_deltas: Option<&'a [Vec<V3>]>,
+    /// Names of the new targets, in order.
+    pub names: &'a [String],
+    /// The deltas of part `p` (index in `TargetAsset::parts`) for target `t`.
+    pub deltas: &'a (dyn Fn(usize, usize) -> PrimitiveTarget + Sync),
     pub animations: &'a [WeightTrack],
     /// Head motion per animation (same order), written as rotation/translation channels
     /// of every node that instances the mesh; empty for none.
@@ -44,69 +40,135 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     let mut bin = Vec::new();
     merge_buffers(&mut json, &asset.buffers, &mut bin);
     embed_images(&mut json, &asset.base_dir, &mut bin)?;
+    let new_k = bake.names.len();
 
-    let old_k = asset.existing_targets;
-    let new_k = bake.targets.len();
-    let mesh_i = asset.mesh_index;
-    let prim_i = asset.primitive_index;
-    let map = &asset.mesh.render_to_weld;
+    // Existing weights animations of these meshes' nodes get zero weights for our targets.
+    pad_existing_weight_animations(&mut json, asset, &mut bin, new_k)?;
 
-    // Existing weights animations of this mesh's nodes get zero weights for our targets.
-    pad_existing_weight_animations(&mut json, asset, &mut bin, old_k, new_k)?;
+    for mt in &asset.meshes {
+        add_mesh_targets(&mut json, &mut bin, asset, mt, bake)?;
+    }
 
+    // Animations: one sampler per distinct count of existing targets (usually one).
+    let nodes: Vec<(usize, usize)> = asset
+        .meshes
+        .iter()
+        .flat_map(|m| m.nodes.iter().map(move |&n| (n, m.existing_targets)))
+        .collect();
+    if !bake.animations.is_empty() && nodes.is_empty() {
+        return Err("no node instances the mesh, so its weights cannot be animated".into());
+    }
+    let mut old_ks: Vec<usize> = nodes.iter().map(|n| n.1).collect();
+    old_ks.sort_unstable();
+    old_ks.dedup();
     let mut w = BufferWriter {
         json: &mut json,
         bin: &mut bin,
     };
-    let mut our_targets = Vec::with_capacity(new_k);
-    for (t, target) in bake.targets.iter().enumerate() {
-        let eps2 = bake.zero_below * bake.zero_below;
-        let deltas: Vec<[f32; 3]> = map
+    let mut anims = Vec::new();
+    for track in bake.animations {
+        let keys = track.times.len();
+        assert_eq!(
+            track.weights.len(),
+            keys * new_k,
+            "weights are keys × targets"
+        );
+        let input = w.push_scalars(&track.times);
+        let mut samplers = Vec::new();
+        for &old_k in &old_ks {
+            let mut out = Vec::with_capacity(keys * (old_k + new_k));
+            for t in 0..keys {
+                out.extend(std::iter::repeat_n(0.0f32, old_k));
+                out.extend_from_slice(&track.weights[t * new_k..(t + 1) * new_k]);
+            }
+            let output = w.push_scalars(&out);
+            samplers.push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
+        }
+        let mut channels: Vec<Value> = nodes
             .iter()
-            .map(|&v| {
-                let d = target.displacement[v as usize];
-                if crate::geom::dot(d, d) < eps2 {
-                    [0.0; 3]
-                } else {
-                    d.map(|x| x as f32)
-                }
+            .map(|&(node, old_k)| {
+                let s = old_ks.iter().position(|&k| k == old_k).expect("listed");
+                json!({ "sampler": s, "target": { "node": node, "path": "weights" } })
             })
             .collect();
-        let pos = w.push_delta_vec3(&deltas);
-        let mut entry = json!({ "POSITION": pos });
-        if let Some(nd) = bake.normal_deltas {
-            let ndeltas: Vec<[f32; 3]> = map
-                .iter()
-                .map(|&v| {
-                    let d = nd[t][v as usize];
-                    if crate::geom::dot(d, d) < NORMAL_ZERO_BELOW * NORMAL_ZERO_BELOW {
-                        [0.0; 3]
-                    } else {
-                        d.map(|x| x as f32)
-                    }
-                })
-                .collect();
-            entry["NORMAL"] = json!(w.push_delta_vec3(&ndeltas));
+        // Head motion: on the nodes of the deformed (solve-space) mesh; the poses are in its
+        // mesh space. Other meshes follow it when their nodes are its descendants.
+        if let Some(head) = bake.head_motion.get(anims.len()) {
+            let input = w.push_scalars(&head.times);
+            for &node in &asset.meshes[asset.solve_mesh()].nodes {
+                let own = crate::head::node_transform(&w.json["nodes"][node])
+                    .map_err(|e| format!("node {node}: head motion: {e}"))?;
+                let (t, r) = crate::head::node_keys(&own, &head.poses);
+                for (path, output) in [
+                    ("translation", w.push_output(&t)),
+                    ("rotation", w.push_output(&r)),
+                ] {
+                    channels.push(json!({ "sampler": samplers.len(), "target": { "node": node, "path": path } }));
+                    samplers
+                        .push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
+                }
+            }
         }
-        our_targets.push(entry);
+        anims.push(json!({
+            "name": track.name,
+            "samplers": samplers,
+            "channels": channels,
+        }));
     }
-    // Other primitives of the mesh need the same number of targets: all-zero accessors
-    // (no bufferView: glTF defines their contents as zeros).
-    let prim_count = w.json["meshes"][mesh_i]["primitives"]
+    if !anims.is_empty() {
+        array_mut(&mut json, "animations").extend(anims);
+    }
+
+    json["buffers"] = json!([{ "byteLength": bin.len() }]);
+    let generator = "facebake ".to_string() + env!("CARGO_PKG_VERSION");
+    json["asset"]["generator"] = json!(generator);
+    Ok(Document { json, bin })
+}
+
+/// Appends our targets to every primitive of one mesh (its parts' deltas, zeros for the
+/// others: glTF wants the same number of targets on every primitive of a mesh), and
+/// extends its `weights` and `extras.targetNames`.
+fn add_mesh_targets(
+    json: &mut Value,
+    bin: &mut Vec<u8>,
+    asset: &TargetAsset,
+    mt: &MeshTargets,
+    bake: &Bake,
+) -> Result<(), String> {
+    let mesh_i = mt.mesh;
+    let old_k = mt.existing_targets;
+    let new_k = bake.names.len();
+    let prim_count = json["meshes"][mesh_i]["primitives"]
         .as_array()
         .map_or(0, Vec::len);
-    let mut zero_targets: Vec<Option<usize>> = vec![None; prim_count];
-    for (p, slot) in zero_targets.iter_mut().enumerate() {
-        if p == prim_i {
-            continue;
+    let mut w = BufferWriter { json, bin };
+    let mut per_prim: Vec<Vec<Value>> = vec![Vec::new(); prim_count];
+    for (p, slot) in per_prim.iter_mut().enumerate() {
+        if let Some(pi) = asset
+            .parts
+            .iter()
+            .position(|q| q.mesh == mesh_i && q.primitive == p)
+        {
+            for t in 0..new_k {
+                let d = (bake.deltas)(pi, t);
+                let mut entry = json!({ "POSITION": w.push_delta_vec3(&d.positions) });
+                if let Some(n) = &d.normals {
+                    entry["NORMAL"] = json!(w.push_delta_vec3(n));
+                }
+                slot.push(entry);
+            }
+        } else if new_k > 0 {
+            // All-zero accessor (no bufferView: glTF defines its contents as zeros).
+            let pos_acc =
+                w.json["meshes"][mesh_i]["primitives"][p]["attributes"]["POSITION"].as_u64();
+            let count = pos_acc
+                .and_then(|a| w.json["accessors"][a as usize]["count"].as_u64())
+                .unwrap_or(0);
+            let accessors = array_mut(w.json, "accessors");
+            accessors.push(json!({ "componentType": FLOAT, "count": count, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0] }));
+            let acc = accessors.len() - 1;
+            slot.extend((0..new_k).map(|_| json!({ "POSITION": acc })));
         }
-        let pos_acc = w.json["meshes"][mesh_i]["primitives"][p]["attributes"]["POSITION"].as_u64();
-        let count = pos_acc
-            .and_then(|a| w.json["accessors"][a as usize]["count"].as_u64())
-            .unwrap_or(0);
-        let accessors = array_mut(w.json, "accessors");
-        accessors.push(json!({ "componentType": FLOAT, "count": count, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0] }));
-        *slot = Some(accessors.len() - 1);
     }
 
     let accessor_names: Vec<Option<String>> = json["accessors"]
@@ -118,28 +180,21 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
         })
         .unwrap_or_default();
     let mesh = &mut json["meshes"][mesh_i];
-    for (p, prim) in mesh["primitives"]
+    for (prim, ours) in mesh["primitives"]
         .as_array_mut()
         .ok_or("mesh has no primitives array")?
         .iter_mut()
-        .enumerate()
+        .zip(per_prim)
     {
         let targets = prim
             .as_object_mut()
             .ok_or("primitive is not an object")?
             .entry("targets")
             .or_insert_with(|| json!([]));
-        let targets = targets
+        targets
             .as_array_mut()
-            .ok_or("primitive targets is not an array")?;
-        if p == prim_i {
-            targets.extend(our_targets.iter().cloned());
-        } else {
-            let acc = zero_targets[p].expect("made above");
-            for _ in 0..new_k {
-                targets.push(json!({ "POSITION": acc }));
-            }
-        }
+            .ok_or("primitive targets is not an array")?
+            .extend(ours);
     }
     // Default weights: keep theirs, ours start at 0.
     let mut weights: Vec<Value> = mesh["weights"]
@@ -158,13 +213,13 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     names.truncate(old_k);
     while names.len() < old_k {
         let i = names.len();
-        let acc = mesh["primitives"][prim_i]["targets"][i]["POSITION"].as_u64();
+        let acc = mesh["primitives"][0]["targets"][i]["POSITION"].as_u64();
         let fallback = acc
             .and_then(|a| accessor_names.get(a as usize).cloned().flatten())
             .unwrap_or_else(|| format!("target_{i}"));
         names.push(json!(fallback));
     }
-    names.extend(bake.targets.iter().map(|t| json!(t.name)));
+    names.extend(bake.names.iter().map(|t| json!(t)));
     match mesh.get_mut("extras") {
         Some(Value::Object(extras)) => {
             extras.insert("targetNames".into(), Value::Array(names));
@@ -174,69 +229,7 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
         }
         None => mesh["extras"] = json!({ "targetNames": names }),
     }
-
-    // Animations.
-    if !bake.animations.is_empty() && asset.nodes.is_empty() {
-        return Err("no node instances the mesh, so its weights cannot be animated".into());
-    }
-    let total_k = old_k + new_k;
-    let mut w = BufferWriter {
-        json: &mut json,
-        bin: &mut bin,
-    };
-    let mut anims = Vec::new();
-    for track in bake.animations {
-        let keys = track.times.len();
-        assert_eq!(
-            track.weights.len(),
-            keys * new_k,
-            "weights are keys × targets"
-        );
-        let input = w.push_scalars(&track.times);
-        let mut out = Vec::with_capacity(keys * total_k);
-        for t in 0..keys {
-            out.extend(std::iter::repeat_n(0.0f32, old_k));
-            out.extend_from_slice(&track.weights[t * new_k..(t + 1) * new_k]);
-        }
-        let output = w.push_scalars(&out);
-        let mut channels: Vec<Value> = asset
-            .nodes
-            .iter()
-            .map(|&node| json!({ "sampler": 0, "target": { "node": node, "path": "weights" } }))
-            .collect();
-        let mut samplers =
-            vec![json!({ "input": input, "output": output, "interpolation": "LINEAR" })];
-        if let Some(head) = bake.head_motion.get(anims.len()) {
-            let input = w.push_scalars(&head.times);
-            for &node in &asset.nodes {
-                let own = crate::head::node_transform(&w.json["nodes"][node])
-                    .map_err(|e| format!("node {node}: head motion: {e}"))?;
-                let (t, r) = crate::head::node_keys(&own, &head.poses);
-                for (path, output) in [
-                    ("translation", w.push_output(&t)),
-                    ("rotation", w.push_output(&r)),
-                ] {
-                    channels.push(json!({ "sampler": samplers.len(), "target": { "node": node, "path": path } }));
-                    samplers.push(
-                        json!({ "input": input, "output": output, "interpolation": "LINEAR" }),
-                    );
-                }
-            }
-        }
-        anims.push(json!({
-            "name": track.name,
-            "samplers": samplers,
-            "channels": channels,
-        }));
-    }
-    if !anims.is_empty() {
-        array_mut(&mut json, "animations").extend(anims);
-    }
-
-    json["buffers"] = json!([{ "byteLength": bin.len() }]);
-    let generator = "facebake ".to_string() + env!("CARGO_PKG_VERSION");
-    json["asset"]["generator"] = json!(generator);
-    Ok(Document { json, bin })
+    Ok(())
 }
 
 /// Concatenates every buffer into `bin` and points every buffer view at buffer 0.
@@ -340,7 +333,6 @@ fn pad_existing_weight_animations(
     json: &mut Value,
     asset: &TargetAsset,
     bin: &mut Vec<u8>,
-    old_k: usize,
     new_k: usize,
 ) -> Result<(), String> {
     if new_k == 0 || json["animations"].as_array().is_none_or(Vec::is_empty) {
@@ -352,11 +344,14 @@ fn pad_existing_weight_animations(
     let mut done: Vec<(usize, usize)> = Vec::new();
     for anim in doc.animations() {
         for ch in anim.channels() {
-            if ch.target().property() != gltf::animation::Property::MorphTargetWeights
-                || !asset.nodes.contains(&ch.target().node().index())
-            {
+            if ch.target().property() != gltf::animation::Property::MorphTargetWeights {
                 continue;
             }
+            let node = ch.target().node().index();
+            let Some(mt) = asset.meshes.iter().find(|m| m.nodes.contains(&node)) else {
+                continue;
+            };
+            let old_k = mt.existing_targets;
             let s = ch.sampler().index();
             if done.contains(&(anim.index(), s)) {
                 continue;

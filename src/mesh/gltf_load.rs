@@ -10,23 +10,94 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
+use super::check::{self, MeshCheck};
+use super::transform::{self, Affine};
 use super::{TargetMesh, obj, weld_exact};
 use crate::error::{Error, Result};
 use crate::export::buffer::{ARRAY_BUFFER, BufferWriter};
-use crate::geom::V3;
+use crate::geom::{self, V3};
 
-/// Which mesh primitive of the file to deform.
+/// Which primitives of the file deform, follow markers rigidly, or stay as they are.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeshSelect {
     /// Node name: the mesh this node instances.
     pub node: Option<String>,
     /// Mesh name.
     pub mesh: Option<String>,
-    /// Primitive index inside the mesh.
+    /// Primitive index inside the mesh (when `parts` is empty: the one deformed primitive).
     pub primitive: usize,
+    /// Per-primitive rules, first match wins; primitives no rule matches are excluded.
+    /// Empty: only `primitive` of the selected mesh deforms.
+    pub parts: Vec<PartRule>,
 }
 
-/// A loaded target file plus the primitive chosen for the solve.
+/// What a primitive does in the bake.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Role {
+    /// Joins the Laplacian solve (primitives sharing positions are welded into one system).
+    Deform,
+    /// Untouched: zero deltas (or no targets at all when its mesh has no other part).
+    Exclude,
+    /// Follows the best rigid fit of these markers, frame by frame.
+    Rigid(Vec<String>),
+}
+
+impl Role {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Role::Deform => "deform",
+            Role::Exclude => "exclude",
+            Role::Rigid(_) => "rigid",
+        }
+    }
+}
+
+/// One rule of the recipe's `primitives:`: the selectors that are given must all match.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartRule {
+    pub node: Option<String>,
+    pub mesh: Option<String>,
+    pub primitive: Option<usize>,
+    pub material: Option<String>,
+    pub role: Role,
+    /// Recipe key, for messages (`characters[0].primitives[2]`).
+    pub key: String,
+}
+
+/// A primitive that gets morph targets: deformed, or rigidly following markers.
+#[derive(Debug, Clone)]
+pub struct Part {
+    pub mesh: usize,
+    pub primitive: usize,
+    /// The node whose transform places the primitive (none: identity).
+    pub node: Option<usize>,
+    pub role: Role,
+    /// `mesh `Head` primitive 1 (material `teeth`)`, for reports.
+    pub label: String,
+    /// Mesh space of this primitive → scene.
+    pub to_scene: Affine,
+    /// Vertices the primitive stores.
+    pub vertex_count: usize,
+    /// Deform parts: primitive vertex → welded vertex of [`TargetAsset::mesh`]
+    /// (`u32::MAX`: used by no triangle, written with zero deltas). Empty for rigid parts.
+    pub render_to_weld: Vec<u32>,
+    /// Rigid parts: rest positions (and NORMAL values, if any), this primitive's space.
+    pub positions: Vec<V3>,
+    pub normals: Option<Vec<V3>>,
+    pub has_normals: bool,
+}
+
+/// A mesh that gets targets (it holds a part): all its primitives get the same count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshTargets {
+    pub mesh: usize,
+    /// Morph targets its primitives already have (ours are appended after them).
+    pub existing_targets: usize,
+    /// Nodes that instance the mesh: weights animations target each of them.
+    pub nodes: Vec<usize>,
+}
+
+/// A loaded target file plus what each primitive does.
 #[derive(Debug, Clone)]
 pub struct TargetAsset {
     pub path: PathBuf,
@@ -36,16 +107,40 @@ pub struct TargetAsset {
     pub buffers: Vec<Vec<u8>>,
     /// Folder that relative URIs (images) are resolved against.
     pub base_dir: PathBuf,
-    pub mesh_index: usize,
-    pub primitive_index: usize,
-    /// Nodes that instance the mesh: weights animations target each of them.
-    pub nodes: Vec<usize>,
-    /// Geometry of the chosen primitive, welded.
+    /// Deform and rigid parts, in file order (mesh, then primitive).
+    pub parts: Vec<Part>,
+    /// Meshes holding a part, ascending.
+    pub meshes: Vec<MeshTargets>,
+    /// Solve space (the first deform primitive's mesh space) → scene.
+    pub solve_to_scene: Affine,
+    /// The deform parts welded into one mesh, in solve space. Vertex and triangle indices
+    /// count through the deform parts in order.
     pub mesh: TargetMesh,
-    /// Whether the primitive has a NORMAL attribute (then NORMAL deltas are written).
-    pub has_normals: bool,
-    /// Morph targets the primitive already has (ours are appended after them).
-    pub existing_targets: usize,
+    /// Vertices the deform parts store.
+    pub render_vertices: usize,
+    /// What was wrong with the deform parts.
+    pub check: MeshCheck,
+}
+
+impl TargetAsset {
+    /// Whether any part has NORMAL (then NORMAL deltas are written for those that do).
+    pub fn has_normals(&self) -> bool {
+        self.parts.iter().any(|p| p.has_normals)
+    }
+
+    /// Index in `meshes` of the mesh whose space the solve is in (the first deform part's).
+    pub fn solve_mesh(&self) -> usize {
+        let m = self
+            .parts
+            .iter()
+            .find(|p| p.role == Role::Deform)
+            .expect("a target has a deform part")
+            .mesh;
+        self.meshes
+            .iter()
+            .position(|x| x.mesh == m)
+            .expect("listed")
+    }
 }
 
 /// Loads `.gltf`, `.glb` or `.obj`. `units_to_m` scales OBJ coordinates to metres
@@ -119,7 +214,13 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
     Ok(asset)
 }
 
-/// Picks the primitive in a parsed document and reads its geometry.
+/// Geometry of one deform primitive, as stored.
+struct DeformGeometry {
+    positions: Vec<V3>,
+    triangles: Vec<[u32; 3]>,
+}
+
+/// Picks the parts in a parsed document and reads their geometry.
 fn from_document(
     path: &Path,
     json: Value,
@@ -136,74 +237,137 @@ fn from_document(
         .map_err(|e| mesh_err(format!("bad glTF JSON: {e}")))?;
     let doc =
         gltf::Document::from_json(root).map_err(|e| mesh_err(format!("invalid glTF: {e:?}")))?;
+    let world = transform::world_transforms(&json);
+    let picked = pick_parts(&doc, select).map_err(mesh_err)?;
 
-    let mesh_index = pick_mesh(&doc, select).map_err(mesh_err)?;
-    let mesh = doc.meshes().nth(mesh_index).expect("index from pick_mesh");
-    let mesh_name = mesh.name().unwrap_or("mesh").to_string();
-    let prim = mesh.primitives().nth(select.primitive).ok_or_else(|| {
-        mesh_err(format!(
-            "mesh `{mesh_name}` has {} primitive(s); primitive {} does not exist",
-            mesh.primitives().len(),
-            select.primitive
-        ))
+    let mut parts = Vec::new();
+    let mut geometry: Vec<DeformGeometry> = Vec::new();
+    for (mesh_i, prim_i, node, role) in picked {
+        let mesh = doc.meshes().nth(mesh_i).expect("index from pick_parts");
+        let prim = mesh
+            .primitives()
+            .nth(prim_i)
+            .expect("index from pick_parts");
+        let label = part_label(&mesh, &prim);
+        let err = |m: String| mesh_err(format!("{label}: {m}"));
+        let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
+        let positions: Vec<V3> = reader
+            .read_positions()
+            .ok_or_else(|| err("no POSITION attribute".into()))?
+            .map(|p| p.map(f64::from))
+            .collect();
+        if let Some(bad) = positions
+            .iter()
+            .position(|p| p.iter().any(|c| !c.is_finite()))
+        {
+            return Err(err(format!("vertex {bad} has a non-finite position")));
+        }
+        let to_scene = node.map_or(Affine::IDENTITY, |n| world[n]);
+        let has_normals = prim.get(&gltf::Semantic::Normals).is_some();
+        let mut part = Part {
+            mesh: mesh_i,
+            primitive: prim_i,
+            node,
+            role: role.clone(),
+            label: label.clone(),
+            to_scene,
+            vertex_count: positions.len(),
+            render_to_weld: Vec::new(),
+            positions: Vec::new(),
+            normals: None,
+            has_normals,
+        };
+        if role == Role::Deform {
+            if prim.mode() != gltf::mesh::Mode::Triangles {
+                return Err(err(format!(
+                    "mode {:?}, only triangles can deform (make it `rigid` or `exclude`)",
+                    prim.mode()
+                )));
+            }
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(ix) => ix.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            if indices.len() % 3 != 0 {
+                return Err(err(format!(
+                    "index count {} is not a multiple of 3",
+                    indices.len()
+                )));
+            }
+            if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+                return Err(err(format!(
+                    "index {bad} out of range ({} vertices)",
+                    positions.len()
+                )));
+            }
+            let triangles = indices
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect();
+            geometry.push(DeformGeometry {
+                positions,
+                triangles,
+            });
+        } else {
+            part.normals = reader
+                .read_normals()
+                .map(|n| n.map(|v| geom::normalize(v.map(f64::from))).collect());
+            part.positions = positions;
+        }
+        parts.push(part);
+    }
+
+    let solve_to_scene = parts
+        .iter()
+        .find(|p| p.role == Role::Deform)
+        .map(|p| p.to_scene)
+        .expect("pick_parts returns a deform part");
+    let scene_to_solve = solve_to_scene.inverse().ok_or_else(|| {
+        mesh_err("the deformed mesh's node has a zero scale: its space cannot be solved in".into())
     })?;
-    if prim.mode() != gltf::mesh::Mode::Triangles {
-        return Err(mesh_err(format!(
-            "mesh `{mesh_name}` primitive {}: mode {:?}, only triangles are supported",
-            select.primitive,
-            prim.mode()
-        )));
-    }
-    let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
-    let positions: Vec<V3> = reader
-        .read_positions()
-        .ok_or_else(|| {
-            mesh_err(format!(
-                "mesh `{mesh_name}` primitive {}: no POSITION attribute",
-                select.primitive
-            ))
-        })?
-        .map(|p| p.map(f64::from))
+    let deform_parts: Vec<usize> = (0..parts.len())
+        .filter(|&i| parts[i].role == Role::Deform)
         .collect();
-    if let Some(bad) = positions
+    let to_solve: Vec<Affine> = deform_parts
         .iter()
-        .position(|p| p.iter().any(|c| !c.is_finite()))
-    {
-        return Err(mesh_err(format!(
-            "mesh `{mesh_name}`: vertex {bad} has a non-finite position"
-        )));
-    }
-    let indices: Vec<u32> = match reader.read_indices() {
-        Some(ix) => ix.into_u32().collect(),
-        None => (0..positions.len() as u32).collect(),
-    };
-    if indices.len() % 3 != 0 {
-        return Err(mesh_err(format!(
-            "mesh `{mesh_name}`: index count {} is not a multiple of 3",
-            indices.len()
-        )));
-    }
-    if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(mesh_err(format!(
-            "mesh `{mesh_name}`: index {bad} out of range ({} vertices)",
-            positions.len()
-        )));
-    }
-    let render_triangles: Vec<[u32; 3]> = indices
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]])
+        .map(|&i| {
+            if parts[i].to_scene == solve_to_scene {
+                Affine::IDENTITY
+            } else {
+                parts[i].to_scene.then(&scene_to_solve)
+            }
+        })
         .collect();
-    let (welded, render_to_weld) = weld_exact(&positions);
-    let triangles = render_triangles
-        .iter()
-        .map(|t| t.map(|i| render_to_weld[i as usize]))
-        .collect();
-    let has_normals = prim.get(&gltf::Semantic::Normals).is_some();
-    let existing_targets = prim.morph_targets().len();
-    let nodes: Vec<usize> = doc
-        .nodes()
-        .filter(|n| n.mesh().map(|m| m.index()) == Some(mesh_index))
-        .map(|n| n.index())
+    let (mesh, maps) = weld_parts(&geometry, &to_solve);
+    let name = doc
+        .meshes()
+        .nth(parts[deform_parts[0]].mesh)
+        .and_then(|m| m.name().map(str::to_string))
+        .unwrap_or_else(|| "mesh".into());
+    let mesh = TargetMesh { name, ..mesh };
+    for (&i, map) in deform_parts.iter().zip(maps) {
+        parts[i].render_to_weld = map;
+    }
+    let render_vertices: usize = geometry.iter().map(|g| g.positions.len()).sum();
+    let check = check::check(&mesh, render_vertices);
+
+    let mut mesh_ids: Vec<usize> = parts.iter().map(|p| p.mesh).collect();
+    mesh_ids.dedup();
+    let meshes = mesh_ids
+        .into_iter()
+        .map(|m| MeshTargets {
+            mesh: m,
+            existing_targets: doc
+                .meshes()
+                .nth(m)
+                .and_then(|mm| mm.primitives().next())
+                .map_or(0, |p| p.morph_targets().len()),
+            nodes: doc
+                .nodes()
+                .filter(|n| n.mesh().map(|mm| mm.index()) == Some(m))
+                .map(|n| n.index())
+                .collect(),
+        })
         .collect();
 
     Ok(TargetAsset {
@@ -211,19 +375,162 @@ fn from_document(
         json,
         buffers,
         base_dir,
-        mesh_index,
-        primitive_index: select.primitive,
-        nodes,
-        mesh: TargetMesh {
-            name: mesh_name,
+        parts,
+        meshes,
+        solve_to_scene,
+        mesh,
+        render_vertices,
+        check,
+    })
+}
+
+/// Welds the deform primitives (brought into solve space by `to_solve`) into one mesh.
+/// Only vertices some triangle uses are welded; the others map to `u32::MAX`. Returns
+/// the mesh (vertex and triangle indices counting through the primitives in order) and
+/// each primitive's vertex → welded vertex map.
+fn weld_parts(geometry: &[DeformGeometry], to_solve: &[Affine]) -> (TargetMesh, Vec<Vec<u32>>) {
+    let mut points: Vec<V3> = Vec::new();
+    let mut owner: Vec<(usize, u32)> = Vec::new();
+    for (g, (geo, xf)) in geometry.iter().zip(to_solve).enumerate() {
+        let mut used = vec![false; geo.positions.len()];
+        for t in &geo.triangles {
+            for &i in t {
+                used[i as usize] = true;
+            }
+        }
+        for (i, &p) in geo.positions.iter().enumerate() {
+            if used[i] {
+                points.push(if xf.is_identity() { p } else { xf.apply(p) });
+                owner.push((g, i as u32));
+            }
+        }
+    }
+    let (welded, remap) = weld_exact(&points);
+    let mut maps: Vec<Vec<u32>> = geometry
+        .iter()
+        .map(|g| vec![u32::MAX; g.positions.len()])
+        .collect();
+    for (k, &(g, i)) in owner.iter().enumerate() {
+        maps[g][i as usize] = remap[k];
+    }
+    let triangles = geometry
+        .iter()
+        .zip(&maps)
+        .flat_map(|(g, map)| g.triangles.iter().map(|t| t.map(|i| map[i as usize])))
+        .collect();
+    let all: Vec<u32> = maps.iter().flatten().copied().collect();
+    (
+        TargetMesh {
+            name: String::new(),
             positions: welded,
             triangles,
-            vertex_to_weld: render_to_weld.clone(),
-            render_to_weld,
+            vertex_to_weld: all.clone(),
+            render_to_weld: all,
         },
-        has_normals,
-        existing_targets,
-    })
+        maps,
+    )
+}
+
+fn part_label(mesh: &gltf::Mesh, prim: &gltf::Primitive) -> String {
+    let mut s = format!(
+        "mesh `{}` primitive {}",
+        mesh.name().unwrap_or("<unnamed>"),
+        prim.index()
+    );
+    if let Some(m) = prim.material().name() {
+        s += &format!(" (material `{m}`)");
+    }
+    s
+}
+
+/// `(mesh, primitive, node, role)` of a primitive that is not excluded.
+type Picked = (usize, usize, Option<usize>, Role);
+
+/// Every primitive that is not excluded, file order.
+fn pick_parts(
+    doc: &gltf::Document,
+    select: &MeshSelect,
+) -> Result<Vec<Picked>, String> {
+    let first_node = |m: usize| {
+        doc.nodes()
+            .find(|n| n.mesh().map(|mm| mm.index()) == Some(m))
+            .map(|n| n.index())
+    };
+    let named_node = |name: &str| -> Result<gltf::Node, String> {
+        doc.nodes().find(|n| n.name() == Some(name)).ok_or_else(|| {
+            format!(
+                "no node named `{name}` (nodes: {})",
+                names(doc.nodes().map(|n| n.name()))
+            )
+        })
+    };
+    if select.parts.is_empty() {
+        let mesh_index = pick_mesh(doc, select)?;
+        let mesh = doc.meshes().nth(mesh_index).expect("index from pick_mesh");
+        if select.primitive >= mesh.primitives().len() {
+            return Err(format!(
+                "mesh `{}` has {} primitive(s); primitive {} does not exist",
+                mesh.name().unwrap_or("mesh"),
+                mesh.primitives().len(),
+                select.primitive
+            ));
+        }
+        let node = match &select.node {
+            Some(n) => Some(named_node(n)?.index()),
+            None => first_node(mesh_index),
+        };
+        return Ok(vec![(mesh_index, select.primitive, node, Role::Deform)]);
+    }
+    // Resolve each rule's node once (an unknown node name is an error).
+    let mut rule_nodes = Vec::with_capacity(select.parts.len());
+    for r in &select.parts {
+        rule_nodes.push(match &r.node {
+            Some(n) => Some(named_node(n).map_err(|e| format!("recipe key {}: {e}", r.key))?),
+            None => None,
+        });
+    }
+    let mut matched = vec![false; select.parts.len()];
+    let mut out = Vec::new();
+    let mut all = Vec::new();
+    for mesh in doc.meshes() {
+        for prim in mesh.primitives() {
+            all.push(part_label(&mesh, &prim));
+            let hit = select.parts.iter().enumerate().find(|(k, r)| {
+                rule_nodes[*k]
+                    .as_ref()
+                    .is_none_or(|n| n.mesh().map(|m| m.index()) == Some(mesh.index()))
+                    && r.mesh.as_deref().is_none_or(|m| mesh.name() == Some(m))
+                    && r.primitive.is_none_or(|p| p == prim.index())
+                    && r.material
+                        .as_deref()
+                        .is_none_or(|m| prim.material().name() == Some(m))
+            });
+            let Some((k, rule)) = hit else { continue };
+            matched[k] = true;
+            if rule.role == Role::Exclude {
+                continue;
+            }
+            let node = rule_nodes[k]
+                .as_ref()
+                .map(|n| n.index())
+                .or_else(|| first_node(mesh.index()));
+            out.push((mesh.index(), prim.index(), node, rule.role.clone()));
+        }
+    }
+    if let Some(k) = matched.iter().position(|&m| !m) {
+        return Err(format!(
+            "recipe key {}: matches no primitive (or only ones an earlier rule took); the file has: {}",
+            select.parts[k].key,
+            all.join(", ")
+        ));
+    }
+    if !out.iter().any(|p| p.3 == Role::Deform) {
+        return Err(format!(
+            "no primitive is given `role: deform` (the file has: {})",
+            all.join(", ")
+        ));
+    }
+    Ok(out)
 }
 
 fn pick_mesh(doc: &gltf::Document, select: &MeshSelect) -> Result<usize, String> {

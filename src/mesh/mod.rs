@@ -5,8 +5,10 @@
 //! solver must see one vertex per surface point, so loaders weld vertices with equal
 //! positions and keep the map back to every split copy.
 
+pub mod check;
 pub mod gltf_load;
 pub mod obj;
+pub mod transform;
 
 use crate::geom::{self, V3};
 

@@ -51,9 +51,16 @@ pub struct CharacterSpec {
     /// glTF mesh name to deform (when `node` is not given).
     #[serde(default)]
     pub mesh_name: Option<String>,
-    /// Primitive index within the mesh (default 0).
+    /// Primitive index within the mesh (default 0): the one deformed primitive, when
+    /// `primitives` is not given.
     #[serde(default)]
-    pub primitive: usize,
+    pub primitive: Option<usize>,
+    /// Per-primitive roles (deform / exclude / rigid), first match wins.
+    #[serde(default)]
+    pub primitives: Option<Vec<PrimitiveSpec>>,
+    /// Space of `point:` markers: the deformed mesh's own (default) or the scene's.
+    #[serde(default)]
+    pub marker_space: Option<MarkerSpace>,
     /// Units of an OBJ file's coordinates (default m). glTF is always metres.
     #[serde(default)]
     pub units: Option<Units>,
@@ -66,6 +73,48 @@ pub struct CharacterSpec {
     /// Names of the expression sets baked onto this character (default: all).
     #[serde(default)]
     pub expressions: Option<Vec<String>>,
+}
+
+/// What one rule of `primitives:` matches (every selector given must match) and what the
+/// primitives it matches do.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrimitiveSpec {
+    /// Primitives of the mesh this node instances.
+    #[serde(default)]
+    pub node: Option<String>,
+    /// Primitives of the mesh with this name.
+    #[serde(default)]
+    pub mesh_name: Option<String>,
+    /// The primitive with this index (in its mesh).
+    #[serde(default)]
+    pub primitive: Option<usize>,
+    /// Primitives whose material has this name.
+    #[serde(default)]
+    pub material: Option<String>,
+    pub role: PrimitiveRole,
+    /// `rigid`: the markers whose best rigid motion the primitive follows (at least 3).
+    #[serde(default)]
+    pub markers: Option<Vec<String>>,
+}
+
+/// What a primitive does in the bake.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PrimitiveRole {
+    Deform,
+    Exclude,
+    Rigid,
+}
+
+/// The space `point:` markers are given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MarkerSpace {
+    /// The deformed mesh's own coordinates (its vertex positions as stored).
+    Mesh,
+    /// Scene coordinates: after the node transforms (what Blender shows).
+    Scene,
 }
 
 /// Where a marker sits on the target: exactly one of `vertex`, `triangle` + `bary`, or
@@ -514,7 +563,11 @@ pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
         #[serde(default)]
         mesh_name: Option<String>,
         #[serde(default)]
-        primitive: usize,
+        primitive: Option<usize>,
+        #[serde(default)]
+        primitives: Option<Vec<PrimitiveSpec>>,
+        #[serde(default)]
+        marker_space: Option<MarkerSpace>,
         #[serde(default)]
         units: Option<Units>,
         #[serde(default)]
@@ -557,6 +610,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
                 node: c.node,
                 mesh_name: c.mesh_name,
                 primitive: c.primitive,
+                primitives: c.primitives,
+                marker_space: c.marker_space,
                 units: c.units,
                 markers: c
                     .markers

@@ -5,13 +5,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::{
-    Align, ApexSpec, Format, MarkerSpec, Method, NeutralSpec, Normalize, Recipe, TargetsMode,
-    UpAxis,
+    Align, ApexSpec, CharacterSpec, Format, MarkerSpace, MarkerSpec, Method, NeutralSpec,
+    Normalize, PrimitiveRole, Recipe, TargetsMode, UpAxis,
 };
 use crate::clean::{GapOptions, OneEuro};
 use crate::error::{Error, Result};
 use crate::laplacian::WeightScheme;
-use crate::mesh::gltf_load::MeshSelect;
+use crate::mesh::gltf_load::{MeshSelect, PartRule, Role};
 use crate::mocap::LoadOptions;
 use crate::mocap::Units;
 use crate::mocap::csv::CsvOptions;
@@ -36,6 +36,8 @@ pub struct CharacterPlan {
     pub name: String,
     pub mesh_path: PathBuf,
     pub select: MeshSelect,
+    /// Space of `point:` markers.
+    pub marker_space: MarkerSpace,
     /// Metres per unit of an OBJ target.
     pub units_to_m: f64,
     /// Marker map, sorted by marker name.
@@ -357,6 +359,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             }
         }
         ids.sort_unstable();
+        let select = mesh_select(c, &key, &markers).map_err(|(k, m)| key_err(k, m))?;
         // `point:` markers are in the file's units; the mesh is loaded in metres.
         let units_to_m = c.units.unwrap_or(Units::M).to_m();
         let markers: BTreeMap<String, MarkerSpec> = markers
@@ -369,11 +372,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
         characters.push(CharacterPlan {
             name: c.name.clone(),
             mesh_path,
-            select: MeshSelect {
-                node: c.node.clone(),
-                mesh: c.mesh_name.clone(),
-                primitive: c.primitive,
-            },
+            select,
+            marker_space: c.marker_space.unwrap_or(MarkerSpace::Mesh),
             units_to_m,
             markers: markers.into_iter().collect(),
             markers_from,
@@ -473,6 +473,88 @@ fn check_outputs(plan: &Plan) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The primitive selection of a character: the old single `primitive:`, or its
+/// `primitives:` rules (the character's `node` / `mesh_name` are their defaults).
+/// Errors are `(recipe key, message)`.
+fn mesh_select(
+    c: &CharacterSpec,
+    key: &str,
+    markers: &BTreeMap<String, MarkerSpec>,
+) -> std::result::Result<MeshSelect, (String, String)> {
+    let Some(rules) = &c.primitives else {
+        return Ok(MeshSelect {
+            node: c.node.clone(),
+            mesh: c.mesh_name.clone(),
+            primitive: c.primitive.unwrap_or(0),
+            parts: Vec::new(),
+        });
+    };
+    if c.primitive.is_some() {
+        return Err((
+            format!("{key}.primitive"),
+            "give `primitive` or `primitives`, not both".into(),
+        ));
+    }
+    if rules.is_empty() {
+        return Err((format!("{key}.primitives"), "empty list".into()));
+    }
+    let mut parts = Vec::with_capacity(rules.len());
+    for (i, r) in rules.iter().enumerate() {
+        let rkey = format!("{key}.primitives[{i}]");
+        let role = match (r.role, &r.markers) {
+            (PrimitiveRole::Rigid, Some(names)) => {
+                let mut distinct = names.clone();
+                distinct.sort();
+                distinct.dedup();
+                if distinct.len() < 3 {
+                    return Err((
+                        format!("{rkey}.markers"),
+                        format!(
+                            "{} distinct marker(s); a rigid fit needs at least 3",
+                            distinct.len()
+                        ),
+                    ));
+                }
+                if let Some(bad) = names.iter().find(|n| !markers.contains_key(*n)) {
+                    return Err((
+                        format!("{rkey}.markers"),
+                        format!("marker `{bad}` is not in the character's marker map"),
+                    ));
+                }
+                Role::Rigid(names.clone())
+            }
+            (PrimitiveRole::Rigid, None) => {
+                return Err((
+                    format!("{rkey}.markers"),
+                    "`role: rigid` needs `markers`: the markers it follows".into(),
+                ));
+            }
+            (_, Some(_)) => {
+                return Err((
+                    format!("{rkey}.markers"),
+                    "`markers` goes with `role: rigid` only".into(),
+                ));
+            }
+            (PrimitiveRole::Deform, None) => Role::Deform,
+            (PrimitiveRole::Exclude, None) => Role::Exclude,
+        };
+        parts.push(PartRule {
+            node: r.node.clone().or_else(|| c.node.clone()),
+            mesh: r.mesh_name.clone().or_else(|| c.mesh_name.clone()),
+            primitive: r.primitive,
+            material: r.material.clone(),
+            role,
+            key: rkey,
+        });
+    }
+    Ok(MeshSelect {
+        node: c.node.clone(),
+        mesh: c.mesh_name.clone(),
+        primitive: 0,
+        parts,
+    })
 }
 
 /// Removes `.` and `name/..` components without touching the file system, so messages
