@@ -137,7 +137,14 @@ pub fn head_mesh(nu: usize, nv: usize) -> HeadMesh {
         for i in 0..=nu {
             let t = i as f64 / nu as f64;
             let u = -PI + 2.0 * PI * t;
-            positions.push(surface(u, v, 1.0));
+            // The seam copy repeats the first column's position bit for bit, as exporters
+            // write split vertices (surface(±π) differ in x by ±1e-17, which f32 keeps).
+            let p = if i == nu {
+                positions[positions.len() - nu]
+            } else {
+                surface(u, v, 1.0)
+            };
+            positions.push(p);
             uvs.push([t, 1.0 - (v - V_LO) / (V_HI - V_LO) * 0.95]);
         }
     }

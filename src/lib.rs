@@ -23,6 +23,7 @@ pub mod error;
 pub mod eval;
 pub mod export;
 pub mod fixtures;
+pub mod fixtures_rig;
 pub mod geom;
 pub mod head;
 pub mod init;

@@ -22,3 +22,5 @@ mod clients;
 mod faults;
 // facebake init: starter recipes that check.
 mod init;
+// Production meshes: several primitives and meshes, roles, node transforms, defects.
+mod meshes;

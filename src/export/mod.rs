@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 use crate::mesh::gltf_load::{MeshTargets, TargetAsset};
 use crate::morph::WeightTrack;
 use crate::scatter::PrimitiveTarget;
-use buffer::{BufferWriter, FLOAT, array_mut};
+use buffer::{ARRAY_BUFFER, BufferWriter, FLOAT, array_mut};
 
 /// What to add to the asset.
 pub struct Bake<'a> {
@@ -41,6 +41,7 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     merge_buffers(&mut json, &asset.buffers, &mut bin);
     embed_images(&mut json, &asset.base_dir, &mut bin)?;
     let new_k = bake.names.len();
+    let input_accessors = json["accessors"].as_array().map_or(0, Vec::len);
 
     // Existing weights animations of these meshes' nodes get zero weights for our targets.
     pad_existing_weight_animations(&mut json, asset, &mut bin, new_k)?;
@@ -119,6 +120,7 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
         array_mut(&mut json, "animations").extend(anims);
     }
 
+    back_zero_accessors(&mut json, &mut bin, input_accessors);
     json["buffers"] = json!([{ "byteLength": bin.len() }]);
     let generator = "facebake ".to_string() + env!("CARGO_PKG_VERSION");
     json["asset"]["generator"] = json!(generator);
@@ -158,7 +160,7 @@ fn add_mesh_targets(
                 slot.push(entry);
             }
         } else if new_k > 0 {
-            // All-zero accessor (no bufferView: glTF defines its contents as zeros).
+            // All-zero accessor (backed by the shared zeros, see `back_zero_accessors`).
             let pos_acc =
                 w.json["meshes"][mesh_i]["primitives"][p]["attributes"]["POSITION"].as_u64();
             let count = pos_acc
@@ -230,6 +232,35 @@ fn add_mesh_targets(
         None => mesh["extras"] = json!({ "targetNames": names }),
     }
     Ok(())
+}
+
+/// Points every accessor we added without data (all-zero targets) at one shared block of
+/// zeros. glTF allows such accessors without a bufferView, but common loaders (the Rust
+/// `gltf` crate, and engines built on it) reject them; the block costs 12 bytes per
+/// vertex of the largest such accessor, once per file.
+fn back_zero_accessors(json: &mut Value, bin: &mut Vec<u8>, first: usize) {
+    let Some(accessors) = json["accessors"].as_array() else {
+        return;
+    };
+    let bare: Vec<usize> = (first..accessors.len())
+        .filter(|&i| {
+            accessors[i].get("bufferView").is_none() && accessors[i].get("sparse").is_none()
+        })
+        .collect();
+    let Some(count) = bare
+        .iter()
+        .filter_map(|&i| accessors[i]["count"].as_u64())
+        .max()
+    else {
+        return;
+    };
+    let mut w = BufferWriter { json, bin };
+    let view = w.push_view(&vec![0u8; count as usize * 12], Some(ARRAY_BUFFER));
+    // Several vertex accessors share it: the validator wants the stride stated.
+    json["bufferViews"][view]["byteStride"] = json!(12);
+    for i in bare {
+        json["accessors"][i]["bufferView"] = json!(view);
+    }
 }
 
 /// Concatenates every buffer into `bin` and points every buffer view at buffer 0.

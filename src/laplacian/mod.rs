@@ -85,13 +85,28 @@ pub enum LaplacianError {
 /// treated as degenerate (their weights would divide by ~0).
 pub const DEGENERATE_AREA_RATIO: f64 = 1e-12;
 
-/// True when the triangle `(a, b, c)` has (near) zero area.
+/// A triangle whose height is below this many f32 units in the last place of its largest
+/// coordinate is flat within the precision glTF stores (a vertex put on an edge's midpoint
+/// is off the line only by rounding): treated as degenerate too.
+pub const DEGENERATE_F32_ULPS: f64 = 4.0;
+
+/// True when the triangle `(a, b, c)` has (near) zero area: relative to its longest edge,
+/// or within the f32 rounding of its coordinates.
 pub fn is_degenerate(a: V3, b: V3, c: V3) -> bool {
     use crate::geom::{cross, dot, norm, sub};
     let (e0, e1, e2) = (sub(b, a), sub(c, b), sub(a, c));
     let longest = dot(e0, e0).max(dot(e1, e1)).max(dot(e2, e2));
     let twice_area = norm(cross(e0, sub(c, a)));
-    !(longest > 0.0) || twice_area <= DEGENERATE_AREA_RATIO * longest
+    if !(longest > 0.0) || twice_area <= DEGENERATE_AREA_RATIO * longest {
+        return true;
+    }
+    let reach = [a, b, c]
+        .iter()
+        .flatten()
+        .map(|x| x.abs())
+        .fold(0.0, f64::max);
+    let height = twice_area / longest.sqrt();
+    height <= DEGENERATE_F32_ULPS * f64::from(f32::EPSILON) * reach
 }
 
 /// Directed weights of `scheme`: `(i, j, w_ij)`, one entry per triangle corner

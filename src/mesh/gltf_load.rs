@@ -447,10 +447,7 @@ fn part_label(mesh: &gltf::Mesh, prim: &gltf::Primitive) -> String {
 type Picked = (usize, usize, Option<usize>, Role);
 
 /// Every primitive that is not excluded, file order.
-fn pick_parts(
-    doc: &gltf::Document,
-    select: &MeshSelect,
-) -> Result<Vec<Picked>, String> {
+fn pick_parts(doc: &gltf::Document, select: &MeshSelect) -> Result<Vec<Picked>, String> {
     let first_node = |m: usize| {
         doc.nodes()
             .find(|n| n.mesh().map(|mm| mm.index()) == Some(m))
