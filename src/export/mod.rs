@@ -105,8 +105,9 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
                     ("rotation", w.push_output(&r)),
                 ] {
                     channels.push(json!({ "sampler": samplers.len(), "target": { "node": node, "path": path } }));
-                    samplers
-                        .push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
+                    samplers.push(
+                        json!({ "input": input, "output": output, "interpolation": "LINEAR" }),
+                    );
                 }
             }
         }
