@@ -30,6 +30,7 @@ pub mod init;
 pub mod inspect;
 pub mod laplacian;
 pub mod manifest;
+pub mod markers;
 pub mod mesh;
 pub mod mocap;
 pub mod morph;

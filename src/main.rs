@@ -132,12 +132,214 @@ enum Command {
         #[arg(long, short = 'j')]
         jobs: Option<usize>,
     },
+    /// Marker maps: fit one from landmarks, read one from glTF nodes, check, preview.
+    Markers {
+        #[command(subcommand)]
+        command: MarkersCommand,
+    },
     /// Write the demo fixtures (head mesh, marker map, synthetic 41-marker capture).
     Fixtures {
         /// Output folder.
         #[arg(long, default_value = "fixtures")]
         out: PathBuf,
     },
+}
+
+/// Which mesh primitive, as in a recipe's character.
+#[derive(clap::Args)]
+struct TargetArgs {
+    /// Target mesh: .glb, .gltf or .obj.
+    target: PathBuf,
+    /// glTF node whose mesh is used.
+    #[arg(long)]
+    node: Option<String>,
+    /// glTF mesh name (when --node is not given).
+    #[arg(long)]
+    mesh_name: Option<String>,
+    /// Primitive of that mesh.
+    #[arg(long, default_value_t = 0)]
+    primitive: usize,
+    /// Units of an OBJ's coordinates: mm, cm or m (default m).
+    #[arg(long, value_parser = parse_units)]
+    units: Option<facebake::mocap::Units>,
+}
+
+impl TargetArgs {
+    fn spec(&self) -> facebake::markers::TargetSpec {
+        facebake::markers::TargetSpec {
+            path: self.target.clone(),
+            select: facebake::mesh::gltf_load::MeshSelect {
+                node: self.node.clone(),
+                mesh: self.mesh_name.clone(),
+                primitive: self.primitive,
+            },
+            units: self.units,
+        }
+    }
+}
+
+fn parse_units(s: &str) -> Result<facebake::mocap::Units, String> {
+    facebake::mocap::Units::parse(s).ok_or_else(|| format!("`{s}`: expected mm, cm or m"))
+}
+
+fn parse_up(s: &str) -> Result<facebake::recipe::UpAxis, String> {
+    match s {
+        "y" | "Y" => Ok(facebake::recipe::UpAxis::Y),
+        "z" | "Z" => Ok(facebake::recipe::UpAxis::Z),
+        _ => Err(format!("`{s}`: expected y or z")),
+    }
+}
+
+#[derive(Subcommand)]
+enum MarkersCommand {
+    /// Fit a source's neutral markers onto the target from 4-8 landmarks; write the map.
+    Fit {
+        #[command(flatten)]
+        target: TargetArgs,
+        /// Source neutral markers: a mocap file (.trc, .c3d, .csv) or a points YAML.
+        #[arg(long)]
+        source: PathBuf,
+        /// Row of the mocap file that is the neutral pose (0-based).
+        #[arg(long, default_value_t = 0)]
+        neutral_frame: usize,
+        /// Units of the source when the file does not state them.
+        #[arg(long, value_parser = parse_units)]
+        source_units: Option<facebake::mocap::Units>,
+        /// Up axis of the source: y or z.
+        #[arg(long, value_parser = parse_up)]
+        up_axis: Option<facebake::recipe::UpAxis>,
+        /// Landmarks as a marker-map YAML (marker name -> vertex or point on the target).
+        #[arg(long)]
+        landmarks: Option<PathBuf>,
+        /// A landmark: NAME=VERTEX or NAME=X,Y,Z (repeat; wins over --landmarks).
+        #[arg(long = "landmark")]
+        landmark: Vec<String>,
+        /// Iterated-closest-point passes after the landmark warp (0: none, the default).
+        #[arg(long, default_value_t = 0)]
+        iterations: usize,
+        /// Similarity only: no landmark warp (landmarks then miss their places by the
+        /// similarity's residual before projection).
+        #[arg(long)]
+        no_warp: bool,
+        /// Width of the warp's Gaussian, in the mesh's metres (default: landmark spacing).
+        #[arg(long)]
+        sigma: Option<f64>,
+        /// Ridge penalty of the refinement: larger keeps the cloud's shape.
+        #[arg(long, default_value_t = 0.1)]
+        stiffness: f64,
+        /// Project onto every triangle, not only the outer surface seen from the front.
+        #[arg(long)]
+        all_triangles: bool,
+        /// The marker map to write (YAML, for a recipe's marker_file).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Read a map from glTF nodes named like markers (empties placed in Blender).
+    Nodes {
+        #[command(flatten)]
+        target: TargetArgs,
+        /// File holding the marker nodes (default: the target itself).
+        #[arg(long)]
+        nodes: Option<PathBuf>,
+        /// The marker map to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Check a map on its target: distances and regions (exit 1 when a marker is flagged).
+    Check {
+        #[command(flatten)]
+        target: TargetArgs,
+        /// The marker map (YAML).
+        #[arg(long)]
+        map: PathBuf,
+    },
+    /// PNG of the target with the markers and their names: front and three-quarter views.
+    Preview {
+        #[command(flatten)]
+        target: TargetArgs,
+        /// The marker map (YAML).
+        #[arg(long)]
+        map: PathBuf,
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Picture height in pixels.
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+    },
+}
+
+fn markers(cmd: MarkersCommand) -> facebake::Result<()> {
+    use facebake::markers as mk;
+    match cmd {
+        MarkersCommand::Fit {
+            target,
+            source,
+            neutral_frame,
+            source_units,
+            up_axis,
+            landmarks,
+            landmark,
+            iterations,
+            no_warp,
+            sigma,
+            stiffness,
+            all_triangles,
+            out,
+        } => {
+            let req = mk::FitRequest {
+                target: target.spec(),
+                source,
+                neutral_frame,
+                source_units,
+                up_axis,
+                landmarks_file: landmarks,
+                landmarks: landmark,
+                options: mk::FitOptions {
+                    landmark_warp: !no_warp,
+                    iterations,
+                    sigma,
+                    stiffness,
+                    surface: if all_triangles {
+                        mk::SurfaceMode::All
+                    } else {
+                        mk::SurfaceMode::Outer
+                    },
+                },
+                out: out.clone(),
+            };
+            let (_, summary) = mk::run_fit(&req)?;
+            print!("{summary}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        MarkersCommand::Nodes { target, nodes, out } => {
+            let (text, _) = mk::run_nodes(&target.spec(), nodes.as_deref(), &out)?;
+            print!("{text}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        MarkersCommand::Check { target, map } => {
+            let c = mk::run_check(&target.spec(), &map)?;
+            print!("{}", c.text);
+            if c.flags.is_empty() {
+                Ok(())
+            } else {
+                Err(facebake::Error::Stale(c.flags.len()))
+            }
+        }
+        MarkersCommand::Preview {
+            target,
+            map,
+            out,
+            height,
+        } => {
+            let text = mk::run_preview(&target.spec(), &map, &out, height)?;
+            print!("{text}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -346,6 +548,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             Ok(())
         }
+        Command::Markers { command } => markers(command),
         Command::Fixtures { out } => {
             let written = facebake::fixtures::write_all(&out)?;
             for p in written {

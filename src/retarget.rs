@@ -47,9 +47,7 @@ fn resolve_one(mesh: &TargetMesh, spec: &MarkerSpec) -> Result<FeaturePoint, Str
     }
     let tri_stencil = |t: usize, b: [f64; 3]| -> (Vec<(u32, f64)>, V3) {
         let tri = mesh.triangles[t];
-        let pos = (0..3).fold([0.0; 3], |acc, k| {
-            geom::add(acc, geom::scale(mesh.positions[tri[k] as usize], b[k]))
-        });
+        let pos = surface_point(mesh, t, b);
         // Merge repeated welded vertices (a triangle of a degenerate fan) for a clean stencil.
         let mut st: Vec<(u32, f64)> = Vec::new();
         for k in 0..3 {
@@ -161,11 +159,42 @@ pub fn vertices_beyond(positions: &[V3], features: &[V3], radius: f64) -> Vec<u3
         .collect()
 }
 
+/// The point of triangle `t` at barycentric `b`, mesh space.
+pub fn surface_point(mesh: &TargetMesh, t: usize, b: [f64; 3]) -> V3 {
+    let tri = mesh.triangles[t];
+    (0..3).fold([0.0; 3], |acc, k| {
+        geom::add(acc, geom::scale(mesh.positions[tri[k] as usize], b[k]))
+    })
+}
+
+/// The corner of triangle `t` nearest to `q` (a welded vertex).
+pub fn nearest_corner(mesh: &TargetMesh, t: usize, q: V3) -> u32 {
+    *mesh.triangles[t]
+        .iter()
+        .min_by(|&&a, &&b| {
+            geom::dist(mesh.positions[a as usize], q)
+                .total_cmp(&geom::dist(mesh.positions[b as usize], q))
+        })
+        .expect("three corners")
+}
+
 /// Closest point on the mesh surface: `(triangle, barycentric, distance)`.
 /// Degenerate triangles are skipped. Ties go to the lowest triangle index.
 pub fn closest_point(mesh: &TargetMesh, p: V3) -> Option<(usize, [f64; 3], f64)> {
+    closest_point_among(mesh, p, None)
+}
+
+/// [`closest_point`] over the triangles `allowed` marks (all when `None`).
+pub fn closest_point_among(
+    mesh: &TargetMesh,
+    p: V3,
+    allowed: Option<&[bool]>,
+) -> Option<(usize, [f64; 3], f64)> {
     let mut best: Option<(usize, [f64; 3], f64)> = None;
     for (t, tri) in mesh.triangles.iter().enumerate() {
+        if allowed.is_some_and(|a| !a[t]) {
+            continue;
+        }
         let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
         if crate::laplacian::is_degenerate(a, b, c) {
             continue;

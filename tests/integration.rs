@@ -12,6 +12,8 @@ mod bake;
 mod cli;
 // facebake eval: cloning measured against ground truth (generated, and ICT-FaceKit).
 mod eval;
+// facebake markers: fitted maps, maps from glTF nodes, region checks, previews.
+mod markers;
 // Real captures and meshes from ../shared/data (skipped, with a note, when absent).
 mod real_data;
 // Real glTF clients: Khronos validator, three.js, Blender (skipped when not installed,

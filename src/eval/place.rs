@@ -180,14 +180,7 @@ pub fn place(
         };
         let how = group.map_or("spread".to_string(), |g| g.1.to_string());
         let (t, b, q, d) = project(point)?;
-        let tri = mesh.triangles[t];
-        let nearest = *tri
-            .iter()
-            .min_by(|&&a, &&b| {
-                geom::dist(mesh.positions[a as usize], q)
-                    .total_cmp(&geom::dist(mesh.positions[b as usize], q))
-            })
-            .expect("three corners");
+        let nearest = retarget::nearest_corner(mesh, t, q);
         markers.push(Placed {
             name: name.clone(),
             how,

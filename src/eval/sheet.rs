@@ -7,6 +7,7 @@ use image::RgbaImage;
 
 use super::compute::Kept;
 use crate::geom::{self, V3};
+use crate::preview::markers::Dot;
 use crate::preview::{self, Shading, View, font};
 
 /// Layout and scales of a sheet.
@@ -252,56 +253,24 @@ pub fn marker_preview(
     height: u32,
     title: &str,
 ) -> RgbaImage {
-    let views = [0.0, 50.0];
-    let probe = View::new(height, height);
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for &p in rest {
-        let q = geom::mat_vec(&probe.rotation, p);
-        for c in 0..2 {
-            lo[c] = lo[c].min(q[c]);
-            hi[c] = hi[c].max(q[c]);
-        }
-    }
-    let aspect = ((hi[0] - lo[0]) / (hi[1] - lo[1]).max(1e-300)).clamp(0.25, 4.0);
-    let w = ((height as f64 * aspect * 1.15).round() as u32).max(16);
-    let title_h = 7 * 2 + 2 * PAD;
-    let mut img = preview::canvas(
-        views.len() as u32 * (w + PAD) + PAD,
-        height + title_h + PAD,
-        PAPER,
-    );
-    preview::draw_text(
-        &mut img,
-        PAD as i64,
-        PAD as i64,
-        &title.to_uppercase(),
-        INK,
-        2,
-    );
-    for (k, &yaw) in views.iter().enumerate() {
-        let view = View::new(w, height).looking(yaw, 0.0).fit(rest, 12.0);
-        let mut im = preview::render(rest, triangles, colours, &view);
-        // Markers hidden behind the surface are not drawn: compare with a depth probe.
-        let depth = preview::depth_buffer(rest, triangles, &view);
-        for (name, p) in markers {
-            let q = view.project(*p);
-            let (x, y) = (q[0].floor() as i64, q[1].floor() as i64);
-            if x < 0 || y < 0 || x >= w as i64 || y >= height as i64 {
-                continue;
-            }
-            let z = depth[y as usize * w as usize + x as usize];
-            if q[2] < z - 2.0 / view.pixels_per_unit {
-                continue;
-            }
-            preview::fill_disc(&mut im, q[0], q[1], 2.5, [200, 20, 20, 255]);
-            preview::draw_text(&mut im, x + 4, y - 3, name, [20, 20, 120, 255], 1);
-        }
-        preview::blit(
-            &mut img,
-            &im,
-            (PAD + k as u32 * (w + PAD)) as i64,
-            title_h as i64,
-        );
-    }
-    img
+    let dots: Vec<Dot> = markers
+        .iter()
+        .map(|(name, p)| Dot {
+            label: name.clone(),
+            position: *p,
+            colour: [200, 20, 20, 255],
+            label_colour: [20, 20, 120, 255],
+            radius: 2.5,
+        })
+        .collect();
+    preview::markers::marker_sheet(
+        rest,
+        triangles,
+        colours,
+        &dots,
+        None,
+        &[0.0, 50.0],
+        height,
+        title,
+    )
 }

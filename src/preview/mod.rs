@@ -15,6 +15,7 @@
 //! ```
 
 pub mod font;
+pub mod markers;
 
 use std::path::Path;
 
@@ -259,19 +260,31 @@ pub fn render(
 /// depth of the nearest surface, larger is nearer, −∞ where nothing is drawn. For
 /// visibility tests of overlays (is a marker in front of the surface?).
 pub fn depth_buffer(positions: &[V3], triangles: &[[u32; 3]], view: &View) -> Vec<f64> {
+    nearest_surface(positions, triangles, view).0
+}
+
+/// Which triangle is nearest the viewer at each pixel (one sample per pixel, row-major;
+/// `u32::MAX` where nothing is drawn), with the depth buffer. Ties go to the first
+/// triangle in `triangles`.
+pub fn nearest_surface(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    view: &View,
+) -> (Vec<f64>, Vec<u32>) {
     let (w, h) = (view.width as usize, view.height as usize);
     let mut depth = vec![f64::NEG_INFINITY; w * h];
+    let mut owner = vec![u32::MAX; w * h];
     let s: Vec<V3> = positions.iter().map(|&p| view.project(p)).collect();
-    for t in triangles {
+    for (ti, t) in triangles.iter().enumerate() {
         let [a, b, c] = t.map(|i| s[i as usize]);
         let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
         if !(area.abs() > 1e-12) {
             continue;
         }
         let x0 = a[0].min(b[0]).min(c[0]).floor().max(0.0) as usize;
-        let x1 = (a[0].max(b[0]).max(c[0]).ceil() as usize).min(w - 1);
+        let x1 = (a[0].max(b[0]).max(c[0]).ceil().max(0.0) as usize).min(w - 1);
         let y0 = a[1].min(b[1]).min(c[1]).floor().max(0.0) as usize;
-        let y1 = (a[1].max(b[1]).max(c[1]).ceil() as usize).min(h - 1);
+        let y1 = (a[1].max(b[1]).max(c[1]).ceil().max(0.0) as usize).min(h - 1);
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
@@ -284,11 +297,12 @@ pub fn depth_buffer(positions: &[V3], triangles: &[[u32; 3]], view: &View) -> Ve
                 let k = y * w + x;
                 if z > depth[k] {
                     depth[k] = z;
+                    owner[k] = ti as u32;
                 }
             }
         }
     }
-    depth
+    (depth, owner)
 }
 
 /// Twice the signed area of (a, b, c) in the image plane.

@@ -5,6 +5,7 @@
 //! with the same API (see docs/recipe.md). It is used in this module only.
 
 pub mod plan;
+pub mod points;
 
 use std::collections::BTreeMap;
 use std::fmt;
