@@ -18,6 +18,7 @@ use crate::mesh::{self, gltf_load};
 use crate::mocap::{self, MarkerClip};
 use crate::morph::{self, MorphTarget, WeightTrack};
 use crate::normalize;
+use crate::progress::{Progress, Silent, Stage};
 use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
 use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
@@ -66,6 +67,15 @@ pub fn bake(plan: &Plan) -> Result<BakeReport> {
 /// Bakes the characters of `opts.shard` whose lock is not up to date (all with
 /// `opts.force`), writes their outputs and locks.
 pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
+    bake_with_progress(plan, opts, &Silent)
+}
+
+/// [`bake_with`], reporting each stage of each character to `progress`.
+pub fn bake_with_progress(
+    plan: &Plan,
+    opts: &BakeOptions,
+    progress: &dyn Progress,
+) -> Result<BakeReport> {
     let t0 = Instant::now();
     let mine = shard_characters(plan, opts.shard);
     let mut todo = Vec::new();
@@ -96,7 +106,7 @@ pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
         .iter()
         .map(|ch| manifest::hash_inputs(plan, ch))
         .collect::<Result<Vec<_>>>()?;
-    let baked = bake_characters(plan, &todo)?;
+    let baked = bake_characters(plan, &todo, progress)?;
     if !todo.is_empty() {
         std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
             path: plan.output.dir.clone(),
@@ -105,7 +115,7 @@ pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
     }
     for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
         let t = Instant::now();
-        commit_character(plan, ch, &b, before)?;
+        commit_character(plan, ch, &b, before, progress)?;
         b.report.export_s += t.elapsed().as_secs_f64();
         b.report.status = "baked".into();
         report.characters.push(b.report);
@@ -131,16 +141,22 @@ fn commit_character(
     ch: &CharacterPlan,
     b: &BakedCharacter,
     before: &manifest::InputHashes,
+    progress: &dyn Progress,
 ) -> Result<()> {
     let files = write::document_files(&b.path, &b.document, plan.output.format);
+    let total: usize = files.iter().map(|(_, bytes)| bytes.len()).sum();
+    progress.start(&ch.name, Stage::Write, total as u64);
     let lock_path = manifest::lock_path(plan, ch);
     let mut staged = Vec::new();
     for (path, bytes) in &files {
         write::remove_stale_temps(path);
-        staged.push(write::stage(path, bytes).map_err(|e| Error::Write {
-            path: path.clone(),
-            source: e,
-        })?);
+        let written = |n| progress.advance(n);
+        staged.push(
+            write::stage_with(path, bytes, &written).map_err(|e| Error::Write {
+                path: path.clone(),
+                source: e,
+            })?,
+        );
     }
     write::remove_stale_temps(&lock_path);
     let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, &files));
@@ -176,10 +192,14 @@ fn commit_character(
 /// Everything but writing: one document per character.
 pub fn bake_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
     let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
-    bake_characters(plan, &all)
+    bake_characters(plan, &all, &Silent)
 }
 
-fn bake_characters(plan: &Plan, characters: &[&CharacterPlan]) -> Result<Vec<BakedCharacter>> {
+fn bake_characters(
+    plan: &Plan,
+    characters: &[&CharacterPlan],
+    progress: &dyn Progress,
+) -> Result<Vec<BakedCharacter>> {
     let clips: Vec<usize> = characters
         .iter()
         .flat_map(|ch| ch.clips.iter().copied())
@@ -190,7 +210,7 @@ fn bake_characters(plan: &Plan, characters: &[&CharacterPlan]) -> Result<Vec<Bak
     }
     characters
         .iter()
-        .map(|c| bake_character(plan, c, &clips_by_file))
+        .map(|c| bake_character(plan, c, &clips_by_file, progress))
         .collect()
 }
 
@@ -287,14 +307,21 @@ struct Prepared {
     report: CharacterReport,
 }
 
-fn bake_character(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<BakedCharacter> {
+fn bake_character(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    files: &ClipFiles,
+    progress: &dyn Progress,
+) -> Result<BakedCharacter> {
+    progress.start(&ch.name, Stage::Prepare, ch.clips.len() as u64);
     let Prepared {
         asset,
         features,
         mut clips,
         report,
     } = prepare(plan, ch, files)?;
-    finish(plan, ch, asset, features, &mut clips, report)
+    progress.advance(ch.clips.len() as u64);
+    finish(plan, ch, asset, features, &mut clips, report, progress)
 }
 
 fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {
@@ -559,7 +586,9 @@ fn finish(
     features: Vec<retarget::FeaturePoint>,
     clips: &mut [PreparedClip],
     mut report: CharacterReport,
+    progress: &dyn Progress,
 ) -> Result<BakedCharacter> {
+    progress.start(&ch.name, Stage::Factor, 1);
     let solve_err = |message: String| Error::Solve {
         character: ch.name.clone(),
         message,
@@ -657,6 +686,8 @@ fn finish(
 
     // Targets and animations.
     let ts = Instant::now();
+    let frames: usize = clips.iter().map(|c| c.disp.len()).sum();
+    progress.start(&ch.name, Stage::Solve, frames as u64);
     let mut targets: Vec<MorphTarget> = Vec::new();
     // Feature point displacements of each target (for the rigid parts).
     let mut target_disp: Vec<Vec<V3>> = Vec::new();
@@ -722,6 +753,7 @@ fn finish(
                         times,
                         weights,
                     });
+                    progress.advance(c.disp.len() as u64);
                 }
             }
         }
@@ -751,6 +783,7 @@ fn finish(
                     });
                 }
                 offset += c.disp.len();
+                progress.advance(c.disp.len() as u64);
             }
         }
     }
@@ -784,6 +817,7 @@ fn finish(
     // NORMAL deltas from the deformed surface.
     let te = Instant::now();
     let rest_normals = mesh::vertex_normals(&mesh.positions, &mesh.triangles);
+    progress.start(&ch.name, Stage::Build, targets.len() as u64);
     let normal_deltas: Option<Vec<Vec<V3>>> =
         (asset.has_normals() && plan.output.normals).then(|| {
             targets
@@ -796,6 +830,7 @@ fn finish(
                         .map(|(&p, &u)| geom::add(p, u))
                         .collect();
                     let n = mesh::vertex_normals(&moved, &mesh.triangles);
+                    progress.advance(1);
                     n.iter()
                         .zip(&rest_normals)
                         .map(|(&a, &b)| geom::sub(a, b))

@@ -36,6 +36,7 @@ pub mod mocap;
 pub mod morph;
 pub mod normalize;
 pub mod preview;
+pub mod progress;
 pub mod rbf;
 pub mod recipe;
 pub mod report;

@@ -1,8 +1,10 @@
 //! The `facebake` command line. Thin: parse arguments, set up threads, call the library,
 //! print the report. Exit codes: 0 done, 1 bake failed, 2 bad usage or bad recipe.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 
@@ -364,6 +366,59 @@ fn main() -> ExitCode {
     }
 }
 
+/// Progress bars on stderr (indicatif), drawn only when stderr is a terminal and the
+/// user did not ask for `--quiet` or `--json`. Only stderr: results stay byte-stable.
+struct Bars {
+    bar: indicatif::ProgressBar,
+}
+
+impl Bars {
+    fn new(wanted: bool) -> Self {
+        let target = if wanted && std::io::stderr().is_terminal() {
+            indicatif::ProgressDrawTarget::stderr()
+        } else {
+            indicatif::ProgressDrawTarget::hidden()
+        };
+        Bars {
+            bar: indicatif::ProgressBar::with_draw_target(None, target),
+        }
+    }
+
+    fn done(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl facebake::progress::Progress for Bars {
+    fn start(&self, character: &str, stage: facebake::progress::Stage, total: u64) {
+        use facebake::progress::Stage;
+        let template = match stage {
+            Stage::Write => "{prefix} {msg:13} [{bar:30}] {bytes}/{total_bytes} {elapsed}",
+            Stage::Factor => "{prefix} {msg:13} {spinner} {elapsed}",
+            Stage::Solve => "{prefix} {msg:13} [{bar:30}] {pos}/{len} frames {elapsed}",
+            Stage::Prepare => "{prefix} {msg:13} [{bar:30}] {pos}/{len} clips {elapsed}",
+            Stage::Build => "{prefix} {msg:13} [{bar:30}] {pos}/{len} targets {elapsed}",
+        };
+        let style = indicatif::ProgressStyle::with_template(template)
+            .expect("the templates are valid")
+            .progress_chars("=> ");
+        self.bar.reset();
+        self.bar.set_style(style);
+        self.bar.set_length(total);
+        self.bar.set_prefix(character.to_string());
+        self.bar.set_message(stage.as_str());
+        if stage == Stage::Factor {
+            self.bar.enable_steady_tick(Duration::from_millis(120));
+        } else {
+            self.bar.disable_steady_tick();
+        }
+    }
+
+    fn advance(&self, n: u64) {
+        self.bar.inc(n);
+    }
+}
+
 /// Sizes the global rayon pool (`--jobs`); outputs do not depend on it.
 fn set_threads(jobs: Option<usize>) {
     if let Some(n) = jobs {
@@ -405,8 +460,14 @@ fn run(cli: Cli) -> facebake::Result<()> {
         } => {
             set_threads(jobs);
             let plan = facebake::recipe::plan::load(&recipe, out.as_deref())?;
-            let rep =
-                facebake::bake::bake_with(&plan, &facebake::bake::BakeOptions { force, shard })?;
+            let bars = Bars::new(!quiet && !json);
+            let rep = facebake::bake::bake_with_progress(
+                &plan,
+                &facebake::bake::BakeOptions { force, shard },
+                &bars,
+            );
+            bars.done();
+            let rep = rep?;
             if let Some(path) = depfile {
                 let mine = facebake::bake::shard_characters(&plan, shard);
                 let text = facebake::manifest::depfile(&plan, &mine);

@@ -91,6 +91,11 @@ pub struct ClipReport {
     pub max_marker_motion_mm: f64,
 }
 
+/// Clip lines and warning lines shown per character, so the summary of a bake fits a
+/// screen; the report (`--report`, `--json`) has everything.
+const SUMMARY_CLIPS: usize = 8;
+const SUMMARY_WARNINGS: usize = 4;
+
 impl BakeReport {
     /// A short human-readable summary.
     pub fn summary(&self) -> String {
@@ -119,7 +124,7 @@ impl BakeReport {
                 c.export_s,
                 c.max_constraint_residual_mm
             );
-            for clip in &c.clips {
+            for clip in c.clips.iter().take(SUMMARY_CLIPS) {
                 s += &format!(
                     "  clip {:<14} {:>5} frames @ {:.0} Hz, apex {:>5}, residual {:.3} mm{}\n",
                     clip.name,
@@ -132,10 +137,32 @@ impl BakeReport {
                         .unwrap_or_default()
                 );
             }
-            for w in &c.warnings {
+            if c.clips.len() > SUMMARY_CLIPS {
+                s += &format!(
+                    "  ... {} more clips (all in --report FILE or --json)\n",
+                    c.clips.len() - SUMMARY_CLIPS
+                );
+            }
+            for w in c.warnings.iter().take(SUMMARY_WARNINGS) {
                 s += &format!("  warning: {w}\n");
             }
+            if c.warnings.len() > SUMMARY_WARNINGS {
+                s += &format!(
+                    "  ... {} more warnings (all in --report FILE or --json)\n",
+                    c.warnings.len() - SUMMARY_WARNINGS
+                );
+            }
         }
+        let baked = self
+            .characters
+            .iter()
+            .filter(|c| c.status == "baked")
+            .count();
+        let warnings: usize = self.characters.iter().map(|c| c.warnings.len()).sum();
+        s += &format!(
+            "{baked} baked, {} up to date, {warnings} warning(s); ",
+            self.characters.len() - baked
+        );
         s += &format!("done in {:.2} s ({} threads)\n", self.total_s, self.threads);
         s
     }

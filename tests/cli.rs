@@ -355,3 +355,54 @@ fn check_lists_every_problem_at_once() {
         "{err}"
     );
 }
+
+#[test]
+fn progress_bars_show_on_a_terminal_only_and_never_change_the_output() {
+    let dir = temp_dir("cli-progress");
+    let recipe = private_demo(&dir);
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    // Every frame a target: a bake long enough to draw.
+    std::fs::write(
+        &recipe,
+        text.replace("targets: keyshapes", "targets: frames"),
+    )
+    .unwrap();
+    let (piped, tty) = (dir.join("piped"), dir.join("tty"));
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&piped)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(err, "", "stderr is not a terminal: no bars");
+    // `script` runs the bake on a pseudo-terminal and copies what it draws.
+    let on_tty = |extra: &str, out: &Path| {
+        let cmd = format!(
+            "'{}' bake '{}' --out '{}' {extra}",
+            env!("CARGO_BIN_EXE_facebake"),
+            s(&recipe),
+            s(out)
+        );
+        let res = Command::new("script")
+            .args(["-qec", &cmd, "/dev/null"])
+            .output()
+            .expect("script(1) from util-linux");
+        assert!(res.status.success(), "{res:?}");
+        String::from_utf8_lossy(&res.stdout).into_owned()
+    };
+    let drawn = on_tty("--force", &tty);
+    for stage in ["solve frames", "build glTF", "write", "demo_head"] {
+        assert!(
+            drawn.contains(stage),
+            "no `{stage}` bar on a terminal: {drawn}"
+        );
+    }
+    assert!(drawn.contains("1 baked, 0 up to date"), "{drawn}");
+    assert!(
+        std::fs::read(piped.join("demo_head.glb")).unwrap()
+            == std::fs::read(tty.join("demo_head.glb")).unwrap(),
+        "drawing bars changed the output"
+    );
+    assert_eq!(on_tty("--force --quiet", &tty), "", "--quiet draws nothing");
+    let json = on_tty("--force --json", &tty);
+    assert!(
+        !json.contains("solve frames") && json.contains("\"characters\""),
+        "{json}"
+    );
+}

@@ -105,6 +105,11 @@ fn temp_prefix(path: &Path) -> String {
 
 /// Writes `bytes` to a temporary file beside `path` and fsyncs it.
 pub fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<Staged> {
+    stage_with(path, bytes, &|_| {})
+}
+
+/// [`stage`], calling `written(n)` after each piece of `n` bytes (for progress bars).
+pub fn stage_with(path: &Path, bytes: &[u8], written: &dyn Fn(u64)) -> std::io::Result<Staged> {
     let tmp = folder(path).join(format!("{}{}", temp_prefix(path), std::process::id()));
     let staged = Staged {
         tmp,
@@ -113,7 +118,10 @@ pub fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<Staged> {
     };
     let mut f = std::fs::File::create(&staged.tmp)?;
     // On error `staged` is dropped and the partial file removed.
-    f.write_all(bytes)?;
+    for piece in bytes.chunks(1 << 20) {
+        f.write_all(piece)?;
+        written(piece.len() as u64);
+    }
     f.sync_all()?;
     Ok(staged)
 }
