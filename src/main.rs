@@ -174,6 +174,7 @@ impl TargetArgs {
                 node: self.node.clone(),
                 mesh: self.mesh_name.clone(),
                 primitive: self.primitive,
+                parts: Vec::new(),
             },
             units: self.units,
         }

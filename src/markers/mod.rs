@@ -435,37 +435,11 @@ pub fn run_nodes(
             "an OBJ file has no nodes: give a glTF target".into(),
         ));
     }
-    let mesh_node = match &target.select.node {
-        Some(n) => asset
-            .json
-            .get("nodes")
-            .and_then(|v| v.as_array())
-            .and_then(|a| {
-                a.iter()
-                    .position(|x| x.get("name").and_then(|s| s.as_str()) == Some(n.as_str()))
-            })
-            .ok_or_else(|| usage(&target.path, "--node", format!("no node named `{n}`")))?,
-        None => match asset.nodes.as_slice() {
-            [one] => *one,
-            [] => {
-                return Err(usage(
-                    &target.path,
-                    "--node",
-                    "no node instances the mesh".into(),
-                ));
-            }
-            many => {
-                return Err(usage(
-                    &target.path,
-                    "--node",
-                    format!(
-                        "{} nodes instance the mesh: say which with --node",
-                        many.len()
-                    ),
-                ));
-            }
-        },
-    };
+    let to_solve = asset.solve_to_scene.inverse().ok_or_else(|| Error::Mesh {
+        path: target.path.clone(),
+        line: None,
+        message: "the mesh's node has a singular transform (a zero scale)".into(),
+    })?;
     let json = match nodes_file {
         Some(p) => gltf_load::load(p, &MeshSelect::default(), 1.0)
             .map(|a| a.json)
@@ -481,7 +455,7 @@ pub fn run_nodes(
     };
     let names: Vec<&str> = regions::LAYOUT.iter().map(|(n, _, _)| *n).collect();
     let found =
-        nodes::marker_positions(&json, mesh_node, &names).map_err(|message| Error::Mesh {
+        nodes::marker_positions(&json, &to_solve, &names).map_err(|message| Error::Mesh {
             path: nodes_file.unwrap_or(&target.path).to_path_buf(),
             line: None,
             message,
