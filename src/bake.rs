@@ -11,6 +11,8 @@ use crate::basis::ResponseBasis;
 use crate::clean::{self, CleanOptions};
 use crate::error::{Error, Result};
 use crate::export::{self, write};
+use rayon::prelude::*;
+
 use crate::geom::{self, V3};
 use crate::head;
 use crate::manifest;
@@ -125,6 +127,7 @@ pub fn bake_with_progress(
         .characters
         .sort_by_key(|c| plan.characters.iter().position(|p| p.name == c.name));
     report.total_s = t0.elapsed().as_secs_f64();
+    report.peak_memory_mib = crate::report::peak_memory_mib();
     Ok(report)
 }
 
@@ -710,8 +713,12 @@ fn finish(
         };
         clip.apex = apex_local;
         clip.report.apex_frame = clip.rows[apex_local];
-        clip.report.max_constraint_residual_mm =
-            clip.disp.iter().map(|d| residual(d)).fold(0.0, f64::max) * 1e3;
+        clip.report.max_constraint_residual_mm = clip
+            .disp
+            .par_iter()
+            .map(|d| residual(d))
+            .reduce(|| 0.0, f64::max)
+            * 1e3;
         report.max_constraint_residual_mm = report
             .max_constraint_residual_mm
             .max(clip.report.max_constraint_residual_mm);
@@ -728,8 +735,13 @@ fn finish(
                 });
             }
             if plan.output.animations {
-                for c in clips.iter_mut() {
-                    let (w, rms) = morph::fit_weights(&gram, &keys, &c.disp, mesh.vertex_count());
+                // Clips are independent (each fit runs sequentially over its own frames,
+                // warm-started): in parallel, in clip order, the same bytes.
+                let fitted: Vec<(Vec<f64>, Vec<f64>)> = clips
+                    .par_iter()
+                    .map(|c| morph::fit_weights(&gram, &keys, &c.disp, mesh.vertex_count()))
+                    .collect();
+                for (c, (w, rms)) in clips.iter_mut().zip(fitted) {
                     c.report.fit_rms_mm_max = Some(rms.iter().copied().fold(0.0, f64::max) * 1e3);
                     let scale: Vec<f64> = targets
                         .iter()

@@ -713,7 +713,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
     // The prototype, compared with V0 + apply_frames.
     let prototypes = run_prototypes(&basis, &case, &disp, &positions);
 
-    let peak_memory_mib = proc_status_kib("VmHWM").unwrap_or(0) as f64 / 1024.0;
+    let peak_memory_mib = crate::report::peak_memory_mib();
     let st = &deformer.stats;
     Ok(BenchResult {
         case: case_name.clone(),
@@ -1313,18 +1313,6 @@ fn machine_busy() -> Option<f64> {
         return None;
     }
     Some((v[0] + v[1] + v[2] + v[5] + v[6] + v[7]) / TICKS_PER_S)
-}
-
-fn proc_status_kib(key: &str) -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s
-        .lines()
-        .find(|l| l.starts_with(key) && l[key.len()..].starts_with(':'))?;
-    line[key.len() + 1..]
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
 }
 
 fn machine() -> Machine {

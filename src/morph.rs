@@ -2,6 +2,7 @@
 //! weights that make the blend of those shapes follow each clip.
 
 use crate::geom::V3;
+use rayon::prelude::*;
 
 /// One morph target: a displacement per welded vertex (mesh space).
 #[derive(Debug, Clone, PartialEq)]
@@ -22,16 +23,17 @@ pub struct WeightTrack {
 
 /// `|U_f|²` for every frame without forming `U_f = B d_f`: `Σ_c d_cᵀ G d_c`, `G = BᵀB`.
 pub fn motion_energy(gram: &[f64], d: &[V3]) -> f64 {
+    // One pass over G for all three coordinates.
     let m = d.len();
     let mut e = 0.0;
-    for c in 0..3 {
-        for i in 0..m {
-            let mut row = 0.0;
-            for j in 0..m {
-                row += gram[i * m + j] * d[j][c];
-            }
-            e += d[i][c] * row;
+    for (i, g) in gram.chunks_exact(m).enumerate().take(m) {
+        let mut row = [0.0; 3];
+        for (gij, dj) in g.iter().zip(d) {
+            row[0] += gij * dj[0];
+            row[1] += gij * dj[1];
+            row[2] += gij * dj[2];
         }
+        e += d[i][0] * row[0] + d[i][1] * row[1] + d[i][2] * row[2];
     }
     e
 }
@@ -54,9 +56,9 @@ pub fn inner(gram: &[f64], a: &[V3], b: &[V3]) -> f64 {
 
 /// Index of the frame of largest vertex motion (ties: the earliest).
 pub fn apex_frame(gram: &[f64], frames: &[Vec<V3>]) -> usize {
+    let energies: Vec<f64> = frames.par_iter().map(|d| motion_energy(gram, d)).collect();
     let mut best = (0, f64::NEG_INFINITY);
-    for (f, d) in frames.iter().enumerate() {
-        let e = motion_energy(gram, d);
+    for (f, &e) in energies.iter().enumerate() {
         if e > best.1 {
             best = (f, e);
         }
@@ -85,11 +87,38 @@ pub fn fit_weights(
             h[a * k + b] = inner(gram, &keys[a], &keys[b]);
         }
     }
+    // G key_a once, so that each frame's right-hand side is 3m multiply-adds per key
+    // instead of 3m² (a 100k-frame clip spent most of its fit there).
+    let m = keys.first().map_or(0, Vec::len);
+    let g_keys: Vec<Vec<V3>> = keys
+        .iter()
+        .map(|key| {
+            (0..m)
+                .map(|i| {
+                    let mut r = [0.0; 3];
+                    for j in 0..m {
+                        for c in 0..3 {
+                            r[c] += gram[i * m + j] * key[j][c];
+                        }
+                    }
+                    r
+                })
+                .collect()
+        })
+        .collect();
     let mut weights = Vec::with_capacity(frames.len() * k);
     let mut rms = Vec::with_capacity(frames.len());
     let mut alpha = vec![0.0; k];
-    for d in frames {
-        let rhs: Vec<f64> = keys.iter().map(|key| inner(gram, key, d)).collect();
+    let mut rhs = vec![0.0; k];
+    let energies: Vec<f64> = frames.par_iter().map(|d| motion_energy(gram, d)).collect();
+    for (d, energy) in frames.iter().zip(energies) {
+        for (r, gk) in rhs.iter_mut().zip(&g_keys) {
+            *r = gk
+                .iter()
+                .zip(d)
+                .map(|(g, x)| g[0] * x[0] + g[1] * x[1] + g[2] * x[2])
+                .sum();
+        }
         // Warm start from the previous frame (frames are continuous).
         for _sweep in 0..100 {
             for a in 0..k {
@@ -107,7 +136,7 @@ pub fn fit_weights(
             }
         }
         // |U_f - Σ α U_k|² = |U_f|² - 2 α·rhs + αᵀ H α
-        let mut err = motion_energy(gram, d);
+        let mut err = energy;
         for a in 0..k {
             err -= 2.0 * alpha[a] * rhs[a];
             for b in 0..k {
@@ -130,6 +159,10 @@ pub fn reduce_keys(
     scale: &[f64],
     tolerance: f64,
 ) -> (Vec<f32>, Vec<f32>) {
+    // Checking a span costs its length, so a span is capped: a long hold costs
+    // T × MAX_SPAN instead of T² (a 25k-frame hold took minutes). One key per
+    // MAX_SPAN frames is a negligible cost in size.
+    const MAX_SPAN: usize = 256;
     let k = scale.len();
     let t = times.len();
     if tolerance <= 0.0 || t <= 2 || k == 0 {
@@ -153,7 +186,7 @@ pub fn reduce_keys(
     let mut a = 0;
     while a < t - 1 {
         let mut b = a + 1;
-        while b + 1 < t && fits(a, b + 1) {
+        while b + 1 < t && b + 1 - a <= MAX_SPAN && fits(a, b + 1) {
             b += 1;
         }
         kept.push(b);
@@ -187,6 +220,10 @@ mod tests {
         let w2 = vec![0.0, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         assert_eq!(reduce_keys(&times, &w2, &[0.01], 1e-4).0.len(), 4);
         assert_eq!(reduce_keys(&times, &w2, &[0.01], 3e-4).0.len(), 2);
+        // A long hold is cut every 256 frames (the span cap), not kept whole or quadratic.
+        let hold: Vec<f32> = (0..2000).map(|i| i as f32 / 60.0).collect();
+        let (t, _) = reduce_keys(&hold, &vec![0.5; 2000], &[0.01], 1e-4);
+        assert_eq!(t.len(), 1999usize.div_ceil(256) + 1);
         // Zero tolerance keeps everything.
         assert_eq!(reduce_keys(&times, &w2, &[0.01], 0.0).0.len(), 9);
     }

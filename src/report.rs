@@ -15,6 +15,26 @@ pub struct BakeReport {
     pub threads: usize,
     pub characters: Vec<CharacterReport>,
     pub total_s: f64,
+    /// Peak resident memory of the process (Linux VmHWM), MiB; 0 where unknown.
+    pub peak_memory_mib: f64,
+}
+
+/// A field of /proc/self/status in KiB (`VmHWM`, `VmRSS`...), None off Linux.
+pub fn proc_status_kib(key: &str) -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s
+        .lines()
+        .find(|l| l.starts_with(key) && l[key.len()..].starts_with(':'))?;
+    line[key.len() + 1..]
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Peak resident memory of this process so far, MiB (0 where unknown).
+pub fn peak_memory_mib() -> f64 {
+    proc_status_kib("VmHWM").unwrap_or(0) as f64 / 1024.0
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
@@ -163,7 +183,10 @@ impl BakeReport {
             "{baked} baked, {} up to date, {warnings} warning(s); ",
             self.characters.len() - baked
         );
-        s += &format!("done in {:.2} s ({} threads)\n", self.total_s, self.threads);
+        s += &format!(
+            "done in {:.2} s ({} threads, peak memory {:.0} MiB)\n",
+            self.total_s, self.threads, self.peak_memory_mib
+        );
         s
     }
 }
