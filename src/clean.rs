@@ -27,6 +27,8 @@ pub enum NeutralSpec {
     Frame(usize),
     /// The low-motion frame nearest to the median pose of all low-motion frames.
     Auto,
+    /// As `Auto`, among the rows `[first, last]` only (a clip that holds the neutral pose).
+    Within(usize, usize),
 }
 
 /// How gaps longer than `max_interpolate` (or at the ends of the file) are filled.
@@ -188,7 +190,7 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             "frames [{first}, {last}]: a clip needs at least 2 frames"
         ));
     }
-    if let NeutralSpec::Frame(n) = opts.neutral {
+    if let NeutralSpec::Frame(n) | NeutralSpec::Within(_, n) = opts.neutral {
         if n >= total {
             return Err(format!(
                 "neutral frame {n} is outside the file, which has {total} frames"
@@ -307,6 +309,14 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             report.neutral_from = "auto".into();
             auto_neutral(&data)
                 .ok_or("`neutral_frame: auto` found no frame where every marker is recorded")?
+        }
+        NeutralSpec::Within(a, b) => {
+            report.neutral_from = format!("auto within rows {a}..={b}");
+            a + auto_neutral(&data[a..=b]).ok_or_else(|| {
+                format!(
+                    "the neutral clip (rows {a}..={b}) has no frame where every marker is recorded"
+                )
+            })?
         }
     };
     report.neutral_frame = neutral_row;

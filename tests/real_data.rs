@@ -178,3 +178,77 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
         assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
     }
 }
+
+#[test]
+fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
+    let Some(data) = shared_data("blenderface_stimulus_labels_become_clips") else {
+        return;
+    };
+    // The demo character bakes the demo set; the blenderface set is planned and cleaned.
+    let dir = temp_dir("blender_labels");
+    let demo = crate::bake::demo_recipe(&dir, &[]);
+    let mut text = std::fs::read_to_string(&demo).unwrap();
+    text = text.replace(
+        "    marker_file:",
+        "    expressions: [basic]\n    marker_file:",
+    );
+    text = text.replace(
+        "\nsolve:",
+        &format!(
+            "  - name: blender\n    file: {}\n    rate_hz: 25\n    units: mm\n    csv: {{ label_column: Stimulustype }}\n    clips_from_labels: true\n    neutral_clip: posed_neutral\n\nsolve:",
+            data.join("blenderface_markers/Subject_01.csv").display()
+        ),
+    );
+    std::fs::write(&demo, text).unwrap();
+    let plan = plan::load(&demo, Some(&dir)).unwrap_or_else(|e| panic!("{e}"));
+    let clips: Vec<(&str, Option<(usize, usize)>)> = plan
+        .clips
+        .iter()
+        .filter(|c| c.set == "blender")
+        .map(|c| (c.name.as_str(), c.frames))
+        .collect();
+    // `uniq -c` on the Stimulustype column: 799 unlabelled rows, then 186 posed_neutral,
+    // 215 posed_disgust, 215 posed_happy, 235 posed_fear, 64 unlabelled.
+    assert_eq!(
+        clips,
+        vec![
+            ("posed_neutral", Some((799, 984))),
+            ("posed_disgust", Some((985, 1199))),
+            ("posed_happy", Some((1200, 1414))),
+            ("posed_fear", Some((1415, 1649))),
+        ]
+    );
+    let c = plan.clips.iter().find(|c| c.name == "posed_happy").unwrap();
+    assert_eq!(c.neutral, facebake::clean::NeutralSpec::Within(799, 984));
+    let loaded = facebake::mocap::load_with(&c.file, &c.load).unwrap();
+    let names = loaded.clip.names.clone();
+    let cleaned = facebake::clean::clean(
+        &loaded.clip,
+        &facebake::clean::CleanOptions {
+            markers: &names,
+            stable_markers: &[],
+            frames: c.frames,
+            neutral: c.neutral,
+            units: c.units,
+            up_axis: c.up_axis,
+            gaps: c.gaps,
+            smoothing: None,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let n = cleaned.report.neutral_frame;
+    assert!((799..=984).contains(&n), "neutral {n}");
+    assert!(cleaned.report.neutral_from.contains("799"), "{:?}", cleaned.report);
+    util::note(&format!(
+        "blenderface Subject_01: 4 labelled clips; posed_happy's neutral is row {n} of posed_neutral; {} samples interpolated, longest gap {}",
+        cleaned.report.interpolated_samples, cleaned.report.longest_gap
+    ));
+
+    // Both ways at once, or a neutral clip that is not there: recipe errors naming the key.
+    let bad = std::fs::read_to_string(&demo)
+        .unwrap()
+        .replace("neutral_clip: posed_neutral", "neutral_clip: posed_calm");
+    std::fs::write(&demo, bad).unwrap();
+    let e = plan::load(&demo, Some(&dir)).unwrap_err().to_string();
+    assert!(e.contains("expressions[1].neutral_clip") && e.contains("posed_calm"), "{e}");
+}

@@ -183,6 +183,14 @@ pub struct ExpressionSetSpec {
     /// The clips. Absent: the whole file is one clip named after the set.
     #[serde(default)]
     pub clips: Option<Vec<ClipSpec>>,
+    /// Make one clip of every run of equal, non-empty labels in the CSV `label_column`
+    /// (named after the label), instead of listing `clips` (default false).
+    #[serde(default)]
+    pub clips_from_labels: bool,
+    /// The neutral of every clip of the set: the stillest frame near the median pose of
+    /// this clip (by name), instead of `neutral_frame`.
+    #[serde(default)]
+    pub neutral_clip: Option<String>,
 }
 
 /// One named clip (one expression).

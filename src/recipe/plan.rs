@@ -194,7 +194,55 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 ),
             ));
         }
+        let load = LoadOptions {
+            csv: CsvOptions {
+                separator: set.csv.as_ref().and_then(|c| c.separator),
+                rate_hz: set.rate_hz,
+                units: set.units,
+                label_column: set.csv.as_ref().and_then(|c| c.label_column.clone()),
+            },
+        };
         let specs = match &set.clips {
+            _ if set.clips_from_labels => {
+                let lkey = format!("{skey}.clips_from_labels");
+                if set.clips.is_some() {
+                    return Err(key_err(
+                        lkey,
+                        "give either `clips` or `clips_from_labels`, not both".into(),
+                    ));
+                }
+                if load.csv.label_column.is_none() {
+                    return Err(key_err(
+                        lkey,
+                        "needs `csv: { label_column: ... }` naming the column of labels".into(),
+                    ));
+                }
+                let rel = set.file.as_ref().ok_or_else(|| {
+                    key_err(
+                        format!("{skey}.file"),
+                        "`clips_from_labels` needs the set's `file`".into(),
+                    )
+                })?;
+                let file = existing(format!("{skey}.file"), rel)?;
+                let loaded = crate::mocap::load_with(&file, &load)?;
+                let labels = loaded.frame_labels.unwrap_or_default();
+                let runs = label_runs(&labels);
+                if runs.is_empty() {
+                    return Err(key_err(
+                        lkey,
+                        format!("no row of {} has a label", file.display()),
+                    ));
+                }
+                runs.into_iter()
+                    .map(|(name, a, b)| super::ClipSpec {
+                        name,
+                        file: None,
+                        frames: Some([a, b]),
+                        neutral_frame: None,
+                        apex: None,
+                    })
+                    .collect()
+            }
             Some(c) if c.is_empty() => {
                 return Err(key_err(format!("{skey}.clips"), "empty clip list".into()));
             }
@@ -207,9 +255,40 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 apex: None,
             }],
         };
+        let set_neutral = match &set.neutral_clip {
+            None => set.neutral_frame,
+            Some(name) => {
+                let nkey = format!("{skey}.neutral_clip");
+                if set.neutral_frame.is_some() {
+                    return Err(key_err(
+                        nkey,
+                        "give either `neutral_frame` or `neutral_clip`, not both".into(),
+                    ));
+                }
+                let c = specs.iter().find(|c| &c.name == name).ok_or_else(|| {
+                    let names: Vec<&str> = specs.iter().map(|c| c.name.as_str()).collect();
+                    key_err(
+                        nkey.clone(),
+                        format!(
+                            "no clip named `{name}` in this set (clips: {})",
+                            names.join(", ")
+                        ),
+                    )
+                })?;
+                let [a, b] = c.frames.ok_or_else(|| {
+                    key_err(
+                        nkey,
+                        format!("clip `{name}` has no `frames` range to find the neutral in"),
+                    )
+                })?;
+                Some(NeutralSpec::Within(a, b))
+            }
+        };
         let mut ids = Vec::new();
         for (ci, c) in specs.iter().enumerate() {
-            let ckey = if set.clips.is_some() {
+            let ckey = if set.clips_from_labels {
+                format!("{skey}.clips_from_labels[{ci}]")
+            } else if set.clips.is_some() {
                 format!("{skey}.clips[{ci}]")
             } else {
                 skey.clone()
@@ -250,18 +329,11 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 frames: c.frames.map(|[a, b]| (a, b)),
                 neutral: c
                     .neutral_frame
-                    .or(set.neutral_frame)
+                    .or(set_neutral)
                     .unwrap_or(NeutralSpec::Frame(0)),
                 gaps: set.gaps.map(|g| g.options()).unwrap_or_default(),
                 smoothing: set.smoothing,
-                load: LoadOptions {
-                    csv: CsvOptions {
-                        separator: set.csv.as_ref().and_then(|c| c.separator),
-                        rate_hz: set.rate_hz,
-                        units: set.units,
-                        label_column: set.csv.as_ref().and_then(|c| c.label_column.clone()),
-                    },
-                },
+                load: load.clone(),
                 apex: c.apex.unwrap_or(ApexSpec::Auto),
                 stable_markers: stable.clone(),
                 units: set.units,
@@ -557,6 +629,33 @@ fn mesh_select(
     })
 }
 
+/// Runs of equal, non-empty labels: `(name, first row, last row)`, in file order. A label
+/// that comes back later gets `_2`, `_3`... so clip names stay unique.
+fn label_runs(labels: &[String]) -> Vec<(String, usize, usize)> {
+    let mut runs: Vec<(String, usize, usize)> = Vec::new();
+    let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut r = 0;
+    while r < labels.len() {
+        let label = labels[r].trim();
+        let start = r;
+        while r + 1 < labels.len() && labels[r + 1].trim() == label {
+            r += 1;
+        }
+        if !label.is_empty() {
+            let n = seen.entry(label).or_insert(0);
+            *n += 1;
+            let name = if *n == 1 {
+                label.to_string()
+            } else {
+                format!("{label}_{n}")
+            };
+            runs.push((name, start, r));
+        }
+        r += 1;
+    }
+    runs
+}
+
 /// Removes `.` and `name/..` components without touching the file system, so messages
 /// and reports show `fixtures/x.glb` rather than `recipes/../fixtures/x.glb`.
 pub fn normalize(path: &Path) -> PathBuf {
@@ -579,5 +678,29 @@ pub fn normalize(path: &Path) -> PathBuf {
         PathBuf::from(".")
     } else {
         out.iter().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn label_runs_name_each_segment_once() {
+        let l: Vec<String> = [
+            "", "", "neutral", "neutral", "happy", "", "happy", "happy", "",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(
+            label_runs(&l),
+            vec![
+                ("neutral".to_string(), 2, 3),
+                ("happy".to_string(), 4, 4),
+                ("happy_2".to_string(), 6, 7)
+            ]
+        );
+        assert!(label_runs(&[]).is_empty());
     }
 }
