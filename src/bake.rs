@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use crate::basis::ResponseBasis;
 use crate::clean::{self, CleanOptions};
+use crate::compact;
 use crate::error::{Error, Result};
 use crate::export::{self, write};
 use rayon::prelude::*;
@@ -24,7 +25,7 @@ use crate::progress::{Progress, Silent, Stage};
 use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
 use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
-use crate::report::{BakeReport, CharacterReport, ClipReport, PartReport};
+use crate::report::{BakeReport, BasisReport, CharacterReport, ClipReport, PartReport};
 use crate::retarget;
 use crate::scatter::Scatter;
 use crate::solve::{Constraint, Deformer};
@@ -798,6 +799,14 @@ fn finish(
                 progress.advance(c.disp.len() as u64);
             }
         }
+        TargetsMode::Basis => {
+            let (t, k, basis_report, patterns) =
+                bake_basis(plan, &basis, clips).map_err(solve_err)?;
+            targets = t;
+            target_disp = patterns;
+            tracks = k;
+            report.basis = Some(basis_report);
+        }
     }
     report.solve_s = ts.elapsed().as_secs_f64();
     // Never a NaN in a file: the solve is finite by construction, and this says so.
@@ -874,7 +883,12 @@ fn finish(
         normal_deltas
             .as_deref()
             .map(|d| (rest_normals.as_slice(), d)),
-        plan.output.zero_below,
+        // The compact basis zeroes small deltas itself, within its error budget.
+        if plan.output.targets == TargetsMode::Basis {
+            0.0
+        } else {
+            plan.output.zero_below
+        },
     )
     .map_err(solve_err)?;
     for r in &scatter.rigid {
@@ -915,4 +929,129 @@ fn finish(
         document,
         report,
     })
+}
+
+/// What `targets: basis` adds: targets, one track per clip, the report, and each target's
+/// marker displacements (for rigid parts).
+type BasisBake = (
+    Vec<MorphTarget>,
+    Vec<WeightTrack>,
+    BasisReport,
+    Vec<Vec<V3>>,
+);
+
+/// `targets: basis`: the compact basis of every frame of every clip, one weights track per
+/// clip (keys reduced within what the tolerance leaves each frame), and the achieved
+/// error measured on what the file plays.
+fn bake_basis(
+    plan: &Plan,
+    basis: &ResponseBasis,
+    clips: &mut [PreparedClip],
+) -> std::result::Result<BasisBake, String> {
+    let out = &plan.output;
+    let frames: Vec<&[V3]> = clips
+        .iter()
+        .flat_map(|c| c.disp.iter().map(Vec::as_slice))
+        .collect();
+    let opts = compact::BasisOptions {
+        tolerance: out.basis_tolerance,
+        zero_below: out.zero_below,
+    };
+    let (cb, analysis) = compact::choose(basis, &frames, opts)?;
+    let names = compact::target_names(&cb);
+    let nt = names.len();
+    let targets: Vec<MorphTarget> = names
+        .iter()
+        .zip(&cb.targets)
+        .map(|(n, u)| MorphTarget {
+            name: n.clone(),
+            displacement: u.clone(),
+        })
+        .collect();
+
+    // Per clip: the keys as written, and where each frame's key sits in time.
+    let mut tracks = Vec::new();
+    let mut keyed: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> = Vec::new(); // (key times, key weights, frame times)
+    let mut first = 0;
+    let mut key_counts = Vec::new();
+    for c in clips.iter() {
+        let n = c.disp.len();
+        let w32: Vec<f32> = cb.weights[first * nt..(first + n) * nt]
+            .iter()
+            .map(|&x| x as f32)
+            .collect();
+        let times = morph::row_times(&c.rows, c.first, c.rate);
+        let (kt, kw) = if out.animations && nt > 0 {
+            let tol: Vec<f64> = (0..n)
+                .map(|f| {
+                    out.key_tolerance
+                        .min(out.basis_tolerance - cb.bounds[first + f])
+                })
+                .collect();
+            morph::reduce_keys_within(&times, &w32, &cb.target_max, &tol)
+        } else {
+            (times.clone(), w32)
+        };
+        if out.animations && nt > 0 {
+            key_counts.push(kt.len());
+            tracks.push(WeightTrack {
+                name: c.report.name.clone(),
+                times: kt.clone(),
+                weights: kw.clone(),
+            });
+        }
+        keyed.push((kt, kw, times));
+        first += n;
+    }
+    let mut owner = Vec::with_capacity(frames.len()); // (clip, frame in clip)
+    for (ci, c) in clips.iter().enumerate() {
+        owner.extend((0..c.disp.len()).map(|f| (ci, f)));
+    }
+    let played = |f: usize| -> Vec<f64> {
+        let (ci, lf) = owner[f];
+        let (kt, kw, times) = &keyed[ci];
+        morph::play(kt, kw, nt, times[lf])
+    };
+    // What the played weights (f32, keys reduced) change, per frame, at most.
+    let key_bound: Vec<f64> = (0..frames.len())
+        .map(|f| {
+            let p = played(f);
+            let exact = &cb.weights[f * nt..(f + 1) * nt];
+            (0..nt)
+                .map(|t| (p[t] - exact[t]).abs() * cb.target_max[t])
+                .sum::<f64>()
+        })
+        .collect();
+    let bound = (0..frames.len())
+        .map(|f| cb.bounds[f] + key_bound[f])
+        .fold(0.0, f64::max);
+    let measured = compact::max_error(basis, &analysis, &cb, &frames, &played, &key_bound);
+    let achieved = measured.max + cb.storage_bound;
+    if achieved > out.basis_tolerance {
+        return Err(format!(
+            "internal error: the compact basis plays a frame {:.4} mm from its solve, over the {:.4} mm tolerance",
+            achieved * 1e3,
+            out.basis_tolerance * 1e3
+        ));
+    }
+    let nframes = frames.len();
+    drop(frames);
+    for (c, k) in clips.iter_mut().zip(key_counts) {
+        c.report.keys = k;
+    }
+    let report = BasisReport {
+        tolerance_mm: out.basis_tolerance * 1e3,
+        components: cb.components,
+        offset_target: cb.offset,
+        frames: nframes,
+        energy_kept: cb.energy_kept,
+        leverage: cb.leverage,
+        max_l2_residual_mm: cb.max_l2_residual * 1e3,
+        bound_mm: bound * 1e3,
+        max_error_mm: achieved * 1e3,
+        storage_bound_mm: cb.storage_bound * 1e3,
+        dense_frames: measured.dense_frames,
+        evaluated_share: measured.pairs as f64 / (nframes as f64 * basis.vertices() as f64),
+    };
+    Ok((targets, tracks, report, cb.patterns))
 }

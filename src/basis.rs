@@ -153,6 +153,20 @@ impl ResponseBasis {
         }
     }
 
+    /// `B M` for a small #M × c matrix: #V × c.
+    pub(crate) fn times(&self, rhs: &Mat<f64>) -> Mat<f64> {
+        let mut out = Mat::<f64>::zeros(self.vertices(), rhs.ncols());
+        matmul(
+            out.as_mut(),
+            Accum::Replace,
+            self.mat.as_ref(),
+            rhs.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        out
+    }
+
     /// Gram matrix `Bᵀ B` (#M × #M, row-major): inner products of vertex-space responses,
     /// so `|U|² = Σ_c d_cᵀ G d_c` needs no dense frame.
     pub fn gram(&self) -> Vec<f64> {

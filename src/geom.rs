@@ -74,6 +74,25 @@ pub fn transpose(a: &M3) -> M3 {
     out
 }
 
+/// Largest eigenvalue of a symmetric 3×3 matrix (closed form, Smith 1961).
+pub fn sym_max_eigenvalue(m: &M3) -> f64 {
+    let p1 = m[0][1] * m[0][1] + m[0][2] * m[0][2] + m[1][2] * m[1][2];
+    let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
+    if p1 == 0.0 {
+        return m[0][0].max(m[1][1]).max(m[2][2]);
+    }
+    let p2 = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let mut b = *m;
+    for (i, row) in b.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = (*x - if i == j { q } else { 0.0 }) / p;
+        }
+    }
+    let r = (det(&b) / 2.0).clamp(-1.0, 1.0);
+    q + 2.0 * p * (r.acos() / 3.0).cos()
+}
+
 pub fn det(m: &M3) -> f64 {
     dot(m[0], cross(m[1], m[2]))
 }
@@ -334,6 +353,21 @@ mod tests {
             assert!(dist(id.apply(p), p) < 1e-12);
             assert!(dist(s.inverse().apply(s.apply(p)), p) < 1e-12);
         }
+    }
+
+    #[test]
+    fn largest_eigenvalue_of_symmetric_matrices() {
+        assert_eq!(
+            sym_max_eigenvalue(&[[1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 2.0]]),
+            3.0
+        );
+        // [[2,1,0],[1,2,0],[0,0,1]]: eigenvalues 3, 1, 1.
+        let m = [[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]];
+        assert!((sym_max_eigenvalue(&m) - 3.0).abs() < 1e-12);
+        // Rank one v vᵀ: |v|².
+        let v = [0.3, -1.2, 0.5];
+        let r1: M3 = [0, 1, 2].map(|i| [0, 1, 2].map(|j| v[i] * v[j]));
+        assert!((sym_max_eigenvalue(&r1) - dot(v, v)).abs() < 1e-12);
     }
 
     fn rot_z(a: f64) -> M3 {

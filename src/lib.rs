@@ -19,6 +19,7 @@ pub mod bake;
 pub mod basis;
 pub mod bench;
 pub mod clean;
+pub mod compact;
 pub mod error;
 pub mod eval;
 pub mod export;

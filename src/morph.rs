@@ -159,27 +159,32 @@ pub fn reduce_keys(
     scale: &[f64],
     tolerance: f64,
 ) -> (Vec<f32>, Vec<f32>) {
+    reduce_keys_within(times, weights, scale, &vec![tolerance; times.len()])
+}
+
+/// [`reduce_keys`] with a tolerance per key: key m may be dropped only when
+/// `tolerance[m] > 0` and interpolation reproduces it within `tolerance[m]`.
+pub fn reduce_keys_within(
+    times: &[f32],
+    weights: &[f32],
+    scale: &[f64],
+    tolerance: &[f64],
+) -> (Vec<f32>, Vec<f32>) {
     // Checking a span costs its length, so a span is capped: a long hold costs
     // T × MAX_SPAN instead of T² (a 25k-frame hold took minutes). One key per
     // MAX_SPAN frames is a negligible cost in size.
     const MAX_SPAN: usize = 256;
     let k = scale.len();
     let t = times.len();
-    if tolerance <= 0.0 || t <= 2 || k == 0 {
+    assert_eq!(tolerance.len(), t);
+    if tolerance.iter().all(|&x| x <= 0.0) || t <= 2 || k == 0 {
         return (times.to_vec(), weights.to_vec());
     }
     let key = |i: usize| &weights[i * k..(i + 1) * k];
     let fits = |a: usize, b: usize| -> bool {
-        let (ta, tb) = (times[a] as f64, times[b] as f64);
         (a + 1..b).all(|m| {
-            let s = (times[m] as f64 - ta) / (tb - ta);
-            let err: f64 = (0..k)
-                .map(|c| {
-                    let interp = key(a)[c] as f64 * (1.0 - s) + key(b)[c] as f64 * s;
-                    (interp - key(m)[c] as f64).abs() * scale[c]
-                })
-                .sum();
-            err <= tolerance
+            tolerance[m] > 0.0
+                && interpolation_error(times, weights, scale, a, b, m) <= tolerance[m]
         })
     };
     let mut kept = vec![0usize];
@@ -195,6 +200,46 @@ pub fn reduce_keys(
     let out_t = kept.iter().map(|&i| times[i]).collect();
     let out_w = kept.iter().flat_map(|&i| key(i).iter().copied()).collect();
     (out_t, out_w)
+}
+
+/// `Σ_c |lerp(key a, key b) − key m| · scale[c]` at key m's time.
+fn interpolation_error(
+    times: &[f32],
+    weights: &[f32],
+    scale: &[f64],
+    a: usize,
+    b: usize,
+    m: usize,
+) -> f64 {
+    let k = scale.len();
+    let (ta, tb) = (times[a] as f64, times[b] as f64);
+    let s = (times[m] as f64 - ta) / (tb - ta);
+    (0..k)
+        .map(|c| {
+            let interp = weights[a * k + c] as f64 * (1.0 - s) + weights[b * k + c] as f64 * s;
+            (interp - weights[m * k + c] as f64).abs() * scale[c]
+        })
+        .sum()
+}
+
+/// The weights a LINEAR sampler with keys `(times, weights)` (#K per key) plays at `t`
+/// (held before the first and after the last key).
+pub fn play(times: &[f32], weights: &[f32], k: usize, t: f32) -> Vec<f64> {
+    let key = |i: usize| weights[i * k..(i + 1) * k].iter().map(|&w| w as f64);
+    let b = times.partition_point(|&x| x <= t);
+    if b == 0 {
+        return key(0).collect();
+    }
+    if b == times.len() {
+        return key(b - 1).collect();
+    }
+    let a = b - 1;
+    let (ta, tb) = (times[a] as f64, times[b] as f64);
+    let s = (t as f64 - ta) / (tb - ta);
+    key(a)
+        .zip(key(b))
+        .map(|(x, y)| x * (1.0 - s) + y * s)
+        .collect()
 }
 
 /// Key times of a clip: file row r at `(r - first) / rate` seconds.
@@ -226,6 +271,19 @@ mod tests {
         assert_eq!(t.len(), 1999usize.div_ceil(256) + 1);
         // Zero tolerance keeps everything.
         assert_eq!(reduce_keys(&times, &w2, &[0.01], 0.0).0.len(), 9);
+        // Per-key tolerance: a key with none is kept even where interpolation is exact.
+        let mut tol = vec![1e-6; 9];
+        tol[2] = 0.0;
+        let (t3, _) = reduce_keys_within(&times, &w, &[0.01], &tol);
+        assert_eq!(t3, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        // What a LINEAR sampler plays between and outside the kept keys.
+        let (kt, kw) = reduce_keys(&times, &w, &[0.01], 1e-6);
+        assert_eq!(play(&kt, &kw, 1, 0.25), vec![0.5]);
+        assert_eq!(play(&kt, &kw, 1, -1.0), vec![0.0]);
+        assert_eq!(play(&kt, &kw, 1, 2.0), vec![0.0]);
+        for (i, &ti) in times.iter().enumerate() {
+            assert!((play(&kt, &kw, 1, ti)[0] - w[i] as f64).abs() < 1e-6);
+        }
     }
 
     #[test]

@@ -69,6 +69,8 @@ pub struct CharacterReport {
     /// Largest distance between a constrained feature point and its goal, over all clips
     /// and frames, mm.
     pub max_constraint_residual_mm: f64,
+    /// `targets: basis`: how the compact basis was chosen and how well it plays.
+    pub basis: Option<BasisReport>,
     pub clips: Vec<ClipReport>,
     pub warnings: Vec<String>,
 }
@@ -86,6 +88,38 @@ pub struct PartReport {
     /// Rigid: worst RMS distance, over the targets, between its markers' goals and the
     /// rigid motion fitted to them (how far they moved from rigid), mm.
     pub marker_rms_mm_max: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct BasisReport {
+    /// `output.basis_tolerance_mm`.
+    pub tolerance_mm: f64,
+    /// Principal components kept (targets, without the offset).
+    pub components: usize,
+    /// Whether one more target holds the components' negative range (weight 1 throughout).
+    pub offset_target: bool,
+    /// Frames the basis reproduces (all clips).
+    pub frames: usize,
+    /// Share of the frames' (uncentered) energy the kept components hold.
+    pub energy_kept: f64,
+    /// Largest share of a frame's L2 residual one vertex can carry (≤ 1).
+    pub leverage: f64,
+    /// Worst frame's truncation residual over all vertices (L2), mm.
+    pub max_l2_residual_mm: f64,
+    /// Guaranteed bound on any vertex's error in any played frame, mm.
+    pub bound_mm: f64,
+    /// Largest per-vertex distance between a played frame (keys and weights as written)
+    /// and its solve, over every frame, mm: measured exactly for the truncation, the key
+    /// reduction and the f32 weights, plus `storage_bound_mm`. Never above `tolerance_mm`.
+    pub max_error_mm: f64,
+    /// Bound on what storing the targets (f32, deltas zeroed below `zero_below_mm`) adds to
+    /// any vertex, mm (included in `max_error_mm`).
+    pub storage_bound_mm: f64,
+    /// Frames evaluated at every vertex to establish `max_error_mm`.
+    pub dense_frames: usize,
+    /// Share of all (frame, vertex) pairs evaluated; the others are bounded below the
+    /// maximum.
+    pub evaluated_share: f64,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
@@ -144,6 +178,18 @@ impl BakeReport {
                 c.export_s,
                 c.max_constraint_residual_mm
             );
+            if let Some(b) = &c.basis {
+                s += &format!(
+                    "  basis: {} components{} for {} frames, max error {:.4} mm (tolerance {:.3} mm, bound {:.4} mm, {:.1}% of vertex-frames evaluated)\n",
+                    b.components,
+                    if b.offset_target { " + offset" } else { "" },
+                    b.frames,
+                    b.max_error_mm,
+                    b.tolerance_mm,
+                    b.bound_mm,
+                    b.evaluated_share * 100.0
+                );
+            }
             for clip in c.clips.iter().take(SUMMARY_CLIPS) {
                 s += &format!(
                     "  clip {:<14} {:>5} frames @ {:.0} Hz, apex {:>5}, residual {:.3} mm{}\n",

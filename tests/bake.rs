@@ -650,3 +650,87 @@ fn head_motion_is_written_as_the_nodes_rotation_and_translation() {
     assert!(worst_deg < 0.25, "{worst_deg} deg");
     assert!(worst_mm < 0.4, "{worst_mm} mm");
 }
+
+/// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`.
+pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
+    demo_recipe(
+        dir,
+        &[(
+            "targets: keyshapes",
+            &format!("targets: basis\n  basis_tolerance_mm: {tolerance_mm}"),
+        )],
+    )
+}
+
+#[test]
+fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
+    // Reference: `targets: frames` stores every solved frame as a target (f32, deltas
+    // under zero_below_mm = 1 um zeroed).
+    let fdir = temp_dir("basis-ref");
+    let (fbytes, frep) = glb_of(
+        &demo_recipe(&fdir, &[("targets: keyshapes", "targets: frames")]),
+        &fdir,
+    );
+    let solved = util::read_morphs(&fbytes).targets;
+    let dir = temp_dir("basis");
+    let tol_mm = 0.3;
+    let recipe = basis_recipe(&dir, tol_mm);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| glb_of(&recipe, &dir))
+    };
+    let (bytes, rep) = run(2);
+    assert!(
+        bytes == run(1).0,
+        "basis bytes differ between 1 and 2 threads"
+    );
+    let b = rep.basis.as_ref().expect("basis report");
+    let m = util::read_morphs(&bytes);
+    let k = m.targets.len();
+    assert_eq!(k, rep.targets);
+    assert_eq!(k, b.components + usize::from(b.offset_target));
+    assert!(
+        k > 0 && k < solved.len() / 4,
+        "{k} targets for {} frames",
+        solved.len()
+    );
+    assert_eq!(rep.target_names[0], "pc_00");
+    assert!(b.max_error_mm <= tol_mm && b.bound_mm <= tol_mm, "{b:?}");
+    // Independently: every frame of every clip, played from the file's own targets and
+    // keys, against the solved frame.
+    let mut worst = 0.0f64;
+    let mut offset = 0;
+    for (clip, (name, times, weights)) in frep.clips.iter().zip(&m.animations) {
+        assert_eq!(&clip.name, name);
+        assert!(weights.iter().all(|w| (0.0..=1.0).contains(w)));
+        for f in 0..clip.frames {
+            let w = util::sample_weights(times, weights, (f as f64 / 60.0) as f32);
+            for (i, want) in solved[offset + f].iter().enumerate() {
+                let p: Vec<f64> = (0..3)
+                    .map(|c| (0..k).map(|t| w[t] * m.targets[t][i][c] as f64).sum())
+                    .collect();
+                let e = (0..3)
+                    .map(|c| (p[c] - want[c] as f64).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                worst = worst.max(e);
+            }
+        }
+        offset += clip.frames;
+    }
+    assert_eq!(offset, solved.len());
+    // The reference itself is off by up to 1 um (zeroed deltas).
+    assert!(
+        worst * 1e3 <= tol_mm + 1e-3,
+        "played {worst} m from a solve"
+    );
+    assert!(
+        (worst * 1e3 - b.max_error_mm).abs() <= 2e-3 + b.storage_bound_mm,
+        "independent {} mm vs reported {} mm",
+        worst * 1e3,
+        b.max_error_mm
+    );
+}

@@ -13,7 +13,7 @@ use crate::util::{self, clients, temp_dir};
 /// every file written.
 fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    let variants: [(&str, &[(&str, &str)]); 5] = [
+    let variants: [(&str, &[(&str, &str)]); 6] = [
         ("keyshapes", &[]),
         (
             "frames",
@@ -25,6 +25,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         ("rbf", &[("method: laplacian", "method: rbf")]),
         ("gltf", &[("format: glb", "format: gltf")]),
         ("head_motion", HEAD_MOTION),
+        ("basis", &[("targets: keyshapes", "targets: basis")]),
     ];
     for (name, edits) in variants {
         let sub = dir.join(name);
@@ -84,16 +85,18 @@ fn three_plays_the_head_motion_on_the_head_node() {
 
 /// The first primitive's positions and morph-target POSITION deltas, read with the gltf crate.
 fn base_and_targets(file: &std::path::Path) -> (Vec<[f32; 3]>, Vec<Vec<[f32; 3]>>) {
-    let bytes = std::fs::read(file).unwrap();
-    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
-    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
-    let reader = prim.reader(|b| Some(&buffers[b.index()]));
-    let base = reader.read_positions().unwrap().collect();
-    let targets = reader
-        .read_morph_targets()
-        .map(|(p, _, _)| p.unwrap().collect())
-        .collect();
-    (base, targets)
+    let m = util::read_morphs(&std::fs::read(file).unwrap());
+    (m.base, m.targets)
+}
+
+/// The mesh object of a blender_inspect.py answer.
+fn mesh_object(j: &serde_json::Value) -> &serde_json::Value {
+    j["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["type"] == "MESH")
+        .unwrap_or_else(|| panic!("no mesh object: {j}"))
 }
 
 /// Bakes the demo recipe into a fresh folder: the report and the file written.
@@ -113,7 +116,7 @@ fn validator_reports_no_errors_and_no_warnings() {
     };
     let dir = temp_dir("clients-validate");
     let files = baked_files(&dir);
-    assert!(files.len() >= 4);
+    assert!(files.len() >= 6);
     for r in c.validate(&files) {
         assert_eq!(r["numErrors"], 0, "{r}");
         assert_eq!(r["numWarnings"], 0, "{r}");
@@ -188,12 +191,7 @@ fn blender_gets_shape_keys_and_actions() {
     let Some(c) = clients("blender") else { return };
     let (_, file) = bake_demo("clients-blender");
     let j = c.blender(&file, &[]);
-    let obj = j["objects"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|o| o["type"] == "MESH")
-        .unwrap();
+    let obj = mesh_object(&j);
     let keys: Vec<&str> = obj["shape_keys"]
         .as_array()
         .unwrap()
@@ -245,12 +243,7 @@ fn real_data_bakes_import_in_three_and_blender() {
             .collect();
         assert_eq!(clips.len(), ch.clips.len(), "{name}");
         let b = c.blender(&file, &[]);
-        let obj = b["objects"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|o| o["type"] == "MESH")
-            .unwrap();
+        let obj = mesh_object(&b);
         assert_eq!(
             obj["shape_keys"].as_array().unwrap().len(),
             ch.targets + 1,
@@ -328,16 +321,75 @@ fn frames_mode_plays_our_solved_frames_in_three_and_blender() {
     );
     // Blender: the same instant is frame 24 t.
     let b = c.blender(&file, &["--frame", &format!("{}", 24.0 * t)]);
-    let obj = b["objects"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|o| o["type"] == "MESH")
-        .unwrap();
+    let obj = mesh_object(&b);
     let eb = worst(&obj["evaluated_gltf_axes"]);
     assert!(
         eb < 1e-4,
         "Blender at frame {} differs from our frame by {eb} m",
         24.0 * t
     );
+}
+
+/// The largest distance between `got` (JSON positions) and base + delta.
+fn worst_against(got: &serde_json::Value, base: &[[f32; 3]], delta: &[[f32; 3]]) -> f64 {
+    let got = got.as_array().unwrap();
+    assert_eq!(got.len(), base.len());
+    got.iter()
+        .zip(base.iter().zip(delta))
+        .map(|(g, (b, d))| {
+            (0..3)
+                .map(|i| (g[i].as_f64().unwrap() - (b[i] as f64 + d[i] as f64)).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
+    // The compact basis at 0.09 mm: at any key time both clients must show the solved
+    // frame (taken from a `targets: frames` bake, itself within 1 um) within 0.1 mm.
+    let Some(c) = clients("basis in three/blender") else {
+        return;
+    };
+    let dir = temp_dir("clients-basis");
+    let plan = facebake::recipe::plan::load(
+        &demo_recipe(&dir, &[("targets: keyshapes", "targets: frames")]),
+        Some(&dir),
+    )
+    .unwrap();
+    let frames = facebake::bake::bake_in_memory(&plan).unwrap().remove(0);
+    let solved = util::read_morphs(&facebake::export::write::glb_bytes(&frames.document)).targets;
+    let bdir = dir.join("basis");
+    std::fs::create_dir_all(&bdir).unwrap();
+    let recipe = crate::bake::basis_recipe(&bdir, 0.09);
+    let plan = facebake::recipe::plan::load(&recipe, Some(&bdir)).unwrap();
+    let rep = facebake::bake::bake(&plan).unwrap();
+    let ch = &rep.characters[0];
+    let file = PathBuf::from(&ch.output);
+    let (base, _) = base_and_targets(&file);
+    // The surprise clip (the last one), at its apex and at a frame on its way up.
+    let surprise = ch.clips.last().unwrap();
+    let offset = solved.len() - surprise.frames;
+    for f in [surprise.apex_frame - 380, 5] {
+        let t = f as f64 / 60.0;
+        let three = c.three(&file, &["--time", &format!("{t}"), "--clip", "surprise"]);
+        let mesh = &three["meshes"][0];
+        assert_eq!(mesh["morphTargetDictionary"]["pc_00"], 0, "{three}");
+        let e3 = worst_against(&mesh["sample"]["positions"], &base, &solved[offset + f]);
+        assert!(
+            e3 < 1e-4,
+            "three.js at t = {t} s is {e3} m from the solved frame"
+        );
+        // Blender: the same instant is frame 24 t of the surprise action.
+        let frame = format!("{}", 24.0 * t);
+        let b = c.blender(&file, &["--action", "surprise", "--frame", &frame]);
+        let obj = mesh_object(&b);
+        assert_eq!(obj["shape_keys"].as_array().unwrap().len(), ch.targets + 1);
+        let eb = worst_against(&obj["evaluated_gltf_axes"], &base, &solved[offset + f]);
+        assert!(
+            eb < 1e-4,
+            "Blender at frame {frame} is {eb} m from the solved frame"
+        );
+    }
 }

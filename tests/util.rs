@@ -184,3 +184,68 @@ impl Clients {
         serde_json::from_str(&out).unwrap_or_else(|e| panic!("blender output: {e}\n{out}"))
     }
 }
+
+/// A baked file as the gltf crate reads it: the first primitive's positions, its morph
+/// targets' POSITION deltas, and every animation's (name, key times, weights per key).
+pub struct Morphs {
+    pub base: Vec<[f32; 3]>,
+    pub targets: Vec<Vec<[f32; 3]>>,
+    pub animations: Vec<(String, Vec<f32>, Vec<f32>)>,
+}
+
+pub fn read_morphs(bytes: &[u8]) -> Morphs {
+    let (doc, buffers, _) = gltf::import_slice(bytes).expect("the gltf crate reads our file");
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = prim.reader(|b| Some(&buffers[b.index()]));
+    let base = reader.read_positions().unwrap().collect();
+    let targets = reader
+        .read_morph_targets()
+        .map(|(p, _, _)| p.unwrap().collect())
+        .collect();
+    let animations = doc
+        .animations()
+        .map(|a| {
+            let ch = a.channels().next().unwrap();
+            let r = ch.reader(|b| Some(&buffers[b.index()]));
+            let times = r.read_inputs().unwrap().collect();
+            let Some(gltf::animation::util::ReadOutputs::MorphTargetWeights(w)) = r.read_outputs()
+            else {
+                panic!("animation {:?} has no weights output", a.name())
+            };
+            (
+                a.name().unwrap_or("").to_string(),
+                times,
+                w.into_f32().collect(),
+            )
+        })
+        .collect();
+    Morphs {
+        base,
+        targets,
+        animations,
+    }
+}
+
+/// Weights a LINEAR sampler plays at `t` (held outside the keys), in f64.
+pub fn sample_weights(times: &[f32], weights: &[f32], t: f32) -> Vec<f64> {
+    let k = weights.len() / times.len();
+    let key = |i: usize| -> Vec<f64> {
+        weights[i * k..(i + 1) * k]
+            .iter()
+            .map(|&w| w as f64)
+            .collect()
+    };
+    let b = times.partition_point(|&x| x <= t);
+    if b == 0 {
+        return key(0);
+    }
+    if b == times.len() {
+        return key(b - 1);
+    }
+    let s = (t - times[b - 1]) as f64 / (times[b] - times[b - 1]) as f64;
+    key(b - 1)
+        .iter()
+        .zip(key(b))
+        .map(|(x, y)| x * (1.0 - s) + y * s)
+        .collect()
+}

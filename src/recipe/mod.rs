@@ -387,6 +387,9 @@ pub enum TargetsMode {
     Keyshapes,
     /// One target per frame of every clip (short clips); animations switch between them.
     Frames,
+    /// The fewest principal components that reproduce every frame within
+    /// `basis_tolerance_mm`; animations are the components' weights.
+    Basis,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -423,6 +426,14 @@ pub struct OutputSpec {
     /// the mesh's node(s), in each clip's animation (default false).
     #[serde(default)]
     pub head_motion: bool,
+    /// `targets: basis`: largest per-vertex error of any played frame against the solved
+    /// frame, mm.
+    #[serde(default = "default_basis_tolerance_mm")]
+    pub basis_tolerance_mm: f64,
+}
+
+fn default_basis_tolerance_mm() -> f64 {
+    0.1
 }
 
 fn default_zero_below_mm() -> f64 {
@@ -456,6 +467,7 @@ impl Default for OutputSpec {
             zero_below_mm: default_zero_below_mm(),
             key_tolerance_mm: default_key_tolerance_mm(),
             head_motion: false,
+            basis_tolerance_mm: default_basis_tolerance_mm(),
         }
     }
 }

@@ -94,6 +94,8 @@ pub struct OutputPlan {
     pub key_tolerance: f64,
     /// Write the head motion removed by stabilization as node rotation/translation.
     pub head_motion: bool,
+    /// Metres (`targets: basis`).
+    pub basis_tolerance: f64,
 }
 
 /// Reads, parses and resolves a recipe file. `out_override` is `--out`.
@@ -462,6 +464,12 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             return Err(key_err(key.into(), format!("{v} must be a number >= 0")));
         }
     }
+    if !(out.basis_tolerance_mm.is_finite() && out.basis_tolerance_mm > 0.0) {
+        return Err(key_err(
+            "output.basis_tolerance_mm".into(),
+            format!("{} must be a number > 0", out.basis_tolerance_mm),
+        ));
+    }
     let plan = Plan {
         recipe_path: recipe_path.to_path_buf(),
         read_hashes,
@@ -490,6 +498,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             zero_below: out.zero_below_mm * 1e-3,
             key_tolerance: out.key_tolerance_mm * 1e-3,
             head_motion: out.head_motion,
+            basis_tolerance: out.basis_tolerance_mm * 1e-3,
         },
     };
     check_outputs(&plan)?;

@@ -7,6 +7,7 @@ stdout carries exactly one JSON object (Blender's own output goes to stderr):
    "objects": [{"name", "type", "vertices", "shape_keys": ["Basis", ...]}],
    "actions": [{"name", "frame_range": [a, b],
                 "fcurves": [{"data_path", "keyframes", "range": [a, b]}]}]}
+--action NAME makes that action the one the shape keys play (before --frame).
 --frame F sets the scene to frame F (the importer leaves the first glTF
 animation active; glTF time t -> frame t * 24, i.e. 1.5 s -> frame 36) and adds
 per mesh object "evaluated" (depsgraph-evaluated vertex coordinates, object-local,
@@ -57,10 +58,32 @@ def fcurves_of(action):
         yield from getattr(action, "fcurves", [])
 
 
+def play_action(bpy, name):
+    """Assigns action `name` to every shape-key datablock that is animated; an error
+    message if there is no such action."""
+    action = bpy.data.actions.get(name)
+    if action is None:
+        return "no action named %r (have %s)" % (name, sorted(a.name for a in bpy.data.actions))
+    for key in bpy.data.shape_keys:
+        ad = key.animation_data
+        if ad is None:
+            continue
+        ad.action = action
+        slots = getattr(action, "slots", None)
+        if slots is not None and getattr(ad, "action_slot", None) is None:
+            for slot in slots:
+                if slot.target_id_type == "KEY":
+                    ad.action_slot = slot
+                    break
+    return None
+
+
 def main():
     p = argparse.ArgumentParser(prog="blender_inspect.py")
     p.add_argument("file")
     p.add_argument("--frame", type=float)
+    p.add_argument("--action", help="play this action on every shape-key datablock "
+                   "(the importer makes the first glTF animation active)")
     args = p.parse_args()
 
     with StdoutToStderr():
@@ -75,6 +98,8 @@ def main():
             lines = [ln.strip() for ln in str(e).splitlines() if ln.strip() and not ln.strip().startswith("Location:")]
             error = lines[-1] if lines else repr(e)
         scene = bpy.context.scene
+        if error is None and args.action is not None:
+            error = play_action(bpy, args.action)
         if error is None and args.frame is not None:
             whole = math.floor(args.frame)
             scene.frame_set(int(whole), subframe=args.frame - whole)
