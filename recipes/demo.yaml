@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/recipe.schema.json
 # facebake demo recipe: the six basic expressions of a synthetic 41-marker capture,
 # cloned onto the project's own demo head. Every path is relative to this file.
 # Bake it:   cargo run --release -- bake recipes/demo.yaml --out out/demo

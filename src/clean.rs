@@ -32,7 +32,9 @@ pub enum NeutralSpec {
 }
 
 /// How gaps longer than `max_interpolate` (or at the ends of the file) are filled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum LongGaps {
     /// From the rigid motion of the 4 nearest recorded markers.
@@ -42,7 +44,9 @@ pub enum LongGaps {
 }
 
 /// What happens to samples no method can fill.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Unfillable {
     /// Stop with an error naming the marker and frames.
@@ -73,7 +77,9 @@ impl Default for GapOptions {
 
 /// One Euro filter (Casiez et al. 2012): a low-pass whose cutoff rises with speed, so
 /// slow jitter is removed and fast motion is not delayed.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(deny_unknown_fields)]
 pub struct OneEuro {
     /// Cutoff at rest, Hz.

@@ -81,6 +81,12 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Print the recipe's JSON Schema (what docs/recipe.schema.json holds), or write it.
+    Schema {
+        /// Write it to this file instead of stdout.
+        #[arg(long, short = 'o')]
+        out: Option<PathBuf>,
+    },
     /// Check a recipe without solving: parse it, load its meshes and clips, map markers.
     Check { recipe: PathBuf },
     /// Time the solve on a case in the Python peer's format (DIR/mesh.obj,
@@ -535,6 +541,15 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 eprintln!("note: {n}");
             }
             println!("wrote {}", out.display());
+            Ok(())
+        }
+        Command::Schema { out } => {
+            let text = facebake::recipe::schema::recipe_schema_text();
+            match out {
+                Some(path) => facebake::export::write::write_atomic(&path, text.as_bytes())
+                    .map_err(|e| facebake::Error::io(&path, e))?,
+                None => print!("{text}"),
+            }
             Ok(())
         }
         Command::Check { recipe } => {

@@ -17,7 +17,9 @@ use crate::basis::ResponseBasis;
 use crate::geom::{V3, dist};
 
 /// Radial kernel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum RbfKernel {
     /// `sqrt(r² + s_j²)`, `s_j` = distance from centre j to its nearest other centre

@@ -36,7 +36,9 @@ pub struct Constraint {
 }
 
 /// What to do with a connected piece of the mesh that no constraint touches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum UnconstrainedPolicy {
     /// Keep it at rest (zero displacement), with a warning.

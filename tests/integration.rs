@@ -26,3 +26,5 @@ mod faults;
 mod init;
 // Production meshes: several primitives and meshes, roles, node transforms, defects.
 mod meshes;
+// The recipe's JSON Schema: generated, checked in, in agreement with the parser.
+mod schema;

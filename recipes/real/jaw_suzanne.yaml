@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../docs/recipe.schema.json
 # The real 41-marker jaw take (AnimFace, CC BY-SA 4.0) cloned onto a real target.
 # Needs ../shared/data beside the repository (tests skip without it).
 # suzanne_subdiv.obj: Y up, face -Z (the alignment rotates the capture ~180 deg), ~268 units wide;

@@ -17,7 +17,9 @@ pub mod uniform;
 use crate::geom::V3;
 
 /// Edge-weight scheme of the Laplacian.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum WeightScheme {
     /// Floater's mean-value weights, the seed paper's "convex" weights: always positive.

@@ -20,7 +20,9 @@ use crate::error::{Error, Result};
 use crate::geom::V3;
 
 /// Length unit of a mocap file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Units {
     Mm,

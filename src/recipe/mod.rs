@@ -6,6 +6,7 @@
 
 pub mod plan;
 pub mod points;
+pub mod schema;
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -23,10 +24,11 @@ use crate::rbf::RbfKernel;
 use crate::solve::UnconstrainedPolicy;
 
 /// The whole recipe file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Recipe {
     /// Schema version; must be 1.
+    #[schemars(range(min = 1, max = 1))]
     pub version: u32,
     /// Target characters.
     pub characters: Vec<CharacterSpec>,
@@ -39,7 +41,7 @@ pub struct Recipe {
 }
 
 /// One target character.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CharacterSpec {
     /// Name: output file stem and report key.
@@ -78,7 +80,7 @@ pub struct CharacterSpec {
 
 /// What one rule of `primitives:` matches (every selector given must match) and what the
 /// primitives it matches do.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PrimitiveSpec {
     /// Primitives of the mesh this node instances.
@@ -100,7 +102,7 @@ pub struct PrimitiveSpec {
 }
 
 /// What a primitive does in the bake.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum PrimitiveRole {
     Deform,
@@ -109,7 +111,7 @@ pub enum PrimitiveRole {
 }
 
 /// The space `point:` markers are given in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum MarkerSpace {
     /// The deformed mesh's own coordinates (its vertex positions as stored).
@@ -119,36 +121,48 @@ pub enum MarkerSpace {
 }
 
 /// Where a marker sits on the target: exactly one of `vertex`, `triangle` + `bary`, or
-/// `point`. A bare integer means `vertex`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// `point`. A bare integer means `vertex` (see [`MarkerPlace`] for the mapping form).
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct MarkerSpec {
+    pub vertex: Option<u32>,
+    pub triangle: Option<u32>,
+    pub bary: Option<[f64; 3]>,
+    pub point: Option<[f64; 3]>,
+    pub weight: Option<f64>,
+}
+
+/// The mapping form of a marker place.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MarkerPlace {
     /// Vertex index (glTF: the primitive's vertex; OBJ: the 0-based `v` line).
     #[serde(default)]
+    #[schemars(range(min = 0))]
     pub vertex: Option<u32>,
     /// Triangle index in the primitive (OBJ: after fan triangulation, in file order).
     #[serde(default)]
     pub triangle: Option<u32>,
-    /// Barycentric coordinates in `triangle` (sum 1).
+    /// Barycentric coordinates in `triangle` (non-negative, sum 1).
     #[serde(default)]
     pub bary: Option<[f64; 3]>,
-    /// A 3D point in mesh space (OBJ: file units), projected onto the nearest surface point.
+    /// A 3D point in mesh space (OBJ: file units; see `marker_space`), projected onto the
+    /// nearest surface point.
     #[serde(default)]
     pub point: Option<[f64; 3]>,
-    /// Multiplies the solve's constraint weight for this marker (default 1).
+    /// Multiplies `solve.constraint_weight` for this marker (default 1).
     #[serde(default)]
     pub weight: Option<f64>,
 }
 
 /// A marker map file: `markers:` mapping, as in a character.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerFile {
     pub markers: BTreeMap<String, MarkerSpec>,
 }
 
 /// A set of clips, usually from one capture session.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExpressionSetSpec {
     pub name: String,
@@ -194,7 +208,7 @@ pub struct ExpressionSetSpec {
 }
 
 /// One named clip (one expression).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ClipSpec {
     pub name: String,
@@ -211,7 +225,7 @@ pub struct ClipSpec {
 }
 
 /// CSV options of an expression set.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CsvSpec {
     /// Cell separator (one character: `,`, `;`, a tab...); detected when absent.
@@ -223,7 +237,7 @@ pub struct CsvSpec {
 }
 
 /// How gaps are filled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GapsSpec {
     /// Longest gap filled by interpolation in time, frames (default 30).
@@ -265,7 +279,9 @@ pub enum ApexSpec {
 }
 
 /// Up axis of a capture.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum UpAxis {
     Y,
@@ -273,7 +289,9 @@ pub enum UpAxis {
 }
 
 /// Deformation method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     Laplacian,
@@ -281,7 +299,9 @@ pub enum Method {
 }
 
 /// How source marker motion is brought into the target's frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Align {
     /// Rotation + uniform scale fitted from the neutral markers to the feature points.
@@ -293,7 +313,9 @@ pub enum Align {
 }
 
 /// How marker motion is brought into the target's proportions after `align`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Normalize {
     /// The alignment's one global scale.
@@ -303,7 +325,7 @@ pub enum Normalize {
     Fapu,
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolveSpec {
     #[serde(default = "default_method")]
@@ -380,7 +402,9 @@ impl Default for SolveSpec {
 }
 
 /// Which morph targets a bake writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum TargetsMode {
     /// One target per clip, at its apex frame; animations are fitted weights.
@@ -392,14 +416,16 @@ pub enum TargetsMode {
     Basis,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
     Glb,
     Gltf,
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
     /// Output folder, relative to the recipe (`--out` overrides it). Default `out`.
@@ -504,147 +530,61 @@ impl<'de> Deserialize<'de> for NeutralSpec {
     }
 }
 
-/// Parses a marker entry: a bare vertex index or a mapping.
-fn marker_from_any<'de, D: de::Deserializer<'de>>(
-    d: D,
-) -> std::result::Result<MarkerSpec, D::Error> {
-    struct V;
-    impl<'de> Visitor<'de> for V {
-        type Value = MarkerSpec;
-        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-            f.write_str(
-                "a vertex index or a mapping with `vertex`, `triangle` + `bary`, or `point`",
-            )
-        }
-        fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<MarkerSpec, E> {
-            let v = u32::try_from(v).map_err(|_| E::custom("vertex index too large"))?;
-            Ok(MarkerSpec {
-                vertex: Some(v),
-                ..Default::default()
-            })
-        }
-        fn visit_map<A: MapAccess<'de>>(self, map: A) -> std::result::Result<MarkerSpec, A::Error> {
-            #[derive(Deserialize)]
-            #[serde(deny_unknown_fields)]
-            struct Plain {
-                #[serde(default)]
-                vertex: Option<u32>,
-                #[serde(default)]
-                triangle: Option<u32>,
-                #[serde(default)]
-                bary: Option<[f64; 3]>,
-                #[serde(default)]
-                point: Option<[f64; 3]>,
-                #[serde(default)]
-                weight: Option<f64>,
-            }
-            let p = Plain::deserialize(de::value::MapAccessDeserializer::new(map))?;
-            Ok(MarkerSpec {
-                vertex: p.vertex,
-                triangle: p.triangle,
-                bary: p.bary,
-                point: p.point,
-                weight: p.weight,
-            })
-        }
-    }
-    d.deserialize_any(V)
-}
-
-// MarkerSpec in maps accepts the short integer form.
-#[derive(Debug, Clone, PartialEq)]
-struct AnyMarker(MarkerSpec);
-impl<'de> Deserialize<'de> for AnyMarker {
+/// A marker entry: a bare vertex index or a [`MarkerPlace`] mapping.
+impl<'de> Deserialize<'de> for MarkerSpec {
     fn deserialize<D: de::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        marker_from_any(d).map(AnyMarker)
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = MarkerSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a vertex index or a mapping with `vertex`, `triangle` + `bary`, or `point`",
+                )
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<MarkerSpec, E> {
+                let v = u32::try_from(v).map_err(|_| E::custom("vertex index too large"))?;
+                Ok(MarkerSpec {
+                    vertex: Some(v),
+                    ..Default::default()
+                })
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> std::result::Result<MarkerSpec, A::Error> {
+                let p = MarkerPlace::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(MarkerSpec {
+                    vertex: p.vertex,
+                    triangle: p.triangle,
+                    bary: p.bary,
+                    point: p.point,
+                    weight: p.weight,
+                })
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
 /// Deserializes `name: <marker>` maps with the short form allowed.
 pub(crate) fn parse_marker_map(text: &str, path: &Path) -> Result<BTreeMap<String, MarkerSpec>> {
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct File {
-        markers: BTreeMap<String, AnyMarker>,
-    }
-    let f: File = serde_norway::from_str(text).map_err(|e| yaml_error(path, e))?;
-    Ok(f.markers.into_iter().map(|(k, v)| (k, v.0)).collect())
+    Ok(from_yaml::<MarkerFile>(text, path)?.markers)
 }
 
 /// Parses recipe text. `path` is used in error messages only.
 pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
-    // Character marker maps use the short form too: parse them through AnyMarker.
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct RawCharacter {
-        name: String,
-        mesh: PathBuf,
-        #[serde(default)]
-        node: Option<String>,
-        #[serde(default)]
-        mesh_name: Option<String>,
-        #[serde(default)]
-        primitive: Option<usize>,
-        #[serde(default)]
-        primitives: Option<Vec<PrimitiveSpec>>,
-        #[serde(default)]
-        marker_space: Option<MarkerSpace>,
-        #[serde(default)]
-        units: Option<Units>,
-        #[serde(default)]
-        markers: Option<BTreeMap<String, AnyMarker>>,
-        #[serde(default)]
-        marker_file: Option<PathBuf>,
-        #[serde(default)]
-        expressions: Option<Vec<String>>,
-    }
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct Raw {
-        version: u32,
-        characters: Vec<RawCharacter>,
-        expressions: Vec<ExpressionSetSpec>,
-        #[serde(default)]
-        solve: SolveSpec,
-        #[serde(default)]
-        output: OutputSpec,
-    }
-    let raw: Raw = serde_norway::from_str(text).map_err(|e| yaml_error(path, e))?;
-    if raw.version != 1 {
+    let recipe: Recipe = from_yaml(text, path)?;
+    if recipe.version != 1 {
         return Err(Error::RecipeKey {
             path: path.into(),
             key: "version".into(),
             message: format!(
                 "version {} is not supported (this facebake reads version 1)",
-                raw.version
+                recipe.version
             ),
         });
     }
-    Ok(Recipe {
-        version: raw.version,
-        characters: raw
-            .characters
-            .into_iter()
-            .map(|c| CharacterSpec {
-                name: c.name,
-                mesh: c.mesh,
-                node: c.node,
-                mesh_name: c.mesh_name,
-                primitive: c.primitive,
-                primitives: c.primitives,
-                marker_space: c.marker_space,
-                units: c.units,
-                markers: c
-                    .markers
-                    .map(|m| m.into_iter().map(|(k, v)| (k, v.0)).collect()),
-                marker_file: c.marker_file,
-                expressions: c.expressions,
-            })
-            .collect(),
-        expressions: raw.expressions,
-        solve: raw.solve,
-        output: raw.output,
-    })
+    Ok(recipe)
 }
 
 /// Parses YAML `text` into `T`, with the file's `line:column` on errors. The one place the
