@@ -46,17 +46,20 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                     other => panic!("type {other}"),
                 });
                 if !ok {
-                    errors.push(format!("{at}: {}", format!("{v} is not {types:?}")));
+                    errors.push(format!("{at}: {}", format_args!("{v} is not {types:?}")));
                 }
             }
             "enum" => {
                 if !rule.as_array().unwrap().contains(v) {
-                    errors.push(format!("{at}: {}", format!("{v} is not one of {rule}")));
+                    errors.push(format!(
+                        "{at}: {}",
+                        format_args!("{v} is not one of {rule}")
+                    ));
                 }
             }
             "const" => {
                 if rule != v {
-                    errors.push(format!("{at}: {}", format!("{v} is not {rule}")));
+                    errors.push(format!("{at}: {}", format_args!("{v} is not {rule}")));
                 }
             }
             "minimum" | "maximum" => {
@@ -64,7 +67,7 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                     if (k == "minimum" && x < b) || (k == "maximum" && x > b) {
                         errors.push(format!(
                             "{at}: {}",
-                            format!("{x} is out of range ({k} {b})")
+                            format_args!("{x} is out of range ({k} {b})")
                         ));
                     }
                 }
@@ -73,7 +76,7 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                 if let (Some(s), Some(n)) = (v.as_str(), rule.as_u64()) {
                     let len = s.chars().count() as u64;
                     if (k == "minLength" && len < n) || (k == "maxLength" && len > n) {
-                        errors.push(format!("{at}: {}", format!("`{s}`: {k} {n}")));
+                        errors.push(format!("{at}: {}", format_args!("`{s}`: {k} {n}")));
                     }
                 }
             }
@@ -81,7 +84,10 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                 if let (Some(a), Some(n)) = (v.as_array(), rule.as_u64()) {
                     let len = a.len() as u64;
                     if (k == "minItems" && len < n) || (k == "maxItems" && len > n) {
-                        errors.push(format!("{at}: {}", format!("{} items: {k} {n}", a.len())));
+                        errors.push(format!(
+                            "{at}: {}",
+                            format_args!("{} items: {k} {n}", a.len())
+                        ));
                     }
                 }
             }
@@ -139,7 +145,7 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                 if !ok {
                     errors.push(format!(
                         "{at}: {}",
-                        format!("{v} matches {passing} of the {n} {k} alternatives")
+                        format_args!("{v} matches {passing} of the {n} {k} alternatives")
                     ));
                 }
             }
