@@ -238,7 +238,11 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
     .unwrap_or_else(|e| panic!("{e}"));
     let n = cleaned.report.neutral_frame;
     assert!((799..=984).contains(&n), "neutral {n}");
-    assert!(cleaned.report.neutral_from.contains("799"), "{:?}", cleaned.report);
+    assert!(
+        cleaned.report.neutral_from.contains("799"),
+        "{:?}",
+        cleaned.report
+    );
     util::note(&format!(
         "blenderface Subject_01: 4 labelled clips; posed_happy's neutral is row {n} of posed_neutral; {} samples interpolated, longest gap {}",
         cleaned.report.interpolated_samples, cleaned.report.longest_gap
@@ -250,5 +254,8 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
         .replace("neutral_clip: posed_neutral", "neutral_clip: posed_calm");
     std::fs::write(&demo, bad).unwrap();
     let e = plan::load(&demo, Some(&dir)).unwrap_err().to_string();
-    assert!(e.contains("expressions[1].neutral_clip") && e.contains("posed_calm"), "{e}");
+    assert!(
+        e.contains("expressions[1].neutral_clip") && e.contains("posed_calm"),
+        "{e}"
+    );
 }
