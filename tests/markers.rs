@@ -408,3 +408,61 @@ fn a_map_from_gltf_nodes_reads_through_parented_scaled_rotated_nodes() {
     }
     assert!(worst < 1e-7, "node positions read wrong by {worst} m");
 }
+
+/// The fitted maps of the real targets (recipes/maps/fit_maps.sh): each passes its region
+/// check on its target; on the ICT face the fit lands within a stated distance of the
+/// eval's placement from the 68 Multi-PIE landmark vertices.
+#[test]
+fn fitted_maps_of_the_real_targets_check_out() {
+    let Some(data) = crate::util::shared_data("fitted_maps_of_the_real_targets") else {
+        return;
+    };
+    let maps = crate::util::root().join("recipes/maps");
+    let cm = Some(facebake::mocap::Units::Cm);
+    for (name, mesh, units) in [
+        ("ict_facekit", "ict_facekit/neutral.obj", cm),
+        ("lee_perry_smith", "lee_perry_smith/LeePerrySmith.obj", None),
+        (
+            "mediapipe_canonical",
+            "mediapipe_canonical/canonical_face_model.obj",
+            cm,
+        ),
+    ] {
+        let target = markers::TargetSpec {
+            path: data.join(mesh),
+            select: Default::default(),
+            units,
+        };
+        let map = maps.join(format!("{name}.fitted.markers.yaml"));
+        let c = markers::run_check(&target, &map).unwrap();
+        assert_eq!(c.points.len(), 41, "{name}");
+        assert!(c.flags.is_empty(), "{name}: {}", c.text);
+    }
+    // ICT: the fit from 8 of the eval's markers against the eval's other 33.
+    let target = markers::TargetSpec {
+        path: data.join("ict_facekit/neutral.obj"),
+        select: Default::default(),
+        units: cm,
+    };
+    let fitted =
+        markers::run_check(&target, &maps.join("ict_facekit.fitted.markers.yaml")).unwrap();
+    let eval_map = crate::util::root().join("recipes/eval/ict_facekit.markers.yaml");
+    let eval = markers::run_check(&target, &eval_map).unwrap();
+    let mut d: Vec<f64> = Vec::new();
+    for f in &fitted.points {
+        if LANDMARKS.contains(&f.marker.as_str()) {
+            continue;
+        }
+        let e = eval.points.iter().find(|e| e.marker == f.marker).unwrap();
+        d.push(geom::dist(f.position, e.position));
+    }
+    let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    let max = d.iter().copied().fold(0.0, f64::max);
+    note(&format!(
+        "markers fit on ICT vs the eval placement: {} markers, RMS {:.1} mm, max {:.1} mm",
+        d.len(),
+        rms * 1e3,
+        max * 1e3
+    ));
+    assert!(rms < 8e-3 && max < 16e-3, "rms {rms} max {max}");
+}

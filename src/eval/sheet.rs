@@ -269,6 +269,7 @@ pub fn marker_preview(
         colours,
         &dots,
         None,
+        None,
         &[0.0, 50.0],
         height,
         title,

@@ -621,12 +621,14 @@ pub fn run_preview(target: &TargetSpec, map: &Path, out: &Path, height: u32) -> 
         c.points.len(),
         c.flags.len()
     );
+    let focus: Vec<V3> = dots.iter().map(|d| d.position).collect();
     let img = marker_sheet(
         &m.positions,
         &m.triangles,
         None,
         &dots,
         rot.as_ref(),
+        Some(&focus),
         &[0.0, 40.0],
         height,
         &title,

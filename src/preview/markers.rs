@@ -25,7 +25,9 @@ pub struct Dot {
 /// A sheet of views side by side under a title: each view turns the camera by `yaw_deg`
 /// about the frame's up axis. `frame` is the world → camera rotation of the front view
 /// (rows: image right, image up, toward the viewer); `None` looks down −z with +y up.
-/// `colours` tint the surface per vertex.
+/// `colours` tint the surface per vertex. `focus`: frame these points (with a margin of a
+/// sixth of the picture) instead of the whole mesh, e.g. the markers of a head with
+/// shoulders.
 #[allow(clippy::too_many_arguments)]
 pub fn marker_sheet(
     positions: &[V3],
@@ -33,13 +35,20 @@ pub fn marker_sheet(
     colours: Option<&[Rgb]>,
     dots: &[Dot],
     frame: Option<&M3>,
+    focus: Option<&[V3]>,
     yaws_deg: &[f64],
     height: u32,
     title: &str,
 ) -> RgbaImage {
     let frame = frame.copied().unwrap_or(geom::IDENTITY);
+    let framed = focus.unwrap_or(positions);
+    let margin = if focus.is_some() {
+        height as f64 / 6.0
+    } else {
+        12.0
+    };
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for &p in positions {
+    for &p in framed {
         let q = geom::mat_vec(&frame, p);
         for c in 0..2 {
             lo[c] = lo[c].min(q[c]);
@@ -65,7 +74,7 @@ pub fn marker_sheet(
     for (k, &yaw) in yaws_deg.iter().enumerate() {
         let mut view = View::new(w, height).looking(yaw, 0.0);
         view.rotation = geom::mat_mul(&view.rotation, &frame);
-        let view = view.fit(positions, 12.0);
+        let view = view.fit(framed, margin);
         let mut im = render(positions, triangles, colours, &view);
         // Dots hidden behind the surface are not drawn: compare with a depth probe.
         let depth = depth_buffer(positions, triangles, &view);
