@@ -116,24 +116,7 @@ pub fn quat_matrix(q: [f64; 4]) -> M3 {
     if !(n > 0.0) {
         return geom::IDENTITY;
     }
-    let [x, y, z, w] = q.map(|c| c / n);
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - z * w),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + z * w),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - x * w),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + x * w),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
+    geom::quaternion_matrix(q.map(|c| c / n))
 }
 
 /// World (scene) transform of every node: the product of its ancestors' local transforms.
