@@ -14,6 +14,7 @@ use crate::error::{Error, Result};
 use crate::export::{self, write};
 use rayon::prelude::*;
 
+use crate::deform::{self, LaplacianSetup};
 use crate::geom::{self, V3};
 use crate::head;
 use crate::manifest;
@@ -28,7 +29,7 @@ use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize
 use crate::report::{BakeReport, BasisReport, CharacterReport, ClipReport, PartReport};
 use crate::retarget;
 use crate::scatter::Scatter;
-use crate::solve::{Constraint, Deformer};
+use crate::solve::Deformer;
 
 /// A baked character, ready to write.
 pub struct BakedCharacter {
@@ -599,35 +600,34 @@ fn finish(
     };
     let mesh = &asset.mesh;
     let target_points: Vec<V3> = features.iter().map(|f| f.position).collect();
-    // The response basis: U = B d.
+    // The response basis: U = B d; the deformer is kept when shapes are refined.
     let t = Instant::now();
+    let mut refiner: Option<Deformer> = None;
     let basis: ResponseBasis = match plan.solve.method {
         Method::Laplacian => {
-            let constraints: Vec<Constraint> = features
-                .iter()
-                .map(|f| Constraint {
-                    stencil: f.stencil.clone(),
-                    weight: plan.solve.constraint_weight * f.weight,
-                })
-                .collect();
-            let anchors: Vec<(u32, f64)> = if plan.solve.anchor_beyond > 0.0 {
-                let radius = plan.solve.anchor_beyond * retarget::median_spacing(&target_points);
-                retarget::vertices_beyond(&mesh.positions, &target_points, radius)
-                    .into_iter()
-                    .map(|v| (v, plan.solve.anchor_weight))
-                    .collect()
-            } else {
-                Vec::new()
+            let setup = LaplacianSetup {
+                weights: plan.solve.weights,
+                constraint_weight: plan.solve.constraint_weight,
+                anchor_beyond: plan.solve.anchor_beyond,
+                anchor_weight: plan.solve.anchor_weight,
+                rbf_prior: plan.solve.rbf_prior,
+                rbf_kernel: plan.solve.rbf_kernel,
             };
-            let deformer = Deformer::with_anchors(
+            let stencils: Vec<Vec<(u32, f64)>> =
+                features.iter().map(|f| f.stencil.clone()).collect();
+            let weights: Vec<f64> = features.iter().map(|f| f.weight).collect();
+            let tb = Instant::now();
+            let built = deform::build(
                 &mesh.positions,
                 &mesh.triangles,
-                plan.solve.weights,
-                &constraints,
-                &anchors,
+                &stencils,
+                &weights,
+                &target_points,
+                &setup,
                 plan.solve.unconstrained,
             )
             .map_err(|e| solve_err(e.to_string()))?;
+            let deformer = built.deformer;
             let st = &deformer.stats;
             report.factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
             if st.held_vertices > 0 {
@@ -648,11 +648,12 @@ fn finish(
                     st.weights.negative_edge_weights, st.weights.min_weight
                 ));
             }
-            let tb = Instant::now();
-            let b = deformer.response_basis();
-            report.basis_s = tb.elapsed().as_secs_f64();
+            report.basis_s = tb.elapsed().as_secs_f64() - report.factor_s;
             report.solver = Some(deformer.stats.clone());
-            b
+            if plan.solve.rotations > 0 {
+                refiner = Some(deformer);
+            }
+            built.basis
         }
         Method::Rbf => {
             let b = rbf::response_basis(&mesh.positions, &target_points, plan.solve.rbf_kernel)
@@ -728,7 +729,11 @@ fn finish(
         TargetsMode::Keyshapes => {
             let keys: Vec<Vec<V3>> = clips.iter().map(|c| c.disp[c.apex].clone()).collect();
             target_disp = keys.clone();
-            let shapes = basis.apply_frames(&keys);
+            let shapes = refine(
+                basis.apply_frames(&keys),
+                refiner.as_ref(),
+                plan.solve.rotations,
+            );
             for (c, u) in clips.iter().zip(shapes) {
                 targets.push(MorphTarget {
                     name: c.report.name.clone(),
@@ -774,7 +779,11 @@ fn finish(
             let total: usize = clips.iter().map(|c| c.disp.len()).sum();
             let mut offset = 0;
             for c in clips.iter_mut() {
-                let shapes = basis.apply_frames(&c.disp);
+                let shapes = refine(
+                    basis.apply_frames(&c.disp),
+                    refiner.as_ref(),
+                    plan.solve.rotations,
+                );
                 target_disp.extend(c.disp.iter().cloned());
                 for (f, u) in shapes.into_iter().enumerate() {
                     targets.push(MorphTarget {
@@ -1054,4 +1063,15 @@ fn bake_basis(
         evaluated_share: measured.pairs as f64 / (nframes as f64 * basis.vertices() as f64),
     };
     Ok((targets, tracks, report, cb.patterns))
+}
+
+/// The rotation-aware step (`solve.rotations`) on solved shapes, in parallel, in order.
+fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) -> Vec<Vec<V3>> {
+    match deformer {
+        Some(d) if iterations > 0 => shapes
+            .par_iter()
+            .map(|u| d.refine_rotations(u, iterations))
+            .collect(),
+        _ => shapes,
+    }
 }

@@ -246,6 +246,39 @@ pub enum FitError {
     Degenerate,
 }
 
+/// The proper rotation `R` maximizing `Σ bᵀ R a` for the cross-covariance `h = Σ a bᵀ`
+/// (Kabsch): `R = V diag(1, 1, d) Uᵀ` from the SVD `h = U S Vᵀ`, `d = sign det(V Uᵀ)`.
+/// Also returns the singular values and `d`. `None` when `h` has rank < 2 (collinear or
+/// coincident points: the rotation is undetermined).
+pub fn rotation_from_covariance(h: &M3) -> Option<(M3, [f64; 3], f64)> {
+    let hm = faer::Mat::<f64>::from_fn(3, 3, |i, j| h[i][j]);
+    let svd = hm.svd().ok()?;
+    let (u, s, v) = (svd.U(), svd.S(), svd.V());
+    let sv = [s[0], s[1], s[2]];
+    if !(sv[0] > 0.0) || sv[1] <= 1e-12 * sv[0] {
+        return None;
+    }
+    let mut vut = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            vut[i][j] = (0..3).map(|k| v[(i, k)] * u[(j, k)]).sum();
+        }
+    }
+    let d = if det(&vut) < 0.0 { -1.0 } else { 1.0 };
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = (0..3)
+                .map(|k| {
+                    let dk = if k == 2 { d } else { 1.0 };
+                    v[(i, k)] * dk * u[(j, k)]
+                })
+                .sum();
+        }
+    }
+    Some((r, sv, d))
+}
+
 /// Least-squares rigid (`with_scale == false`, Kabsch) or similarity
 /// (`with_scale == true`, Umeyama 1991) transform mapping `from[k]` onto `to[k]`.
 ///
@@ -275,33 +308,7 @@ pub fn fit_transform(from: &[V3], to: &[V3], with_scale: bool) -> Result<Similar
             }
         }
     }
-    let hm = faer::Mat::<f64>::from_fn(3, 3, |i, j| h[i][j]);
-    let svd = hm.svd().map_err(|_| FitError::Degenerate)?;
-    let (u, s, v) = (svd.U(), svd.S(), svd.V());
-    let sv = [s[0], s[1], s[2]];
-    // Rank check: collinear (or coincident) points leave two singular values ~0.
-    if !(sv[0] > 0.0) || sv[1] <= 1e-12 * sv[0] {
-        return Err(FitError::Degenerate);
-    }
-    // R = V diag(1, 1, d) U^T, d = sign(det(V U^T)).
-    let mut vut = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            vut[i][j] = (0..3).map(|k| v[(i, k)] * u[(j, k)]).sum();
-        }
-    }
-    let d = if det(&vut) < 0.0 { -1.0 } else { 1.0 };
-    let mut r = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            r[i][j] = (0..3)
-                .map(|k| {
-                    let dk = if k == 2 { d } else { 1.0 };
-                    v[(i, k)] * dk * u[(j, k)]
-                })
-                .sum();
-        }
-    }
+    let (r, sv, d) = rotation_from_covariance(&h).ok_or(FitError::Degenerate)?;
     let scale_factor = if with_scale {
         let trace = sv[0] + sv[1] + d * sv[2];
         if var_from > 0.0 {

@@ -20,6 +20,7 @@ pub mod basis;
 pub mod bench;
 pub mod clean;
 pub mod compact;
+pub mod deform;
 pub mod error;
 pub mod eval;
 pub mod export;

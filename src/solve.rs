@@ -21,10 +21,14 @@ use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
 
+use rayon::prelude::*;
+
 use crate::basis::ResponseBasis;
-use crate::geom::V3;
+use crate::geom::{self, V3};
 use crate::laplacian::{self, Laplacian, WeightScheme, WeightStats};
 use crate::mesh;
+
+const IDENTITY: geom::M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// One soft constraint: `Σ_(v, b) b · u_v` should equal the feature point's displacement.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,6 +100,11 @@ pub struct Deformer {
     llt: Llt<usize, f64>,
     /// Constraints with stencils in reduced indices.
     constraints: Vec<Constraint>,
+    /// The Laplacian over the reduced vertices, their rest positions and `δ = L V0`:
+    /// what [`Deformer::refine_rotations`] needs.
+    lap: Laplacian,
+    rest: Vec<V3>,
+    delta: Vec<V3>,
     pub stats: DeformerStats,
 }
 
@@ -265,11 +274,15 @@ impl Deformer {
             factor_s,
             weights: lap.stats.clone(),
         };
+        let delta = lap.apply(&sub_positions);
         Ok(Self {
             n,
             active,
             llt,
             constraints: sub_constraints,
+            lap,
+            rest: sub_positions,
+            delta,
             stats,
         })
     }
@@ -319,10 +332,111 @@ impl Deformer {
         (0..self.n).map(|i| [ux[i], uy[i], uz[i]]).collect()
     }
 
+    /// Rotation-aware refinement of a solved shape (Sorkine et al. 2004, *Laplacian surface
+    /// editing*, with the local rotations of as-rigid-as-possible iterations).
+    ///
+    /// The plain solve asks every vertex to keep its rest Laplacian coordinate `δ_i`
+    /// unrotated, so a part that turns (the lower lip and chin when the jaw opens) shears.
+    /// Each iteration fits, per vertex, the rotation `R_i` that best maps its rest one-ring
+    /// edges onto the current solution's (weighted by `|L_ij|`, Kabsch) and solves again
+    /// with the rotated coordinates, `min ||L U − (R_i − I) δ_i||² + (the same constraint
+    /// and anchor terms)`. The system is linear with the same `A`, so the new solution is
+    /// the plain one plus a correction: `U = u0 + A⁻¹ Lᵀ r`, `r_i = (R_i − I) δ_i` (three
+    /// more columns per iteration, same factorization). `u0` is the plain solution of every
+    /// welded vertex (from [`Self::solve_frame`] or the response basis, with or without a
+    /// prior); zero motion stays exactly at rest (`R_i = I`).
+    pub fn refine_rotations(&self, u0: &[V3], iterations: usize) -> Vec<V3> {
+        assert_eq!(u0.len(), self.n, "one displacement per welded vertex");
+        if iterations == 0 {
+            return u0.to_vec();
+        }
+        let m = self.active.len();
+        let base: Vec<V3> = self.active.iter().map(|&v| u0[v as usize]).collect();
+        let mut ur = base.clone();
+        for _ in 0..iterations {
+            let r: Vec<V3> = (0..m)
+                .into_par_iter()
+                .map(|i| {
+                    let rot = self.local_rotation(i, &ur);
+                    geom::sub(geom::mat_vec(&rot, self.delta[i]), self.delta[i])
+                })
+                .collect();
+            // Lᵀ r, then A⁻¹.
+            let mut b = Mat::<f64>::zeros(m, 3);
+            for (i, ri) in r.iter().enumerate() {
+                for k in self.lap.row_ptr[i]..self.lap.row_ptr[i + 1] {
+                    let j = self.lap.col[k] as usize;
+                    for c in 0..3 {
+                        b[(j, c)] += self.lap.val[k] * ri[c];
+                    }
+                }
+            }
+            self.llt.solve_in_place(&mut b);
+            for (i, x) in ur.iter_mut().enumerate() {
+                *x = [
+                    base[i][0] + b[(i, 0)],
+                    base[i][1] + b[(i, 1)],
+                    base[i][2] + b[(i, 2)],
+                ];
+            }
+        }
+        let mut out = vec![[0.0; 3]; self.n];
+        for (r, &v) in self.active.iter().enumerate() {
+            out[v as usize] = ur[r];
+        }
+        out
+    }
+
+    /// The rotation that best maps reduced vertex `i`'s rest one-ring edges onto those of
+    /// `V0 + u` (identity where the one-ring is degenerate).
+    fn local_rotation(&self, i: usize, u: &[V3]) -> geom::M3 {
+        if u[i] == [0.0; 3]
+            && (self.lap.row_ptr[i]..self.lap.row_ptr[i + 1])
+                .all(|k| u[self.lap.col[k] as usize] == [0.0; 3])
+        {
+            return IDENTITY;
+        }
+        let mut h = [[0.0; 3]; 3];
+        let (pi, qi) = (self.rest[i], geom::add(self.rest[i], u[i]));
+        for k in self.lap.row_ptr[i]..self.lap.row_ptr[i + 1] {
+            let j = self.lap.col[k] as usize;
+            if j == i {
+                continue;
+            }
+            let w = self.lap.val[k].abs();
+            let a = geom::sub(self.rest[j], pi);
+            let b = geom::sub(geom::add(self.rest[j], u[j]), qi);
+            for (x, hx) in h.iter_mut().enumerate() {
+                for (y, hxy) in hx.iter_mut().enumerate() {
+                    *hxy += w * a[x] * b[y];
+                }
+            }
+        }
+        geom::rotation_from_covariance(&h).map_or(IDENTITY, |(r, _, _)| r)
+    }
+
     /// `B = A^-1 Sᵀ W²` (#V × #M), by #M solves: afterwards a frame is `U = B d`.
     pub fn response_basis(&self) -> ResponseBasis {
+        self.response_basis_with_prior(None)
+    }
+
+    /// With `prior = (P, λ)`: the energy gains `λ² ||U − P d||²` (a pull toward another
+    /// linear clone, e.g. RBF's `U = P d`, #V × #M). The deformer must have been built with
+    /// every solved vertex anchored at weight λ (that puts `λ² I` into `A`); the right-hand
+    /// side gains `λ² P`, so `B = A⁻¹ (Sᵀ W² + λ² P)`: still linear in `d`, still #M solves.
+    pub fn response_basis_with_prior(&self, prior: Option<(&ResponseBasis, f64)>) -> ResponseBasis {
         let m = self.constraints.len();
         let mut x = self.rhs(m, |k, col| if k == col { 1.0 } else { 0.0 });
+        if let Some((p, lambda)) = prior {
+            assert_eq!(p.vertices(), self.n, "prior: one row per welded vertex");
+            assert_eq!(p.constraints(), m, "prior: one column per constraint");
+            let l2 = lambda * lambda;
+            for (r, &v) in self.active.iter().enumerate() {
+                for k in 0..m {
+                    x[(r, k)] += l2 * p.get(v as usize, k);
+                }
+            }
+        }
         self.llt.solve_in_place(&mut x);
         let mut full = Mat::<f64>::zeros(self.n, m);
         for (r, &v) in self.active.iter().enumerate() {

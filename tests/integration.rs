@@ -4,6 +4,8 @@ mod util;
 
 // The solver's mathematical promises on small generated meshes.
 mod solve;
+// The refinements on the plain solve: the RBF prior, the rotation-aware step.
+mod refine;
 // Mocap readers (TRC, C3D, CSV) on real and generated files, and their failure modes.
 mod mocap;
 // Recipe → glTF on the project's own demo fixtures: outputs, determinism, errors.

@@ -29,6 +29,19 @@ methods:
   - { method: cotangent, constraint_weight: 100, label: cotangent_w100 }
   - { method: uniform, constraint_weight: 1, label: uniform_w1 }
   - { method: uniform, constraint_weight: 100, label: uniform_w100 }
+  # The refinements (src/deform.rs, docs/eval.md "Then improve"): RBF prior β, rotation steps.
+  - { method: convex, rotations: 1, rbf_prior: 0, label: convex_rot1 }
+  - { method: convex, rotations: 3, rbf_prior: 0, label: convex_rot3 }
+  - { method: uniform, rotations: 1, rbf_prior: 0, label: uniform_rot1 }
+  - { method: convex, rbf_prior: 0.1, label: convex_prior0.1 }
+  - { method: convex, rbf_prior: 0.3, label: convex_prior0.3 }
+  - { method: convex, rbf_prior: 1, label: convex_prior1 }
+  - { method: uniform, rbf_prior: 0.3, label: uniform_prior0.3 }
+  - { method: convex, rbf_prior: 0.3, rotations: 1, label: convex_prior0.3_rot1 }
+  - { method: convex, rbf_prior: 0.3, rotations: 2, label: convex_prior0.3_rot2 }
+  - { method: convex, rbf_prior: 0.5, rotations: 1, label: convex_prior0.5_rot1 }
+  - { method: uniform, rbf_prior: 0.3, rotations: 1, label: uniform_prior0.3_rot1 }
+  - { method: cotangent, rbf_prior: 0.3, rotations: 1, label: cotangent_prior0.3_rot1 }
   - { method: rbf, kernel: multiquadric, label: rbf_multiquadric }
   - { method: rbf, kernel: thin_plate, label: rbf_thin_plate }
   - { method: rbf, kernel: cubic, label: rbf_cubic }

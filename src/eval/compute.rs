@@ -9,12 +9,13 @@ use super::report::{
     EvalReport, ExpressionInfo, MethodInfo, Note, ResultRow, SourceInfo, SummaryRow, TargetInfo,
 };
 use crate::basis::ResponseBasis;
+use crate::deform::{self, LaplacianSetup};
 use crate::geom::{self, V3};
 use crate::laplacian::WeightScheme;
 use crate::mesh::TargetMesh;
 use crate::rbf;
 use crate::retarget::{self, FeaturePoint};
-use crate::solve::{Constraint, Deformer, UnconstrainedPolicy};
+use crate::solve::{Deformer, UnconstrainedPolicy};
 
 /// A ground-truth expression on the source: the displacement of every welded vertex.
 #[derive(Debug, Clone, PartialEq)]
@@ -180,7 +181,7 @@ fn basis(
     m: &MethodPlan,
     t: &Target,
     markers: &[FeaturePoint],
-) -> Result<(ResponseBasis, Vec<String>), String> {
+) -> Result<(ResponseBasis, Option<Deformer>, Vec<String>), String> {
     let scheme = match m.method {
         Method::Convex => WeightScheme::Convex,
         Method::Cotangent => WeightScheme::Cotangent,
@@ -189,45 +190,45 @@ fn basis(
         Method::Rbf => {
             let b = rbf::response_basis(&t.positions, &t.marker_pos, m.kernel)
                 .map_err(|e| e.to_string())?;
-            return Ok((b, Vec::new()));
+            return Ok((b, None, Vec::new()));
         }
     };
-    let constraints: Vec<Constraint> = t
-        .stencils
-        .iter()
-        .zip(markers)
-        .map(|(s, f)| Constraint {
-            stencil: s.clone(),
-            weight: m.constraint_weight * f.weight,
-        })
-        .collect();
-    // Anchors as the bake places them: beyond `anchor_beyond` marker spacings.
-    let anchors: Vec<(u32, f64)> = if m.anchor_beyond > 0.0 {
-        let radius = m.anchor_beyond * retarget::median_spacing(&t.marker_pos);
-        retarget::vertices_beyond(&t.positions, &t.marker_pos, radius)
-            .into_iter()
-            .map(|v| (v, m.anchor_weight))
-            .collect()
-    } else {
-        Vec::new()
+    let setup = LaplacianSetup {
+        weights: scheme,
+        constraint_weight: m.constraint_weight,
+        anchor_beyond: m.anchor_beyond,
+        anchor_weight: m.anchor_weight,
+        rbf_prior: m.rbf_prior,
+        rbf_kernel: m.kernel,
     };
-    let d = Deformer::with_anchors(
+    let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
+    let built = deform::build(
         &t.positions,
         &t.triangles,
-        scheme,
-        &constraints,
-        &anchors,
+        &t.stencils,
+        &weights,
+        &t.marker_pos,
+        &setup,
         UnconstrainedPolicy::Rest,
     )
     .map_err(|e| e.to_string())?;
+    let d = built.deformer;
     let mut notes = Vec::new();
     if m.anchor_beyond > 0.0 {
         notes.push(format!(
             "{} vertices anchored at rest (beyond {} marker spacings = {:.1} mm, weight {})",
-            anchors.len(),
+            built.anchored,
             m.anchor_beyond,
-            m.anchor_beyond * retarget::median_spacing(&t.marker_pos) * 1e3,
+            built.anchor_radius * 1e3,
             m.anchor_weight
+        ));
+    }
+    if let Some(l) = built.prior_lambda {
+        notes.push(format!(
+            "rbf prior: beta {} -> lambda {l:.5} (mean edge {:.2} mm, marker spacing {:.1} mm)",
+            m.rbf_prior,
+            deform::mean_edge_length(&t.positions, &t.triangles) * 1e3,
+            retarget::median_spacing(&t.marker_pos) * 1e3
         ));
     }
     let w = &d.stats.weights;
@@ -243,7 +244,7 @@ fn basis(
             d.stats.held_vertices, d.stats.held_pieces
         ));
     }
-    Ok((d.response_basis(), notes))
+    Ok((built.basis, (m.rotations > 0).then_some(d), notes))
 }
 
 fn mm(x: f64) -> f64 {
@@ -406,11 +407,17 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
             .methods
             .par_iter()
             .map(|m| {
-                let (b, method_notes) = match basis(m, &t, input.markers) {
+                let (b, deformer, method_notes) = match basis(m, &t, input.markers) {
                     Ok(x) => x,
                     Err(e) => return (Vec::new(), Vec::new(), Err(e)),
                 };
-                let solved = b.apply_frames(&motion);
+                let mut solved = b.apply_frames(&motion);
+                if let Some(d) = &deformer {
+                    solved = solved
+                        .par_iter()
+                        .map(|u| d.refine_rotations(u, m.rotations))
+                        .collect();
+                }
                 let rows = (0..n_expr)
                     .map(|e| {
                         measure(
@@ -490,6 +497,8 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                     .then_some(m.anchor_beyond),
                 anchor_weight: (m.method != Method::Rbf && m.anchor_beyond > 0.0)
                     .then_some(m.anchor_weight),
+                rotations: (m.rotations > 0).then_some(m.rotations),
+                rbf_prior: (m.rbf_prior > 0.0).then_some(m.rbf_prior),
             })
             .collect(),
         expressions: expressions_info,

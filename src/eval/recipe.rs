@@ -107,6 +107,11 @@ pub struct MethodSpec {
     pub anchor_beyond: Option<f64>,
     /// Weight of each anchored vertex (default 1).
     pub anchor_weight: Option<f64>,
+    /// Laplacian only: rotation-aware refinement iterations, as `solve.rotations` in a
+    /// bake (default 0: the paper's plain method).
+    pub rotations: Option<usize>,
+    /// Laplacian only: β of the RBF prior, as `solve.rbf_prior` in a bake (default 0).
+    pub rbf_prior: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for MethodSpec {
@@ -128,6 +133,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     kernel: None,
                     anchor_beyond: None,
                     anchor_weight: None,
+                    rotations: None,
+                    rbf_prior: None,
                 })
             }
             fn visit_map<A: MapAccess<'de>>(
@@ -148,6 +155,10 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     anchor_beyond: Option<f64>,
                     #[serde(default)]
                     anchor_weight: Option<f64>,
+                    #[serde(default)]
+                    rotations: Option<usize>,
+                    #[serde(default)]
+                    rbf_prior: Option<f64>,
                 }
                 let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 Ok(MethodSpec {
@@ -157,6 +168,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     kernel: f.kernel,
                     anchor_beyond: f.anchor_beyond,
                     anchor_weight: f.anchor_weight,
+                    rotations: f.rotations,
+                    rbf_prior: f.rbf_prior,
                 })
             }
         }
@@ -179,6 +192,8 @@ fn default_methods() -> Vec<MethodSpec> {
         kernel: None,
         anchor_beyond: None,
         anchor_weight: None,
+        rotations: None,
+        rbf_prior: None,
     })
     .collect()
 }
@@ -383,6 +398,10 @@ pub struct MethodPlan {
     /// Laplacian methods: anchors beyond this many marker spacings (0: none).
     pub anchor_beyond: f64,
     pub anchor_weight: f64,
+    /// Laplacian methods: rotation-aware refinement iterations (0: none).
+    pub rotations: usize,
+    /// Laplacian methods: β of the RBF prior (0: none).
+    pub rbf_prior: f64,
     /// Resolved from `default`.
     pub is_default: bool,
 }
@@ -413,6 +432,16 @@ pub fn default_method_plan(label: &str) -> MethodPlan {
             d.anchor_beyond
         },
         anchor_weight: d.anchor_weight,
+        rotations: if method == Method::Rbf {
+            0
+        } else {
+            d.rotations
+        },
+        rbf_prior: if method == Method::Rbf {
+            0.0
+        } else {
+            d.rbf_prior
+        },
         is_default: true,
     }
 }
@@ -549,6 +578,8 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 || m.kernel.is_some()
                 || m.anchor_beyond.is_some()
                 || m.anchor_weight.is_some()
+                || m.rotations.is_some()
+                || m.rbf_prior.is_some()
             {
                 return Err(err(
                     key,
@@ -559,6 +590,25 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             continue;
         }
         let laplacian = m.method != Method::Rbf;
+        if !laplacian && m.rotations.is_some() {
+            return Err(err(
+                format!("{key}.rotations"),
+                "the rotation-aware refinement is for the Laplacian methods".into(),
+            ));
+        }
+        if !laplacian && m.rbf_prior.is_some() {
+            return Err(err(
+                format!("{key}.rbf_prior"),
+                "the rbf prior is for the Laplacian methods".into(),
+            ));
+        }
+        let rbf_prior = m.rbf_prior.unwrap_or(0.0);
+        if !(rbf_prior.is_finite() && rbf_prior >= 0.0) {
+            return Err(err(
+                format!("{key}.rbf_prior"),
+                format!("{rbf_prior} must be a number >= 0"),
+            ));
+        }
         if !laplacian && (m.anchor_beyond.is_some() || m.anchor_weight.is_some()) {
             return Err(err(
                 format!("{key}.anchor_beyond"),
@@ -606,6 +656,8 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             kernel: m.kernel.unwrap_or(RbfKernel::Multiquadric),
             anchor_beyond,
             anchor_weight,
+            rotations: m.rotations.unwrap_or(0),
+            rbf_prior,
             is_default: false,
         });
     }

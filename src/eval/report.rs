@@ -59,6 +59,12 @@ pub struct MethodInfo {
     pub anchor_beyond: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub anchor_weight: Option<f64>,
+    /// Rotation-aware refinement iterations, when there are any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotations: Option<usize>,
+    /// β of the RBF prior, when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rbf_prior: Option<f64>,
 }
 
 impl MethodInfo {
@@ -73,6 +79,12 @@ impl MethodInfo {
         }
         if let (Some(b), Some(w)) = (self.anchor_beyond, self.anchor_weight) {
             s += &format!(", anchors beyond {b} marker spacings (w {w})");
+        }
+        if let Some(b) = self.rbf_prior {
+            s += &format!(", rbf prior {b}");
+        }
+        if let Some(r) = self.rotations {
+            s += &format!(", {r} rotation-aware iterations");
         }
         if self.is_default {
             s += " = the bake's default";

@@ -352,6 +352,29 @@ pub struct SolveSpec {
     /// Weight of each anchored vertex (enters squared, like `constraint_weight`).
     #[serde(default = "default_anchor_weight")]
     pub anchor_weight: f64,
+    /// Rotation-aware refinement iterations per solved shape (Laplacian only; see
+    /// `Deformer::refine_rotations`). 0 turns it off.
+    #[serde(default = "default_rotations")]
+    pub rotations: usize,
+    /// β of the RBF prior (Laplacian only; see src/deform.rs): the solve is pulled toward
+    /// the RBF clone of the same markers with `λ = β (mean edge / marker spacing)²`. 0 off.
+    #[serde(default = "default_rbf_prior")]
+    pub rbf_prior: f64,
+}
+
+/// Default β of the RBF prior: 0.3, the best of 0.1 … 1 on the ICT eval (docs/eval.md).
+pub const DEFAULT_RBF_PRIOR: f64 = 0.3;
+
+fn default_rbf_prior() -> f64 {
+    DEFAULT_RBF_PRIOR
+}
+
+/// Default rotation-aware iterations: 1. On the ICT eval one iteration lowers the mean
+/// RMS, more raise it again (docs/eval.md).
+pub const DEFAULT_ROTATIONS: usize = 1;
+
+fn default_rotations() -> usize {
+    DEFAULT_ROTATIONS
 }
 
 fn default_anchor_beyond() -> f64 {
@@ -397,6 +420,8 @@ impl Default for SolveSpec {
             normalize: Normalize::default(),
             anchor_beyond: default_anchor_beyond(),
             anchor_weight: default_anchor_weight(),
+            rotations: default_rotations(),
+            rbf_prior: default_rbf_prior(),
         }
     }
 }

@@ -79,6 +79,8 @@ pub struct SolvePlan {
     pub normalize: Normalize,
     pub anchor_beyond: f64,
     pub anchor_weight: f64,
+    pub rotations: usize,
+    pub rbf_prior: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -158,6 +160,12 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
         return Err(key_err(
             "solve.anchor_weight".into(),
             format!("{} must be a positive number", s.anchor_weight),
+        ));
+    }
+    if !(s.rbf_prior.is_finite() && s.rbf_prior >= 0.0) {
+        return Err(key_err(
+            "solve.rbf_prior".into(),
+            format!("{} must be 0 (off) or a positive number", s.rbf_prior),
         ));
     }
 
@@ -485,6 +493,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             normalize: s.normalize,
             anchor_beyond: s.anchor_beyond,
             anchor_weight: s.anchor_weight,
+            rotations: s.rotations,
+            rbf_prior: s.rbf_prior,
         },
         output: OutputPlan {
             dir: match out_override {

@@ -1,0 +1,140 @@
+//! The Laplacian clone as a recipe sets it up, shared by `bake` and `eval`: soft marker
+//! constraints, anchors far from the markers, the optional RBF prior, the response basis.
+//!
+//! The RBF prior (`solve.rbf_prior`, β) adds `λ² ||U − U_rbf||²` to the Laplacian energy,
+//! `U_rbf = P d` the RBF clone of the same markers: the Laplacian keeps the mesh's
+//! connectivity (lips are separate sheets, so a jaw opening does not drag the upper lip),
+//! the RBF field supplies the smooth spread between markers that the Laplacian alone lacks
+//! (see docs/eval.md for the measurements). Both are linear in `d`, so the bake's `U = B d`
+//! fast path is unchanged: `B = A⁻¹ (Sᵀ W² + λ² P)`, with `λ² I` in `A`.
+//!
+//! λ is made resolution-independent: `λ = β (h / s)²`, `h` the mean edge length of the
+//! mesh and `s` the median marker spacing. A row-normalized Laplacian of a smooth field
+//! scales as `h²` (a second difference), so `||L U||² / λ²` does not change when the same
+//! surface is meshed finer; `s` is the scale on which the markers say anything.
+
+use crate::basis::ResponseBasis;
+use crate::geom::{self, V3};
+use crate::laplacian::WeightScheme;
+use crate::rbf::{self, RbfKernel};
+use crate::retarget;
+use crate::solve::{Constraint, Deformer, SolveError, UnconstrainedPolicy};
+
+/// The Laplacian settings of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaplacianSetup {
+    pub weights: WeightScheme,
+    /// Multiplies each marker's own weight.
+    pub constraint_weight: f64,
+    /// Anchors beyond this many marker spacings (0: none), at `anchor_weight`.
+    pub anchor_beyond: f64,
+    pub anchor_weight: f64,
+    /// β of the RBF prior (0: none), with the RBF kernel it uses.
+    pub rbf_prior: f64,
+    pub rbf_kernel: RbfKernel,
+}
+
+/// A factored deformer and its response basis.
+pub struct Built {
+    pub deformer: Deformer,
+    pub basis: ResponseBasis,
+    /// Vertices anchored at rest (beyond `anchor_beyond`) and the radius used, metres.
+    pub anchored: usize,
+    pub anchor_radius: f64,
+    /// λ of the RBF prior, when there is one.
+    pub prior_lambda: Option<f64>,
+}
+
+/// Why the setup failed.
+#[derive(Debug, thiserror::Error)]
+pub enum DeformError {
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    #[error("rbf prior: {0}")]
+    Rbf(#[from] rbf::RbfError),
+}
+
+/// Mean length of the mesh's edges (each undirected edge once; 0 without triangles).
+pub fn mean_edge_length(positions: &[V3], triangles: &[[u32; 3]]) -> f64 {
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    if edges.is_empty() {
+        return 0.0;
+    }
+    edges
+        .iter()
+        .map(|&(a, b)| geom::dist(positions[a as usize], positions[b as usize]))
+        .sum::<f64>()
+        / edges.len() as f64
+}
+
+/// `λ = β (h / s)²` (see the module docs); 0 when β is 0 or the spacing is undefined.
+pub fn prior_lambda(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], beta: f64) -> f64 {
+    let s = retarget::median_spacing(points);
+    if beta <= 0.0 || s <= 0.0 {
+        return 0.0;
+    }
+    let h = mean_edge_length(positions, triangles);
+    beta * (h / s) * (h / s)
+}
+
+/// Builds the deformer and basis. `stencils[k]`, `marker_weight[k]` and `points[k]` are
+/// marker k's stencil on the welded mesh, its own weight and its rest position.
+pub fn build(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    stencils: &[Vec<(u32, f64)>],
+    marker_weight: &[f64],
+    points: &[V3],
+    setup: &LaplacianSetup,
+    policy: UnconstrainedPolicy,
+) -> Result<Built, DeformError> {
+    let constraints: Vec<Constraint> = stencils
+        .iter()
+        .zip(marker_weight)
+        .map(|(s, &w)| Constraint {
+            stencil: s.clone(),
+            weight: setup.constraint_weight * w,
+        })
+        .collect();
+    let (mut anchors, anchor_radius) = if setup.anchor_beyond > 0.0 {
+        let radius = setup.anchor_beyond * retarget::median_spacing(points);
+        let a: Vec<(u32, f64)> = retarget::vertices_beyond(positions, points, radius)
+            .into_iter()
+            .map(|v| (v, setup.anchor_weight))
+            .collect();
+        (a, radius)
+    } else {
+        (Vec::new(), 0.0)
+    };
+    let anchored = anchors.len();
+    let lambda = prior_lambda(positions, triangles, points, setup.rbf_prior);
+    let prior = if lambda > 0.0 {
+        anchors.extend((0..positions.len() as u32).map(|v| (v, lambda)));
+        Some(rbf::response_basis(positions, points, setup.rbf_kernel)?)
+    } else {
+        None
+    };
+    let deformer = Deformer::with_anchors(
+        positions,
+        triangles,
+        setup.weights,
+        &constraints,
+        &anchors,
+        policy,
+    )?;
+    let basis = deformer.response_basis_with_prior(prior.as_ref().map(|p| (p, lambda)));
+    Ok(Built {
+        deformer,
+        basis,
+        anchored,
+        anchor_radius,
+        prior_lambda: (lambda > 0.0).then_some(lambda),
+    })
+}

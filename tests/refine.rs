@@ -1,0 +1,146 @@
+//! The refinements on top of the plain Laplacian solve (src/deform.rs, and
+//! `Deformer::refine_rotations`): what each promises, on a small curved sheet.
+
+use facebake::deform::{self, LaplacianSetup};
+use facebake::geom;
+use facebake::laplacian::WeightScheme;
+use facebake::rbf::{self, RbfKernel};
+use facebake::solve::UnconstrainedPolicy;
+
+use crate::util::{V3, grid, note};
+
+/// A 21 × 21 grid, 0.2 m wide, bent into a paraboloid cap (so the Laplacian coordinates
+/// are not zero), with 13 markers on vertices spread over it.
+fn cap() -> (Vec<V3>, Vec<[u32; 3]>, Vec<u32>) {
+    let (mut p, t) = grid(21, 21, 0.2);
+    for q in &mut p {
+        let (x, y) = (q[0] - 0.1, q[1] - 0.1);
+        q[2] = 4.0 * (x * x + y * y);
+    }
+    let markers = vec![0, 10, 20, 210, 220, 430, 440, 420, 115, 125, 305, 325, 52];
+    (p, t, markers)
+}
+
+fn setup(rbf_prior: f64) -> LaplacianSetup {
+    LaplacianSetup {
+        weights: WeightScheme::Convex,
+        constraint_weight: 5.0,
+        anchor_beyond: 0.0,
+        anchor_weight: 1.0,
+        rbf_prior,
+        rbf_kernel: RbfKernel::Multiquadric,
+    }
+}
+
+fn build(rbf_prior: f64) -> (deform::Built, Vec<V3>, Vec<[u32; 3]>, Vec<u32>) {
+    let (p, t, m) = cap();
+    let stencils: Vec<Vec<(u32, f64)>> = m.iter().map(|&v| vec![(v, 1.0)]).collect();
+    let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
+    let b = deform::build(
+        &p,
+        &t,
+        &stencils,
+        &vec![1.0; m.len()],
+        &points,
+        &setup(rbf_prior),
+        UnconstrainedPolicy::Fail,
+    )
+    .unwrap();
+    (b, p, t, m)
+}
+
+fn rms(a: &[V3], b: &[V3]) -> f64 {
+    (a.iter()
+        .zip(b)
+        .map(|(x, y)| geom::dist(*x, *y).powi(2))
+        .sum::<f64>()
+        / a.len() as f64)
+        .sqrt()
+}
+
+#[test]
+fn zero_motion_stays_at_rest_with_every_refinement() {
+    for prior in [0.0, 0.3, 10.0] {
+        let (b, _, _, m) = build(prior);
+        let zero = vec![[0.0; 3]; m.len()];
+        let u = b.basis.apply(&zero);
+        assert!(u.iter().all(|x| *x == [0.0; 3]), "prior {prior}: basis");
+        for it in [1, 3] {
+            let r = b.deformer.refine_rotations(&u, it);
+            assert!(
+                r.iter().all(|x| *x == [0.0; 3]),
+                "prior {prior}: {it} rotations"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_rigid_rotation_is_reproduced_better_with_the_rotation_aware_step() {
+    let (b, p, _, m) = build(0.0);
+    // 30° about the y axis through the cap's centre.
+    let (s, c) = 30f64.to_radians().sin_cos();
+    let rot = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]];
+    let centre = [0.1, 0.1, 0.0];
+    let truth: Vec<V3> = p
+        .iter()
+        .map(|&q| {
+            let r = geom::sub(q, centre);
+            geom::sub(geom::add(geom::mat_vec(&rot, r), centre), q)
+        })
+        .collect();
+    let d: Vec<V3> = m.iter().map(|&v| truth[v as usize]).collect();
+    let plain = b.basis.apply(&d);
+    let e0 = rms(&plain, &truth);
+    let e1 = rms(&b.deformer.refine_rotations(&plain, 1), &truth);
+    let e3 = rms(&b.deformer.refine_rotations(&plain, 3), &truth);
+    note(&format!(
+        "rigid 30°: RMS error plain {:.3} mm, 1 rotation step {:.3} mm, 3 steps {:.3} mm",
+        e0 * 1e3,
+        e1 * 1e3,
+        e3 * 1e3
+    ));
+    assert!(
+        e0 > 1e-4,
+        "the plain solve should not be exact here ({e0:e})"
+    );
+    assert!(e1 < 0.5 * e0, "one step: {e1:e} against plain {e0:e}");
+    assert!(e3 < e1, "three steps: {e3:e} against one {e1:e}");
+}
+
+#[test]
+fn the_rbf_prior_moves_the_solve_toward_the_rbf_clone() {
+    let (_, p, _, m) = build(0.0);
+    let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
+    let rb = rbf::response_basis(&p, &points, RbfKernel::Multiquadric).unwrap();
+    // A smooth, non-affine field.
+    let field = |q: V3| {
+        [
+            0.01 * (20.0 * q[0]).sin(),
+            0.005 * q[1],
+            0.01 * (15.0 * q[1]).cos(),
+        ]
+    };
+    let d: Vec<V3> = m.iter().map(|&v| field(p[v as usize])).collect();
+    let target = rb.apply(&d);
+    let mut last = f64::INFINITY;
+    for prior in [0.0, 1.0, 30.0, 1e4] {
+        let (b, ..) = build(prior);
+        let dist = rms(&b.basis.apply(&d), &target);
+        assert!(dist < last, "prior {prior}: {dist:e} not below {last:e}");
+        last = dist;
+    }
+    // β = 1e4 is λ ≈ 250 here: the RBF term dominates.
+    assert!(last < 1e-5, "β 1e4 still {last:e} m from the rbf clone");
+}
+
+#[test]
+fn prior_lambda_follows_the_mesh_resolution() {
+    let (p, t, m) = cap();
+    let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
+    let h = deform::mean_edge_length(&p, &t);
+    let s = facebake::retarget::median_spacing(&points);
+    let l = deform::prior_lambda(&p, &t, &points, 0.3);
+    assert!((l - 0.3 * (h / s).powi(2)).abs() < 1e-15);
+    assert_eq!(deform::prior_lambda(&p, &t, &points, 0.0), 0.0);
+}
