@@ -66,5 +66,5 @@ outputs:
     error_scale_mm: 5
     motion_scale_mm: 20
     yaw_deg: 20
-    methods: [convex, cotangent, uniform, rbf]      # `default` is convex today (see docs/eval.md)
+    methods: [convex, cotangent, uniform, rbf, default]   # default: convex + rbf prior + 1 rotation step
   marker_preview: ../../docs/images/eval_markers.png
