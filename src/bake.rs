@@ -651,7 +651,16 @@ fn finish(
             report.basis_s = tb.elapsed().as_secs_f64() - report.factor_s;
             report.solver = Some(deformer.stats.clone());
             if plan.solve.rotations > 0 {
-                refiner = Some(deformer);
+                if plan.output.targets == TargetsMode::Basis {
+                    // The basis is found from `B` without forming frames (docs/performance.md):
+                    // it is linear in the markers, the rotation-aware step is not.
+                    report.warnings.push(format!(
+                        "solve.rotations: {} is not applied with `targets: basis` (the compact basis is linear in the markers); set `rotations: 0` to silence this",
+                        plan.solve.rotations
+                    ));
+                } else {
+                    refiner = Some(deformer);
+                }
             }
             built.basis
         }

@@ -18,7 +18,7 @@ use crate::geom::{self, V3};
 use crate::laplacian::WeightScheme;
 use crate::rbf::{self, RbfKernel};
 use crate::retarget;
-use crate::solve::{Constraint, Deformer, SolveError, UnconstrainedPolicy};
+use crate::solve::{Constraint, Deformer, Prior, SolveError, UnconstrainedPolicy};
 
 /// The Laplacian settings of a solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,8 +115,19 @@ pub fn build(
     };
     let anchored = anchors.len();
     let lambda = prior_lambda(positions, triangles, points, setup.rbf_prior);
+    // The prior holds every vertex the anchors do not: an anchored vertex stays at rest
+    // (the RBF field is not zero far from the markers; pulled toward it, the back of the
+    // demo head moved 0.1 mm).
+    let mut held = vec![true; positions.len()];
+    for &(v, _) in &anchors {
+        held[v as usize] = false;
+    }
     let prior = if lambda > 0.0 {
-        anchors.extend((0..positions.len() as u32).map(|v| (v, lambda)));
+        anchors.extend(
+            (0..positions.len() as u32)
+                .filter(|&v| held[v as usize])
+                .map(|v| (v, lambda)),
+        );
         Some(rbf::response_basis(positions, points, setup.rbf_kernel)?)
     } else {
         None
@@ -129,7 +140,11 @@ pub fn build(
         &anchors,
         policy,
     )?;
-    let basis = deformer.response_basis_with_prior(prior.as_ref().map(|p| (p, lambda)));
+    let basis = deformer.response_basis_with_prior(prior.as_ref().map(|field| Prior {
+        field,
+        lambda,
+        held: &held,
+    }));
     Ok(Built {
         deformer,
         basis,

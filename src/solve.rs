@@ -30,6 +30,15 @@ use crate::mesh;
 
 const IDENTITY: geom::M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
+/// A pull toward another linear clone `P d` (see [`Deformer::response_basis_with_prior`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Prior<'a> {
+    pub field: &'a ResponseBasis,
+    pub lambda: f64,
+    /// Per welded vertex: does the prior hold it?
+    pub held: &'a [bool],
+}
+
 /// One soft constraint: `Σ_(v, b) b · u_v` should equal the feature point's displacement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Constraint {
@@ -420,20 +429,30 @@ impl Deformer {
         self.response_basis_with_prior(None)
     }
 
-    /// With `prior = (P, λ)`: the energy gains `λ² ||U − P d||²` (a pull toward another
-    /// linear clone, e.g. RBF's `U = P d`, #V × #M). The deformer must have been built with
-    /// every solved vertex anchored at weight λ (that puts `λ² I` into `A`); the right-hand
-    /// side gains `λ² P`, so `B = A⁻¹ (Sᵀ W² + λ² P)`: still linear in `d`, still #M solves.
-    pub fn response_basis_with_prior(&self, prior: Option<(&ResponseBasis, f64)>) -> ResponseBasis {
+    /// With a prior `(P, λ, held)`: the energy gains `λ² Σ_(held i) |u_i − (P d)_i|²` (a pull
+    /// toward another linear clone, e.g. RBF's `U = P d`, #V × #M). The deformer must have
+    /// been built with every held vertex anchored at weight λ (that puts `λ² I` into `A` for
+    /// those rows); the right-hand side gains `λ² P` in the same rows, so
+    /// `B = A⁻¹ (Sᵀ W² + λ² P)`: still linear in `d`, still #M solves.
+    pub fn response_basis_with_prior(&self, prior: Option<Prior<'_>>) -> ResponseBasis {
         let m = self.constraints.len();
         let mut x = self.rhs(m, |k, col| if k == col { 1.0 } else { 0.0 });
-        if let Some((p, lambda)) = prior {
-            assert_eq!(p.vertices(), self.n, "prior: one row per welded vertex");
-            assert_eq!(p.constraints(), m, "prior: one column per constraint");
+        if let Some(Prior {
+            field,
+            lambda,
+            held,
+        }) = prior
+        {
+            assert_eq!(field.vertices(), self.n, "prior: one row per welded vertex");
+            assert_eq!(field.constraints(), m, "prior: one column per constraint");
+            assert_eq!(held.len(), self.n, "prior: one flag per welded vertex");
             let l2 = lambda * lambda;
             for (r, &v) in self.active.iter().enumerate() {
+                if !held[v as usize] {
+                    continue;
+                }
                 for k in 0..m {
-                    x[(r, k)] += l2 * p.get(v as usize, k);
+                    x[(r, k)] += l2 * field.get(v as usize, k);
                 }
             }
         }

@@ -651,16 +651,26 @@ fn head_motion_is_written_as_the_nodes_rotation_and_translation() {
     assert!(worst_mm < 0.4, "{worst_mm} mm");
 }
 
-/// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`.
+/// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`. The basis is linear in
+/// the markers, so the recipe turns the (non-linear) rotation-aware step off.
 pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
     demo_recipe(
         dir,
-        &[(
-            "targets: keyshapes",
-            &format!("targets: basis\n  basis_tolerance_mm: {tolerance_mm}"),
-        )],
+        &[
+            (
+                "targets: keyshapes",
+                &format!("targets: basis\n  basis_tolerance_mm: {tolerance_mm}"),
+            ),
+            LINEAR,
+        ],
     )
 }
+
+/// The demo's solve without the rotation-aware step: linear in the markers.
+pub const LINEAR: (&str, &str) = (
+    "constraint_weight: 5.0",
+    "rotations: 0\n  constraint_weight: 5.0",
+);
 
 #[test]
 fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
@@ -668,7 +678,7 @@ fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
     // under zero_below_mm = 1 um zeroed).
     let fdir = temp_dir("basis-ref");
     let (fbytes, frep) = glb_of(
-        &demo_recipe(&fdir, &[("targets: keyshapes", "targets: frames")]),
+        &demo_recipe(&fdir, &[("targets: keyshapes", "targets: frames"), LINEAR]),
         &fdir,
     );
     let solved = util::read_morphs(&fbytes).targets;

@@ -354,7 +354,13 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
     };
     let dir = temp_dir("clients-basis");
     let plan = facebake::recipe::plan::load(
-        &demo_recipe(&dir, &[("targets: keyshapes", "targets: frames")]),
+        &demo_recipe(
+            &dir,
+            &[
+                ("targets: keyshapes", "targets: frames"),
+                crate::bake::LINEAR,
+            ],
+        ),
         Some(&dir),
     )
     .unwrap();

@@ -20,6 +20,9 @@ const LOCK: &str = "demo_head.lock";
 fn big_demo(dir: &Path) -> PathBuf {
     let recipe = private_demo(dir);
     edit(&recipe, "targets: keyshapes", "targets: frames");
+    // A big file is what these tests need, not the rotation-aware step on each of its 420
+    // frames: in a debug build that step made each bake several seconds slower.
+    edit(&recipe, "constraint_weight: 5.0", "rotations: 0\n  constraint_weight: 5.0");
     recipe
 }
 
