@@ -26,7 +26,9 @@ use crate::progress::{Progress, Silent, Stage};
 use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
 use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
-use crate::report::{BakeReport, BasisReport, CharacterReport, ClipReport, PartReport};
+use crate::report::{
+    BakeReport, BasisReport, CharacterReport, ClipReport, PartReport, QuantizationReport,
+};
 use crate::retarget;
 use crate::scatter::Scatter;
 use crate::solve::Deformer;
@@ -925,6 +927,7 @@ fn finish(
         deltas: &deltas,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
+        quantize: plan.output.quantize,
     };
     let document = export::build(&asset, &bake).map_err(|message| Error::Mesh {
         path: ch.mesh_path.clone(),
@@ -939,6 +942,14 @@ fn finish(
     let path = plan.output.dir.join(format!("{}.{ext}", ch.name));
     report.output = display(&path);
     report.output_bytes = document.bin.len();
+    report.quantization = document.quantization.as_ref().map(|q| QuantizationReport {
+        step_mm: q.step_m * 1e3,
+        bound_mm: q.bound_m * 1e3,
+        max_error_mm: q.max_error_m * 1e3,
+        max_normal_error: q.max_normal_error,
+        quantized_accessors: q.quantized_accessors,
+        float_accessors: q.float_accessors,
+    });
     report.targets = names.len();
     report.target_names = names;
     report.clips = clips.iter().map(|c| c.report.clone()).collect();

@@ -224,7 +224,11 @@ pub fn head_document(nu: usize, nv: usize) -> export::Document {
         "primitives": [{ "attributes": { "POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv }, "indices": ind, "material": 0, "mode": 4 }],
     }]);
     json["buffers"][0]["byteLength"] = json!(bin.len());
-    export::Document { json, bin }
+    export::Document {
+        json,
+        bin,
+        quantization: None,
+    }
 }
 
 /// Marker map YAML for the demo head: the forehead and nose-bridge markers on their

@@ -344,7 +344,11 @@ pub fn rig_document(transformed: bool) -> export::Document {
         { "name": "Eyes", "primitives": [eye] },
     ]);
     json["buffers"][0]["byteLength"] = json!(bin.len());
-    export::Document { json, bin }
+    export::Document {
+        json,
+        bin,
+        quantization: None,
+    }
 }
 
 /// Marker map for the rig: every marker as a point in scene space (use it with

@@ -71,6 +71,8 @@ pub struct CharacterReport {
     pub max_constraint_residual_mm: f64,
     /// `targets: basis`: how the compact basis was chosen and how well it plays.
     pub basis: Option<BasisReport>,
+    /// `output.quantize`: how the deltas were stored and what that cost.
+    pub quantization: Option<QuantizationReport>,
     pub clips: Vec<ClipReport>,
     pub warnings: Vec<String>,
 }
@@ -88,6 +90,24 @@ pub struct PartReport {
     /// Rigid: worst RMS distance, over the targets, between its markers' goals and the
     /// rigid motion fitted to them (how far they moved from rigid), mm.
     pub marker_rms_mm_max: Option<f64>,
+}
+
+/// `output.quantize: true` (KHR_mesh_quantization), worst over the meshes.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct QuantizationReport {
+    /// Grid step of the position deltas (one code), mm of scene space.
+    pub step_mm: f64,
+    /// Guaranteed bound on a position delta's error at weight 1 (half a step per
+    /// component), mm; a blend of targets at weights w_k is within Σ|w_k| times this.
+    pub bound_mm: f64,
+    /// Largest measured error of a written position delta, mm.
+    pub max_error_mm: f64,
+    /// Largest measured error of a NORMAL delta component (unitless, ≤ 1/65534).
+    pub max_normal_error: f64,
+    /// Delta accessors written as SHORT/BYTE, and those left FLOAT (all-zero targets;
+    /// NORMAL deltas beyond ±1).
+    pub quantized_accessors: usize,
+    pub float_accessors: usize,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]

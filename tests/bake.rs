@@ -23,6 +23,19 @@ pub fn demo_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
     p
 }
 
+/// [`glb_of`] on a pool of `threads` threads.
+fn glb_with_threads(
+    recipe: &Path,
+    out: &Path,
+    threads: usize,
+) -> (Vec<u8>, facebake::report::CharacterReport) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| glb_of(recipe, out))
+}
+
 fn glb_of(recipe: &Path, out: &Path) -> (Vec<u8>, facebake::report::CharacterReport) {
     let plan = plan::load(recipe, Some(out)).unwrap();
     let mut baked = bake::bake_in_memory(&plan).unwrap();
@@ -685,13 +698,7 @@ fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
     let dir = temp_dir("basis");
     let tol_mm = 0.3;
     let recipe = basis_recipe(&dir, tol_mm);
-    let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| glb_of(&recipe, &dir))
-    };
+    let run = |threads: usize| glb_with_threads(&recipe, &dir, threads);
     let (bytes, rep) = run(2);
     assert!(
         bytes == run(1).0,
@@ -743,4 +750,75 @@ fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
         worst * 1e3,
         b.max_error_mm
     );
+}
+
+/// The demo recipe with `output.quantize: true`.
+pub const QUANTIZE: &[(&str, &str)] =
+    &[("animations: true ", "animations: true\n  quantize: true ")];
+
+#[test]
+fn quantized_deltas_decode_within_half_a_step_and_the_rest_shape_is_unchanged() {
+    let fdir = temp_dir("quantize-ref");
+    let (fbytes, frep) = glb_of(&demo_recipe(&fdir, &[]), &fdir);
+    let dir = temp_dir("quantize");
+    let recipe = demo_recipe(&dir, QUANTIZE);
+    let run = |threads: usize| glb_with_threads(&recipe, &dir, threads);
+    let (bytes, rep) = run(2);
+    assert!(
+        bytes == run(1).0,
+        "quantized bytes differ between 1 and 2 threads"
+    );
+    assert!(frep.quantization.is_none());
+    let q = rep.quantization.as_ref().expect("quantization report");
+    assert!(q.quantized_accessors >= 6, "{q:?}");
+    assert!(
+        q.max_error_mm > 0.0 && q.max_error_mm <= q.bound_mm,
+        "{q:?}"
+    );
+    assert!(q.bound_mm < 1e-3, "{q:?}");
+    assert!(
+        rep.output_bytes < frep.output_bytes,
+        "{} vs {}",
+        rep.output_bytes,
+        frep.output_bytes
+    );
+
+    let f = util::decode_morphs(&fbytes);
+    let d = util::decode_morphs(&bytes);
+    assert_eq!(f.scale, 1.0);
+    assert!(
+        d.scale < 1e-5 && d.scale.log2().fract() == 0.0,
+        "step {}",
+        d.scale
+    );
+    // The rest shape to the bit (the step is a power of two).
+    assert!(d.base == f.base, "the quantized file moved the rest shape");
+    assert!(d.position_types.contains(&gltf::accessor::DataType::I16));
+    assert_eq!(d.targets.len(), f.targets.len());
+    let half = d.scale / 2.0 * (1.0 + 1e-6);
+    for (a, b) in d.targets.iter().zip(&f.targets) {
+        for (x, y) in a.iter().zip(b) {
+            for c in 0..3 {
+                assert!((x[c] - y[c]).abs() <= half, "{x:?} vs {y:?}");
+            }
+        }
+    }
+    assert_eq!(d.normals.len(), f.normals.len());
+    for (a, b) in d.normals.iter().zip(&f.normals) {
+        for (x, y) in a.iter().zip(b) {
+            for c in 0..3 {
+                assert!(
+                    (x[c] - y[c]).abs() <= 0.5 / 32767.0 + 1e-7,
+                    "{x:?} vs {y:?}"
+                );
+            }
+        }
+    }
+    let g = gltf::Gltf::from_slice_without_validation(&bytes).unwrap();
+    let used: Vec<&str> = g.extensions_used().collect();
+    let required: Vec<&str> = g.extensions_required().collect();
+    assert_eq!(used, ["KHR_mesh_quantization"]);
+    assert_eq!(required, ["KHR_mesh_quantization"]);
+    let fg = gltf::Gltf::from_slice(&fbytes).unwrap();
+    assert_eq!(fg.extensions_used().count(), 0);
 }

@@ -13,7 +13,7 @@ use crate::util::{self, clients, temp_dir};
 /// every file written.
 fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    let variants: [(&str, &[(&str, &str)]); 6] = [
+    let variants: [(&str, &[(&str, &str)]); 8] = [
         ("keyshapes", &[]),
         (
             "frames",
@@ -26,6 +26,15 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         ("gltf", &[("format: glb", "format: gltf")]),
         ("head_motion", HEAD_MOTION),
         ("basis", &[("targets: keyshapes", "targets: basis")]),
+        ("quantized", crate::bake::QUANTIZE),
+        (
+            "quantized_frames",
+            &[
+                ("animations: true ", "animations: true\n  quantize: true "),
+                ("targets: keyshapes", "targets: frames"),
+                ("[30, 99]", "[40, 45]"),
+            ],
+        ),
     ];
     for (name, edits) in variants {
         let sub = dir.join(name);
@@ -99,6 +108,43 @@ fn mesh_object(j: &serde_json::Value) -> &serde_json::Value {
         .unwrap_or_else(|| panic!("no mesh object: {j}"))
 }
 
+/// The largest distance between `scale` × `got` (JSON positions) and `want`.
+fn farthest(got: &serde_json::Value, scale: f64, want: &[[f64; 3]]) -> f64 {
+    let got = got.as_array().unwrap();
+    assert_eq!(got.len(), want.len());
+    got.iter()
+        .zip(want)
+        .map(|(g, w)| {
+            (0..3)
+                .map(|i| (g[i].as_f64().unwrap() * scale - w[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// A JSON array of numbers.
+fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_f64().unwrap())
+        .collect()
+}
+
+/// A Blender mesh object has Basis and the demo's expressions as shape keys, in order.
+fn assert_demo_shape_keys(obj: &serde_json::Value) {
+    let keys: Vec<&str> = obj["shape_keys"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_str().unwrap())
+        .collect();
+    let mut want = vec!["Basis"];
+    want.extend(fixtures::EXPRESSIONS);
+    assert_eq!(keys, want);
+}
+
 /// Bakes the demo recipe into a fresh folder: the report and the file written.
 fn bake_demo(name: &str) -> (facebake::report::BakeReport, PathBuf) {
     let dir = temp_dir(name);
@@ -116,7 +162,7 @@ fn validator_reports_no_errors_and_no_warnings() {
     };
     let dir = temp_dir("clients-validate");
     let files = baked_files(&dir);
-    assert!(files.len() >= 6);
+    assert!(files.len() >= 8);
     for r in c.validate(&files) {
         assert_eq!(r["numErrors"], 0, "{r}");
         assert_eq!(r["numWarnings"], 0, "{r}");
@@ -160,12 +206,7 @@ fn three_sees_names_clips_and_our_blend() {
     let t = (surprise.apex_frame - 380) as f64 / 60.0;
     let s = c.three(&file, &["--time", &format!("{t}"), "--clip", "surprise"]);
     let sample = &s["meshes"][0]["sample"];
-    let weights: Vec<f64> = sample["weights"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|w| w.as_f64().unwrap())
-        .collect();
+    let weights = numbers(&sample["weights"]);
     assert!(weights[5] > 0.9, "surprise weight at its apex: {weights:?}");
     let (base, targets) = base_and_targets(&file);
     let got = sample["positions"].as_array().unwrap();
@@ -192,15 +233,7 @@ fn blender_gets_shape_keys_and_actions() {
     let (_, file) = bake_demo("clients-blender");
     let j = c.blender(&file, &[]);
     let obj = mesh_object(&j);
-    let keys: Vec<&str> = obj["shape_keys"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|k| k.as_str().unwrap())
-        .collect();
-    let mut want = vec!["Basis"];
-    want.extend(fixtures::EXPRESSIONS);
-    assert_eq!(keys, want);
+    assert_demo_shape_keys(obj);
     let actions = j["actions"].as_array().unwrap();
     assert_eq!(actions.len(), 6, "{j}");
     for a in actions {
@@ -305,14 +338,7 @@ fn frames_mode_plays_our_solved_frames_in_three_and_blender() {
         .zip(&targets[key])
         .map(|(b, d)| [0, 1, 2].map(|i| b[i] as f64 + d[i] as f64))
         .collect();
-    let worst = |got: &serde_json::Value| -> f64 {
-        let got = got.as_array().unwrap();
-        assert_eq!(got.len(), want.len());
-        got.iter()
-            .zip(&want)
-            .flat_map(|(g, w)| (0..3).map(move |i| (g[i].as_f64().unwrap() - w[i]).abs()))
-            .fold(0.0, f64::max)
-    };
+    let worst = |got: &serde_json::Value| farthest(got, 1.0, &want);
     let three = c.three(&file, &["--time", &format!("{t}")]);
     let e3 = worst(&three["meshes"][0]["sample"]["positions"]);
     assert!(
@@ -398,4 +424,65 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
             "Blender at frame {frame} is {eb} m from the solved frame"
         );
     }
+}
+
+#[test]
+fn quantized_bake_plays_in_three_and_blender_within_its_bound() {
+    // three.js and Blender evaluate the quantized file in grid units (the scale is on the
+    // node holding the mesh); times that scale, the surprise apex must be our float bake's
+    // base + Σ w_k Δ_k within Σ w_k × the reported bound (+ f32 slack), and so within the
+    // bound + 0.1 mm the issue asks for.
+    let Some(c) = clients("quantized in three/blender") else {
+        return;
+    };
+    let (_, ffile) = bake_demo("clients-quantize-ref");
+    let dir = temp_dir("clients-quantize");
+    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
+    let plan = facebake::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+    let rep = facebake::bake::bake(&plan).unwrap();
+    let ch = &rep.characters[0];
+    let q = ch.quantization.as_ref().unwrap();
+    let file = PathBuf::from(&ch.output);
+    let f = util::decode_morphs(&std::fs::read(&ffile).unwrap());
+    let scale = util::decode_morphs(&std::fs::read(&file).unwrap()).scale;
+    let surprise = ch.clips.last().unwrap();
+    let t = (surprise.apex_frame - 380) as f64 / 60.0;
+    let three = c.three(&file, &["--time", &format!("{t}"), "--clip", "surprise"]);
+    assert!(
+        three["messages"].as_array().unwrap().is_empty(),
+        "{}",
+        three["messages"]
+    );
+    let mesh = &three["meshes"][0];
+    for (k, name) in fixtures::EXPRESSIONS.iter().enumerate() {
+        assert_eq!(mesh["morphTargetDictionary"][name], k, "{three}");
+    }
+    let weights = numbers(&mesh["sample"]["weights"]);
+    assert!(weights[5] > 0.9, "{weights:?}");
+    let want: Vec<[f64; 3]> = (0..f.base.len())
+        .map(|i| {
+            [0, 1, 2].map(|c| {
+                f.base[i][c] + (0..6).map(|k| weights[k] * f.targets[k][i][c]).sum::<f64>()
+            })
+        })
+        .collect();
+    let worst = |got: &serde_json::Value| farthest(got, scale, &want);
+    let allowed = weights.iter().map(|w| w.abs()).sum::<f64>() * q.bound_mm * 1e-3 + 1e-6;
+    let e3 = worst(&mesh["sample"]["positions"]);
+    assert!(
+        e3 <= allowed && e3 <= q.bound_mm * 1e-3 + 1e-4,
+        "three.js is {e3} m from our float blend (allowed {allowed})"
+    );
+    // Blender: shape keys with our names, and the same instant (frame 24 t).
+    let frame = format!("{}", 24.0 * t);
+    let b = c.blender(&file, &["--action", "surprise", "--frame", &frame]);
+    let obj = mesh_object(&b);
+    assert_demo_shape_keys(obj);
+    let eb = worst(&obj["evaluated_gltf_axes"]);
+    // Blender samples the F-curves itself: its weights can differ from three's by the
+    // f32 time-to-frame rounding, so only the issue's bound applies here.
+    assert!(
+        eb <= q.bound_mm * 1e-3 + 1e-4,
+        "Blender at frame {frame} is {eb} m from our float blend"
+    );
 }

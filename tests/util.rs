@@ -249,3 +249,79 @@ pub fn sample_weights(times: &[f32], weights: &[f32], t: f32) -> Vec<f64> {
         .map(|(x, y)| x * (1.0 - s) + y * s)
         .collect()
 }
+
+/// A file that may use KHR_mesh_quantization, decoded with the gltf crate (which does
+/// not validate that extension, so validation is skipped): the first mesh's first
+/// primitive in mesh units of the input (positions and POSITION/NORMAL deltas times the
+/// scale of the node holding the mesh, normalized codes divided by 32767 or 127).
+pub struct Decoded {
+    pub base: Vec<[f64; 3]>,
+    pub targets: Vec<Vec<[f64; 3]>>,
+    pub normals: Vec<Vec<[f64; 3]>>,
+    /// Component types of the target POSITION accessors.
+    pub position_types: Vec<gltf::accessor::DataType>,
+    /// The uniform scale of the node holding the mesh (1 when unquantized).
+    pub scale: f64,
+}
+
+pub fn decode_morphs(bytes: &[u8]) -> Decoded {
+    use gltf::accessor::{DataType, Iter};
+    let g = gltf::Gltf::from_slice_without_validation(bytes).expect("a glTF file");
+    let blob = g.blob.clone().unwrap_or_default();
+    let get = |_: gltf::Buffer| Some(blob.as_slice());
+    let node = g
+        .document
+        .nodes()
+        .find(|n| n.mesh().is_some_and(|m| m.index() == 0))
+        .expect("a node holds mesh 0");
+    let s = node.transform().decomposed().2;
+    assert!(s[0] == s[1] && s[1] == s[2], "uniform scale: {s:?}");
+    let scale = s[0] as f64;
+    let read = |a: gltf::Accessor| -> Vec<[f64; 3]> {
+        let norm = a.normalized();
+        let v: Vec<[f64; 3]> = match a.data_type() {
+            DataType::F32 => Iter::<[f32; 3]>::new(a, get)
+                .unwrap()
+                .map(|x| x.map(|c| c as f64))
+                .collect(),
+            DataType::I16 => Iter::<[i16; 3]>::new(a, get)
+                .unwrap()
+                .map(|x| x.map(|c| if norm { c as f64 / 32767.0 } else { c as f64 }))
+                .collect(),
+            DataType::I8 => Iter::<[i8; 3]>::new(a, get)
+                .unwrap()
+                .map(|x| x.map(|c| if norm { c as f64 / 127.0 } else { c as f64 }))
+                .collect(),
+            t => panic!("unexpected component type {t:?}"),
+        };
+        v
+    };
+    let prim = g
+        .document
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap();
+    let times_scale = |v: Vec<[f64; 3]>| v.into_iter().map(|x| x.map(|c| c * scale)).collect();
+    let base = times_scale(read(prim.get(&gltf::Semantic::Positions).unwrap()));
+    let mut targets = Vec::new();
+    let mut normals = Vec::new();
+    let mut position_types = Vec::new();
+    for t in prim.morph_targets() {
+        let p = t.positions().unwrap();
+        position_types.push(p.data_type());
+        targets.push(times_scale(read(p)));
+        if let Some(n) = t.normals() {
+            normals.push(read(n));
+        }
+    }
+    Decoded {
+        base,
+        targets,
+        normals,
+        position_types,
+        scale,
+    }
+}

@@ -9,6 +9,10 @@ pub const ARRAY_BUFFER: u32 = 34962;
 pub const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 /// glTF component type FLOAT.
 pub const FLOAT: u32 = 5126;
+/// glTF component type BYTE (KHR_mesh_quantization morph deltas).
+pub const BYTE: u32 = 5120;
+/// glTF component type SHORT (KHR_mesh_quantization morph deltas).
+pub const SHORT: u32 = 5122;
 /// glTF component type UNSIGNED_SHORT.
 pub const UNSIGNED_SHORT: u32 = 5123;
 /// glTF component type UNSIGNED_INT.
@@ -89,6 +93,21 @@ impl BufferWriter<'_> {
         if nonzero.len() * (index_size + 12) >= data.len() * 12 {
             return self.push_vec3(data, Some(ARRAY_BUFFER));
         }
+        let val_bytes: Vec<u8> = nonzero
+            .iter()
+            .flat_map(|&i| data[i as usize].iter().flat_map(|c| c.to_le_bytes()))
+            .collect();
+        self.push_sparse(
+            json!({ "componentType": FLOAT, "count": data.len(), "type": "VEC3", "min": min, "max": max }),
+            &nonzero,
+            &val_bytes,
+        )
+    }
+
+    /// `accessor` made sparse: the elements at `nonzero` (ascending) hold `values`
+    /// (packed), the others zero.
+    fn push_sparse(&mut self, mut accessor: Value, nonzero: &[u32], values: &[u8]) -> usize {
+        let short = accessor["count"].as_u64().unwrap_or(0) <= u16::MAX as u64 + 1;
         let idx_bytes: Vec<u8> = if short {
             nonzero
                 .iter()
@@ -97,21 +116,72 @@ impl BufferWriter<'_> {
         } else {
             nonzero.iter().flat_map(|&i| i.to_le_bytes()).collect()
         };
-        let val_bytes: Vec<u8> = nonzero
-            .iter()
-            .flat_map(|&i| data[i as usize].iter().flat_map(|c| c.to_le_bytes()))
-            .collect();
         // Sparse views must not have a target.
         let iv = self.push_view(&idx_bytes, None);
-        let vv = self.push_view(&val_bytes, None);
-        self.push_accessor(json!({
-            "componentType": FLOAT, "count": data.len(), "type": "VEC3", "min": min, "max": max,
-            "sparse": {
-                "count": nonzero.len(),
-                "indices": { "bufferView": iv, "componentType": if short { UNSIGNED_SHORT } else { UNSIGNED_INT } },
-                "values": { "bufferView": vv },
-            },
-        }))
+        let vv = self.push_view(values, None);
+        accessor["sparse"] = json!({
+            "count": nonzero.len(),
+            "indices": { "bufferView": iv, "componentType": if short { UNSIGNED_SHORT } else { UNSIGNED_INT } },
+            "values": { "bufferView": vv },
+        });
+        self.push_accessor(accessor)
+    }
+
+    /// A VEC3 accessor of integer-coded morph-target deltas (KHR_mesh_quantization):
+    /// BYTE when every code fits in ±127, else SHORT; `normalized` as given. Vertex
+    /// elements are padded to 4 bytes (a VEC3 SHORT has a stride of 8, a BYTE one of 4);
+    /// sparse values are packed (they are not vertex attributes), and sparse is chosen
+    /// when smaller, as for floats. min/max are the stored integers (glTF: `normalized`
+    /// has no effect on min/max).
+    pub fn push_delta_codes(&mut self, codes: &[[i16; 3]], normalized: bool) -> usize {
+        let byte = codes.iter().flatten().all(|&c| (-127..=127).contains(&c));
+        let (ctype, size, stride) = if byte { (BYTE, 1, 4) } else { (SHORT, 2, 8) };
+        let as_f32: Vec<[f32; 3]> = codes.iter().map(|c| c.map(f32::from)).collect();
+        let (min, max) = min_max(as_f32.iter().map(|v| &v[..]), 3);
+        let (min, max) = (
+            min.iter().map(|&x| x as i32).collect::<Vec<_>>(),
+            max.iter().map(|&x| x as i32).collect::<Vec<_>>(),
+        );
+        let mut accessor = json!({
+            "componentType": ctype, "count": codes.len(), "type": "VEC3", "min": min, "max": max,
+        });
+        if normalized {
+            accessor["normalized"] = json!(true);
+        }
+        let put = |out: &mut Vec<u8>, c: &[i16; 3]| {
+            for &x in c {
+                if byte {
+                    out.push(x as i8 as u8);
+                } else {
+                    out.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+        };
+        let nonzero: Vec<u32> = (0..codes.len() as u32)
+            .filter(|&i| codes[i as usize] != [0; 3])
+            .collect();
+        if nonzero.is_empty() {
+            // FLOAT without data, like every all-zero target (see `back_zero_accessors`).
+            return self.push_delta_vec3(&vec![[0.0; 3]; codes.len()]);
+        }
+        let short = codes.len() <= u16::MAX as usize + 1;
+        let index_size = if short { 2 } else { 4 };
+        if nonzero.len() * (index_size + 3 * size) >= codes.len() * stride {
+            let mut bytes = Vec::with_capacity(codes.len() * stride);
+            for c in codes {
+                put(&mut bytes, c);
+                bytes.resize(bytes.len() + stride - 3 * size, 0);
+            }
+            let view = self.push_view(&bytes, Some(ARRAY_BUFFER));
+            self.json["bufferViews"][view]["byteStride"] = json!(stride);
+            accessor["bufferView"] = json!(view);
+            return self.push_accessor(accessor);
+        }
+        let mut val_bytes = Vec::with_capacity(nonzero.len() * 3 * size);
+        for &i in &nonzero {
+            put(&mut val_bytes, &codes[i as usize]);
+        }
+        self.push_sparse(accessor, &nonzero, &val_bytes)
     }
 
     /// A VEC2 FLOAT accessor (texture coordinates).
@@ -174,7 +244,7 @@ impl BufferWriter<'_> {
 }
 
 /// Component-wise min and max of `n`-component items (zeros for an empty list).
-fn min_max<'a>(items: impl Iterator<Item = &'a [f32]>, n: usize) -> (Vec<f32>, Vec<f32>) {
+pub fn min_max<'a>(items: impl Iterator<Item = &'a [f32]>, n: usize) -> (Vec<f32>, Vec<f32>) {
     let mut lo = vec![f32::INFINITY; n];
     let mut hi = vec![f32::NEG_INFINITY; n];
     let mut any = false;

@@ -7,6 +7,7 @@
 //! images are embedded, so the output is self-contained wherever it is written.
 
 pub mod buffer;
+pub mod quantize;
 pub mod write;
 
 use serde_json::{Value, json};
@@ -26,12 +27,16 @@ pub struct Bake<'a> {
     /// Head motion per animation (same order), written as rotation/translation channels
     /// of every node that instances the mesh; empty for none.
     pub head_motion: &'a [crate::head::HeadTrack],
+    /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
+    pub quantize: bool,
 }
 
 /// A finished document: JSON plus the single binary buffer.
 pub struct Document {
     pub json: Value,
     pub bin: Vec<u8>,
+    /// What KHR_mesh_quantization did (`Bake::quantize`), else `None`.
+    pub quantization: Option<quantize::Stats>,
 }
 
 /// Builds the output document.
@@ -46,15 +51,37 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     // Existing weights animations of these meshes' nodes get zero weights for our targets.
     pad_existing_weight_animations(&mut json, asset, &mut bin, new_k)?;
 
+    let mut stats = bake.quantize.then(quantize::Stats::default);
+    // Quantized meshes move to leaf nodes: (node, the node now holding its mesh).
+    let mut holder: Vec<(usize, usize)> = Vec::new();
     for mt in &asset.meshes {
-        add_mesh_targets(&mut json, &mut bin, asset, mt, bake)?;
+        if let Some(step) = add_mesh_targets(&mut json, &mut bin, asset, mt, bake, stats.as_mut())?
+        {
+            let mut w = BufferWriter {
+                json: &mut json,
+                bin: &mut bin,
+            };
+            let leaves = quantize::move_to_leaf_nodes(&mut w, asset, mt.mesh, &mt.nodes, step)?;
+            for (&n, &leaf) in mt.nodes.iter().zip(&leaves) {
+                quantize::retarget_weights_channels(&mut json, n, leaf);
+                holder.push((n, leaf));
+            }
+        }
     }
+    if stats.as_ref().is_some_and(|s| s.quantized_accessors > 0) {
+        quantize::declare(&mut json);
+    }
+    let holding = |n: usize| holder.iter().find(|h| h.0 == n).map_or(n, |h| h.1);
 
     // Animations: one sampler per distinct count of existing targets (usually one).
     let nodes: Vec<(usize, usize)> = asset
         .meshes
         .iter()
-        .flat_map(|m| m.nodes.iter().map(move |&n| (n, m.existing_targets)))
+        .flat_map(|m| {
+            m.nodes
+                .iter()
+                .map(move |&n| (holding(n), m.existing_targets))
+        })
         .collect();
     if !bake.animations.is_empty() && nodes.is_empty() {
         return Err("no node instances the mesh, so its weights cannot be animated".into());
@@ -125,39 +152,92 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     json["buffers"] = json!([{ "byteLength": bin.len() }]);
     let generator = "facebake ".to_string() + env!("CARGO_PKG_VERSION");
     json["asset"]["generator"] = json!(generator);
-    Ok(Document { json, bin })
+    Ok(Document {
+        json,
+        bin,
+        quantization: stats,
+    })
 }
 
 /// Appends our targets to every primitive of one mesh (its parts' deltas, zeros for the
 /// others: glTF wants the same number of targets on every primitive of a mesh), and
-/// extends its `weights` and `extras.targetNames`.
+/// extends its `weights` and `extras.targetNames`. With `stats` (quantization), the
+/// deltas are written as integers and the grid step (mesh units) is returned.
 fn add_mesh_targets(
     json: &mut Value,
     bin: &mut Vec<u8>,
     asset: &TargetAsset,
     mt: &MeshTargets,
     bake: &Bake,
-) -> Result<(), String> {
+    mut stats: Option<&mut quantize::Stats>,
+) -> Result<Option<f64>, String> {
     let mesh_i = mt.mesh;
     let old_k = mt.existing_targets;
     let new_k = bake.names.len();
     let prim_count = json["meshes"][mesh_i]["primitives"]
         .as_array()
         .map_or(0, Vec::len);
-    let mut w = BufferWriter { json, bin };
-    let mut per_prim: Vec<Vec<Value>> = vec![Vec::new(); prim_count];
-    for (p, slot) in per_prim.iter_mut().enumerate() {
-        if let Some(pi) = asset
+    let part_of = |p: usize| {
+        asset
             .parts
             .iter()
             .position(|q| q.mesh == mesh_i && q.primitive == p)
-        {
+    };
+    // One grid for the whole mesh (its primitives share the node): the finest that
+    // holds its largest delta.
+    let step = stats.is_some().then(|| {
+        let max_abs = (0..prim_count)
+            .filter_map(part_of)
+            .flat_map(|pi| (0..new_k).map(move |t| (pi, t)))
+            .map(|(pi, t)| {
+                (bake.deltas)(pi, t)
+                    .positions
+                    .iter()
+                    .flatten()
+                    .fold(0.0f64, |m, &x| m.max(x.abs() as f64))
+            })
+            .fold(0.0, f64::max);
+        quantize::grid_step(max_abs)
+    });
+    let mut w = BufferWriter { json, bin };
+    let mut per_prim: Vec<Vec<Value>> = vec![Vec::new(); prim_count];
+    for (p, slot) in per_prim.iter_mut().enumerate() {
+        if let Some(pi) = part_of(p) {
+            let to_scene = &asset.parts[pi].to_scene;
             for t in 0..new_k {
                 let d = (bake.deltas)(pi, t);
-                let mut entry = json!({ "POSITION": w.push_delta_vec3(&d.positions) });
-                if let Some(n) = &d.normals {
-                    entry["NORMAL"] = json!(w.push_delta_vec3(n));
-                }
+                let entry = match (step, stats.as_deref_mut()) {
+                    (Some(step), Some(st)) => {
+                        let (codes, err) = quantize::grid_codes(&d.positions, step, to_scene);
+                        st.max_error_m = st.max_error_m.max(err);
+                        st.bound_m = st.bound_m.max(quantize::corner_bound(step / 2.0, to_scene));
+                        st.step_m = st
+                            .step_m
+                            .max(quantize::corner_bound(step, to_scene) / 3f64.sqrt());
+                        let acc = w.push_delta_codes(&codes, false);
+                        count_accessor(w.json, acc, st);
+                        let mut entry = json!({ "POSITION": acc });
+                        if let Some(n) = &d.normals {
+                            let acc = match quantize::unit_codes(n) {
+                                Some((codes, err)) => {
+                                    st.max_normal_error = st.max_normal_error.max(err);
+                                    w.push_delta_codes(&codes, true)
+                                }
+                                None => w.push_delta_vec3(n),
+                            };
+                            count_accessor(w.json, acc, st);
+                            entry["NORMAL"] = json!(acc);
+                        }
+                        entry
+                    }
+                    _ => {
+                        let mut entry = json!({ "POSITION": w.push_delta_vec3(&d.positions) });
+                        if let Some(n) = &d.normals {
+                            entry["NORMAL"] = json!(w.push_delta_vec3(n));
+                        }
+                        entry
+                    }
+                };
                 slot.push(entry);
             }
         } else if new_k > 0 {
@@ -232,7 +312,16 @@ fn add_mesh_targets(
         }
         None => mesh["extras"] = json!({ "targetNames": names }),
     }
-    Ok(())
+    Ok(step)
+}
+
+/// Counts accessor `acc` as quantized (integer) or FLOAT in `st`.
+fn count_accessor(json: &Value, acc: usize, st: &mut quantize::Stats) {
+    if json["accessors"][acc]["componentType"] == FLOAT {
+        st.float_accessors += 1;
+    } else {
+        st.quantized_accessors += 1;
+    }
 }
 
 /// Points every accessor we added without data (all-zero targets) at one shared block of

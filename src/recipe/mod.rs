@@ -481,6 +481,11 @@ pub struct OutputSpec {
     /// frame, mm.
     #[serde(default = "default_basis_tolerance_mm")]
     pub basis_tolerance_mm: f64,
+    /// Store our morph-target POSITION/NORMAL deltas with KHR_mesh_quantization (SHORT or
+    /// BYTE; the dequantization scale goes on a new leaf node holding the mesh). Default
+    /// false.
+    #[serde(default)]
+    pub quantize: bool,
 }
 
 fn default_basis_tolerance_mm() -> f64 {
@@ -519,6 +524,7 @@ impl Default for OutputSpec {
             key_tolerance_mm: default_key_tolerance_mm(),
             head_motion: false,
             basis_tolerance_mm: default_basis_tolerance_mm(),
+            quantize: false,
         }
     }
 }

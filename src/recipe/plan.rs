@@ -98,6 +98,8 @@ pub struct OutputPlan {
     pub head_motion: bool,
     /// Metres (`targets: basis`).
     pub basis_tolerance: f64,
+    /// KHR_mesh_quantization for our deltas.
+    pub quantize: bool,
 }
 
 /// Reads, parses and resolves a recipe file. `out_override` is `--out`.
@@ -509,6 +511,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             key_tolerance: out.key_tolerance_mm * 1e-3,
             head_motion: out.head_motion,
             basis_tolerance: out.basis_tolerance_mm * 1e-3,
+            quantize: out.quantize,
         },
     };
     check_outputs(&plan)?;
