@@ -22,7 +22,11 @@ fn big_demo(dir: &Path) -> PathBuf {
     edit(&recipe, "targets: keyshapes", "targets: frames");
     // A big file is what these tests need, not the rotation-aware step on each of its 420
     // frames: in a debug build that step made each bake several seconds slower.
-    edit(&recipe, "constraint_weight: 5.0", "rotations: 0\n  constraint_weight: 5.0");
+    edit(
+        &recipe,
+        "constraint_weight: 5.0",
+        "rotations: 0\n  constraint_weight: 5.0",
+    );
     recipe
 }
 
