@@ -839,11 +839,10 @@ fn finish(
             t.name
         )));
     }
-    let attributes = if asset.has_normals() && plan.output.normals {
-        2
-    } else {
-        1
-    };
+    // POSITION, NORMAL, TANGENT (written where the primitive has NORMAL and TANGENT).
+    let with_normals = asset.has_normals() && plan.output.normals;
+    let attributes =
+        1 + usize::from(with_normals) + usize::from(with_normals && asset.has_tangents());
     if targets.len() * attributes > 8 {
         report.warnings.push(format!(
             "{} targets x {attributes} attribute(s) = {} morphed attributes; the glTF spec only guarantees 8 active at once (three.js and Blender blend all of them)",

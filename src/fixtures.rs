@@ -231,6 +231,98 @@ pub fn head_document(nu: usize, nv: usize) -> export::Document {
     }
 }
 
+/// The demo head with a TANGENT attribute (for tangent deltas): per vertex, the UV
+/// tangent (∂position/∂u, accumulated over the vertex's triangles, Lengyel's method)
+/// made orthogonal to its normal, w = +1 or -1 for the handedness of (T, N × T, ∂/∂v).
+/// Where the UVs give no direction (the crown's poles), any unit vector orthogonal
+/// to the normal.
+pub fn head_document_with_tangents(nu: usize, nv: usize) -> export::Document {
+    let mut doc = head_document(nu, nv);
+    let head = head_mesh(nu, nv);
+    let attr = |doc: &export::Document, key: &str| -> Vec<[f64; 3]> {
+        let a = &doc.json["accessors"][doc.json["meshes"][0]["primitives"][0]["attributes"][key]
+            .as_u64()
+            .expect("attribute") as usize];
+        let off = doc.json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize]["byteOffset"]
+            .as_u64()
+            .unwrap_or(0) as usize;
+        (0..a["count"].as_u64().unwrap() as usize)
+            .map(|i| {
+                [0, 1, 2].map(|c| {
+                    let at = off + 12 * i + 4 * c;
+                    f32::from_le_bytes(doc.bin[at..at + 4].try_into().unwrap()) as f64
+                })
+            })
+            .collect()
+    };
+    let normals = attr(&doc, "NORMAL");
+    let n = head.positions.len();
+    let (mut tu, mut tv) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+    for t in &head.triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        let (e1, e2) = (
+            geom::sub(head.positions[b], head.positions[a]),
+            geom::sub(head.positions[c], head.positions[a]),
+        );
+        let (du1, dv1) = (
+            head.uvs[b][0] - head.uvs[a][0],
+            head.uvs[b][1] - head.uvs[a][1],
+        );
+        let (du2, dv2) = (
+            head.uvs[c][0] - head.uvs[a][0],
+            head.uvs[c][1] - head.uvs[a][1],
+        );
+        let det = du1 * dv2 - du2 * dv1;
+        if det.abs() < 1e-20 {
+            continue;
+        }
+        let su = geom::scale(
+            geom::sub(geom::scale(e1, dv2), geom::scale(e2, dv1)),
+            1.0 / det,
+        );
+        let sv = geom::scale(
+            geom::sub(geom::scale(e2, du1), geom::scale(e1, du2)),
+            1.0 / det,
+        );
+        for v in [a, b, c] {
+            tu[v] = geom::add(tu[v], su);
+            tv[v] = geom::add(tv[v], sv);
+        }
+    }
+    let tangents: Vec<[f32; 4]> = (0..n)
+        .map(|i| {
+            let nn = normals[i];
+            let ortho = |d: [f64; 3]| geom::sub(d, geom::scale(nn, geom::dot(nn, d)));
+            let mut t = ortho(tu[i]);
+            if geom::norm(t) < 1e-9 {
+                let pick = if nn[0].abs() < 0.9 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [0.0, 1.0, 0.0]
+                };
+                t = ortho(pick);
+            }
+            let t = geom::normalize(t);
+            let w = if geom::dot(geom::cross(nn, t), tv[i]) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            [t[0] as f32, t[1] as f32, t[2] as f32, w]
+        })
+        .collect();
+    let mut w = BufferWriter {
+        json: &mut doc.json,
+        bin: &mut doc.bin,
+    };
+    let acc = w.push_output(&tangents);
+    let view = w.json["accessors"][acc]["bufferView"].as_u64().unwrap() as usize;
+    w.json["bufferViews"][view]["target"] = json!(ARRAY_BUFFER);
+    doc.json["meshes"][0]["primitives"][0]["attributes"]["TANGENT"] = json!(acc);
+    doc.json["buffers"][0]["byteLength"] = json!(doc.bin.len());
+    doc
+}
+
 /// Marker map YAML for the demo head: the forehead and nose-bridge markers on their
 /// nearest vertex, every other marker as a surface point (projected by the tool).
 pub fn marker_map_yaml(nu: usize, nv: usize) -> String {

@@ -102,7 +102,7 @@ pub struct QuantizationReport {
     pub bound_mm: f64,
     /// Largest measured error of a written position delta, mm.
     pub max_error_mm: f64,
-    /// Largest measured error of a NORMAL delta component (unitless, ≤ 1/65534).
+    /// Largest measured error of a NORMAL or TANGENT delta component (unitless, ≤ 1/65534).
     pub max_normal_error: f64,
     /// Delta accessors written as SHORT/BYTE, and those left FLOAT (all-zero targets;
     /// NORMAL deltas beyond ±1).

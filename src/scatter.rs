@@ -19,6 +19,8 @@ pub const NORMAL_ZERO_BELOW: f64 = 1e-4;
 pub struct PrimitiveTarget {
     pub positions: Vec<[f32; 3]>,
     pub normals: Option<Vec<[f32; 3]>>,
+    /// TANGENT deltas (xyz; glTF morph targets have no w) when the part has tangents.
+    pub tangents: Option<Vec<[f32; 3]>>,
 }
 
 /// A rigid part's motion per target: `x -> R x + t` in the scene.
@@ -184,12 +186,73 @@ impl<'a> Scatter<'a> {
     /// Deltas of part `p` in target `t`, as written (f32).
     pub fn part_target(&self, p: usize, t: usize) -> PrimitiveTarget {
         let (pos, nrm) = self.part_target_f64(p, t);
+        let tan = nrm.as_ref().and_then(|n| self.tangent_deltas(p, t, n));
         let f = |v: Vec<V3>| v.into_iter().map(|d| d.map(|x| x as f32)).collect();
         PrimitiveTarget {
             positions: f(pos),
             normals: nrm.map(f),
+            tangents: tan.map(f),
         }
     }
+
+    /// TANGENT deltas of part `p` in target `t`, given its NORMAL deltas `dn`, or `None`
+    /// when the part has no tangents. A rigid part's tangents turn with its rotation. A
+    /// deformed part's rest tangent is carried by the smallest rotation that takes the
+    /// rest normal to the deformed one (rest + `dn`): the result stays unit length and
+    /// orthogonal to the deformed normal, keeps its handedness (w), needs no UVs, and is
+    /// exactly zero wherever the normal does not change, whatever convention (MikkTSpace
+    /// or other) produced the input's tangents. Re-deriving tangents from the UVs of the
+    /// deformed surface would also turn them within the surface where it shears, but
+    /// would give non-zero deltas at rest unless our derivation matched the input's.
+    pub fn tangent_deltas(&self, p: usize, t: usize, dn: &[V3]) -> Option<Vec<V3>> {
+        let part = &self.asset.parts[p];
+        let (tangents, normals) = (part.tangents.as_ref()?, part.normals.as_ref()?);
+        let xyz = |q: &[f64; 4]| [q[0], q[1], q[2]];
+        let deltas = match (&part.role, self.rigid_of[p]) {
+            (Role::Rigid(_), Some(r)) => {
+                let rot = &self.rigid[r].motions[t].rotation;
+                let to_world = part.to_scene.m;
+                let from_world = crate::mesh::transform::invert3(&to_world)?;
+                tangents
+                    .iter()
+                    .map(|q| {
+                        let w = geom::mat_vec(rot, geom::mat_vec(&to_world, xyz(q)));
+                        let back = geom::normalize(geom::mat_vec(&from_world, w));
+                        small_to_zero(geom::sub(back, xyz(q)))
+                    })
+                    .collect()
+            }
+            _ => tangents
+                .iter()
+                .zip(normals)
+                .zip(dn)
+                .map(|((q, &n0), &d)| {
+                    if d == [0.0; 3] {
+                        return [0.0; 3];
+                    }
+                    let n1 = geom::normalize(geom::add(n0, d));
+                    let moved = rotate_between(n0, n1, xyz(q));
+                    small_to_zero(geom::sub(moved, xyz(q)))
+                })
+                .collect(),
+        };
+        Some(deltas)
+    }
+}
+
+/// `v` turned by the smallest rotation taking unit `a` to unit `b` (Rodrigues:
+/// `v + k×v + k×(k×v)/(1 + a·b)`, `k = a×b`); `v` unchanged when `b` is opposite `a`.
+fn rotate_between(a: V3, b: V3, v: V3) -> V3 {
+    let k = geom::cross(a, b);
+    let c = geom::dot(a, b);
+    if c <= -1.0 + 1e-12 {
+        return v;
+    }
+    let kv = geom::cross(k, v);
+    geom::add(
+        geom::add(v, kv),
+        geom::scale(geom::cross(k, kv), 1.0 / (1.0 + c)),
+    )
 }
 
 fn small_to_zero(d: V3) -> V3 {

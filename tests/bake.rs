@@ -822,3 +822,72 @@ fn quantized_deltas_decode_within_half_a_step_and_the_rest_shape_is_unchanged() 
     let fg = gltf::Gltf::from_slice(&fbytes).unwrap();
     assert_eq!(fg.extensions_used().count(), 0);
 }
+
+/// Writes the demo head with tangents into `dir` and returns the demo recipe baking it
+/// (with `edits`).
+pub fn tangent_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
+    let mesh = dir.join("head_tangents.glb");
+    let doc = fixtures::head_document_with_tangents(fixtures::HEAD_NU, fixtures::HEAD_NV);
+    write::write_glb(&mesh, &doc).unwrap();
+    let from = format!("{}/demo_head.glb", fixture_dir().display());
+    let mut all = vec![(from.as_str(), mesh.to_str().unwrap())];
+    all.extend_from_slice(edits);
+    demo_recipe(dir, &all)
+}
+
+#[test]
+fn tangent_deltas_keep_tangents_unit_and_orthogonal_to_the_deformed_normals() {
+    let dir = temp_dir("tangents");
+    let (bytes, rep) = glb_of(&tangent_recipe(&dir, &[]), &dir);
+    assert!(
+        rep.warnings
+            .iter()
+            .any(|w| w.contains("x 3 attribute(s) = 18")),
+        "{:?}",
+        rep.warnings
+    );
+    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let r = prim.reader(|b| Some(&buffers[b.index()]));
+    let n0: Vec<[f32; 3]> = r.read_normals().unwrap().collect();
+    let t0: Vec<[f32; 4]> = r.read_tangents().unwrap().collect();
+    let mut moved = 0;
+    let mut targets = 0;
+    for (_, dn, dt) in r.read_morph_targets() {
+        targets += 1;
+        let dn: Vec<[f32; 3]> = dn.unwrap().collect();
+        let dt: Vec<[f32; 3]> = dt.expect("a TANGENT delta").collect();
+        for i in 0..n0.len() {
+            let t: Vec<f64> = (0..3).map(|c| (t0[i][c] + dt[i][c]) as f64).collect();
+            let n: Vec<f64> = (0..3).map(|c| (n0[i][c] + dn[i][c]) as f64).collect();
+            let len = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let dot: f64 = t.iter().zip(&n).map(|(a, b)| a * b).sum();
+            assert!(
+                (len(&t) - 1.0).abs() < 1e-3,
+                "vertex {i}: |t| = {}",
+                len(&t)
+            );
+            assert!(dot.abs() / len(&n) < 1e-3, "vertex {i}: t·n = {dot}");
+            moved += usize::from(dt[i] != [0.0; 3]);
+        }
+    }
+    assert_eq!(targets, 6);
+    assert!(moved > 1000, "only {moved} tangent deltas are non-zero");
+    // Quantized, the same deltas decode within a code.
+    let (qbytes, _) = glb_of(&tangent_recipe(&dir, QUANTIZE), &dir);
+    let g = gltf::Gltf::from_slice_without_validation(&qbytes).unwrap();
+    let acc = g.meshes().next().unwrap().primitives().next().unwrap();
+    let types: Vec<_> = acc
+        .morph_targets()
+        .map(|t| {
+            (
+                t.tangents().unwrap().data_type(),
+                t.tangents().unwrap().normalized(),
+            )
+        })
+        .collect();
+    assert!(
+        types.contains(&(gltf::accessor::DataType::I16, true)),
+        "{types:?}"
+    );
+}

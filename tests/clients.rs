@@ -486,3 +486,34 @@ fn quantized_bake_plays_in_three_and_blender_within_its_bound() {
         "Blender at frame {frame} is {eb} m from our float blend"
     );
 }
+
+#[test]
+fn tangent_bakes_validate_and_load_in_three_and_blender() {
+    let Some(c) = clients("tangents in validator/three/blender") else {
+        return;
+    };
+    let dir = temp_dir("clients-tangents");
+    let mut files = Vec::new();
+    for (name, edits) in [("float", &[][..]), ("quantized", crate::bake::QUANTIZE)] {
+        let sub = dir.join(name);
+        std::fs::create_dir_all(&sub).unwrap();
+        let recipe = crate::bake::tangent_recipe(&sub, edits);
+        let plan = facebake::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
+        let rep = facebake::bake::bake(&plan).unwrap();
+        files.push(PathBuf::from(&rep.characters[0].output));
+    }
+    for r in c.validate(&files) {
+        assert_eq!(r["numErrors"], 0, "{r}");
+        assert_eq!(r["numWarnings"], 0, "{r}");
+    }
+    for file in &files {
+        let j = c.three(file, &[]);
+        assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+        let mesh = &j["meshes"][0];
+        for (k, name) in fixtures::EXPRESSIONS.iter().enumerate() {
+            assert_eq!(mesh["morphTargetDictionary"][name], k, "{j}");
+        }
+        assert_eq!(mesh["morphPositionCount"], 6, "{j}");
+        assert_demo_shape_keys(mesh_object(&c.blender(file, &[])));
+    }
+}

@@ -217,23 +217,27 @@ fn add_mesh_targets(
                         let acc = w.push_delta_codes(&codes, false);
                         count_accessor(w.json, acc, st);
                         let mut entry = json!({ "POSITION": acc });
-                        if let Some(n) = &d.normals {
-                            let acc = match quantize::unit_codes(n) {
-                                Some((codes, err)) => {
-                                    st.max_normal_error = st.max_normal_error.max(err);
-                                    w.push_delta_codes(&codes, true)
-                                }
-                                None => w.push_delta_vec3(n),
-                            };
-                            count_accessor(w.json, acc, st);
-                            entry["NORMAL"] = json!(acc);
+                        for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
+                            if let Some(n) = unit {
+                                let acc = match quantize::unit_codes(n) {
+                                    Some((codes, err)) => {
+                                        st.max_normal_error = st.max_normal_error.max(err);
+                                        w.push_delta_codes(&codes, true)
+                                    }
+                                    None => w.push_delta_vec3(n),
+                                };
+                                count_accessor(w.json, acc, st);
+                                entry[key] = json!(acc);
+                            }
                         }
                         entry
                     }
                     _ => {
                         let mut entry = json!({ "POSITION": w.push_delta_vec3(&d.positions) });
-                        if let Some(n) = &d.normals {
-                            entry["NORMAL"] = json!(w.push_delta_vec3(n));
+                        for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
+                            if let Some(n) = unit {
+                                entry[key] = json!(w.push_delta_vec3(n));
+                            }
                         }
                         entry
                     }

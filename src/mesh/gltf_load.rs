@@ -81,10 +81,15 @@ pub struct Part {
     /// Deform parts: primitive vertex → welded vertex of [`TargetAsset::mesh`]
     /// (`u32::MAX`: used by no triangle, written with zero deltas). Empty for rigid parts.
     pub render_to_weld: Vec<u32>,
-    /// Rigid parts: rest positions (and NORMAL values, if any), this primitive's space.
+    /// Rigid parts: rest positions, this primitive's space.
     pub positions: Vec<V3>,
+    /// NORMAL values (unit), this primitive's space: rigid parts, and any part with
+    /// tangents (the rotation that carries its tangents starts from them).
     pub normals: Option<Vec<V3>>,
     pub has_normals: bool,
+    /// TANGENT values (xyz unit, w the handedness) when the primitive has NORMAL and
+    /// TANGENT.
+    pub tangents: Option<Vec<[f64; 4]>>,
 }
 
 /// A mesh that gets targets (it holds a part): all its primitives get the same count.
@@ -126,6 +131,11 @@ impl TargetAsset {
     /// Whether any part has NORMAL (then NORMAL deltas are written for those that do).
     pub fn has_normals(&self) -> bool {
         self.parts.iter().any(|p| p.has_normals)
+    }
+
+    /// Whether any part has TANGENT (and NORMAL).
+    pub fn has_tangents(&self) -> bool {
+        self.parts.iter().any(|p| p.tangents.is_some())
     }
 
     /// Index in `meshes` of the mesh whose space the solve is in (the first deform part's).
@@ -276,7 +286,22 @@ fn from_document(
             positions: Vec::new(),
             normals: None,
             has_normals,
+            tangents: None,
         };
+        if has_normals {
+            part.tangents = reader.read_tangents().map(|t| {
+                t.map(|v| {
+                    let d = geom::normalize([v[0], v[1], v[2]].map(f64::from));
+                    [d[0], d[1], d[2], if v[3] < 0.0 { -1.0 } else { 1.0 }]
+                })
+                .collect()
+            });
+        }
+        if part.tangents.is_some() || role != Role::Deform {
+            part.normals = reader
+                .read_normals()
+                .map(|n| n.map(|v| geom::normalize(v.map(f64::from))).collect());
+        }
         if role == Role::Deform {
             if prim.mode() != gltf::mesh::Mode::Triangles {
                 return Err(err(format!(
@@ -309,9 +334,6 @@ fn from_document(
                 triangles,
             });
         } else {
-            part.normals = reader
-                .read_normals()
-                .map(|n| n.map(|v| geom::normalize(v.map(f64::from))).collect());
             part.positions = positions;
         }
         parts.push(part);

@@ -463,7 +463,8 @@ pub struct OutputSpec {
     /// Write one weights animation per clip (default true).
     #[serde(default = "default_true")]
     pub animations: bool,
-    /// Write NORMAL deltas when the primitive has normals (default true).
+    /// Write NORMAL deltas when the primitive has normals, and TANGENT deltas when it also
+    /// has tangents (default true).
     #[serde(default = "default_true")]
     pub normals: bool,
     /// Position deltas shorter than this are written as 0 (stored sparsely), mm.
