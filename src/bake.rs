@@ -614,6 +614,7 @@ fn finish(
                 anchor_weight: plan.solve.anchor_weight,
                 rbf_prior: plan.solve.rbf_prior,
                 rbf_kernel: plan.solve.rbf_kernel,
+                tension: plan.solve.tension,
             };
             let stencils: Vec<Vec<(u32, f64)>> =
                 features.iter().map(|f| f.stencil.clone()).collect();

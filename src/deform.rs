@@ -12,6 +12,13 @@
 //! mesh and `s` the median marker spacing. A row-normalized Laplacian of a smooth field
 //! scales as `h²` (a second difference), so `||L U||² / λ²` does not change when the same
 //! surface is meshed finer; `s` is the scale on which the markers say anything.
+//!
+//! The tension (`solve.tension`, γ) adds a membrane term `μ Σ_i Σ_(j in N(i)) |w_ij|
+//! |u_i − u_j|²` to the bending energy `||L U||²`: a thin plate under tension. Alone, the
+//! bending energy continues the motion linearly past the last marker (natural boundary
+//! conditions), so the face's border and the free lip edges overshoot; the membrane term
+//! makes it level off over a length of about `s / √γ`. The same count as above gives
+//! `μ = γ (h / s)²`: the membrane sum is `∫|∇u|²` whatever `h`, the bending sum `h² ∫(∇²u)²`.
 
 use crate::basis::ResponseBasis;
 use crate::geom::{self, V3};
@@ -32,6 +39,8 @@ pub struct LaplacianSetup {
     /// β of the RBF prior (0: none), with the RBF kernel it uses.
     pub rbf_prior: f64,
     pub rbf_kernel: RbfKernel,
+    /// γ of the tension (membrane) term (0: none): `μ = γ (h / s)²`, see the module docs.
+    pub tension: f64,
 }
 
 /// A factored deformer and its response basis.
@@ -76,6 +85,16 @@ pub fn mean_edge_length(positions: &[V3], triangles: &[[u32; 3]]) -> f64 {
 
 /// `λ = β (h / s)²` (see the module docs); 0 when β is 0 or the spacing is undefined.
 pub fn prior_lambda(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], beta: f64) -> f64 {
+    resolution_scaled(positions, triangles, points, beta)
+}
+
+/// `μ = γ (h / s)²`, the tension's weight (see the module docs).
+pub fn tension_mu(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], gamma: f64) -> f64 {
+    resolution_scaled(positions, triangles, points, gamma)
+}
+
+/// `x (h / s)²`; 0 when `x` is 0 or the spacing is undefined.
+fn resolution_scaled(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], beta: f64) -> f64 {
     let s = retarget::median_spacing(points);
     if beta <= 0.0 || s <= 0.0 {
         return 0.0;
@@ -138,6 +157,7 @@ pub fn build(
         setup.weights,
         &constraints,
         &anchors,
+        resolution_scaled(positions, triangles, points, setup.tension),
         policy,
     )?;
     let basis = deformer.response_basis_with_prior(prior.as_ref().map(|field| Prior {

@@ -129,18 +129,23 @@ impl Deformer {
         constraints: &[Constraint],
         policy: UnconstrainedPolicy,
     ) -> Result<Self, SolveError> {
-        Self::with_anchors(positions, triangles, scheme, constraints, &[], policy)
+        Self::with_anchors(positions, triangles, scheme, constraints, &[], 0.0, policy)
     }
 
     /// Like [`Deformer::new`], plus `anchors`: `(vertex, weight)` pairs softly held at rest
-    /// (`w² |u_v|²` is added to the energy). They change `A` only, not the right-hand side,
-    /// so the response basis keeps one column per constraint.
+    /// (`w² |u_v|²` is added to the energy), and `tension` μ: the membrane term
+    /// `μ Σ_i Σ_(j in N(i)) |w_ij| |u_i − u_j|²` (L's own weights), which turns the bending
+    /// energy `|L U|²` into a spline in tension: motion no longer continues linearly past
+    /// the last marker (the face's border, the free lip edges), it levels off. Both change
+    /// `A` only, not the right-hand side, so the response basis keeps one column per
+    /// constraint.
     pub fn with_anchors(
         positions: &[V3],
         triangles: &[[u32; 3]],
         scheme: WeightScheme,
         constraints: &[Constraint],
         anchors: &[(u32, f64)],
+        tension: f64,
         policy: UnconstrainedPolicy,
     ) -> Result<Self, SolveError> {
         let n = positions.len();
@@ -258,7 +263,7 @@ impl Deformer {
                 anchored += 1;
             }
         }
-        let a = normal_matrix_lower(&lap, &sub_constraints, &anchor_diag);
+        let a = normal_matrix_lower(&lap, &sub_constraints, &anchor_diag, tension);
         let assemble_s = t0.elapsed().as_secs_f64();
         let nnz_a = a.val().len();
 
@@ -473,6 +478,7 @@ fn normal_matrix_lower(
     lap: &Laplacian,
     constraints: &[Constraint],
     diag_extra: &[f64],
+    tension: f64,
 ) -> SparseColMat<usize, f64> {
     let n = lap.n;
     // Column access to L: for each column j, the rows r with L[r, j] != 0, ascending.
@@ -530,6 +536,22 @@ fn normal_matrix_lower(
         }
         if diag_extra[j] != 0.0 {
             add(j, diag_extra[j], &mut rows);
+        }
+        if tension != 0.0 {
+            // μ Σ_i Σ_(k in N(i)) |w_ik| |u_i − u_k|²: per undirected edge (i, j) the
+            // coefficient |w_ij| + |w_ji| (L's own weights, each row summing to 1).
+            for k in lap.row_ptr[j]..lap.row_ptr[j + 1] {
+                let i = lap.col[k] as usize;
+                if i == j {
+                    continue;
+                }
+                let w_ij = (lap.row_ptr[i]..lap.row_ptr[i + 1])
+                    .find(|&q| lap.col[q] as usize == j)
+                    .map_or(0.0, |q| lap.val[q].abs());
+                let w = tension * (lap.val[k].abs() + w_ij);
+                add(i, -w, &mut rows);
+                add(j, w, &mut rows);
+            }
         }
         for &(k, bj) in &touching[j] {
             let c = &constraints[k];

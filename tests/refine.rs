@@ -29,6 +29,7 @@ fn setup(rbf_prior: f64) -> LaplacianSetup {
         anchor_weight: 1.0,
         rbf_prior,
         rbf_kernel: RbfKernel::Multiquadric,
+        tension: 0.0,
     }
 }
 
@@ -141,7 +142,7 @@ fn the_rbf_prior_moves_the_solve_toward_the_rbf_clone() {
 }
 
 #[test]
-fn prior_lambda_follows_the_mesh_resolution() {
+fn prior_lambda_and_tension_mu_follow_the_mesh_resolution() {
     let (p, t, m) = cap();
     let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
     let h = deform::mean_edge_length(&p, &t);
@@ -149,4 +150,93 @@ fn prior_lambda_follows_the_mesh_resolution() {
     let l = deform::prior_lambda(&p, &t, &points, 0.3);
     assert!((l - 0.3 * (h / s).powi(2)).abs() < 1e-15);
     assert_eq!(deform::prior_lambda(&p, &t, &points, 0.0), 0.0);
+    // The tension's μ scales the same way (a membrane sum against a bending sum).
+    let mu = deform::tension_mu(&p, &t, &points, 0.2);
+    assert!((mu - 0.2 * (h / s).powi(2)).abs() < 1e-15);
+    assert_eq!(deform::tension_mu(&p, &t, &points, 0.0), 0.0);
+}
+
+/// A flat 21 × 21 grid, 0.2 m wide, with 9 markers in its middle third only: the outer
+/// ring of the sheet lies past every marker, as the border of a face does.
+fn sheet_with_central_markers(tension: f64) -> (deform::Built, Vec<V3>, Vec<u32>) {
+    let (p, t) = grid(21, 21, 0.2);
+    let m: Vec<u32> = [7u32, 10, 13]
+        .iter()
+        .flat_map(|&r| [7u32, 10, 13].map(|c| r * 21 + c))
+        .collect();
+    let stencils: Vec<Vec<(u32, f64)>> = m.iter().map(|&v| vec![(v, 1.0)]).collect();
+    let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
+    let b = deform::build(
+        &p,
+        &t,
+        &stencils,
+        &vec![1.0; m.len()],
+        &points,
+        &LaplacianSetup {
+            tension,
+            ..setup(0.0)
+        },
+        UnconstrainedPolicy::Fail,
+    )
+    .unwrap();
+    (b, p, m)
+}
+
+#[test]
+fn tension_keeps_a_translation_exact() {
+    // Neither the bending nor the membrane energy sees a constant displacement.
+    for gamma in [0.0, 0.2, 5.0] {
+        let (b, p, m) = sheet_with_central_markers(gamma);
+        let t = [0.003, -0.002, 0.005];
+        let u = b.basis.apply(&vec![t; m.len()]);
+        let worst = u.iter().map(|&x| geom::dist(x, t)).fold(0.0, f64::max);
+        assert!(
+            worst < 1e-9,
+            "tension {gamma}: {worst:e} m off a translation"
+        );
+        assert_eq!(u.len(), p.len());
+    }
+}
+
+#[test]
+fn tension_levels_the_motion_off_past_the_last_marker() {
+    // A ramp over the markers (z = 0.2 x, x about the sheet's centre): without tension the
+    // bending energy carries the slope on past the markers to the sheet's edge; each
+    // step up in tension must flatten it there, and the markers must still be met.
+    let ramp = |q: V3| [0.0, 0.0, 0.2 * (q[0] - 0.1)];
+    let mut last = f64::INFINITY;
+    let mut edge_at = Vec::new();
+    for gamma in [0.0, 0.2, 1.0, 5.0] {
+        let (b, p, m) = sheet_with_central_markers(gamma);
+        let d: Vec<V3> = m.iter().map(|&v| ramp(p[v as usize])).collect();
+        let u = b.basis.apply(&d);
+        // The right-hand edge column (x = 0.2), 7 grid steps past the last marker column.
+        let edge = (0..21).map(|r| u[r * 21 + 20][2]).fold(0.0, f64::max);
+        let miss = m
+            .iter()
+            .zip(&d)
+            .map(|(&v, want)| geom::dist(u[v as usize], *want))
+            .fold(0.0, f64::max);
+        assert!(
+            edge < last,
+            "tension {gamma}: edge {edge:e} not below {last:e}"
+        );
+        assert!(
+            edge > 0.0,
+            "tension {gamma}: the edge must still follow the ramp's sign"
+        );
+        assert!(
+            miss < 0.05 * 0.006,
+            "tension {gamma}: markers missed by {miss:e} m"
+        );
+        last = edge;
+        edge_at.push(edge);
+    }
+    note(&format!(
+        "ramp past the markers: edge z {:.2} / {:.2} / {:.2} / {:.2} mm at tension 0 / 0.2 / 1 / 5 (the ramp's own value there: 20 mm; at the last marker: 6 mm)",
+        edge_at[0] * 1e3,
+        edge_at[1] * 1e3,
+        edge_at[2] * 1e3,
+        edge_at[3] * 1e3
+    ));
 }

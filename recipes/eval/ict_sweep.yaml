@@ -42,6 +42,21 @@ methods:
   - { method: convex, rbf_prior: 0.5, rotations: 1, label: convex_prior0.5_rot1 }
   - { method: uniform, rbf_prior: 0.3, rotations: 1, label: uniform_prior0.3_rot1 }
   - { method: cotangent, rbf_prior: 0.3, rotations: 1, label: cotangent_prior0.3_rot1 }
+  # The tension (membrane term, src/deform.rs): alone, then with the prior and one rotation step.
+  - { method: convex, tension: 0.1, label: convex_tension0.1 }
+  - { method: convex, tension: 0.2, label: convex_tension0.2 }
+  - { method: convex, tension: 0.3, label: convex_tension0.3 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, label: convex_tension0.2_prior0.2 }
+  - { method: convex, tension: 0.2, rotations: 1, label: convex_tension0.2_rot1 }
+  - { method: convex, tension: 1, label: convex_tension1 }
+  - { method: convex, tension: 0.3, rotations: 1, label: convex_tension0.3_rot1 }
+  - { method: convex, tension: 0.1, rbf_prior: 0.2, rotations: 1, label: convex_tension0.1_prior0.2_rot1 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: convex_tension0.2_prior0.2_rot1 }
+  - { method: convex, tension: 0.3, rbf_prior: 0.2, rotations: 1, label: convex_tension0.3_prior0.2_rot1 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.3, rotations: 1, label: convex_tension0.2_prior0.3_rot1 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.1, rotations: 1, label: convex_tension0.2_prior0.1_rot1 }
+  - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: uniform_tension0.2_prior0.2_rot1 }
+  - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: cotangent_tension0.2_prior0.2_rot1 }
   - { method: rbf, kernel: multiquadric, label: rbf_multiquadric }
   - { method: rbf, kernel: thin_plate, label: rbf_thin_plate }
   - { method: rbf, kernel: cubic, label: rbf_cubic }

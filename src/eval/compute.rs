@@ -200,6 +200,7 @@ fn basis(
         anchor_weight: m.anchor_weight,
         rbf_prior: m.rbf_prior,
         rbf_kernel: m.kernel,
+        tension: m.tension,
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
     let built = deform::build(
@@ -229,6 +230,13 @@ fn basis(
             m.rbf_prior,
             deform::mean_edge_length(&t.positions, &t.triangles) * 1e3,
             retarget::median_spacing(&t.marker_pos) * 1e3
+        ));
+    }
+    if m.tension > 0.0 {
+        notes.push(format!(
+            "tension: gamma {} -> mu {:.6}",
+            m.tension,
+            deform::tension_mu(&t.positions, &t.triangles, &t.marker_pos, m.tension)
         ));
     }
     let w = &d.stats.weights;
@@ -499,6 +507,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                     .then_some(m.anchor_weight),
                 rotations: (m.rotations > 0).then_some(m.rotations),
                 rbf_prior: (m.rbf_prior > 0.0).then_some(m.rbf_prior),
+                tension: (m.tension > 0.0).then_some(m.tension),
             })
             .collect(),
         expressions: expressions_info,

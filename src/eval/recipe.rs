@@ -112,6 +112,8 @@ pub struct MethodSpec {
     pub rotations: Option<usize>,
     /// Laplacian only: β of the RBF prior, as `solve.rbf_prior` in a bake (default 0).
     pub rbf_prior: Option<f64>,
+    /// Laplacian only: γ of the tension, as `solve.tension` in a bake (default 0).
+    pub tension: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for MethodSpec {
@@ -135,6 +137,7 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     anchor_weight: None,
                     rotations: None,
                     rbf_prior: None,
+                    tension: None,
                 })
             }
             fn visit_map<A: MapAccess<'de>>(
@@ -159,6 +162,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     rotations: Option<usize>,
                     #[serde(default)]
                     rbf_prior: Option<f64>,
+                    #[serde(default)]
+                    tension: Option<f64>,
                 }
                 let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 Ok(MethodSpec {
@@ -170,6 +175,7 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     anchor_weight: f.anchor_weight,
                     rotations: f.rotations,
                     rbf_prior: f.rbf_prior,
+                    tension: f.tension,
                 })
             }
         }
@@ -194,6 +200,7 @@ fn default_methods() -> Vec<MethodSpec> {
         anchor_weight: None,
         rotations: None,
         rbf_prior: None,
+        tension: None,
     })
     .collect()
 }
@@ -402,6 +409,8 @@ pub struct MethodPlan {
     pub rotations: usize,
     /// Laplacian methods: β of the RBF prior (0: none).
     pub rbf_prior: f64,
+    /// Laplacian methods: γ of the tension (0: none).
+    pub tension: f64,
     /// Resolved from `default`.
     pub is_default: bool,
 }
@@ -441,6 +450,11 @@ pub fn default_method_plan(label: &str) -> MethodPlan {
             0.0
         } else {
             d.rbf_prior
+        },
+        tension: if method == Method::Rbf {
+            0.0
+        } else {
+            d.tension
         },
         is_default: true,
     }
@@ -580,6 +594,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 || m.anchor_weight.is_some()
                 || m.rotations.is_some()
                 || m.rbf_prior.is_some()
+                || m.tension.is_some()
             {
                 return Err(err(
                     key,
@@ -607,6 +622,19 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             return Err(err(
                 format!("{key}.rbf_prior"),
                 format!("{rbf_prior} must be a number >= 0"),
+            ));
+        }
+        if !laplacian && m.tension.is_some() {
+            return Err(err(
+                format!("{key}.tension"),
+                "the tension is for the Laplacian methods".into(),
+            ));
+        }
+        let tension = m.tension.unwrap_or(0.0);
+        if !(tension.is_finite() && tension >= 0.0) {
+            return Err(err(
+                format!("{key}.tension"),
+                format!("{tension} must be a number >= 0"),
             ));
         }
         if !laplacian && (m.anchor_beyond.is_some() || m.anchor_weight.is_some()) {
@@ -658,6 +686,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             anchor_weight,
             rotations: m.rotations.unwrap_or(0),
             rbf_prior,
+            tension,
             is_default: false,
         });
     }

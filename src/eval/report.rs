@@ -65,6 +65,9 @@ pub struct MethodInfo {
     /// β of the RBF prior, when there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rbf_prior: Option<f64>,
+    /// γ of the tension, when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tension: Option<f64>,
 }
 
 impl MethodInfo {
@@ -79,6 +82,9 @@ impl MethodInfo {
         }
         if let (Some(b), Some(w)) = (self.anchor_beyond, self.anchor_weight) {
             s += &format!(", anchors beyond {b} marker spacings (w {w})");
+        }
+        if let Some(g) = self.tension {
+            s += &format!(", tension {g}");
         }
         if let Some(b) = self.rbf_prior {
             s += &format!(", rbf prior {b}");

@@ -360,10 +360,23 @@ pub struct SolveSpec {
     /// the RBF clone of the same markers with `λ = β (mean edge / marker spacing)²`. 0 off.
     #[serde(default = "default_rbf_prior")]
     pub rbf_prior: f64,
+    /// γ of the tension (Laplacian only; see src/deform.rs): a membrane term
+    /// `μ Σ |w_ij| |u_i − u_j|²` with `μ = γ (mean edge / marker spacing)²`, so that motion
+    /// levels off past the last marker instead of continuing. 0 off.
+    #[serde(default = "default_tension")]
+    pub tension: f64,
 }
 
-/// Default β of the RBF prior: 0.3, the best of 0.1 … 1 on the ICT eval (docs/eval.md).
-pub const DEFAULT_RBF_PRIOR: f64 = 0.3;
+/// Default β of the RBF prior: 0.2, with the default tension the best of 0.1 … 0.3 on the
+/// ICT eval (docs/eval.md; without tension 0.3 was best).
+pub const DEFAULT_RBF_PRIOR: f64 = 0.2;
+
+/// Default γ of the tension: 0.2, the best of 0.05 … 1 on the ICT eval (docs/eval.md).
+pub const DEFAULT_TENSION: f64 = 0.2;
+
+fn default_tension() -> f64 {
+    DEFAULT_TENSION
+}
 
 fn default_rbf_prior() -> f64 {
     DEFAULT_RBF_PRIOR
@@ -422,6 +435,7 @@ impl Default for SolveSpec {
             anchor_weight: default_anchor_weight(),
             rotations: default_rotations(),
             rbf_prior: default_rbf_prior(),
+            tension: default_tension(),
         }
     }
 }

@@ -81,6 +81,7 @@ pub struct SolvePlan {
     pub anchor_weight: f64,
     pub rotations: usize,
     pub rbf_prior: f64,
+    pub tension: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -168,6 +169,12 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
         return Err(key_err(
             "solve.rbf_prior".into(),
             format!("{} must be 0 (off) or a positive number", s.rbf_prior),
+        ));
+    }
+    if !(s.tension.is_finite() && s.tension >= 0.0) {
+        return Err(key_err(
+            "solve.tension".into(),
+            format!("{} must be 0 (off) or a positive number", s.tension),
         ));
     }
 
@@ -497,6 +504,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             anchor_weight: s.anchor_weight,
             rotations: s.rotations,
             rbf_prior: s.rbf_prior,
+            tension: s.tension,
         },
         output: OutputPlan {
             dir: match out_override {
