@@ -27,7 +27,8 @@ use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
 use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
 use crate::report::{
-    BakeReport, BasisReport, CharacterReport, ClipReport, PartReport, QuantizationReport,
+    BakeReport, BasisReport, CharacterReport, ClipReport, CombinedReport, PartReport,
+    QuantizationReport,
 };
 use crate::retarget;
 use crate::scatter::Scatter;
@@ -83,16 +84,30 @@ pub fn bake_with_progress(
     progress: &dyn Progress,
 ) -> Result<BakeReport> {
     let t0 = Instant::now();
+    let combined = plan.output.combined.as_deref();
+    if combined.is_some() && opts.shard.is_some() {
+        return Err(Error::Usage(
+            "output.combined writes one file from every character, so a shard cannot bake a part of it; bake without --shard".into(),
+        ));
+    }
     let mine = shard_characters(plan, opts.shard);
-    let mut todo = Vec::new();
     let mut report = BakeReport {
         facebake: env!("CARGO_PKG_VERSION").into(),
         recipe: plan.recipe_path.display().to_string(),
         threads: rayon::current_num_threads(),
         ..Default::default()
     };
+    let mut stale = Vec::with_capacity(mine.len());
     for ch in &mine {
-        if !opts.force && manifest::check(plan, ch)?.is_none() {
+        stale.push(opts.force || manifest::check(plan, ch)?.is_some());
+    }
+    // One combined file is made from every character: one stale character bakes them all.
+    let all = combined.is_some() && stale.contains(&true);
+    let mut todo = Vec::new();
+    for (ch, stale) in mine.iter().zip(stale) {
+        if stale || all {
+            todo.push(*ch);
+        } else {
             report.characters.push(CharacterReport {
                 name: ch.name.clone(),
                 mesh: display(&ch.mesh_path),
@@ -103,8 +118,6 @@ pub fn bake_with_progress(
                 status: "up to date".into(),
                 ..Default::default()
             });
-        } else {
-            todo.push(*ch);
         }
     }
     // Inputs are hashed before they are read and again before anything is written.
@@ -119,12 +132,47 @@ pub fn bake_with_progress(
             source: e,
         })?;
     }
-    for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
-        let t = Instant::now();
-        commit_character(plan, ch, &b, before, progress)?;
-        b.report.export_s += t.elapsed().as_secs_f64();
-        b.report.status = "baked".into();
-        report.characters.push(b.report);
+    match combined {
+        Some(stem) if !todo.is_empty() => {
+            let t = Instant::now();
+            let parts: Vec<(&str, &export::Document)> = todo
+                .iter()
+                .zip(&baked)
+                .map(|(ch, b)| (ch.name.as_str(), &b.document))
+                .collect();
+            let doc =
+                export::combine::combine(stem, &parts).map_err(|message| Error::RecipeKey {
+                    path: plan.recipe_path.clone(),
+                    key: "output.combined".into(),
+                    message,
+                })?;
+            let outputs = manifest::output_files(plan, stem);
+            let path = outputs.last().expect("a format writes a file");
+            let files = write::document_files(path, &doc, plan.output.format);
+            let locks: Vec<_> = todo.iter().copied().zip(&before).collect();
+            commit(plan, stem, &files, &locks, progress)?;
+            report.combined = Some(CombinedReport {
+                output: display(path),
+                output_bytes: files.iter().map(|(_, bytes)| bytes.len()).sum(),
+                characters: todo.iter().map(|ch| ch.name.clone()).collect(),
+                write_s: t.elapsed().as_secs_f64(),
+            });
+            for mut b in baked {
+                b.report.output = display(path);
+                b.report.status = "baked".into();
+                report.characters.push(b.report);
+            }
+        }
+        _ => {
+            for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
+                let t = Instant::now();
+                let files = write::document_files(&b.path, &b.document, plan.output.format);
+                commit(plan, &ch.name, &files, &[(ch, before)], progress)?;
+                b.report.export_s += t.elapsed().as_secs_f64();
+                b.report.status = "baked".into();
+                report.characters.push(b.report);
+            }
+        }
     }
     // Recipe order, whichever were skipped.
     report
@@ -135,27 +183,26 @@ pub fn bake_with_progress(
     Ok(report)
 }
 
-/// Writes one character's files so that, whenever the process stops, every file is
-/// either its old or its new complete self and the lock never vouches for a file that
-/// is not on disk:
-/// 1. every output is written in full to a temporary file (a full disk or a read-only
-///    folder fails here, with nothing replaced);
-/// 2. the inputs are hashed again: one that changed since the bake read it stops the
-///    character here;
-/// 3. the old lock is removed, the outputs are renamed into place, the new lock written.
-fn commit_character(
+/// Writes the files of one output (`label`: a character, or the combined file) and the
+/// locks of the characters it holds so that, whenever the process stops, every file is
+/// either its old or its new complete self and a lock never vouches for a file that is
+/// not on disk:
+/// 1. every output and lock is written in full to a temporary file (a full disk or a
+///    read-only folder fails here, with nothing replaced);
+/// 2. the inputs are hashed again: one that changed since the bake read it stops here;
+/// 3. the old locks are removed, the outputs are renamed into place, the new locks
+///    written.
+fn commit(
     plan: &Plan,
-    ch: &CharacterPlan,
-    b: &BakedCharacter,
-    before: &manifest::InputHashes,
+    label: &str,
+    files: &[(PathBuf, Vec<u8>)],
+    locks: &[(&CharacterPlan, &manifest::InputHashes)],
     progress: &dyn Progress,
 ) -> Result<()> {
-    let files = write::document_files(&b.path, &b.document, plan.output.format);
     let total: usize = files.iter().map(|(_, bytes)| bytes.len()).sum();
-    progress.start(&ch.name, Stage::Write, total as u64);
-    let lock_path = manifest::lock_path(plan, ch);
+    progress.start(label, Stage::Write, total as u64);
     let mut staged = Vec::new();
-    for (path, bytes) in &files {
+    for (path, bytes) in files {
         write::remove_stale_temps(path);
         let written = |n| progress.advance(n);
         staged.push(
@@ -165,35 +212,41 @@ fn commit_character(
             })?,
         );
     }
-    write::remove_stale_temps(&lock_path);
-    let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, &files));
-    let staged_lock = write::stage(&lock_path, &lock).map_err(|e| Error::Write {
-        path: lock_path.clone(),
-        source: e,
-    })?;
-    if let Some(path) = manifest::changed_since(before) {
-        return Err(Error::InputChanged {
-            path,
-            character: ch.name.clone(),
-        });
+    let mut staged_locks = Vec::new();
+    for (ch, before) in locks {
+        let lock_path = manifest::lock_path(plan, ch);
+        write::remove_stale_temps(&lock_path);
+        let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, files));
+        staged_locks.push(write::stage(&lock_path, &lock).map_err(|e| Error::Write {
+            path: lock_path.clone(),
+            source: e,
+        })?);
     }
-    match std::fs::remove_file(&lock_path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(Error::Write {
-                path: lock_path,
-                source: e,
+    for (ch, before) in locks {
+        if let Some(path) = manifest::changed_since(before) {
+            return Err(Error::InputChanged {
+                path,
+                character: ch.name.clone(),
             });
         }
-        _ => {}
     }
-    for s in staged {
+    for (ch, _) in locks {
+        let lock_path = manifest::lock_path(plan, ch);
+        match std::fs::remove_file(&lock_path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(Error::Write {
+                    path: lock_path,
+                    source: e,
+                });
+            }
+            _ => {}
+        }
+    }
+    for s in staged.into_iter().chain(staged_locks) {
         let path = s.path().to_path_buf();
         s.commit().map_err(|e| Error::Write { path, source: e })?;
     }
-    staged_lock.commit().map_err(|e| Error::Write {
-        path: lock_path,
-        source: e,
-    })
+    Ok(())
 }
 
 /// Everything but writing: one document per character.

@@ -3,7 +3,9 @@
 //! stale.
 //!
 //! One lock per character, beside its output: `<out>/<character>.lock` (JSON). Shards of
-//! a recipe write disjoint sets of lock files, so nothing needs merging. Paths in a lock
+//! a recipe write disjoint sets of lock files, so nothing needs merging. With
+//! `output.combined` every character's lock lists the one combined file as its output
+//! (edit it and every character is stale; they are baked together). Paths in a lock
 //! are relative to the recipe's folder with `/` separators, so a lock written in one
 //! checkout is valid in another.
 
@@ -139,13 +141,19 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
     files
 }
 
-/// Output files of a character, in write order.
+/// Output files of a character, in write order: its own file, or with
+/// `output.combined` the one file every character is written into.
 pub fn character_outputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
+    output_files(plan, plan.output.combined.as_deref().unwrap_or(&ch.name))
+}
+
+/// The files written for output stem `stem`, in write order.
+pub fn output_files(plan: &Plan, stem: &str) -> Vec<PathBuf> {
     match plan.output.format {
-        Format::Glb => vec![plan.output.dir.join(format!("{}.glb", ch.name))],
+        Format::Glb => vec![plan.output.dir.join(format!("{stem}.glb"))],
         Format::Gltf => vec![
-            plan.output.dir.join(format!("{}.bin", ch.name)),
-            plan.output.dir.join(format!("{}.gltf", ch.name)),
+            plan.output.dir.join(format!("{stem}.bin")),
+            plan.output.dir.join(format!("{stem}.gltf")),
         ],
     }
 }
@@ -284,18 +292,32 @@ pub fn check(plan: &Plan, ch: &CharacterPlan) -> Result<Option<Stale>> {
     Ok(None)
 }
 
-/// A Make/Ninja depfile: one rule per output, listing every file its bake read.
+/// A Make/Ninja depfile: one rule per output, listing every file its bake read (a
+/// combined output: every file any of its characters read).
 pub fn depfile(plan: &Plan, characters: &[&CharacterPlan]) -> String {
     let esc = |p: &Path| p.display().to_string().replace(' ', "\\ ");
-    let mut s = String::new();
+    let mut rules: Vec<(String, Vec<String>)> = Vec::new();
     for ch in characters {
         let mut deps = vec![esc(&plan.recipe_path)];
         deps.extend(character_inputs(plan, ch).iter().map(|p| esc(p)));
         for out in character_outputs(plan, ch) {
-            s += &format!("{}: {}\n", esc(&out), deps.join(" "));
+            let out = esc(&out);
+            match rules.iter_mut().find(|r| r.0 == out) {
+                Some((_, have)) => {
+                    for d in &deps {
+                        if !have.contains(d) {
+                            have.push(d.clone());
+                        }
+                    }
+                }
+                None => rules.push((out, deps.clone())),
+            }
         }
     }
-    s
+    rules
+        .iter()
+        .map(|(out, deps)| format!("{out}: {}\n", deps.join(" ")))
+        .collect()
 }
 
 #[cfg(test)]

@@ -14,9 +14,25 @@ pub struct BakeReport {
     pub recipe: String,
     pub threads: usize,
     pub characters: Vec<CharacterReport>,
+    /// `output.combined`: the one file every character was written into (absent
+    /// otherwise; each character's `output` names it too).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub combined: Option<CombinedReport>,
     pub total_s: f64,
     /// Peak resident memory of the process (Linux VmHWM), MiB; 0 where unknown.
     pub peak_memory_mib: f64,
+}
+
+/// The combined file of `output.combined`.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CombinedReport {
+    pub output: String,
+    /// Bytes written (the .gltf's .bin included).
+    pub output_bytes: usize,
+    /// The characters it holds, in recipe order.
+    pub characters: Vec<String>,
+    /// Seconds to combine the characters' documents and write the file.
+    pub write_s: f64,
 }
 
 /// A field of /proc/self/status in KiB (`VmHWM`, `VmRSS`...), None off Linux.
@@ -238,6 +254,14 @@ impl BakeReport {
                     c.warnings.len() - SUMMARY_WARNINGS
                 );
             }
+        }
+        if let Some(c) = &self.combined {
+            s += &format!(
+                "combined: {} ({} KiB): {}\n",
+                c.output,
+                c.output_bytes.div_ceil(1024),
+                c.characters.join(", ")
+            );
         }
         let baked = self
             .characters

@@ -517,3 +517,108 @@ fn tangent_bakes_validate_and_load_in_three_and_blender() {
         assert_demo_shape_keys(mesh_object(&c.blender(file, &[])));
     }
 }
+
+#[test]
+fn combined_cast_validates_and_loads_in_three_and_blender() {
+    // Three characters in one file (two of them the same asset under two names), plain
+    // and quantized with head motion: 0 errors / 0 warnings; three.js and Blender see
+    // every character's meshes under its prefix with its own target names, and one clip
+    // per clip name driving every character that has it.
+    let Some(c) = clients("combined in validator/three/blender") else {
+        return;
+    };
+    let dir = temp_dir("clients-combined");
+    let mut baked = Vec::new();
+    for (name, output) in crate::combined::VARIANTS {
+        let sub = dir.join(name);
+        std::fs::create_dir_all(&sub).unwrap();
+        let recipe = crate::combined::cast_recipe(&sub, output, true);
+        let plan = facebake::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
+        let rep = facebake::bake::bake(&plan).unwrap();
+        baked.push((PathBuf::from(&rep.combined.as_ref().unwrap().output), rep));
+    }
+    let files: Vec<PathBuf> = baked.iter().map(|b| b.0.clone()).collect();
+    for r in c.validate(&files) {
+        assert_eq!(r["numErrors"], 0, "{r}");
+        assert_eq!(r["numWarnings"], 0, "{r}");
+    }
+    let clips = ["anger", "surprise", "happiness"];
+    for (file, rep) in &baked {
+        let j = c.three(file, &[]);
+        assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+        let b = c.blender(file, &[]);
+        for ch in &rep.characters {
+            let prefix = format!("{}_", ch.name);
+            let morphed: Vec<&serde_json::Value> = j["meshes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|m| {
+                    m["name"].as_str().unwrap().starts_with(&prefix)
+                        && m["morphTargetDictionary"]
+                            .as_object()
+                            .is_some_and(|d| !d.is_empty())
+                })
+                .collect();
+            assert!(!morphed.is_empty(), "{}: no morphed mesh in {j}", ch.name);
+            for m in morphed {
+                for (k, t) in ch.target_names.iter().enumerate() {
+                    assert_eq!(m["morphTargetDictionary"][t], k, "{}: {m}", ch.name);
+                }
+            }
+            let keyed: Vec<&serde_json::Value> = b["objects"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|o| {
+                    o["type"] == "MESH"
+                        && o["name"].as_str().unwrap().starts_with(&prefix)
+                        && !o["shape_keys"].is_null()
+                })
+                .collect();
+            assert!(!keyed.is_empty(), "{}: no shape keys in {b}", ch.name);
+            let mut want = vec!["Basis".to_string()];
+            want.extend(ch.target_names.iter().cloned());
+            for o in keyed {
+                assert_eq!(o["shape_keys"], serde_json::json!(want), "{}", ch.name);
+            }
+        }
+        let three_clips = j["clips"].as_array().unwrap();
+        assert_eq!(
+            three_clips
+                .iter()
+                .map(|c| c["name"].as_str().unwrap())
+                .collect::<Vec<_>>(),
+            clips
+        );
+        for clip in three_clips {
+            assert_eq!(clip["valid"], true, "{clip}");
+            let tracks: Vec<&str> = clip["tracks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| t["name"].as_str().unwrap())
+                .filter(|t| t.ends_with(".morphTargetInfluences"))
+                .collect();
+            for ch in &rep.characters {
+                let has = ch.clips.iter().any(|c| c.name == clip["name"]);
+                let drives = tracks
+                    .iter()
+                    .any(|t| t.starts_with(&format!("{}_", ch.name)));
+                assert_eq!(has, drives, "{}: {clip}", ch.name);
+            }
+        }
+        let mut actions: Vec<&str> = b["actions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["name"].as_str().unwrap())
+            .collect();
+        actions.sort_unstable();
+        assert_eq!(actions, ["anger", "happiness", "surprise"], "{b}");
+        for a in b["actions"].as_array().unwrap() {
+            let r = a["frame_range"].as_array().unwrap();
+            assert!((r[1].as_f64().unwrap() - 27.6).abs() < 1e-3, "{a}");
+        }
+    }
+}

@@ -28,5 +28,7 @@ mod faults;
 mod init;
 // Production meshes: several primitives and meshes, roles, node transforms, defects.
 mod meshes;
+// output.combined: every character in one file.
+mod combined;
 // The recipe's JSON Schema: generated, checked in, in agreement with the parser.
 mod schema;

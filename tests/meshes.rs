@@ -14,11 +14,11 @@ use facebake::{bake, fixtures};
 
 use crate::util::{self, fixtures as fixture_dir, temp_dir};
 
-const STABLE: &str = "[ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]";
+pub(crate) const STABLE: &str = "[ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]";
 const JAW: &str = "[Chin, Chin_L1, Chin_R1, Chin_L2, Chin_R2]";
 
 /// The rig recipe's character part: every role.
-fn rig_character() -> String {
+pub(crate) fn rig_character() -> String {
     format!(
         "    marker_space: scene
     primitives:

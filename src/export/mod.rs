@@ -7,6 +7,7 @@
 //! images are embedded, so the output is self-contained wherever it is written.
 
 pub mod buffer;
+pub mod combine;
 pub mod quantize;
 pub mod write;
 

@@ -501,6 +501,12 @@ pub struct OutputSpec {
     /// false.
     #[serde(default)]
     pub quantize: bool,
+    /// Write every character into one file, `<combined>.glb` (or `.gltf`), instead of one
+    /// file per character: one scene with a root node per character (its nodes and meshes
+    /// prefixed `<character>_`), one animation per clip name. Default: absent, one file
+    /// per character.
+    #[serde(default)]
+    pub combined: Option<String>,
 }
 
 fn default_basis_tolerance_mm() -> f64 {
@@ -540,6 +546,7 @@ impl Default for OutputSpec {
             head_motion: false,
             basis_tolerance_mm: default_basis_tolerance_mm(),
             quantize: false,
+            combined: None,
         }
     }
 }

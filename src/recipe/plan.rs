@@ -101,6 +101,9 @@ pub struct OutputPlan {
     pub basis_tolerance: f64,
     /// KHR_mesh_quantization for our deltas.
     pub quantize: bool,
+    /// File stem of the one file holding every character (`output.combined`); `None`:
+    /// one file per character.
+    pub combined: Option<String>,
 }
 
 /// Reads, parses and resolves a recipe file. `out_override` is `--out`.
@@ -487,6 +490,14 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             format!("{} must be a number > 0", out.basis_tolerance_mm),
         ));
     }
+    if let Some(name) = &out.combined {
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+            return Err(key_err(
+                "output.combined".into(),
+                format!("`{name}` cannot be used as a file name"),
+            ));
+        }
+    }
     let plan = Plan {
         recipe_path: recipe_path.to_path_buf(),
         read_hashes,
@@ -520,6 +531,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             head_motion: out.head_motion,
             basis_tolerance: out.basis_tolerance_mm * 1e-3,
             quantize: out.quantize,
+            combined: out.combined.clone(),
         },
     };
     check_outputs(&plan)?;
@@ -530,7 +542,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
 /// inputs. Paths are compared absolute and case-insensitively: `Head.glb` and `head.glb`
 /// are one file on macOS and Windows, and a recipe must bake the same everywhere.
 fn check_outputs(plan: &Plan) -> Result<()> {
-    use crate::manifest::{character_inputs, character_outputs, lock_path};
+    use crate::manifest::{character_inputs, character_outputs, lock_path, output_files};
     let same = |p: &Path| {
         let abs = if p.is_absolute() {
             p.to_path_buf()
@@ -546,15 +558,32 @@ fn check_outputs(plan: &Plan) -> Result<()> {
             inputs.insert(same(&f), f);
         }
     }
-    let mut written: BTreeMap<String, (PathBuf, usize)> = BTreeMap::new();
+    let mut written: BTreeMap<String, (PathBuf, String)> = BTreeMap::new();
+    // (recipe key, who, files): the combined file once, then each character's files and
+    // lock.
+    let mut owners: Vec<(String, String, Vec<PathBuf>)> = Vec::new();
+    if let Some(stem) = &plan.output.combined {
+        let key = "output.combined".to_string();
+        owners.push((key.clone(), key, output_files(plan, stem)));
+    }
     for (i, ch) in plan.characters.iter().enumerate() {
-        let mut outs = character_outputs(plan, ch);
+        let mut outs = match plan.output.combined {
+            Some(_) => Vec::new(),
+            None => character_outputs(plan, ch),
+        };
         outs.push(lock_path(plan, ch));
+        owners.push((
+            format!("characters[{i}].name"),
+            format!("characters[{i}]"),
+            outs,
+        ));
+    }
+    for (key, who, outs) in owners {
         for out in outs {
             let k = same(&out);
             let err = |message: String| Error::RecipeKey {
                 path: plan.recipe_path.clone(),
-                key: format!("characters[{i}].name"),
+                key: key.clone(),
                 message,
             };
             if let Some(input) = inputs.get(&k) {
@@ -566,12 +595,12 @@ fn check_outputs(plan: &Plan) -> Result<()> {
             }
             if let Some((other, j)) = written.get(&k) {
                 return Err(err(format!(
-                    "its output {} is also written by characters[{j}] as {} (names that differ only in case are one file on macOS and Windows)",
+                    "its output {} is also written by {j} as {} (names that differ only in case are one file on macOS and Windows)",
                     out.display(),
                     other.display()
                 )));
             }
-            written.insert(k, (out, i));
+            written.insert(k, (out, who.clone()));
         }
     }
     Ok(())
