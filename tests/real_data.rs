@@ -115,7 +115,7 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
         )
         .replace(head.to_str().unwrap(), sphere.to_str().unwrap())
         .replace("node: Head", "node: AnimatedMorphSphere");
-    std::fs::write(&recipe, text).unwrap();
+    std::fs::write(&recipe, &text).unwrap();
     let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
     let rep = bake::bake(&plan).unwrap();
     let out = std::path::PathBuf::from(&rep.characters[0].output);
@@ -176,6 +176,52 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
             "{j}"
         );
         assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+    }
+
+    // With the demo head in one combined file (output.combined): their `Globe` stays on
+    // the sphere alone, each expression drives both meshes, and the file still validates.
+    let both = text.replace(
+        "characters:\n",
+        &format!(
+            "characters:\n  - name: head\n    mesh: {}\n    node: Head\n    marker_file: {}\n",
+            head.display(),
+            head_map.display()
+        ),
+    ) + "  combined: both\n";
+    std::fs::write(&recipe, both).unwrap();
+    let plan = plan::load(&recipe, Some(&dir.join("out2"))).unwrap();
+    let rep = bake::bake(&plan).unwrap();
+    let out = std::path::PathBuf::from(&rep.combined.unwrap().output);
+    let (doc, _, _) = gltf::import(&out).unwrap();
+    assert_eq!(doc.meshes().count(), 2);
+    let sphere_node = doc
+        .nodes()
+        .find(|n| n.name() == Some("demo_head_AnimatedMorphSphere"))
+        .expect("the sphere's node, prefixed")
+        .index();
+    let globe = doc
+        .animations()
+        .find(|a| a.name() == Some("Globe"))
+        .unwrap();
+    assert!(
+        globe
+            .channels()
+            .all(|c| c.target().node().index() == sphere_node)
+    );
+    assert_eq!(doc.animations().count(), 1 + 6);
+    for a in doc.animations().filter(|a| a.name() != Some("Globe")) {
+        assert_eq!(a.channels().count(), 2, "{:?}", a.name());
+    }
+    if let Some(c) = util::clients("khronos sample combined through three/validator") {
+        let v = &c.validate(std::slice::from_ref(&out))[0];
+        assert_eq!(
+            (v["numErrors"].as_u64(), v["numWarnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{v}"
+        );
+        let j = c.three(&out, &[]);
+        assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+        assert_eq!(j["clips"].as_array().unwrap().len(), 7, "{j}");
     }
 }
 
