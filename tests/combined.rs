@@ -427,3 +427,35 @@ fn combined_names_that_are_not_file_names_or_clash_are_refused() {
         );
     }
 }
+
+#[test]
+fn a_failing_character_leaves_the_combined_file_as_it_was() {
+    let dir = temp_dir("combined-fail");
+    let recipe = cast_recipe(&dir, VARIANTS[0].1, true);
+    let out = dir.join("out");
+    assert_eq!(facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]).0, 0);
+    let glb = out.join("cast.glb");
+    let (first, lock) = (
+        std::fs::read(&glb).unwrap(),
+        std::fs::read(out.join("demo_head.lock")).unwrap(),
+    );
+    // The twin's node no longer exists: its bake fails, nothing is written for anyone.
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    let at = text.find("name: twin").unwrap();
+    let broken = format!(
+        "{}{}",
+        &text[..at],
+        text[at..].replacen("node: Head", "node: NoSuchNode", 1)
+    );
+    std::fs::write(&recipe, broken).unwrap();
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+    assert_ne!(code, 0, "the bake of a missing node succeeded");
+    assert!(err.contains("NoSuchNode"), "{err}");
+    assert!(std::fs::read(&glb).unwrap() == first, "cast.glb changed");
+    assert_eq!(std::fs::read(out.join("demo_head.lock")).unwrap(), lock);
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp-")), "{names:?}");
+}
