@@ -45,7 +45,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         files.extend(rep.characters.iter().map(|c| PathBuf::from(&c.output)));
     }
     if util::shared_data("clients: real-data files").is_some() {
-        for name in ["jaw_lee_perry_smith", "jaw_suzanne"] {
+        for name in ["jaw_lee_perry_smith", "jaw_suzanne", "jaw_suzanne_lowpoly"] {
             let rep = crate::real_data::bake_real(name, &dir.join(name));
             files.push(PathBuf::from(&rep.characters[0].output));
         }
@@ -259,7 +259,7 @@ fn real_data_bakes_import_in_three_and_blender() {
         return;
     }
     let dir = temp_dir("clients-real");
-    for name in ["jaw_lee_perry_smith", "jaw_suzanne"] {
+    for name in ["jaw_lee_perry_smith", "jaw_suzanne", "jaw_suzanne_lowpoly"] {
         let rep = crate::real_data::bake_real(name, &dir.join(name));
         let ch = &rep.characters[0];
         let file = PathBuf::from(&ch.output);

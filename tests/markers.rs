@@ -466,3 +466,51 @@ fn fitted_maps_of_the_real_targets_check_out() {
     ));
     assert!(rms < 8e-3 && max < 16e-3, "rms {rms} max {max}");
 }
+
+/// Suzanne's hand map (subdiv) and its carry-over onto the low-poly mesh: both pass the
+/// region check, and every low-poly marker is the subdiv one taken through the rotation
+/// and scale stated in recipes/maps/suzanne_lowpoly.all41.landmarks.yaml, then projected
+/// onto the low-poly surface (the subdiv mesh is the low-poly head smoothed by subdivision:
+/// the two surfaces are up to ~0.02 units apart on a 2.7-unit head).
+#[test]
+fn suzanne_hand_map_carries_over_to_the_low_poly_mesh() {
+    let Some(data) = crate::util::shared_data("suzanne_hand_map_carries_over") else {
+        return;
+    };
+    let maps = crate::util::root().join("recipes/maps");
+    let check = |mesh: &str, map: &str| {
+        let target = markers::TargetSpec {
+            path: data.join(mesh),
+            select: Default::default(),
+            units: None,
+        };
+        let c = markers::run_check(&target, &maps.join(map)).unwrap();
+        assert_eq!(c.points.len(), 41, "{map}");
+        assert!(c.flags.is_empty(), "{map}: {}", c.text);
+        c
+    };
+    let sub = check("suzanne/suzanne_subdiv.obj", "suzanne_subdiv.markers.yaml");
+    let low = check(
+        "suzanne/suzanne_lowpoly.obj",
+        "suzanne_lowpoly.markers.yaml",
+    );
+    // (x, y, z) -> (-x, -z, -y), scale and centre from the landmarks file's header.
+    let (s, c) = (0.010212328, [6.2295e-7, -7.646312e-3, -7.396753e-3]);
+    let mut worst = 0.0f64;
+    for l in &low.points {
+        let p = sub
+            .points
+            .iter()
+            .find(|f| f.marker == l.marker)
+            .unwrap()
+            .position;
+        let q = [-p[0] * s + c[0], -p[2] * s + c[1], -p[1] * s + c[2]];
+        worst = worst.max(geom::dist(q, l.position));
+    }
+    note(&format!(
+        "suzanne: low-poly map within {worst:.2e} units of the carried-over subdiv map (head 2.7 units wide)"
+    ));
+    // Measured 0.022 units (the projection between the two surfaces); a wrong axis or sign
+    // puts markers on the other side of the head (> 1 unit).
+    assert!(worst < 0.03, "{worst}");
+}

@@ -83,6 +83,30 @@ fn jaw_capture_onto_suzanne() {
 }
 
 #[test]
+fn jaw_capture_onto_low_poly_suzanne() {
+    // 505 welded vertices, Z down and facing +Y: the map is the subdiv hand map carried over.
+    if shared_data("jaw_capture_onto_low_poly_suzanne").is_none() {
+        return;
+    }
+    let dir = temp_dir("real-suzanne-lowpoly");
+    let rep = bake_real("jaw_suzanne_lowpoly", &dir);
+    check_report(&rep, 4);
+    // The residual at the markers, against the take's largest marker motion (this OBJ's
+    // units are Blender's, read as metres): measured 11.1 of 436, 2.5%, on 505 vertices.
+    let c = &rep.characters[0];
+    let motion = c
+        .clips
+        .iter()
+        .map(|k| k.max_marker_motion_mm)
+        .fold(0.0, f64::max);
+    assert!(
+        c.max_constraint_residual_mm < 0.05 * motion,
+        "{} against {motion}",
+        c.max_constraint_residual_mm
+    );
+}
+
+#[test]
 fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
     // AnimatedMorphSphere: 2 targets and a `Globe` animation. Ours (6) are appended;
     // theirs keep their place, data and animation.

@@ -19,4 +19,8 @@ fit ict_facekit $data/ict_facekit/neutral.obj --units cm
 fit lee_perry_smith $data/lee_perry_smith/LeePerrySmith.obj
 fit suzanne_subdiv $data/suzanne/suzanne_subdiv.obj
 fit suzanne_lowpoly $data/suzanne/suzanne_lowpoly.obj
+# Suzanne low-poly: its usable map is the subdiv hand map carried over (all 41 points as landmarks).
+"$fb" markers fit $data/suzanne/suzanne_lowpoly.obj --source "$src" --landmarks suzanne_lowpoly.all41.landmarks.yaml \
+  --out suzanne_lowpoly.markers.yaml > /dev/null
+"$fb" markers preview $data/suzanne/suzanne_lowpoly.obj --map suzanne_lowpoly.markers.yaml --out /tmp/facebake-maps/suzanne_lowpoly.hand.png | tail -n 1
 fit mediapipe_canonical $data/mediapipe_canonical/canonical_face_model.obj --units cm

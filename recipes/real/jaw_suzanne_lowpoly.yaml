@@ -1,0 +1,29 @@
+# yaml-language-server: $schema=../../docs/recipe.schema.json
+# The real 41-marker jaw take (AnimFace, CC BY-SA 4.0) cloned onto a real target.
+# Needs ../shared/data beside the repository (tests skip without it).
+# suzanne_lowpoly.obj: Z down, face +Y (Blender units, ~2.7 wide; 505 welded vertices); the map is the subdiv hand map
+# carried over (recipes/maps/suzanne_lowpoly.all41.landmarks.yaml);
+# its two eyeballs are separate pieces with no marker: they are held at rest.
+version: 1
+
+characters:
+  - name: jaw_suzanne_lowpoly
+    mesh: ../../../shared/data/suzanne/suzanne_lowpoly.obj
+    marker_file: ../maps/suzanne_lowpoly.markers.yaml
+
+expressions:
+  - name: jaw
+    file: ../../../shared/data/animface_mocap/JawMoCap.trc   # 60 Hz, cm, Y up
+    neutral_frame: 0
+    stable_markers: [ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]
+    clips:
+      - { name: jaw_open,    frames: [330, 500] }
+      - { name: jaw_forward, frames: [540, 700] }
+      - { name: jaw_right,   frames: [920, 1040] }
+      - { name: jaw_left,    frames: [1100, 1210] }
+
+solve:
+  weights: convex
+
+output:
+  targets: keyshapes
