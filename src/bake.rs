@@ -39,6 +39,32 @@ pub struct BakedCharacter {
     pub path: PathBuf,
     pub document: export::Document,
     pub report: CharacterReport,
+    /// The solved targets before they were scattered into the document: only from
+    /// [`solve_in_memory`] (pictures such as `facebake eval`'s capture sheet).
+    pub solved: Option<Solved>,
+}
+
+/// What the solve produced for one character, in solve space (the welded deform mesh,
+/// OBJ coordinates scaled to metres as loaded): the fields the document's morph targets
+/// are scattered from (before `zero_below` and f32).
+#[derive(Debug, Clone)]
+pub struct Solved {
+    pub mesh: crate::mesh::TargetMesh,
+    /// Solve space → scene (the node transforms of the deformed primitive).
+    pub to_scene: crate::mesh::transform::Affine,
+    /// Feature points: each mapped marker on the rest mesh.
+    pub markers: Vec<(String, V3)>,
+    /// One per morph target, in the document's order.
+    pub targets: Vec<SolvedTarget>,
+}
+
+#[derive(Debug, Clone)]
+pub struct SolvedTarget {
+    pub name: String,
+    /// What the markers asked for: each feature point's displacement (as `markers`).
+    pub markers: Vec<V3>,
+    /// The solved displacement of every welded vertex.
+    pub displacement: Vec<V3>,
 }
 
 /// How to run a bake (beyond the plan).
@@ -125,7 +151,7 @@ pub fn bake_with_progress(
         .iter()
         .map(|ch| manifest::hash_inputs(plan, ch))
         .collect::<Result<Vec<_>>>()?;
-    let baked = bake_characters(plan, &todo, progress)?;
+    let baked = bake_characters(plan, &todo, progress, false)?;
     if !todo.is_empty() {
         std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
             path: plan.output.dir.clone(),
@@ -252,13 +278,20 @@ fn commit(
 /// Everything but writing: one document per character.
 pub fn bake_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
     let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
-    bake_characters(plan, &all, &Silent)
+    bake_characters(plan, &all, &Silent, false)
+}
+
+/// [`bake_in_memory`], keeping each character's [`Solved`] targets beside its document.
+pub fn solve_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
+    let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
+    bake_characters(plan, &all, &Silent, true)
 }
 
 fn bake_characters(
     plan: &Plan,
     characters: &[&CharacterPlan],
     progress: &dyn Progress,
+    keep: bool,
 ) -> Result<Vec<BakedCharacter>> {
     let clips: Vec<usize> = characters
         .iter()
@@ -270,7 +303,7 @@ fn bake_characters(
     }
     characters
         .iter()
-        .map(|c| bake_character(plan, c, &clips_by_file, progress))
+        .map(|c| bake_character(plan, c, &clips_by_file, progress, keep))
         .collect()
 }
 
@@ -372,6 +405,7 @@ fn bake_character(
     ch: &CharacterPlan,
     files: &ClipFiles,
     progress: &dyn Progress,
+    keep: bool,
 ) -> Result<BakedCharacter> {
     progress.start(&ch.name, Stage::Prepare, ch.clips.len() as u64);
     let Prepared {
@@ -381,7 +415,11 @@ fn bake_character(
         report,
     } = prepare(plan, ch, files)?;
     progress.advance(ch.clips.len() as u64);
-    finish(plan, ch, asset, features, &mut clips, report, progress)
+    let mut baked = finish(plan, ch, asset, features, &mut clips, report, progress)?;
+    if !keep {
+        baked.solved = None;
+    }
+    Ok(baked)
 }
 
 fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {
@@ -1004,12 +1042,32 @@ fn finish(
         float_accessors: q.float_accessors,
     });
     report.targets = names.len();
-    report.target_names = names;
     report.clips = clips.iter().map(|c| c.report.clone()).collect();
+    // Moved, not copied: the caller drops it unless it asked for it.
+    let solved = Solved {
+        markers: features
+            .iter()
+            .map(|f| (f.marker.clone(), f.position))
+            .collect(),
+        targets: names
+            .iter()
+            .zip(target_disp)
+            .zip(displacements)
+            .map(|((name, markers), displacement)| SolvedTarget {
+                name: name.clone(),
+                markers,
+                displacement,
+            })
+            .collect(),
+        to_scene: asset.solve_to_scene,
+        mesh: asset.mesh,
+    };
+    report.target_names = names;
     Ok(BakedCharacter {
         path,
         document,
         report,
+        solved: Some(solved),
     })
 }
 
