@@ -119,7 +119,9 @@ enum Command {
     /// Measure every cloning method against ground truth (an eval recipe): a table on
     /// stdout, JSON with --report, and the Markdown tables and pictures the recipe names.
     Eval {
-        /// The eval recipe (YAML), e.g. recipes/eval/ict.yaml.
+        /// The eval recipe (YAML), e.g. recipes/eval/ict.yaml; or a capture recipe
+        /// (`capture:`, e.g. recipes/eval/capture_suzanne.yaml): a real capture cloned
+        /// with every method onto a target, as a contact sheet.
         recipe: PathBuf,
         /// Also write the report as JSON to this file.
         #[arg(long)]
@@ -604,6 +606,26 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 let (path, summary) = facebake::eval::place_markers(&recipe, out.as_deref())?;
                 print!("{summary}");
                 println!("wrote {}", path.display());
+                return Ok(());
+            }
+            if facebake::eval::capture::is_capture_recipe(&recipe) {
+                let res = facebake::eval::capture::run(
+                    &recipe,
+                    report.as_deref(),
+                    out.as_deref(),
+                    no_sheet,
+                )?;
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&res.report).expect("the report serializes")
+                    );
+                } else {
+                    print!("{}", res.report.table());
+                }
+                for p in &res.written {
+                    eprintln!("wrote {}", p.display());
+                }
                 return Ok(());
             }
             let opts = facebake::eval::RunOptions {

@@ -14,6 +14,8 @@ mod bake;
 mod cli;
 // facebake eval: cloning measured against ground truth (generated, and ICT-FaceKit).
 mod eval;
+// facebake eval on a capture recipe: every method on a real capture, as a contact sheet.
+mod capture_sheet;
 // facebake markers: fitted maps, maps from glTF nodes, region checks, previews.
 mod markers;
 // Real captures and meshes from ../shared/data (skipped, with a note, when absent).

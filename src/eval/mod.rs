@@ -14,6 +14,8 @@
 //! Only [`run`] and [`place_markers`] touch files; [`compute::evaluate`] is a function of
 //! plain data (tests call it on generated meshes).
 
+pub mod capture;
+pub mod capture_sheet;
 pub mod compute;
 pub mod load;
 pub mod place;

@@ -1,0 +1,22 @@
+# facebake eval, capture kind: the real AnimFace capture cloned onto lee_perry_smith with every method,
+# drawn as a contact sheet (no ground truth on this target: a picture to look at).
+#
+#   facebake eval recipes/eval/capture_lee_perry_smith.yaml [--report out/capture_lee_perry_smith.json]
+#
+# Each row is the bake of ../real/animface_lee_perry_smith.yaml with its solve section replaced (plain
+# methods: refinements off; default: the bake's defaults); columns are clips at their apex.
+# Needs ../shared/data beside the repository. Every path is relative to this file.
+version: 1
+name: lee_perry_smith
+
+capture:
+  bake: ../real/animface_lee_perry_smith.yaml
+  clips: [jaw_open, jaw_forward, jaw_right, jaw_left, cheeks, eyebrows]
+
+methods: [convex, cotangent, uniform, rbf, default]
+
+sheet:
+  path: ../../docs/images/capture_sheet_lee_perry_smith.png
+  cell_height: 170
+  yaw_deg: 20                  # the camera turned from the face front (the face frame of the markers)
+  motion_scale_mm: 20          # |U| at the top of the colour bar, mm of the performer's face
