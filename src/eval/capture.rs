@@ -215,6 +215,7 @@ pub fn solve_spec(method: Method, recipe: &SolveSpec) -> SolveSpec {
         anchor_beyond: 0.0,
         rotations: 0,
         rbf_prior: 0.0,
+        tension: 0.0,
         ..data.clone()
     };
     use crate::laplacian::WeightScheme;
@@ -609,7 +610,10 @@ mod tests {
         };
         let c = solve_spec(Method::Cotangent, &recipe);
         assert_eq!(c.weights, crate::laplacian::WeightScheme::Cotangent);
-        assert_eq!((c.anchor_beyond, c.rotations, c.rbf_prior), (0.0, 0, 0.0));
+        assert_eq!(
+            (c.anchor_beyond, c.rotations, c.rbf_prior, c.tension),
+            (0.0, 0, 0.0, 0.0)
+        );
         assert_eq!(c.align, recipe::Align::Scale);
         let d = solve_spec(Method::Default, &recipe);
         assert_eq!(
