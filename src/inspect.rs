@@ -142,7 +142,12 @@ fn inspect_gltf(path: &Path) -> Result<GltfSummary> {
     let bytes = std::fs::metadata(path)
         .map_err(|e| Error::io(path, e))?
         .len();
-    let (doc, buffers, _) = gltf::import(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let g = crate::mesh::gltf_load::parse_allowing_quantization(&file)
+        .map_err(|e| err(format!("cannot read: {e}")))?;
+    let buffers: Vec<gltf::buffer::Data> = gltf::import_buffers(&g.document, path.parent(), g.blob)
+        .map_err(|e| err(format!("cannot read its buffers: {e}")))?;
+    let doc = g.document;
     let meshes = doc
         .meshes()
         .map(|mesh| {

@@ -406,3 +406,39 @@ fn progress_bars_show_on_a_terminal_only_and_never_change_the_output() {
         "{json}"
     );
 }
+
+#[test]
+fn a_quantized_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() {
+    // The gltf crate rejects KHR_mesh_quantization: `inspect` of our own quantized output
+    // used to fail with "Unsupported extension".
+    let dir = temp_dir("cli-inspect-quantized");
+    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
+    let out = dir.join("out");
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let glb = out.join("demo_head.glb");
+    let (code, text, err) = facebake(&["inspect", "--json", s(&glb)]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(j["meshes"][0]["primitives"][0]["targets"], 6);
+    assert_eq!(j["meshes"][0]["target_names"][5], "surprise");
+    assert!(
+        j["extensions_used"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x == "KHR_mesh_quantization"),
+        "{j}"
+    );
+    // As a target it is refused, and the message says why.
+    let input = dir.join("quantized.glb");
+    std::fs::copy(&glb, &input).unwrap();
+    let fixture = crate::util::fixtures().join("demo_head.glb");
+    let again = demo_recipe(&dir, &[(s(&fixture), s(&input))]);
+    let (code, _, err) = facebake(&["check", s(&again)]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("KHR_mesh_quantization") && err.contains("quantized.glb"),
+        "{err}"
+    );
+}

@@ -186,8 +186,15 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
             (json, vec![bin], Some((data.positions.len(), v_of_render)))
         }
         "gltf" | "glb" => {
-            let gltf = gltf::Gltf::from_slice(&bytes)
-                .map_err(|e| mesh_err(format!("not a valid glTF 2.0 file: {e}")))?;
+            let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| {
+                if parse_allowing_quantization(&bytes).is_ok() {
+                    mesh_err(
+                        "uses KHR_mesh_quantization (integer-coded attributes, e.g. a facebake bake with `output.quantize: true`): targets must be float meshes; bake from the unquantized file".into(),
+                    )
+                } else {
+                    mesh_err(format!("not a valid glTF 2.0 file: {e}"))
+                }
+            })?;
             let json_bytes: Vec<u8> = if bytes.starts_with(b"glTF") {
                 gltf::Glb::from_slice(&bytes)
                     .map_err(|e| mesh_err(format!("bad GLB container: {e}")))?
@@ -718,4 +725,30 @@ fn obj_to_gltf(
     json["meshes"] = json!([{ "name": name, "primitives": [{ "attributes": attributes, "indices": ind, "mode": 4 }] }]);
     json["buffers"][0]["byteLength"] = json!(bin.len());
     Ok((json, bin, render.iter().map(|c| c.v).collect()))
+}
+
+/// Parses a glTF/GLB, also when its only unsupported required extension is
+/// KHR_mesh_quantization (which the gltf crate does not know): for reading a file's
+/// structure (`facebake inspect` on a quantized bake), not its vertex data.
+pub fn parse_allowing_quantization(bytes: &[u8]) -> Result<gltf::Gltf, gltf::Error> {
+    match gltf::Gltf::from_slice(bytes) {
+        Ok(g) => Ok(g),
+        Err(e) => {
+            let g = gltf::Gltf::from_slice_without_validation(bytes)?;
+            let only_quantization = g
+                .document
+                .extensions_required()
+                .all(|x| x == crate::export::quantize::EXTENSION);
+            let unsupported_only = matches!(&e, gltf::Error::Validation(errs)
+            if errs.iter().all(|(path, v)| {
+                matches!(v, gltf::json::validation::Error::Unsupported)
+                    && path.as_str().starts_with("extensionsRequired")
+            }));
+            if only_quantization && unsupported_only {
+                Ok(g)
+            } else {
+                Err(e)
+            }
+        }
+    }
 }
