@@ -86,7 +86,7 @@ impl ResponseBasis {
     /// glTF VEC3 array and of a NumPy (F, n, 3) array), `base` is #V or none (zero).
     ///
     /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. Per chunk, D is #M × 3k and
-    /// B is multiplied in blocks of [`GEMM_ROWS`] rows into one small scratch (it stays in
+    /// B is multiplied in blocks of [`GEMM_ROWS`] rows into one scratch (3 MiB: L3, not
     /// L2) that is interleaved into `out`, so nothing of the size of a frame is allocated
     /// and no fresh memory is faulted in per call (docs/performance.md: 2.3× faster than
     /// the former per-chunk n × 192 scratch at 50k vertices, 9× at 200k). The bytes are
