@@ -365,6 +365,17 @@ fn mesh_info(path: &Path) -> Result<MeshInfo> {
     })
 }
 
+/// The unit in which an OBJ `span` units across (bounding-box diagonal) is a head's size,
+/// 0.15-0.6 m, if exactly one is.
+fn obj_units_guess(span: f64) -> Option<&'static str> {
+    let fits: Vec<&str> = [("m", 1.0), ("cm", 0.01), ("mm", 0.001)]
+        .into_iter()
+        .filter(|(_, to_m)| (0.15..=0.6).contains(&(span * to_m)))
+        .map(|(u, _)| u)
+        .collect();
+    (fits.len() == 1).then(|| fits[0])
+}
+
 /// The text of a starter recipe, and notes for the user (stderr).
 pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
     let base = opts
@@ -419,9 +430,22 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         s += &format!("    {line}\n");
     }
     if let Some(span) = mesh.obj_span {
-        s += &format!(
-            "    units: m                      # OBJ coordinates: mm, cm or m (the mesh is {span:.3} units across)\n"
-        );
+        match obj_units_guess(span) {
+            Some(u) => {
+                s += &format!(
+                    "    units: {u}                     # OBJ coordinates: mm, cm or m; guessed: the mesh is {span:.3} units across, a head in {u}\n"
+                )
+            }
+            None => {
+                s += &format!(
+                    "    units: m                      # OBJ coordinates: mm, cm or m: UNKNOWN, set them (the mesh is {span:.3} units across; a head is 0.15-0.6 m)\n"
+                );
+                notes.push(format!(
+                    "{} is {span:.3} units across, not a head's size in m, cm or mm: `units: m` is a placeholder; set `units` (it scales the report's mm and the output's size)",
+                    opts.mesh.display()
+                ));
+            }
+        }
     }
     match &opts.markers {
         Some(map) => {
@@ -533,4 +557,18 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
     s += "  targets: keyshapes       # one morph target per clip (its apex); or frames\n";
     s += "  animations: true         # one weights animation per clip\n";
     Ok((s, notes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::obj_units_guess;
+
+    #[test]
+    fn obj_units_are_guessed_from_a_heads_size_or_not_at_all() {
+        assert_eq!(obj_units_guess(0.3), Some("m"));
+        assert_eq!(obj_units_guess(31.0), Some("cm")); // the ICT face
+        assert_eq!(obj_units_guess(330.0), Some("mm")); // Suzanne subdiv
+        assert_eq!(obj_units_guess(12.8), None); // Lee Perry-Smith: unit unknown
+        assert_eq!(obj_units_guess(2.7), None); // Suzanne low-poly (Blender units)
+    }
 }

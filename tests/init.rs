@@ -124,6 +124,10 @@ fn init_on_the_real_jaw_take_finds_the_hand_picked_clips() {
         &[(330, 500), (540, 700), (920, 1040), (1100, 1210)],
     );
     assert!(text.contains("# units: cm "), "{text}");
+    // The OBJ's unit is unknown (12.8 units across is no head's size in m, cm or mm): said
+    // in the recipe and on stderr, not silently `m` (it used to be).
+    assert!(text.contains("UNKNOWN, set them"), "{text}");
+    assert!(err.contains("12.786 units across"), "{err}");
     let (code, out, err) = facebake(&["check", s(&recipe)]);
     assert_eq!(code, 0, "{err}");
     assert!(out.ends_with("ok\n"), "{out}");
