@@ -189,6 +189,16 @@ fn the_eval_command_takes_a_capture_recipe() {
             "{m}: {stdout}"
         );
     }
+    // `--place-markers` is for ground-truth eval recipes: a capture recipe is told so
+    // (it used to fail with the eval parser's "unknown field `capture`").
+    let (code, _, stderr) = crate::cli::facebake(&["eval", p.to_str().unwrap(), "--place-markers"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("capture")
+            && stderr.contains("--place-markers")
+            && !stderr.contains("unknown field"),
+        "{stderr}"
+    );
 }
 
 /// The real capture on the two real targets (the pictures in docs/eval.md): every method

@@ -217,6 +217,13 @@ pub fn run(recipe_path: &Path, opts: &RunOptions) -> Result<RunOutput> {
 /// (landmarks + the capture's neutral frame) and writes it to `source.markers` (or into
 /// `out_dir`). Returns the path and a one-paragraph summary.
 pub fn place_markers(recipe_path: &Path, out_dir: Option<&Path>) -> Result<(PathBuf, String)> {
+    if capture::is_capture_recipe(recipe_path) {
+        return Err(Error::RecipeKey {
+            path: recipe_path.into(),
+            key: "capture".into(),
+            message: "`--place-markers` places markers on a ground-truth face (an eval recipe's `placement` section); a capture recipe uses its bake recipe's marker maps (see `facebake markers fit`)".into(),
+        });
+    }
     let plan = recipe::load(recipe_path)?;
     let Some(pl) = &plan.placement else {
         return Err(Error::RecipeKey {
