@@ -193,6 +193,8 @@ pub fn bake_with_progress(
             for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
                 let t = Instant::now();
                 let files = write::document_files(&b.path, &b.document, plan.output.format);
+                // What lands on disk (the .gltf and its .bin together), not only the buffer.
+                b.report.output_bytes = files.iter().map(|(_, bytes)| bytes.len()).sum();
                 commit(plan, &ch.name, &files, &[(ch, before)], progress)?;
                 b.report.export_s += t.elapsed().as_secs_f64();
                 b.report.status = "baked".into();

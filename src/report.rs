@@ -60,6 +60,8 @@ pub struct CharacterReport {
     pub status: String,
     pub mesh: String,
     pub output: String,
+    /// Bytes written to `output` (a `.gltf` with its `.bin`). In memory (no file) and in a
+    /// combined file: the size of the character's binary buffer.
     pub output_bytes: usize,
     /// Vertices of the primitive as stored (split at seams).
     pub vertices: usize,

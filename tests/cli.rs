@@ -49,6 +49,12 @@ fn bake_writes_the_file_and_a_json_report() {
     let c = &r["characters"][0];
     assert_eq!(c["constraints"], 41);
     assert_eq!(c["clips"].as_array().unwrap().len(), 6);
+    // The size the report (and the summary's KiB) gives is the file's (it was the binary
+    // buffer's, 1-2% less for the demo).
+    let on_disk = std::fs::metadata(dir.join("out/demo_head.glb"))
+        .unwrap()
+        .len();
+    assert_eq!(c["output_bytes"].as_u64(), Some(on_disk));
     for key in [
         "vertices",
         "welded_vertices",
