@@ -608,41 +608,33 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 println!("wrote {}", path.display());
                 return Ok(());
             }
-            if facebake::eval::capture::is_capture_recipe(&recipe) {
-                let res = facebake::eval::capture::run(
-                    &recipe,
-                    report.as_deref(),
-                    out.as_deref(),
-                    no_sheet,
-                )?;
-                if json {
-                    println!(
-                        "{}",
-                        serde_json::to_string_pretty(&res.report).expect("the report serializes")
-                    );
+            // (JSON, table, files written) of either kind of eval recipe.
+            let (report_json, table, written) =
+                if facebake::eval::capture::is_capture_recipe(&recipe) {
+                    let res = facebake::eval::capture::run(
+                        &recipe,
+                        report.as_deref(),
+                        out.as_deref(),
+                        no_sheet,
+                    )?;
+                    let j = serde_json::to_string_pretty(&res.report);
+                    (j, res.report.table(), res.written)
                 } else {
-                    print!("{}", res.report.table());
-                }
-                for p in &res.written {
-                    eprintln!("wrote {}", p.display());
-                }
-                return Ok(());
-            }
-            let opts = facebake::eval::RunOptions {
-                report,
-                out_dir: out,
-                no_sheet,
-            };
-            let res = facebake::eval::run(&recipe, &opts)?;
+                    let opts = facebake::eval::RunOptions {
+                        report,
+                        out_dir: out,
+                        no_sheet,
+                    };
+                    let res = facebake::eval::run(&recipe, &opts)?;
+                    let j = serde_json::to_string_pretty(&res.report);
+                    (j, res.report.table(), res.written)
+                };
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&res.report).expect("the report serializes")
-                );
+                println!("{}", report_json.expect("the report serializes"));
             } else {
-                print!("{}", res.report.table());
+                print!("{table}");
             }
-            for p in &res.written {
+            for p in &written {
                 eprintln!("wrote {}", p.display());
             }
             Ok(())

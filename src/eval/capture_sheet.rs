@@ -7,6 +7,7 @@
 use image::RgbaImage;
 
 use super::capture;
+use super::sheet::{centred_text, displaced, trim};
 use crate::geom::{self, V3};
 use crate::markers::regions;
 use crate::preview::{self, Shading, View, font};
@@ -178,21 +179,6 @@ pub fn layout(sheet: &CaptureSheet, opts: &Options, cell_width: u32) -> Layout {
 pub fn sheet_layout(sheet: &CaptureSheet, opts: &Options) -> Result<Layout, String> {
     let (_, cw) = camera(sheet, opts)?;
     Ok(layout(sheet, opts, cw))
-}
-
-fn trim(x: f64) -> String {
-    let s = format!("{x:.2}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-fn displaced(rest: &[V3], u: &[V3]) -> Vec<V3> {
-    rest.iter().zip(u).map(|(&p, &d)| geom::add(p, d)).collect()
-}
-
-fn centred_text(img: &mut RgbaImage, x0: u32, w: u32, y: u32, text: &str, c: [u8; 4], s: u32) {
-    let tw = font::text_width(text, s);
-    let x = x0 as i64 + (w as i64 - tw as i64) / 2;
-    preview::draw_text(img, x, y as i64, text, c, s);
 }
 
 /// Draws the sheet.

@@ -26,8 +26,24 @@ const FAINT: [u8; 4] = [110, 110, 110, 255];
 const PAPER: [u8; 4] = [255, 255, 255, 255];
 const PAD: u32 = 6;
 
-fn displaced(rest: &[V3], u: &[V3]) -> Vec<V3> {
+/// The rest positions moved by `u`.
+pub(super) fn displaced(rest: &[V3], u: &[V3]) -> Vec<V3> {
     rest.iter().zip(u).map(|(&p, &d)| geom::add(p, d)).collect()
+}
+
+/// `text` centred in the `w` pixels from `x0`, at height `y`.
+pub(super) fn centred_text(
+    img: &mut RgbaImage,
+    x0: u32,
+    w: u32,
+    y: u32,
+    text: &str,
+    c: [u8; 4],
+    s: u32,
+) {
+    let tw = font::text_width(text, s);
+    let x = x0 as i64 + (w as i64 - tw as i64) / 2;
+    preview::draw_text(img, x, y as i64, text, c, s);
 }
 
 fn rms_mm(a: &[V3], b: &[V3]) -> (f64, f64) {
@@ -181,9 +197,7 @@ pub fn contact_sheet(
                     );
                 }
             }
-            let tw = font::text_width(&caption, 1);
-            let cx = x0 as i64 + (block_w as i64 - tw as i64) / 2;
-            preview::draw_text(&mut img, cx, (y0 + ch + 3) as i64, &caption, FAINT, 1);
+            centred_text(&mut img, x0, block_w, y0 + ch + 3, &caption, FAINT, 1);
         }
     }
 
@@ -237,7 +251,8 @@ pub fn contact_sheet(
     img
 }
 
-fn trim(x: f64) -> String {
+/// `x` with at most two decimals and no trailing zeros.
+pub(super) fn trim(x: f64) -> String {
     let s = format!("{x:.2}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
