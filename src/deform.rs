@@ -85,22 +85,23 @@ pub fn mean_edge_length(positions: &[V3], triangles: &[[u32; 3]]) -> f64 {
 
 /// `λ = β (h / s)²` (see the module docs); 0 when β is 0 or the spacing is undefined.
 pub fn prior_lambda(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], beta: f64) -> f64 {
-    resolution_scaled(positions, triangles, points, beta)
+    beta.max(0.0) * resolution_scale(positions, triangles, points)
 }
 
 /// `μ = γ (h / s)²`, the tension's weight (see the module docs).
 pub fn tension_mu(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], gamma: f64) -> f64 {
-    resolution_scaled(positions, triangles, points, gamma)
+    gamma.max(0.0) * resolution_scale(positions, triangles, points)
 }
 
-/// `x (h / s)²`; 0 when `x` is 0 or the spacing is undefined.
-fn resolution_scaled(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], beta: f64) -> f64 {
+/// `(h / s)²`, h the mean edge length and s the median marker spacing; 0 when the spacing
+/// is undefined.
+fn resolution_scale(positions: &[V3], triangles: &[[u32; 3]], points: &[V3]) -> f64 {
     let s = retarget::median_spacing(points);
-    if beta <= 0.0 || s <= 0.0 {
+    if s <= 0.0 {
         return 0.0;
     }
     let h = mean_edge_length(positions, triangles);
-    beta * (h / s) * (h / s)
+    (h / s) * (h / s)
 }
 
 /// Builds the deformer and basis. `stencils[k]`, `marker_weight[k]` and `points[k]` are
@@ -133,7 +134,13 @@ pub fn build(
         (Vec::new(), 0.0)
     };
     let anchored = anchors.len();
-    let lambda = prior_lambda(positions, triangles, points, setup.rbf_prior);
+    // λ and μ share the mesh's (h / s)²: one pass over the edges.
+    let scale = if setup.rbf_prior > 0.0 || setup.tension > 0.0 {
+        resolution_scale(positions, triangles, points)
+    } else {
+        0.0
+    };
+    let lambda = setup.rbf_prior.max(0.0) * scale;
     // The prior holds every vertex the anchors do not: an anchored vertex stays at rest
     // (the RBF field is not zero far from the markers; pulled toward it, the back of the
     // demo head moved 0.1 mm).
@@ -157,7 +164,7 @@ pub fn build(
         setup.weights,
         &constraints,
         &anchors,
-        resolution_scaled(positions, triangles, points, setup.tension),
+        setup.tension.max(0.0) * scale,
         policy,
     )?;
     let basis = deformer.response_basis_with_prior(prior.as_ref().map(|field| Prior {

@@ -33,20 +33,25 @@ fn setup(rbf_prior: f64) -> LaplacianSetup {
     }
 }
 
-fn build(rbf_prior: f64) -> (deform::Built, Vec<V3>, Vec<[u32; 3]>, Vec<u32>) {
-    let (p, t, m) = cap();
+/// The deformer of mesh `(p, t)` with one unit-weight marker on each vertex of `m`.
+fn build_on(p: &[V3], t: &[[u32; 3]], m: &[u32], setup: &LaplacianSetup) -> deform::Built {
     let stencils: Vec<Vec<(u32, f64)>> = m.iter().map(|&v| vec![(v, 1.0)]).collect();
     let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
-    let b = deform::build(
-        &p,
-        &t,
+    deform::build(
+        p,
+        t,
         &stencils,
         &vec![1.0; m.len()],
         &points,
-        &setup(rbf_prior),
+        setup,
         UnconstrainedPolicy::Fail,
     )
-    .unwrap();
+    .unwrap()
+}
+
+fn build(rbf_prior: f64) -> (deform::Built, Vec<V3>, Vec<[u32; 3]>, Vec<u32>) {
+    let (p, t, m) = cap();
+    let b = build_on(&p, &t, &m, &setup(rbf_prior));
     (b, p, t, m)
 }
 
@@ -164,21 +169,15 @@ fn sheet_with_central_markers(tension: f64) -> (deform::Built, Vec<V3>, Vec<u32>
         .iter()
         .flat_map(|&r| [7u32, 10, 13].map(|c| r * 21 + c))
         .collect();
-    let stencils: Vec<Vec<(u32, f64)>> = m.iter().map(|&v| vec![(v, 1.0)]).collect();
-    let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
-    let b = deform::build(
+    let b = build_on(
         &p,
         &t,
-        &stencils,
-        &vec![1.0; m.len()],
-        &points,
+        &m,
         &LaplacianSetup {
             tension,
             ..setup(0.0)
         },
-        UnconstrainedPolicy::Fail,
-    )
-    .unwrap();
+    );
     (b, p, m)
 }
 
