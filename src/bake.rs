@@ -484,15 +484,15 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
     })?;
     let diag = mesh.bbox_diagonal();
     for f in &features {
-        if let Some(d) = f.projected_from {
-            if d > 0.02 * diag {
-                // (reported in mesh units of the solve space)
-                report.warnings.push(format!(
-                    "marker `{}`: its point was {:.1} mm from the surface before projection",
-                    f.marker,
-                    d * 1e3
-                ));
-            }
+        if let Some(d) = f.projected_from
+            && d > 0.02 * diag
+        {
+            // (reported in mesh units of the solve space)
+            report.warnings.push(format!(
+                "marker `{}`: its point was {:.1} mm from the surface before projection",
+                f.marker,
+                d * 1e3
+            ));
         }
     }
     report.constraints = features.len();

@@ -196,12 +196,12 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             "frames [{first}, {last}]: a clip needs at least 2 frames"
         ));
     }
-    if let NeutralSpec::Frame(n) | NeutralSpec::Within(_, n) = opts.neutral {
-        if n >= total {
-            return Err(format!(
-                "neutral frame {n} is outside the file, which has {total} frames"
-            ));
-        }
+    if let NeutralSpec::Frame(n) | NeutralSpec::Within(_, n) = opts.neutral
+        && n >= total
+    {
+        return Err(format!(
+            "neutral frame {n} is outside the file, which has {total} frames"
+        ));
     }
     let (units, units_from) = match (clip.units, opts.units) {
         (Some(u), _) => (u, "file"),
@@ -216,14 +216,14 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
         first_frame: first,
         ..Default::default()
     };
-    if let (Some(file_units), Some(recipe_units)) = (clip.units, opts.units) {
-        if file_units != recipe_units {
-            report.warnings.push(format!(
-                "the recipe says units {}, the file says {}: using the file's",
-                recipe_units.as_str(),
-                file_units.as_str()
-            ));
-        }
+    if let (Some(file_units), Some(recipe_units)) = (clip.units, opts.units)
+        && file_units != recipe_units
+    {
+        report.warnings.push(format!(
+            "the recipe says units {}, the file says {}: using the file's",
+            recipe_units.as_str(),
+            file_units.as_str()
+        ));
     }
 
     // The needed markers, for the whole file: metres, glTF axes.

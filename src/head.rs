@@ -101,10 +101,10 @@ pub fn node_keys(node: &Similarity, poses: &[Similarity]) -> (Vec<[f32; 3]>, Vec
     for p in poses {
         let local = node.then_after(p);
         let mut q = geom::quaternion(&local.rotation);
-        if let Some(pq) = prev {
-            if pq.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
-                q = q.map(|x| -x);
-            }
+        if let Some(pq) = prev
+            && pq.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>() < 0.0
+        {
+            q = q.map(|x| -x);
         }
         prev = Some(q);
         translations.push(local.translation.map(|x| x as f32));

@@ -114,17 +114,14 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"))
+        && let Ok(text) = std::fs::read(&ch.mesh_path)
+        && let Ok(json) = serde_json::from_slice::<serde_json::Value>(&text)
     {
-        if let Ok(text) = std::fs::read(&ch.mesh_path) {
-            if let Ok(json) = serde_json::from_slice::<serde_json::Value>(&text) {
-                let dir = ch.mesh_path.parent().unwrap_or(Path::new(""));
-                for key in ["buffers", "images"] {
-                    for item in json[key].as_array().into_iter().flatten() {
-                        if let Some(uri) = item["uri"].as_str().filter(|u| !u.starts_with("data:"))
-                        {
-                            files.push(normalize(&dir.join(uri)));
-                        }
-                    }
+        let dir = ch.mesh_path.parent().unwrap_or(Path::new(""));
+        for key in ["buffers", "images"] {
+            for item in json[key].as_array().into_iter().flatten() {
+                if let Some(uri) = item["uri"].as_str().filter(|u| !u.starts_with("data:")) {
+                    files.push(normalize(&dir.join(uri)));
                 }
             }
         }

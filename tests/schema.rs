@@ -63,13 +63,13 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                 }
             }
             "minimum" | "maximum" => {
-                if let (Some(x), Some(b)) = (v.as_f64(), rule.as_f64()) {
-                    if (k == "minimum" && x < b) || (k == "maximum" && x > b) {
-                        errors.push(format!(
-                            "{at}: {}",
-                            format_args!("{x} is out of range ({k} {b})")
-                        ));
-                    }
+                if let (Some(x), Some(b)) = (v.as_f64(), rule.as_f64())
+                    && ((k == "minimum" && x < b) || (k == "maximum" && x > b))
+                {
+                    errors.push(format!(
+                        "{at}: {}",
+                        format_args!("{x} is out of range ({k} {b})")
+                    ));
                 }
             }
             "minLength" | "maxLength" => {

@@ -252,7 +252,7 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
                 ));
             }
         }
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let len = |k: &str| arrays[ARRAYS.iter().position(|a| *a == k).expect("listed")].len();

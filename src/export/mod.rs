@@ -362,7 +362,7 @@ fn back_zero_accessors(json: &mut Value, bin: &mut Vec<u8>, first: usize) {
 fn merge_buffers(json: &mut Value, buffers: &[Vec<u8>], bin: &mut Vec<u8>) {
     let mut offsets = Vec::with_capacity(buffers.len());
     for b in buffers {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         offsets.push(bin.len());
@@ -440,12 +440,13 @@ fn percent_decode(s: &str) -> String {
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let Ok(x) = u8::from_str_radix(&s[i + 1..i + 3], 16) {
-                out.push(x);
-                i += 3;
-                continue;
-            }
+        if b[i] == b'%'
+            && i + 2 < b.len()
+            && let Ok(x) = u8::from_str_radix(&s[i + 1..i + 3], 16)
+        {
+            out.push(x);
+            i += 3;
+            continue;
         }
         out.push(b[i]);
         i += 1;
@@ -493,7 +494,7 @@ fn pad_existing_weight_animations(
                 ));
             };
             let vals: Vec<f32> = wts.into_f32().collect();
-            if old_k == 0 || vals.len() % old_k != 0 {
+            if old_k == 0 || !vals.len().is_multiple_of(old_k) {
                 return Err(format!(
                     "animation {}: {} weights do not divide into {old_k} targets",
                     anim.index(),

@@ -21,11 +21,11 @@ pub fn write_glb(path: &Path, doc: &Document) -> std::io::Result<()> {
 /// The bytes of a .glb file: header, JSON chunk (space padded), BIN chunk (zero padded).
 pub fn glb_bytes(doc: &Document) -> Vec<u8> {
     let mut json = serde_json::to_vec(&doc.json).expect("JSON values always serialize");
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let mut bin = doc.bin.clone();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };

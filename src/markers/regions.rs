@@ -303,13 +303,13 @@ pub fn check(points: &[(String, V3)]) -> Result<(FaceFrame, Vec<Flag>), String> 
             .iter()
             .filter_map(|n| get(n))
             .collect::<Vec<_>>(),
-    ) {
-        if !eyes.is_empty() && nose[2] <= geom::centroid(&eyes)[2] {
-            flag(
+    ) && !eyes.is_empty()
+        && nose[2] <= geom::centroid(&eyes)[2]
+    {
+        flag(
                 "NoseHead",
                 "the nose tip is behind the eyes in the map's own frame: left and right are swapped for the whole map (mirrored)".into(),
             );
-        }
     }
     let mid_tol = 0.08 * frame.width;
     for (name, q) in &local {
@@ -377,29 +377,29 @@ pub fn check(points: &[(String, V3)]) -> Result<(FaceFrame, Vec<Flag>), String> 
         }
     }
     for (a, b) in ABOVE {
-        if let (Some(pa), Some(pb)) = (get(a), get(b)) {
-            if pa[1] <= pb[1] {
-                flag(
-                    a,
-                    format!(
-                        "should be above {b} but is {:.1} mm below it",
-                        mm(pb[1] - pa[1])
-                    ),
-                );
-            }
+        if let (Some(pa), Some(pb)) = (get(a), get(b))
+            && pa[1] <= pb[1]
+        {
+            flag(
+                a,
+                format!(
+                    "should be above {b} but is {:.1} mm below it",
+                    mm(pb[1] - pa[1])
+                ),
+            );
         }
     }
     for (a, b) in OUTSIDE {
-        if let (Some(pa), Some(pb)) = (get(a), get(b)) {
-            if pa[0].abs() <= pb[0].abs() {
-                flag(
-                    a,
-                    format!(
-                        "should be farther from the midline than {b} but is {:.1} mm nearer",
-                        mm(pb[0].abs() - pa[0].abs())
-                    ),
-                );
-            }
+        if let (Some(pa), Some(pb)) = (get(a), get(b))
+            && pa[0].abs() <= pb[0].abs()
+        {
+            flag(
+                a,
+                format!(
+                    "should be farther from the midline than {b} but is {:.1} mm nearer",
+                    mm(pb[0].abs() - pa[0].abs())
+                ),
+            );
         }
     }
     Ok((frame, flags))

@@ -320,7 +320,7 @@ fn from_document(
                 Some(ix) => ix.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
             };
-            if indices.len() % 3 != 0 {
+            if !indices.len().is_multiple_of(3) {
                 return Err(err(format!(
                     "index count {} is not a multiple of 3",
                     indices.len()
@@ -573,13 +573,13 @@ fn pick_mesh(doc: &gltf::Document, select: &MeshSelect) -> Result<usize, String>
         let mesh = node
             .mesh()
             .ok_or_else(|| format!("node `{node_name}` has no mesh"))?;
-        if let Some(mesh_name) = &select.mesh {
-            if mesh.name() != Some(mesh_name.as_str()) {
-                return Err(format!(
-                    "node `{node_name}` instances mesh `{}`, not `{mesh_name}`",
-                    mesh.name().unwrap_or("")
-                ));
-            }
+        if let Some(mesh_name) = &select.mesh
+            && mesh.name() != Some(mesh_name.as_str())
+        {
+            return Err(format!(
+                "node `{node_name}` instances mesh `{}`, not `{mesh_name}`",
+                mesh.name().unwrap_or("")
+            ));
         }
         return Ok(mesh.index());
     }

@@ -127,10 +127,10 @@ pub fn world_transforms(json: &Value) -> Vec<Affine> {
     let mut parent = vec![usize::MAX; nodes.len()];
     for (i, n) in nodes.iter().enumerate() {
         for c in n["children"].as_array().into_iter().flatten() {
-            if let Some(c) = c.as_u64().map(|c| c as usize).filter(|&c| c < nodes.len()) {
-                if parent[c] == usize::MAX {
-                    parent[c] = i;
-                }
+            if let Some(c) = c.as_u64().map(|c| c as usize).filter(|&c| c < nodes.len())
+                && parent[c] == usize::MAX
+            {
+                parent[c] = i;
             }
         }
     }

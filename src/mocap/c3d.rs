@@ -581,7 +581,7 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
                     n
                 }
                 None => {
-                    if h_analog % ch != 0 {
+                    if !h_analog.is_multiple_of(ch) {
                         cx.warn(format!(
                             "header (byte 4): {h_analog} analog values per frame is not a multiple of ANALOG:USED {ch}"
                         ));

@@ -113,10 +113,8 @@ fn detect_separator(line: &str) -> Option<char> {
     for c in line.chars() {
         if c == '"' {
             in_quotes = !in_quotes;
-        } else if !in_quotes {
-            if let Some(i) = cands.iter().position(|&s| s == c) {
-                counts[i] += 1;
-            }
+        } else if !in_quotes && let Some(i) = cands.iter().position(|&s| s == c) {
+            counts[i] += 1;
         }
     }
     let (best, &n) = counts
@@ -223,14 +221,14 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             message: "empty file: no header row".into(),
         });
     };
-    if let Some(s) = opts.separator {
-        if s == '"' || s.is_alphanumeric() || matches!(s, '.' | '-' | '+' | '\n' | '\r') {
-            return Err(CsvError {
-                line: None,
-                column: None,
-                message: format!("`{}` cannot be a separator", s.escape_debug()),
-            });
-        }
+    if let Some(s) = opts.separator
+        && (s == '"' || s.is_alphanumeric() || matches!(s, '.' | '-' | '+' | '\n' | '\r'))
+    {
+        return Err(CsvError {
+            line: None,
+            column: None,
+            message: format!("`{}` cannot be a separator", s.escape_debug()),
+        });
     }
     let mut warnings = Vec::new();
 
@@ -533,23 +531,22 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         }
         seen_data = true;
         let cells = split(line, sep);
-        if cells.len() > ncols {
-            if let Some((j, _)) = cells
+        if cells.len() > ncols
+            && let Some((j, _)) = cells
                 .iter()
                 .enumerate()
                 .skip(ncols)
                 .find(|(_, c)| !c.is_empty())
-            {
-                return Err(err(
-                    line_no,
-                    Some(j + 1),
-                    format!(
-                        "row has {} cells, the header {ncols} (is the separator `{}` right?)",
-                        cells.len(),
-                        sep.escape_debug()
-                    ),
-                ));
-            }
+        {
+            return Err(err(
+                line_no,
+                Some(j + 1),
+                format!(
+                    "row has {} cells, the header {ncols} (is the separator `{}` right?)",
+                    cells.len(),
+                    sep.escape_debug()
+                ),
+            ));
         }
         if cells.len() < needed {
             short_rows.0 += 1;
@@ -589,13 +586,13 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             let s = cells.get(c).map(String::as_str).unwrap_or("");
             match value(s, sep) {
                 Value::Num(f) => {
-                    if let Some((pf, pl)) = prev_frame {
-                        if f != pf + 1.0 {
-                            frame_jumps.0 += 1;
-                            frame_jumps.1.get_or_insert(format!(
-                                "from {pf} (line {pl}) to {f} (line {line_no})"
-                            ));
-                        }
+                    if let Some((pf, pl)) = prev_frame
+                        && f != pf + 1.0
+                    {
+                        frame_jumps.0 += 1;
+                        frame_jumps.1.get_or_insert(format!(
+                            "from {pf} (line {pl}) to {f} (line {line_no})"
+                        ));
                     }
                     prev_frame = Some((f, line_no));
                 }
@@ -723,14 +720,14 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         _ => None,
     };
     let file_rate = time_rate.or(vicon_rate);
-    if let Some(o) = opts.rate_hz {
-        if !(o.is_finite() && o > 0.0) {
-            return Err(CsvError {
-                line: None,
-                column: None,
-                message: format!("rate {o} Hz must be a positive number"),
-            });
-        }
+    if let Some(o) = opts.rate_hz
+        && !(o.is_finite() && o > 0.0)
+    {
+        return Err(CsvError {
+            line: None,
+            column: None,
+            message: format!("rate {o} Hz must be a positive number"),
+        });
     }
     let rate_hz = match (file_rate, opts.rate_hz) {
         (Some(f), Some(o)) => {

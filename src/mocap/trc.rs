@@ -115,16 +115,16 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
             return Err(err(4, None, format!("marker name `{n}` appears twice")));
         }
     }
-    if let Some(d) = declared_markers {
-        if d != names.len() {
-            warnings.push(ReadWarning {
-                line: Some(3),
-                message: format!(
-                    "header says NumMarkers {d}, the name row has {}",
-                    names.len()
-                ),
-            });
-        }
+    if let Some(d) = declared_markers
+        && d != names.len()
+    {
+        warnings.push(ReadWarning {
+            line: Some(3),
+            message: format!(
+                "header says NumMarkers {d}, the name row has {}",
+                names.len()
+            ),
+        });
     }
     let m = names.len();
 
@@ -194,13 +194,13 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     if frames == 0 {
         return Err(err(lines.len(), None, "no data rows"));
     }
-    if let Some(d) = declared_frames {
-        if d != frames {
-            warnings.push(ReadWarning {
-                line: Some(3),
-                message: format!("header says NumFrames {d}, the file has {frames} data rows"),
-            });
-        }
+    if let Some(d) = declared_frames
+        && d != frames
+    {
+        warnings.push(ReadWarning {
+            line: Some(3),
+            message: format!("header says NumFrames {d}, the file has {frames} data rows"),
+        });
     }
     Ok(MarkerClip {
         names,

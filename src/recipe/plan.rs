@@ -192,13 +192,13 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 format!("expression set `{}` is defined twice", set.name),
             ));
         }
-        if let Some(r) = set.rate_hz {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(key_err(
-                    format!("{skey}.rate_hz"),
-                    format!("{r} must be a positive number"),
-                ));
-            }
+        if let Some(r) = set.rate_hz
+            && !(r.is_finite() && r > 0.0)
+        {
+            return Err(key_err(
+                format!("{skey}.rate_hz"),
+                format!("{r} must be a positive number"),
+            ));
         }
         let stable = set.stable_markers.clone().unwrap_or_default();
         if recipe.output.head_motion && stable.is_empty() {
@@ -327,21 +327,21 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 format!("{skey}.file")
             };
             let file = existing(file_key, rel)?;
-            if let Some([a, b]) = c.frames {
-                if a > b {
-                    return Err(key_err(
-                        format!("{ckey}.frames"),
-                        format!("[{a}, {b}]: the first frame is after the last"),
-                    ));
-                }
+            if let Some([a, b]) = c.frames
+                && a > b
+            {
+                return Err(key_err(
+                    format!("{ckey}.frames"),
+                    format!("[{a}, {b}]: the first frame is after the last"),
+                ));
             }
-            if let (Some(ApexSpec::Frame(f)), Some([a, b])) = (c.apex, c.frames) {
-                if f < a || f > b {
-                    return Err(key_err(
-                        format!("{ckey}.apex"),
-                        format!("apex frame {f} is outside the clip's frames [{a}, {b}]"),
-                    ));
-                }
+            if let (Some(ApexSpec::Frame(f)), Some([a, b])) = (c.apex, c.frames)
+                && (f < a || f > b)
+            {
+                return Err(key_err(
+                    format!("{ckey}.apex"),
+                    format!("apex frame {f} is outside the clip's frames [{a}, {b}]"),
+                ));
             }
             ids.push(clips.len());
             clips.push(ClipPlan {
@@ -490,13 +490,13 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             format!("{} must be a number > 0", out.basis_tolerance_mm),
         ));
     }
-    if let Some(name) = &out.combined {
-        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
-            return Err(key_err(
-                "output.combined".into(),
-                format!("`{name}` cannot be used as a file name"),
-            ));
-        }
+    if let Some(name) = &out.combined
+        && (name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.'))
+    {
+        return Err(key_err(
+            "output.combined".into(),
+            format!("`{name}` cannot be used as a file name"),
+        ));
     }
     let plan = Plan {
         recipe_path: recipe_path.to_path_buf(),
