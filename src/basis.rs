@@ -8,6 +8,9 @@ use rayon::prelude::*;
 
 use crate::geom::V3;
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+
 /// Frames per dense product. Fixed, so that the floating-point work per frame (and so the
 /// output bytes) do not depend on the number of threads.
 pub const FRAMES_PER_CHUNK: usize = 64;
@@ -21,19 +24,24 @@ pub const GEMM_ROWS: usize = 2048;
 #[derive(Debug, Clone)]
 pub struct ResponseBasis {
     mat: Mat<f64>,
+    /// B repacked for the AVX-512 kernel, built on first use where the CPU has AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    panels: std::sync::OnceLock<Option<avx512::Panels>>,
 }
 
 impl ResponseBasis {
     /// From a column-major #V × #M array.
     pub fn from_col_major(n: usize, m: usize, values: &[f64]) -> Self {
         assert_eq!(values.len(), n * m);
-        Self {
-            mat: Mat::from_fn(n, m, |i, j| values[j * n + i]),
-        }
+        Self::from_mat(Mat::from_fn(n, m, |i, j| values[j * n + i]))
     }
 
     pub(crate) fn from_mat(mat: Mat<f64>) -> Self {
-        Self { mat }
+        Self {
+            mat,
+            #[cfg(target_arch = "x86_64")]
+            panels: std::sync::OnceLock::new(),
+        }
     }
 
     /// Number of vertices (#V).
@@ -85,23 +93,66 @@ impl ResponseBasis {
     /// `frames` is frame-major (#F × #M), `out` is #F × #V × 3 (C order: the layout of a
     /// glTF VEC3 array and of a NumPy (F, n, 3) array), `base` is #V or none (zero).
     ///
-    /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. Per chunk, D is #M × 3k and
-    /// B is multiplied in blocks of [`GEMM_ROWS`] rows into one scratch (3 MiB: L3, not
-    /// L2) that is interleaved into `out`, so nothing of the size of a frame is allocated
-    /// and no fresh memory is faulted in per call (docs/performance.md: 2.3× faster than
-    /// the former per-chunk n × 192 scratch at 50k vertices, 9× at 200k). The bytes are
-    /// those of one faer product per chunk and do not depend on the thread count.
+    /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. Where the CPU has AVX-512F
+    /// the product, the interleave and `base` are one fused kernel (`basis/avx512.rs`);
+    /// elsewhere it is [`Self::apply_frames_into_faer`]. Either gives bytes that do not
+    /// depend on the thread count; the two differ by rounding (~1e-16 relative).
     pub fn apply_frames_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
+        if self.frame_count(frames, base, out) == 0 {
+            return;
+        }
         let (n, m) = (self.vertices(), self.constraints());
-        assert!(m > 0 && frames.len() % m == 0, "frames are F × {m}");
+        #[cfg(target_arch = "x86_64")]
+        if let Some(panels) = self
+            .panels
+            .get_or_init(|| avx512::available().then(|| avx512::Panels::new(self.mat.as_ref())))
+        {
+            let base = panels.padded_base(base);
+            out.par_chunks_mut(FRAMES_PER_CHUNK * n * 3)
+                .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
+                // SAFETY: the panels exist only where the CPU has AVX-512F.
+                .for_each(|(o, d)| unsafe { panels.apply_task(d, &base, o) });
+            return;
+        }
+        self.apply_frames_into_faer(frames, base, out);
+    }
+
+    /// Checks the shapes of an `apply_frames_into` call; the frames to compute (0 when
+    /// there are no frames or no vertices).
+    fn frame_count(&self, frames: &[V3], base: Option<&[V3]>, out: &[f64]) -> usize {
+        let (n, m) = (self.vertices(), self.constraints());
+        assert!(
+            m > 0 && frames.len().is_multiple_of(m),
+            "frames are F × {m}"
+        );
         let count = frames.len() / m;
         assert_eq!(out.len(), count * n * 3, "out is F × n × 3");
         if let Some(b) = base {
             assert_eq!(b.len(), n, "base is n positions");
         }
-        if count == 0 || n == 0 {
+        if n == 0 { 0 } else { count }
+    }
+
+    /// Which product [`Self::apply_frames_into`] runs on this CPU, in words.
+    pub fn kernel(&self) -> &'static str {
+        #[cfg(target_arch = "x86_64")]
+        if avx512::available() {
+            return "fused AVX-512 kernel: B in 32-row panels, 32 vertices × 2 frames × 3 coordinates per register tile, V0 added and the result interleaved and streamed straight into the buffer";
+        }
+        "faer matmul on row blocks of B into a reused scratch, then V0 + U interleaved into the buffer"
+    }
+
+    /// [`Self::apply_frames_into`] on faer's matmul, on any CPU: per chunk, D is #M × 3k
+    /// and B is multiplied in blocks of [`GEMM_ROWS`] rows into one scratch (3 MiB: L3,
+    /// not L2) that is interleaved into `out`, so nothing of the size of a frame is
+    /// allocated and no fresh memory is faulted in per call (docs/performance.md: 2.3×
+    /// faster than the former per-chunk n × 192 scratch at 50k vertices, 9× at 200k).
+    /// The bytes are those of one faer product per chunk.
+    pub fn apply_frames_into_faer(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
+        if self.frame_count(frames, base, out) == 0 {
             return;
         }
+        let (n, m) = (self.vertices(), self.constraints());
         out.par_chunks_mut(FRAMES_PER_CHUNK * n * 3)
             .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
             .for_each(|(o, d)| self.apply_chunk_into(d, base, o));
@@ -222,5 +273,60 @@ mod tests {
             b.apply_frames(&per_frame).concat().as_flattened(),
             &plain[..]
         );
+    }
+
+    /// A basis with `n` rows and 41 columns, `frames` frames of displacements, a base.
+    fn case(n: usize, frames: usize) -> (ResponseBasis, Vec<V3>, Vec<V3>) {
+        let m = 41;
+        let vals: Vec<f64> = (0..n * m).map(|i| ((i as f64) * 0.618).sin()).collect();
+        let d = (0..frames * m)
+            .map(|i| [(i as f64 * 0.1).sin(), 0.01, -(i as f64) * 1e-3])
+            .collect();
+        let base = (0..n)
+            .map(|i| [(i as f64).cos(), 1.0 / (1.0 + i as f64), 0.3])
+            .collect();
+        (ResponseBasis::from_col_major(n, m, &vals), d, base)
+    }
+
+    #[test]
+    fn the_fast_product_agrees_with_faer_at_every_alignment_and_leaves_the_rest_alone() {
+        // 3 panels and a tail of 7; n odd, so the frames start at every 8-byte offset
+        // within a cache line; and the whole output at each of the 8 offsets too.
+        let (n, frames) = (32 * 3 + 7, 2 * FRAMES_PER_CHUNK + 5);
+        let (b, d, base) = case(n, frames);
+        let len = frames * n * 3;
+        let mut want = vec![0.0; len];
+        b.apply_frames_into_faer(&d, Some(&base), &mut want);
+        for offset in 0..8 {
+            let mut buf = vec![-7.0; len + 16];
+            b.apply_frames_into(&d, Some(&base), &mut buf[offset..offset + len]);
+            assert!(buf[..offset].iter().all(|&x| x == -7.0), "offset {offset}");
+            assert!(
+                buf[offset + len..].iter().all(|&x| x == -7.0),
+                "offset {offset}"
+            );
+            for (k, (x, y)) in buf[offset..offset + len].iter().zip(&want).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                    "offset {offset}, value {k}: {x} vs {y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn apply_frames_into_gives_the_same_bytes_on_one_thread_or_two() {
+        let (n, frames) = (32 * 5 + 3, 3 * FRAMES_PER_CHUNK + 1);
+        let (b, d, base) = case(n, frames);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut out = vec![0.0; frames * n * 3];
+            pool.install(|| b.apply_frames_into(&d, Some(&base), &mut out));
+            out.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()
+        };
+        assert_eq!(run(1), run(2));
     }
 }

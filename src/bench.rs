@@ -10,9 +10,9 @@
 //! timed on a subset of frames and checked against the basis path.
 //!
 //! Two per-frame products writing V0 + B d straight into one `(F, n, 3)` buffer are timed
-//! beside `apply_frames`: `apply_frames_into` (faer's matmul on row blocks of B, what
-//! the bake uses) and the private prototype [`BlockedBasis`] (a hand loop without FMA, the
-//! same bytes on any CPU). A private refactorization
+//! beside `apply_frames`: `apply_frames_into` (what the bake uses: the fused AVX-512 kernel
+//! where the CPU has it) and `apply_frames_into_faer` (faer's matmul on row blocks of B,
+//! the path on any other CPU). A private refactorization
 //! ([`Direct`]) reports what `Deformer` does not expose: fill, symbolic vs numeric time,
 //! and the triangular solve with reused buffers, one and 32 frames per solve.
 //! See docs/performance.md for the measurements against the peer.
@@ -265,7 +265,7 @@ impl BenchResult {
             line(
                 &format!(
                     "prototype {} per frame",
-                    ["A (faer)", "B (loop)"].get(k).unwrap_or(&"?")
+                    ["A (bake's path)", "B (faer)"].get(k).unwrap_or(&"?")
                 ),
                 format!(
                     "{} into touched memory, {} into fresh memory (diff {:.1e})",
@@ -994,142 +994,7 @@ fn run_direct(
     })
 }
 
-// ------------------------------------------------------------------ the prototype
-
-/// Rows per block of the prototype's kernel: a block of B (m × ROWS) stays in L1 and the
-/// 3 × ROWS accumulators in registers (12 AVX2 registers).
-const ROWS: usize = 16;
-/// Rows per super-block: m × SUPER doubles of B (~0.7 MB at m = 41) stay in L2 while
-/// every frame of a task's chunk is computed.
-const SUPER: usize = 2048;
-/// Frames per parallel task (fixed: the work per frame does not depend on the threads).
-const FRAMES_PER_TASK: usize = 32;
-
-/// B (n × m) in row blocks of [`ROWS`]: block b holds column k's rows
-/// `b·ROWS .. b·ROWS + ROWS` contiguously (zero padded), so one frame of one block is
-/// `3 × m` multiply-adds on ROWS-long vectors, which the compiler vectorizes.
-///
-/// Every output value is `V0[i][c] + (((0 + B[i,0] d[0][c]) + B[i,1] d[1][c]) + ...)`,
-/// a multiply then an add in k order, never fused: the bytes are the same for any
-/// thread count and on any CPU (the AVX2 build of the loop and the baseline one agree).
-pub(crate) struct BlockedBasis {
-    n: usize,
-    m: usize,
-    blocks: Vec<f64>,
-}
-
-impl BlockedBasis {
-    pub(crate) fn new(b: &ResponseBasis) -> Self {
-        let (n, m) = (b.vertices(), b.constraints());
-        let nb = n.div_ceil(ROWS);
-        let mut blocks = vec![0.0; nb * m * ROWS];
-        blocks
-            .par_chunks_mut(m * ROWS)
-            .enumerate()
-            .for_each(|(blk, dst)| {
-                for k in 0..m {
-                    for r in 0..ROWS {
-                        let i = blk * ROWS + r;
-                        if i < n {
-                            dst[k * ROWS + r] = b.get(i, k);
-                        }
-                    }
-                }
-            });
-        Self { n, m, blocks }
-    }
-
-    /// `out[f] = rest + B disp[f]`, `out` being frames × n × 3 (C order), `disp` frames × m.
-    pub(crate) fn apply_into(&self, rest: &[V3], disp: &[V3], out: &mut [f64]) {
-        self.apply_into_with(rest, disp, out, Kernel::detect())
-    }
-
-    fn apply_into_with(&self, rest: &[V3], disp: &[V3], out: &mut [f64], kernel: Kernel) {
-        let (n, m) = (self.n, self.m);
-        assert_eq!(rest.len(), n);
-        assert!(m > 0 && disp.len() % m == 0);
-        let frames = disp.len() / m;
-        assert_eq!(out.len(), frames * n * 3);
-        if frames == 0 || n == 0 {
-            return;
-        }
-        out.par_chunks_mut(FRAMES_PER_TASK * n * 3)
-            .zip(disp.par_chunks(FRAMES_PER_TASK * m))
-            .for_each(|(o, d)| match kernel {
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: `Kernel::detect` picks Avx2 only when the CPU has AVX2.
-                Kernel::Avx2 => unsafe { self.task_avx2(rest, d, o) },
-                Kernel::Baseline => self.task(rest, d, o),
-            });
-    }
-
-    /// The loop nest: super-blocks of rows (B in L2), frames, blocks of rows (B in L1).
-    /// No closures inside, so that it compiles with the target features of its caller.
-    #[inline(always)]
-    fn task(&self, rest: &[V3], disp: &[V3], out: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        let frames = disp.len() / m;
-        let nb = n.div_ceil(ROWS);
-        let per_super = SUPER / ROWS;
-        for sb in (0..nb).step_by(per_super) {
-            let sb_end = (sb + per_super).min(nb);
-            for f in 0..frames {
-                let d = &disp[f * m..(f + 1) * m];
-                let of = &mut out[f * n * 3..(f + 1) * n * 3];
-                for blk in sb..sb_end {
-                    let bb = &self.blocks[blk * m * ROWS..(blk + 1) * m * ROWS];
-                    let mut ax = [0.0f64; ROWS];
-                    let mut ay = [0.0f64; ROWS];
-                    let mut az = [0.0f64; ROWS];
-                    for (col, dk) in bb.chunks_exact(ROWS).zip(d) {
-                        let col: &[f64; ROWS] = col.try_into().expect("ROWS values");
-                        for r in 0..ROWS {
-                            ax[r] += col[r] * dk[0];
-                            ay[r] += col[r] * dk[1];
-                            az[r] += col[r] * dk[2];
-                        }
-                    }
-                    let i0 = blk * ROWS;
-                    let rows = ROWS.min(n - i0);
-                    let o = &mut of[i0 * 3..(i0 + rows) * 3];
-                    for (r, (o, p)) in o.chunks_exact_mut(3).zip(&rest[i0..i0 + rows]).enumerate() {
-                        o[0] = p[0] + ax[r];
-                        o[1] = p[1] + ay[r];
-                        o[2] = p[2] + az[r];
-                    }
-                }
-            }
-        }
-    }
-
-    /// [`Self::task`] compiled for AVX2 (4 doubles per instruction instead of SSE2's 2).
-    /// Multiplies and adds stay separate (no FMA), so the result is the baseline's.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn task_avx2(&self, rest: &[V3], disp: &[V3], out: &mut [f64]) {
-        self.task(rest, disp, out)
-    }
-}
-
-/// Which build of the kernel [`BlockedBasis`] runs (they give identical bytes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kernel {
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    Baseline,
-}
-
-impl Kernel {
-    fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Kernel::Avx2;
-            }
-        }
-        Kernel::Baseline
-    }
-}
+// ------------------------------------------------------------------ the two products
 
 /// Rest positions of the welded vertices (first OBJ copy of each).
 fn welded_rest(case: &Case) -> Vec<V3> {
@@ -1162,7 +1027,10 @@ fn run_prototype(
     let first = p.phase();
     let mut best = first.clone();
     let mut runs = 1;
-    while runs < 4 && (best.wall_s < 1.0 || (runs == 1 && best.wall_s < 30.0)) {
+    // Always one rerun: it writes into the pages the first run touched, so it is short
+    // even when the first met the VM's slow first touch (33 s at 200k vertices once more
+    // than ~10 GB were held; the rerun took 0.7 s).
+    while runs < 4 && (runs == 1 || best.wall_s < 1.0) {
         let p = Probe::now();
         apply(&rest, &flat, &mut out);
         let ph = p.phase();
@@ -1200,7 +1068,7 @@ fn run_prototype(
     }
 }
 
-/// Both prototypes of a faster `apply_frames`.
+/// The bake's product and faer's, each writing V0 + B d into one (F, n, 3) buffer.
 fn run_prototypes(
     basis: &ResponseBasis,
     case: &Case,
@@ -1209,7 +1077,8 @@ fn run_prototypes(
 ) -> Vec<Prototype> {
     let a = run_prototype(
         format!(
-            "ResponseBasis::apply_frames_into (the bake's path): faer matmul on {GEMM_ROWS}-row blocks of B into a reused scratch, then V0 + U interleaved straight into one (F, n, 3) buffer; {FRAMES_PER_CHUNK} frames per rayon task"
+            "ResponseBasis::apply_frames_into (the bake's path): {}; {FRAMES_PER_CHUNK} frames per rayon task",
+            basis.kernel()
         ),
         0.0,
         &|r, d, o| basis.apply_frames_into(d, Some(r), o),
@@ -1217,16 +1086,12 @@ fn run_prototypes(
         disp,
         positions,
     );
-    let t0 = Instant::now();
-    let blocked = BlockedBasis::new(basis);
-    let prepare_s = t0.elapsed().as_secs_f64();
     let b = run_prototype(
         format!(
-            "hand loop: B in {ROWS}-row blocks, {SUPER}-row super-blocks kept in L2, {FRAMES_PER_TASK} frames per rayon task, no FMA ({:?} build), V0 + B d straight into one (F, n, 3) buffer",
-            Kernel::detect()
+            "ResponseBasis::apply_frames_into_faer (any CPU): faer matmul on {GEMM_ROWS}-row blocks of B into a reused scratch, then V0 + U interleaved into the buffer; {FRAMES_PER_CHUNK} frames per rayon task"
         ),
-        prepare_s,
-        &|r, d, o| blocked.apply_into(r, d, o),
+        0.0,
+        &|r, d, o| basis.apply_frames_into_faer(d, Some(r), o),
         case,
         disp,
         positions,
@@ -2009,57 +1874,5 @@ mod tests {
             "{msg}"
         );
         let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn blocked_kernels_give_identical_bytes() {
-        let (n, m, frames) = (ROWS * 70 + 13, 41, 5);
-        let vals: Vec<f64> = (0..n * m).map(|i| ((i as f64) * 0.618).sin()).collect();
-        let b = BlockedBasis::new(&ResponseBasis::from_col_major(n, m, &vals));
-        let rest: Vec<V3> = (0..n)
-            .map(|i| [(i as f64).cos(), 1.0 / (1.0 + i as f64), 0.3])
-            .collect();
-        let disp: Vec<V3> = (0..frames * m)
-            .map(|i| [(i as f64 * 0.1).sin(), 0.01, -(i as f64) * 1e-3])
-            .collect();
-        let run = |k: Kernel| {
-            let mut out = vec![0.0; frames * n * 3];
-            b.apply_into_with(&rest, &disp, &mut out, k);
-            out.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
-        };
-        assert_eq!(run(Kernel::detect()), run(Kernel::Baseline));
-    }
-
-    #[test]
-    fn blocked_basis_matches_apply_frames() {
-        // n not a multiple of ROWS, frames not a multiple of FRAMES_PER_TASK
-        let (n, m, frames) = (GEMM_ROWS + ROWS * 3 + 5, 4, FRAMES_PER_TASK + 3);
-        let vals: Vec<f64> = (0..n * m)
-            .map(|i| ((i * 7919) % 101) as f64 / 101.0 - 0.5)
-            .collect();
-        let b = ResponseBasis::from_col_major(n, m, &vals);
-        let rest: Vec<V3> = (0..n).map(|i| [i as f64, 1.0, -2.0]).collect();
-        let disp: Vec<Vec<V3>> = (0..frames)
-            .map(|f| {
-                (0..m)
-                    .map(|k| [(f + k) as f64 * 0.1, 0.2, -(k as f64)])
-                    .collect()
-            })
-            .collect();
-        let u = b.apply_frames(&disp);
-        let flat: Vec<V3> = disp.iter().flatten().copied().collect();
-        let mut out = vec![f64::NAN; frames * n * 3];
-        BlockedBasis::new(&b).apply_into(&rest, &flat, &mut out);
-        let mut out2 = vec![f64::NAN; frames * n * 3];
-        b.apply_frames_into(&flat, Some(&rest), &mut out2);
-        for f in 0..frames {
-            for i in 0..n {
-                for c in 0..3 {
-                    let want = rest[i][c] + u[f][i][c];
-                    assert!((out[(f * n + i) * 3 + c] - want).abs() < 1e-12);
-                    assert!((out2[(f * n + i) * 3 + c] - want).abs() < 1e-12);
-                }
-            }
-        }
     }
 }
