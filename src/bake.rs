@@ -708,6 +708,8 @@ fn finish(
                 rbf_prior: plan.solve.rbf_prior,
                 rbf_kernel: plan.solve.rbf_kernel,
                 tension: plan.solve.tension,
+                far_pull: plan.solve.far_pull,
+                far_pull_beyond: plan.solve.far_pull_beyond,
             };
             let stencils: Vec<Vec<(u32, f64)>> =
                 features.iter().map(|f| f.stencil.clone()).collect();

@@ -19,6 +19,14 @@
 //! conditions), so the face's border and the free lip edges overshoot; the membrane term
 //! makes it level off over a length of about `s / √γ`. The same count as above gives
 //! `μ = γ (h / s)²`: the membrane sum is `∫|∇u|²` whatever `h`, the bending sum `h² ∫(∇²u)²`.
+//!
+//! The far pull (`solve.far_pull`, κ) adds `a² Σ_(i far) |u_i|²`, `a = κ (h / s)²`, over the
+//! vertices farther than `far_pull_beyond` marker spacings from every marker: where no
+//! marker says anything the face is pulled softly toward rest instead of following the
+//! smooth continuation of the markers, which overshoots there (on the ICT eval the clone
+//! moved the temples 2.5–4.5 mm where the truth moves ~1 mm, and the skin under the chin
+//! ~14 mm where it moves 7–14). A diagonal term in `A`: no cost per frame. The prior still
+//! holds those vertices; the anchors (`anchor_beyond`) replace both.
 
 use crate::basis::ResponseBasis;
 use crate::geom::{self, V3};
@@ -41,6 +49,10 @@ pub struct LaplacianSetup {
     pub rbf_kernel: RbfKernel,
     /// γ of the tension (membrane) term (0: none): `μ = γ (h / s)²`, see the module docs.
     pub tension: f64,
+    /// κ of the far pull (0: none): vertices beyond `far_pull_beyond` marker spacings from
+    /// every marker are pulled toward rest at weight `κ (h / s)²`, see the module docs.
+    pub far_pull: f64,
+    pub far_pull_beyond: f64,
 }
 
 /// A factored deformer and its response basis.
@@ -52,6 +64,9 @@ pub struct Built {
     pub anchor_radius: f64,
     /// λ of the RBF prior, when there is one.
     pub prior_lambda: Option<f64>,
+    /// Vertices under the far pull, and its weight `κ (h / s)²`.
+    pub far_pulled: usize,
+    pub far_pull_weight: f64,
 }
 
 /// Why the setup failed.
@@ -135,7 +150,7 @@ pub fn build(
     };
     let anchored = anchors.len();
     // λ and μ share the mesh's (h / s)²: one pass over the edges.
-    let scale = if setup.rbf_prior > 0.0 || setup.tension > 0.0 {
+    let scale = if setup.rbf_prior > 0.0 || setup.tension > 0.0 || setup.far_pull > 0.0 {
         resolution_scale(positions, triangles, points)
     } else {
         0.0
@@ -147,6 +162,18 @@ pub fn build(
     let mut held = vec![true; positions.len()];
     for &(v, _) in &anchors {
         held[v as usize] = false;
+    }
+    // The far pull: the vertices the anchors do not hold, beyond its radius.
+    let far_pull_weight = setup.far_pull.max(0.0) * scale;
+    let mut far_pulled = 0;
+    if far_pull_weight > 0.0 {
+        let radius = setup.far_pull_beyond * retarget::median_spacing(points);
+        for v in retarget::vertices_beyond(positions, points, radius) {
+            if held[v as usize] {
+                anchors.push((v, far_pull_weight));
+                far_pulled += 1;
+            }
+        }
     }
     let prior = if lambda > 0.0 {
         anchors.extend(
@@ -178,5 +205,7 @@ pub fn build(
         anchored,
         anchor_radius,
         prior_lambda: (lambda > 0.0).then_some(lambda),
+        far_pulled,
+        far_pull_weight,
     })
 }

@@ -448,3 +448,40 @@ fn a_quantized_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() 
         "{err}"
     );
 }
+
+#[test]
+fn check_names_a_bad_far_pull() {
+    let dir = temp_dir("cli-far-pull");
+    for (edit, key, says) in [
+        (
+            "  far_pull: -1\n",
+            "solve.far_pull",
+            "must be 0 (off) or a positive number",
+        ),
+        (
+            "  far_pull_beyond: 0\n",
+            "solve.far_pull_beyond",
+            "positive number of marker spacings",
+        ),
+    ] {
+        let recipe = demo_recipe(
+            &dir,
+            &[(
+                "  constraint_weight: 5.0",
+                &format!("{edit}  constraint_weight: 5.0"),
+            )],
+        );
+        let (code, _, err) = facebake(&["check", s(&recipe)]);
+        assert_eq!(code, 2, "{key}: {err}");
+        assert!(err.contains(key) && err.contains(says), "{key}: {err}");
+    }
+    let ok = demo_recipe(
+        &dir,
+        &[(
+            "  constraint_weight: 5.0",
+            "  far_pull: 0\n  far_pull_beyond: 1.5\n  constraint_weight: 5.0",
+        )],
+    );
+    let (code, _, err) = facebake(&["check", s(&ok)]);
+    assert_eq!(code, 0, "{err}");
+}

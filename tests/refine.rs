@@ -30,6 +30,8 @@ fn setup(rbf_prior: f64) -> LaplacianSetup {
         rbf_prior,
         rbf_kernel: RbfKernel::Multiquadric,
         tension: 0.0,
+        far_pull: 0.0,
+        far_pull_beyond: 1.0,
     }
 }
 
@@ -164,20 +166,20 @@ fn prior_lambda_and_tension_mu_follow_the_mesh_resolution() {
 /// A flat 21 × 21 grid, 0.2 m wide, with 9 markers in its middle third only: the outer
 /// ring of the sheet lies past every marker, as the border of a face does.
 fn sheet_with_central_markers(tension: f64) -> (deform::Built, Vec<V3>, Vec<u32>) {
+    sheet_with(LaplacianSetup {
+        tension,
+        ..setup(0.0)
+    })
+}
+
+/// [`sheet_with_central_markers`] with any setup.
+fn sheet_with(setup: LaplacianSetup) -> (deform::Built, Vec<V3>, Vec<u32>) {
     let (p, t) = grid(21, 21, 0.2);
     let m: Vec<u32> = [7u32, 10, 13]
         .iter()
         .flat_map(|&r| [7u32, 10, 13].map(|c| r * 21 + c))
         .collect();
-    let b = build_on(
-        &p,
-        &t,
-        &m,
-        &LaplacianSetup {
-            tension,
-            ..setup(0.0)
-        },
-    );
+    let b = build_on(&p, &t, &m, &setup);
     (b, p, m)
 }
 
@@ -237,5 +239,63 @@ fn tension_levels_the_motion_off_past_the_last_marker() {
         edge_at[1] * 1e3,
         edge_at[2] * 1e3,
         edge_at[3] * 1e3
+    ));
+}
+
+#[test]
+fn the_far_pull_holds_back_only_what_lies_past_its_radius() {
+    // All 9 markers move by one translation. Without the pull the whole sheet follows
+    // exactly; with it the vertices more than 1.2 marker spacings (3.6 grid steps, 0.036 m:
+    // no grid distance lies within 0.5 mm of it) from every marker are pulled toward rest, the more the larger κ, while the markers
+    // are still met and the middle of the sheet still follows.
+    let t = [0.0, 0.0, 0.006];
+    let mut last = f64::INFINITY;
+    let mut far_rms = Vec::new();
+    for kappa in [0.0, 0.4, 4.0] {
+        let (b, p, m) = sheet_with(LaplacianSetup {
+            far_pull: kappa,
+            far_pull_beyond: 1.2,
+            ..setup(0.0)
+        });
+        let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
+        let beyond: Vec<usize> = (0..p.len())
+            .filter(|&i| points.iter().all(|&k| geom::dist(p[i], k) > 0.036))
+            .collect();
+        assert_eq!(b.far_pulled, if kappa > 0.0 { beyond.len() } else { 0 });
+        let u = b.basis.apply(&vec![t; m.len()]);
+        let rms =
+            (beyond.iter().map(|&i| u[i][2] * u[i][2]).sum::<f64>() / beyond.len() as f64).sqrt();
+        // On the centre row, 4 grid steps past the first marker column: just past the radius.
+        let past = u[10 * 21 + 3][2];
+        let centre = u[10 * 21 + 10][2];
+        let miss = m
+            .iter()
+            .map(|&v| geom::dist(u[v as usize], t))
+            .fold(0.0, f64::max);
+        if kappa == 0.0 {
+            assert!((rms - t[2]).abs() < 1e-9, "no pull: far RMS {rms:e}");
+        } else {
+            assert!(rms < last, "κ {kappa}: far RMS {rms:e} not below {last:e}");
+            assert!(
+                past > 0.0 && past < t[2],
+                "κ {kappa}: just past the radius {past:e}: the pull is soft, not an anchor"
+            );
+        }
+        assert!(
+            (centre - t[2]).abs() < 0.02 * t[2],
+            "κ {kappa}: centre {centre:e}"
+        );
+        assert!(
+            miss < 0.05 * t[2],
+            "κ {kappa}: markers missed by {miss:e} m"
+        );
+        last = rms;
+        far_rms.push(rms);
+    }
+    note(&format!(
+        "far pull on a translated sheet: RMS z past the radius {:.2} / {:.2} / {:.2} mm at kappa 0 / 0.4 / 4 (the markers: 6 mm)",
+        far_rms[0] * 1e3,
+        far_rms[1] * 1e3,
+        far_rms[2] * 1e3
     ));
 }

@@ -57,6 +57,15 @@ methods:
   - { method: convex, tension: 0.2, rbf_prior: 0.1, rotations: 1, label: convex_tension0.2_prior0.1_rot1 }
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: uniform_tension0.2_prior0.2_rot1 }
   - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: cotangent_tension0.2_prior0.2_rot1 }
+  # The far pull (src/deform.rs): toward rest beyond far_pull_beyond spacings, with the other three.
+  - { method: convex, far_pull: 0.4, label: convex_far0.4 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.3, label: convex_t0.2_p0.2_rot1_far0.3 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.5, label: convex_t0.2_p0.2_rot1_far0.5 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.7, label: convex_t0.2_p0.2_rot1_far0.7 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, far_pull_beyond: 0.5, label: convex_t0.2_p0.2_rot1_far0.4_from0.5 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, far_pull_beyond: 1.5, label: convex_t0.2_p0.2_rot1_far0.4_from1.5 }
+  - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: uniform_t0.2_p0.2_rot1_far0.4 }
+  - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: cotangent_t0.2_p0.2_rot1_far0.4 }
   - { method: rbf, kernel: multiquadric, label: rbf_multiquadric }
   - { method: rbf, kernel: thin_plate, label: rbf_thin_plate }
   - { method: rbf, kernel: cubic, label: rbf_cubic }

@@ -216,6 +216,7 @@ pub fn solve_spec(method: Method, recipe: &SolveSpec) -> SolveSpec {
         rotations: 0,
         rbf_prior: 0.0,
         tension: 0.0,
+        far_pull: 0.0,
         ..data.clone()
     };
     use crate::laplacian::WeightScheme;
@@ -611,8 +612,14 @@ mod tests {
         let c = solve_spec(Method::Cotangent, &recipe);
         assert_eq!(c.weights, crate::laplacian::WeightScheme::Cotangent);
         assert_eq!(
-            (c.anchor_beyond, c.rotations, c.rbf_prior, c.tension),
-            (0.0, 0, 0.0, 0.0)
+            (
+                c.anchor_beyond,
+                c.rotations,
+                c.rbf_prior,
+                c.tension,
+                c.far_pull
+            ),
+            (0.0, 0, 0.0, 0.0, 0.0)
         );
         assert_eq!(c.align, recipe::Align::Scale);
         let d = solve_spec(Method::Default, &recipe);

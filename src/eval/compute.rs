@@ -201,6 +201,8 @@ fn basis(
         rbf_prior: m.rbf_prior,
         rbf_kernel: m.kernel,
         tension: m.tension,
+        far_pull: m.far_pull,
+        far_pull_beyond: m.far_pull_beyond,
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
     let built = deform::build(
@@ -237,6 +239,16 @@ fn basis(
             "tension: gamma {} -> mu {:.6}",
             m.tension,
             deform::tension_mu(&t.positions, &t.triangles, &t.marker_pos, m.tension)
+        ));
+    }
+    if built.far_pulled > 0 {
+        notes.push(format!(
+            "far pull: kappa {} -> weight {:.6} on {} vertices (beyond {} marker spacings = {:.1} mm)",
+            m.far_pull,
+            built.far_pull_weight,
+            built.far_pulled,
+            m.far_pull_beyond,
+            m.far_pull_beyond * retarget::median_spacing(&t.marker_pos) * 1e3
         ));
     }
     let w = &d.stats.weights;
@@ -508,6 +520,8 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 rotations: (m.rotations > 0).then_some(m.rotations),
                 rbf_prior: (m.rbf_prior > 0.0).then_some(m.rbf_prior),
                 tension: (m.tension > 0.0).then_some(m.tension),
+                far_pull: (m.far_pull > 0.0).then_some(m.far_pull),
+                far_pull_beyond: (m.far_pull > 0.0).then_some(m.far_pull_beyond),
             })
             .collect(),
         expressions: expressions_info,

@@ -114,6 +114,10 @@ pub struct MethodSpec {
     pub rbf_prior: Option<f64>,
     /// Laplacian only: γ of the tension, as `solve.tension` in a bake (default 0).
     pub tension: Option<f64>,
+    /// Laplacian only: κ of the far pull, as `solve.far_pull` in a bake (default 0).
+    pub far_pull: Option<f64>,
+    /// Where the far pull starts, as `solve.far_pull_beyond` (default 1).
+    pub far_pull_beyond: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for MethodSpec {
@@ -138,6 +142,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     rotations: None,
                     rbf_prior: None,
                     tension: None,
+                    far_pull: None,
+                    far_pull_beyond: None,
                 })
             }
             fn visit_map<A: MapAccess<'de>>(
@@ -164,6 +170,10 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     rbf_prior: Option<f64>,
                     #[serde(default)]
                     tension: Option<f64>,
+                    #[serde(default)]
+                    far_pull: Option<f64>,
+                    #[serde(default)]
+                    far_pull_beyond: Option<f64>,
                 }
                 let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 Ok(MethodSpec {
@@ -176,6 +186,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     rotations: f.rotations,
                     rbf_prior: f.rbf_prior,
                     tension: f.tension,
+                    far_pull: f.far_pull,
+                    far_pull_beyond: f.far_pull_beyond,
                 })
             }
         }
@@ -201,6 +213,8 @@ fn default_methods() -> Vec<MethodSpec> {
         rotations: None,
         rbf_prior: None,
         tension: None,
+        far_pull: None,
+        far_pull_beyond: None,
     })
     .collect()
 }
@@ -411,6 +425,9 @@ pub struct MethodPlan {
     pub rbf_prior: f64,
     /// Laplacian methods: γ of the tension (0: none).
     pub tension: f64,
+    /// Laplacian methods: κ of the far pull (0: none) and where it starts, in spacings.
+    pub far_pull: f64,
+    pub far_pull_beyond: f64,
     /// Resolved from `default`.
     pub is_default: bool,
 }
@@ -456,6 +473,12 @@ pub fn default_method_plan(label: &str) -> MethodPlan {
         } else {
             d.tension
         },
+        far_pull: if method == Method::Rbf {
+            0.0
+        } else {
+            d.far_pull
+        },
+        far_pull_beyond: d.far_pull_beyond,
         is_default: true,
     }
 }
@@ -595,6 +618,8 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 || m.rotations.is_some()
                 || m.rbf_prior.is_some()
                 || m.tension.is_some()
+                || m.far_pull.is_some()
+                || m.far_pull_beyond.is_some()
             {
                 return Err(err(
                     key,
@@ -635,6 +660,28 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             return Err(err(
                 format!("{key}.tension"),
                 format!("{tension} must be a number >= 0"),
+            ));
+        }
+        if !laplacian && (m.far_pull.is_some() || m.far_pull_beyond.is_some()) {
+            return Err(err(
+                format!("{key}.far_pull"),
+                "the far pull is for the Laplacian methods".into(),
+            ));
+        }
+        let far_pull = m.far_pull.unwrap_or(0.0);
+        if !(far_pull.is_finite() && far_pull >= 0.0) {
+            return Err(err(
+                format!("{key}.far_pull"),
+                format!("{far_pull} must be a number >= 0"),
+            ));
+        }
+        let far_pull_beyond = m
+            .far_pull_beyond
+            .unwrap_or(crate::recipe::DEFAULT_FAR_PULL_BEYOND);
+        if !(far_pull_beyond.is_finite() && far_pull_beyond > 0.0) {
+            return Err(err(
+                format!("{key}.far_pull_beyond"),
+                format!("{far_pull_beyond} must be a positive number"),
             ));
         }
         if !laplacian && (m.anchor_beyond.is_some() || m.anchor_weight.is_some()) {
@@ -687,6 +734,8 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             rotations: m.rotations.unwrap_or(0),
             rbf_prior,
             tension,
+            far_pull,
+            far_pull_beyond,
             is_default: false,
         });
     }

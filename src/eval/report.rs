@@ -68,6 +68,11 @@ pub struct MethodInfo {
     /// γ of the tension, when there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tension: Option<f64>,
+    /// κ of the far pull and where it starts (marker spacings), when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub far_pull: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub far_pull_beyond: Option<f64>,
 }
 
 impl MethodInfo {
@@ -88,6 +93,9 @@ impl MethodInfo {
         }
         if let Some(b) = self.rbf_prior {
             s += &format!(", rbf prior {b}");
+        }
+        if let (Some(k), Some(b)) = (self.far_pull, self.far_pull_beyond) {
+            s += &format!(", far pull {k} beyond {b} spacings");
         }
         if let Some(r) = self.rotations {
             s += &format!(", {r} rotation-aware iterations");

@@ -365,6 +365,14 @@ pub struct SolveSpec {
     /// levels off past the last marker instead of continuing. 0 off.
     #[serde(default = "default_tension")]
     pub tension: f64,
+    /// κ of the far pull (Laplacian only; see src/deform.rs): vertices farther than
+    /// `far_pull_beyond` marker spacings from every marker are pulled softly toward rest
+    /// with weight `κ (mean edge / marker spacing)²`. 0 off.
+    #[serde(default = "default_far_pull")]
+    pub far_pull: f64,
+    /// Where the far pull starts, in marker spacings from the nearest marker.
+    #[serde(default = "default_far_pull_beyond")]
+    pub far_pull_beyond: f64,
 }
 
 /// Default β of the RBF prior: 0.2, with the default tension the best of 0.1 … 0.3 on the
@@ -376,6 +384,20 @@ pub const DEFAULT_TENSION: f64 = 0.2;
 
 fn default_tension() -> f64 {
     DEFAULT_TENSION
+}
+
+/// Default κ of the far pull: 0.4, from the ICT eval's six expressions (docs/eval.md).
+pub const DEFAULT_FAR_PULL: f64 = 0.4;
+
+/// Default start of the far pull: one marker spacing from the nearest marker.
+pub const DEFAULT_FAR_PULL_BEYOND: f64 = 1.0;
+
+fn default_far_pull() -> f64 {
+    DEFAULT_FAR_PULL
+}
+
+fn default_far_pull_beyond() -> f64 {
+    DEFAULT_FAR_PULL_BEYOND
 }
 
 fn default_rbf_prior() -> f64 {
@@ -436,6 +458,8 @@ impl Default for SolveSpec {
             rotations: default_rotations(),
             rbf_prior: default_rbf_prior(),
             tension: default_tension(),
+            far_pull: default_far_pull(),
+            far_pull_beyond: default_far_pull_beyond(),
         }
     }
 }

@@ -82,6 +82,8 @@ pub struct SolvePlan {
     pub rotations: usize,
     pub rbf_prior: f64,
     pub tension: f64,
+    pub far_pull: f64,
+    pub far_pull_beyond: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -178,6 +180,21 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
         return Err(key_err(
             "solve.tension".into(),
             format!("{} must be 0 (off) or a positive number", s.tension),
+        ));
+    }
+    if !(s.far_pull.is_finite() && s.far_pull >= 0.0) {
+        return Err(key_err(
+            "solve.far_pull".into(),
+            format!("{} must be 0 (off) or a positive number", s.far_pull),
+        ));
+    }
+    if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
+        return Err(key_err(
+            "solve.far_pull_beyond".into(),
+            format!(
+                "{} must be a positive number of marker spacings",
+                s.far_pull_beyond
+            ),
         ));
     }
 
@@ -516,6 +533,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             rotations: s.rotations,
             rbf_prior: s.rbf_prior,
             tension: s.tension,
+            far_pull: s.far_pull,
+            far_pull_beyond: s.far_pull_beyond,
         },
         output: OutputPlan {
             dir: match out_override {
