@@ -78,14 +78,28 @@ fn tail_leverage(basis: &ResponseBasis, from_coords: &Mat<f64>, components: &Mat
     let dim = components.ncols();
     let mut lev = vec![0.0f64; dim + 1];
     tail_sums(basis, from_coords, components, 0, |j, s| {
-        lev[j] = s
-            .par_iter()
-            .map(geom::sym_max_eigenvalue)
-            .reduce(|| 0.0, f64::max)
-            .max(0.0)
-            .sqrt();
+        lev[j] = largest_eigenvalue(s).max(0.0).sqrt();
     });
     lev
+}
+
+/// `max_i λmax(S_i)` over positive semi-definite 3 × 3 matrices, exactly, without the
+/// closed form for most of them: `λmax ≤ trace` for such a matrix, so once the one with
+/// the largest trace is solved (its λmax is at least a third of its trace) only matrices
+/// whose trace exceeds that value can beat it. At 200k vertices this was 30% of a basis
+/// bake's time, one acos and one cos per vertex and component.
+fn largest_eigenvalue(s: &[geom::M3]) -> f64 {
+    let trace = |m: &geom::M3| m[0][0] + m[1][1] + m[2][2];
+    let Some(top) = s.iter().max_by(|a, b| trace(a).total_cmp(&trace(b))) else {
+        return 0.0;
+    };
+    let first = geom::sym_max_eigenvalue(top);
+    // The margin covers rounding in the (tiny, possibly negative) other eigenvalues.
+    let bar = first - 1e-12 * trace(top).abs();
+    s.par_iter()
+        .filter(|m| trace(m) > bar)
+        .map(geom::sym_max_eigenvalue)
+        .reduce(|| first, f64::max)
 }
 
 /// Per vertex `sqrt(λmax(Σ_{j≥k} t_ij t_ijᵀ))`: the leverage of each vertex with k
@@ -777,5 +791,37 @@ mod tests {
             cb.storage_bound
         );
         assert!(dense <= 1e-4);
+    }
+
+    #[test]
+    fn the_pruned_largest_eigenvalue_is_the_plain_maximum() {
+        // Sums of outer products (positive semi-definite), of very different sizes.
+        let mut rng = 12345u64;
+        let mut next = || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for scale_spread in [1.0f64, 10.0, 1e3] {
+            let s: Vec<geom::M3> = (0..2000)
+                .map(|i| {
+                    let mut m = [[0.0; 3]; 3];
+                    for _ in 0..(1 + i % 4) {
+                        let w = scale_spread.powf(next() + 0.5);
+                        let t = [next() * w, next() * w, next() * w];
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                m[a][b] += t[a] * t[b];
+                            }
+                        }
+                    }
+                    m
+                })
+                .collect();
+            let plain = s.iter().map(geom::sym_max_eigenvalue).fold(0.0, f64::max);
+            assert_eq!(largest_eigenvalue(&s), plain, "spread {scale_spread}");
+        }
+        assert_eq!(largest_eigenvalue(&[]), 0.0);
     }
 }
