@@ -638,8 +638,14 @@ pub fn capture() -> (Vec<Vec<V3>>, Vec<Vec<bool>>) {
 
 /// The synthetic capture as TRC text (tab separated, mm, empty cells where dropped).
 pub fn capture_trc() -> String {
+    capture_trc_frames(NEUTRAL_FRAMES + EXPRESSIONS.len() * FRAMES_PER_EXPRESSION)
+}
+
+/// The synthetic capture as a TRC of `frames` rows: row f is capture frame f mod its
+/// length (the take played again and again), with its own frame number and time.
+pub fn capture_trc_frames(frames: usize) -> String {
     let (pos, present) = capture();
-    let frames = pos.len();
+    let take = pos.len();
     let mut s = String::new();
     s += "PathFileType\t4\t(X/Y/Z)\tdemo_expressions.trc\n";
     s += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
@@ -658,8 +664,8 @@ pub fn capture_trc() -> String {
     s += "\n\n";
     for f in 0..frames {
         s += &format!("{}\t{:.6}", f + 1, f as f64 / CAPTURE_RATE_HZ);
-        for (k, p) in pos[f].iter().enumerate() {
-            if present[f][k] {
+        for (k, p) in pos[f % take].iter().enumerate() {
+            if present[f % take][k] {
                 s += &format!("\t{:.6}\t{:.6}\t{:.6}", p[0], p[1], p[2]);
             } else {
                 s += "\t\t\t";

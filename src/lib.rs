@@ -16,6 +16,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bake;
+pub mod bake_case;
 pub mod basis;
 pub mod bench;
 pub mod clean;

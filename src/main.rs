@@ -91,10 +91,25 @@ enum Command {
     Check { recipe: PathBuf },
     /// Time the solve on a case in the Python peer's format (DIR/mesh.obj,
     /// DIR/constraints.json, DIR/frames.npy): factor, per-frame and total seconds, memory.
+    /// Or, with --bake-case DIR, write a bake case of any size to time whole bakes with.
     Bench {
-        /// Case folder (written by shared/peers/make_case.py, or by `--make`).
-        #[arg(long)]
-        case: PathBuf,
+        /// Case folder (written by shared/peers/make_case.py).
+        #[arg(
+            long,
+            required_unless_present = "bake_case",
+            conflicts_with = "bake_case"
+        )]
+        case: Option<PathBuf>,
+        /// Write a bake case into DIR instead: the demo head at --vertices, the demo
+        /// capture repeated to --frames, and a `targets: basis` recipe (docs/performance.md).
+        #[arg(long, value_name = "DIR")]
+        bake_case: Option<PathBuf>,
+        /// --bake-case: about this many vertices on the head.
+        #[arg(long, default_value_t = 4940, requires = "bake_case")]
+        vertices: usize,
+        /// --bake-case: frames in the take.
+        #[arg(long, default_value_t = 1000, requires = "bake_case")]
+        frames: usize,
         /// Weight scheme: convex, cotangent (alias cotan) or uniform.
         #[arg(long, default_value = "convex")]
         weights: String,
@@ -562,11 +577,35 @@ fn run(cli: Cli) -> facebake::Result<()> {
         }
         Command::Bench {
             case,
+            bake_case,
+            vertices,
+            frames,
             weights,
             json,
             out,
             jobs,
         } => {
+            if let Some(dir) = bake_case {
+                let c = facebake::bake_case::write_case(&dir, vertices, frames)?;
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&c).expect("bake case serializes")
+                    );
+                } else {
+                    println!(
+                        "wrote a bake case: {} vertices ({} x {} grid), {} frames\nbake it: facebake bake {} --out {}",
+                        c.vertices,
+                        c.nu,
+                        c.nv,
+                        c.frames,
+                        c.recipe.display(),
+                        dir.join("out").display()
+                    );
+                }
+                return Ok(());
+            }
+            let case = case.expect("clap requires --case without --bake-case");
             set_threads(jobs);
             let opts = facebake::bench::BenchOptions { case, weights, out };
             let result = facebake::bench::run(&opts)?;

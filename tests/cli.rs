@@ -485,3 +485,49 @@ fn check_names_a_bad_far_pull() {
     let (code, _, err) = facebake(&["check", s(&ok)]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn a_generated_bake_case_bakes_in_basis_mode_within_its_tolerance() {
+    let dir = temp_dir("cli-bake-case");
+    let case = dir.join("case");
+    let (code, out, err) = facebake(&[
+        "bench",
+        "--bake-case",
+        s(&case),
+        "--vertices",
+        "600",
+        "--frames",
+        "500",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let c: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let n = c["vertices"].as_u64().unwrap();
+    assert!((570..=630).contains(&n), "{c}");
+    // The take is the demo capture played again: row 450 is row 0 with its own time.
+    let trc = std::fs::read_to_string(case.join("take.trc")).unwrap();
+    let rows: Vec<&str> = trc.lines().skip(6).collect();
+    assert_eq!(rows.len(), 500);
+    let cells = |r: &str| r.split('\t').skip(2).map(str::to_owned).collect::<Vec<_>>();
+    assert_eq!(cells(rows[450]), cells(rows[0]));
+    assert!(rows[450].starts_with("451\t7.500000\t"), "{}", rows[450]);
+    let report = dir.join("report.json");
+    let (code, _, err) = facebake(&[
+        "bake",
+        s(&case.join("recipe.yaml")),
+        "--out",
+        s(&dir.join("out")),
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let b = &r["characters"][0]["basis"];
+    assert_eq!(b["frames"], 500, "{b}");
+    assert!(b["components"].as_u64().unwrap() > 0, "{b}");
+    assert!(b["max_error_mm"].as_f64().unwrap() <= b["tolerance_mm"].as_f64().unwrap());
+    let (code, _, err) = facebake(&["bench", "--bake-case", s(&dir.join("one")), "--frames", "1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--frames 1"), "{err}");
+}
