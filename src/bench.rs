@@ -23,6 +23,8 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+pub mod peer;
+
 use crate::basis::{FRAMES_PER_CHUNK, GEMM_ROWS, ResponseBasis};
 use crate::error::{Error, Result};
 use crate::geom::V3;
@@ -36,6 +38,8 @@ pub struct BenchOptions {
     pub case: PathBuf,
     pub weights: String,
     pub out: Option<PathBuf>,
+    /// Run the Python peer on the same case after our measurements.
+    pub peer: Option<peer::PeerOptions>,
 }
 
 /// Sizes of the case and of the system.
@@ -198,6 +202,9 @@ pub struct BenchResult {
     pub threads: usize,
     pub machine: Machine,
     pub out: Option<String>,
+    /// The Python peer on the same case, when `--peer` was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peer: Option<peer::PeerComparison>,
 }
 
 impl BenchResult {
@@ -306,6 +313,34 @@ impl BenchResult {
         );
         if self.out.is_some() {
             line("write --out", format!("{:.4} s", t.write_s));
+        }
+        if let Some(p) = &self.peer {
+            line(
+                "peer CHOLMOD: factor, per frame",
+                format!(
+                    "{:.4} s ({:.2}x ours), {} one at a time ({:.1}x ours)",
+                    p.cholmod.factor_s,
+                    p.factor_ratio,
+                    ms(p.cholmod.per_frame_seq_s),
+                    p.per_frame_vs_cholmod
+                ),
+            );
+            line(
+                "peer basis: per frame (best)",
+                format!(
+                    "{} ({:.1}x ours; batched {}, 32-frame {}, one at a time {})",
+                    ms(p.basis.per_frame_best_s),
+                    p.per_frame_vs_basis,
+                    ms(p.basis.per_frame_batched_s),
+                    ms(p.basis.per_frame_chunked_s),
+                    ms(p.basis.per_frame_seq_s)
+                ),
+            );
+            line(
+                "peer vs ours, max relative diff",
+                p.max_rel_diff
+                    .map_or("not compared (over 2 GiB)".into(), |d| format!("{d:.1e}")),
+            );
         }
         if let Some(f) = self.whole_run.foreign_cores {
             line(
@@ -715,6 +750,21 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
 
     let peak_memory_mib = crate::report::peak_memory_mib();
     let st = &deformer.stats;
+    let whole_run = whole.phase();
+    // The peer last, so that it does not share the machine with our measurements.
+    let peer = match &opts.peer {
+        Some(p) => Some(peer::compare(
+            p,
+            &opts.case,
+            scheme.as_str(),
+            &peer::Ours {
+                factor_s: st.factor_s,
+                per_frame_s: prototypes[0].per_frame_best_s,
+                positions: &positions,
+            },
+        )?),
+        None => None,
+    };
     Ok(BenchResult {
         case: case_name.clone(),
         weights: scheme.as_str().into(),
@@ -760,11 +810,12 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
             normal_eq_checked_frames: check_frames.len(),
             max_abs_v0,
         },
-        whole_run: whole.phase(),
+        whole_run,
         peak_memory_mib,
         threads: rayon::current_num_threads(),
         machine: machine(),
         out: opts.out.as_ref().map(|p| p.display().to_string()),
+        peer,
     })
 }
 
@@ -1743,6 +1794,7 @@ mod tests {
             case: dir.clone(),
             weights: "cotan".into(),
             out: Some(out.clone()),
+            peer: None,
         })
         .unwrap();
         assert_eq!(r.weights, "cotangent");
@@ -1782,6 +1834,7 @@ mod tests {
                 case: dir.clone(),
                 weights: scheme.into(),
                 out: None,
+                peer: None,
             })
             .unwrap();
             assert!(
@@ -1794,6 +1847,7 @@ mod tests {
             case: dir.clone(),
             weights: "rbf".into(),
             out: None,
+            peer: None,
         })
         .unwrap_err();
         assert!(
@@ -1831,6 +1885,7 @@ mod tests {
             case: dir.clone(),
             weights: "convex".into(),
             out: Some(out.clone()),
+            peer: None,
         })
         .unwrap();
         assert_eq!((r.sizes.n, r.sizes.welded), (n + 1, n));
@@ -1866,12 +1921,96 @@ mod tests {
             case: dir.clone(),
             weights: "convex".into(),
             out: None,
+            peer: None,
         })
         .unwrap_err()
         .to_string();
         assert!(
             msg.contains("constraints.json") && msg.contains("out of range"),
             "{msg}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_peer_runs_on_the_same_case_and_its_numbers_reach_the_ratios() {
+        // A stand-in for laplacian_peer.py (sh, no scipy): it checks the case paths it is
+        // given, writes the timing JSON the real peer writes, and for --out copies our
+        // own solution, so the comparison must find a difference of 0.
+        let dir = temp_dir("peer");
+        write_grid_case(&dir, 6, 12);
+        let ours = dir.join("ours.npy");
+        let script = dir.join("peer.sh");
+        std::fs::write(
+            &script,
+            format!(
+                r#"set -e
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --mesh) test -f "$2"; shift 2 ;;
+    --constraints) test -f "$2"; shift 2 ;;
+    --frames) test -f "$2"; shift 2 ;;
+    --solver) solver="$2"; shift 2 ;;
+    --timing) timing="$2"; shift 2 ;;
+    --out) cp "{ours}" "$2"; shift 2 ;;
+    *) shift ;;
+  esac
+done
+if [ "$solver" = cholmod ]; then f=0.5; else f=0.25; fi
+echo "{{\"timing\": {{\"t_factor\": $f, \"per_frame_batched\": 0.004, \"per_frame_chunked\": 0.002, \"per_frame_seq_mean\": 0.008, \"setup_cpu\": {{\"foreign_cores\": 0.01}}}}}}" > "$timing"
+"#,
+                ours = ours.display()
+            ),
+        )
+        .unwrap();
+        // Our solution first, then the run with the stand-in.
+        run(&BenchOptions {
+            case: dir.clone(),
+            weights: "convex".into(),
+            out: Some(ours.clone()),
+            peer: None,
+        })
+        .unwrap();
+        let r = run(&BenchOptions {
+            case: dir.clone(),
+            weights: "convex".into(),
+            out: None,
+            peer: Some(peer::PeerOptions {
+                script: script.clone(),
+                python: "sh".into(),
+            }),
+        })
+        .unwrap();
+        let p = r.peer.as_ref().expect("peer ran");
+        assert_eq!(p.cholmod.factor_s, 0.5);
+        assert_eq!(p.basis.per_frame_best_s, 0.002);
+        assert_eq!(p.factor_ratio, 0.5 / r.timing.factor_s);
+        assert_eq!(
+            p.per_frame_vs_basis,
+            0.002 / r.prototypes[0].per_frame_best_s
+        );
+        assert_eq!(
+            p.per_frame_vs_cholmod,
+            0.008 / r.prototypes[0].per_frame_best_s
+        );
+        assert_eq!(p.max_rel_diff, Some(0.0));
+        assert!(r.table().contains("peer basis: per frame"));
+        // A peer that fails is an error that says which run and why.
+        std::fs::write(&script, "echo 'no scipy here' >&2; exit 3\n").unwrap();
+        let err = run(&BenchOptions {
+            case: dir.clone(),
+            weights: "convex".into(),
+            out: None,
+            peer: Some(peer::PeerOptions {
+                script,
+                python: "sh".into(),
+            }),
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("peer (cholmod) failed") && err.contains("no scipy here"),
+            "{err}"
         );
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -119,6 +119,13 @@ enum Command {
         /// Write the solved positions, float64 (frames, n, 3), as .npy.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also run the Python peer on the case (shared/peers/laplacian_peer.py), after our
+        /// measurements, with CHOLMOD and with its response basis, and print the ratios.
+        #[arg(long, value_name = "SCRIPT", conflicts_with = "bake_case")]
+        peer: Option<PathBuf>,
+        /// The Python for --peer (shared/peers/setup.sh makes /tmp/peer-venv).
+        #[arg(long, default_value = "python3", requires = "peer")]
+        peer_python: PathBuf,
         /// Worker threads (default: all cores).
         #[arg(long, short = 'j')]
         jobs: Option<usize>,
@@ -583,6 +590,8 @@ fn run(cli: Cli) -> facebake::Result<()> {
             weights,
             json,
             out,
+            peer,
+            peer_python,
             jobs,
         } => {
             if let Some(dir) = bake_case {
@@ -607,7 +616,15 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             let case = case.expect("clap requires --case without --bake-case");
             set_threads(jobs);
-            let opts = facebake::bench::BenchOptions { case, weights, out };
+            let opts = facebake::bench::BenchOptions {
+                case,
+                weights,
+                out,
+                peer: peer.map(|script| facebake::bench::peer::PeerOptions {
+                    script,
+                    python: peer_python,
+                }),
+            };
             let result = facebake::bench::run(&opts)?;
             if json {
                 println!(
