@@ -101,12 +101,12 @@ impl ResponseBasis {
         if self.frame_count(frames, base, out) == 0 {
             return;
         }
-        let (n, m) = (self.vertices(), self.constraints());
         #[cfg(target_arch = "x86_64")]
         if let Some(panels) = self
             .panels
             .get_or_init(|| avx512::available().then(|| avx512::Panels::new(self.mat.as_ref())))
         {
+            let (n, m) = (self.vertices(), self.constraints());
             let base = panels.padded_base(base);
             out.par_chunks_mut(FRAMES_PER_CHUNK * n * 3)
                 .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
