@@ -67,7 +67,7 @@ pub fn write_case(dir: &Path, vertices: usize, frames: usize) -> Result<BakeCase
 fn recipe_text(vertices: usize, frames: usize) -> String {
     format!(
         "# A bake case written by `facebake bench --bake-case`: the demo head at {vertices} vertices,
-# the demo capture (450 frames) played again and again to {frames} frames, baked as one clip
+# the demo capture ({take} frames) played again and again to {frames} frames, baked as one clip
 # in `targets: basis`. Time it with:
 #   /usr/bin/time -v facebake bake recipe.yaml --out out --report out/report.json
 version: 1
@@ -95,7 +95,8 @@ output:
   targets: basis
   animations: true
 ",
-        last = frames - 1
+        last = frames - 1,
+        take = fixtures::CAPTURE_FRAMES
     )
 }
 

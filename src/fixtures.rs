@@ -507,6 +507,8 @@ pub fn expression_displacement(expression: &str, marker: &str, u: f64) -> V3 {
 /// onset, 20 at the apex, 20 of offset and 10 of rest.
 pub const NEUTRAL_FRAMES: usize = 30;
 pub const FRAMES_PER_EXPRESSION: usize = 70;
+/// Frames in the synthetic capture: the neutral, then every expression.
+pub const CAPTURE_FRAMES: usize = NEUTRAL_FRAMES + EXPRESSIONS.len() * FRAMES_PER_EXPRESSION;
 pub const CAPTURE_RATE_HZ: f64 = 60.0;
 
 /// First and last row (inclusive) of expression `k`.
@@ -588,7 +590,7 @@ pub const CAPTURE_ORIGIN_MM: V3 = [120.0, 1650.0, 40.0];
 
 /// Synthetic capture: positions (#T × 41, mm, Y up) and presence.
 pub fn capture() -> (Vec<Vec<V3>>, Vec<Vec<bool>>) {
-    let frames = NEUTRAL_FRAMES + EXPRESSIONS.len() * FRAMES_PER_EXPRESSION;
+    let frames = CAPTURE_FRAMES;
     let mut rng = Rng(2016);
     let mut pos = Vec::with_capacity(frames);
     let mut present = Vec::with_capacity(frames);
@@ -638,7 +640,7 @@ pub fn capture() -> (Vec<Vec<V3>>, Vec<Vec<bool>>) {
 
 /// The synthetic capture as TRC text (tab separated, mm, empty cells where dropped).
 pub fn capture_trc() -> String {
-    capture_trc_frames(NEUTRAL_FRAMES + EXPRESSIONS.len() * FRAMES_PER_EXPRESSION)
+    capture_trc_frames(CAPTURE_FRAMES)
 }
 
 /// The synthetic capture as a TRC of `frames` rows: row f is capture frame f mod its

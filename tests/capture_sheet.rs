@@ -60,14 +60,8 @@ fn demo_capture_sheet_draws_every_method_and_clip() {
     let recipe = util::root().join("recipes/eval/capture_demo.yaml");
     let out = run(&recipe, &dir);
     let rep = &out.report;
-    let clips = [
-        "anger",
-        "disgust",
-        "fear",
-        "happiness",
-        "sadness",
-        "surprise",
-    ];
+    // The demo capture's clips are the fixture's expressions, in order.
+    let clips = facebake::fixtures::EXPRESSIONS;
     assert_eq!(
         rep.clips
             .iter()
