@@ -7,7 +7,7 @@
 use image::RgbaImage;
 
 use super::capture;
-use super::sheet::{centred_text, displaced, trim};
+use super::sheet::{centred_text, displaced, failed_cell, trim};
 use crate::geom::{self, V3};
 use crate::markers::regions;
 use crate::preview::{self, Shading, View, font};
@@ -266,14 +266,7 @@ pub fn draw(sheet: &CaptureSheet, opts: &Options) -> Result<RgbaImage, String> {
             let (x0, y0) = lay.origins[r + 1][k];
             let caption = match &row.result {
                 Err(_) => {
-                    preview::fill_rect(
-                        &mut img,
-                        x0 as i64,
-                        y0 as i64,
-                        block_w,
-                        ch,
-                        [225, 225, 225, 255],
-                    );
+                    failed_cell(&mut img, x0, y0, block_w, ch);
                     "FAILED (SEE THE TABLE)".to_string()
                 }
                 Ok(fields) => {

@@ -32,6 +32,11 @@ pub(super) fn displaced(rest: &[V3], u: &[V3]) -> Vec<V3> {
 }
 
 /// `text` centred in the `w` pixels from `x0`, at height `y`.
+/// The light grey block that stands in for a cell whose solve failed (both sheets).
+pub(super) fn failed_cell(img: &mut RgbaImage, x0: u32, y0: u32, w: u32, h: u32) {
+    preview::fill_rect(img, x0 as i64, y0 as i64, w, h, [225, 225, 225, 255]);
+}
+
 pub(super) fn centred_text(
     img: &mut RgbaImage,
     x0: u32,
@@ -186,16 +191,7 @@ pub fn contact_sheet(
                     let hm = preview::render(&shape, &kept.triangles, Some(&colours), &heat);
                     preview::blit(&mut img, &hm, (x0 + cw + 2) as i64, y0 as i64);
                 }
-                _ => {
-                    preview::fill_rect(
-                        &mut img,
-                        x0 as i64,
-                        y0 as i64,
-                        block_w,
-                        ch,
-                        [225, 225, 225, 255],
-                    );
-                }
+                _ => failed_cell(&mut img, x0, y0, block_w, ch),
             }
             centred_text(&mut img, x0, block_w, y0 + ch + 3, &caption, FAINT, 1);
         }
