@@ -118,7 +118,7 @@ impl Panels {
         debug_assert!(panel.len() == m * PANEL && d.len() >= F * m * 3);
         debug_assert!(base.len() == PANEL * 3 && out.len() >= (f0 + F) * n * 3);
         // acc[3 f + c][g]: coordinate c of frame f for rows 8 g .. 8 g + 8 of the panel.
-        let mut acc = [[_mm512_setzero_pd(); 4]; 6];
+        let mut acc = [[_mm512_setzero_pd(); 4]; 3 * FRAMES];
         let b = panel.as_ptr();
         let dp = d.as_ptr();
         for k in 0..m {
