@@ -196,6 +196,14 @@ pub fn closest_point_among(
             continue;
         }
         let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+        // The closest point lies in the triangle's bounding box: a box farther than the
+        // best distance found cannot hold a closer point (the margin covers rounding, so
+        // the result, ties included, is the plain scan's).
+        if let Some((_, _, bd)) = best
+            && box_distance2(p, a, b, c) > bd * bd * (1.0 + 1e-9)
+        {
+            continue;
+        }
         if crate::laplacian::is_degenerate(a, b, c) {
             continue;
         }
@@ -210,6 +218,18 @@ pub fn closest_point_among(
         }
     }
     best
+}
+
+/// Squared distance from `p` to the axis-aligned box around `a`, `b`, `c`.
+fn box_distance2(p: V3, a: V3, b: V3, c: V3) -> f64 {
+    (0..3)
+        .map(|k| {
+            let lo = a[k].min(b[k]).min(c[k]);
+            let hi = a[k].max(b[k]).max(c[k]);
+            let d = (lo - p[k]).max(p[k] - hi).max(0.0);
+            d * d
+        })
+        .sum()
 }
 
 /// Barycentric coordinates of the point of triangle (a, b, c) closest to p (Ericson,
@@ -338,6 +358,68 @@ pub fn displacements(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closest point by scanning every triangle, no pruning.
+    fn plain_closest(mesh: &TargetMesh, p: V3) -> Option<(usize, [f64; 3], f64)> {
+        let mut best: Option<(usize, [f64; 3], f64)> = None;
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+            if crate::laplacian::is_degenerate(a, b, c) {
+                continue;
+            }
+            let bary = closest_on_triangle(p, a, b, c);
+            let q = surface_point(mesh, t, bary);
+            let d = geom::dist(p, q);
+            if best.is_none_or(|(_, _, bd)| d < bd) {
+                best = Some((t, bary, d));
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_pruned_closest_point_is_the_plain_scans() {
+        // A grid, flat (exact ties between triangles sharing an edge or corner) and bumpy.
+        for bump in [0.0, 0.3] {
+            let n = 12usize;
+            let positions: Vec<V3> = (0..=n)
+                .flat_map(|j| {
+                    (0..=n).map(move |i| {
+                        let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+                        [x, y, bump * (7.0 * x).sin() * (5.0 * y).cos()]
+                    })
+                })
+                .collect();
+            let at = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+            let mut triangles = Vec::new();
+            for j in 0..n {
+                for i in 0..n {
+                    triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+            let mesh = TargetMesh {
+                name: "grid".into(),
+                vertex_to_weld: (0..positions.len() as u32).collect(),
+                render_to_weld: (0..positions.len() as u32).collect(),
+                positions: positions.clone(),
+                triangles,
+            };
+            let mut queries: Vec<V3> = positions.iter().map(|p| [p[0], p[1], p[2] + 0.1]).collect();
+            for k in 0..200 {
+                let t = k as f64;
+                queries.push([
+                    1.4 * (0.37 * t).sin(),
+                    1.4 * (0.91 * t).cos(),
+                    0.5 * (0.13 * t).sin(),
+                ]);
+            }
+            for q in queries {
+                let (got, want) = (closest_point(&mesh, q), plain_closest(&mesh, q));
+                assert_eq!(got, want, "query {q:?}, bump {bump}");
+            }
+        }
+    }
 
     #[test]
     fn closest_point_regions() {
