@@ -68,8 +68,8 @@ impl ResponseBasis {
 
     /// Displacements for many frames, `frames[f]` being #M constraint displacements.
     /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel; the result is in frame order
-    /// and bit-identical for any thread count. A wrapper over [`Self::apply_frames_into`]
-    /// for callers that want one `Vec` per frame.
+    /// and bit-identical for any thread count. The product of
+    /// [`Self::apply_frames_into`], written straight into one `Vec` per frame.
     pub fn apply_frames(&self, frames: &[Vec<V3>]) -> Vec<Vec<V3>> {
         let (n, m) = (self.vertices(), self.constraints());
         for f in frames {
@@ -80,13 +80,15 @@ impl ResponseBasis {
                 f.len()
             );
         }
-        let flat: Vec<V3> = frames.iter().flatten().copied().collect();
-        let mut out = vec![[0.0; 3]; frames.len() * n];
-        self.apply_frames_into(&flat, None, out.as_flattened_mut());
-        if n == 0 {
-            return vec![Vec::new(); frames.len()];
+        // One fresh (calloc'd) allocation per frame: `vec![v; F]` would copy the zeros.
+        let mut out: Vec<Vec<V3>> = frames.iter().map(|_| vec![[0.0; 3]; n]).collect();
+        if n == 0 || frames.is_empty() {
+            return out;
         }
-        out.chunks_exact(n).map(<[V3]>::to_vec).collect()
+        let flat: Vec<V3> = frames.iter().flatten().copied().collect();
+        let mut views: Vec<&mut [f64]> = out.iter_mut().map(|o| o.as_flattened_mut()).collect();
+        self.product(&flat, None, &mut views, false);
+        out
     }
 
     /// `out[f] = base + B d_f` for every frame, written straight into the caller's buffer:
@@ -101,20 +103,45 @@ impl ResponseBasis {
         if self.frame_count(frames, base, out) == 0 {
             return;
         }
-        #[cfg(target_arch = "x86_64")]
-        if let Some(panels) = self
-            .panels
-            .get_or_init(|| avx512::available().then(|| avx512::Panels::new(self.mat.as_ref())))
-        {
-            let (n, m) = (self.vertices(), self.constraints());
-            let base = panels.padded_base(base);
-            out.par_chunks_mut(FRAMES_PER_CHUNK * n * 3)
-                .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
-                // SAFETY: the panels exist only where the CPU has AVX-512F.
-                .for_each(|(o, d)| unsafe { panels.apply_task(d, &base, o) });
+        let mut views: Vec<&mut [f64]> = out.chunks_exact_mut(self.vertices() * 3).collect();
+        self.product(frames, base, &mut views, false);
+    }
+
+    /// [`Self::apply_frames_into`] on faer's matmul, on any CPU: per chunk, D is #M × 3k
+    /// and B is multiplied in blocks of [`GEMM_ROWS`] rows into one scratch (3 MiB: L3,
+    /// not L2) that is interleaved into `out`, so nothing of the size of a frame is
+    /// allocated and no fresh memory is faulted in per call (docs/performance.md: 2.3×
+    /// faster than the former per-chunk n × 192 scratch at 50k vertices, 9× at 200k).
+    /// The bytes are those of one faer product per chunk.
+    pub fn apply_frames_into_faer(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
+        if self.frame_count(frames, base, out) == 0 {
             return;
         }
-        self.apply_frames_into_faer(frames, base, out);
+        let mut views: Vec<&mut [f64]> = out.chunks_exact_mut(self.vertices() * 3).collect();
+        self.product(frames, base, &mut views, true);
+    }
+
+    /// `out[f] = base + B d_f` into one n × 3 slice per frame (shapes checked by the
+    /// callers): the fused kernel where the CPU has it and `faer` is false, else faer.
+    fn product(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [&mut [f64]], faer: bool) {
+        let m = self.constraints();
+        if !faer {
+            #[cfg(target_arch = "x86_64")]
+            if let Some(panels) = self
+                .panels
+                .get_or_init(|| avx512::available().then(|| avx512::Panels::new(self.mat.as_ref())))
+            {
+                let base = panels.padded_base(base);
+                out.par_chunks_mut(FRAMES_PER_CHUNK)
+                    .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
+                    // SAFETY: the panels exist only where the CPU has AVX-512F.
+                    .for_each(|(o, d)| unsafe { panels.apply_task(d, &base, o) });
+                return;
+            }
+        }
+        out.par_chunks_mut(FRAMES_PER_CHUNK)
+            .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
+            .for_each(|(o, d)| self.apply_chunk_into(d, base, o));
     }
 
     /// Checks the shapes of an `apply_frames_into` call; the frames to compute (0 when
@@ -142,23 +169,7 @@ impl ResponseBasis {
         "faer matmul on row blocks of B into a reused scratch, then V0 + U interleaved into the buffer"
     }
 
-    /// [`Self::apply_frames_into`] on faer's matmul, on any CPU: per chunk, D is #M × 3k
-    /// and B is multiplied in blocks of [`GEMM_ROWS`] rows into one scratch (3 MiB: L3,
-    /// not L2) that is interleaved into `out`, so nothing of the size of a frame is
-    /// allocated and no fresh memory is faulted in per call (docs/performance.md: 2.3×
-    /// faster than the former per-chunk n × 192 scratch at 50k vertices, 9× at 200k).
-    /// The bytes are those of one faer product per chunk.
-    pub fn apply_frames_into_faer(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
-        if self.frame_count(frames, base, out) == 0 {
-            return;
-        }
-        let (n, m) = (self.vertices(), self.constraints());
-        out.par_chunks_mut(FRAMES_PER_CHUNK * n * 3)
-            .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
-            .for_each(|(o, d)| self.apply_chunk_into(d, base, o));
-    }
-
-    fn apply_chunk_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
+    fn apply_chunk_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [&mut [f64]]) {
         use faer::reborrow::{Reborrow, ReborrowMut};
         let (n, m) = (self.vertices(), self.constraints());
         let k = frames.len() / m;
@@ -182,7 +193,7 @@ impl ResponseBasis {
                     s.rb().col(3 * f + 1),
                     s.rb().col(3 * f + 2),
                 );
-                let o = &mut out[(f * n + i0) * 3..(f * n + i0 + rows) * 3];
+                let o = &mut out[f][i0 * 3..(i0 + rows) * 3];
                 match base {
                     Some(b) => {
                         for (i, (o, p)) in o.chunks_exact_mut(3).zip(&b[i0..i0 + rows]).enumerate()
@@ -204,13 +215,13 @@ impl ResponseBasis {
         }
     }
 
-    /// `B M` for a small #M × c matrix: #V × c.
-    pub(crate) fn times(&self, rhs: &Mat<f64>) -> Mat<f64> {
-        let mut out = Mat::<f64>::zeros(self.vertices(), rhs.ncols());
+    /// Rows `rows` of `B M` for a small #M × c matrix: rows.len() × c.
+    pub(crate) fn times(&self, rows: std::ops::Range<usize>, rhs: &Mat<f64>) -> Mat<f64> {
+        let mut out = Mat::<f64>::zeros(rows.len(), rhs.ncols());
         matmul(
             out.as_mut(),
             Accum::Replace,
-            self.mat.as_ref(),
+            self.mat.as_ref().subrows(rows.start, rows.len()),
             rhs.as_ref(),
             1.0,
             Par::Seq,

@@ -66,101 +66,132 @@ pub struct Analysis {
     pub leverage: Vec<f64>,
 }
 
-/// Components per batch when forming their vertex responses (bounds memory to
-/// #V × 3 × this many numbers).
-const COMPONENTS_PER_BATCH: usize = 16;
+/// Vertices per block when forming the components' vertex responses: a block's responses
+/// (this many rows × 3 × 3r numbers, ~1.5 MB at 41 markers) stay in cache while every
+/// tail sum of the block is formed.
+const VERTICES_PER_BLOCK: usize = 512;
 
 /// `μ_k = max_i sqrt(λmax(Σ_{j≥k} t_ij t_ijᵀ))` for k = 0 ..= dim, where `t_ij` is the
 /// displacement of vertex i in unit component j. A frame's residual at vertex i is
 /// `Σ_{j≥k} p_j t_ij`, whose length is at most `μ_k |p_{≥k}| = μ_k |ρ|` (for any unit
 /// direction x, `Σ_j p_j (x·t_ij) ≤ |p| sqrt(xᵀ S_i x)`). μ_0 = max_i |Q_i| ≤ 1.
 fn tail_leverage(basis: &ResponseBasis, from_coords: &Mat<f64>, components: &Mat<f64>) -> Vec<f64> {
+    use std::sync::atomic::{AtomicU64, Ordering};
     let dim = components.ncols();
-    let mut lev = vec![0.0f64; dim + 1];
-    tail_sums(basis, from_coords, components, 0, |j, s| {
-        lev[j] = largest_eigenvalue(s).max(0.0).sqrt();
+    // The largest λmax found so far for each k, shared by the blocks so that most of
+    // them only scan traces. Non-negative f64s order as their bits, and the maximum of
+    // exact values does not depend on which block finds it first.
+    let best: Vec<AtomicU64> = (0..=dim).map(|_| AtomicU64::new(0)).collect();
+    tail_blocks(basis, from_coords, components, 0, |_, t| {
+        let mut acc = vec![[[0.0f64; 3]; 3]; t.nrows()];
+        for j in (0..dim).rev() {
+            add_component(&mut acc, t, j);
+            let floor = f64::from_bits(best[j].load(Ordering::Relaxed));
+            let l = largest_eigenvalue(&acc, floor).max(0.0);
+            best[j].fetch_max(l.to_bits(), Ordering::Relaxed);
+        }
     });
-    lev
+    best.iter()
+        .map(|b| f64::from_bits(b.load(Ordering::Relaxed)).sqrt())
+        .collect()
 }
 
-/// `max_i λmax(S_i)` over positive semi-definite 3 × 3 matrices, exactly, without the
-/// closed form for most of them: `λmax ≤ trace` for such a matrix, so once the one with
-/// the largest trace is solved (its λmax is at least a third of its trace) only matrices
-/// whose trace exceeds that value can beat it. At 200k vertices this was 30% of a basis
-/// bake's time, one acos and one cos per vertex and component.
-fn largest_eigenvalue(s: &[geom::M3]) -> f64 {
+/// `max(floor, max_i λmax(S_i))` over positive semi-definite 3 × 3 matrices, exactly,
+/// without the closed form for most of them. For such a matrix, with `q` a third of its
+/// trace and `p² = (|S − qI|²_F) / 6`, `λmax = q + 2p cos θ ≤ q + 2p ≤ 3q`; once the one
+/// with the largest trace is solved only matrices whose bounds exceed the best value
+/// found can beat it. At 200k vertices the plain maximum was 30% of a basis bake's time,
+/// one acos and one cos per vertex and component.
+fn largest_eigenvalue(s: &[geom::M3], floor: f64) -> f64 {
     let trace = |m: &geom::M3| m[0][0] + m[1][1] + m[2][2];
     let Some(top) = s.iter().max_by(|a, b| trace(a).total_cmp(&trace(b))) else {
-        return 0.0;
+        return floor;
     };
-    let first = geom::sym_max_eigenvalue(top);
-    // The margin covers rounding in the (tiny, possibly negative) other eigenvalues.
-    let bar = first - 1e-12 * trace(top).abs();
-    s.par_iter()
-        .filter(|m| trace(m) > bar)
+    // The margin covers rounding in the bounds and the (tiny, possibly negative) other
+    // eigenvalues.
+    let margin = 1e-12 * trace(top).abs();
+    if trace(top) <= floor - margin {
+        return floor;
+    }
+    let first = geom::sym_max_eigenvalue(top).max(floor);
+    let bar = first - margin;
+    let upper = |m: &geom::M3| {
+        let q = trace(m) / 3.0;
+        let off = m[0][1] * m[0][1] + m[0][2] * m[0][2] + m[1][2] * m[1][2];
+        let p2 = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2) + 2.0 * off;
+        q + 2.0 * (p2 / 6.0).sqrt()
+    };
+    s.iter()
+        .filter(|m| trace(m) > bar && upper(m) > bar)
         .map(geom::sym_max_eigenvalue)
-        .reduce(|| first, f64::max)
+        .fold(first, f64::max)
 }
 
 /// Per vertex `sqrt(λmax(Σ_{j≥k} t_ij t_ijᵀ))`: the leverage of each vertex with k
 /// components kept.
 fn vertex_leverage(basis: &ResponseBasis, a: &Analysis, k: usize) -> Vec<f64> {
-    let mut out = vec![0.0; basis.vertices()];
-    tail_sums(basis, &a.from_coords, &a.components, k, |j, s| {
-        if j == k {
-            out = s
-                .par_iter()
-                .map(|m| geom::sym_max_eigenvalue(m).max(0.0).sqrt())
-                .collect();
+    let dim = a.components.ncols();
+    tail_blocks(basis, &a.from_coords, &a.components, k, |_, t| {
+        let mut acc = vec![[[0.0f64; 3]; 3]; t.nrows()];
+        for j in (k..dim).rev() {
+            add_component(&mut acc, t, j - k);
         }
-    });
-    out
+        acc.iter()
+            .map(|m| geom::sym_max_eigenvalue(m).max(0.0).sqrt())
+            .collect::<Vec<f64>>()
+    })
+    .concat()
 }
 
-/// Calls `visit(j, S)` for j = dim-1 down to `k` with `S_i = Σ_{j'≥j} t_ij' t_ij'ᵀ` per
-/// vertex, forming the components' vertex responses a batch at a time.
-fn tail_sums(
+/// `S_i += t_ij t_ijᵀ` for the block's vertices, `t` being a block from [`tail_blocks`]
+/// and `j` the component's column block in it.
+fn add_component(acc: &mut [geom::M3], t: &Mat<f64>, j: usize) {
+    let (cx, cy, cz) = (t.col(3 * j), t.col(3 * j + 1), t.col(3 * j + 2));
+    for (i, s) in acc.iter_mut().enumerate() {
+        let v = [cx[i], cy[i], cz[i]];
+        for a in 0..3 {
+            for b in 0..3 {
+                s[a][b] += v[a] * v[b];
+            }
+        }
+    }
+}
+
+/// Maps `per_block(first vertex, T)` over blocks of [`VERTICES_PER_BLOCK`] vertices in
+/// parallel, in vertex order: `T` (block rows × 3 (dim − k)) holds the displacements of
+/// the block's vertices in unit components k .. dim, column `3 (j − k) + c` being
+/// coordinate c in component j. Nothing of the size of the mesh is formed.
+fn tail_blocks<T: Send>(
     basis: &ResponseBasis,
     from_coords: &Mat<f64>,
     components: &Mat<f64>,
     k: usize,
-    mut visit: impl FnMut(usize, &[geom::M3]),
-) {
+    per_block: impl Fn(usize, &Mat<f64>) -> T + Sync,
+) -> Vec<T> {
     let r = from_coords.ncols();
     let dim = components.ncols();
-    let q = basis.times(from_coords); // #V × r, orthonormal columns
-    let n = q.nrows();
-    let mut acc = vec![[[0.0f64; 3]; 3]; n];
-    let mut hi = dim;
-    while hi > k {
-        let lo = hi.saturating_sub(COMPONENTS_PER_BATCH).max(k);
-        // Column 3(j - lo) + c: coordinate block c of component j.
-        let w = Mat::<f64>::from_fn(r, 3 * (hi - lo), |row, col| {
-            components[((col % 3) * r + row, lo + col / 3)]
-        });
-        let mut t = Mat::<f64>::zeros(n, 3 * (hi - lo));
-        matmul(
-            t.as_mut(),
-            Accum::Replace,
-            q.as_ref(),
-            w.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        for j in (lo..hi).rev() {
-            let c0 = 3 * (j - lo);
-            acc.par_iter_mut().enumerate().for_each(|(i, s)| {
-                let v = [t[(i, c0)], t[(i, c0 + 1)], t[(i, c0 + 2)]];
-                for a in 0..3 {
-                    for b in 0..3 {
-                        s[a][b] += v[a] * v[b];
-                    }
-                }
-            });
-            visit(j, &acc);
-        }
-        hi = lo;
-    }
+    // Column 3(j - k) + c: coordinate block c of component j.
+    let w = Mat::<f64>::from_fn(r, 3 * (dim - k), |row, col| {
+        components[((col % 3) * r + row, k + col / 3)]
+    });
+    let n = basis.vertices();
+    (0..n.div_ceil(VERTICES_PER_BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let i0 = b * VERTICES_PER_BLOCK;
+            let q = basis.times(i0..n.min(i0 + VERTICES_PER_BLOCK), from_coords);
+            let mut t = Mat::<f64>::zeros(q.nrows(), w.ncols());
+            matmul(
+                t.as_mut(),
+                Accum::Replace,
+                q.as_ref(),
+                w.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            per_block(i0, &t)
+        })
+        .collect()
 }
 
 /// Coordinates of a chunk of frames: 3r × #frames (x block, y block, z block).
@@ -495,41 +526,8 @@ fn build(
     // 0..1 that moves the vertex by less than `zero_below`. f32 rounds a delta by at most
     // 2⁻²⁴ of its length, and a weight by 2⁻²⁴ (× the target's largest delta).
     let mut targets = targets;
-    let n = basis.vertices();
-    let half_ulp = F32_EPS / 2.0;
-    let per_vertex: Vec<(Vec<usize>, f64)> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let mut len: Vec<(f64, usize)> = targets
-                .iter()
-                .enumerate()
-                .map(|(t, u)| (geom::norm(u[i]), t))
-                .collect();
-            len.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            let (mut dropped, mut err) = (Vec::new(), 0.0);
-            for &(l, t) in &len {
-                if err + l >= opts.zero_below {
-                    err += half_ulp * l;
-                } else {
-                    err += l;
-                    dropped.push(t);
-                }
-            }
-            (dropped, err)
-        })
-        .collect();
-    for (i, (dropped, _)) in per_vertex.iter().enumerate() {
-        for &t in dropped {
-            targets[t][i] = [0.0; 3];
-        }
-    }
-    let target_max: Vec<f64> = targets
-        .iter()
-        .map(|t| t.iter().map(|&d| geom::norm(d)).fold(0.0, f64::max))
-        .collect();
-    let half_ulp = F32_EPS / 2.0;
-    let storage = per_vertex.iter().map(|p| p.1).fold(0.0, f64::max)
-        + half_ulp * target_max.iter().sum::<f64>();
+    let (per_vertex_max, target_max) = zero_short_deltas(&mut targets, opts.zero_below);
+    let storage = per_vertex_max + F32_EPS / 2.0 * target_max.iter().sum::<f64>();
     let bounds = (0..nf).map(|f| a.leverage[k] * rho[f] + storage).collect();
 
     CompactBasis {
@@ -547,6 +545,88 @@ fn build(
         target_coords,
         rho,
     }
+}
+
+/// Zeroes, at each vertex, the shortest deltas whose lengths sum to less than
+/// `zero_below` (still regions become sparse). Returns the largest per-vertex error this
+/// and f32 rounding of the kept deltas (2⁻²⁴ of a length) add, and each target's largest
+/// delta as stored. Blocks of vertices run in parallel, each reading its rows of every
+/// target (cache-sized), so the result does not depend on the thread count.
+fn zero_short_deltas(targets: &mut [Vec<V3>], zero_below: f64) -> (f64, Vec<f64>) {
+    const BLOCK: usize = 256;
+    let nt = targets.len();
+    let n = targets.first().map_or(0, Vec::len);
+    let half_ulp = F32_EPS / 2.0;
+    // blocks[b][t]: rows of block b in target t.
+    let mut blocks: Vec<Vec<&mut [V3]>> = (0..n.div_ceil(BLOCK)).map(|_| Vec::new()).collect();
+    for t in targets.iter_mut() {
+        for (b, rows) in t.chunks_mut(BLOCK).enumerate() {
+            blocks[b].push(rows);
+        }
+    }
+    let per_block: Vec<(f64, Vec<f64>)> = blocks
+        .into_par_iter()
+        .map(|mut rows| {
+            let len = rows.first().map_or(0, |r| r.len());
+            // lengths[i * nt + t]
+            let mut lengths = vec![0.0f64; len * nt];
+            for (t, r) in rows.iter().enumerate() {
+                for (i, &d) in r.iter().enumerate() {
+                    lengths[i * nt + t] = geom::norm(d);
+                }
+            }
+            let mut short: Vec<(f64, usize)> = Vec::with_capacity(nt);
+            let mut worst = 0.0f64;
+            for i in 0..len {
+                let l = &lengths[i * nt..(i + 1) * nt];
+                let (mut kept, mut short_sum) = (0.0, 0.0);
+                short.clear();
+                for (t, &x) in l.iter().enumerate() {
+                    if x < zero_below {
+                        short.push((x, t));
+                        short_sum += x;
+                    } else {
+                        kept += x;
+                    }
+                }
+                // The dropped deltas are a prefix of the deltas sorted by length (once
+                // one is kept every longer one is), all of them shorter than zero_below:
+                // only those are sorted, and not even they when all of them fit.
+                let mut err = 0.0;
+                if short_sum < zero_below {
+                    for &(x, t) in &short {
+                        err += x;
+                        rows[t][i] = [0.0; 3];
+                    }
+                } else {
+                    short.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                    for &(x, t) in &short {
+                        if err + x >= zero_below {
+                            kept += x;
+                        } else {
+                            err += x;
+                            rows[t][i] = [0.0; 3];
+                        }
+                    }
+                }
+                worst = worst.max(err + half_ulp * kept);
+            }
+            let target_max = rows
+                .iter()
+                .map(|r| r.iter().map(|&d| geom::norm(d)).fold(0.0, f64::max))
+                .collect();
+            (worst, target_max)
+        })
+        .collect();
+    let mut target_max = vec![0.0f64; nt];
+    let mut worst = 0.0f64;
+    for (w, m) in per_block {
+        worst = worst.max(w);
+        for (a, b) in target_max.iter_mut().zip(m) {
+            *a = a.max(b);
+        }
+    }
+    (worst, target_max)
 }
 
 /// How [`max_error`] established the maximum.
@@ -578,16 +658,15 @@ pub fn max_error(
     played: &(dyn Fn(usize) -> Vec<f64> + Sync),
     key: &[f64],
 ) -> Measured {
-    let q = basis.times(&a.from_coords);
-    let (r, n, nf) = (a.r, q.nrows(), frames.len());
+    let (r, n, nf) = (a.r, basis.vertices(), frames.len());
     let lev = vertex_leverage(basis, a, cb.components);
     let lev_max = lev.iter().copied().fold(0.0, f64::max);
     let frame_bound = |f: usize| lev_max * cb.rho[f] + key[f];
     // Targets in coordinates: 3r × #targets.
     let nt = cb.target_coords.len();
     let tc = Mat::<f64>::from_fn(3 * r, nt, |row, t| cb.target_coords[t][row]);
-    // Error of the chunk's frames at the vertices `rows` of `qs` (rows of Q).
-    let chunk_error = |qs: &Mat<f64>, chunk: &[usize]| -> f64 {
+    // The chunk's residuals in coordinates: 3r × chunk (solved minus played).
+    let residual = |chunk: &[usize]| -> Mat<f64> {
         let ds: Vec<&[V3]> = chunk.iter().map(|&f| frames[f]).collect();
         let mut e = coords(&a.to_coords, &ds);
         let ws: Vec<Vec<f64>> = chunk.iter().map(|&f| played(f)).collect();
@@ -600,9 +679,14 @@ pub fn max_error(
             -1.0,
             Par::Seq,
         );
-        let mut len2 = vec![0.0f64; qs.nrows() * chunk.len()];
+        e
+    };
+    // The largest residual length of frames `e` at the vertices whose rows of Q are `qs`.
+    let max_len = |qs: &Mat<f64>, e: &Mat<f64>| -> f64 {
+        let nc = e.ncols();
+        let mut len2 = vec![0.0f64; qs.nrows() * nc];
         for axis in 0..3 {
-            let mut y = Mat::<f64>::zeros(qs.nrows(), chunk.len());
+            let mut y = Mat::<f64>::zeros(qs.nrows(), nc);
             matmul(
                 y.as_mut(),
                 Accum::Replace,
@@ -611,7 +695,7 @@ pub fn max_error(
                 1.0,
                 Par::Seq,
             );
-            for j in 0..chunk.len() {
+            for j in 0..nc {
                 for i in 0..qs.nrows() {
                     len2[j * qs.nrows() + i] += y[(i, j)] * y[(i, j)];
                 }
@@ -619,23 +703,51 @@ pub fn max_error(
         }
         len2.into_iter().fold(0.0, f64::max).sqrt()
     };
+    // Rows of Q = B V Λ^-½, a block of vertices at a time (nothing of the mesh's size).
+    let blocks = n.div_ceil(VERTICES_PER_BLOCK);
+    let q_block = |b: usize| {
+        let i0 = b * VERTICES_PER_BLOCK;
+        basis.times(i0..n.min(i0 + VERTICES_PER_BLOCK), &a.from_coords)
+    };
     let mut out = Measured::default();
     // 1. The frames of largest bound, densely.
     let mut order: Vec<usize> = (0..nf).collect();
     order.sort_by(|&x, &y| frame_bound(y).total_cmp(&frame_bound(x)).then(x.cmp(&y)));
     let top: Vec<usize> = order.iter().copied().take(FRAMES_PER_CHUNK).collect();
     if !top.is_empty() {
-        out.max = chunk_error(&q, &top);
+        let e = residual(&top);
+        out.max = (0..blocks)
+            .into_par_iter()
+            .map(|b| max_len(&q_block(b), &e))
+            .reduce(|| 0.0, f64::max);
         out.dense_frames = top.len();
         out.pairs = (top.len() * n) as u64;
     }
     // 2. Every other frame, at the vertices that could still exceed the maximum.
     let key_max = key.iter().copied().fold(0.0, f64::max);
     let rho_max = cb.rho.iter().copied().fold(0.0, f64::max);
-    let hot: Vec<usize> = (0..n)
-        .filter(|&i| lev[i] * rho_max + key_max > out.max)
+    // The rows of Q at those vertices, r numbers each, in vertex order.
+    let hot: Vec<f64> = (0..blocks)
+        .into_par_iter()
+        .map(|b| {
+            let i0 = b * VERTICES_PER_BLOCK;
+            let rows = n.min(i0 + VERTICES_PER_BLOCK) - i0;
+            let hot: Vec<usize> = (0..rows)
+                .filter(|&i| lev[i0 + i] * rho_max + key_max > out.max)
+                .collect();
+            if hot.is_empty() {
+                return Vec::new();
+            }
+            let q = q_block(b);
+            let q = &q;
+            hot.iter()
+                .flat_map(|&i| (0..r).map(move |j| q[(i, j)]))
+                .collect::<Vec<f64>>()
+        })
+        .flatten()
         .collect();
-    let qh = Mat::<f64>::from_fn(hot.len(), r, |i, j| q[(hot[i], j)]);
+    let hot_count = hot.len() / r.max(1);
+    let qh = Mat::<f64>::from_fn(hot_count, r, |i, j| hot[i * r + j]);
     let mut done = vec![false; nf];
     for &f in &top {
         done[f] = true;
@@ -650,9 +762,9 @@ pub fn max_error(
             .collect();
         let errs: Vec<f64> = todo
             .par_chunks(FRAMES_PER_CHUNK)
-            .map(|chunk| chunk_error(&qh, chunk))
+            .map(|chunk| max_len(&qh, &residual(chunk)))
             .collect();
-        out.pairs += (todo.len() * hot.len()) as u64;
+        out.pairs += (todo.len() * hot_count) as u64;
         out.max = errs.into_iter().fold(out.max, f64::max);
     }
     out
@@ -820,8 +932,17 @@ mod tests {
                 })
                 .collect();
             let plain = s.iter().map(geom::sym_max_eigenvalue).fold(0.0, f64::max);
-            assert_eq!(largest_eigenvalue(&s), plain, "spread {scale_spread}");
+            assert_eq!(largest_eigenvalue(&s, 0.0), plain, "spread {scale_spread}");
+            // A floor from elsewhere: below the maximum it changes nothing, above it wins.
+            assert_eq!(largest_eigenvalue(&s, 0.5 * plain), plain);
+            assert_eq!(largest_eigenvalue(&s, 2.0 * plain), 2.0 * plain);
+            // Split in blocks, each starting from the best of the blocks before.
+            let blocked = s
+                .chunks(97)
+                .fold(0.0, |best, b| largest_eigenvalue(b, best).max(best));
+            assert_eq!(blocked, plain);
         }
-        assert_eq!(largest_eigenvalue(&[]), 0.0);
+        assert_eq!(largest_eigenvalue(&[], 0.0), 0.0);
+        assert_eq!(largest_eigenvalue(&[], 3.0), 3.0);
     }
 }

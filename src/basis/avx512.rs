@@ -8,7 +8,7 @@
 //! multiply-adds, so the multiply-adds, not the loads, set the pace. The panel (10 KiB at
 //! 41 markers) stays in L1 while every frame of a task is computed. The accumulators are
 //! interleaved to `x y z x y z ...` by two-source permutes, `base` is added, and the
-//! result is stored straight into the (F, n, 3) output.
+//! result is stored straight into each frame's n × 3 output.
 //!
 //! Every output value is `base[i][c] + fma(B[i,m-1], d[m-1][c], ... fma(B[i,0], d[0][c], 0))`,
 //! the same operations in the same order wherever the vertex sits in a panel and whichever
@@ -71,16 +71,17 @@ impl Panels {
     }
 
     /// One task: `out[f] = base + B d_f` for the `frames.len() / m` frames of `frames`
-    /// (frame-major, #F × m), `out` being #F × n × 3, `base` from [`Self::padded_base`].
+    /// (frame-major, #F × m), `out[f]` being n × 3, `base` from [`Self::padded_base`].
     ///
     /// # Safety
     /// The CPU must support AVX-512F ([`available`]).
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn apply_task(&self, frames: &[V3], base: &[f64], out: &mut [f64]) {
+    pub(super) unsafe fn apply_task(&self, frames: &[V3], base: &[f64], out: &mut [&mut [f64]]) {
         let (n, m) = (self.n, self.m);
         let count = frames.len() / m;
         assert_eq!(frames.len(), count * m);
-        assert_eq!(out.len(), count * n * 3);
+        assert_eq!(out.len(), count);
+        assert!(out.iter().all(|o| o.len() == n * 3));
         assert_eq!(base.len(), n.div_ceil(PANEL) * PANEL * 3);
         let d = frames.as_flattened();
         for p in 0..n.div_ceil(PANEL) {
@@ -110,13 +111,13 @@ impl Panels {
         panel: &[f64],
         d: &[f64],
         base: &[f64],
-        out: &mut [f64],
+        out: &mut [&mut [f64]],
         f0: usize,
         p: usize,
     ) {
         let (n, m) = (self.n, self.m);
         debug_assert!(panel.len() == m * PANEL && d.len() >= F * m * 3);
-        debug_assert!(base.len() == PANEL * 3 && out.len() >= (f0 + F) * n * 3);
+        debug_assert!(base.len() == PANEL * 3 && out.len() >= f0 + F);
         // acc[3 f + c][g]: coordinate c of frame f for rows 8 g .. 8 g + 8 of the panel.
         let mut acc = [[_mm512_setzero_pd(); 4]; 3 * FRAMES];
         let b = panel.as_ptr();
@@ -156,7 +157,7 @@ impl Panels {
                         _mm512_add_pd(v, unsafe { _mm512_loadu_pd(base.as_ptr().add(at)) });
                 }
             }
-            let o = &mut out[((f0 + f) * n + i0) * 3..((f0 + f) * n + i0 + rows) * 3];
+            let o = &mut out[f0 + f][i0 * 3..(i0 + rows) * 3];
             if rows == PANEL {
                 // SAFETY: `o` holds PANEL·3 values.
                 unsafe { store_streaming(o.as_mut_ptr(), &r) };
