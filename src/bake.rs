@@ -957,7 +957,7 @@ fn finish(
     let normal_deltas: Option<Vec<Vec<V3>>> =
         (asset.has_normals() && plan.output.normals).then(|| {
             targets
-                .iter()
+                .par_iter()
                 .map(|t| {
                     let moved: Vec<V3> = mesh
                         .positions
@@ -1101,15 +1101,15 @@ fn bake_basis(
         tolerance: out.basis_tolerance,
         zero_below: out.zero_below,
     };
-    let (cb, analysis) = compact::choose(basis, &frames, opts)?;
+    let (mut cb, analysis) = compact::choose(basis, &frames, opts)?;
     let names = compact::target_names(&cb);
     let nt = names.len();
     let targets: Vec<MorphTarget> = names
         .iter()
-        .zip(&cb.targets)
+        .zip(std::mem::take(&mut cb.targets))
         .map(|(n, u)| MorphTarget {
             name: n.clone(),
-            displacement: u.clone(),
+            displacement: u,
         })
         .collect();
 

@@ -79,29 +79,23 @@ impl BufferWriter<'_> {
     /// non-zero elements over an implicit zero base) when that is smaller than dense, and
     /// without any data when every element is zero. min/max are always written.
     pub fn push_delta_vec3(&mut self, data: &[[f32; 3]]) -> usize {
-        let (min, max) = min_max(data.iter().map(|v| &v[..]), 3);
-        let nonzero: Vec<u32> = (0..data.len() as u32)
-            .filter(|&i| data[i as usize] != [0.0; 3])
-            .collect();
-        if nonzero.is_empty() {
-            return self.push_accessor(json!({
-                "componentType": FLOAT, "count": data.len(), "type": "VEC3", "min": min, "max": max,
-            }));
+        self.push_encoded_delta(encode_delta_vec3(data))
+    }
+
+    /// Places a delta accessor encoded by [`encode_delta_vec3`] (which can run in
+    /// parallel, ahead of the writer); the same bytes as [`Self::push_delta_vec3`].
+    pub fn push_encoded_delta(&mut self, e: EncodedDelta) -> usize {
+        let mut accessor = json!({
+            "componentType": FLOAT, "count": e.count, "type": "VEC3", "min": e.min, "max": e.max,
+        });
+        match &e.data {
+            DeltaData::Zero => self.push_accessor(accessor),
+            DeltaData::Dense(bytes) => {
+                accessor["bufferView"] = json!(self.push_view(bytes, Some(ARRAY_BUFFER)));
+                self.push_accessor(accessor)
+            }
+            DeltaData::Sparse { nonzero, values } => self.push_sparse(accessor, nonzero, values),
         }
-        let short = data.len() <= u16::MAX as usize + 1;
-        let index_size = if short { 2 } else { 4 };
-        if nonzero.len() * (index_size + 12) >= data.len() * 12 {
-            return self.push_vec3(data, Some(ARRAY_BUFFER));
-        }
-        let val_bytes: Vec<u8> = nonzero
-            .iter()
-            .flat_map(|&i| data[i as usize].iter().flat_map(|c| c.to_le_bytes()))
-            .collect();
-        self.push_sparse(
-            json!({ "componentType": FLOAT, "count": data.len(), "type": "VEC3", "min": min, "max": max }),
-            &nonzero,
-            &val_bytes,
-        )
     }
 
     /// `accessor` made sparse: the elements at `nonzero` (ascending) hold `values`
@@ -240,6 +234,60 @@ impl BufferWriter<'_> {
         self.push_accessor(json!({
             "bufferView": view, "componentType": ctype, "count": indices.len(), "type": "SCALAR",
         }))
+    }
+}
+
+/// A VEC3 FLOAT accessor of morph-target deltas, encoded but not yet placed: sparse
+/// (indices + values of the non-zero elements over an implicit zero base) when that is
+/// smaller than dense, and without any data when every element is zero. min/max are
+/// always written.
+pub struct EncodedDelta {
+    count: usize,
+    min: Vec<f32>,
+    max: Vec<f32>,
+    data: DeltaData,
+}
+
+enum DeltaData {
+    Zero,
+    Dense(Vec<u8>),
+    Sparse { nonzero: Vec<u32>, values: Vec<u8> },
+}
+
+/// Encodes `data` for [`BufferWriter::push_encoded_delta`].
+pub fn encode_delta_vec3(data: &[[f32; 3]]) -> EncodedDelta {
+    let count = data.len();
+    let (min, max) = min_max(data.iter().map(|v| &v[..]), 3);
+    let nonzero: Vec<u32> = (0..data.len() as u32)
+        .filter(|&i| data[i as usize] != [0.0; 3])
+        .collect();
+    let short = data.len() <= u16::MAX as usize + 1;
+    let index_size = if short { 2 } else { 4 };
+    let bytes = |items: &mut dyn Iterator<Item = &[f32; 3]>, len: usize| {
+        let mut out = Vec::with_capacity(len * 12);
+        for v in items {
+            for c in v {
+                out.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        out
+    };
+    let data = if nonzero.is_empty() {
+        DeltaData::Zero
+    } else if nonzero.len() * (index_size + 12) >= data.len() * 12 {
+        DeltaData::Dense(bytes(&mut data.iter(), data.len()))
+    } else {
+        let values = bytes(
+            &mut nonzero.iter().map(|&i| &data[i as usize]),
+            nonzero.len(),
+        );
+        DeltaData::Sparse { nonzero, values }
+    };
+    EncodedDelta {
+        count,
+        min,
+        max,
+        data,
     }
 }
 

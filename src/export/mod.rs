@@ -11,12 +11,23 @@ pub mod combine;
 pub mod quantize;
 pub mod write;
 
+use rayon::prelude::*;
 use serde_json::{Value, json};
 
 use crate::mesh::gltf_load::{MeshTargets, TargetAsset};
 use crate::morph::WeightTrack;
 use crate::scatter::PrimitiveTarget;
 use buffer::{ARRAY_BUFFER, BufferWriter, FLOAT, array_mut};
+
+/// Targets whose deltas are formed in parallel at a time (a few MB each at 200k vertices).
+const DELTA_BATCH: usize = 16;
+
+/// One target's deltas for a primitive, formed in parallel: encoded float accessors in
+/// attribute order, or the raw deltas for the quantizer.
+enum Prepared {
+    Float(Vec<(&'static str, buffer::EncodedDelta)>),
+    Raw(PrimitiveTarget),
+}
 
 /// What to add to the asset.
 pub struct Bake<'a> {
@@ -187,17 +198,20 @@ fn add_mesh_targets(
     // One grid for the whole mesh (its primitives share the node): the finest that
     // holds its largest delta.
     let step = stats.is_some().then(|| {
-        let max_abs = (0..prim_count)
+        let pairs: Vec<(usize, usize)> = (0..prim_count)
             .filter_map(part_of)
             .flat_map(|pi| (0..new_k).map(move |t| (pi, t)))
-            .map(|(pi, t)| {
+            .collect();
+        let max_abs = pairs
+            .par_iter()
+            .map(|&(pi, t)| {
                 (bake.deltas)(pi, t)
                     .positions
                     .iter()
                     .flatten()
                     .fold(0.0f64, |m, &x| m.max(x.abs() as f64))
             })
-            .fold(0.0, f64::max);
+            .reduce(|| 0.0, f64::max);
         quantize::grid_step(max_abs)
     });
     let mut w = BufferWriter { json, bin };
@@ -205,10 +219,36 @@ fn add_mesh_targets(
     for (p, slot) in per_prim.iter_mut().enumerate() {
         if let Some(pi) = part_of(p) {
             let to_scene = &asset.parts[pi].to_scene;
-            for t in 0..new_k {
-                let d = (bake.deltas)(pi, t);
-                let entry = match (step, stats.as_deref_mut()) {
-                    (Some(step), Some(st)) => {
+            // The deltas of a batch of targets in parallel (bounded memory), written in
+            // target order.
+            let batches: Vec<Vec<usize>> = (0..new_k)
+                .collect::<Vec<_>>()
+                .chunks(DELTA_BATCH)
+                .map(<[usize]>::to_vec)
+                .collect();
+            // Float deltas are encoded there too; the quantized ones here (their grid
+            // and statistics are the mesh's).
+            let float = step.is_none() || stats.is_none();
+            let prepared = batches.iter().flat_map(|b| {
+                b.par_iter()
+                    .map(|&t| {
+                        let d = (bake.deltas)(pi, t);
+                        if !float {
+                            return Prepared::Raw(d);
+                        }
+                        let mut enc = vec![("POSITION", buffer::encode_delta_vec3(&d.positions))];
+                        for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
+                            if let Some(n) = unit {
+                                enc.push((key, buffer::encode_delta_vec3(n)));
+                            }
+                        }
+                        Prepared::Float(enc)
+                    })
+                    .collect::<Vec<_>>()
+            });
+            for prepared in prepared {
+                let entry = match (prepared, step, stats.as_deref_mut()) {
+                    (Prepared::Raw(d), Some(step), Some(st)) => {
                         let (codes, err) = quantize::grid_codes(&d.positions, step, to_scene);
                         st.max_error_m = st.max_error_m.max(err);
                         st.bound_m = st.bound_m.max(quantize::corner_bound(step / 2.0, to_scene));
@@ -233,15 +273,14 @@ fn add_mesh_targets(
                         }
                         entry
                     }
-                    _ => {
-                        let mut entry = json!({ "POSITION": w.push_delta_vec3(&d.positions) });
-                        for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
-                            if let Some(n) = unit {
-                                entry[key] = json!(w.push_delta_vec3(n));
-                            }
+                    (Prepared::Float(enc), _, _) => {
+                        let mut entry = json!({});
+                        for (key, e) in enc {
+                            entry[key] = json!(w.push_encoded_delta(e));
                         }
                         entry
                     }
+                    (Prepared::Raw(_), _, _) => unreachable!("raw deltas only when quantizing"),
                 };
                 slot.push(entry);
             }
