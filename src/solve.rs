@@ -16,7 +16,7 @@
 
 use std::time::Instant;
 
-use faer::linalg::solvers::Solve;
+use faer::linalg::solvers::{Solve, SolveCore};
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
@@ -461,7 +461,13 @@ impl Deformer {
                 }
             }
         }
-        self.llt.solve_in_place(&mut x);
+        // The columns are independent solves: two halves side by side (each column's
+        // arithmetic is the same whichever half it is in, so the bytes do not change).
+        let (left, right) = x.as_mut().split_at_col_mut(m / 2);
+        rayon::join(
+            || self.llt.solve_in_place_with_conj(faer::Conj::No, left),
+            || self.llt.solve_in_place_with_conj(faer::Conj::No, right),
+        );
         let mut full = Mat::<f64>::zeros(self.n, m);
         for (r, &v) in self.active.iter().enumerate() {
             for k in 0..m {

@@ -255,3 +255,22 @@ fn laplacian_of_rest_shape_is_reproduced() {
     }
     let _ = util::root();
 }
+
+#[test]
+fn each_response_column_is_its_own_solve_bit_for_bit() {
+    // The basis solves its columns in groups side by side; a column's bytes must not
+    // depend on which group (or how many columns) it is solved with.
+    let (p, t, c) = setup();
+    for s in SCHEMES {
+        let d = Deformer::new(&p, &t, s, &c, UnconstrainedPolicy::Fail).unwrap();
+        let basis = d.response_basis();
+        for k in 0..c.len() {
+            let mut unit = vec![[0.0; 3]; c.len()];
+            unit[k] = [1.0, 0.0, 0.0];
+            let u = d.solve_frame(&unit);
+            for (i, ui) in u.iter().enumerate() {
+                assert_eq!(ui[0], basis.get(i, k), "{s:?}: column {k}, vertex {i}");
+            }
+        }
+    }
+}
