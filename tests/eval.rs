@@ -410,6 +410,18 @@ fn ict_facekit_eval_has_every_row() {
     assert_eq!(rep.source.vertices, 6706);
     assert_eq!(rep.source.markers, 41);
     assert_eq!(rep.results.len(), 2 * 5 * (6 + 53), "{:?}", rep.notes);
+    for t in &rep.targets {
+        // Both eyes' rims and the lip line, a few hundred vertices each on 6.7k (more on
+        // the subdivided copy), never the outer border.
+        assert!(
+            t.lip_vertices > 100 && t.eyelid_vertices > 100,
+            "{}: {} lip, {} eyelid vertices",
+            t.name,
+            t.lip_vertices,
+            t.eyelid_vertices
+        );
+        assert!(t.lip_vertices + t.eyelid_vertices < t.vertices / 2);
+    }
     let default = rep.methods.iter().find(|m| m.label == "default").unwrap();
     assert!(default.is_default);
     let table = rep.table();
@@ -425,6 +437,14 @@ fn ict_facekit_eval_has_every_row() {
                 // well under a tenth of a millimetre.
                 assert!(r.marker_max_mm < 0.1, "{t} {m} {e}: {}", r.marker_max_mm);
             }
+            // The ICT mesh's mouth and eyes are open: both bands are measured.
+            let r = row(&rep, t, m, "surprise");
+            assert!(
+                r.lips_rms_mm.is_some_and(|x| x > 0.0) && r.eyelids_rms_mm.is_some_and(|x| x > 0.0),
+                "{t} {m}: lips {:?}, eyelids {:?}",
+                r.lips_rms_mm,
+                r.eyelids_rms_mm
+            );
             let line = format!("{t:<10} {m}");
             assert!(
                 table.lines().any(|l| l.starts_with(&line)),

@@ -4,6 +4,7 @@
 use rayon::prelude::*;
 
 use super::recipe::{ExpressionKind, Method, MethodPlan, TargetKind};
+use super::regions;
 use super::remesh;
 use super::report::{
     EvalReport, ExpressionInfo, MethodInfo, Note, ResultRow, SourceInfo, SummaryRow, TargetInfo,
@@ -79,6 +80,8 @@ struct Target {
     truth: Vec<Vec<V3>>,
     far: Vec<bool>,
     far_tri: Vec<bool>,
+    /// The lip and eyelid bands (see `regions`).
+    regions: regions::Regions,
 }
 
 fn describe(kind: TargetKind) -> &'static str {
@@ -164,6 +167,13 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         .iter()
         .map(|t| t.iter().all(|&v| far[v as usize]))
         .collect();
+    let named: Vec<(&str, V3)> = input
+        .markers
+        .iter()
+        .zip(&marker_pos)
+        .map(|(m, &p)| (m.marker.as_str(), p))
+        .collect();
+    let regions = regions::regions(&positions, &triangles, &named);
     Ok(Target {
         kind,
         positions,
@@ -173,6 +183,7 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         truth,
         far,
         far_tri,
+        regions,
     })
 }
 
@@ -310,12 +321,19 @@ fn measure(
 ) -> ResultRow {
     let truth = &t.truth[e];
     let (mut all, mut far) = (Acc::default(), Acc::default());
+    let (mut lips, mut eyelids) = (Acc::default(), Acc::default());
     for i in 0..truth.len() {
         let err = geom::dist(solved[i], truth[i]);
         let mag = geom::norm(truth[i]);
         all.add(err, mag);
         if t.far[i] {
             far.add(err, mag);
+        }
+        if t.regions.lips[i] {
+            lips.add(err, mag);
+        }
+        if t.regions.eyelids[i] {
+            eyelids.add(err, mag);
         }
     }
     let (mut flipped, mut far_flipped) = (0, 0);
@@ -353,6 +371,8 @@ fn measure(
         far_flipped,
         motion_rms_mm: mm((all.truth2 / all.n.max(1) as f64).sqrt()),
         far_motion_rms_mm: (far.n > 0).then(|| mm((far.truth2 / far.n as f64).sqrt())),
+        lips_rms_mm: lips.rms().map(mm),
+        eyelids_rms_mm: eyelids.rms().map(mm),
     }
 }
 
@@ -387,6 +407,8 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
             triangles: t.triangles.len(),
             far_vertices: t.far.iter().filter(|&&f| f).count(),
             far_triangles: t.far_tri.iter().filter(|&&f| f).count(),
+            lip_vertices: t.regions.lips.iter().filter(|&&f| f).count(),
+            eyelid_vertices: t.regions.eyelids.iter().filter(|&&f| f).count(),
         });
         if kind == TargetKind::Same || expressions_info.is_empty() {
             expressions_info = input
@@ -577,6 +599,8 @@ fn summarize(input: &EvalInput, results: &[ResultRow]) -> Vec<SummaryRow> {
                     far_mean_rms_mm: mean(rows.iter().filter_map(|r| r.far_rms_mm)),
                     far_rel: pooled(rows.iter().map(|r| (r.far_rms_mm, r.far_motion_rms_mm))),
                     far_flipped: rows.iter().map(|r| r.far_flipped).sum(),
+                    lips_mean_rms_mm: mean(rows.iter().filter_map(|r| r.lips_rms_mm)),
+                    eyelids_mean_rms_mm: mean(rows.iter().filter_map(|r| r.eyelids_rms_mm)),
                 });
             }
         }

@@ -20,6 +20,7 @@ pub mod compute;
 pub mod load;
 pub mod place;
 pub mod recipe;
+pub mod regions;
 pub mod remesh;
 pub mod report;
 pub mod sheet;

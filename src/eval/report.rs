@@ -43,6 +43,9 @@ pub struct TargetInfo {
     pub triangles: usize,
     pub far_vertices: usize,
     pub far_triangles: usize,
+    /// Vertices in the lip band and in the eyelid bands (0 without such openings).
+    pub lip_vertices: usize,
+    pub eyelid_vertices: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -150,6 +153,9 @@ pub struct ResultRow {
     /// RMS of the true motion |U_true| on this target, all vertices and far region.
     pub motion_rms_mm: f64,
     pub far_motion_rms_mm: Option<f64>,
+    /// RMS error over the lip band and the eyelid bands (None without them).
+    pub lips_rms_mm: Option<f64>,
+    pub eyelids_rms_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -165,6 +171,8 @@ pub struct SummaryRow {
     pub far_mean_rms_mm: Option<f64>,
     pub far_rel: Option<f64>,
     pub far_flipped: usize,
+    pub lips_mean_rms_mm: Option<f64>,
+    pub eyelids_mean_rms_mm: Option<f64>,
 }
 
 /// The definitions written into every report.
@@ -184,6 +192,8 @@ pub fn definitions(far_mm: f64) -> BTreeMap<&'static str, String> {
             .to_string(),
     );
     d.insert("far", format!("vertices farther than {far_mm} mm (straight line, rest mesh) from every marker point, and triangles whose three vertices are all far; far_* are the numbers above restricted to them"));
+    d.insert("lips", format!("vertices within {} mm (straight line, rest mesh) of the mouth opening: the boundary loop whose centroid is within {} mm of the `Mouth*` markers' centroid and nearer to it than to either eye's; lips_rms_mm is the RMS error over them (none when the mesh has no mouth opening)", super::regions::LIP_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
+    d.insert("eyelids", format!("vertices within {} mm of an eye opening (the boundary loop nearest the `Leye*` or `Reye*` markers' centroid, within {} mm of it); eyelids_rms_mm is the RMS error over them", super::regions::EYELID_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("mean", "summary rows: rms and max are arithmetic means over the expressions of the set (basic: the composed expressions; shape: every single shape); flipped counts are sums; rel and far_rel are pooled over the set, sqrt(sum_e sum_i e_i^2 / sum_e sum_i |U_true_i|^2), so an expression that hardly moves cannot blow them up".to_string());
     d
 }
@@ -333,7 +343,7 @@ impl EvalReport {
             let _ = writeln!(s, "\n{title} ({})", rows[0].expressions);
             let _ = writeln!(
                 s,
-                "{:<tw$} {:<mw$} {:>7} {:>7} {:>6} {:>6} {:>8} {:>7} {:>6}",
+                "{:<tw$} {:<mw$} {:>7} {:>7} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7}",
                 "target",
                 "method",
                 "rms_mm",
@@ -342,12 +352,14 @@ impl EvalReport {
                 "flip",
                 "far_rms",
                 "far_rel",
-                "far_f"
+                "far_f",
+                "lips",
+                "eyelids"
             );
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "{:<tw$} {:<mw$} {:>7.3} {:>7.3} {:>6} {:>6} {:>8} {:>7} {:>6}",
+                    "{:<tw$} {:<mw$} {:>7.3} {:>7.3} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7}",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -356,7 +368,9 @@ impl EvalReport {
                     r.flipped,
                     opt(r.far_mean_rms_mm, 3),
                     opt(r.far_rel, 3),
-                    r.far_flipped
+                    r.far_flipped,
+                    opt(r.lips_mean_rms_mm, 3),
+                    opt(r.eyelids_mean_rms_mm, 3)
                 );
             }
         }
@@ -385,17 +399,19 @@ impl EvalReport {
              Errors in mm; rel = RMS error / RMS true motion; far = vertices more than {} mm from every marker.\n",
             self.name, self.source.vertices, self.source.markers, self.far_from_markers_mm
         );
-        s += "| target | vertices | triangles | far vertices |\n|---|---:|---:|---:|\n";
+        s += "| target | vertices | triangles | far vertices | lip band | eyelid bands |\n|---|---:|---:|---:|---:|---:|\n";
         for t in &self.targets {
             let _ = writeln!(
                 s,
-                "| {} ({}) | {} | {} | {} ({:.0}%) |",
+                "| {} ({}) | {} | {} | {} ({:.0}%) | {} | {} |",
                 t.name,
                 t.description,
                 t.vertices,
                 t.triangles,
                 t.far_vertices,
-                100.0 * t.far_vertices as f64 / t.vertices.max(1) as f64
+                100.0 * t.far_vertices as f64 / t.vertices.max(1) as f64,
+                t.lip_vertices,
+                t.eyelid_vertices
             );
         }
         s += "\n| method | settings |\n|---|---|\n";
@@ -411,11 +427,11 @@ impl EvalReport {
                 continue;
             }
             let _ = writeln!(s, "\n**{title}** ({} expressions)\n", rows[0].expressions);
-            s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+            s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | lips RMS | eyelids RMS |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} |",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -424,7 +440,9 @@ impl EvalReport {
                     r.flipped,
                     opt(r.far_mean_rms_mm, 3),
                     opt(r.far_rel, 3),
-                    r.far_flipped
+                    r.far_flipped,
+                    opt(r.lips_mean_rms_mm, 3),
+                    opt(r.eyelids_mean_rms_mm, 3)
                 );
             }
         }
