@@ -14,6 +14,8 @@
 //! samples are empty cells, `NaN`, or a short row (only with tabs can an empty cell be
 //! told apart). A marker whose three cells are not all present is missing for that frame.
 
+use rayon::prelude::*;
+
 use super::{MarkerClip, ReadWarning, Units};
 
 /// A parse failure, located.
@@ -42,23 +44,13 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
         ));
     }
     let tabbed = lines[3].contains('\t');
-    let split = |s: &'_ str| -> Vec<String> {
-        if tabbed {
-            s.trim_end_matches(['\r', '\n'])
-                .split('\t')
-                .map(|c| c.trim().to_string())
-                .collect()
-        } else {
-            s.split_whitespace().map(str::to_string).collect()
-        }
-    };
     // Header keys (line 2) and values (line 3).
-    let keys = split(lines[1]);
-    let vals = split(lines[2]);
+    let keys = split_cells(lines[1], tabbed);
+    let vals = split_cells(lines[2], tabbed);
     let header = |name: &str| -> Option<(usize, String)> {
         keys.iter()
             .position(|k| k.eq_ignore_ascii_case(name))
-            .and_then(|i| vals.get(i).map(|v| (i, v.clone())))
+            .and_then(|i| vals.get(i).map(|v| (i, v.to_string())))
     };
     let rate_hz = match header("DataRate").or_else(|| header("CameraRate")) {
         Some((i, v)) => {
@@ -94,7 +86,7 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     let declared_markers: Option<usize> = header("NumMarkers").and_then(|(_, v)| v.parse().ok());
 
     // Marker names: line 4, after `Frame#` and `Time`.
-    let name_cells = split(lines[3]);
+    let name_cells = split_cells(lines[3], tabbed);
     if name_cells.len() < 2 || !name_cells[0].to_ascii_lowercase().starts_with("frame") {
         return Err(err(
             4,
@@ -105,7 +97,7 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     let names: Vec<String> = name_cells[2..]
         .iter()
         .filter(|c| !c.is_empty())
-        .cloned()
+        .map(|c| c.to_string())
         .collect();
     if names.is_empty() {
         return Err(err(4, None, "no marker names"));
@@ -128,67 +120,30 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     }
     let m = names.len();
 
+    // Data rows in parallel chunks, merged in file order: the first bad row (by line)
+    // is the error, the warnings keep their order.
+    let expected = 2 + 3 * m;
+    let chunks: Vec<Result<Rows, TrcError>> = lines
+        .get(5..)
+        .unwrap_or(&[])
+        .par_chunks(ROWS_PER_TASK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut rows = Rows::default();
+            for (k, line) in chunk.iter().enumerate() {
+                let line_no = 6 + c * ROWS_PER_TASK + k;
+                parse_row(line, line_no, &names, expected, tabbed, &mut rows)?;
+            }
+            Ok(rows)
+        })
+        .collect();
     let mut positions = Vec::new();
     let mut present = Vec::new();
-    for (k, line) in lines.iter().enumerate().skip(5) {
-        let line_no = k + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let cells = split(line);
-        if cells.len() < 2 {
-            return Err(err(line_no, None, "data row has no Frame# and Time cells"));
-        }
-        let expected = 2 + 3 * m;
-        if cells.len() > expected && cells[expected..].iter().any(|c| !c.is_empty()) {
-            return Err(err(
-                line_no,
-                Some(expected + 1),
-                format!(
-                    "row has {} cells, expected at most {expected} for {m} markers",
-                    cells.len()
-                ),
-            ));
-        }
-        if cells.len() < expected {
-            warnings.push(ReadWarning {
-                line: Some(line_no),
-                message: format!(
-                    "short row ({} of {expected} cells): the rest is missing",
-                    cells.len()
-                ),
-            });
-        }
-        for j in 0..m {
-            let mut p = [0.0; 3];
-            let mut ok = true;
-            for c in 0..3 {
-                let col = 2 + 3 * j + c;
-                match cells.get(col).map(String::as_str) {
-                    None | Some("") => ok = false,
-                    Some(s) => match s.parse::<f64>() {
-                        Ok(x) if x.is_nan() => ok = false,
-                        Ok(x) if x.is_finite() => p[c] = x,
-                        Ok(_) => {
-                            return Err(err(
-                                line_no,
-                                Some(col + 1),
-                                format!("marker `{}`: infinite value `{s}`", names[j]),
-                            ));
-                        }
-                        Err(_) => {
-                            return Err(err(
-                                line_no,
-                                Some(col + 1),
-                                format!("marker `{}`: `{s}` is not a number", names[j]),
-                            ));
-                        }
-                    },
-                }
-            }
-            positions.push(if ok { p } else { [0.0; 3] });
-            present.push(ok);
-        }
+    for chunk in chunks {
+        let rows = chunk?;
+        positions.extend(rows.positions);
+        present.extend(rows.present);
+        warnings.extend(rows.warnings);
     }
     let frames = positions.len() / m;
     if frames == 0 {
@@ -210,6 +165,98 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
         present,
         warnings,
     })
+}
+
+/// Data rows per parallel task.
+const ROWS_PER_TASK: usize = 2048;
+
+/// What a run of data rows holds.
+#[derive(Default)]
+struct Rows {
+    positions: Vec<[f64; 3]>,
+    present: Vec<bool>,
+    warnings: Vec<ReadWarning>,
+}
+
+/// The cells of a row: tab-separated (trimmed) or whitespace-separated.
+fn split_cells(s: &str, tabbed: bool) -> Vec<&str> {
+    if tabbed {
+        s.trim_end_matches(['\r', '\n'])
+            .split('\t')
+            .map(str::trim)
+            .collect()
+    } else {
+        s.split_whitespace().collect()
+    }
+}
+
+/// Parses data row `line_no` (1-based) into `rows`: one position and flag per marker.
+fn parse_row(
+    line: &str,
+    line_no: usize,
+    names: &[String],
+    expected: usize,
+    tabbed: bool,
+    rows: &mut Rows,
+) -> Result<(), TrcError> {
+    if line.trim().is_empty() {
+        return Ok(());
+    }
+    let cells = split_cells(line, tabbed);
+    if cells.len() < 2 {
+        return Err(err(line_no, None, "data row has no Frame# and Time cells"));
+    }
+    if cells.len() > expected && cells[expected..].iter().any(|c| !c.is_empty()) {
+        return Err(err(
+            line_no,
+            Some(expected + 1),
+            format!(
+                "row has {} cells, expected at most {expected} for {} markers",
+                cells.len(),
+                names.len()
+            ),
+        ));
+    }
+    if cells.len() < expected {
+        rows.warnings.push(ReadWarning {
+            line: Some(line_no),
+            message: format!(
+                "short row ({} of {expected} cells): the rest is missing",
+                cells.len()
+            ),
+        });
+    }
+    for (j, name) in names.iter().enumerate() {
+        let mut p = [0.0; 3];
+        let mut ok = true;
+        for (c, pc) in p.iter_mut().enumerate() {
+            let col = 2 + 3 * j + c;
+            match cells.get(col).copied() {
+                None | Some("") => ok = false,
+                Some(s) => match s.parse::<f64>() {
+                    Ok(x) if x.is_nan() => ok = false,
+                    Ok(x) if x.is_finite() => *pc = x,
+                    Ok(_) => {
+                        return Err(err(
+                            line_no,
+                            Some(col + 1),
+                            format!("marker `{name}`: infinite value `{s}`"),
+                        ));
+                    }
+                    Err(_) => {
+                        return Err(err(
+                            line_no,
+                            Some(col + 1),
+                            format!("marker `{name}`: `{s}` is not a number"),
+                        ));
+                    }
+                },
+            }
+        }
+        rows.positions.push(if ok { p } else { [0.0; 3] });
+        rows.present.push(ok);
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -245,6 +292,56 @@ Frame#\tTime\tA\t\t\tB\t\t\n\
         assert_eq!(e.line, Some(8));
         assert_eq!(e.column, Some(3));
         assert!(e.message.contains("marker `A`"), "{}", e.message);
+    }
+
+    /// A long file: rows span several parallel tasks.
+    fn long(rows: usize, row: impl Fn(usize) -> String) -> String {
+        let mut s = String::from(
+            "PathFileType\t4\t(X/Y/Z)\tlong.trc\n\
+DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n",
+        );
+        s += &format!("100\t100\t{rows}\t1\tmm\nFrame#\tTime\tA\t\t\n\t\tX1\tY1\tZ1\n");
+        for r in 0..rows {
+            s += &row(r);
+        }
+        s
+    }
+
+    #[test]
+    fn rows_across_tasks_keep_file_order_and_the_first_error() {
+        let rows = 3 * ROWS_PER_TASK + 5;
+        let plain = |r: usize| format!("{}\t{}\t{r}\t1\t2\n", r + 1, r as f64 * 0.01);
+        // Rows are on line r + 6 (5 header lines, 1-based).
+        let short = [7, ROWS_PER_TASK + 3, 3 * ROWS_PER_TASK + 1];
+        let text = long(rows, |r| {
+            if short.contains(&r) {
+                format!("{}\t0\t{r}\n", r + 1)
+            } else {
+                plain(r)
+            }
+        });
+        let clip = parse(&text).unwrap();
+        assert_eq!(clip.frame_count(), rows);
+        assert_eq!(clip.positions[rows - 1], [(rows - 1) as f64, 1.0, 2.0]);
+        let warned: Vec<Option<usize>> = clip.warnings.iter().map(|w| w.line).collect();
+        assert_eq!(warned, short.map(|r| Some(r + 6)).to_vec());
+        assert!(!clip.present[short[1]] && clip.present[short[1] + 1]);
+        // Two bad rows in different tasks: the earlier line is the one reported.
+        let bad = [2 * ROWS_PER_TASK + 9, ROWS_PER_TASK + 40];
+        let text = long(rows, |r| {
+            if bad.contains(&r) {
+                format!("{}\t0\tx{r}\t1\t2\n", r + 1)
+            } else {
+                plain(r)
+            }
+        });
+        let e = parse(&text).unwrap_err();
+        assert_eq!(
+            (e.line, e.column),
+            (Some(bad[1] + 6), Some(3)),
+            "{}",
+            e.message
+        );
     }
 
     #[test]
