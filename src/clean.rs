@@ -19,6 +19,7 @@
 use crate::geom::{self, V3};
 use crate::mocap::{MarkerClip, Units};
 use crate::recipe::UpAxis;
+use rayon::prelude::*;
 
 /// Which frame is the rest pose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -480,12 +481,23 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
                 })
                 .collect::<Result<_, _>>()?;
         let target: Vec<V3> = idx.iter().map(|&k| neutral[k]).collect();
+        // The fits are independent: computed in parallel, used in frame order (the first
+        // failing frame is the error).
+        let fits: Vec<Result<(geom::Similarity, f64), String>> = frames
+            .par_iter()
+            .zip(&rows)
+            .map(|(frame, &row)| {
+                let from: Vec<V3> = idx.iter().map(|&k| frame[k]).collect();
+                let fit = geom::fit_transform(&from, &target, false).map_err(|e| {
+                    format!("head stabilization at frame {row}: stable markers: {e}")
+                })?;
+                let rms_mm = fit.rms_residual(&from, &target) * 1e3;
+                Ok((fit, rms_mm))
+            })
+            .collect();
         let mut sum = 0.0;
-        for (frame, &row) in frames.iter_mut().zip(&rows) {
-            let from: Vec<V3> = idx.iter().map(|&k| frame[k]).collect();
-            let fit = geom::fit_transform(&from, &target, false)
-                .map_err(|e| format!("head stabilization at frame {row}: stable markers: {e}"))?;
-            let rms_mm = fit.rms_residual(&from, &target) * 1e3;
+        for ((frame, &row), fit) in frames.iter_mut().zip(&rows).zip(fits) {
+            let (fit, rms_mm) = fit?;
             sum += rms_mm;
             report.stabilization_rms_mm.push(rms_mm);
             if rms_mm > report.stabilization_rms_mm_max
