@@ -417,12 +417,19 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 .zip(&t.truth)
                 .map(|(e, u)| {
                     let mut all = Acc::default();
-                    let mut far = Acc::default();
+                    let (mut far, mut lips, mut eyelids) =
+                        (Acc::default(), Acc::default(), Acc::default());
                     for (i, &ui) in u.iter().enumerate() {
                         let m = geom::norm(ui);
                         all.add(m, m);
-                        if t.far[i] {
-                            far.add(m, m);
+                        for (inside, acc) in [
+                            (t.far[i], &mut far),
+                            (t.regions.lips[i], &mut lips),
+                            (t.regions.eyelids[i], &mut eyelids),
+                        ] {
+                            if inside {
+                                acc.add(m, m);
+                            }
                         }
                     }
                     ExpressionInfo {
@@ -433,6 +440,8 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                         motion_rms_mm: mm(all.rms().unwrap_or(0.0)),
                         motion_max_mm: mm(all.max),
                         far_motion_rms_mm: far.rms().map(mm),
+                        lips_motion_rms_mm: lips.rms().map(mm),
+                        eyelids_motion_rms_mm: eyelids.rms().map(mm),
                     }
                 })
                 .collect();

@@ -122,6 +122,9 @@ pub struct ExpressionInfo {
     pub motion_max_mm: f64,
     /// The same over the far region (none if it is empty).
     pub far_motion_rms_mm: Option<f64>,
+    /// RMS true motion over the lip band and the eyelid bands of the source.
+    pub lips_motion_rms_mm: Option<f64>,
+    pub eyelids_motion_rms_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -291,7 +294,7 @@ impl EvalReport {
         let line = |s: &mut String, r: &ResultRow| {
             let _ = writeln!(
                 s,
-                "{:<tw$} {:<mw$} {:<ew$} {:>7.3} {:>7.3} {:>6.3} {:>5} {:>7.3} {:>8} {:>8} {:>7} {:>5}",
+                "{:<tw$} {:<mw$} {:<ew$} {:>7.3} {:>7.3} {:>6.3} {:>5} {:>7.3} {:>8} {:>8} {:>7} {:>5} {:>7} {:>7}",
                 r.target,
                 r.method,
                 r.expression,
@@ -303,11 +306,13 @@ impl EvalReport {
                 opt(r.far_rms_mm, 3),
                 opt(r.far_max_mm, 3),
                 opt(r.far_rel, 3),
-                r.far_flipped
+                r.far_flipped,
+                opt(r.lips_rms_mm, 3),
+                opt(r.eyelids_rms_mm, 3)
             );
         };
         let head = format!(
-            "{:<tw$} {:<mw$} {:<ew$} {:>7} {:>7} {:>6} {:>5} {:>7} {:>8} {:>8} {:>7} {:>5}\n",
+            "{:<tw$} {:<mw$} {:<ew$} {:>7} {:>7} {:>6} {:>5} {:>7} {:>8} {:>8} {:>7} {:>5} {:>7} {:>7}\n",
             "target",
             "method",
             "expression",
@@ -319,7 +324,9 @@ impl EvalReport {
             "far_rms",
             "far_max",
             "far_rel",
-            "far_f"
+            "far_f",
+            "lips",
+            "eyelids"
         );
         if !basic.is_empty() {
             s += "\nper expression (mm; rel = RMS error / RMS true motion; flip = flipped triangles; mark = worst marker miss)\n";
@@ -458,6 +465,8 @@ impl EvalReport {
                     "Max error per expression, mm (flipped triangles in brackets)",
                     2,
                 ),
+                ("Lip-band RMS error per expression, mm", 3),
+                ("Eyelid-band RMS error per expression, mm", 4),
             ] {
                 let _ = writeln!(s, "\n**{title}**\n");
                 s += "| target | method |";
@@ -474,7 +483,9 @@ impl EvalReport {
                         match pick {
                             0 => format!("{:.3}", e.motion_rms_mm),
                             1 => opt(e.far_motion_rms_mm, 3),
-                            _ => format!("{:.2}", e.motion_max_mm),
+                            2 => format!("{:.2}", e.motion_max_mm),
+                            3 => opt(e.lips_motion_rms_mm, 3),
+                            _ => opt(e.eyelids_motion_rms_mm, 3),
                         }
                     })
                     .collect();
@@ -494,7 +505,9 @@ impl EvalReport {
                                     1 => {
                                         format!("{} ({})", opt(r.far_rms_mm, 3), opt(r.far_rel, 2))
                                     }
-                                    _ => format!("{:.2} ({})", r.max_mm, r.flipped),
+                                    2 => format!("{:.2} ({})", r.max_mm, r.flipped),
+                                    3 => opt(r.lips_rms_mm, 3),
+                                    _ => opt(r.eyelids_rms_mm, 3),
                                 },
                             };
                             let _ = write!(s, " {cell} |");
