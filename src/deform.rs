@@ -64,9 +64,10 @@ pub struct Built {
     pub anchor_radius: f64,
     /// λ of the RBF prior, when there is one.
     pub prior_lambda: Option<f64>,
-    /// Vertices under the far pull, and its weight `κ (h / s)²`.
+    /// Vertices under the far pull, its weight `κ (h / s)²` and where it starts, metres.
     pub far_pulled: usize,
     pub far_pull_weight: f64,
+    pub far_pull_radius: f64,
 }
 
 /// Why the setup failed.
@@ -138,12 +139,32 @@ pub fn build(
             weight: setup.constraint_weight * w,
         })
         .collect();
+    // Each vertex's distance to its nearest marker, once: the anchors and the far pull
+    // both start beyond a multiple of the marker spacing.
+    let spacing = retarget::median_spacing(points);
+    let nearest: Vec<f64> = if setup.anchor_beyond > 0.0 || setup.far_pull > 0.0 {
+        positions
+            .iter()
+            .map(|&p| {
+                points
+                    .iter()
+                    .map(|&q| geom::dist(p, q))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let beyond = |radius: f64| {
+        nearest
+            .iter()
+            .enumerate()
+            .filter(move |&(_, &d)| d > radius)
+            .map(|(v, _)| v as u32)
+    };
     let (mut anchors, anchor_radius) = if setup.anchor_beyond > 0.0 {
-        let radius = setup.anchor_beyond * retarget::median_spacing(points);
-        let a: Vec<(u32, f64)> = retarget::vertices_beyond(positions, points, radius)
-            .into_iter()
-            .map(|v| (v, setup.anchor_weight))
-            .collect();
+        let radius = setup.anchor_beyond * spacing;
+        let a: Vec<(u32, f64)> = beyond(radius).map(|v| (v, setup.anchor_weight)).collect();
         (a, radius)
     } else {
         (Vec::new(), 0.0)
@@ -165,10 +186,10 @@ pub fn build(
     }
     // The far pull: the vertices the anchors do not hold, beyond its radius.
     let far_pull_weight = setup.far_pull.max(0.0) * scale;
+    let far_pull_radius = setup.far_pull_beyond * spacing;
     let mut far_pulled = 0;
     if far_pull_weight > 0.0 {
-        let radius = setup.far_pull_beyond * retarget::median_spacing(points);
-        for v in retarget::vertices_beyond(positions, points, radius) {
+        for v in beyond(far_pull_radius) {
             if held[v as usize] {
                 anchors.push((v, far_pull_weight));
                 far_pulled += 1;
@@ -207,5 +228,6 @@ pub fn build(
         prior_lambda: (lambda > 0.0).then_some(lambda),
         far_pulled,
         far_pull_weight,
+        far_pull_radius,
     })
 }

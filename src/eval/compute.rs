@@ -259,7 +259,7 @@ fn basis(
             built.far_pull_weight,
             built.far_pulled,
             m.far_pull_beyond,
-            m.far_pull_beyond * retarget::median_spacing(&t.marker_pos) * 1e3
+            built.far_pull_radius * 1e3
         ));
     }
     let w = &d.stats.weights;
