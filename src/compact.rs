@@ -79,16 +79,20 @@ fn tail_leverage(basis: &ResponseBasis, from_coords: &Mat<f64>, components: &Mat
     use std::sync::atomic::{AtomicU64, Ordering};
     let dim = components.ncols();
     // The largest λmax found so far for each k, shared by the blocks so that most of
-    // them only scan traces. Non-negative f64s order as their bits, and the maximum of
-    // exact values does not depend on which block finds it first.
+    // them only scan traces. Positive f64s order as their bits, and the maximum of exact
+    // values does not depend on which block finds it first.
     let best: Vec<AtomicU64> = (0..=dim).map(|_| AtomicU64::new(0)).collect();
-    tail_blocks(basis, from_coords, components, 0, |_, t| {
+    tail_blocks(basis, from_coords, components, 0, |t| {
         let mut acc = vec![[[0.0f64; 3]; 3]; t.nrows()];
         for j in (0..dim).rev() {
             add_component(&mut acc, t, j);
             let floor = f64::from_bits(best[j].load(Ordering::Relaxed));
-            let l = largest_eigenvalue(&acc, floor).max(0.0);
-            best[j].fetch_max(l.to_bits(), Ordering::Relaxed);
+            let l = largest_eigenvalue(&acc, floor);
+            // Only positive values are stored: the bits of -0.0 (or a NaN) would order
+            // above every positive value.
+            if l > 0.0 {
+                best[j].fetch_max(l.to_bits(), Ordering::Relaxed);
+            }
         }
     });
     best.iter()
@@ -131,7 +135,7 @@ fn largest_eigenvalue(s: &[geom::M3], floor: f64) -> f64 {
 /// components kept.
 fn vertex_leverage(basis: &ResponseBasis, a: &Analysis, k: usize) -> Vec<f64> {
     let dim = a.components.ncols();
-    tail_blocks(basis, &a.from_coords, &a.components, k, |_, t| {
+    tail_blocks(basis, &a.from_coords, &a.components, k, |t| {
         let mut acc = vec![[[0.0f64; 3]; 3]; t.nrows()];
         for j in (k..dim).rev() {
             add_component(&mut acc, t, j - k);
@@ -157,7 +161,7 @@ fn add_component(acc: &mut [geom::M3], t: &Mat<f64>, j: usize) {
     }
 }
 
-/// Maps `per_block(first vertex, T)` over blocks of [`VERTICES_PER_BLOCK`] vertices in
+/// Maps `per_block(T)` over blocks of [`VERTICES_PER_BLOCK`] vertices in
 /// parallel, in vertex order: `T` (block rows × 3 (dim − k)) holds the displacements of
 /// the block's vertices in unit components k .. dim, column `3 (j − k) + c` being
 /// coordinate c in component j. Nothing of the size of the mesh is formed.
@@ -166,7 +170,7 @@ fn tail_blocks<T: Send>(
     from_coords: &Mat<f64>,
     components: &Mat<f64>,
     k: usize,
-    per_block: impl Fn(usize, &Mat<f64>) -> T + Sync,
+    per_block: impl Fn(&Mat<f64>) -> T + Sync,
 ) -> Vec<T> {
     let r = from_coords.ncols();
     let dim = components.ncols();
@@ -189,7 +193,7 @@ fn tail_blocks<T: Send>(
                 1.0,
                 Par::Seq,
             );
-            per_block(i0, &t)
+            per_block(&t)
         })
         .collect()
 }
@@ -903,6 +907,52 @@ mod tests {
             cb.storage_bound
         );
         assert!(dense <= 1e-4);
+    }
+
+    #[test]
+    fn zeroing_short_deltas_is_the_plain_sort_of_every_vertex() {
+        // 40 targets over 300 vertices, lengths spread over 1e-7 .. 1e-2 so that some
+        // vertices drop everything, some nothing, most a few.
+        let mut seed = 99u64;
+        let targets: Vec<Vec<V3>> = (0..40)
+            .map(|_| {
+                (0..300)
+                    .map(|_| {
+                        let scale = 10f64.powf(-7.0 + 5.0 * (0.5 + 0.5 * noise(&mut seed)));
+                        [0, 1, 2].map(|_| scale * noise(&mut seed))
+                    })
+                    .collect()
+            })
+            .collect();
+        let zero_below = 2e-5;
+        // The plain rule: sort every vertex's deltas, drop while the sum stays below.
+        let mut plain = targets.clone();
+        let mut plain_worst = 0.0f64;
+        for i in 0..300 {
+            let mut len: Vec<(f64, usize)> =
+                (0..40).map(|t| (geom::norm(targets[t][i]), t)).collect();
+            len.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            let (mut err, mut kept) = (0.0, 0.0);
+            for (l, t) in len {
+                if err + l >= zero_below {
+                    kept += l;
+                } else {
+                    err += l;
+                    plain[t][i] = [0.0; 3];
+                }
+            }
+            plain_worst = plain_worst.max(err + F32_EPS / 2.0 * kept);
+        }
+        let mut fast = targets.clone();
+        let (worst, target_max) = zero_short_deltas(&mut fast, zero_below);
+        assert_eq!(fast, plain);
+        assert!((worst - plain_worst).abs() <= 1e-15 * plain_worst);
+        for (t, m) in target_max.iter().enumerate() {
+            let want = plain[t].iter().map(|&d| geom::norm(d)).fold(0.0, f64::max);
+            assert_eq!(*m, want);
+        }
+        assert!(plain.iter().flatten().any(|&d| d == [0.0; 3]));
+        assert!(plain.iter().flatten().any(|&d| d != [0.0; 3]));
     }
 
     #[test]

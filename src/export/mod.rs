@@ -221,17 +221,13 @@ fn add_mesh_targets(
             let to_scene = &asset.parts[pi].to_scene;
             // The deltas of a batch of targets in parallel (bounded memory), written in
             // target order.
-            let batches: Vec<Vec<usize>> = (0..new_k)
-                .collect::<Vec<_>>()
-                .chunks(DELTA_BATCH)
-                .map(<[usize]>::to_vec)
-                .collect();
             // Float deltas are encoded there too; the quantized ones here (their grid
             // and statistics are the mesh's).
             let float = step.is_none() || stats.is_none();
-            let prepared = batches.iter().flat_map(|b| {
-                b.par_iter()
-                    .map(|&t| {
+            let prepared = (0..new_k).step_by(DELTA_BATCH).flat_map(|t0| {
+                (t0..new_k.min(t0 + DELTA_BATCH))
+                    .into_par_iter()
+                    .map(|t| {
                         let d = (bake.deltas)(pi, t);
                         if !float {
                             return Prepared::Raw(d);
