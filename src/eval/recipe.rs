@@ -630,6 +630,16 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             continue;
         }
         let laplacian = m.method != Method::Rbf;
+        let non_negative = |field: &str, value: f64| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(value)
+            } else {
+                Err(err(
+                    format!("{key}.{field}"),
+                    format!("{value} must be a number >= 0"),
+                ))
+            }
+        };
         if !laplacian && m.rotations.is_some() {
             return Err(err(
                 format!("{key}.rotations"),
@@ -642,39 +652,21 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 "the rbf prior is for the Laplacian methods".into(),
             ));
         }
-        let rbf_prior = m.rbf_prior.unwrap_or(0.0);
-        if !(rbf_prior.is_finite() && rbf_prior >= 0.0) {
-            return Err(err(
-                format!("{key}.rbf_prior"),
-                format!("{rbf_prior} must be a number >= 0"),
-            ));
-        }
+        let rbf_prior = non_negative("rbf_prior", m.rbf_prior.unwrap_or(0.0))?;
         if !laplacian && m.tension.is_some() {
             return Err(err(
                 format!("{key}.tension"),
                 "the tension is for the Laplacian methods".into(),
             ));
         }
-        let tension = m.tension.unwrap_or(0.0);
-        if !(tension.is_finite() && tension >= 0.0) {
-            return Err(err(
-                format!("{key}.tension"),
-                format!("{tension} must be a number >= 0"),
-            ));
-        }
+        let tension = non_negative("tension", m.tension.unwrap_or(0.0))?;
         if !laplacian && (m.far_pull.is_some() || m.far_pull_beyond.is_some()) {
             return Err(err(
                 format!("{key}.far_pull"),
                 "the far pull is for the Laplacian methods".into(),
             ));
         }
-        let far_pull = m.far_pull.unwrap_or(0.0);
-        if !(far_pull.is_finite() && far_pull >= 0.0) {
-            return Err(err(
-                format!("{key}.far_pull"),
-                format!("{far_pull} must be a number >= 0"),
-            ));
-        }
+        let far_pull = non_negative("far_pull", m.far_pull.unwrap_or(0.0))?;
         let far_pull_beyond = m
             .far_pull_beyond
             .unwrap_or(crate::recipe::DEFAULT_FAR_PULL_BEYOND);
@@ -690,14 +682,8 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 "anchors are for the Laplacian methods".into(),
             ));
         }
-        let anchor_beyond = m.anchor_beyond.unwrap_or(0.0);
+        let anchor_beyond = non_negative("anchor_beyond", m.anchor_beyond.unwrap_or(0.0))?;
         let anchor_weight = m.anchor_weight.unwrap_or(1.0);
-        if !(anchor_beyond.is_finite() && anchor_beyond >= 0.0) {
-            return Err(err(
-                format!("{key}.anchor_beyond"),
-                format!("{anchor_beyond} must be a number >= 0"),
-            ));
-        }
         if !(anchor_weight.is_finite() && anchor_weight > 0.0) {
             return Err(err(
                 format!("{key}.anchor_weight"),

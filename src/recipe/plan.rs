@@ -158,36 +158,27 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
         ));
     }
 
-    if !(s.anchor_beyond.is_finite() && s.anchor_beyond >= 0.0) {
-        return Err(key_err(
-            "solve.anchor_beyond".into(),
-            format!("{} must be 0 (off) or a positive number", s.anchor_beyond),
-        ));
-    }
+    // The optional terms: 0 switches one off.
+    let off_or_positive = |key: &str, value: f64| -> Result<()> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(key_err(
+                key.into(),
+                format!("{value} must be 0 (off) or a positive number"),
+            ))
+        }
+    };
+    off_or_positive("solve.anchor_beyond", s.anchor_beyond)?;
     if !(s.anchor_weight.is_finite() && s.anchor_weight > 0.0) {
         return Err(key_err(
             "solve.anchor_weight".into(),
             format!("{} must be a positive number", s.anchor_weight),
         ));
     }
-    if !(s.rbf_prior.is_finite() && s.rbf_prior >= 0.0) {
-        return Err(key_err(
-            "solve.rbf_prior".into(),
-            format!("{} must be 0 (off) or a positive number", s.rbf_prior),
-        ));
-    }
-    if !(s.tension.is_finite() && s.tension >= 0.0) {
-        return Err(key_err(
-            "solve.tension".into(),
-            format!("{} must be 0 (off) or a positive number", s.tension),
-        ));
-    }
-    if !(s.far_pull.is_finite() && s.far_pull >= 0.0) {
-        return Err(key_err(
-            "solve.far_pull".into(),
-            format!("{} must be 0 (off) or a positive number", s.far_pull),
-        ));
-    }
+    off_or_positive("solve.rbf_prior", s.rbf_prior)?;
+    off_or_positive("solve.tension", s.tension)?;
+    off_or_positive("solve.far_pull", s.far_pull)?;
     if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
         return Err(key_err(
             "solve.far_pull_beyond".into(),
