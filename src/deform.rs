@@ -143,15 +143,7 @@ pub fn build(
     // both start beyond a multiple of the marker spacing.
     let spacing = retarget::median_spacing(points);
     let nearest: Vec<f64> = if setup.anchor_beyond > 0.0 || setup.far_pull > 0.0 {
-        positions
-            .iter()
-            .map(|&p| {
-                points
-                    .iter()
-                    .map(|&q| geom::dist(p, q))
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect()
+        retarget::nearest_distances(positions, points)
     } else {
         Vec::new()
     };

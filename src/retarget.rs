@@ -148,13 +148,16 @@ pub fn median_spacing(points: &[V3]) -> f64 {
     nn[nn.len() / 2]
 }
 
-/// Vertices farther than `radius` from every point of `features` (ascending).
-pub fn vertices_beyond(positions: &[V3], features: &[V3], radius: f64) -> Vec<u32> {
-    (0..positions.len() as u32)
-        .filter(|&v| {
+/// Distance from each position to its nearest point of `features` (infinite when there
+/// are none): a vertex is farther than r from every feature exactly when this exceeds r.
+pub fn nearest_distances(positions: &[V3], features: &[V3]) -> Vec<f64> {
+    positions
+        .iter()
+        .map(|&p| {
             features
                 .iter()
-                .all(|&f| geom::dist(positions[v as usize], f) > radius)
+                .map(|&f| geom::dist(p, f))
+                .fold(f64::INFINITY, f64::min)
         })
         .collect()
 }
@@ -390,14 +393,7 @@ mod tests {
                     })
                 })
                 .collect();
-            let at = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-            let mut triangles = Vec::new();
-            for j in 0..n {
-                for i in 0..n {
-                    triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                    triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-                }
-            }
+            let triangles = crate::mesh::grid_triangles(n, |_, _| true);
             let mesh = TargetMesh {
                 name: "grid".into(),
                 vertex_to_weld: (0..positions.len() as u32).collect(),

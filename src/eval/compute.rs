@@ -159,9 +159,9 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         }
     };
     let far_m = input.far_mm * 1e-3;
-    let far: Vec<bool> = positions
-        .iter()
-        .map(|&p| marker_pos.iter().all(|&m| geom::dist(p, m) > far_m))
+    let far: Vec<bool> = retarget::nearest_distances(&positions, &marker_pos)
+        .into_iter()
+        .map(|d| d > far_m)
         .collect();
     let far_tri = triangles
         .iter()
