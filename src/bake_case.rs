@@ -24,8 +24,8 @@ pub struct BakeCase {
 }
 
 /// The head grid with about `vertices` vertices, at the demo head's 4 : 3 aspect (4940
-/// gives the demo head's 80 × 60). A grid of `nu` × `nv` has `nv (nu + 1) + nu` vertices,
-/// so with `nu = 4 nv / 3`: `4/3 nv² + 7/3 nv = vertices`.
+/// gives the demo head's 80 × 60). A grid of `nu` × `nv` has `nv (nu + 1) + nu` vertices
+/// ([`fixtures::head_vertices`]), so with `nu = 4 nv / 3`: `4/3 nv² + 7/3 nv = vertices`.
 pub fn grid_for(vertices: usize) -> (usize, usize) {
     let n = vertices as f64;
     let nv = ((-7.0 / 3.0 + (49.0 / 9.0 + 16.0 * n / 3.0).sqrt()) / (8.0 / 3.0)).round();
@@ -51,7 +51,7 @@ pub fn write_case(dir: &Path, vertices: usize, frames: usize) -> Result<BakeCase
     let trc = dir.join("take.trc");
     write::write_atomic(&trc, fixtures::capture_trc_frames(frames).as_bytes())
         .map_err(|e| Error::io(&trc, e))?;
-    let n = nv * (nu + 1) + nu;
+    let n = fixtures::head_vertices(nu, nv);
     let recipe = dir.join("recipe.yaml");
     write::write_atomic(&recipe, recipe_text(n, frames).as_bytes())
         .map_err(|e| Error::io(&recipe, e))?;
@@ -109,7 +109,8 @@ mod tests {
         assert_eq!(grid_for(4940), (fixtures::HEAD_NU, fixtures::HEAD_NV));
         for n in [300, 1000, 8000, 50_000, 200_000] {
             let (nu, nv) = grid_for(n);
-            let got = nv * (nu + 1) + nu;
+            let got = fixtures::head_vertices(nu, nv);
+            assert_eq!(got, fixtures::head_mesh(nu, nv).positions.len());
             let off = (got as f64 - n as f64).abs() / n as f64;
             assert!(off < 0.05, "{n}: {nu} x {nv} gives {got}");
         }

@@ -127,6 +127,12 @@ pub struct HeadMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// Vertices of [`head_mesh`]`(nu, nv)`: `nv` rows of `nu + 1` (the seam column repeated)
+/// and one crown pole per fan triangle.
+pub fn head_vertices(nu: usize, nv: usize) -> usize {
+    nv * (nu + 1) + nu
+}
+
 /// `nu` columns around the head, `nv` rows from neck to crown.
 pub fn head_mesh(nu: usize, nv: usize) -> HeadMesh {
     let mut positions = Vec::new();
