@@ -118,21 +118,11 @@ mod tests {
         let positions: Vec<V3> = (0..=n)
             .flat_map(|j| (0..=n).map(move |i| [i as f64 * h, j as f64 * h, 0.0]))
             .collect();
-        let in_hole = |i: usize, j: usize| {
+        let triangles = crate::mesh::grid_triangles(n, |i, j| {
             let mouth = (40..60).contains(&i) && (20..26).contains(&j);
             let eye = (20..32).contains(&i) && (70..76).contains(&j);
-            mouth || eye
-        };
-        let at = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-        let mut triangles = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                if !in_hole(i, j) {
-                    triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                    triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-                }
-            }
-        }
+            !(mouth || eye)
+        });
         let markers = vec![
             ("Mouth_Up", [0.1, 0.054, 0.0]),
             ("Mouth_Down", [0.1, 0.038, 0.0]),
@@ -182,15 +172,7 @@ mod tests {
     #[test]
     fn no_opening_no_band() {
         let (p, _, m) = face();
-        let n = 100usize;
-        let at = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-        let mut closed = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                closed.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                closed.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
+        let closed = crate::mesh::grid_triangles(100, |_, _| true);
         let r = regions(&p, &closed, &m);
         assert!(r.lips.iter().all(|&x| !x) && r.eyelids.iter().all(|&x| !x));
         // Without the named markers, no opening is recognised either.

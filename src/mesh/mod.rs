@@ -149,6 +149,24 @@ pub fn vertex_normals(positions: &[V3], triangles: &[[u32; 3]]) -> Vec<V3> {
     acc.into_iter().map(geom::normalize).collect()
 }
 
+/// Triangles of an n × n grid of squares over (n + 1)² vertices numbered row by row, two
+/// per square (split along the diagonal from its lowest corner), for the squares where
+/// `keep(column, row)` holds: the test meshes of several modules.
+#[cfg(test)]
+pub(crate) fn grid_triangles(n: usize, keep: impl Fn(usize, usize) -> bool) -> Vec<[u32; 3]> {
+    let at = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            if keep(i, j) {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+    }
+    triangles
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
