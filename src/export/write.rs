@@ -170,10 +170,56 @@ pub fn remove_stale_temps(path: &Path) {
         let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
             continue;
         };
-        if pid.parse::<u32>().is_ok() && !proc.join(pid).exists() {
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        let written = e.metadata().and_then(|m| m.modified()).ok();
+        if !writer_may_run(pid, written) {
             let _ = std::fs::remove_file(e.path());
         }
     }
+}
+
+/// Whether the process that wrote a temporary file named with `pid` (last written at
+/// `written`) may still run. Process ids are reused (32768 of them by default, shared
+/// with threads), so a number in `/proc` is not enough: it must be a process, not a
+/// thread of another one (`Tgid` = the number), and it must have started before the file
+/// was last written. Anything `/proc` does not say counts as running.
+fn writer_may_run(pid: u32, written: Option<std::time::SystemTime>) -> bool {
+    let dir = Path::new("/proc").join(pid.to_string());
+    let Ok(status) = std::fs::read_to_string(dir.join("status")) else {
+        return dir.exists();
+    };
+    let tgid = status
+        .lines()
+        .find_map(|l| l.strip_prefix("Tgid:"))
+        .and_then(|v| v.trim().parse::<u32>().ok());
+    if tgid.is_some_and(|t| t != pid) {
+        return false;
+    }
+    match (process_start(&dir), written) {
+        // One second of slack: the boot time is whole seconds.
+        (Some(start), Some(w)) => start <= w + std::time::Duration::from_secs(1),
+        _ => true,
+    }
+}
+
+/// When the process of a `/proc/<pid>` directory started: its `starttime` (clock ticks
+/// since boot, at Linux's fixed 100 per second) after the boot time of `/proc/stat`.
+fn process_start(dir: &Path) -> Option<std::time::SystemTime> {
+    let stat = std::fs::read_to_string(dir.join("stat")).ok()?;
+    // Fields after the command name (which may hold spaces) start at field 3 (`state`);
+    // `starttime` is field 22.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let ticks: u64 = rest.split_whitespace().nth(19)?.parse().ok()?;
+    let boot: u64 = std::fs::read_to_string("/proc/stat")
+        .ok()?
+        .lines()
+        .find_map(|l| l.strip_prefix("btime "))?
+        .trim()
+        .parse()
+        .ok()?;
+    Some(std::time::UNIX_EPOCH + std::time::Duration::from_millis(boot * 1000 + ticks * 10))
 }
 
 /// Standard base64 (RFC 4648, with or without padding); `None` on bad input.
@@ -211,6 +257,51 @@ pub fn base64_decode(s: &str) -> Option<Vec<u8>> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reused_process_number_does_not_keep_a_dead_writers_file() {
+        if !Path::new("/proc/self/status").exists() {
+            eprintln!("skipped: no /proc here");
+            return;
+        }
+        let dir = std::env::temp_dir().join(format!("facebake-stale-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("x.glb");
+        let temp = |pid: u32| dir.join(format!("{}{pid}", temp_prefix(&out)));
+        let me = std::process::id();
+        // A thread's id is in /proc too: it is not a process, so its number's file is stale.
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let worker = std::thread::spawn(move || rx.recv().ok());
+        let tid: u32 = std::fs::read_dir("/proc/self/task")
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+            .find(|&t| t != me)
+            .expect("the spawned thread");
+        std::fs::write(temp(tid), b"dead writer").unwrap();
+        // Our own file, written now: a live writer, kept.
+        std::fs::write(temp(me), b"live writer").unwrap();
+        remove_stale_temps(&out);
+        assert!(!temp(tid).exists(), "a thread id kept a stale file");
+        assert!(temp(me).exists(), "a live writer's file was removed");
+        // The same number, but the file is older than the process: the number was reused.
+        let hour_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
+        std::fs::File::options()
+            .write(true)
+            .open(temp(me))
+            .unwrap()
+            .set_modified(hour_ago)
+            .unwrap();
+        remove_stale_temps(&out);
+        assert!(
+            !temp(me).exists(),
+            "a reused process number kept a stale file"
+        );
+        tx.send(()).unwrap();
+        worker.join().unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn base64_round_values() {
         assert_eq!(super::base64_decode("aGVsbG8=").unwrap(), b"hello");
