@@ -57,6 +57,9 @@ pub struct Sizes {
     pub nnz_laplacian: usize,
     /// Stored entries of A's lower triangle (the diagonal included).
     pub nnz_normal_lower: usize,
+    /// Entries of the bake's Cholesky factor, and the ordering it kept (src/ordering.rs).
+    pub nnz_factor: usize,
+    pub ordering: crate::ordering::Ordering,
 }
 
 /// Wall time, own CPU and the rest of the machine's CPU over one phase.
@@ -143,7 +146,7 @@ pub struct Direct {
     /// Stored values of the Cholesky factor (supernodal: dense panels included).
     pub nnz_factor: usize,
     pub factor_mib: f64,
-    /// AMD ordering + symbolic analysis.
+    /// Ordering (the bake's, src/ordering.rs) + symbolic analysis.
     pub symbolic_s: f64,
     pub numeric_s: f64,
     pub frames: usize,
@@ -227,6 +230,10 @@ impl BenchResult {
         line(
             "nnz(L) / nnz(A lower)",
             format!("{} / {}", s.nnz_laplacian, s.nnz_normal_lower),
+        );
+        line(
+            "nnz(factor), ordering",
+            format!("{} ({:?})", s.nnz_factor, s.ordering),
         );
         line("load", format!("{:.4} s", t.load_s));
         line("laplacian", format!("{:.4} s", t.laplacian_s));
@@ -776,6 +783,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
             faces: case.triangles.len(),
             nnz_laplacian: st.nnz_laplacian,
             nnz_normal_lower: st.nnz_normal_matrix_lower,
+            nnz_factor: st.factor_entries,
+            ordering: st.ordering,
         },
         timing: Timing {
             load_s,
@@ -944,9 +953,7 @@ fn run_direct(
     reference: &[Vec<V3>],
 ) -> std::result::Result<Direct, String> {
     use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::sparse::linalg::cholesky::{
-        LltRef, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
-    };
+    use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholeskyRaw};
     use faer::{Conj, Mat, Par, Side};
 
     let lap =
@@ -954,13 +961,9 @@ fn run_direct(
     let a = normal_matrix_lower(&lap, constraints);
     let n = lap.n;
     let t0 = Instant::now();
-    let sym = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Lower,
-        SymmetricOrdering::Amd,
-        Default::default(),
-    )
-    .map_err(|e| format!("{e:?}"))?;
+    // The bake's ordering (src/ordering.rs).
+    let (sym, _) = crate::ordering::symbolic_cholesky(a.symbolic(), &case.welded)
+        .map_err(|e| format!("{e:?}"))?;
     let symbolic_s = t0.elapsed().as_secs_f64();
     let par = Par::Seq;
     let t0 = Instant::now();

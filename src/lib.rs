@@ -38,6 +38,7 @@ pub mod mesh;
 pub mod mocap;
 pub mod morph;
 pub mod normalize;
+pub mod ordering;
 pub mod preview;
 pub mod progress;
 pub mod rbf;

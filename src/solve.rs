@@ -16,10 +16,10 @@
 
 use std::time::Instant;
 
-use faer::linalg::solvers::{Solve, SolveCore};
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Mat, Side};
+use faer::{Conj, Mat, MatMut, Par, Side};
 
 use rayon::prelude::*;
 
@@ -27,6 +27,7 @@ use crate::basis::ResponseBasis;
 use crate::geom::{self, V3};
 use crate::laplacian::{self, Laplacian, WeightScheme, WeightStats};
 use crate::mesh;
+use crate::ordering::{self, Ordering};
 
 const IDENTITY: geom::M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -97,7 +98,12 @@ pub struct DeformerStats {
     pub nnz_normal_matrix_lower: usize,
     pub laplacian_s: f64,
     pub assemble_s: f64,
+    /// Ordering, symbolic analysis and numeric factorization.
     pub factor_s: f64,
+    /// The fill-reducing ordering kept ([`crate::ordering`]).
+    pub ordering: Ordering,
+    /// Entries of the Cholesky factor.
+    pub factor_entries: usize,
     pub weights: WeightStats,
 }
 
@@ -106,7 +112,7 @@ pub struct Deformer {
     n: usize,
     /// Reduced index → welded vertex.
     active: Vec<u32>,
-    llt: Llt<usize, f64>,
+    llt: Factor,
     /// Constraints with stencils in reduced indices.
     constraints: Vec<Constraint>,
     /// The Laplacian over the reduced vertices, their rest positions and `δ = L V0`:
@@ -268,10 +274,7 @@ impl Deformer {
         let nnz_a = a.val().len();
 
         let t0 = Instant::now();
-        let symbolic = SymbolicLlt::try_new(a.symbolic(), Side::Lower)
-            .map_err(|e| SolveError::Factor(format!("{e:?}")))?;
-        let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), Side::Lower)
-            .map_err(|e| SolveError::Factor(format!("{e:?}")))?;
+        let llt = Factor::new(&a, &sub_positions)?;
         let factor_s = t0.elapsed().as_secs_f64();
 
         let stats = DeformerStats {
@@ -286,6 +289,8 @@ impl Deformer {
             laplacian_s,
             assemble_s,
             factor_s,
+            ordering: llt.ordering,
+            factor_entries: llt.values.len(),
             weights: lap.stats.clone(),
         };
         let delta = lap.apply(&sub_positions);
@@ -337,7 +342,7 @@ impl Deformer {
             "one displacement per constraint"
         );
         let mut x = self.rhs(3, |k, c| d[k][c]);
-        self.llt.solve_in_place(&mut x);
+        self.llt.solve_in_place(x.as_mut());
         let (ux, uy, uz) = (
             self.scatter(&x, 0),
             self.scatter(&x, 1),
@@ -385,7 +390,7 @@ impl Deformer {
                     }
                 }
             }
-            self.llt.solve_in_place(&mut b);
+            self.llt.solve_in_place(b.as_mut());
             for (i, x) in ur.iter_mut().enumerate() {
                 *x = [
                     base[i][0] + b[(i, 0)],
@@ -465,8 +470,8 @@ impl Deformer {
         // arithmetic is the same whichever half it is in, so the bytes do not change).
         let (left, right) = x.as_mut().split_at_col_mut(m / 2);
         rayon::join(
-            || self.llt.solve_in_place_with_conj(faer::Conj::No, left),
-            || self.llt.solve_in_place_with_conj(faer::Conj::No, right),
+            || self.llt.solve_in_place(left),
+            || self.llt.solve_in_place(right),
         );
         let mut full = Mat::<f64>::zeros(self.n, m);
         for (r, &v) in self.active.iter().enumerate() {
@@ -475,6 +480,58 @@ impl Deformer {
             }
         }
         ResponseBasis::from_mat(full)
+    }
+}
+
+/// The normal matrix's sparse Cholesky factor `P A Pᵀ = L Lᵀ`, `P` the cheaper of two
+/// fill-reducing orderings ([`crate::ordering`]). Factored and solved on one thread:
+/// faer's parallel supernodal factorization was slower on these matrices (1.97 → 2.26 s
+/// at 200k vertices), and the solves run side by side in [`Deformer::response_basis`].
+struct Factor {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    ordering: Ordering,
+}
+
+impl Factor {
+    fn new(a: &SparseColMat<usize, f64>, positions: &[V3]) -> Result<Self, SolveError> {
+        let failed = |e: &dyn std::fmt::Debug| SolveError::Factor(format!("{e:?}"));
+        let (symbolic, ordering) =
+            ordering::symbolic_cholesky(a.symbolic(), positions).map_err(|e| failed(&e))?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        let mut scratch = MemBuffer::new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+        );
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut scratch),
+                Default::default(),
+            )
+            .map_err(|e| failed(&e))?;
+        Ok(Self {
+            symbolic,
+            values,
+            ordering,
+        })
+    }
+
+    /// Overwrites `rhs` with `A⁻¹ rhs`.
+    fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        let mut scratch = MemBuffer::new(
+            self.symbolic
+                .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq),
+        );
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            Par::Seq,
+            MemStack::new(&mut scratch),
+        );
     }
 }
 
