@@ -295,35 +295,96 @@ fn bake_characters(
     progress: &dyn Progress,
     keep: bool,
 ) -> Result<Vec<BakedCharacter>> {
+    let Some((&first, rest)) = characters.split_first() else {
+        return Ok(Vec::new());
+    };
     let clips: Vec<usize> = characters
         .iter()
         .flat_map(|ch| ch.clips.iter().copied())
         .collect();
-    let (clips_by_file, problems) = read_clip_files(plan, &clips);
-    if !problems.is_empty() {
+    // Reading the mocap files and cleaning a character's clips need no target, and the
+    // factorization runs on one thread: they run while the target is loaded and its
+    // system factored. Errors keep the order of one step after the other: the files',
+    // then the target's, the clips', the solver's.
+    progress.start(&first.name, Stage::Prepare, first.clips.len() as u64);
+    let ((files, problems, cleaned), built) = beside(
+        || {
+            let (files, problems) = read_clip_files(plan, &clips);
+            let cleaned = problems
+                .is_empty()
+                .then(|| clean_clips(plan, first, &files));
+            (files, problems, cleaned)
+        },
+        || target_and_solver(plan, first),
+    );
+    let Some(cleaned) = cleaned else {
         return Err(Error::from_many(problems));
+    };
+    let mut baked = vec![bake_character(
+        plan, first, &files, cleaned, built, progress, keep,
+    )?];
+    for &ch in rest {
+        progress.start(&ch.name, Stage::Prepare, ch.clips.len() as u64);
+        let (cleaned, built) = beside(
+            || clean_clips(plan, ch, &files),
+            || target_and_solver(plan, ch),
+        );
+        baked.push(bake_character(
+            plan, ch, &files, cleaned, built, progress, keep,
+        )?);
     }
-    characters
-        .iter()
-        .map(|c| bake_character(plan, c, &clips_by_file, progress, keep))
-        .collect()
+    Ok(baked)
+}
+
+/// Runs `here` on this thread and `there` beside it on a thread of its own, or, with a
+/// pool of one thread (`--jobs 1`), one after the other.
+///
+/// Not `rayon::join`: called from outside the pool, it runs both closures on pool
+/// threads, so the clips' many small allocations land in those threads' malloc arenas,
+/// where the later stages on this thread cannot reuse them once freed. That raised the
+/// peak of a 100k-frame bake from 559 to 785 MiB (540 with a single arena).
+fn beside<H, T, RH, RT>(here: H, there: T) -> (RH, RT)
+where
+    H: FnOnce() -> RH,
+    T: FnOnce() -> RT + Send,
+    RT: Send,
+{
+    if rayon::current_num_threads() < 2 {
+        let h = here();
+        return (h, there());
+    }
+    std::thread::scope(|scope| {
+        let there = scope.spawn(there);
+        let h = here();
+        let t = there
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (h, t)
+    })
 }
 
 /// Mocap files read once per (path, read options).
 type ClipFiles = BTreeMap<(PathBuf, String), MarkerClip>;
 
-/// Reads the mocap file of each clip once; the files that fail are returned as problems.
+/// Reads the mocap file of each clip once; the files that fail are returned as problems,
+/// each once however many clips it holds.
 fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, Vec<Error>) {
     let mut files = ClipFiles::new();
+    let mut failed = std::collections::BTreeSet::new();
     let mut problems = Vec::new();
     for &ci in clips {
         let c = &plan.clips[ci];
-        if let std::collections::btree_map::Entry::Vacant(slot) = files.entry(file_key(c)) {
-            match mocap::load_with(&c.file, &c.load) {
-                Ok(l) => {
-                    slot.insert(l.clip);
-                }
-                Err(e) => problems.push(e),
+        let key = file_key(c);
+        if files.contains_key(&key) || failed.contains(&key) {
+            continue;
+        }
+        match mocap::load_with(&c.file, &c.load) {
+            Ok(l) => {
+                files.insert(key, l.clip);
+            }
+            Err(e) => {
+                problems.push(e);
+                failed.insert(key);
             }
         }
     }
@@ -396,35 +457,62 @@ struct PreparedClip {
 
 /// A character with its target loaded, markers mapped and clips prepared.
 struct Prepared {
-    asset: gltf_load::TargetAsset,
     features: Vec<retarget::FeaturePoint>,
     clips: Vec<PreparedClip>,
     report: CharacterReport,
+}
+
+/// The target, and its solver or why it could not be built.
+type Built = Result<(Target, Result<Solver>)>;
+
+fn target_and_solver(plan: &Plan, ch: &CharacterPlan) -> Built {
+    let target = load_target(plan, ch)?;
+    let solver = build_solver(plan, ch, &target);
+    Ok((target, solver))
 }
 
 fn bake_character(
     plan: &Plan,
     ch: &CharacterPlan,
     files: &ClipFiles,
+    cleaned: Vec<CleanedClip>,
+    built: Built,
     progress: &dyn Progress,
     keep: bool,
 ) -> Result<BakedCharacter> {
-    progress.start(&ch.name, Stage::Prepare, ch.clips.len() as u64);
-    let Prepared {
-        asset,
-        features,
-        mut clips,
-        report,
-    } = prepare(plan, ch, files)?;
+    let (mut target, solver) = built?;
+    let mut clips = place_clips(plan, ch, files, &mut target, cleaned)?;
     progress.advance(ch.clips.len() as u64);
-    let mut baked = finish(plan, ch, asset, features, &mut clips, report, progress)?;
+    progress.start(&ch.name, Stage::Factor, 1);
+    let solver = solver?;
+    let mut baked = finish(plan, ch, target, solver, &mut clips, progress)?;
     if !keep {
         baked.solved = None;
     }
     Ok(baked)
 }
 
+/// A character's target, loaded, with its markers mapped.
+struct Target {
+    asset: gltf_load::TargetAsset,
+    features: Vec<retarget::FeaturePoint>,
+    /// The feature points in the scene (metres), where the capture is aligned.
+    scene_points: Vec<V3>,
+    report: CharacterReport,
+}
+
 fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {
+    let mut target = load_target(plan, ch)?;
+    let cleaned = clean_clips(plan, ch, files);
+    let clips = place_clips(plan, ch, files, &mut target, cleaned)?;
+    Ok(Prepared {
+        features: target.features,
+        clips,
+        report: target.report,
+    })
+}
+
+fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
     let asset = gltf_load::load(&ch.mesh_path, &ch.select, ch.units_to_m)?;
     let mesh = &asset.mesh;
     let mut report = CharacterReport {
@@ -496,7 +584,6 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
         }
     }
     report.constraints = features.len();
-    let feature_names: Vec<String> = features.iter().map(|f| f.marker.clone()).collect();
     // The capture is aligned to the feature points in the scene (where a face has its real
     // proportions, whatever the node transforms), and its motion brought into solve space.
     let target_points: Vec<V3> = features
@@ -504,64 +591,116 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
         .map(|f| asset.solve_to_scene.apply(f.position))
         .collect();
 
-    // Clips: clean, align, displacements. Problems are collected clip by clip.
+    Ok(Target {
+        asset,
+        features,
+        scene_points: target_points,
+        report,
+    })
+}
+
+/// A clip cleaned, or its problems.
+type CleanedClip = std::result::Result<clean::CleanClip, Vec<Error>>;
+
+/// The names a clip is cleaned for: the mapped markers (recipe order), then its stable
+/// markers not among them.
+fn wanted_markers(ch: &CharacterPlan, stable: &[String]) -> Vec<String> {
+    let mut wanted: Vec<String> = ch.markers.iter().map(|(n, _)| n.clone()).collect();
+    for s in stable {
+        if !wanted.contains(s) {
+            wanted.push(s.clone());
+        }
+    }
+    wanted
+}
+
+/// Each clip of `ch` cleaned (gaps, spikes, smoothing, head stabilization), or its
+/// problems: the mapped markers its file lacks, or why cleaning failed. Needs only the
+/// marker names, not the target.
+fn clean_clips(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Vec<CleanedClip> {
+    ch.clips
+        .iter()
+        .map(|&ci| {
+            let cp = &plan.clips[ci];
+            let source = &files[&file_key(cp)];
+            let missing: Vec<Error> = ch
+                .markers
+                .iter()
+                .filter(|(n, _)| source.marker_index(n).is_none())
+                .map(|(name, _)| Error::Marker {
+                    character: ch.name.clone(),
+                    marker: name.clone(),
+                    message: format!(
+                        "mapped in {} but not in clip `{}`'s file {}",
+                        ch.markers_from.display(),
+                        cp.name,
+                        cp.file.display()
+                    ),
+                })
+                .collect();
+            if !missing.is_empty() {
+                return Err(missing);
+            }
+            let wanted = wanted_markers(ch, &cp.stable_markers);
+            let opts = CleanOptions {
+                markers: &wanted,
+                stable_markers: &cp.stable_markers,
+                frames: cp.frames,
+                neutral: cp.neutral,
+                gaps: cp.gaps,
+                smoothing: cp.smoothing,
+                units: cp.units,
+                up_axis: cp.up_axis,
+            };
+            clean::clean(source, &opts).map_err(|e| vec![clean_error(cp, e)])
+        })
+        .collect()
+}
+
+fn clean_error(cp: &crate::recipe::plan::ClipPlan, message: String) -> Error {
+    Error::Clean {
+        clip: cp.name.clone(),
+        message: format!(
+            "{message} (file {}, recipe key {})",
+            cp.file.display(),
+            cp.key
+        ),
+    }
+}
+
+/// The cleaned clips aligned to the target and turned into feature point displacements
+/// in solve space. Problems are collected clip by clip, in clip order.
+fn place_clips(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    files: &ClipFiles,
+    target: &mut Target,
+    cleaned: Vec<CleanedClip>,
+) -> Result<Vec<PreparedClip>> {
+    let asset = &target.asset;
+    let target_points = &target.scene_points;
+    let feature_names: Vec<String> = target.features.iter().map(|f| f.marker.clone()).collect();
+    let report = &mut target.report;
+    let scene_to_solve = asset
+        .solve_to_scene
+        .inverse()
+        .expect("the loader checked that the solve space is invertible");
     let mut clips = Vec::new();
     let mut problems = Vec::new();
-    for &ci in &ch.clips {
+    for (&ci, cleaned) in ch.clips.iter().zip(cleaned) {
         let cp = &plan.clips[ci];
-        let clean_err = |message: String| Error::Clean {
-            clip: cp.name.clone(),
-            message: format!(
-                "{message} (file {}, recipe key {})",
-                cp.file.display(),
-                cp.key
-            ),
-        };
+        let clean_err = |message: String| clean_error(cp, message);
         let source = &files[&file_key(cp)];
-        let mut wanted = feature_names.clone();
-        for s in &cp.stable_markers {
-            if !wanted.contains(s) {
-                wanted.push(s.clone());
-            }
-        }
-        let missing: Vec<&str> = feature_names
-            .iter()
-            .filter(|n| source.marker_index(n).is_none())
-            .map(String::as_str)
-            .collect();
-        if !missing.is_empty() {
-            problems.extend(missing.iter().map(|name| Error::Marker {
-                character: ch.name.clone(),
-                marker: name.to_string(),
-                message: format!(
-                    "mapped in {} but not in clip `{}`'s file {}",
-                    ch.markers_from.display(),
-                    cp.name,
-                    cp.file.display()
-                ),
-            }));
-            continue;
-        }
-        let opts = CleanOptions {
-            markers: &wanted,
-            stable_markers: &cp.stable_markers,
-            frames: cp.frames,
-            neutral: cp.neutral,
-            gaps: cp.gaps,
-            smoothing: cp.smoothing,
-            units: cp.units,
-            up_axis: cp.up_axis,
-        };
-        let cleaned = match clean::clean(source, &opts) {
+        let cleaned = match cleaned {
             Ok(c) => c,
             Err(e) => {
-                problems.push(clean_err(e));
+                problems.extend(e);
                 continue;
             }
         };
         let order: Vec<usize> = (0..feature_names.len()).collect();
         let neutral: Vec<V3> = order.iter().map(|&k| cleaned.neutral[k]).collect();
-        let (xf, align) = match retarget::align(&neutral, &target_points, plan.solve.align) {
+        let (xf, align) = match retarget::align(&neutral, target_points, plan.solve.align) {
             Ok(a) => a,
             Err(e) => {
                 problems.push(clean_err(e));
@@ -575,7 +714,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
             Normalize::Global => None,
             Normalize::Fapu => {
                 let aligned: Vec<V3> = neutral.iter().map(|&p| xf.apply(p)).collect();
-                match normalize::region_scales(&feature_names, &aligned, &target_points) {
+                match normalize::region_scales(&feature_names, &aligned, target_points) {
                     Ok(rs) => {
                         if !rs.report.clamped.is_empty() {
                             report.warnings.push(format!(
@@ -651,12 +790,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
     if !problems.is_empty() {
         return Err(Error::from_many(problems));
     }
-    Ok(Prepared {
-        asset,
-        features,
-        clips,
-        report,
-    })
+    Ok(clips)
 }
 
 /// Head poses fitted in the scene, as maps of solve (mesh) space: `S⁻¹ ∘ P ∘ S`. Rigid
@@ -679,21 +813,29 @@ fn to_solve_space(
         .collect()
 }
 
-fn finish(
-    plan: &Plan,
-    ch: &CharacterPlan,
-    asset: gltf_load::TargetAsset,
-    features: Vec<retarget::FeaturePoint>,
-    clips: &mut [PreparedClip],
-    mut report: CharacterReport,
-    progress: &dyn Progress,
-) -> Result<BakedCharacter> {
-    progress.start(&ch.name, Stage::Factor, 1);
+/// The solver of one character: its response basis `U = B d`, and the factored system
+/// when shapes are refined by rotations.
+struct Solver {
+    basis: ResponseBasis,
+    refiner: Option<Deformer>,
+    stats: Option<crate::solve::DeformerStats>,
+    /// Laplacian, normal matrix and factorization (or the RBF solve), seconds.
+    factor_s: f64,
+    /// The response basis after the factorization, seconds.
+    basis_s: f64,
+    warnings: Vec<String>,
+}
+
+fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solver> {
     let solve_err = |message: String| Error::Solve {
         character: ch.name.clone(),
         message,
     };
-    let mesh = &asset.mesh;
+    let mesh = &target.asset.mesh;
+    let features = &target.features;
+    let mut warnings = Vec::new();
+    let factor_s;
+    let (mut basis_s, mut stats) = (0.0, None);
     let target_points: Vec<V3> = features.iter().map(|f| f.position).collect();
     // The response basis: U = B d; the deformer is kept when shapes are refined.
     let t = Instant::now();
@@ -727,32 +869,32 @@ fn finish(
             .map_err(|e| solve_err(e.to_string()))?;
             let deformer = built.deformer;
             let st = &deformer.stats;
-            report.factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
+            factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
             if st.held_vertices > 0 {
-                report.warnings.push(format!(
+                warnings.push(format!(
                     "{} piece(s) of the mesh with no marker ({} vertices) are held at rest",
                     st.held_pieces, st.held_vertices
                 ));
             }
             if st.weights.degenerate_triangles > 0 {
-                report.warnings.push(format!(
+                warnings.push(format!(
                     "{} degenerate triangles were left out of the Laplacian",
                     st.weights.degenerate_triangles
                 ));
             }
             if st.weights.negative_edge_weights > 0 {
-                report.warnings.push(format!(
+                warnings.push(format!(
                     "cotangent weights: {} edges have negative weights (min {:.3}) from obtuse triangles; the solve may be unstable (the paper's point: try `weights: convex`)",
                     st.weights.negative_edge_weights, st.weights.min_weight
                 ));
             }
-            report.basis_s = tb.elapsed().as_secs_f64() - report.factor_s;
-            report.solver = Some(deformer.stats.clone());
+            basis_s = tb.elapsed().as_secs_f64() - factor_s;
+            stats = Some(deformer.stats.clone());
             if plan.solve.rotations > 0 {
                 if plan.output.targets == TargetsMode::Basis {
                     // The basis is found from `B` without forming frames (docs/performance.md):
                     // it is linear in the markers, the rotation-aware step is not.
-                    report.warnings.push(format!(
+                    warnings.push(format!(
                         "solve.rotations: {} is not applied with `targets: basis` (the compact basis is linear in the markers); set `rotations: 0` to silence this",
                         plan.solve.rotations
                     ));
@@ -765,10 +907,45 @@ fn finish(
         Method::Rbf => {
             let b = rbf::response_basis(&mesh.positions, &target_points, plan.solve.rbf_kernel)
                 .map_err(|e| solve_err(e.to_string()))?;
-            report.factor_s = t.elapsed().as_secs_f64();
+            factor_s = t.elapsed().as_secs_f64();
             b
         }
     };
+    Ok(Solver {
+        basis,
+        refiner,
+        stats,
+        factor_s,
+        basis_s,
+        warnings,
+    })
+}
+
+fn finish(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    target: Target,
+    solver: Solver,
+    clips: &mut [PreparedClip],
+    progress: &dyn Progress,
+) -> Result<BakedCharacter> {
+    let solve_err = |message: String| Error::Solve {
+        character: ch.name.clone(),
+        message,
+    };
+    let Target {
+        asset,
+        features,
+        mut report,
+        ..
+    } = target;
+    let mesh = &asset.mesh;
+    report.factor_s = solver.factor_s;
+    report.basis_s = solver.basis_s;
+    report.solver = solver.stats;
+    report.warnings.extend(solver.warnings);
+    let (basis, refiner) = (solver.basis, solver.refiner);
+    progress.advance(1);
     let gram = basis.gram();
     // S B: the response at the constraints themselves, for residuals.
     let m = features.len();

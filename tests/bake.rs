@@ -891,3 +891,48 @@ fn tangent_deltas_keep_tangents_unit_and_orthogonal_to_the_deformed_normals() {
         "{types:?}"
     );
 }
+
+/// The mocap files are read and cleaned while the target is loaded and factored
+/// (src/bake.rs); the error reported is still the one a bake step by step would meet
+/// first: the mocap file's before the mesh's, the mesh's before a clip's. A broken file
+/// is one error, not one per clip that reads it (it was six for the demo recipe).
+#[test]
+fn overlapped_steps_report_the_first_error_in_pipeline_order() {
+    let dir = temp_dir("bake_error_order");
+    let fixtures = fixture_dir();
+    let bad_glb = dir.join("broken.glb");
+    std::fs::write(&bad_glb, b"glTF but not really").unwrap();
+    let bad_trc = dir.join("broken.trc");
+    std::fs::write(
+        &bad_trc,
+        "PathFileType\t4\t(X/Y/Z)\tbroken.trc\nnot a header\n",
+    )
+    .unwrap();
+    let glb = fixtures.join("demo_head.glb");
+    let trc = fixtures.join("demo_expressions.trc");
+    let error_of = |edits: &[(&str, &str)]| {
+        let recipe = demo_recipe(&dir, edits);
+        let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+        match bake::bake_in_memory(&plan) {
+            Ok(_) => panic!("the bake of {edits:?} succeeded"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let (glb, trc) = (glb.to_str().unwrap(), trc.to_str().unwrap());
+    let (bad_glb, bad_trc) = (bad_glb.to_str().unwrap(), bad_trc.to_str().unwrap());
+
+    let both = error_of(&[(glb, bad_glb), (trc, bad_trc)]);
+    // Reported once, though six clips read the file.
+    assert_eq!(both.matches("broken.trc").count(), 1, "{both}");
+    assert!(!both.contains("broken.glb"), "{both}");
+
+    let mesh_and_clip = error_of(&[(glb, bad_glb), ("[380, 449]", "[380, 99999]")]);
+    assert!(mesh_and_clip.contains("broken.glb"), "{mesh_and_clip}");
+    assert!(!mesh_and_clip.contains("surprise"), "{mesh_and_clip}");
+
+    let clip = error_of(&[("[380, 449]", "[380, 99999]")]);
+    assert!(
+        clip.contains("surprise") && clip.contains("99999"),
+        "{clip}"
+    );
+}
