@@ -31,7 +31,7 @@ use crate::report::{
     QuantizationReport,
 };
 use crate::retarget;
-use crate::scatter::Scatter;
+use crate::scatter::{Scatter, SurfaceNormals};
 use crate::solve::Deformer;
 
 /// A baked character, ready to write.
@@ -1127,30 +1127,12 @@ fn finish(
         report.warnings.push(format!("{} morph targets: some engines cap a mesh at 256 (WebGL 2 guarantees 256 texture layers)", targets.len()));
     }
 
-    // NORMAL deltas from the deformed surface.
+    // NORMAL deltas from the deformed surface, formed target by target as written.
     let te = Instant::now();
     let rest_normals = mesh::vertex_normals(&mesh.positions, &mesh.triangles);
+    let incidence =
+        with_normals.then(|| mesh::normals::Incidence::new(mesh.vertex_count(), &mesh.triangles));
     progress.start(&ch.name, Stage::Build, targets.len() as u64);
-    let normal_deltas: Option<Vec<Vec<V3>>> =
-        (asset.has_normals() && plan.output.normals).then(|| {
-            targets
-                .par_iter()
-                .map(|t| {
-                    let moved: Vec<V3> = mesh
-                        .positions
-                        .iter()
-                        .zip(&t.displacement)
-                        .map(|(&p, &u)| geom::add(p, u))
-                        .collect();
-                    let n = mesh::vertex_normals(&moved, &mesh.triangles);
-                    progress.advance(1);
-                    n.iter()
-                        .zip(&rest_normals)
-                        .map(|(&a, &b)| geom::sub(a, b))
-                        .collect()
-                })
-                .collect()
-        });
     let head_motion: Vec<head::HeadTrack> = if plan.output.head_motion {
         clips
             .iter()
@@ -1172,9 +1154,12 @@ fn finish(
         &features,
         &target_disp,
         &displacements,
-        normal_deltas
-            .as_deref()
-            .map(|d| (rest_normals.as_slice(), d)),
+        incidence.as_ref().map(|incidence| SurfaceNormals {
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+            incidence,
+            rest: &rest_normals,
+        }),
         // The compact basis zeroes small deltas itself, within its error budget.
         if plan.output.targets == TargetsMode::Basis {
             0.0
@@ -1193,7 +1178,16 @@ fn finish(
             pr.marker_rms_mm_max = Some(worst);
         }
     }
-    let deltas = |p: usize, t: usize| scatter.part_target(p, t);
+    // (With quantization the export asks for each target twice: counted once.)
+    let seen: Vec<std::sync::atomic::AtomicBool> =
+        names.iter().map(|_| Default::default()).collect();
+    let deltas = |p: usize, t: usize| {
+        let d = scatter.part_target(p, t);
+        if p == 0 && !seen[t].swap(true, std::sync::atomic::Ordering::Relaxed) {
+            progress.advance(1);
+        }
+        d
+    };
     let bake = export::Bake {
         names: &names,
         deltas: &deltas,

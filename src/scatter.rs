@@ -8,6 +8,7 @@
 
 use crate::geom::{self, Similarity, V3};
 use crate::mesh::gltf_load::{Part, Role, TargetAsset};
+use crate::mesh::normals;
 use crate::mesh::transform::Affine;
 use crate::retarget::FeaturePoint;
 
@@ -33,14 +34,25 @@ pub struct RigidMotion {
     pub marker_rms: Vec<f64>,
 }
 
+/// The welded deform mesh (solve space), for NORMAL deltas formed target by target
+/// ([`normals::normal_deltas`]) instead of all held at once (523 MB at 200k vertices and
+/// 109 targets).
+pub struct SurfaceNormals<'a> {
+    pub positions: &'a [V3],
+    pub triangles: &'a [[u32; 3]],
+    pub incidence: &'a normals::Incidence,
+    /// Its rest vertex normals.
+    pub rest: &'a [V3],
+}
+
 /// Everything needed to write any (part, target): computed once, evaluated lazily so that
 /// a frames bake never holds every primitive's deltas at once.
 pub struct Scatter<'a> {
     asset: &'a TargetAsset,
     /// Per target, displacement of every welded vertex (solve space).
     displacements: &'a [Vec<V3>],
-    /// Rest vertex normals of the welded mesh and, per target, their deltas (solve space).
-    normals: Option<(&'a [V3], &'a [Vec<V3>])>,
+    /// The welded surface whose NORMAL deltas are formed per target when it is written.
+    normals: Option<SurfaceNormals<'a>>,
     zero_below: f64,
     pub rigid: Vec<RigidMotion>,
     /// Part → index in `rigid`.
@@ -54,7 +66,7 @@ impl<'a> Scatter<'a> {
         features: &[FeaturePoint],
         target_disp: &[Vec<V3>],
         displacements: &'a [Vec<V3>],
-        normals: Option<(&'a [V3], &'a [Vec<V3>])>,
+        normals: Option<SurfaceNormals<'a>>,
         zero_below: f64,
     ) -> Result<Self, String> {
         let s = &asset.solve_to_scene;
@@ -154,8 +166,16 @@ impl<'a> Scatter<'a> {
                         }
                     })
                     .collect();
-                let nrm = match self.normals {
-                    Some((rest, deltas)) if part.has_normals => {
+                let nrm = match &self.normals {
+                    Some(surface) if part.has_normals => {
+                        let deltas = normals::normal_deltas(
+                            surface.positions,
+                            surface.triangles,
+                            surface.incidence,
+                            surface.rest,
+                            u,
+                        );
+                        let rest = surface.rest;
                         let nm = to_part.and_then(|a| a.normal_matrix());
                         let into = |n: V3| nm.map_or(n, |m| geom::normalize(geom::mat_vec(&m, n)));
                         Some(
@@ -165,7 +185,7 @@ impl<'a> Scatter<'a> {
                                     if w == u32::MAX {
                                         return [0.0; 3];
                                     }
-                                    let (r, d) = (rest[w as usize], deltas[t][w as usize]);
+                                    let (r, d) = (rest[w as usize], deltas[w as usize]);
                                     let dn = if nm.is_none() {
                                         d
                                     } else {

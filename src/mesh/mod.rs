@@ -7,6 +7,7 @@
 
 pub mod check;
 pub mod gltf_load;
+pub mod normals;
 pub mod obj;
 pub mod transform;
 
