@@ -1178,19 +1178,18 @@ fn finish(
             pr.marker_rms_mm_max = Some(worst);
         }
     }
-    // (With quantization the export asks for each target twice: counted once.)
-    let seen: Vec<std::sync::atomic::AtomicBool> =
-        names.iter().map(|_| Default::default()).collect();
     let deltas = |p: usize, t: usize| {
         let d = scatter.part_target(p, t);
-        if p == 0 && !seen[t].swap(true, std::sync::atomic::Ordering::Relaxed) {
+        if p == 0 {
             progress.advance(1);
         }
         d
     };
+    let positions = |p: usize, t: usize| scatter.part_positions(p, t);
     let bake = export::Bake {
         names: &names,
         deltas: &deltas,
+        positions: &positions,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
         quantize: plan.output.quantize,

@@ -11,13 +11,14 @@
 //! fewer are not cut; their order, and a separator's, matters little (they become small
 //! dense blocks of the factor).
 //!
-//! Neither ordering wins everywhere (measured, docs/performance.md): on evenly meshed
-//! surfaces (the generated heads, scans) nested dissection halves the work of faer's
-//! approximate minimum degree at 50k–200k vertices, while on ICT's artist-made face it
-//! needs 40–65% more entries. So [`symbolic_cholesky`] analyses both, side by side, and
-//! keeps the cheaper, as CHOLMOD does with AMD and METIS. Both depend only on the pattern
-//! and the positions, so the choice, the factor and every output byte are the same on any
-//! number of threads.
+//! Neither ordering wins everywhere (measured, docs/performance.md). On the generated
+//! heads (closed, with a pole at the crown) nested dissection needs half the work of
+//! faer's approximate minimum degree at 50k–200k vertices; on a flat grid it wins only
+//! from about 90k rows, and on ICT's artist-made face it needs 40–65% more entries. So
+//! [`symbolic_cholesky`] analyses both, side by side, and keeps the cheaper (CHOLMOD's
+//! default likewise tries AMD and then METIS, keeping the better). Both depend only on
+//! the pattern and the positions, so the choice, the factor and every output byte are the
+//! same on any number of threads.
 
 use faer::perm::PermRef;
 use faer::sparse::FaerError;

@@ -118,6 +118,18 @@ impl<'a> Scatter<'a> {
     /// Deltas of part `p` in target `t`, f64, in the part's mesh space (`None` for NORMAL
     /// when the part has none). Positions below the threshold are exactly zero.
     pub fn part_target_f64(&self, p: usize, t: usize) -> (Vec<V3>, Option<Vec<V3>>) {
+        self.deltas_f64(p, t, true)
+    }
+
+    /// POSITION deltas of part `p` in target `t`, as written (f32): `part_target`'s,
+    /// without forming the NORMAL and TANGENT deltas.
+    pub fn part_positions(&self, p: usize, t: usize) -> Vec<[f32; 3]> {
+        let (pos, _) = self.deltas_f64(p, t, false);
+        pos.into_iter().map(|d| d.map(|x| x as f32)).collect()
+    }
+
+    /// [`Self::part_target_f64`], with the NORMAL deltas only when `normals` is set.
+    fn deltas_f64(&self, p: usize, t: usize, normals: bool) -> (Vec<V3>, Option<Vec<V3>>) {
         let part = &self.asset.parts[p];
         let to_part = solve_to_part(self.asset, part);
         let eps2 = self.zero_below * self.zero_below;
@@ -137,7 +149,7 @@ impl<'a> Scatter<'a> {
                         keep(back.apply_vector(geom::sub(m.apply(w), w)))
                     })
                     .collect();
-                let nrm = part.has_normals.then(|| {
+                let nrm = (normals && part.has_normals).then(|| {
                     let to_world = part.to_scene.normal_matrix().unwrap_or(geom::IDENTITY);
                     let from_world = geom::transpose(&part.to_scene.m);
                     part.normals
@@ -167,7 +179,7 @@ impl<'a> Scatter<'a> {
                     })
                     .collect();
                 let nrm = match &self.normals {
-                    Some(surface) if part.has_normals => {
+                    Some(surface) if normals && part.has_normals => {
                         let deltas = normals::normal_deltas(
                             surface.positions,
                             surface.triangles,

@@ -334,6 +334,10 @@ fn rigid_primitive_follows_a_rigid_motion_of_its_markers_within_1e9() {
             .position(|p| p.role != Role::Deform)
             .unwrap();
         let part = &asset.parts[teeth];
+        // The positions-only path (quantization's grid pass) gives the written positions.
+        for p in 0..asset.parts.len() {
+            assert_eq!(sc.part_positions(p, 0), sc.part_target(p, 0).positions);
+        }
         let (pos, _) = sc.part_target_f64(teeth, 0);
         let mut worst: f64 = 0.0;
         for (&x, &dx) in part.positions.iter().zip(&pos) {

@@ -35,6 +35,9 @@ pub struct Bake<'a> {
     pub names: &'a [String],
     /// The deltas of part `p` (index in `TargetAsset::parts`) for target `t`.
     pub deltas: &'a (dyn Fn(usize, usize) -> PrimitiveTarget + Sync),
+    /// `deltas(p, t).positions` alone, without forming the NORMAL and TANGENT deltas (the
+    /// quantization grid's pass reads only positions).
+    pub positions: &'a (dyn Fn(usize, usize) -> Vec<[f32; 3]> + Sync),
     pub animations: &'a [WeightTrack],
     /// Head motion per animation (same order), written as rotation/translation channels
     /// of every node that instances the mesh; empty for none.
@@ -205,8 +208,7 @@ fn add_mesh_targets(
         let max_abs = pairs
             .par_iter()
             .map(|&(pi, t)| {
-                (bake.deltas)(pi, t)
-                    .positions
+                (bake.positions)(pi, t)
                     .iter()
                     .flatten()
                     .fold(0.0f64, |m, &x| m.max(x.abs() as f64))
