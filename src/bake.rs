@@ -336,22 +336,28 @@ fn bake_characters(
     Ok(baked)
 }
 
-/// Runs `here` on this thread and `there` beside it on a thread of its own, or, with a
-/// pool of one thread (`--jobs 1`), one after the other.
+/// Runs `here` on this thread and `there` beside it, or, with a pool of one thread
+/// (`--jobs 1`), one after the other.
 ///
-/// Not `rayon::join`: called from outside the pool, it runs both closures on pool
-/// threads, so the clips' many small allocations land in those threads' malloc arenas,
-/// where the later stages on this thread cannot reuse them once freed. That raised the
-/// peak of a 100k-frame bake from 559 to 785 MiB (540 with a single arena).
+/// From outside a rayon pool (the command line's main thread) `there` gets a thread of its
+/// own, not `rayon::join`: from there, join runs both closures on pool threads, so the
+/// clips' many small allocations land in those threads' malloc arenas, where the later
+/// stages on this thread cannot reuse them once freed. That raised the peak of a
+/// 100k-frame bake from 559 to 785 MiB (540 with a single arena). Inside a pool (a caller
+/// that `install`ed one) `rayon::join` keeps `here` on this worker and `there` in that pool.
 fn beside<H, T, RH, RT>(here: H, there: T) -> (RH, RT)
 where
-    H: FnOnce() -> RH,
+    H: FnOnce() -> RH + Send,
     T: FnOnce() -> RT + Send,
+    RH: Send,
     RT: Send,
 {
     if rayon::current_num_threads() < 2 {
         let h = here();
         return (h, there());
+    }
+    if rayon::current_thread_index().is_some() {
+        return rayon::join(here, there);
     }
     std::thread::scope(|scope| {
         let there = scope.spawn(there);

@@ -155,6 +155,29 @@ fn demo_bake_has_one_target_and_one_animation_per_expression() {
     assert!(prim.get(&gltf::Semantic::TexCoords(0)).is_some());
 }
 
+/// The same above the size where nested dissection is tried (src/ordering.rs), where the
+/// two orderings are analysed side by side and the clips cleaned beside the factorization.
+#[test]
+fn bytes_do_not_depend_on_thread_count_with_nested_dissection() {
+    let dir = temp_dir("determinism_nd");
+    let case = facebake::bake_case::write_case(&dir, 17_000, 120).unwrap();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| glb_of(&case.recipe, &dir.join("out")))
+    };
+    let (a, report) = run(1);
+    let (b, _) = run(2);
+    let solver = report.solver.expect("a Laplacian solve");
+    assert_eq!(
+        solver.ordering,
+        facebake::ordering::Ordering::NestedDissection
+    );
+    assert!(a == b, "1 vs 2 threads differ");
+}
+
 #[test]
 fn bytes_do_not_depend_on_thread_count_or_run() {
     let dir = temp_dir("determinism");
