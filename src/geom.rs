@@ -32,6 +32,11 @@ pub fn cross(a: V3, b: V3) -> V3 {
         a[0] * b[1] - a[1] * b[0],
     ]
 }
+/// The normal of triangle `[a, b, c]` scaled by twice its area: `(b − a) × (c − a)`.
+#[inline]
+pub fn area_normal([a, b, c]: [V3; 3]) -> V3 {
+    cross(sub(b, a), sub(c, a))
+}
 #[inline]
 pub fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()

@@ -572,15 +572,14 @@ pub fn motion_stats(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> (f64, f64,
 /// Per triangle: whether its normal turned past 90° from the rest mesh's under `u`.
 pub fn flipped_triangles(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> Vec<bool> {
     let normal = |t: &[u32; 3], moved: bool| {
-        let [a, b, c] = t.map(|i| {
+        geom::area_normal(t.map(|i| {
             let i = i as usize;
             if moved {
                 geom::add(rest[i], u[i])
             } else {
                 rest[i]
             }
-        });
-        geom::cross(geom::sub(b, a), geom::sub(c, a))
+        }))
     };
     triangles
         .iter()

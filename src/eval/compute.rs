@@ -307,8 +307,7 @@ impl Acc {
 }
 
 fn tri_normal(p: &[V3], u: &[V3], t: &[u32; 3]) -> V3 {
-    let [a, b, c] = t.map(|i| geom::add(p[i as usize], u[i as usize]));
-    geom::cross(geom::sub(b, a), geom::sub(c, a))
+    geom::area_normal(t.map(|i| geom::add(p[i as usize], u[i as usize])))
 }
 
 fn measure(

@@ -91,8 +91,7 @@ mod tests {
     use super::*;
 
     fn area_normal(p: &[V3], t: [u32; 3]) -> V3 {
-        let [a, b, c] = t.map(|i| p[i as usize]);
-        geom::cross(geom::sub(b, a), geom::sub(c, a))
+        geom::area_normal(t.map(|i| p[i as usize]))
     }
 
     #[test]

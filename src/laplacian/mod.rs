@@ -95,10 +95,10 @@ pub const DEGENERATE_F32_ULPS: f64 = 4.0;
 /// True when the triangle `(a, b, c)` has (near) zero area: relative to its longest edge,
 /// or within the f32 rounding of its coordinates.
 pub fn is_degenerate(a: V3, b: V3, c: V3) -> bool {
-    use crate::geom::{cross, dot, norm, sub};
+    use crate::geom::{area_normal, dot, norm, sub};
     let (e0, e1, e2) = (sub(b, a), sub(c, b), sub(a, c));
     let longest = dot(e0, e0).max(dot(e1, e1)).max(dot(e2, e2));
-    let twice_area = norm(cross(e0, sub(c, a)));
+    let twice_area = norm(area_normal([a, b, c]));
     if !(longest > 0.0) || twice_area <= DEGENERATE_AREA_RATIO * longest {
         return true;
     }

@@ -140,9 +140,8 @@ pub fn components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usi
 pub fn vertex_normals(positions: &[V3], triangles: &[[u32; 3]]) -> Vec<V3> {
     let mut acc = vec![[0.0; 3]; positions.len()];
     for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        // |cross| = 2 area, so the sum is area weighted.
-        let n = geom::cross(geom::sub(b, a), geom::sub(c, a));
+        // |n| = 2 area, so the sum is area weighted.
+        let n = geom::area_normal(t.map(|i| positions[i as usize]));
         for &i in t {
             acc[i as usize] = geom::add(acc[i as usize], n);
         }

@@ -70,8 +70,7 @@ pub fn normal_deltas(
     for v in (0..n).filter(|&v| near[v]) {
         let mut sum = [0.0; 3];
         for &t in incidence.of(v) {
-            let [a, b, c] = triangles[t as usize].map(at);
-            sum = geom::add(sum, geom::cross(geom::sub(b, a), geom::sub(c, a)));
+            sum = geom::add(sum, geom::area_normal(triangles[t as usize].map(at)));
         }
         out[v] = geom::sub(geom::normalize(sum), rest[v]);
     }

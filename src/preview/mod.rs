@@ -197,10 +197,8 @@ pub fn render(
         let lit: [[f64; 3]; 3] = match view.shading {
             Shading::Gouraud => [i0, i1, i2].map(|i| colour_of(i).map(|c| c * vertex_light[i])),
             Shading::Flat => {
-                let [a, b, c] = t.map(|i| positions[i as usize]);
-                let k = shade(geom::normalize(geom::cross(
-                    geom::sub(b, a),
-                    geom::sub(c, a),
+                let k = shade(geom::normalize(geom::area_normal(
+                    t.map(|i| positions[i as usize]),
                 )));
                 [i0, i1, i2].map(|i| colour_of(i).map(|c| c * k))
             }
