@@ -504,6 +504,8 @@ struct Target {
     features: Vec<retarget::FeaturePoint>,
     /// The feature points in the scene (metres), where the capture is aligned.
     scene_points: Vec<V3>,
+    /// Scene → solve space (the inverse of the asset's `solve_to_scene`).
+    scene_to_solve: crate::mesh::transform::Affine,
     report: CharacterReport,
 }
 
@@ -601,6 +603,7 @@ fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
         asset,
         features,
         scene_points: target_points,
+        scene_to_solve,
         report,
     })
 }
@@ -686,11 +689,8 @@ fn place_clips(
     let asset = &target.asset;
     let target_points = &target.scene_points;
     let feature_names: Vec<String> = target.features.iter().map(|f| f.marker.clone()).collect();
+    let scene_to_solve = &target.scene_to_solve;
     let report = &mut target.report;
-    let scene_to_solve = asset
-        .solve_to_scene
-        .inverse()
-        .expect("the loader checked that the solve space is invertible");
     let mut clips = Vec::new();
     let mut problems = Vec::new();
     for (&ci, cleaned) in ch.clips.iter().zip(cleaned) {
@@ -776,7 +776,7 @@ fn place_clips(
             head: to_solve_space(
                 &head::to_target(&cleaned.head, &xf),
                 &asset.solve_to_scene,
-                &scene_to_solve,
+                scene_to_solve,
             ),
             report: ClipReport {
                 name: cp.name.clone(),
@@ -1135,9 +1135,12 @@ fn finish(
 
     // NORMAL deltas from the deformed surface, formed target by target as written.
     let te = Instant::now();
-    let rest_normals = mesh::vertex_normals(&mesh.positions, &mesh.triangles);
-    let incidence =
-        with_normals.then(|| mesh::normals::Incidence::new(mesh.vertex_count(), &mesh.triangles));
+    let surface = with_normals.then(|| {
+        (
+            mesh::normals::Incidence::new(mesh.vertex_count(), &mesh.triangles),
+            mesh::vertex_normals(&mesh.positions, &mesh.triangles),
+        )
+    });
     progress.start(&ch.name, Stage::Build, targets.len() as u64);
     let head_motion: Vec<head::HeadTrack> = if plan.output.head_motion {
         clips
@@ -1160,11 +1163,11 @@ fn finish(
         &features,
         &target_disp,
         &displacements,
-        incidence.as_ref().map(|incidence| SurfaceNormals {
+        surface.as_ref().map(|(incidence, rest)| SurfaceNormals {
             positions: &mesh.positions,
             triangles: &mesh.triangles,
             incidence,
-            rest: &rest_normals,
+            rest,
         }),
         // The compact basis zeroes small deltas itself, within its error budget.
         if plan.output.targets == TargetsMode::Basis {
