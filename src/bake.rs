@@ -223,7 +223,7 @@ pub fn bake_with_progress(
 fn commit(
     plan: &Plan,
     label: &str,
-    files: &[(PathBuf, Vec<u8>)],
+    files: &[(PathBuf, write::FileBytes)],
     locks: &[(&CharacterPlan, &manifest::InputHashes)],
     progress: &dyn Progress,
 ) -> Result<()> {
@@ -245,10 +245,12 @@ fn commit(
         let lock_path = manifest::lock_path(plan, ch);
         write::remove_stale_temps(&lock_path);
         let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, files));
-        staged_locks.push(write::stage(&lock_path, &lock).map_err(|e| Error::Write {
-            path: lock_path.clone(),
-            source: e,
-        })?);
+        staged_locks.push(
+            write::stage(&lock_path, &lock.into()).map_err(|e| Error::Write {
+                path: lock_path.clone(),
+                source: e,
+            })?,
+        );
     }
     for (ch, before) in locks {
         if let Some(path) = manifest::changed_since(before) {

@@ -74,6 +74,13 @@ pub fn hash_bytes(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))
 }
 
+/// SHA-256 of pieces of bytes one after another, hex.
+pub fn hash_pieces<'a>(pieces: impl Iterator<Item = &'a [u8]>) -> String {
+    let mut h = Sha256::new();
+    pieces.for_each(|p| h.update(p));
+    hex(&h.finalize())
+}
+
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
@@ -221,7 +228,11 @@ pub fn changed_since(before: &InputHashes) -> Option<PathBuf> {
 }
 
 /// The lock of a bake that read `before` and wrote `outputs` (path and bytes).
-pub fn lock_for(plan: &Plan, before: &InputHashes, outputs: &[(PathBuf, Vec<u8>)]) -> Lock {
+pub fn lock_for(
+    plan: &Plan,
+    before: &InputHashes,
+    outputs: &[(PathBuf, crate::export::write::FileBytes)],
+) -> Lock {
     Lock {
         facebake: env!("CARGO_PKG_VERSION").into(),
         character: before.character.clone(),
@@ -231,7 +242,7 @@ pub fn lock_for(plan: &Plan, before: &InputHashes, outputs: &[(PathBuf, Vec<u8>)
             .iter()
             .map(|(p, bytes)| FileHash {
                 path: relative(p, &plan.output.dir),
-                sha256: hash_bytes(bytes),
+                sha256: hash_pieces(bytes.pieces()),
             })
             .collect(),
     }

@@ -7,6 +7,7 @@
 //! write every byte of a character's files first (a full disk or a read-only folder fails
 //! here, with nothing touched) and only then replace the old files.
 
+use std::borrow::Cow;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -15,41 +16,101 @@ use crate::recipe::Format;
 
 /// Writes `doc` as a binary glTF.
 pub fn write_glb(path: &Path, doc: &Document) -> std::io::Result<()> {
-    write_atomic(path, &glb_bytes(doc))
+    stage(path, &glb_file(doc))?.commit()
+}
+
+/// A file's bytes as pieces written one after another: the document's buffer goes into
+/// a file as it is, not copied into a second buffer of the file's size (a .glb at 200k
+/// vertices holds ~100 MB of it).
+#[derive(Debug, Default)]
+pub struct FileBytes<'a> {
+    pieces: Vec<Cow<'a, [u8]>>,
+}
+
+impl<'a> FileBytes<'a> {
+    fn push(&mut self, piece: impl Into<Cow<'a, [u8]>>) {
+        self.pieces.push(piece.into());
+    }
+
+    pub fn len(&self) -> usize {
+        self.pieces.iter().map(|p| p.len()).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn pieces(&self) -> impl Iterator<Item = &[u8]> {
+        self.pieces.iter().map(|p| p.as_ref())
+    }
+
+    /// The bytes in one buffer.
+    pub fn to_vec(&self) -> Vec<u8> {
+        self.pieces.concat()
+    }
+}
+
+impl From<Vec<u8>> for FileBytes<'_> {
+    fn from(bytes: Vec<u8>) -> Self {
+        Self {
+            pieces: vec![Cow::Owned(bytes)],
+        }
+    }
+}
+
+impl<'a> From<&'a [u8]> for FileBytes<'a> {
+    fn from(bytes: &'a [u8]) -> Self {
+        Self {
+            pieces: vec![Cow::Borrowed(bytes)],
+        }
+    }
 }
 
 /// The bytes of a .glb file: header, JSON chunk (space padded), BIN chunk (zero padded).
 pub fn glb_bytes(doc: &Document) -> Vec<u8> {
+    glb_file(doc).to_vec()
+}
+
+/// [`glb_bytes`] as pieces, the BIN chunk's data borrowed from `doc`.
+pub fn glb_file(doc: &Document) -> FileBytes<'_> {
     let mut json = serde_json::to_vec(&doc.json).expect("JSON values always serialize");
     while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    let mut bin = doc.bin.clone();
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
+    let bin = doc.bin.as_slice();
+    let pad = (4 - bin.len() % 4) % 4;
+    let bin_len = bin.len() + pad;
+    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin_len };
+    let mut head = Vec::with_capacity(20);
+    head.extend_from_slice(b"glTF");
+    head.extend_from_slice(&2u32.to_le_bytes());
+    head.extend_from_slice(&(total as u32).to_le_bytes());
+    head.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    head.extend_from_slice(b"JSON");
+    let mut file = FileBytes::default();
+    file.push(head);
+    file.push(json);
     if !bin.is_empty() {
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
+        let mut chunk = Vec::with_capacity(8);
+        chunk.extend_from_slice(&(bin_len as u32).to_le_bytes());
+        chunk.extend_from_slice(b"BIN\0");
+        file.push(chunk);
+        file.push(bin);
+        file.push(vec![0u8; pad]);
     }
-    out
+    file
 }
 
 /// The files of `doc` written as `path` in `format`, in commit order, with their bytes:
 /// `[path]` for .glb; `[<stem>.bin, path]` for .gltf (the buffer first, so a .gltf on
 /// disk always has its buffer).
-pub fn document_files(path: &Path, doc: &Document, format: Format) -> Vec<(PathBuf, Vec<u8>)> {
+pub fn document_files<'a>(
+    path: &Path,
+    doc: &'a Document,
+    format: Format,
+) -> Vec<(PathBuf, FileBytes<'a>)> {
     match format {
-        Format::Glb => vec![(path.to_path_buf(), glb_bytes(doc))],
+        Format::Glb => vec![(path.to_path_buf(), glb_file(doc))],
         Format::Gltf => {
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("asset");
             let bin_name = format!("{stem}.bin");
@@ -58,8 +119,8 @@ pub fn document_files(path: &Path, doc: &Document, format: Format) -> Vec<(PathB
             let mut text = serde_json::to_vec_pretty(&json).expect("JSON values always serialize");
             text.push(b'\n');
             vec![
-                (path.with_file_name(&bin_name), doc.bin.clone()),
-                (path.to_path_buf(), text),
+                (path.with_file_name(&bin_name), doc.bin.as_slice().into()),
+                (path.to_path_buf(), text.into()),
             ]
         }
     }
@@ -76,7 +137,7 @@ pub fn write_gltf(path: &Path, doc: &Document) -> std::io::Result<()> {
 
 /// Temp file + fsync + rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    stage(path, bytes)?.commit()
+    stage(path, &bytes.into())?.commit()
 }
 
 /// A file written in full (and fsynced) under a temporary name beside its destination,
@@ -104,12 +165,16 @@ fn temp_prefix(path: &Path) -> String {
 }
 
 /// Writes `bytes` to a temporary file beside `path` and fsyncs it.
-pub fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<Staged> {
+pub fn stage(path: &Path, bytes: &FileBytes) -> std::io::Result<Staged> {
     stage_with(path, bytes, &|_| {})
 }
 
 /// [`stage`], calling `written(n)` after each piece of `n` bytes (for progress bars).
-pub fn stage_with(path: &Path, bytes: &[u8], written: &dyn Fn(u64)) -> std::io::Result<Staged> {
+pub fn stage_with(
+    path: &Path,
+    bytes: &FileBytes,
+    written: &dyn Fn(u64),
+) -> std::io::Result<Staged> {
     let tmp = folder(path).join(format!("{}{}", temp_prefix(path), std::process::id()));
     let staged = Staged {
         tmp,
@@ -118,7 +183,7 @@ pub fn stage_with(path: &Path, bytes: &[u8], written: &dyn Fn(u64)) -> std::io::
     };
     let mut f = std::fs::File::create(&staged.tmp)?;
     // On error `staged` is dropped and the partial file removed.
-    for piece in bytes.chunks(1 << 20) {
+    for piece in bytes.pieces().flat_map(|p| p.chunks(1 << 20)) {
         f.write_all(piece)?;
         written(piece.len() as u64);
     }
@@ -258,6 +323,48 @@ pub fn base64_decode(s: &str) -> Option<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_glb_written_from_pieces_is_its_chunks_in_order() {
+        let dir = std::env::temp_dir().join(format!("facebake-pieces-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for bin_len in [0usize, 5, 8] {
+            let doc = Document {
+                json: serde_json::json!({ "asset": { "version": "2.0" }, "n": bin_len }),
+                bin: (1..=bin_len as u8).collect(),
+                quantization: None,
+            };
+            let path = dir.join(format!("x{bin_len}.glb"));
+            write_glb(&path, &doc).unwrap();
+            let got = std::fs::read(&path).unwrap();
+            assert_eq!(got, glb_bytes(&doc));
+            let u32_at = |i: usize| u32::from_le_bytes(got[i..i + 4].try_into().unwrap()) as usize;
+            assert_eq!(&got[..4], b"glTF");
+            assert_eq!(u32_at(8), got.len(), "total length");
+            let json_len = u32_at(12);
+            assert_eq!(json_len % 4, 0);
+            let json: serde_json::Value = serde_json::from_slice(&got[20..20 + json_len]).unwrap();
+            assert_eq!(json, doc.json);
+            let rest = &got[20 + json_len..];
+            if bin_len == 0 {
+                assert!(rest.is_empty(), "no BIN chunk without a buffer");
+                continue;
+            }
+            let chunk = u32::from_le_bytes(rest[..4].try_into().unwrap()) as usize;
+            assert_eq!(
+                (&rest[4..8], chunk, rest.len()),
+                (&b"BIN\0"[..], bin_len.next_multiple_of(4), 8 + chunk)
+            );
+            assert_eq!(&rest[8..8 + bin_len], &doc.bin[..]);
+            assert!(rest[8 + bin_len..].iter().all(|&b| b == 0), "zero padding");
+            // What the lock records is the hash of the file on disk.
+            assert_eq!(
+                crate::manifest::hash_pieces(glb_file(&doc).pieces()),
+                crate::manifest::hash_bytes(&got)
+            );
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn a_reused_process_number_does_not_keep_a_dead_writers_file() {
