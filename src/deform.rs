@@ -198,7 +198,7 @@ pub fn build(
     } else {
         None
     };
-    let deformer = Deformer::with_anchors(
+    let mut deformer = Deformer::with_anchors(
         positions,
         triangles,
         setup.weights,
@@ -207,6 +207,9 @@ pub fn build(
         setup.tension.max(0.0) * scale,
         policy,
     )?;
+    // `anchors` also holds the far pull's and the prior's diagonal terms.
+    deformer.stats.anchored_vertices = anchored;
+    deformer.stats.far_pulled_vertices = far_pulled;
     let basis = deformer.response_basis_with_prior(prior.as_ref().map(|field| Prior {
         field,
         lambda,

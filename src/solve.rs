@@ -92,8 +92,12 @@ pub struct DeformerStats {
     pub held_pieces: usize,
     /// Vertices on no usable triangle and under no constraint: held at rest, any policy.
     pub loose_vertices: usize,
-    /// Vertices softly held at rest (anchors).
+    /// Vertices softly held at rest by anchors. [`crate::deform::build`] counts only
+    /// those beyond `anchor_beyond` here: the far pull's vertices are counted apart, and
+    /// the RBF prior's diagonal terms (every other vertex) not at all.
     pub anchored_vertices: usize,
+    /// Vertices under the far pull ([`crate::deform::build`]; 0 elsewhere).
+    pub far_pulled_vertices: usize,
     pub nnz_laplacian: usize,
     pub nnz_normal_matrix_lower: usize,
     pub laplacian_s: f64,
@@ -261,14 +265,13 @@ impl Deformer {
 
         let t0 = Instant::now();
         let mut anchor_diag = vec![0.0; active.len()];
-        let mut anchored = 0;
         for &(v, w) in anchors {
             let r = reduced_of.get(v as usize).copied().unwrap_or(u32::MAX);
             if r != u32::MAX && w > 0.0 && w.is_finite() {
                 anchor_diag[r as usize] += w * w;
-                anchored += 1;
             }
         }
+        let anchored = anchor_diag.iter().filter(|&&d| d > 0.0).count();
         let a = normal_matrix_lower(&lap, &sub_constraints, &anchor_diag, tension);
         let assemble_s = t0.elapsed().as_secs_f64();
         let nnz_a = a.val().len();
@@ -284,6 +287,7 @@ impl Deformer {
             held_pieces,
             loose_vertices: loose,
             anchored_vertices: anchored,
+            far_pulled_vertices: 0,
             nnz_laplacian: lap.val.len(),
             nnz_normal_matrix_lower: nnz_a,
             laplacian_s,

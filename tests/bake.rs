@@ -135,7 +135,15 @@ fn demo_bake_has_one_target_and_one_animation_per_expression() {
             .fold(0.0f32, f32::max);
         assert!(back < 5e-5, "the back of the head moves {back} m");
     }
-    assert!(report.solver.as_ref().unwrap().anchored_vertices > 1000);
+    // Counted once each, apart from the far pull's (they once included the prior's
+    // diagonal terms too: more "anchored" vertices than the mesh has).
+    let solver = report.solver.as_ref().unwrap();
+    assert!(solver.anchored_vertices > 1000, "{solver:?}");
+    assert!(solver.far_pulled_vertices > 0, "{solver:?}");
+    assert!(
+        solver.anchored_vertices + solver.far_pulled_vertices <= solver.vertices,
+        "{solver:?}"
+    );
     assert_eq!(report.targets, 6);
     assert!(
         report.max_constraint_residual_mm < 0.5,
