@@ -47,5 +47,6 @@ pub mod report;
 pub mod retarget;
 pub mod scatter;
 pub mod solve;
+pub mod tree_llt;
 
 pub use error::{Error, Result};

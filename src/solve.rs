@@ -17,7 +17,7 @@
 use std::time::Instant;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, MatMut, Par, Side};
 
@@ -28,6 +28,7 @@ use crate::geom::{self, V3};
 use crate::laplacian::{self, Laplacian, WeightScheme, WeightStats};
 use crate::mesh;
 use crate::ordering::{self, Ordering};
+use crate::tree_llt;
 
 const IDENTITY: geom::M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -487,10 +488,17 @@ impl Deformer {
     }
 }
 
+/// From this many rows the numeric factorization runs subtrees side by side
+/// ([`tree_llt`]); below, faer's (one thread). The choice depends on the matrix only, so
+/// the bytes do not depend on the thread count.
+const TREE_PARALLEL_FROM: usize = 16_384;
+
 /// The normal matrix's sparse Cholesky factor `P A Pᵀ = L Lᵀ`, `P` the cheaper of two
-/// fill-reducing orderings ([`crate::ordering`]). Factored and solved on one thread:
-/// faer's parallel supernodal factorization was slower on these matrices (1.97 → 2.26 s
-/// at 200k vertices), and the solves run side by side in [`Deformer::response_basis`].
+/// fill-reducing orderings ([`crate::ordering`]). From [`TREE_PARALLEL_FROM`] rows the
+/// numeric factorization runs independent subtrees side by side ([`tree_llt`]); below,
+/// faer's, on one thread (faer's own parallel supernodal factorization was slower on
+/// these matrices: 1.97 → 2.26 s at 200k vertices). The solves run on one thread each,
+/// side by side in [`Deformer::response_basis`].
 struct Factor {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
@@ -503,6 +511,20 @@ impl Factor {
         let (symbolic, ordering) =
             ordering::symbolic_cholesky(a.symbolic(), positions).map_err(|e| failed(&e))?;
         let mut values = vec![0.0; symbolic.len_val()];
+        if let (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm)) =
+            (symbolic.raw(), symbolic.perm())
+            && symbolic.nrows() >= TREE_PARALLEL_FROM
+        {
+            let permuted = tree_llt::permuted_lower(a.as_ref(), perm);
+            if let Some(result) = tree_llt::factorize(supernodal, permuted.as_ref(), &mut values) {
+                result.map_err(|e| failed(&e))?;
+                return Ok(Self {
+                    symbolic,
+                    values,
+                    ordering,
+                });
+            }
+        }
         let mut scratch = MemBuffer::new(
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
         );

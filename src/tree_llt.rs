@@ -1,0 +1,616 @@
+//! The numeric supernodal Cholesky factorization, with independent subtrees of the
+//! elimination tree factored side by side.
+//!
+//! faer's supernodal factorization (`factorize_supernodal_numeric_llt`) is left-looking:
+//! supernode `s` gathers the updates of every descendant `d` whose pattern reaches into
+//! its columns, then factors its own block. It visits the supernodes one after another
+//! and parallelizes only inside the dense blocks, which on these matrices is slower than
+//! one thread (docs/performance.md). But a supernode reads only its descendants, so two
+//! subtrees of the tree can be factored at the same time; a nested-dissection ordering
+//! makes the two halves of the mesh two such subtrees. [`factorize`] does the same
+//! left-looking steps per supernode, on the subtrees of the tree in parallel (rayon),
+//! each subtree's supernodes in order, a parent after its children.
+//!
+//! A supernode's arithmetic is the same whichever thread runs it and whenever: its
+//! descendants' updates are applied in ascending order, every dense operation runs on
+//! one thread or splits only its output between threads. So the factor's bits do not
+//! depend on the number of threads. They are
+//! not faer's bits: an update is formed as a dense product and then subtracted, where
+//! faer subtracts as it multiplies (its gathering product is private), so the two
+//! factors agree to rounding.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{
+    LltParams, cholesky_in_place, cholesky_in_place_scratch,
+};
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use std::sync::Mutex;
+
+use faer::reborrow::*;
+use faer::{Accum, MatMut, MatRef, Par, Side, Spec};
+
+const NONE: usize = usize::MAX;
+
+/// The factorization failed: the matrix is not positive definite (pivot `column`, in
+/// the factor's order).
+#[derive(Debug)]
+pub struct NotPositiveDefinite {
+    pub column: usize,
+}
+
+/// The supernodes' tree, and who updates whom.
+struct Tree {
+    /// The columns of supernode s: `begin[s] .. begin[s + 1]`.
+    begin: Vec<usize>,
+    /// Children of each supernode, ascending.
+    child_start: Vec<usize>,
+    children: Vec<usize>,
+    /// The descendants that update each supernode, ascending (faer's order).
+    update_start: Vec<usize>,
+    updates: Vec<usize>,
+    /// Multiply-adds of each subtree, roughly (`Σ` over its supernodes of
+    /// columns × rows²).
+    subtree_work: Vec<f64>,
+}
+
+impl Tree {
+    /// `None` when a supernode's parent does not come after it.
+    fn new(symbolic: &SymbolicSupernodalCholesky<usize>) -> Option<Self> {
+        let ns = symbolic.n_supernodes();
+        // faer's `supernode_begin` has no end: `begin[s] .. begin[s + 1]` are s's columns.
+        let mut begin = symbolic.supernode_begin().to_vec();
+        begin.push(symbolic.nrows());
+        let mut super_of = vec![0usize; symbolic.nrows()];
+        for s in 0..ns {
+            super_of[begin[s]..begin[s + 1]].fill(s);
+        }
+        let mut parent = vec![NONE; ns];
+        let mut count = vec![0usize; ns + 1];
+        let mut work = vec![0.0; ns];
+        for (d, (p, w)) in parent.iter_mut().zip(&mut work).enumerate() {
+            let pattern = pattern(symbolic, d);
+            *p = pattern.first().map_or(NONE, |&r| super_of[r]);
+            let cols = (begin[d + 1] - begin[d]) as f64;
+            let rows = pattern.len() as f64 + cols;
+            *w = cols * rows * rows;
+            let mut last = NONE;
+            for &r in pattern {
+                let s = super_of[r];
+                if s != last {
+                    count[s + 1] += 1;
+                    last = s;
+                }
+            }
+        }
+        let update_start = prefix_sums(&count);
+        let mut next = update_start.clone();
+        let mut updates = vec![0usize; update_start[ns]];
+        for d in 0..ns {
+            let mut last = NONE;
+            for &r in pattern(symbolic, d) {
+                let s = super_of[r];
+                if s != last {
+                    updates[next[s]] = d;
+                    next[s] += 1;
+                    last = s;
+                }
+            }
+        }
+        let mut count = vec![0usize; ns + 1];
+        for &p in &parent {
+            if p != NONE {
+                count[p + 1] += 1;
+            }
+        }
+        let child_start = prefix_sums(&count);
+        let mut next = child_start.clone();
+        let mut children = vec![0usize; child_start[ns]];
+        let mut subtree_work = work;
+        for s in 0..ns {
+            let p = parent[s];
+            if p == NONE {
+                continue;
+            }
+            if p <= s {
+                return None;
+            }
+            children[next[p]] = s;
+            next[p] += 1;
+            subtree_work[p] += subtree_work[s];
+        }
+        Some(Self {
+            begin,
+            child_start,
+            children,
+            update_start,
+            updates,
+            subtree_work,
+        })
+    }
+
+    fn children(&self, s: usize) -> &[usize] {
+        &self.children[self.child_start[s]..self.child_start[s + 1]]
+    }
+
+    /// The subtree rooted at `s`, children before parents.
+    fn postorder(&self, s: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut stack = vec![(s, false)];
+        while let Some((t, expanded)) = stack.pop() {
+            if expanded {
+                out.push(t);
+            } else {
+                stack.push((t, true));
+                stack.extend(self.children(t).iter().map(|&c| (c, false)));
+            }
+        }
+        out
+    }
+
+    fn updates(&self, s: usize) -> &[usize] {
+        &self.updates[self.update_start[s]..self.update_start[s + 1]]
+    }
+}
+
+fn prefix_sums(count: &[usize]) -> Vec<usize> {
+    let mut out = count.to_vec();
+    for i in 1..out.len() {
+        out[i] += out[i - 1];
+    }
+    out
+}
+
+/// The rows of supernode `s` below its diagonal block.
+fn pattern(symbolic: &SymbolicSupernodalCholesky<usize>, s: usize) -> &[usize] {
+    let start = symbolic.col_ptr_for_row_idx()[s];
+    &symbolic.row_idx()[start..start + symbolic.nnz_per_super()[s]]
+}
+
+/// `L_values` of `P A Pᵀ = L Lᵀ` for the symbolic factor `symbolic`, `a_lower` the lower
+/// triangle of the already permuted matrix. `None` when a supernode's parent does not
+/// come after it (faer's numbering always has it so; the caller would then use faer's
+/// own factorization).
+pub fn factorize(
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    a_lower: SparseColMatRef<'_, usize, f64>,
+    values: &mut [f64],
+) -> Option<Result<(), NotPositiveDefinite>> {
+    factorize_with(symbolic, a_lower, values, Split::DEFAULT)
+}
+
+/// Where [`factorize`] splits its work (tests set both to 0, to take every path on a
+/// small matrix).
+#[derive(Debug, Clone, Copy)]
+pub struct Split {
+    /// A subtree with less work than this (multiply-adds, roughly) is one task.
+    pub task_work: f64,
+    /// A dense step (an update, or a supernode's own factorization) with at least this
+    /// many multiply-adds runs on all threads (faer's `Par::rayon`). faer's parallel
+    /// dense kernels split the output between threads, each entry summed in the same
+    /// order, so this changes no bit either (tested).
+    pub dense_parallel_from: usize,
+}
+
+impl Split {
+    pub const DEFAULT: Self = Self {
+        task_work: 2e7,
+        dense_parallel_from: 1 << 27,
+    };
+
+    fn par(&self, work: usize) -> Par {
+        if work >= self.dense_parallel_from {
+            Par::rayon(0)
+        } else {
+            Par::Seq
+        }
+    }
+}
+
+/// [`factorize`] with the given [`Split`].
+pub fn factorize_with(
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    a_lower: SparseColMatRef<'_, usize, f64>,
+    values: &mut [f64],
+    split: Split,
+) -> Option<Result<(), NotPositiveDefinite>> {
+    assert_eq!(values.len(), symbolic.len_val());
+    let tree = Tree::new(symbolic)?;
+    let shared = Values(values.as_mut_ptr(), values.len());
+    let job = Job {
+        symbolic,
+        a: a_lower,
+        tree: &tree,
+        values: &shared,
+        pool: Mutex::new(Vec::new()),
+        split,
+    };
+    let ns = symbolic.n_supernodes();
+    let roots: Vec<usize> = (0..ns)
+        .filter(|&s| pattern(symbolic, s).is_empty())
+        .collect();
+    Some(job.forest(&roots))
+}
+
+/// `P A Pᵀ`, lower triangle (`a` lower), as faer's factorization forms it.
+pub fn permuted_lower(
+    a: SparseColMatRef<'_, usize, f64>,
+    perm: PermRef<'_, usize>,
+) -> SparseColMat<usize, f64> {
+    let n = a.nrows();
+    let nnz = a.compute_nnz();
+    let mut values = vec![0.0; nnz];
+    let mut col_ptr = vec![0usize; n + 1];
+    let mut row_idx = vec![0usize; nnz];
+    let mut scratch = MemBuffer::new(faer::sparse::utils::permute_self_adjoint_scratch::<usize>(
+        n,
+    ));
+    faer::sparse::utils::permute_self_adjoint_to_unsorted(
+        &mut values,
+        &mut col_ptr,
+        &mut row_idx,
+        a,
+        perm,
+        Side::Lower,
+        Side::Lower,
+        MemStack::new(&mut scratch),
+    );
+    let pattern = SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, row_idx);
+    SparseColMat::new(pattern, values)
+}
+
+/// The factor's values, written by many tasks at once: each supernode's slice by the one
+/// task that factors it, read by its ancestors' tasks only after it is complete.
+struct Values(*mut f64, usize);
+
+// SAFETY: see `Job::supernode`: no two tasks touch one supernode's slice while it is
+// being written.
+unsafe impl Sync for Values {}
+
+struct Job<'a> {
+    symbolic: &'a SymbolicSupernodalCholesky<usize>,
+    a: SparseColMatRef<'a, usize, f64>,
+    tree: &'a Tree,
+    values: &'a Values,
+    /// Scratch not in use (one per task running at a time, so about one per thread).
+    pool: Mutex<Vec<Scratch>>,
+    split: Split,
+}
+
+/// A task's scratch: faer's `global_to_local`, the dense update, faer's stack.
+struct Scratch {
+    local: Vec<usize>,
+    update: Vec<f64>,
+    stack: MemBuffer,
+}
+
+impl Job<'_> {
+    /// The subtrees rooted at `roots`, side by side.
+    fn forest(&self, roots: &[usize]) -> Result<(), NotPositiveDefinite> {
+        match roots {
+            [] => Ok(()),
+            [s] => self.subtree(*s),
+            _ => {
+                let (a, b) = roots.split_at(roots.len() / 2);
+                let (ra, rb) = rayon::join(|| self.forest(a), || self.forest(b));
+                ra.and(rb)
+            }
+        }
+    }
+
+    /// The subtree rooted at `s`: its children's subtrees side by side, then `s`; a
+    /// small subtree as one task, children before parents. (Which of two unrelated
+    /// supernodes comes first changes no bit: each one reads only its descendants.)
+    fn subtree(&self, s: usize) -> Result<(), NotPositiveDefinite> {
+        let order = if self.tree.subtree_work[s] < self.split.task_work {
+            self.tree.postorder(s)
+        } else {
+            self.forest(self.tree.children(s))?;
+            vec![s]
+        };
+        let mut scratch = self
+            .pool
+            .lock()
+            .unwrap()
+            .pop()
+            .unwrap_or_else(|| self.scratch());
+        order
+            .into_iter()
+            .try_for_each(|t| self.supernode(t, &mut scratch))?;
+        // Only a clean scratch goes back (a failed supernode leaves its rows marked).
+        self.pool.lock().unwrap().push(scratch);
+        Ok(())
+    }
+
+    fn scratch(&self) -> Scratch {
+        let begin = &self.tree.begin;
+        let widest = (0..self.symbolic.n_supernodes())
+            .map(|s| begin[s + 1] - begin[s])
+            .max()
+            .unwrap_or(0);
+        let req = cholesky_in_place_scratch::<f64>(widest, Par::Seq, Default::default());
+        Scratch {
+            local: vec![NONE; self.symbolic.nrows()],
+            update: Vec::new(),
+            stack: MemBuffer::new(req),
+        }
+    }
+
+    /// Factors supernode `s`, whose descendants are all factored: faer's left-looking
+    /// step (`factorize_supernodal_numeric_llt`).
+    fn supernode(&self, s: usize, scratch: &mut Scratch) -> Result<(), NotPositiveDefinite> {
+        let sym = self.symbolic;
+        let begin = &self.tree.begin;
+        let col_ptr_val = sym.col_ptr_for_val();
+        let (s_start, s_end) = (begin[s], begin[s + 1]);
+        let s_pattern = pattern(sym, s);
+        let s_ncols = s_end - s_start;
+        let s_nrows = s_pattern.len() + s_ncols;
+        let local = &mut scratch.local;
+        for (i, &row) in s_pattern.iter().enumerate() {
+            local[row] = i + s_ncols;
+        }
+        // SAFETY: this task alone writes supernode s's slice (each supernode is factored
+        // by exactly one task), and no task reads it before this one returns: only s's
+        // ancestors read it, and they are factored after s (a parent after its children,
+        // whether in one task's postorder range or after `rayon::join` returns).
+        let ls_slice = unsafe {
+            std::slice::from_raw_parts_mut(
+                self.values.0.add(col_ptr_val[s]),
+                col_ptr_val[s + 1] - col_ptr_val[s],
+            )
+        };
+        debug_assert!(col_ptr_val[s + 1] <= self.values.1);
+        ls_slice.fill(0.0);
+        let mut ls = MatMut::from_column_major_slice_mut(ls_slice, s_nrows, s_ncols);
+        for j in s_start..s_end {
+            let rows = self.a.row_idx_of_col_raw(j);
+            for (&i, &v) in rows.iter().zip(self.a.val_of_col(j)) {
+                if i < j {
+                    continue;
+                }
+                let ix = if i >= s_end { local[i] } else { i - s_start };
+                ls[(ix, j - s_start)] += v;
+            }
+        }
+        for &d in self.tree.updates(s) {
+            let (d_start, d_end) = (begin[d], begin[d + 1]);
+            let d_pattern = pattern(sym, d);
+            let d_ncols = d_end - d_start;
+            let d_nrows = d_pattern.len() + d_ncols;
+            // SAFETY: d is a descendant of s, factored before this task reached s, and
+            // no longer written by anyone.
+            let ld_slice = unsafe {
+                std::slice::from_raw_parts(
+                    self.values.0.add(col_ptr_val[d]),
+                    col_ptr_val[d + 1] - col_ptr_val[d],
+                )
+            };
+            let ld = MatRef::from_column_major_slice(ld_slice, d_nrows, d_ncols);
+            let start = d_pattern.partition_point(|&r| r < s_start);
+            let mid = d_pattern[start..].partition_point(|&r| r < s_end);
+            let rows = &d_pattern[start..];
+            let below = ld.subrows(d_ncols + start, rows.len());
+            let across = below.subrows(0, mid);
+            // The update `below · acrossᵀ`, then subtracted from s's lower triangle and
+            // the rows under it.
+            scratch.update.clear();
+            scratch.update.resize(rows.len() * mid, 0.0);
+            let mut upd = MatMut::from_column_major_slice_mut(&mut scratch.update, rows.len(), mid);
+            let par = self.split.par(rows.len() * mid * d_ncols);
+            matmul(
+                upd.rb_mut(),
+                Accum::Replace,
+                below,
+                across.transpose(),
+                1.0,
+                par,
+            );
+            for j in 0..mid {
+                let col = rows[j] - s_start;
+                for (i, &r) in rows.iter().enumerate().skip(j) {
+                    let row = if i < mid { r - s_start } else { local[r] };
+                    ls[(row, col)] -= upd[(i, j)];
+                }
+            }
+        }
+        let (mut top, mut bottom) = ls.split_at_row_mut(s_ncols);
+        let params: Spec<LltParams, f64> = Default::default();
+        let par = self.split.par(s_ncols * s_ncols * s_nrows);
+        cholesky_in_place(
+            top.rb_mut(),
+            Default::default(),
+            par,
+            MemStack::new(&mut scratch.stack),
+            params,
+        )
+        .map_err(|e| match e {
+            faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
+                NotPositiveDefinite {
+                    column: index + s_start,
+                }
+            }
+        })?;
+        solve_lower_triangular_in_place(top.rb(), bottom.rb_mut().transpose_mut(), par);
+        for &row in s_pattern {
+            local[row] = NONE;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::sparse::linalg::cholesky::{
+        CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+        factorize_symbolic_cholesky,
+    };
+
+    /// The lower triangle of an SPD matrix on a `w × h` grid with the two-ring stencil
+    /// of LᵀL: off-diagonal entries −1 − (i + j) mod 3 / 4, the diagonal dominant by
+    /// `shift` (negative `shift`: not positive definite).
+    fn grid(w: usize, h: usize, shift: f64) -> SparseColMat<usize, f64> {
+        let n = w * h;
+        let mut triplets = Vec::new();
+        let mut diag = vec![shift; n];
+        for j in 0..n {
+            let (x, y) = ((j % w) as i64, (j / w) as i64);
+            for dy in -2i64..=2 {
+                for dx in -2i64..=2 {
+                    let (u, v) = (x + dx, y + dy);
+                    if (1..=2).contains(&(dx.abs() + dy.abs()))
+                        && (0..w as i64).contains(&u)
+                        && (0..h as i64).contains(&v)
+                    {
+                        let i = v as usize * w + u as usize;
+                        let a = -1.0 - ((i + j) % 3) as f64 / 4.0;
+                        diag[j] += a.abs();
+                        if i > j {
+                            triplets.push(faer::sparse::Triplet::new(i, j, a));
+                        }
+                    }
+                }
+            }
+        }
+        triplets.extend(
+            diag.iter()
+                .enumerate()
+                .map(|(j, &d)| faer::sparse::Triplet::new(j, j, d)),
+        );
+        SparseColMat::try_new_from_triplets(n, n, &triplets).unwrap()
+    }
+
+    fn analyse(a: &SparseColMat<usize, f64>) -> SymbolicCholesky<usize> {
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
+            .unwrap()
+    }
+
+    fn ours(
+        symbolic: &SymbolicCholesky<usize>,
+        a: &SparseColMat<usize, f64>,
+        split: Split,
+        threads: usize,
+    ) -> Result<Vec<f64>, NotPositiveDefinite> {
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+            panic!("forced supernodal");
+        };
+        let permuted = permuted_lower(a.as_ref(), symbolic.perm().unwrap());
+        let mut values = vec![f64::NAN; symbolic.len_val()];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| factorize_with(supernodal, permuted.as_ref(), &mut values, split))
+            .expect("faer numbers its supernodes children first")?;
+        Ok(values)
+    }
+
+    #[test]
+    fn the_same_factor_as_faer_and_the_same_bits_on_one_thread_or_two() {
+        let a = grid(57, 43, 0.5);
+        let symbolic = analyse(&a);
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+            unreachable!()
+        };
+        assert!(
+            supernodal.n_supernodes() > 100,
+            "{}",
+            supernodal.n_supernodes()
+        );
+        let mut want = vec![0.0; symbolic.len_val()];
+        let mut stack = MemBuffer::new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+        );
+        symbolic
+            .factorize_numeric_llt(
+                &mut want,
+                a.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut stack),
+                Default::default(),
+            )
+            .unwrap();
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        // Every supernode a task of its own and every dense step on the pool; one task
+        // for the whole tree; the defaults.
+        let splits = [
+            Split {
+                task_work: 0.0,
+                dense_parallel_from: 0,
+            },
+            Split {
+                task_work: f64::INFINITY,
+                dense_parallel_from: usize::MAX,
+            },
+            Split::DEFAULT,
+        ];
+        let first = ours(&symbolic, &a, splits[0], 1).unwrap();
+        let diff = first
+            .iter()
+            .zip(&want)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(
+            diff <= 1e-13 * scale,
+            "differs from faer by {diff} (scale {scale})"
+        );
+        for split in splits {
+            for threads in [1, 2] {
+                let got = ours(&symbolic, &a, split, threads).unwrap();
+                let same = got
+                    .iter()
+                    .zip(&first)
+                    .all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "{split:?} on {threads} thread(s)");
+            }
+        }
+        // And it solves: A x = b.
+        let n = a.nrows();
+        let x_true = Mat::<f64>::from_fn(n, 2, |i, k| ((i * 7 + k * 3) % 11) as f64 - 5.0);
+        let mut full = a.to_dense();
+        for j in 0..n {
+            for i in 0..j {
+                full[(i, j)] = full[(j, i)];
+            }
+        }
+        let mut x = &full * &x_true;
+        let mut stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(2, Par::Seq));
+        LltRef::new(&symbolic, &first).solve_in_place_with_conj(
+            faer::Conj::No,
+            x.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut stack),
+        );
+        let err = (&x - &x_true).norm_max();
+        assert!(err < 1e-9, "solve error {err}");
+    }
+
+    #[test]
+    fn a_matrix_that_is_not_positive_definite_is_an_error() {
+        let a = grid(30, 20, -40.0);
+        let symbolic = analyse(&a);
+        for threads in [1, 2] {
+            let got = ours(
+                &symbolic,
+                &a,
+                Split {
+                    task_work: 0.0,
+                    dense_parallel_from: 0,
+                },
+                threads,
+            );
+            assert!(matches!(got, Err(NotPositiveDefinite { .. })), "{threads}");
+        }
+    }
+}
