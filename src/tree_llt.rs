@@ -12,12 +12,13 @@
 //! each subtree's supernodes in order, a parent after its children.
 //!
 //! A supernode's arithmetic is the same whichever thread runs it and whenever: its
-//! descendants' updates are applied in ascending order, every dense operation runs on
-//! one thread or splits only its output between threads. So the factor's bits do not
-//! depend on the number of threads. They are
-//! not faer's bits: an update is formed as a dense product and then subtracted, where
-//! faer subtracts as it multiplies (its gathering product is private), so the two
-//! factors agree to rounding.
+//! descendants' updates are applied in ascending order, and the few dense steps large
+//! enough for faer's parallel kernels (the top separators) gave the same bits as its
+//! sequential ones in every test (unit test below; the 200k bake case with `--jobs` 1
+//! and 2). So the factor's bits do not depend on the number of threads. They are not
+//! faer's bits: an update is formed as a dense product and then subtracted, where faer
+//! subtracts as it multiplies (its gathering product is private), so the two factors
+//! agree to rounding.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{
@@ -189,9 +190,8 @@ pub struct Split {
     /// A subtree with less work than this (multiply-adds, roughly) is one task.
     pub task_work: f64,
     /// A dense step (an update, or a supernode's own factorization) with at least this
-    /// many multiply-adds runs on all threads (faer's `Par::rayon`). faer's parallel
-    /// dense kernels split the output between threads, each entry summed in the same
-    /// order, so this changes no bit either (tested).
+    /// many multiply-adds runs on all threads (faer's `Par::rayon`); its bits are the
+    /// sequential ones (tested).
     pub dense_parallel_from: usize,
 }
 
