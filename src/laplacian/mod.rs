@@ -14,6 +14,8 @@ pub mod cotangent;
 pub mod mean_value;
 pub mod uniform;
 
+use rayon::prelude::*;
+
 use crate::geom::V3;
 
 /// Edge-weight scheme of the Laplacian.
@@ -138,8 +140,9 @@ pub fn assemble(
     let n = positions.len();
     let mut stats = WeightStats::default();
     let mut w = weights(scheme, positions, triangles, &mut stats);
-    // Deterministic order, then sum duplicates.
-    w.sort_by_key(|&(i, j, _)| (i, j));
+    // Deterministic order, then sum duplicates. The sort is stable (equal keys keep
+    // their order, so duplicates are summed in triangle order) on any number of threads.
+    w.par_sort_by_key(|&(i, j, _)| (i, j));
     let mut merged: Vec<(u32, u32, f64)> = Vec::with_capacity(w.len());
     for (i, j, x) in w {
         match merged.last_mut() {
