@@ -71,7 +71,7 @@ pub fn hash_file(path: &Path) -> Result<String> {
 
 /// SHA-256 of bytes, hex.
 pub fn hash_bytes(bytes: &[u8]) -> String {
-    hex(&Sha256::digest(bytes))
+    hash_pieces(std::iter::once(bytes))
 }
 
 /// SHA-256 of pieces of bytes one after another, hex.

@@ -19,7 +19,7 @@ use std::time::Instant;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, MatMut, Par, Side};
+use faer::{Conj, Mat, MatMut, Par};
 
 use rayon::prelude::*;
 
@@ -511,34 +511,20 @@ impl Factor {
         let (symbolic, ordering) =
             ordering::symbolic_cholesky(a.symbolic(), positions).map_err(|e| failed(&e))?;
         let mut values = vec![0.0; symbolic.len_val()];
-        if let (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm)) =
-            (symbolic.raw(), symbolic.perm())
-            && symbolic.nrows() >= TREE_PARALLEL_FROM
-        {
-            let permuted = tree_llt::permuted_lower(a.as_ref(), perm);
-            if let Some(result) = tree_llt::factorize(supernodal, permuted.as_ref(), &mut values) {
-                result.map_err(|e| failed(&e))?;
-                return Ok(Self {
-                    symbolic,
-                    values,
-                    ordering,
-                });
+        let by_tree = match (symbolic.raw(), symbolic.perm()) {
+            (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm))
+                if symbolic.nrows() >= TREE_PARALLEL_FROM =>
+            {
+                let permuted = tree_llt::permuted_lower(a.as_ref(), perm);
+                tree_llt::factorize(supernodal, permuted.as_ref(), &mut values)
             }
+            _ => None,
+        };
+        match by_tree {
+            Some(result) => result.map_err(|e| failed(&e))?,
+            None => tree_llt::faer_factorize(&symbolic, a.as_ref(), &mut values)
+                .map_err(|e| failed(&e))?,
         }
-        let mut scratch = MemBuffer::new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut scratch),
-                Default::default(),
-            )
-            .map_err(|e| failed(&e))?;
         Ok(Self {
             symbolic,
             values,

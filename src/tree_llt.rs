@@ -21,12 +21,14 @@
 //! agree to rounding.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltError;
 use faer::linalg::cholesky::llt::factor::{
     LltParams, cholesky_in_place, cholesky_in_place_scratch,
 };
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use std::sync::Mutex;
@@ -69,58 +71,37 @@ impl Tree {
         for s in 0..ns {
             super_of[begin[s]..begin[s + 1]].fill(s);
         }
-        let mut parent = vec![NONE; ns];
-        let mut count = vec![0usize; ns + 1];
-        let mut work = vec![0.0; ns];
-        for (d, (p, w)) in parent.iter_mut().zip(&mut work).enumerate() {
-            let pattern = pattern(symbolic, d);
-            *p = pattern.first().map_or(NONE, |&r| super_of[r]);
-            let cols = (begin[d + 1] - begin[d]) as f64;
-            let rows = pattern.len() as f64 + cols;
-            *w = cols * rows * rows;
+        // The supernodes a descendant's pattern rows fall in, ascending, once each.
+        let reached = |d: usize| {
             let mut last = NONE;
-            for &r in pattern {
-                let s = super_of[r];
-                if s != last {
-                    count[s + 1] += 1;
-                    last = s;
-                }
-            }
+            pattern(symbolic, d)
+                .iter()
+                .map(|&r| super_of[r])
+                .filter(move |&s| std::mem::replace(&mut last, s) != s)
+        };
+        let parent: Vec<usize> = (0..ns).map(|d| reached(d).next().unwrap_or(NONE)).collect();
+        if parent.iter().enumerate().any(|(s, &p)| p != NONE && p <= s) {
+            return None;
         }
-        let update_start = prefix_sums(&count);
-        let mut next = update_start.clone();
-        let mut updates = vec![0usize; update_start[ns]];
-        for d in 0..ns {
-            let mut last = NONE;
-            for &r in pattern(symbolic, d) {
-                let s = super_of[r];
-                if s != last {
-                    updates[next[s]] = d;
-                    next[s] += 1;
-                    last = s;
-                }
-            }
-        }
-        let mut count = vec![0usize; ns + 1];
-        for &p in &parent {
-            if p != NONE {
-                count[p + 1] += 1;
-            }
-        }
-        let child_start = prefix_sums(&count);
-        let mut next = child_start.clone();
-        let mut children = vec![0usize; child_start[ns]];
-        let mut subtree_work = work;
-        for s in 0..ns {
-            let p = parent[s];
-            if p == NONE {
-                continue;
-            }
-            if p <= s {
-                return None;
-            }
-            children[next[p]] = s;
-            next[p] += 1;
+        // Each supernode's own work, then summed over its subtree below.
+        let mut subtree_work: Vec<f64> = (0..ns)
+            .map(|d| {
+                let cols = (begin[d + 1] - begin[d]) as f64;
+                let rows = pattern(symbolic, d).len() as f64 + cols;
+                cols * rows * rows
+            })
+            .collect();
+        let updated: Vec<(usize, usize)> = (0..ns)
+            .flat_map(|d| reached(d).map(move |s| (s, d)))
+            .collect();
+        let (update_start, updates) = group_by_key(ns, &updated);
+        let parented: Vec<(usize, usize)> = (0..ns)
+            .filter(|&s| parent[s] != NONE)
+            .map(|s| (parent[s], s))
+            .collect();
+        let (child_start, children) = group_by_key(ns, &parented);
+        // Children come before their parent, so one ascending pass sums the subtrees.
+        for &(p, s) in &parented {
             subtree_work[p] += subtree_work[s];
         }
         Some(Self {
@@ -157,12 +138,23 @@ impl Tree {
     }
 }
 
-fn prefix_sums(count: &[usize]) -> Vec<usize> {
-    let mut out = count.to_vec();
-    for i in 1..out.len() {
-        out[i] += out[i - 1];
+/// `pairs` (key, value) grouped by key, each key's values in the order given:
+/// `values[start[k] .. start[k + 1]]` are key k's.
+fn group_by_key(keys: usize, pairs: &[(usize, usize)]) -> (Vec<usize>, Vec<usize>) {
+    let mut start = vec![0usize; keys + 1];
+    for &(k, _) in pairs {
+        start[k + 1] += 1;
     }
-    out
+    for k in 0..keys {
+        start[k + 1] += start[k];
+    }
+    let mut next = start.clone();
+    let mut values = vec![0usize; pairs.len()];
+    for &(k, v) in pairs {
+        values[next[k]] = v;
+        next[k] += 1;
+    }
+    (start, values)
 }
 
 /// The rows of supernode `s` below its diagonal block.
@@ -233,6 +225,27 @@ pub fn factorize_with(
         .filter(|&s| pattern(symbolic, s).is_empty())
         .collect();
     Some(job.forest(&roots))
+}
+
+/// faer's own numeric factorization of `a` (lower triangle, unpermuted) on one thread:
+/// what [`factorize`] replaces, used below its size and as the tests' reference.
+pub fn faer_factorize(
+    symbolic: &SymbolicCholesky<usize>,
+    a_lower: SparseColMatRef<'_, usize, f64>,
+    values: &mut [f64],
+) -> Result<(), LltError> {
+    let mut scratch =
+        MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
+    symbolic.factorize_numeric_llt(
+        values,
+        a_lower,
+        Side::Lower,
+        Default::default(),
+        Par::Seq,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    )?;
+    Ok(())
 }
 
 /// `P A Pᵀ`, lower triangle (`a` lower), as faer's factorization forms it.
@@ -428,11 +441,9 @@ impl Job<'_> {
             params,
         )
         .map_err(|e| match e {
-            faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
-                NotPositiveDefinite {
-                    column: index + s_start,
-                }
-            }
+            LltError::NonPositivePivot { index } => NotPositiveDefinite {
+                column: index + s_start,
+            },
         })?;
         solve_lower_triangular_in_place(top.rb(), bottom.rb_mut().transpose_mut(), par);
         for &row in s_pattern {
@@ -448,7 +459,7 @@ mod tests {
     use faer::Mat;
     use faer::sparse::linalg::SupernodalThreshold;
     use faer::sparse::linalg::cholesky::{
-        CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+        CholeskySymbolicParams, LltRef, SymbolicCholeskyRaw, SymmetricOrdering,
         factorize_symbolic_cholesky,
     };
 
@@ -528,20 +539,7 @@ mod tests {
             supernodal.n_supernodes()
         );
         let mut want = vec![0.0; symbolic.len_val()];
-        let mut stack = MemBuffer::new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        symbolic
-            .factorize_numeric_llt(
-                &mut want,
-                a.as_ref(),
-                Side::Lower,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut stack),
-                Default::default(),
-            )
-            .unwrap();
+        faer_factorize(&symbolic, a.as_ref(), &mut want).unwrap();
         let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         // Every supernode a task of its own and every dense step on the pool; one task
         // for the whole tree; the defaults.
