@@ -57,11 +57,14 @@ pub fn normal_deltas(
 ) -> Vec<V3> {
     let n = positions.len();
     let moved = |v: u32| displacement[v as usize] != [0.0; 3];
+    // The vertices of every triangle with a moved vertex, found from the moved vertices'
+    // own triangles: a target moves a tenth of a face, so this reads a tenth of the
+    // triangles, not all of them.
     let mut near = vec![false; n];
-    for t in triangles {
-        if t.iter().any(|&v| moved(v)) {
-            for &v in t {
-                near[v as usize] = true;
+    for v in (0..n as u32).filter(|&v| moved(v)) {
+        for &t in incidence.of(v as usize) {
+            for &w in &triangles[t as usize] {
+                near[w as usize] = true;
             }
         }
     }
