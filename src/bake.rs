@@ -15,6 +15,7 @@ use crate::export::{self, write};
 use rayon::prelude::*;
 
 use crate::deform::{self, LaplacianSetup};
+use crate::deltas::Deltas;
 use crate::geom::{self, V3};
 use crate::head;
 use crate::manifest;
@@ -493,11 +494,7 @@ fn bake_character(
     progress.advance(ch.clips.len() as u64);
     progress.start(&ch.name, Stage::Factor, 1);
     let solver = solver?;
-    let mut baked = finish(plan, ch, target, solver, &mut clips, progress)?;
-    if !keep {
-        baked.solved = None;
-    }
-    Ok(baked)
+    finish(plan, ch, target, solver, &mut clips, progress, keep)
 }
 
 /// A character's target, loaded, with its markers mapped.
@@ -936,6 +933,7 @@ fn finish(
     solver: Solver,
     clips: &mut [PreparedClip],
     progress: &dyn Progress,
+    keep: bool,
 ) -> Result<BakedCharacter> {
     let solve_err = |message: String| Error::Solve {
         character: ch.name.clone(),
@@ -1029,7 +1027,7 @@ fn finish(
             for (c, u) in clips.iter().zip(shapes) {
                 targets.push(MorphTarget {
                     name: c.report.name.clone(),
-                    displacement: u,
+                    displacement: Deltas::Dense(u),
                 });
             }
             if plan.output.animations {
@@ -1045,6 +1043,7 @@ fn finish(
                         .iter()
                         .map(|t| {
                             t.displacement
+                                .stored()
                                 .iter()
                                 .map(|&u| geom::norm(u))
                                 .fold(0.0, f64::max)
@@ -1080,7 +1079,7 @@ fn finish(
                 for (f, u) in shapes.into_iter().enumerate() {
                     targets.push(MorphTarget {
                         name: format!("{}_{:04}", c.report.name, c.rows[f]),
-                        displacement: u,
+                        displacement: Deltas::Dense(u),
                     });
                 }
                 if plan.output.animations {
@@ -1111,10 +1110,13 @@ fn finish(
     }
     report.solve_s = ts.elapsed().as_secs_f64();
     // Never a NaN in a file: the solve is finite by construction, and this says so.
-    if let Some(t) = targets
-        .iter()
-        .find(|t| t.displacement.iter().flatten().any(|x| !x.is_finite()))
-    {
+    if let Some(t) = targets.iter().find(|t| {
+        t.displacement
+            .stored()
+            .iter()
+            .flatten()
+            .any(|x| !x.is_finite())
+    }) {
         return Err(solve_err(format!(
             "target `{}` has a non-finite displacement (please report this with the mesh)",
             t.name
@@ -1156,7 +1158,7 @@ fn finish(
         Vec::new()
     };
     let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
-    let displacements: Vec<Vec<V3>> = std::mem::take(&mut targets)
+    let displacements: Vec<Deltas> = std::mem::take(&mut targets)
         .into_iter()
         .map(|t| t.displacement)
         .collect();
@@ -1228,8 +1230,9 @@ fn finish(
     });
     report.targets = names.len();
     report.clips = clips.iter().map(|c| c.report.clone()).collect();
-    // Moved, not copied: the caller drops it unless it asked for it.
-    let solved = Solved {
+    // Moved, not copied, and only when the caller asked for it (a compact basis's sparse
+    // targets would be made dense here).
+    let solved = keep.then(|| Solved {
         markers: features
             .iter()
             .map(|f| (f.marker.clone(), f.position))
@@ -1241,18 +1244,18 @@ fn finish(
             .map(|((name, markers), displacement)| SolvedTarget {
                 name: name.clone(),
                 markers,
-                displacement,
+                displacement: displacement.into_dense(),
             })
             .collect(),
         to_scene: asset.solve_to_scene,
         mesh: asset.mesh,
-    };
+    });
     report.target_names = names;
     Ok(BakedCharacter {
         path,
         document,
         report,
-        solved: Some(solved),
+        solved,
     })
 }
 

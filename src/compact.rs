@@ -32,6 +32,7 @@ use faer::{Accum, Mat, Par};
 use rayon::prelude::*;
 
 use crate::basis::{FRAMES_PER_CHUNK, ResponseBasis};
+use crate::deltas::Deltas;
 use crate::geom::{self, V3};
 
 /// Relative eigenvalue of `BᵀB` below which a direction of marker motion is treated as
@@ -400,9 +401,9 @@ pub struct CompactBasis {
     pub offset: bool,
     /// Marker displacements (#M × 3) whose response is each target (scaled, offset last).
     pub patterns: Vec<Vec<V3>>,
-    /// Target displacements per welded vertex (`basis.apply_frames(patterns)`, still
-    /// vertices zeroed).
-    pub targets: Vec<Vec<V3>>,
+    /// Target displacements of the welded vertices (`B` times each pattern, still
+    /// vertices zeroed), sparse: only the vertices a target moves are stored.
+    pub targets: Vec<Deltas>,
     /// Weights, frame-major (#F × #targets), in 0..1.
     pub weights: Vec<f64>,
     /// Per frame: a bound on the largest per-vertex error of the played frame (truncation
@@ -516,7 +517,7 @@ fn build(
                 .collect()
         })
         .collect();
-    let targets = basis.apply_frames(&patterns);
+    let (targets, per_vertex_max, target_max) = form_targets(basis, &patterns, opts.zero_below);
     let nt = targets.len();
     let mut weights = Vec::with_capacity(nf * nt);
     for f in 0..nf {
@@ -525,12 +526,8 @@ fn build(
             weights.push(1.0);
         }
     }
-    // Storage. At each vertex, the shortest deltas whose lengths sum to less than
-    // `zero_below` are stored as 0 (still regions become sparse); with every weight in
-    // 0..1 that moves the vertex by less than `zero_below`. f32 rounds a delta by at most
-    // 2⁻²⁴ of its length, and a weight by 2⁻²⁴ (× the target's largest delta).
-    let mut targets = targets;
-    let (per_vertex_max, target_max) = zero_short_deltas(&mut targets, opts.zero_below);
+    // f32 rounds a weight by 2⁻²⁴ (× the target's largest delta); the deltas' own
+    // rounding is in `per_vertex_max`.
     let storage = per_vertex_max + F32_EPS / 2.0 * target_max.iter().sum::<f64>();
     let bounds = (0..nf).map(|f| a.leverage[k] * rho[f] + storage).collect();
 
@@ -551,86 +548,137 @@ fn build(
     }
 }
 
-/// Zeroes, at each vertex, the shortest deltas whose lengths sum to less than
-/// `zero_below` (still regions become sparse). Returns the largest per-vertex error this
-/// and f32 rounding of the kept deltas (2⁻²⁴ of a length) add, and each target's largest
-/// delta as stored. Blocks of vertices run in parallel, each reading its rows of every
-/// target (cache-sized), so the result does not depend on the thread count.
-fn zero_short_deltas(targets: &mut [Vec<V3>], zero_below: f64) -> (f64, Vec<f64>) {
-    const BLOCK: usize = 256;
-    let nt = targets.len();
-    let n = targets.first().map_or(0, Vec::len);
-    let half_ulp = F32_EPS / 2.0;
-    // blocks[b][t]: rows of block b in target t.
-    let mut blocks: Vec<Vec<&mut [V3]>> = (0..n.div_ceil(BLOCK)).map(|_| Vec::new()).collect();
-    for t in targets.iter_mut() {
-        for (b, rows) in t.chunks_mut(BLOCK).enumerate() {
-            blocks[b].push(rows);
-        }
+/// The targets `B p_t`, one per pattern, formed in blocks of [`VERTICES_PER_BLOCK`]
+/// vertices in parallel: each block's deltas are formed, the short ones zeroed
+/// ([`zero_short_deltas`]), and only the moved vertices kept. Storage: at each vertex the
+/// shortest deltas whose lengths sum to less than `zero_below` are stored as 0 (still
+/// regions become sparse); with every weight in 0..1 that moves the vertex by less than
+/// `zero_below`. Returns the targets, the largest per-vertex error zeroing and f32
+/// rounding add, and each target's largest delta as stored. Nothing of the size of the
+/// mesh times the targets is formed (the dense targets were 523 MB at 200k vertices and
+/// 108 targets); the bytes do not depend on the thread count.
+fn form_targets(
+    basis: &ResponseBasis,
+    patterns: &[Vec<V3>],
+    zero_below: f64,
+) -> (Vec<Deltas>, f64, Vec<f64>) {
+    let (n, m, nt) = (basis.vertices(), basis.constraints(), patterns.len());
+    // Column 3t + c: coordinate c of pattern t.
+    let p = Mat::<f64>::from_fn(m, 3 * nt, |j, col| patterns[col / 3][j][col % 3]);
+    struct Block {
+        worst: f64,
+        target_max: Vec<f64>,
+        /// Per target: the block's moved vertices and their deltas.
+        moved: Vec<Vec<(u32, V3)>>,
     }
-    let per_block: Vec<(f64, Vec<f64>)> = blocks
+    let blocks: Vec<Block> = (0..n.div_ceil(VERTICES_PER_BLOCK))
         .into_par_iter()
-        .map(|mut rows| {
-            let len = rows.first().map_or(0, |r| r.len());
-            // lengths[i * nt + t]
-            let mut lengths = vec![0.0f64; len * nt];
-            for (t, r) in rows.iter().enumerate() {
-                for (i, &d) in r.iter().enumerate() {
-                    lengths[i * nt + t] = geom::norm(d);
-                }
-            }
-            let mut short: Vec<(f64, usize)> = Vec::with_capacity(nt);
-            let mut worst = 0.0f64;
-            for i in 0..len {
-                let l = &lengths[i * nt..(i + 1) * nt];
-                let (mut kept, mut short_sum) = (0.0, 0.0);
-                short.clear();
-                for (t, &x) in l.iter().enumerate() {
-                    if x < zero_below {
-                        short.push((x, t));
-                        short_sum += x;
-                    } else {
-                        kept += x;
-                    }
-                }
-                // The dropped deltas are a prefix of the deltas sorted by length (once
-                // one is kept every longer one is), all of them shorter than zero_below:
-                // only those are sorted, and not even they when all of them fit.
-                let mut err = 0.0;
-                if short_sum < zero_below {
-                    for &(x, t) in &short {
-                        err += x;
-                        rows[t][i] = [0.0; 3];
-                    }
-                } else {
-                    short.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                    for &(x, t) in &short {
-                        if err + x >= zero_below {
-                            kept += x;
-                        } else {
-                            err += x;
-                            rows[t][i] = [0.0; 3];
-                        }
-                    }
-                }
-                worst = worst.max(err + half_ulp * kept);
-            }
-            let target_max = rows
-                .iter()
-                .map(|r| r.iter().map(|&d| geom::norm(d)).fold(0.0, f64::max))
+        .map(|b| {
+            let i0 = b * VERTICES_PER_BLOCK;
+            let mut t = basis.times(i0..n.min(i0 + VERTICES_PER_BLOCK), &p);
+            let worst = zero_short_deltas(&mut t, zero_below);
+            let mut target_max = vec![0.0f64; nt];
+            let moved = (0..nt)
+                .map(|k| {
+                    let (x, y, z) = (t.col(3 * k), t.col(3 * k + 1), t.col(3 * k + 2));
+                    (0..t.nrows())
+                        .map(|i| [x[i], y[i], z[i]])
+                        .enumerate()
+                        .filter(|&(_, d)| d != [0.0; 3])
+                        .map(|(i, d)| {
+                            target_max[k] = target_max[k].max(geom::norm(d));
+                            ((i0 + i) as u32, d)
+                        })
+                        .collect()
+                })
                 .collect();
-            (worst, target_max)
+            Block {
+                worst,
+                target_max,
+                moved,
+            }
         })
         .collect();
-    let mut target_max = vec![0.0f64; nt];
-    let mut worst = 0.0f64;
-    for (w, m) in per_block {
-        worst = worst.max(w);
-        for (a, b) in target_max.iter_mut().zip(m) {
-            *a = a.max(b);
+    let worst = blocks.iter().map(|b| b.worst).fold(0.0, f64::max);
+    let target_max = (0..nt)
+        .map(|k| blocks.iter().map(|b| b.target_max[k]).fold(0.0, f64::max))
+        .collect();
+    let targets = (0..nt)
+        .into_par_iter()
+        .map(|k| {
+            let count = blocks.iter().map(|b| b.moved[k].len()).sum();
+            let (mut index, mut value) = (Vec::with_capacity(count), Vec::with_capacity(count));
+            for (i, d) in blocks.iter().flat_map(|b| &b.moved[k]) {
+                index.push(*i);
+                value.push(*d);
+            }
+            Deltas::Sparse {
+                len: n,
+                index,
+                value,
+            }
+        })
+        .collect();
+    (targets, worst, target_max)
+}
+
+/// Zeroes, at each vertex (row) of a block of targets (column `3t + c` coordinate c of
+/// target t), the shortest deltas whose lengths sum to less than `zero_below`. Returns
+/// the largest per-vertex error this and f32 rounding of the kept deltas (2⁻²⁴ of a
+/// length) add.
+fn zero_short_deltas(block: &mut Mat<f64>, zero_below: f64) -> f64 {
+    let (len, nt) = (block.nrows(), block.ncols() / 3);
+    let half_ulp = F32_EPS / 2.0;
+    // lengths[i * nt + t]
+    let mut lengths = vec![0.0f64; len * nt];
+    for t in 0..nt {
+        let (x, y, z) = (block.col(3 * t), block.col(3 * t + 1), block.col(3 * t + 2));
+        for i in 0..len {
+            lengths[i * nt + t] = geom::norm([x[i], y[i], z[i]]);
         }
     }
-    (worst, target_max)
+    let mut zero = |i: usize, t: usize| {
+        for c in 0..3 {
+            block[(i, 3 * t + c)] = 0.0;
+        }
+    };
+    let mut short: Vec<(f64, usize)> = Vec::with_capacity(nt);
+    let mut worst = 0.0f64;
+    for i in 0..len {
+        let l = &lengths[i * nt..(i + 1) * nt];
+        let (mut kept, mut short_sum) = (0.0, 0.0);
+        short.clear();
+        for (t, &x) in l.iter().enumerate() {
+            if x < zero_below {
+                short.push((x, t));
+                short_sum += x;
+            } else {
+                kept += x;
+            }
+        }
+        // The dropped deltas are a prefix of the deltas sorted by length (once one is
+        // kept every longer one is), all of them shorter than zero_below: only those are
+        // sorted, and not even they when all of them fit.
+        let mut err = 0.0;
+        if short_sum < zero_below {
+            for &(x, t) in &short {
+                err += x;
+                zero(i, t);
+            }
+        } else {
+            short.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            for &(x, t) in &short {
+                if err + x >= zero_below {
+                    kept += x;
+                } else {
+                    err += x;
+                    zero(i, t);
+                }
+            }
+        }
+        worst = worst.max(err + half_ulp * kept);
+    }
+    worst
 }
 
 /// How [`max_error`] established the maximum.
@@ -821,9 +869,14 @@ mod tests {
         (ResponseBasis::from_col_major(n, m, &b), fr)
     }
 
+    fn dense_targets(cb: &CompactBasis) -> Vec<Vec<V3>> {
+        cb.targets.iter().map(|t| t.dense().into_owned()).collect()
+    }
+
     /// Brute force: every frame formed densely, played with the exact weights.
     fn dense_max_error(basis: &ResponseBasis, frames: &[&[V3]], cb: &CompactBasis) -> f64 {
         let nt = cb.targets.len();
+        let targets = dense_targets(cb);
         frames
             .iter()
             .enumerate()
@@ -833,7 +886,7 @@ mod tests {
                     .map(|i| {
                         let mut p = [0.0; 3];
                         for t in 0..nt {
-                            p = geom::add(p, geom::scale(cb.targets[t][i], cb.weights[f * nt + t]));
+                            p = geom::add(p, geom::scale(targets[t][i], cb.weights[f * nt + t]));
                         }
                         geom::norm(geom::sub(p, u[i]))
                     })
@@ -861,6 +914,15 @@ mod tests {
             );
             let dense = dense_max_error(&basis, &frames, &cb);
             assert!(dense <= tol, "{dense} > {tol}");
+            // The targets are B times their patterns, and target_max their largest delta.
+            for (t, u) in dense_targets(&cb).iter().enumerate() {
+                let want = basis.apply(&cb.patterns[t]);
+                for (a, b) in u.iter().zip(&want) {
+                    assert!(geom::dist(*a, *b) <= 1e-12 * cb.target_max[t].max(1e-300));
+                }
+                let max = u.iter().map(|&d| geom::norm(d)).fold(0.0, f64::max);
+                assert_eq!(cb.target_max[t], max);
+            }
             let nt = cb.targets.len();
             let played = |f: usize| cb.weights[f * nt..(f + 1) * nt].to_vec();
             let got = max_error(&basis, &a, &cb, &frames, &played, &vec![0.0; frames.len()]);
@@ -893,8 +955,8 @@ mod tests {
         };
         let (cb, a) = choose(&basis, &frames, opts).unwrap();
         assert!(
-            cb.targets.iter().flatten().any(|&d| d == [0.0; 3]),
-            "something is zeroed"
+            cb.targets.iter().any(|t| t.stored().len() < t.len()),
+            "something is zeroed (and not stored)"
         );
         assert!(cb.storage_bound <= 2e-5 * (1.0 + 1e-6));
         let dense = dense_max_error(&basis, &frames, &cb);
@@ -943,14 +1005,18 @@ mod tests {
             }
             plain_worst = plain_worst.max(err + F32_EPS / 2.0 * kept);
         }
-        let mut fast = targets.clone();
-        let (worst, target_max) = zero_short_deltas(&mut fast, zero_below);
+        // One block, vertex per row, column 3t + c.
+        let mut block = Mat::<f64>::from_fn(300, 120, |i, col| targets[col / 3][i][col % 3]);
+        let worst = zero_short_deltas(&mut block, zero_below);
+        let fast: Vec<Vec<V3>> = (0..40)
+            .map(|t| {
+                (0..300)
+                    .map(|i| [0, 1, 2].map(|c| block[(i, 3 * t + c)]))
+                    .collect()
+            })
+            .collect();
         assert_eq!(fast, plain);
         assert!((worst - plain_worst).abs() <= 1e-15 * plain_worst);
-        for (t, m) in target_max.iter().enumerate() {
-            let want = plain[t].iter().map(|&d| geom::norm(d)).fold(0.0, f64::max);
-            assert_eq!(*m, want);
-        }
         assert!(plain.iter().flatten().any(|&d| d == [0.0; 3]));
         assert!(plain.iter().flatten().any(|&d| d != [0.0; 3]));
     }

@@ -22,6 +22,7 @@ pub mod bench;
 pub mod clean;
 pub mod compact;
 pub mod deform;
+pub mod deltas;
 pub mod error;
 pub mod eval;
 pub mod export;

@@ -1,14 +1,15 @@
 //! Morph targets and weights tracks from solved frames: which shapes to bake, and the
 //! weights that make the blend of those shapes follow each clip.
 
+use crate::deltas::Deltas;
 use crate::geom::V3;
 use rayon::prelude::*;
 
-/// One morph target: a displacement per welded vertex (mesh space).
+/// One morph target: a displacement per welded vertex (solve space).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MorphTarget {
     pub name: String,
-    pub displacement: Vec<V3>,
+    pub displacement: Deltas,
 }
 
 /// A weights animation over the targets of one mesh.

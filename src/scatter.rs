@@ -6,6 +6,7 @@
 //! scene, where "rigid" means what it says) of its markers from rest to their goals.
 //! Deltas are zeroed when shorter than the threshold measured in the scene (metres).
 
+use crate::deltas::Deltas;
 use crate::geom::{self, Similarity, V3};
 use crate::mesh::gltf_load::{Part, Role, TargetAsset};
 use crate::mesh::normals;
@@ -50,7 +51,7 @@ pub struct SurfaceNormals<'a> {
 pub struct Scatter<'a> {
     asset: &'a TargetAsset,
     /// Per target, displacement of every welded vertex (solve space).
-    displacements: &'a [Vec<V3>],
+    displacements: &'a [Deltas],
     /// The welded surface whose NORMAL deltas are formed per target when it is written.
     normals: Option<SurfaceNormals<'a>>,
     zero_below: f64,
@@ -65,7 +66,7 @@ impl<'a> Scatter<'a> {
         asset: &'a TargetAsset,
         features: &[FeaturePoint],
         target_disp: &[Vec<V3>],
-        displacements: &'a [Vec<V3>],
+        displacements: &'a [Deltas],
         normals: Option<SurfaceNormals<'a>>,
         zero_below: f64,
     ) -> Result<Self, String> {
@@ -166,7 +167,8 @@ impl<'a> Scatter<'a> {
                 (pos, nrm)
             }
             _ => {
-                let u = &self.displacements[t];
+                let u = self.displacements[t].dense();
+                let u = &u[..];
                 let pos = part
                     .render_to_weld
                     .iter()

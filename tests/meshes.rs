@@ -325,7 +325,12 @@ fn rigid_primitive_follows_a_rigid_motion_of_its_markers_within_1e9() {
                 }
             })
             .collect();
-        let zero = vec![vec![[0.0; 3]; asset.mesh.vertex_count()]];
+        let zero = vec![facebake::deltas::Deltas::Dense(vec![
+            [0.0; 3];
+            asset
+                .mesh
+                .vertex_count()
+        ])];
         let sc =
             facebake::scatter::Scatter::new(&asset, &features, &[d], &zero, None, 0.0).unwrap();
         let teeth = asset
