@@ -210,7 +210,7 @@ pub fn build(
     // `anchors` also holds the far pull's and the prior's diagonal terms.
     deformer.stats.anchored_vertices = anchored;
     deformer.stats.far_pulled_vertices = far_pulled;
-    let basis = deformer.response_basis_with_prior(prior.as_ref().map(|field| Prior {
+    let basis = deformer.response_basis_with_prior(prior.map(|field| Prior {
         field,
         lambda,
         held: &held,

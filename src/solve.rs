@@ -33,9 +33,9 @@ use crate::tree_llt;
 const IDENTITY: geom::M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// A pull toward another linear clone `P d` (see [`Deformer::response_basis_with_prior`]).
-#[derive(Debug, Clone, Copy)]
+/// The field is given up to the solve: it is dropped once it is in the right-hand side.
 pub struct Prior<'a> {
-    pub field: &'a ResponseBasis,
+    pub field: ResponseBasis,
     pub lambda: f64,
     /// Per welded vertex: does the prior hold it?
     pub held: &'a [bool],
@@ -478,6 +478,11 @@ impl Deformer {
             || self.llt.solve_in_place(left),
             || self.llt.solve_in_place(right),
         );
+        // With every vertex in the solve, the reduced rows are the welded ones: no copy
+        // (65 MB at 200k vertices, at the bake's peak).
+        if self.active.len() == self.n {
+            return ResponseBasis::from_mat(x);
+        }
         let mut full = Mat::<f64>::zeros(self.n, m);
         for (r, &v) in self.active.iter().enumerate() {
             for k in 0..m {
