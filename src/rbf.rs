@@ -12,6 +12,7 @@
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Par};
+use rayon::prelude::*;
 
 use crate::basis::ResponseBasis;
 use crate::geom::{V3, dist};
@@ -108,24 +109,36 @@ pub fn response_basis(
     if !worst.is_finite() || worst > 1e-6 {
         return Err(RbfError::Singular);
     }
+    // R = E M⁻¹[:, :m], E (#V × (m + 4)) the kernel and affine terms at each vertex:
+    // formed and multiplied in blocks of rows, side by side (E is never whole: 72 MB at
+    // 200k vertices). Each row's arithmetic is the same in any block, so the bytes do not
+    // depend on the thread count.
+    const ROWS: usize = 4096;
     let n = vertices.len();
-    let e = Mat::<f64>::from_fn(n, size, |i, j| {
-        if j < m {
-            phi(kernel, dist(vertices[i], centres[j]), width[j])
-        } else if j == m {
-            1.0
-        } else {
-            vertices[i][j - m - 1]
-        }
-    });
     let mut r = Mat::<f64>::zeros(n, m);
-    faer::linalg::matmul::matmul(
-        r.as_mut(),
-        faer::Accum::Replace,
-        e.as_ref(),
-        coef.as_ref(),
-        1.0,
-        Par::Seq,
-    );
+    r.as_mut()
+        .par_row_chunks_mut(ROWS)
+        .enumerate()
+        .for_each(|(b, out)| {
+            let i0 = b * ROWS;
+            let e = Mat::<f64>::from_fn(out.nrows(), size, |i, j| {
+                let v = vertices[i0 + i];
+                if j < m {
+                    phi(kernel, dist(v, centres[j]), width[j])
+                } else if j == m {
+                    1.0
+                } else {
+                    v[j - m - 1]
+                }
+            });
+            faer::linalg::matmul::matmul(
+                out,
+                faer::Accum::Replace,
+                e.as_ref(),
+                coef.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+        });
     Ok(ResponseBasis::from_mat(r))
 }
