@@ -48,6 +48,11 @@ impl Incidence {
 
 /// `vertex_normals(positions + displacement) − rest` (`rest` the normals of `positions`):
 /// computed at the vertices of triangles with a moved vertex, exactly zero elsewhere.
+///
+/// Each triangle those vertices touch is evaluated once, in triangle order, and added to
+/// its corners that need it: every such vertex receives its triangles in the order
+/// [`Incidence`] lists them, so the sums are the per-vertex sums bit for bit, with a third
+/// of the triangle evaluations.
 pub fn normal_deltas(
     positions: &[V3],
     triangles: &[[u32; 3]],
@@ -68,14 +73,25 @@ pub fn normal_deltas(
             }
         }
     }
+    // Every triangle of those vertices (its normal enters their sums).
+    let mut needed = vec![false; triangles.len()];
+    for v in (0..n).filter(|&v| near[v]) {
+        for &t in incidence.of(v) {
+            needed[t as usize] = true;
+        }
+    }
     let at = |v: u32| geom::add(positions[v as usize], displacement[v as usize]);
     let mut out = vec![[0.0; 3]; n];
-    for v in (0..n).filter(|&v| near[v]) {
-        let mut sum = [0.0; 3];
-        for &t in incidence.of(v) {
-            sum = geom::add(sum, geom::area_normal(triangles[t as usize].map(at)));
+    for (tri, _) in triangles.iter().zip(&needed).filter(|&(_, &need)| need) {
+        let a = geom::area_normal(tri.map(at));
+        for &v in tri {
+            if near[v as usize] {
+                out[v as usize] = geom::add(out[v as usize], a);
+            }
         }
-        out[v] = geom::sub(geom::normalize(sum), rest[v]);
+    }
+    for v in (0..n).filter(|&v| near[v]) {
+        out[v] = geom::sub(geom::normalize(out[v]), rest[v]);
     }
     out
 }
