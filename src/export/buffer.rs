@@ -248,6 +248,7 @@ pub struct EncodedDelta {
     data: DeltaData,
 }
 
+#[derive(Debug, PartialEq)]
 enum DeltaData {
     Zero,
     Dense(Vec<u8>),
@@ -257,30 +258,49 @@ enum DeltaData {
 /// Encodes `data` for [`BufferWriter::push_encoded_delta`].
 pub fn encode_delta_vec3(data: &[[f32; 3]]) -> EncodedDelta {
     let count = data.len();
-    let (min, max) = min_max(data.iter().map(|v| &v[..]), 3);
+    // Most elements of a morph target are zero: find the others, take min/max over them,
+    // and let a zero element count as one (0 is the min or max of every component then).
     let nonzero: Vec<u32> = (0..data.len() as u32)
         .filter(|&i| data[i as usize] != [0.0; 3])
         .collect();
+    let zero = if nonzero.len() < data.len() {
+        0.0
+    } else {
+        f32::NAN
+    };
+    let mut lo = [zero; 3];
+    let mut hi = [zero; 3];
+    for &i in &nonzero {
+        let v = data[i as usize];
+        for c in 0..3 {
+            lo[c] = lo[c].min(v[c]);
+            hi[c] = hi[c].max(v[c]);
+        }
+    }
+    let (min, max) = if data.is_empty() {
+        (vec![0.0; 3], vec![0.0; 3])
+    } else {
+        // -0.0 prints as "-0.0"; keep the JSON tidy and deterministic (as `min_max`).
+        let tidy = |v: [f32; 3]| v.map(|x| if x == 0.0 { 0.0 } else { x }).to_vec();
+        (tidy(lo), tidy(hi))
+    };
     let short = data.len() <= u16::MAX as usize + 1;
     let index_size = if short { 2 } else { 4 };
-    let bytes = |items: &mut dyn Iterator<Item = &[f32; 3]>, len: usize| {
-        let mut out = Vec::with_capacity(len * 12);
-        for v in items {
-            for c in v {
-                out.extend_from_slice(&c.to_le_bytes());
-            }
+    let bytes = |items: &mut dyn ExactSizeIterator<Item = &[f32; 3]>| {
+        let mut out = vec![0u8; items.len() * 12];
+        for (o, v) in out.chunks_exact_mut(12).zip(items) {
+            o[0..4].copy_from_slice(&v[0].to_le_bytes());
+            o[4..8].copy_from_slice(&v[1].to_le_bytes());
+            o[8..12].copy_from_slice(&v[2].to_le_bytes());
         }
         out
     };
     let data = if nonzero.is_empty() {
         DeltaData::Zero
     } else if nonzero.len() * (index_size + 12) >= data.len() * 12 {
-        DeltaData::Dense(bytes(&mut data.iter(), data.len()))
+        DeltaData::Dense(bytes(&mut data.iter()))
     } else {
-        let values = bytes(
-            &mut nonzero.iter().map(|&i| &data[i as usize]),
-            nonzero.len(),
-        );
+        let values = bytes(&mut nonzero.iter().map(|&i| &data[i as usize]));
         DeltaData::Sparse { nonzero, values }
     };
     EncodedDelta {
@@ -313,4 +333,65 @@ pub fn min_max<'a>(items: impl Iterator<Item = &'a [f32]>, n: usize) -> (Vec<f32
             .collect()
     };
     (tidy(lo), tidy(hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The definition: min/max over every element, the non-zero ones stored, sparse when
+    /// smaller.
+    fn plain(data: &[[f32; 3]]) -> (Vec<f32>, Vec<f32>, DeltaData) {
+        let (min, max) = min_max(data.iter().map(|v| &v[..]), 3);
+        let nonzero: Vec<u32> = (0..data.len() as u32)
+            .filter(|&i| data[i as usize] != [0.0; 3])
+            .collect();
+        let le = |v: &[f32; 3]| v.iter().flat_map(|c| c.to_le_bytes()).collect::<Vec<u8>>();
+        let index_size = if data.len() <= 65536 { 2 } else { 4 };
+        let d = if nonzero.is_empty() {
+            DeltaData::Zero
+        } else if nonzero.len() * (index_size + 12) >= data.len() * 12 {
+            DeltaData::Dense(data.iter().flat_map(le).collect())
+        } else {
+            let values = nonzero
+                .iter()
+                .flat_map(|&i| le(&data[i as usize]))
+                .collect();
+            DeltaData::Sparse { nonzero, values }
+        };
+        (min, max, d)
+    }
+
+    #[test]
+    fn one_pass_encoding_is_the_definition() {
+        let mut sparse = vec![[0.0f32; 3]; 50];
+        sparse[3] = [1.5, -2.0, 0.25];
+        sparse[40] = [-0.0, 3.0, -7.5];
+        sparse[41] = [0.5, -0.0, 0.0];
+        let dense: Vec<[f32; 3]> = (0..20)
+            .map(|i| [i as f32 + 1.0, -(i as f32) - 0.5, 0.125 * i as f32 + 2.0])
+            .collect();
+        let negative = vec![[-1.0f32, -2.0, -3.0]; 4];
+        // Zeros beside positive deltas: the min is 0, not the smallest stored delta.
+        let positive = [[0.0f32; 3], [1.0, 2.0, 3.0], [0.0; 3]];
+        let cases: [&[[f32; 3]]; 6] = [&[], &[[0.0; 3]; 7], &sparse, &dense, &negative, &positive];
+        for data in cases {
+            let e = encode_delta_vec3(data);
+            let (min, max, d) = plain(data);
+            assert_eq!(e.count, data.len());
+            assert_eq!((&e.min, &e.max), (&min, &max), "{data:?}");
+            assert_eq!(e.data, d, "{data:?}");
+        }
+        assert!(matches!(
+            encode_delta_vec3(&sparse).data,
+            DeltaData::Sparse { .. }
+        ));
+        assert!(matches!(
+            encode_delta_vec3(&dense).data,
+            DeltaData::Dense(_)
+        ));
+        // All negative: the max is negative, not the 0 of an absent zero element.
+        assert_eq!(encode_delta_vec3(&negative).max, vec![-1.0, -2.0, -3.0]);
+        assert_eq!(encode_delta_vec3(&positive).min, vec![0.0, 0.0, 0.0]);
+    }
 }
