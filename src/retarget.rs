@@ -6,6 +6,7 @@ use crate::clean::CleanClip;
 use crate::geom::{self, Similarity, V3};
 use crate::mesh::TargetMesh;
 use crate::recipe::{Align, MarkerSpec};
+use rayon::prelude::*;
 
 /// A marker's place on the target.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,10 +27,16 @@ pub fn resolve_markers(
     mesh: &TargetMesh,
     specs: &[(String, MarkerSpec)],
 ) -> Result<Vec<FeaturePoint>, Vec<(String, String)>> {
+    // Markers resolve independently (a `point:` marker scans the whole surface): side by
+    // side, in map order.
+    let resolved: Vec<Result<FeaturePoint, String>> = specs
+        .par_iter()
+        .map(|(_, spec)| resolve_one(mesh, spec))
+        .collect();
     let mut ok = Vec::with_capacity(specs.len());
     let mut bad = Vec::new();
-    for (name, spec) in specs {
-        match resolve_one(mesh, spec) {
+    for ((name, _), r) in specs.iter().zip(resolved) {
+        match r {
             Ok(mut fp) => {
                 fp.marker = name.clone();
                 ok.push(fp);
@@ -415,6 +422,53 @@ mod tests {
                 assert_eq!(got, want, "query {q:?}, bump {bump}");
             }
         }
+    }
+
+    #[test]
+    fn markers_resolve_in_map_order_with_every_error() {
+        let n = 6usize;
+        let positions: Vec<V3> = (0..=n)
+            .flat_map(|j| (0..=n).map(move |i| [i as f64 / n as f64, j as f64 / n as f64, 0.0]))
+            .collect();
+        let mesh = TargetMesh {
+            name: "grid".into(),
+            vertex_to_weld: (0..positions.len() as u32).collect(),
+            render_to_weld: (0..positions.len() as u32).collect(),
+            positions,
+            triangles: crate::mesh::grid_triangles(n, |_, _| true),
+        };
+        let point = |p: V3| MarkerSpec {
+            point: Some(p),
+            ..Default::default()
+        };
+        let vertex = |v: u32| MarkerSpec {
+            vertex: Some(v),
+            ..Default::default()
+        };
+        let good: Vec<(String, MarkerSpec)> = (0..40)
+            .map(|k| {
+                let t = k as f64 / 40.0;
+                let spec = if k % 3 == 0 {
+                    vertex(k as u32)
+                } else {
+                    point([t, 1.0 - t, 0.2])
+                };
+                (format!("m{k:02}"), spec)
+            })
+            .collect();
+        let got = resolve_markers(&mesh, &good).unwrap();
+        for ((name, spec), fp) in good.iter().zip(&got) {
+            assert_eq!(&fp.marker, name);
+            let one = resolve_markers(&mesh, &[(name.clone(), spec.clone())]).unwrap();
+            assert_eq!(fp, &one[0]);
+        }
+        let mut mixed = good.clone();
+        mixed[5].1 = vertex(10_000);
+        mixed[30].1 = point([f64::NAN, 0.0, 0.0]);
+        let bad = resolve_markers(&mesh, &mixed).unwrap_err();
+        let names: Vec<&str> = bad.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["m05", "m30"]);
+        assert!(bad[0].1.contains("out of range") && bad[1].1.contains("non-finite"));
     }
 
     #[test]
