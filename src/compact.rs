@@ -568,8 +568,11 @@ fn form_targets(
     struct Block {
         worst: f64,
         target_max: Vec<f64>,
-        /// Per target: the block's moved vertices and their deltas.
-        moved: Vec<Vec<(u32, V3)>>,
+        /// The block's moved vertices and their deltas, target after target: target t's
+        /// are `index[start[t]..start[t + 1]]`.
+        start: Vec<usize>,
+        index: Vec<u32>,
+        value: Vec<V3>,
     }
     let blocks: Vec<Block> = (0..n.div_ceil(VERTICES_PER_BLOCK))
         .into_par_iter()
@@ -577,26 +580,31 @@ fn form_targets(
             let i0 = b * VERTICES_PER_BLOCK;
             let mut t = basis.times(i0..n.min(i0 + VERTICES_PER_BLOCK), &p);
             let worst = zero_short_deltas(&mut t, zero_below);
-            let mut target_max = vec![0.0f64; nt];
-            let moved = (0..nt)
-                .map(|k| {
-                    let (x, y, z) = (t.col(3 * k), t.col(3 * k + 1), t.col(3 * k + 2));
-                    (0..t.nrows())
-                        .map(|i| [x[i], y[i], z[i]])
-                        .enumerate()
-                        .filter(|&(_, d)| d != [0.0; 3])
-                        .map(|(i, d)| {
-                            target_max[k] = target_max[k].max(geom::norm(d));
-                            ((i0 + i) as u32, d)
-                        })
-                        .collect()
-                })
-                .collect();
-            Block {
+            let mut block = Block {
                 worst,
-                target_max,
-                moved,
+                target_max: vec![0.0; nt],
+                start: Vec::with_capacity(nt + 1),
+                index: Vec::new(),
+                value: Vec::new(),
+            };
+            for k in 0..nt {
+                block.start.push(block.index.len());
+                let (x, y, z) = (
+                    t.col_as_slice(3 * k),
+                    t.col_as_slice(3 * k + 1),
+                    t.col_as_slice(3 * k + 2),
+                );
+                for (i, ((&x, &y), &z)) in x.iter().zip(y).zip(z).enumerate() {
+                    let d = [x, y, z];
+                    if d != [0.0; 3] {
+                        block.target_max[k] = block.target_max[k].max(geom::norm(d));
+                        block.index.push((i0 + i) as u32);
+                        block.value.push(d);
+                    }
+                }
             }
+            block.start.push(block.index.len());
+            block
         })
         .collect();
     let worst = blocks.iter().map(|b| b.worst).fold(0.0, f64::max);
@@ -606,11 +614,12 @@ fn form_targets(
     let targets = (0..nt)
         .into_par_iter()
         .map(|k| {
-            let count = blocks.iter().map(|b| b.moved[k].len()).sum();
+            let range = |b: &Block| b.start[k]..b.start[k + 1];
+            let count = blocks.iter().map(|b| range(b).len()).sum();
             let (mut index, mut value) = (Vec::with_capacity(count), Vec::with_capacity(count));
-            for (i, d) in blocks.iter().flat_map(|b| &b.moved[k]) {
-                index.push(*i);
-                value.push(*d);
+            for b in &blocks {
+                index.extend_from_slice(&b.index[range(b)]);
+                value.extend_from_slice(&b.value[range(b)]);
             }
             Deltas::Sparse {
                 len: n,
@@ -632,16 +641,20 @@ fn zero_short_deltas(block: &mut Mat<f64>, zero_below: f64) -> f64 {
     // lengths[i * nt + t]
     let mut lengths = vec![0.0f64; len * nt];
     for t in 0..nt {
-        let (x, y, z) = (block.col(3 * t), block.col(3 * t + 1), block.col(3 * t + 2));
-        for i in 0..len {
-            lengths[i * nt + t] = geom::norm([x[i], y[i], z[i]]);
+        let (x, y, z) = (
+            block.col_as_slice(3 * t),
+            block.col_as_slice(3 * t + 1),
+            block.col_as_slice(3 * t + 2),
+        );
+        for (i, ((&x, &y), &z)) in x.iter().zip(y).zip(z).enumerate() {
+            lengths[i * nt + t] = geom::norm([x, y, z]);
         }
     }
-    let mut zero = |i: usize, t: usize| {
-        for c in 0..3 {
-            block[(i, 3 * t + c)] = 0.0;
-        }
-    };
+    // Which (vertex, target) deltas to zero, `drop[i * nt + t]`: found vertex by vertex,
+    // applied column by column. The block is column-major, so zeroing a vertex's deltas
+    // in place touched 3 × nt cache lines: 0.8 s of CPU at 200k vertices and 108 targets,
+    // against 0.2 s this way.
+    let mut drop = vec![false; len * nt];
     let mut short: Vec<(f64, usize)> = Vec::with_capacity(nt);
     let mut worst = 0.0f64;
     for i in 0..len {
@@ -663,7 +676,7 @@ fn zero_short_deltas(block: &mut Mat<f64>, zero_below: f64) -> f64 {
         if short_sum < zero_below {
             for &(x, t) in &short {
                 err += x;
-                zero(i, t);
+                drop[i * nt + t] = true;
             }
         } else {
             short.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
@@ -672,11 +685,21 @@ fn zero_short_deltas(block: &mut Mat<f64>, zero_below: f64) -> f64 {
                     kept += x;
                 } else {
                     err += x;
-                    zero(i, t);
+                    drop[i * nt + t] = true;
                 }
             }
         }
         worst = worst.max(err + half_ulp * kept);
+    }
+    for t in 0..nt {
+        for c in 0..3 {
+            let col = block.col_as_slice_mut(3 * t + c);
+            for (i, x) in col.iter_mut().enumerate() {
+                if drop[i * nt + t] {
+                    *x = 0.0;
+                }
+            }
+        }
     }
     worst
 }
