@@ -151,9 +151,13 @@ fn vertex_leverage(basis: &ResponseBasis, a: &Analysis, k: usize) -> Vec<f64> {
 /// `S_i += t_ij t_ijᵀ` for the block's vertices, `t` being a block from [`tail_blocks`]
 /// and `j` the component's column block in it.
 fn add_component(acc: &mut [geom::M3], t: &Mat<f64>, j: usize) {
-    let (cx, cy, cz) = (t.col(3 * j), t.col(3 * j + 1), t.col(3 * j + 2));
-    for (i, s) in acc.iter_mut().enumerate() {
-        let v = [cx[i], cy[i], cz[i]];
+    let (cx, cy, cz) = (
+        t.col_as_slice(3 * j),
+        t.col_as_slice(3 * j + 1),
+        t.col_as_slice(3 * j + 2),
+    );
+    for (s, ((&x, &y), &z)) in acc.iter_mut().zip(cx.iter().zip(cy).zip(cz)) {
+        let v = [x, y, z];
         for a in 0..3 {
             for b in 0..3 {
                 s[a][b] += v[a] * v[b];
