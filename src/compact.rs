@@ -151,11 +151,7 @@ fn vertex_leverage(basis: &ResponseBasis, a: &Analysis, k: usize) -> Vec<f64> {
 /// `S_i += t_ij t_ijᵀ` for the block's vertices, `t` being a block from [`tail_blocks`]
 /// and `j` the component's column block in it.
 fn add_component(acc: &mut [geom::M3], t: &Mat<f64>, j: usize) {
-    let (cx, cy, cz) = (
-        t.col_as_slice(3 * j),
-        t.col_as_slice(3 * j + 1),
-        t.col_as_slice(3 * j + 2),
-    );
+    let (cx, cy, cz) = vec3_columns(t, j);
     for (s, ((&x, &y), &z)) in acc.iter_mut().zip(cx.iter().zip(cy).zip(cz)) {
         let v = [x, y, z];
         for a in 0..3 {
@@ -164,6 +160,15 @@ fn add_component(acc: &mut [geom::M3], t: &Mat<f64>, j: usize) {
             }
         }
     }
+}
+
+/// Columns `3k`, `3k + 1`, `3k + 2` of a block (x, y and z of its k-th field).
+fn vec3_columns(t: &Mat<f64>, k: usize) -> (&[f64], &[f64], &[f64]) {
+    (
+        t.col_as_slice(3 * k),
+        t.col_as_slice(3 * k + 1),
+        t.col_as_slice(3 * k + 2),
+    )
 }
 
 /// Maps `per_block(T)` over blocks of [`VERTICES_PER_BLOCK`] vertices in
@@ -593,11 +598,7 @@ fn form_targets(
             };
             for k in 0..nt {
                 block.start.push(block.index.len());
-                let (x, y, z) = (
-                    t.col_as_slice(3 * k),
-                    t.col_as_slice(3 * k + 1),
-                    t.col_as_slice(3 * k + 2),
-                );
+                let (x, y, z) = vec3_columns(&t, k);
                 for (i, ((&x, &y), &z)) in x.iter().zip(y).zip(z).enumerate() {
                     let d = [x, y, z];
                     if d != [0.0; 3] {
@@ -645,11 +646,7 @@ fn zero_short_deltas(block: &mut Mat<f64>, zero_below: f64) -> f64 {
     // lengths[i * nt + t]
     let mut lengths = vec![0.0f64; len * nt];
     for t in 0..nt {
-        let (x, y, z) = (
-            block.col_as_slice(3 * t),
-            block.col_as_slice(3 * t + 1),
-            block.col_as_slice(3 * t + 2),
-        );
+        let (x, y, z) = vec3_columns(block, t);
         for (i, ((&x, &y), &z)) in x.iter().zip(y).zip(z).enumerate() {
             lengths[i * nt + t] = geom::norm([x, y, z]);
         }
