@@ -520,6 +520,7 @@ fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepare
 }
 
 fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
+    let t0 = Instant::now();
     let asset = gltf_load::load(&ch.mesh_path, &ch.select, ch.units_to_m)?;
     let mesh = &asset.mesh;
     let mut report = CharacterReport {
@@ -597,6 +598,7 @@ fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
         .iter()
         .map(|f| asset.solve_to_scene.apply(f.position))
         .collect();
+    report.load_s = t0.elapsed().as_secs_f64();
 
     Ok(Target {
         asset,

@@ -79,7 +79,10 @@ pub struct CharacterReport {
     pub target_names: Vec<String>,
     /// Laplacian setup (absent for RBF).
     pub solver: Option<DeformerStats>,
-    /// Seconds: factorization (or RBF system), response basis, dense frames, writing.
+    /// Seconds: loading the target (reading the mesh, welding and checking it, resolving
+    /// the marker map; the clips are read beside it), factorization (or RBF system),
+    /// response basis, dense frames, writing.
+    pub load_s: f64,
     pub factor_s: f64,
     pub basis_s: f64,
     pub solve_s: f64,
@@ -198,7 +201,7 @@ impl BakeReport {
                 continue;
             }
             s += &format!(
-                "{}: {} -> {} ({} KiB)\n  {} vertices ({} welded), {} triangles, {} constraints, {} {}\n  {} targets; factor {:.3} s, basis {:.3} s, frames {:.3} s, write {:.3} s; max constraint residual {:.3} mm\n",
+                "{}: {} -> {} ({} KiB)\n  {} vertices ({} welded), {} triangles, {} constraints, {} {}\n  {} targets; load {:.3} s, factor {:.3} s, basis {:.3} s, frames {:.3} s, write {:.3} s; max constraint residual {:.3} mm\n",
                 c.name,
                 c.mesh,
                 c.output,
@@ -210,6 +213,7 @@ impl BakeReport {
                 c.method,
                 c.weights.as_deref().unwrap_or(""),
                 c.targets,
+                c.load_s,
                 c.factor_s,
                 c.basis_s,
                 c.solve_s,

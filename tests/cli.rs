@@ -58,6 +58,7 @@ fn bake_writes_the_file_and_a_json_report() {
     for key in [
         "vertices",
         "welded_vertices",
+        "load_s",
         "factor_s",
         "solve_s",
         "max_constraint_residual_mm",
@@ -66,6 +67,11 @@ fn bake_writes_the_file_and_a_json_report() {
         assert!(!c[key].is_null(), "report lacks {key}");
     }
     assert_eq!(r["threads"], 2);
+    let load = c["load_s"].as_f64().unwrap();
+    assert!(
+        load > 0.0 && load < r["total_s"].as_f64().unwrap(),
+        "load_s {load}"
+    );
 }
 
 #[test]
