@@ -258,32 +258,16 @@ enum DeltaData {
 /// Encodes `data` for [`BufferWriter::push_encoded_delta`].
 pub fn encode_delta_vec3(data: &[[f32; 3]]) -> EncodedDelta {
     let count = data.len();
-    // Most elements of a morph target are zero: find the others, take min/max over them,
-    // and let a zero element count as one (0 is the min or max of every component then).
+    // Most elements of a morph target are zero: find the others, take min/max over them
+    // (`min_max`), and let a zero element, if there is one, count as one.
     let nonzero: Vec<u32> = (0..data.len() as u32)
         .filter(|&i| data[i as usize] != [0.0; 3])
         .collect();
-    let zero = if nonzero.len() < data.len() {
-        0.0
-    } else {
-        f32::NAN
-    };
-    let mut lo = [zero; 3];
-    let mut hi = [zero; 3];
-    for &i in &nonzero {
-        let v = data[i as usize];
-        for c in 0..3 {
-            lo[c] = lo[c].min(v[c]);
-            hi[c] = hi[c].max(v[c]);
-        }
+    let (mut min, mut max) = min_max(nonzero.iter().map(|&i| &data[i as usize][..]), 3);
+    if nonzero.len() < data.len() {
+        min.iter_mut().for_each(|x| *x = x.min(0.0));
+        max.iter_mut().for_each(|x| *x = x.max(0.0));
     }
-    let (min, max) = if data.is_empty() {
-        (vec![0.0; 3], vec![0.0; 3])
-    } else {
-        // -0.0 prints as "-0.0"; keep the JSON tidy and deterministic (as `min_max`).
-        let tidy = |v: [f32; 3]| v.map(|x| if x == 0.0 { 0.0 } else { x }).to_vec();
-        (tidy(lo), tidy(hi))
-    };
     let short = data.len() <= u16::MAX as usize + 1;
     let index_size = if short { 2 } else { 4 };
     let bytes = |items: &mut dyn ExactSizeIterator<Item = &[f32; 3]>| {
