@@ -48,7 +48,7 @@ impl Deltas {
     pub fn dense(&self) -> Cow<'_, [V3]> {
         match self {
             Deltas::Dense(d) => Cow::Borrowed(d),
-            Deltas::Sparse { .. } => Cow::Owned(self.scatter()),
+            Deltas::Sparse { len, index, value } => Cow::Owned(scatter(*len, index, value)),
         }
     }
 
@@ -56,22 +56,18 @@ impl Deltas {
     pub fn into_dense(self) -> Vec<V3> {
         match self {
             Deltas::Dense(d) => d,
-            sparse => sparse.scatter(),
+            Deltas::Sparse { len, index, value } => scatter(len, &index, &value),
         }
     }
+}
 
-    fn scatter(&self) -> Vec<V3> {
-        match self {
-            Deltas::Dense(d) => d.clone(),
-            Deltas::Sparse { len, index, value } => {
-                let mut out = vec![[0.0; 3]; *len];
-                for (&i, &v) in index.iter().zip(value) {
-                    out[i as usize] = v;
-                }
-                out
-            }
-        }
+/// `len` vertices, `index[k]` moved by `value[k]`, the others at zero.
+fn scatter(len: usize, index: &[u32], value: &[V3]) -> Vec<V3> {
+    let mut out = vec![[0.0; 3]; len];
+    for (&i, &v) in index.iter().zip(value) {
+        out[i as usize] = v;
     }
+    out
 }
 
 #[cfg(test)]
