@@ -4,8 +4,10 @@
 //! at every vertex whose triangles have no moved vertex, and compact-basis targets move
 //! 9–15% of a face's vertices (measured on the 200k bake case), so the whole-mesh pass
 //! per target was mostly spent on zeros. [`normal_deltas`] visits only the triangles
-//! around moved vertices, and at each vertex it does visit it sums the same face normals in
-//! the same (triangle) order as [`super::vertex_normals`]: the same bits.
+//! around moved vertices (found from the moved vertices' incidence, or, for a target
+//! that moves most of the mesh, one pass over the triangles), and at each vertex it does
+//! visit it sums the same face normals in the same (triangle) order as
+//! [`super::vertex_normals`]: the same bits.
 
 use crate::geom::{self, V3};
 
@@ -62,24 +64,41 @@ pub fn normal_deltas(
 ) -> Vec<V3> {
     let n = positions.len();
     let moved = |v: u32| displacement[v as usize] != [0.0; 3];
-    // The vertices of every triangle with a moved vertex, found from the moved vertices'
-    // own triangles: a target moves a tenth of a face, so this reads a tenth of the
-    // triangles, not all of them.
-    let mut near = vec![false; n];
-    for v in (0..n as u32).filter(|&v| moved(v)) {
-        for &t in incidence.of(v as usize) {
-            for &w in &triangles[t as usize] {
-                near[w as usize] = true;
+    let moved_count = (0..n as u32).filter(|&v| moved(v)).count();
+    // The vertices of every triangle with a moved vertex, and every triangle of those
+    // vertices (its normal enters their sums). A compact-basis target moves a tenth of a
+    // face: its moved vertices' own triangles are a tenth of the mesh. A frame of
+    // `targets: frames` moves nearly all of it: there one pass over the triangles reads
+    // less than the incidence lists. Either way the sets are the same.
+    let (near, needed) = if moved_count * DENSE_FROM > n {
+        let mut near = vec![false; n];
+        for t in triangles.iter().filter(|t| t.iter().any(|&v| moved(v))) {
+            for &v in t {
+                near[v as usize] = true;
             }
         }
-    }
-    // Every triangle of those vertices (its normal enters their sums).
-    let mut needed = vec![false; triangles.len()];
-    for v in (0..n).filter(|&v| near[v]) {
-        for &t in incidence.of(v) {
-            needed[t as usize] = true;
+        let needed = triangles
+            .iter()
+            .map(|t| t.iter().any(|&v| near[v as usize]))
+            .collect();
+        (near, needed)
+    } else {
+        let mut near = vec![false; n];
+        for v in (0..n as u32).filter(|&v| moved(v)) {
+            for &t in incidence.of(v as usize) {
+                for &w in &triangles[t as usize] {
+                    near[w as usize] = true;
+                }
+            }
         }
-    }
+        let mut needed = vec![false; triangles.len()];
+        for v in (0..n).filter(|&v| near[v]) {
+            for &t in incidence.of(v) {
+                needed[t as usize] = true;
+            }
+        }
+        (near, needed)
+    };
     let at = |v: u32| geom::add(positions[v as usize], displacement[v as usize]);
     let mut out = vec![[0.0; 3]; n];
     for (tri, _) in triangles.iter().zip(&needed).filter(|&(_, &need)| need) {
@@ -95,6 +114,10 @@ pub fn normal_deltas(
     }
     out
 }
+
+/// From this share of moved vertices (one in `DENSE_FROM`) [`normal_deltas`] finds its
+/// vertices and triangles from the triangle list, not the incidence lists.
+const DENSE_FROM: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -136,9 +159,20 @@ mod tests {
         let everywhere: Vec<V3> = (0..positions.len())
             .map(|k| [0.0, 0.0, 0.001 * (k as f64).cos()])
             .collect();
+        // Over a quarter of the vertices: the sets come from the triangles.
+        let half: Vec<V3> = (0..positions.len())
+            .map(|k| {
+                if k < positions.len() / 2 {
+                    everywhere[k]
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect();
         for (name, u) in [
             ("still", &still),
             ("local", &local),
+            ("half", &half),
             ("everywhere", &everywhere),
         ] {
             let got = normal_deltas(&positions, &triangles, &incidence, &rest, u);
@@ -154,6 +188,10 @@ mod tests {
             match name {
                 "still" => assert_eq!(nonzero, 0),
                 "local" => assert!(nonzero > 0 && nonzero < 40, "{nonzero}"),
+                "half" => assert!(
+                    nonzero > positions.len() / 2 && nonzero < positions.len() * 3 / 4,
+                    "{nonzero}"
+                ),
                 _ => assert!(nonzero > positions.len() / 2, "{nonzero}"),
             }
         }
