@@ -230,22 +230,34 @@ fn commit(
 ) -> Result<()> {
     let total: usize = files.iter().map(|(_, bytes)| bytes.len()).sum();
     progress.start(label, Stage::Write, total as u64);
-    let mut staged = Vec::new();
-    for (path, bytes) in files {
-        write::remove_stale_temps(path);
-        let written = |n| progress.advance(n);
-        staged.push(
-            write::stage_with(path, bytes, &written).map_err(|e| Error::Write {
-                path: path.clone(),
-                source: e,
-            })?,
-        );
-    }
+    // The locks' hashes of the outputs are taken on the other core while they are written.
+    let (staged, hashes) = rayon::join(
+        || {
+            files
+                .iter()
+                .map(|(path, bytes)| {
+                    write::remove_stale_temps(path);
+                    let written = |n| progress.advance(n);
+                    write::stage_with(path, bytes, &written).map_err(|e| Error::Write {
+                        path: path.clone(),
+                        source: e,
+                    })
+                })
+                .collect::<Result<Vec<_>>>()
+        },
+        || {
+            files
+                .iter()
+                .map(|(path, bytes)| (path.as_path(), manifest::hash_pieces(bytes.pieces())))
+                .collect::<Vec<_>>()
+        },
+    );
+    let staged = staged?;
     let mut staged_locks = Vec::new();
     for (ch, before) in locks {
         let lock_path = manifest::lock_path(plan, ch);
         write::remove_stale_temps(&lock_path);
-        let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, files));
+        let lock = manifest::lock_bytes(&manifest::lock_for(plan, before, &hashes));
         staged_locks.push(
             write::stage(&lock_path, &lock.into()).map_err(|e| Error::Write {
                 path: lock_path.clone(),

@@ -227,12 +227,8 @@ pub fn changed_since(before: &InputHashes) -> Option<PathBuf> {
         .map(|(f, _)| f.clone())
 }
 
-/// The lock of a bake that read `before` and wrote `outputs` (path and bytes).
-pub fn lock_for(
-    plan: &Plan,
-    before: &InputHashes,
-    outputs: &[(PathBuf, crate::export::write::FileBytes)],
-) -> Lock {
+/// The lock of a bake that read `before` and wrote `outputs` (path and SHA-256, hex).
+pub fn lock_for(plan: &Plan, before: &InputHashes, outputs: &[(&Path, String)]) -> Lock {
     Lock {
         facebake: env!("CARGO_PKG_VERSION").into(),
         character: before.character.clone(),
@@ -240,9 +236,9 @@ pub fn lock_for(
         inputs: before.inputs.clone(),
         outputs: outputs
             .iter()
-            .map(|(p, bytes)| FileHash {
+            .map(|(p, sha256)| FileHash {
                 path: relative(p, &plan.output.dir),
-                sha256: hash_pieces(bytes.pieces()),
+                sha256: sha256.clone(),
             })
             .collect(),
     }
