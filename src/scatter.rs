@@ -119,24 +119,31 @@ impl<'a> Scatter<'a> {
     /// Deltas of part `p` in target `t`, f64, in the part's mesh space (`None` for NORMAL
     /// when the part has none). Positions below the threshold are exactly zero.
     pub fn part_target_f64(&self, p: usize, t: usize) -> (Vec<V3>, Option<Vec<V3>>) {
-        self.deltas_f64(p, t, true)
+        self.deltas(p, t, true, |d| d)
     }
 
     /// POSITION deltas of part `p` in target `t`, as written (f32): `part_target`'s,
     /// without forming the NORMAL and TANGENT deltas.
     pub fn part_positions(&self, p: usize, t: usize) -> Vec<[f32; 3]> {
-        let (pos, _) = self.deltas_f64(p, t, false);
-        pos.into_iter().map(|d| d.map(|x| x as f32)).collect()
+        self.deltas(p, t, false, to_f32).0
     }
 
-    /// [`Self::part_target_f64`], with the NORMAL deltas only when `normals` is set.
-    fn deltas_f64(&self, p: usize, t: usize, normals: bool) -> (Vec<V3>, Option<Vec<V3>>) {
+    /// [`Self::part_target_f64`], with the NORMAL deltas only when `normals` is set, and
+    /// each POSITION delta passed through `out` as it is formed (to f32 for writing,
+    /// without a second pass).
+    fn deltas<T>(
+        &self,
+        p: usize,
+        t: usize,
+        normals: bool,
+        out: impl Fn(V3) -> T,
+    ) -> (Vec<T>, Option<Vec<V3>>) {
         let part = &self.asset.parts[p];
         let to_part = solve_to_part(self.asset, part);
         let eps2 = self.zero_below * self.zero_below;
-        let keep = |d: V3| -> V3 {
+        let keep = |d: V3| -> T {
             let w = part.to_scene.apply_vector(d);
-            if geom::dot(w, w) < eps2 { [0.0; 3] } else { d }
+            out(if geom::dot(w, w) < eps2 { [0.0; 3] } else { d })
         };
         match (&part.role, self.rigid_of[p]) {
             (Role::Rigid(_), Some(r)) => {
@@ -174,7 +181,7 @@ impl<'a> Scatter<'a> {
                     .iter()
                     .map(|&w| {
                         if w == u32::MAX {
-                            [0.0; 3]
+                            out([0.0; 3])
                         } else {
                             keep(to_part.map_or(u[w as usize], |a| a.apply_vector(u[w as usize])))
                         }
@@ -219,11 +226,11 @@ impl<'a> Scatter<'a> {
 
     /// Deltas of part `p` in target `t`, as written (f32).
     pub fn part_target(&self, p: usize, t: usize) -> PrimitiveTarget {
-        let (pos, nrm) = self.part_target_f64(p, t);
+        let (positions, nrm) = self.deltas(p, t, true, to_f32);
         let tan = nrm.as_ref().and_then(|n| self.tangent_deltas(p, t, n));
-        let f = |v: Vec<V3>| v.into_iter().map(|d| d.map(|x| x as f32)).collect();
+        let f = |v: Vec<V3>| v.into_iter().map(to_f32).collect();
         PrimitiveTarget {
-            positions: f(pos),
+            positions,
             normals: nrm.map(f),
             tangents: tan.map(f),
         }
@@ -287,6 +294,10 @@ fn rotate_between(a: V3, b: V3, v: V3) -> V3 {
         geom::add(v, kv),
         geom::scale(geom::cross(k, kv), 1.0 / (1.0 + c)),
     )
+}
+
+fn to_f32(d: V3) -> [f32; 3] {
+    d.map(|x| x as f32)
 }
 
 fn small_to_zero(d: V3) -> V3 {
