@@ -191,6 +191,11 @@ pub struct ClipReport {
 const SUMMARY_CLIPS: usize = 8;
 const SUMMARY_WARNINGS: usize = 4;
 
+/// "1 more warning", "2 more warnings".
+fn more(n: usize, noun: &str) -> String {
+    format!("{n} more {noun}{}", if n == 1 { "" } else { "s" })
+}
+
 impl BakeReport {
     /// A short human-readable summary.
     pub fn summary(&self) -> String {
@@ -247,8 +252,8 @@ impl BakeReport {
             }
             if c.clips.len() > SUMMARY_CLIPS {
                 s += &format!(
-                    "  ... {} more clips (all in --report FILE or --json)\n",
-                    c.clips.len() - SUMMARY_CLIPS
+                    "  ... {} (all in --report FILE or --json)\n",
+                    more(c.clips.len() - SUMMARY_CLIPS, "clip")
                 );
             }
             for w in c.warnings.iter().take(SUMMARY_WARNINGS) {
@@ -256,8 +261,8 @@ impl BakeReport {
             }
             if c.warnings.len() > SUMMARY_WARNINGS {
                 s += &format!(
-                    "  ... {} more warnings (all in --report FILE or --json)\n",
-                    c.warnings.len() - SUMMARY_WARNINGS
+                    "  ... {} (all in --report FILE or --json)\n",
+                    more(c.warnings.len() - SUMMARY_WARNINGS, "warning")
                 );
             }
         }
@@ -284,5 +289,32 @@ impl BakeReport {
             self.total_s, self.threads, self.peak_memory_mib
         );
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_summary_counts_what_it_leaves_out() {
+        let summary = |warnings: usize| {
+            let character = CharacterReport {
+                name: "head".into(),
+                status: "baked".into(),
+                warnings: (0..warnings).map(|k| format!("warning {k}")).collect(),
+                ..Default::default()
+            };
+            BakeReport {
+                characters: vec![character],
+                ..Default::default()
+            }
+            .summary()
+        };
+        assert!(!summary(SUMMARY_WARNINGS).contains("more"));
+        let one = summary(SUMMARY_WARNINGS + 1);
+        assert!(one.contains("  ... 1 more warning (all in"), "{one}");
+        let two = summary(SUMMARY_WARNINGS + 2);
+        assert!(two.contains("  ... 2 more warnings (all in"), "{two}");
     }
 }
