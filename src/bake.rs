@@ -520,6 +520,34 @@ struct Target {
     report: CharacterReport,
 }
 
+/// How far a face's markers spread in the scene, bounding-box diagonal, metres (0.13 m on
+/// the demo head, 0.22-0.23 m on ICT FaceKit and MediaPipe's canonical face). Outside it
+/// the scene is not in metres (an OBJ in mm or cm read as metres, a glTF authored in cm
+/// without a node scale), and every length given in mm means something else than it says.
+const FACE_MARKER_SPAN_M: std::ops::RangeInclusive<f64> = 0.03..=1.0;
+
+/// The warning for markers that span `span` metres in the scene, if no face is that size.
+fn scene_size_warning(span: f64, ch: &CharacterPlan) -> Option<String> {
+    if span == 0.0 || FACE_MARKER_SPAN_M.contains(&span) {
+        return None;
+    }
+    let fix = if is_obj(&ch.mesh_path) {
+        "set the mesh's `units`"
+    } else {
+        "glTF is in metres: check the mesh's node scale"
+    };
+    Some(format!(
+        "the markers span {span:.3} m in the scene, not the {}-{} m of a face: every length in mm (the report's, zero_below_mm, key_tolerance_mm, basis_tolerance_mm) is taken at that scale; {fix}",
+        FACE_MARKER_SPAN_M.start(),
+        FACE_MARKER_SPAN_M.end()
+    ))
+}
+
+fn is_obj(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+}
+
 fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {
     let mut target = load_target(plan, ch)?;
     let cleaned = clean_clips(plan, ch, files);
@@ -610,6 +638,9 @@ fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
         .iter()
         .map(|f| asset.solve_to_scene.apply(f.position))
         .collect();
+    if let Some(w) = scene_size_warning(crate::mesh::bbox_diagonal(&target_points), ch) {
+        report.warnings.push(w);
+    }
     report.load_s = t0.elapsed().as_secs_f64();
 
     Ok(Target {

@@ -626,6 +626,35 @@ fn obj_target_in_cm_with_point_markers_bakes_like_the_glb() {
         worst < 2e-6,
         "OBJ (cm) and glb (m) bakes differ by {worst} m"
     );
+
+    // Without `units` the same OBJ is read as metres: a face 100 times its size, which the
+    // report says (the demo head's markers span 0.13 m; read as metres, 13.3 m).
+    let spans = |r: &facebake::report::CharacterReport| -> Vec<String> {
+        r.warnings
+            .iter()
+            .filter(|w| w.contains("the markers span"))
+            .cloned()
+            .collect()
+    };
+    assert_eq!(spans(&obj_report), Vec::<String>::new());
+    std::fs::write(&recipe, text_in_metres(&recipe)).unwrap();
+    let (_, metres_report) = glb_of(&recipe, &dir);
+    let warned = spans(&metres_report);
+    assert_eq!(warned.len(), 1, "{:?}", metres_report.warnings);
+    assert!(
+        warned[0].starts_with("the markers span 13.")
+            && warned[0].contains("m in the scene")
+            && warned[0].ends_with("set the mesh's `units`"),
+        "{}",
+        warned[0]
+    );
+}
+
+/// The recipe with its mesh's `units: cm` line taken out.
+fn text_in_metres(recipe: &Path) -> String {
+    let text = std::fs::read_to_string(recipe).unwrap();
+    assert!(text.contains("    units: cm\n"), "{text}");
+    text.replace("    units: cm\n", "")
 }
 
 #[test]
