@@ -3,7 +3,7 @@
 //! Reading happens first and writing last: every character's document is built in memory
 //! before any file is written, so a failing character leaves every output as it was.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -391,7 +391,7 @@ type ClipFiles = BTreeMap<(PathBuf, String), MarkerClip>;
 /// each once however many clips it holds.
 fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, Vec<Error>) {
     let mut files = ClipFiles::new();
-    let mut failed = std::collections::BTreeSet::new();
+    let mut failed = BTreeSet::new();
     let mut problems = Vec::new();
     for &ci in clips {
         let c = &plan.clips[ci];
@@ -668,31 +668,50 @@ fn wanted_markers(ch: &CharacterPlan, stable: &[String]) -> Vec<String> {
 }
 
 /// Each clip of `ch` cleaned (gaps, spikes, smoothing, head stabilization), or its
-/// problems: the mapped markers its file lacks, or why cleaning failed. Needs only the
-/// marker names, not the target.
+/// problems: the mapped or stable markers its file lacks, or why cleaning failed. Needs
+/// only the marker names, not the target.
+///
+/// A marker a file lacks is one problem however many clips read that file: it is given
+/// with the file's first clip (naming them all; a stable marker once per expression set),
+/// and the file's other clips fail without repeating it.
 fn clean_clips(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Vec<CleanedClip> {
+    let (mut files_reported, mut sets_reported) = (BTreeSet::new(), BTreeSet::new());
     ch.clips
         .iter()
         .map(|&ci| {
             let cp = &plan.clips[ci];
-            let source = &files[&file_key(cp)];
-            let missing: Vec<Error> = ch
+            let key = file_key(cp);
+            let source = &files[&key];
+            let mapped: Vec<&String> = ch
                 .markers
                 .iter()
-                .filter(|(n, _)| source.marker_index(n).is_none())
-                .map(|(name, _)| Error::Marker {
-                    character: ch.name.clone(),
-                    marker: name.clone(),
-                    message: format!(
-                        "mapped in {} but not in clip `{}`'s file {}",
-                        ch.markers_from.display(),
-                        cp.name,
-                        cp.file.display()
-                    ),
-                })
+                .map(|(n, _)| n)
+                .filter(|n| source.marker_index(n).is_none())
                 .collect();
-            if !missing.is_empty() {
-                return Err(missing);
+            let stable: Vec<&String> = cp
+                .stable_markers
+                .iter()
+                .filter(|n| source.marker_index(n).is_none())
+                .collect();
+            if !mapped.is_empty() || !stable.is_empty() {
+                let mapped = if files_reported.insert(key.clone()) {
+                    mapped
+                } else {
+                    Vec::new()
+                };
+                let stable = if sets_reported.insert((key.clone(), cp.set_key.clone())) {
+                    stable
+                } else {
+                    Vec::new()
+                };
+                return Err(missing_markers(
+                    plan,
+                    ch,
+                    cp,
+                    &source.names,
+                    &mapped,
+                    &stable,
+                ));
             }
             let wanted = wanted_markers(ch, &cp.stable_markers);
             let opts = CleanOptions {
@@ -708,6 +727,42 @@ fn clean_clips(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Vec<Cleane
             clean::clean(source, &opts).map_err(|e| vec![clean_error(cp, e)])
         })
         .collect()
+}
+
+/// The errors for `mapped` and `stable` markers that the file of clip `cp` (whose markers
+/// are `names`) lacks, naming every clip of `ch` that reads it and the nearest name.
+fn missing_markers(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    cp: &crate::recipe::plan::ClipPlan,
+    names: &[String],
+    mapped: &[&String],
+    stable: &[&String],
+) -> Vec<Error> {
+    let readers: Vec<&str> = ch
+        .clips
+        .iter()
+        .map(|&cj| &plan.clips[cj])
+        .filter(|c| file_key(c) == file_key(cp))
+        .map(|c| c.name.as_str())
+        .collect();
+    let file = format!("{} (clips {})", cp.file.display(), readers.join(", "));
+    let near = |name: &str| crate::error::did_you_mean(name, names);
+    let mapped = mapped.iter().map(|&name| Error::Marker {
+        character: ch.name.clone(),
+        marker: name.clone(),
+        message: format!(
+            "mapped in {} but not in {file}{}",
+            ch.markers_from.display(),
+            near(name)
+        ),
+    });
+    let stable = stable.iter().map(|&name| Error::RecipeKey {
+        path: plan.recipe_path.clone(),
+        key: format!("{}.stable_markers", cp.set_key),
+        message: format!("marker `{name}` is not in {file}{}", near(name)),
+    });
+    mapped.chain(stable).collect()
 }
 
 fn clean_error(cp: &crate::recipe::plan::ClipPlan, message: String) -> Error {

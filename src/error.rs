@@ -137,6 +137,37 @@ fn write_hint(e: &std::io::Error) -> &'static str {
     }
 }
 
+/// `"; did you mean `X`?"` for the one of `names` nearest to `name` (edits, case
+/// ignored) when it is near enough to be a typo (a quarter of the name's letters, at least
+/// 2), else `""`.
+pub(crate) fn did_you_mean(name: &str, names: &[String]) -> String {
+    let lower = |s: &str| s.to_lowercase().chars().collect::<Vec<char>>();
+    let want = lower(name);
+    let near = names
+        .iter()
+        .map(|n| (edits(&want, &lower(n)), n))
+        .min_by_key(|&(d, _)| d)
+        .filter(|&(d, _)| d <= (want.len() / 4).max(2));
+    near.map_or(String::new(), |(_, n)| format!("; did you mean `{n}`?"))
+}
+
+/// Levenshtein distance.
+fn edits(a: &[char], b: &[char]) -> usize {
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let next = (row[j + 1] + 1)
+                .min(row[j] + 1)
+                .min(diag + usize::from(ca != cb));
+            diag = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
 fn location(line: Option<usize>, column: Option<usize>) -> String {
     match (line, column) {
         (Some(l), Some(c)) => format!(":{l}:{c}"),
@@ -146,3 +177,28 @@ fn location(line: Option<usize>, column: Option<usize>) -> String {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggests_the_nearest_name_only_when_it_could_be_a_typo() {
+        let names: Vec<String> = ["ForeHead_M", "ForeHead_L", "Chin", "Chin_R1"]
+            .map(String::from)
+            .to_vec();
+        assert_eq!(
+            did_you_mean("ForeHead_X", &names),
+            "; did you mean `ForeHead_M`?"
+        );
+        assert_eq!(
+            did_you_mean("forehead_l", &names),
+            "; did you mean `ForeHead_L`?"
+        );
+        assert_eq!(did_you_mean("XChin", &names), "; did you mean `Chin`?");
+        assert_eq!(did_you_mean("LFHD", &names), "");
+        assert_eq!(did_you_mean("Chin", &[]), "");
+        assert_eq!(edits(&['a', 'b', 'c'], &['a', 'c']), 1);
+        assert_eq!(edits(&[], &['x', 'y']), 2);
+    }
+}

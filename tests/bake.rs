@@ -996,3 +996,56 @@ fn overlapped_steps_report_the_first_error_in_pipeline_order() {
         "{clip}"
     );
 }
+
+#[test]
+fn a_marker_the_capture_lacks_is_one_error_for_every_clip_that_reads_it() {
+    // The demo's six clips read one file. A mapped marker and a stable marker it does not
+    // have were reported once per clip (twelve errors, the stable one with the file's 41
+    // names each time): now once each, naming the clips, with the near name.
+    let dir = temp_dir("missing-markers");
+    let map = std::fs::read_to_string(fixture_dir().join("demo_head.markers.yaml")).unwrap();
+    assert!(map.contains("\n  Chin: "));
+    std::fs::write(dir.join("map.yaml"), map.replace("\n  Chin: ", "\n  Chn: ")).unwrap();
+    let fixture_map = fixture_dir().join("demo_head.markers.yaml");
+    let recipe = demo_recipe(
+        &dir,
+        &[
+            (
+                fixture_map.to_str().unwrap(),
+                dir.join("map.yaml").to_str().unwrap(),
+            ),
+            (
+                "stable_markers: [ForeHead_M,",
+                "stable_markers: [ForeHed_M,",
+            ),
+        ],
+    );
+    let plan = plan::load(&recipe, Some(&dir)).unwrap();
+    let lines = |e: facebake::error::Error| -> Vec<String> {
+        match e {
+            facebake::error::Error::Many(all) => all.iter().map(|e| e.to_string()).collect(),
+            e => vec![e.to_string()],
+        }
+    };
+    let clips = "(clips anger, disgust, fear, happiness, sadness, surprise)";
+    for (what, errors) in [
+        ("check", lines(bake::check(&plan).unwrap_err())),
+        ("bake", lines(bake::bake_in_memory(&plan).err().unwrap())),
+    ] {
+        assert_eq!(errors.len(), 2, "{what}: {errors:#?}");
+        let mapped = &errors[0];
+        assert!(
+            mapped.starts_with("character `demo_head`, marker `Chn`: mapped in ")
+                && mapped.contains(clips)
+                && mapped.ends_with("; did you mean `Chin`?"),
+            "{what}: {mapped}"
+        );
+        let stable = &errors[1];
+        assert!(
+            stable.contains(": expressions[0].stable_markers: marker `ForeHed_M` is not in ")
+                && stable.contains(clips)
+                && stable.ends_with("; did you mean `ForeHead_M`?"),
+            "{what}: {stable}"
+        );
+    }
+}

@@ -672,11 +672,19 @@ pub(crate) fn from_yaml<T: serde::de::DeserializeOwned>(text: &str, path: &Path)
 
 fn yaml_error(path: &Path, e: serde_norway::Error) -> Error {
     let loc = e.location();
+    let mut message = e.to_string();
+    // The crate ends its message with the place, which the error already leads with.
+    if let Some(l) = &loc {
+        let suffix = format!(" at line {} column {}", l.line(), l.column());
+        if let Some(head) = message.strip_suffix(&suffix) {
+            message = head.to_string();
+        }
+    }
     Error::Recipe {
         path: path.into(),
         line: loc.as_ref().map(|l| l.line()),
         column: loc.as_ref().map(|l| l.column()),
-        message: e.to_string(),
+        message,
     }
 }
 
@@ -703,6 +711,8 @@ mod tests {
         let msg = e.to_string();
         assert!(msg.starts_with("r.yaml:5:"), "{msg}");
         assert!(msg.contains("wieghts"), "{msg}");
+        // The place is given once, in front.
+        assert!(!msg.contains(" at line "), "{msg}");
     }
 
     #[test]

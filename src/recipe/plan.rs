@@ -66,6 +66,8 @@ pub struct ClipPlan {
     pub up_axis: UpAxis,
     /// Recipe key of this clip, e.g. `expressions[0].clips[2]`, for messages.
     pub key: String,
+    /// Recipe key of its expression set, e.g. `expressions[0]`.
+    pub set_key: String,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -369,6 +371,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 units: set.units,
                 up_axis: set.up_axis.unwrap_or(UpAxis::Y),
                 key: ckey,
+                set_key: skey.clone(),
             });
         }
         set_clips.insert(set.name.clone(), ids);
