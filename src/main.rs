@@ -26,7 +26,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores). The output does not depend on it.
-        #[arg(long, short = 'j')]
+        #[arg(long, short = 'j', value_parser = parse_jobs)]
         jobs: Option<usize>,
         /// Also write the report as JSON to this file.
         #[arg(long)]
@@ -127,7 +127,7 @@ enum Command {
         #[arg(long, default_value = "python3", requires = "peer")]
         peer_python: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long, short = 'j')]
+        #[arg(long, short = 'j', value_parser = parse_jobs)]
         jobs: Option<usize>,
     },
     /// Summarise a mocap file (markers, frames, rate, units, gaps) or a glTF file (meshes,
@@ -161,7 +161,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Worker threads (default: all cores). The numbers do not depend on it.
-        #[arg(long, short = 'j')]
+        #[arg(long, short = 'j', value_parser = parse_jobs)]
         jobs: Option<usize>,
     },
     /// Marker maps: fit one from landmarks, read one from glTF nodes, check, preview.
@@ -454,9 +454,18 @@ impl facebake::progress::Progress for Bars {
 fn set_threads(jobs: Option<usize>) {
     if let Some(n) = jobs {
         rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n)
             .build_global()
             .expect("the global pool is set once, here");
+    }
+}
+
+/// `--jobs N`, N >= 1.
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("0 threads cannot do the work; give 1 or more (default: all cores)".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
     }
 }
 

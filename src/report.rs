@@ -193,7 +193,11 @@ const SUMMARY_WARNINGS: usize = 4;
 
 /// "1 more warning", "2 more warnings".
 fn more(n: usize, noun: &str) -> String {
-    format!("{n} more {noun}{}", if n == 1 { "" } else { "s" })
+    format!("{n} more {noun}{}", plural(n))
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
 
 impl BakeReport {
@@ -285,8 +289,11 @@ impl BakeReport {
             self.characters.len() - baked
         );
         s += &format!(
-            "done in {:.2} s ({} threads, peak memory {:.0} MiB)\n",
-            self.total_s, self.threads, self.peak_memory_mib
+            "done in {:.2} s ({} thread{}, peak memory {:.0} MiB)\n",
+            self.total_s,
+            self.threads,
+            plural(self.threads),
+            self.peak_memory_mib
         );
         s
     }
@@ -316,5 +323,14 @@ mod tests {
         assert!(one.contains("  ... 1 more warning (all in"), "{one}");
         let two = summary(SUMMARY_WARNINGS + 2);
         assert!(two.contains("  ... 2 more warnings (all in"), "{two}");
+        let threads = |threads: usize| {
+            BakeReport {
+                threads,
+                ..Default::default()
+            }
+            .summary()
+        };
+        assert!(threads(1).contains("(1 thread, peak"), "{}", threads(1));
+        assert!(threads(2).contains("(2 threads, peak"), "{}", threads(2));
     }
 }

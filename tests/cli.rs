@@ -168,6 +168,20 @@ fn usage_errors_are_exit_2() {
     assert_eq!(facebake(&["bake"]).0, 2);
     assert_eq!(facebake(&["frobnicate"]).0, 2);
     assert_eq!(facebake(&["--help"]).0, 0);
+    // `--jobs 0` ran on one thread and said "1 threads"; it is refused before any work.
+    let recipe = crate::util::root().join("recipes/demo.yaml");
+    for args in [
+        &["bake", s(&recipe)][..],
+        &["eval", s(&recipe)],
+        &["bench", "--case", s(&recipe)],
+    ] {
+        let (code, _, err) = facebake(&[args, &["--jobs", "0"]].concat());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("0 threads cannot do the work"),
+            "{args:?}: {err}"
+        );
+    }
 }
 
 #[test]
