@@ -650,22 +650,32 @@ pub(crate) fn parse_marker_map(text: &str, path: &Path) -> Result<BTreeMap<Strin
 
 /// Parses recipe text. `path` is used in error messages only.
 pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
+    // The version first: a recipe of another version is told so, not that its keys are
+    // unknown or missing here.
+    #[derive(serde::Deserialize)]
+    struct Versioned {
+        version: Option<serde_norway::Value>,
+    }
+    let unsupported = |version: &dyn std::fmt::Display| Error::RecipeKey {
+        path: path.into(),
+        key: "version".into(),
+        message: format!("version {version} is not supported (this facebake reads version 1)"),
+    };
+    if let Ok(Versioned { version: Some(v) }) = from_yaml::<Versioned>(text, path)
+        && v.as_u64() != Some(1)
+    {
+        let shown = serde_norway::to_string(&v).unwrap_or_default();
+        return Err(unsupported(&shown.trim()));
+    }
     let recipe: Recipe = from_yaml(text, path)?;
     if recipe.version != 1 {
-        return Err(Error::RecipeKey {
-            path: path.into(),
-            key: "version".into(),
-            message: format!(
-                "version {} is not supported (this facebake reads version 1)",
-                recipe.version
-            ),
-        });
+        return Err(unsupported(&recipe.version));
     }
     Ok(recipe)
 }
 
-/// Parses YAML `text` into `T`, with the file's `line:column` on errors. The one place the
-/// YAML crate is called (recipes, marker maps, eval recipes).
+/// Parses YAML `text` into `T`, with the file's `line:column` on errors. The one place YAML
+/// text is parsed (recipes, marker maps, eval recipes).
 pub(crate) fn from_yaml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     serde_norway::from_str(text).map_err(|e| yaml_error(path, e))
 }
@@ -713,6 +723,25 @@ mod tests {
         assert!(msg.contains("wieghts"), "{msg}");
         // The place is given once, in front.
         assert!(!msg.contains(" at line "), "{msg}");
+    }
+
+    #[test]
+    fn another_version_is_named_before_its_keys() {
+        for (version, shown) in [("2", "2"), ("\"1.1\"", "'1.1'")] {
+            let text = format!("version: {version}\nshots: []\n");
+            let msg = parse(&text, Path::new("r.yaml")).unwrap_err().to_string();
+            assert_eq!(
+                msg,
+                format!(
+                    "r.yaml: version: version {shown} is not supported (this facebake reads version 1)"
+                )
+            );
+        }
+        // Version 1 with a mistake is still told the mistake.
+        let msg = parse("version: 1\nshots: []\n", Path::new("r.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("unknown field `shots`"), "{msg}");
     }
 
     #[test]
