@@ -690,12 +690,31 @@ fn yaml_error(path: &Path, e: serde_norway::Error) -> Error {
             message = head.to_string();
         }
     }
+    message += &unknown_field_hint(&message);
     Error::Recipe {
         path: path.into(),
         line: loc.as_ref().map(|l| l.line()),
         column: loc.as_ref().map(|l| l.column()),
         message,
     }
+}
+
+/// For serde's "unknown field `x`, expected one of `a`, `b`, …": the expected key nearest
+/// to `x`, as "; did you mean `a`?" (or "" when none is near).
+fn unknown_field_hint(message: &str) -> String {
+    let Some((_, rest)) = message.split_once("unknown field `") else {
+        return String::new();
+    };
+    let Some((name, expected)) = rest.split_once('`') else {
+        return String::new();
+    };
+    let keys: Vec<String> = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(String::from)
+        .collect();
+    crate::error::did_you_mean(name, &keys)
 }
 
 #[cfg(test)]
@@ -721,8 +740,16 @@ mod tests {
         let msg = e.to_string();
         assert!(msg.starts_with("r.yaml:5:"), "{msg}");
         assert!(msg.contains("wieghts"), "{msg}");
-        // The place is given once, in front.
+        // The place is given once, in front; no key of a character is near `wieghts`.
         assert!(!msg.contains(" at line "), "{msg}");
+        assert!(msg.ends_with("`expressions`"), "{msg}");
+        // A key near one of the expected is suggested.
+        let bad = MINIMAL.replace(
+            "    mesh: a.obj",
+            "    mesh: a.obj\n    marker_flie: m.yaml",
+        );
+        let msg = parse(&bad, Path::new("r.yaml")).unwrap_err().to_string();
+        assert!(msg.ends_with("; did you mean `marker_file`?"), "{msg}");
     }
 
     #[test]
