@@ -531,7 +531,7 @@ fn scene_size_warning(span: f64, ch: &CharacterPlan) -> Option<String> {
     if span == 0.0 || FACE_MARKER_SPAN_M.contains(&span) {
         return None;
     }
-    let fix = if is_obj(&ch.mesh_path) {
+    let fix = if crate::mesh::is_obj(&ch.mesh_path) {
         "set the mesh's `units`"
     } else {
         "glTF is in metres: check the mesh's node scale"
@@ -541,11 +541,6 @@ fn scene_size_warning(span: f64, ch: &CharacterPlan) -> Option<String> {
         FACE_MARKER_SPAN_M.start(),
         FACE_MARKER_SPAN_M.end()
     ))
-}
-
-fn is_obj(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
 }
 
 fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {

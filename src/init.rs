@@ -298,10 +298,7 @@ struct MeshInfo {
 }
 
 fn mesh_info(path: &Path) -> Result<MeshInfo> {
-    let is_obj = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let is_obj = crate::mesh::is_obj(path);
     let mut select = MeshSelect::default();
     let mut select_line = None;
     if !is_obj {

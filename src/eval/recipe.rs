@@ -795,11 +795,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             for entry in rd {
                 let entry = entry.map_err(|e| Error::io(&shapes_dir, e))?;
                 let p = entry.path();
-                let is_obj = p
-                    .extension()
-                    .and_then(|x| x.to_str())
-                    .is_some_and(|x| x.eq_ignore_ascii_case("obj"));
-                if !is_obj || !p.is_file() || normalize(&p) == neutral {
+                if !crate::mesh::is_obj(&p) || !p.is_file() || normalize(&p) == neutral {
                     continue;
                 }
                 if let Some(stem) = p.file_stem().and_then(|s| s.to_str()) {

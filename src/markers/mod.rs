@@ -37,10 +37,7 @@ pub struct TargetSpec {
 
 impl TargetSpec {
     fn is_obj(&self) -> bool {
-        self.path
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+        crate::mesh::is_obj(&self.path)
     }
 
     /// Metres per file unit.

@@ -44,6 +44,13 @@ impl TargetMesh {
     }
 }
 
+/// Whether `path` names an OBJ file (by its extension, any case), which carries no units
+/// of its own; everything else is read as glTF.
+pub fn is_obj(path: &std::path::Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+}
+
 /// Length of the bounding-box diagonal of a point set.
 pub fn bbox_diagonal(points: &[V3]) -> f64 {
     if points.is_empty() {
