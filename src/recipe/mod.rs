@@ -651,27 +651,26 @@ pub(crate) fn parse_marker_map(text: &str, path: &Path) -> Result<BTreeMap<Strin
 /// Parses recipe text. `path` is used in error messages only.
 pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
     // The version first: a recipe of another version is told so, not that its keys are
-    // unknown or missing here.
+    // unknown or missing here. (A recipe that parses has a mapping at the top, so this
+    // reads its version whenever it has one: the version is checked here only.)
     #[derive(serde::Deserialize)]
     struct Versioned {
         version: Option<serde_norway::Value>,
     }
-    let unsupported = |version: &dyn std::fmt::Display| Error::RecipeKey {
-        path: path.into(),
-        key: "version".into(),
-        message: format!("version {version} is not supported (this facebake reads version 1)"),
-    };
     if let Ok(Versioned { version: Some(v) }) = from_yaml::<Versioned>(text, path)
         && v.as_u64() != Some(1)
     {
         let shown = serde_norway::to_string(&v).unwrap_or_default();
-        return Err(unsupported(&shown.trim()));
+        return Err(Error::RecipeKey {
+            path: path.into(),
+            key: "version".into(),
+            message: format!(
+                "version {} is not supported (this facebake reads version 1)",
+                shown.trim()
+            ),
+        });
     }
-    let recipe: Recipe = from_yaml(text, path)?;
-    if recipe.version != 1 {
-        return Err(unsupported(&recipe.version));
-    }
-    Ok(recipe)
+    from_yaml(text, path)
 }
 
 /// Parses YAML `text` into `T`, with the file's `line:column` on errors. The one place YAML
