@@ -27,6 +27,8 @@ pub struct InitOptions {
     pub recipe: PathBuf,
     /// Character name (default: the mesh's file stem).
     pub name: Option<String>,
+    /// Frame rate for a capture that does not state one (CSV without a time column).
+    pub rate_hz: Option<f64>,
 }
 
 /// A suggested clip: inclusive 0-based rows and where it moves most.
@@ -373,6 +375,31 @@ fn obj_units_guess(span: f64) -> Option<&'static str> {
     (fits.len() == 1).then(|| fits[0])
 }
 
+/// Ignored CSV columns tried as a label column, in file order: init reads the file once
+/// more for each.
+const LABEL_COLUMNS_TRIED: usize = 8;
+
+/// A CSV column whose text labels mark segments of the take (at least two runs, ten frames
+/// a run on average), and those runs: `(column, [(label, first row, last row)])`.
+fn label_column_guess(
+    opts: &InitOptions,
+    loaded: &mocap::Loaded,
+) -> Option<(String, Vec<mocap::LabelRun>)> {
+    let frames = loaded.clip.frame_count();
+    loaded
+        .ignored_columns
+        .iter()
+        .take(LABEL_COLUMNS_TRIED)
+        .find_map(|column| {
+            let mut o = mocap::LoadOptions::with_rate(opts.rate_hz);
+            o.csv.label_column = Some(column.clone());
+            let labels = mocap::load_with(&opts.mocap, &o).ok()?.frame_labels?;
+            let runs = mocap::label_runs(&labels);
+            let text = runs.iter().any(|(l, ..)| l.parse::<f64>().is_err());
+            (text && runs.len() >= 2 && runs.len() * 10 <= frames).then(|| (column.clone(), runs))
+        })
+}
+
 /// The text of a starter recipe, and notes for the user (stderr).
 pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
     let base = opts
@@ -384,7 +411,9 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
     let rel = |p: &Path| scalar(&relative(p, &base));
     let mut notes = Vec::new();
     let mesh = mesh_info(&opts.mesh)?;
-    let clip = mocap::load(&opts.mocap)?;
+    let loaded = mocap::load_with(&opts.mocap, &mocap::LoadOptions::with_rate(opts.rate_hz))?;
+    let labelled = label_column_guess(opts, &loaded);
+    let clip = loaded.clip;
     let g = guess(&clip).map_err(|message| Error::Mocap {
         path: opts.mocap.clone(),
         line: None,
@@ -502,15 +531,34 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
             ));
         }
     }
+    if let Some(r) = opts.rate_hz {
+        s += &format!(
+            "    rate_hz: {r}                    # given to init with --rate: the file's own rate, if it states one, wins\n"
+        );
+    }
     s += &format!(
         "    up_axis: {}                      # suggested: the capture's height above the floor is along {}\n",
         if g.z_up { "z" } else { "y" },
         if g.z_up { "Z" } else { "Y" }
     );
-    s += &format!(
-        "    neutral_frame: {}                # suggested: the calmest frame near the median pose (what `auto` picks)\n",
-        g.neutral
-    );
+    let neutral_run = labelled.as_ref().and_then(|(_, runs)| {
+        runs.iter()
+            .find(|(l, ..)| l.to_ascii_lowercase().contains("neutral"))
+    });
+    match neutral_run {
+        Some((l, a, b)) => {
+            s += &format!(
+                "    neutral_clip: {}             # suggested: the rest pose is picked among its rows ({a}-{b}), as `auto` does\n",
+                scalar(l)
+            )
+        }
+        None => {
+            s += &format!(
+                "    neutral_frame: {}                # suggested: the calmest frame near the median pose (what `auto` picks)\n",
+                g.neutral
+            )
+        }
+    }
     if g.stable.len() >= 3 {
         s += &format!(
             "    stable_markers: [{}]   # suggested: skull markers; their distances vary <= {:.2} mm in this take\n",
@@ -525,7 +573,20 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         s +=
             "    # stable_markers: [A, B, C]      # markers that move only with the skull (>= 3)\n";
     }
-    if g.clips.is_empty() {
+    if let Some((column, runs)) = &labelled {
+        s += &format!(
+            "    csv: {{ label_column: {} }}   # suggested: its labels mark {} segments of the take\n",
+            scalar(column),
+            runs.len()
+        );
+        s += "    clips_from_labels: true      # one clip per run of equal labels, named after it; rows 0-based, inclusive:\n";
+        for (l, a, b) in runs {
+            s += &format!(
+                "    #   {l}: rows {a}-{b} ({:.2} s)\n",
+                (b - a + 1) as f64 / clip.rate_hz
+            );
+        }
+    } else if g.clips.is_empty() {
         s += "    # clips: none found; the whole file is one clip named after the set\n";
     } else {
         s += &format!(

@@ -76,6 +76,12 @@ pub enum Summary {
 
 /// Reads and summarises `path` (by extension).
 pub fn inspect(path: &Path) -> Result<Summary> {
+    inspect_with(path, &mocap::LoadOptions::default())
+}
+
+/// [`inspect`], reading a mocap file with `opts` (e.g. the rate of a CSV without a time
+/// column).
+pub fn inspect_with(path: &Path, opts: &mocap::LoadOptions) -> Result<Summary> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -84,7 +90,7 @@ pub fn inspect(path: &Path) -> Result<Summary> {
     if ext == "gltf" || ext == "glb" {
         return inspect_gltf(path).map(Summary::Gltf);
     }
-    let clip = mocap::load(path)?;
+    let clip = mocap::load_with(path, opts)?.clip;
     let m = clip.names.len();
     let frames = clip.frame_count();
     let mut gaps = Vec::new();

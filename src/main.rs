@@ -74,6 +74,10 @@ enum Command {
         /// Character name (default: the mesh's file name).
         #[arg(long)]
         name: Option<String>,
+        /// Frame rate of a CSV capture that does not state one (no time column); written
+        /// into the recipe as the expression set's `rate_hz`.
+        #[arg(long, value_name = "HZ", value_parser = parse_rate)]
+        rate: Option<f64>,
         /// The recipe to write.
         #[arg(long, short = 'o', default_value = "recipe.yaml")]
         out: PathBuf,
@@ -137,6 +141,9 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Frame rate of a CSV capture that does not state one (no time column).
+        #[arg(long, value_name = "HZ", value_parser = parse_rate)]
+        rate: Option<f64>,
     },
     /// Measure every cloning method against ground truth (an eval recipe): a table on
     /// stdout, JSON with --report, and the Markdown tables and pictures the recipe names.
@@ -469,6 +476,14 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
     }
 }
 
+fn parse_rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(r) if r.is_finite() && r > 0.0 => Ok(r),
+        Ok(_) => Err("a frame rate is a positive number of frames per second".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// `K/N` with 1 <= K <= N.
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 1/4")?;
@@ -551,6 +566,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             mocap,
             markers,
             name,
+            rate,
             out,
             force,
         } => {
@@ -566,6 +582,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 markers,
                 recipe: out.clone(),
                 name,
+                rate_hz: rate,
             };
             let (text, notes) = facebake::init::starter_recipe(&opts)?;
             facebake::export::write::write_atomic(&out, text.as_bytes())
@@ -645,8 +662,11 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             Ok(())
         }
-        Command::Inspect { file, json } => {
-            let summary = facebake::inspect::inspect(&file)?;
+        Command::Inspect { file, json, rate } => {
+            let summary = facebake::inspect::inspect_with(
+                &file,
+                &facebake::mocap::LoadOptions::with_rate(rate),
+            )?;
             if json {
                 println!(
                     "{}",

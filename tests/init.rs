@@ -132,3 +132,74 @@ fn init_on_the_real_jaw_take_finds_the_hand_picked_clips() {
     assert_eq!(code, 0, "{err}");
     assert!(out.ends_with("ok\n"), "{out}");
 }
+
+/// The demo capture as a CSV without a time column, its rows labelled by a `Stimulus`
+/// column: `neutral` for the 30 rows before the expressions, `e1`..`e6` for each of them.
+/// Its `Frame` column skips a number once (a warning of the reader's).
+fn labelled_csv(path: &Path) {
+    let clip = facebake::mocap::load(&fixtures().join("demo_expressions.trc")).unwrap();
+    let m = clip.names.len();
+    let mut s: Vec<String> = clip
+        .names
+        .iter()
+        .flat_map(|n| ["x", "y", "z"].map(|c| format!("{n}_{c}")))
+        .collect();
+    s.insert(0, "Frame".into());
+    s.push("Stimulus".into());
+    let mut text = s.join(";") + "\n";
+    for f in 0..clip.frame_count() {
+        let mut row: Vec<String> = (0..m)
+            .flat_map(|k| clip.positions[f * m + k].map(|x| format!("{x}")))
+            .collect();
+        row.insert(0, (f + 1 + usize::from(f >= 200)).to_string());
+        row.push(match f {
+            0..30 => "neutral".into(),
+            _ => format!("e{}", (f - 30) / 70 + 1),
+        });
+        text += &(row.join(";") + "\n");
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn a_csv_without_a_rate_is_inspected_and_started_with_rate_and_its_label_column() {
+    let dir = temp_dir("init-csv");
+    let csv = dir.join("take.csv");
+    labelled_csv(&csv);
+    // Without a rate the reader cannot go on, and says how to give one.
+    let (code, _, err) = facebake(&["inspect", s(&csv)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("take.csv") && err.contains("`rate_hz`") && err.contains("--rate HZ"),
+        "{err}"
+    );
+    let (code, out, err) = facebake(&["inspect", s(&csv), "--rate", "60"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("41 markers, 450 frames at 60 Hz"), "{out}");
+    let (code, _, err) = facebake(&["inspect", s(&csv), "--rate", "0"]);
+    assert_eq!(code, 2, "{err}");
+
+    let fx = fixtures();
+    let (mesh, map) = (fx.join("demo_head.glb"), fx.join("demo_head.markers.yaml"));
+    let recipe = dir.join("recipe.yaml");
+    let (code, _, err) = init(&mesh, &csv, Some(&map), &recipe, &[]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("--rate HZ"), "{err}");
+    let (code, _, err) = init(&mesh, &csv, Some(&map), &recipe, &["--rate", "60"]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    for line in [
+        "rate_hz: 60 ",
+        "csv: { label_column: Stimulus }",
+        "clips_from_labels: true",
+        "neutral_clip: neutral ",
+        "#   e6: rows 380-449 (1.17 s)",
+    ] {
+        assert!(text.contains(line), "`{line}` in\n{text}");
+    }
+    assert!(!text.contains("neutral_frame:"), "{text}");
+    // The recipe as written is one a bake accepts: the six expressions and the neutral.
+    let (code, out, err) = facebake(&["check", s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("41 markers mapped, 7 clips"), "{out}");
+}

@@ -1015,7 +1015,7 @@ fn mocap_csv_blenderface_subject_01() {
     // No time column and no rate in the file: an error that says to set it.
     let msg = mocap::load(&path).unwrap_err().to_string();
     assert!(
-        msg.contains("Subject_01.csv") && msg.contains("set the rate"),
+        msg.contains("Subject_01.csv") && msg.contains("`rate_hz`") && msg.contains("--rate HZ"),
         "{msg}"
     );
 
@@ -1199,7 +1199,7 @@ fn mocap_csv_rate_from_time_options_or_error() {
         24.0
     );
     let e = csv::parse(t, &csv_opts(None)).unwrap_err();
-    assert!(e.message.contains("set the rate"), "{e:?}");
+    assert!(e.message.contains("`rate_hz`"), "{e:?}");
     assert!(csv::parse(t, &csv_opts(Some(0.0))).is_err());
     assert!(csv::parse(t, &csv_opts(Some(f64::NAN))).is_err());
 }

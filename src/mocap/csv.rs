@@ -752,7 +752,7 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             return Err(CsvError {
                 line: None,
                 column: None,
-                message: "the file has no time column, so its frame rate is unknown: set the rate (rate_hz)".into(),
+                message: "the file has no time column, so its frame rate is unknown: give it (`rate_hz` on the expression set in a recipe, `--rate HZ` for `inspect` and `init`)".into(),
             });
         }
     };

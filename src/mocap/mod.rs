@@ -229,6 +229,15 @@ pub struct LoadOptions {
     pub csv: csv::CsvOptions,
 }
 
+impl LoadOptions {
+    /// The defaults, with the frame rate for a file that does not state one.
+    pub fn with_rate(rate_hz: Option<f64>) -> Self {
+        let mut o = Self::default();
+        o.csv.rate_hz = rate_hz;
+        o
+    }
+}
+
 /// The file formats [`load_with`] reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
@@ -246,6 +255,39 @@ pub struct Loaded {
     pub frame_labels: Option<Vec<String>>,
     /// Processor type, storage and sizes of a C3D file.
     pub c3d: Option<c3d::C3dInfo>,
+    /// Header names of the CSV columns that were not read (not a marker, the frame, the
+    /// time or the label column); empty for the other formats.
+    pub ignored_columns: Vec<String>,
+}
+
+/// A labelled segment of a take: `(label, first row, last row)`, rows 0-based, inclusive.
+pub type LabelRun = (String, usize, usize);
+
+/// Runs of equal, non-empty labels: `(name, first row, last row)`, in file order. A label
+/// that comes back later gets `_2`, `_3`... so clip names stay unique.
+pub fn label_runs(labels: &[String]) -> Vec<LabelRun> {
+    let mut runs: Vec<LabelRun> = Vec::new();
+    let mut seen: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+    let mut r = 0;
+    while r < labels.len() {
+        let label = labels[r].trim();
+        let start = r;
+        while r + 1 < labels.len() && labels[r + 1].trim() == label {
+            r += 1;
+        }
+        if !label.is_empty() {
+            let n = seen.entry(label).or_insert(0);
+            *n += 1;
+            let name = if *n == 1 {
+                label.to_string()
+            } else {
+                format!("{label}_{n}")
+            };
+            runs.push((name, start, r));
+        }
+        r += 1;
+    }
+    runs
 }
 
 /// Reads a mocap file, picking the reader by extension (`.trc`, `.c3d`, `.csv`/`.tsv`),
@@ -278,6 +320,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
                 format: Format::Trc,
                 frame_labels: None,
                 c3d: None,
+                ignored_columns: Vec::new(),
             })
         }
         "c3d" => {
@@ -288,6 +331,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
                 format: Format::C3d,
                 frame_labels: None,
                 c3d: Some(r.info),
+                ignored_columns: Vec::new(),
             })
         }
         "csv" | "tsv" => {
@@ -303,14 +347,19 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
                 format: Format::Csv,
                 frame_labels: r.labels,
                 c3d: None,
+                ignored_columns: r.ignored_columns,
             })
         }
         _ => Err(mocap_err(
             None,
             None,
-            format!(
-                "unsupported mocap format `.{ext}` (this version reads .trc, .c3d, .csv and .tsv)"
-            ),
+            if ext.is_empty() {
+                "no file extension to tell the mocap format by (this version reads .trc, .c3d, .csv and .tsv)".into()
+            } else {
+                format!(
+                    "unsupported mocap format `.{ext}` (this version reads .trc, .c3d, .csv and .tsv)"
+                )
+            },
         )),
     }
 }
@@ -318,6 +367,25 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn label_runs_name_each_segment_once() {
+        let l: Vec<String> = [
+            "", "", "neutral", "neutral", "happy", "", "happy", "happy", "",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(
+            label_runs(&l),
+            vec![
+                ("neutral".to_string(), 2, 3),
+                ("happy".to_string(), 4, 4),
+                ("happy_2".to_string(), 6, 7)
+            ]
+        );
+        assert!(label_runs(&[]).is_empty());
+    }
 
     #[test]
     fn names_are_made_unique() {

@@ -258,7 +258,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 let file = existing(format!("{skey}.file"), rel)?;
                 let loaded = crate::mocap::load_with(&file, &load)?;
                 let labels = loaded.frame_labels.unwrap_or_default();
-                let runs = label_runs(&labels);
+                let runs = crate::mocap::label_runs(&labels);
                 if runs.is_empty() {
                     return Err(key_err(
                         lkey,
@@ -701,33 +701,6 @@ fn mesh_select(
     })
 }
 
-/// Runs of equal, non-empty labels: `(name, first row, last row)`, in file order. A label
-/// that comes back later gets `_2`, `_3`... so clip names stay unique.
-fn label_runs(labels: &[String]) -> Vec<(String, usize, usize)> {
-    let mut runs: Vec<(String, usize, usize)> = Vec::new();
-    let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut r = 0;
-    while r < labels.len() {
-        let label = labels[r].trim();
-        let start = r;
-        while r + 1 < labels.len() && labels[r + 1].trim() == label {
-            r += 1;
-        }
-        if !label.is_empty() {
-            let n = seen.entry(label).or_insert(0);
-            *n += 1;
-            let name = if *n == 1 {
-                label.to_string()
-            } else {
-                format!("{label}_{n}")
-            };
-            runs.push((name, start, r));
-        }
-        r += 1;
-    }
-    runs
-}
-
 /// Removes `.` and `name/..` components without touching the file system, so messages
 /// and reports show `fixtures/x.glb` rather than `recipes/../fixtures/x.glb`.
 pub fn normalize(path: &Path) -> PathBuf {
@@ -750,29 +723,5 @@ pub fn normalize(path: &Path) -> PathBuf {
         PathBuf::from(".")
     } else {
         out.iter().collect()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn label_runs_name_each_segment_once() {
-        let l: Vec<String> = [
-            "", "", "neutral", "neutral", "happy", "", "happy", "happy", "",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        assert_eq!(
-            label_runs(&l),
-            vec![
-                ("neutral".to_string(), 2, 3),
-                ("happy".to_string(), 4, 4),
-                ("happy_2".to_string(), 6, 7)
-            ]
-        );
-        assert!(label_runs(&[]).is_empty());
     }
 }
