@@ -787,6 +787,9 @@ fn place_clips(
     let report = &mut target.report;
     let mut clips = Vec::new();
     let mut problems = Vec::new();
+    // A file read by several clips is reported once; rotated clips in one warning.
+    let mut files_warned = BTreeSet::new();
+    let mut rotated: Vec<(&str, f64)> = Vec::new();
     for (&ci, cleaned) in ch.clips.iter().zip(cleaned) {
         let cp = &plan.clips[ci];
         let clean_err = |message: String| clean_error(cp, message);
@@ -808,7 +811,7 @@ fn place_clips(
             }
         };
         if align.rotation_deg > 45.0 {
-            report.warnings.push(format!("clip `{}`: the capture is rotated {:.0} degrees against the target; check the marker map and up_axis", cp.name, align.rotation_deg));
+            rotated.push((&cp.name, align.rotation_deg));
         }
         let fapu = match plan.solve.normalize {
             Normalize::Global => None,
@@ -849,7 +852,12 @@ fn place_clips(
                 *d = scene_to_solve.apply_vector(*d);
             }
         }
-        for w in &source.warnings {
+        let file_warnings = if files_warned.insert(file_key(cp)) {
+            source.warnings.as_slice()
+        } else {
+            &[]
+        };
+        for w in file_warnings {
             report.warnings.push(format!(
                 "{}{}: {}",
                 cp.file.display(),
@@ -887,10 +895,45 @@ fn place_clips(
         });
     }
 
+    if let Some(w) = rotation_warning(&rotated) {
+        report.warnings.push(w);
+    }
     if !problems.is_empty() {
         return Err(Error::from_many(problems));
     }
     Ok(clips)
+}
+
+/// One warning for the clips whose capture is turned more than 45° against the target:
+/// `(clip, degrees)`.
+fn rotation_warning(rotated: &[(&str, f64)]) -> Option<String> {
+    const LISTED: usize = 3;
+    let (lo, hi) = rotated
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &(_, d)| {
+            (lo.min(d), hi.max(d))
+        });
+    let mut clips = rotated
+        .iter()
+        .take(LISTED)
+        .map(|(c, _)| format!("`{c}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if rotated.len() > LISTED {
+        clips += &format!(" and {} more", rotated.len() - LISTED);
+    }
+    let degrees = if hi.round() == lo.round() {
+        format!("{hi:.0}")
+    } else {
+        format!("{lo:.0} to {hi:.0}")
+    };
+    (!rotated.is_empty()).then(|| {
+        format!(
+            "{} {}: the capture is rotated {degrees} degrees against the target; check the marker map and up_axis",
+            if rotated.len() == 1 { "clip" } else { "clips" },
+            clips
+        )
+    })
 }
 
 /// Head poses fitted in the scene, as maps of solve (mesh) space: `S⁻¹ ∘ P ∘ S`. Rigid
@@ -1487,5 +1530,37 @@ fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) 
             .map(|u| d.refine_rotations(u, iterations))
             .collect(),
         _ => shapes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rotation_warning;
+
+    #[test]
+    fn rotated_clips_are_one_warning() {
+        assert_eq!(rotation_warning(&[]), None);
+        let one = rotation_warning(&[("smile", 89.6)]).unwrap();
+        assert!(
+            one.starts_with("clip `smile`: the capture is rotated 90 degrees"),
+            "{one}"
+        );
+        let same = rotation_warning(&[("a", 83.2), ("b", 82.9)]).unwrap();
+        assert!(
+            same.starts_with("clips `a`, `b`: the capture is rotated 83 degrees"),
+            "{same}"
+        );
+        let five: Vec<(&str, f64)> = ["a", "b", "c", "d", "e"]
+            .iter()
+            .zip([80.0, 95.0, 90.0, 91.0, 88.0])
+            .map(|(&c, d)| (c, d))
+            .collect();
+        let many = rotation_warning(&five).unwrap();
+        assert!(
+            many.starts_with(
+                "clips `a`, `b`, `c` and 2 more: the capture is rotated 80 to 95 degrees"
+            ),
+            "{many}"
+        );
     }
 }

@@ -202,4 +202,7 @@ fn a_csv_without_a_rate_is_inspected_and_started_with_rate_and_its_label_column(
     let (code, out, err) = facebake(&["check", s(&recipe)]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("41 markers mapped, 7 clips"), "{out}");
+    // The file's warning once, not once for each of the seven clips that read it.
+    assert_eq!(out.matches("take.csv:").count(), 1, "{out}");
+    assert!(out.contains("do not count up by one"), "{out}");
 }
