@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::mocap;
+use crate::report::count;
 
 /// Gaps of one marker.
 #[derive(Debug, Clone, Serialize)]
@@ -261,8 +262,11 @@ impl Summary {
                 }
                 for g in &m.gaps {
                     s += &format!(
-                        "gap: {} misses {} samples in {} gap(s), longest {} frames\n",
-                        g.marker, g.missing_samples, g.gaps, g.longest_gap
+                        "gap: {} misses {} in {}, longest {}\n",
+                        g.marker,
+                        count(g.missing_samples, "sample"),
+                        count(g.gaps, "gap"),
+                        count(g.longest_gap, "frame")
                     );
                 }
                 for w in &m.warnings {
@@ -285,10 +289,10 @@ impl Summary {
                     );
                     for (i, p) in m.primitives.iter().enumerate() {
                         s += &format!(
-                            "  primitive {i}: {} vertices, {} triangles, {} targets, attributes {}\n",
+                            "  primitive {i}: {} vertices, {} triangles, {}, attributes {}\n",
                             p.vertices,
                             p.triangles,
-                            p.targets,
+                            count(p.targets, "target"),
                             p.attributes.join(" ")
                         );
                     }
@@ -298,11 +302,11 @@ impl Summary {
                 }
                 for a in &g.animations {
                     s += &format!(
-                        "animation {}: {} channel(s) ({}), {} keys, {:.3} s\n",
+                        "animation {}: {} ({}), {}, {:.3} s\n",
                         a.name.as_deref().unwrap_or("<unnamed>"),
-                        a.channels,
+                        count(a.channels, "channel"),
                         a.paths.join(", "),
-                        a.keys,
+                        count(a.keys, "key"),
                         a.duration_s
                     );
                 }

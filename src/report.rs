@@ -196,6 +196,11 @@ fn more(n: usize, noun: &str) -> String {
     format!("{n} more {noun}{}", plural(n))
 }
 
+/// "1 target", "2 targets".
+pub(crate) fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", plural(n))
+}
+
 fn plural(n: usize) -> &'static str {
     if n == 1 { "" } else { "s" }
 }

@@ -191,7 +191,7 @@ fn inspect_summarises_mocap_and_gltf_and_fails_on_garbage() {
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("41 markers, 450 frames at 60 Hz")
-            && out.contains("gap: Lcheek_Outside misses 4 samples"),
+            && out.contains("gap: Lcheek_Outside misses 4 samples in 1 gap, longest 4 frames"),
         "{out}"
     );
     let (code, out, _) = facebake(&[
