@@ -117,6 +117,14 @@ pub fn bake_with_progress(
             "output.combined writes one file from every character, so a shard cannot bake a part of it; bake without --shard".into(),
         ));
     }
+    let dir = &plan.output.dir;
+    if dir.exists() && !dir.is_dir() {
+        // Found now, not after every character is solved.
+        return Err(Error::Usage(format!(
+            "{}: the output folder is a file (--out, or the recipe's output.dir, names a folder)",
+            dir.display()
+        )));
+    }
     let mine = shard_characters(plan, opts.shard);
     let mut report = BakeReport {
         facebake: env!("CARGO_PKG_VERSION").into(),

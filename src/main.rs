@@ -555,7 +555,12 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             if stale > 0 {
                 eprintln!(
-                    "error: {stale} output(s) do not match the recipe and its inputs; bake again"
+                    "error: {}; bake again",
+                    if stale == 1 {
+                        "1 output does not match the recipe and its inputs".to_string()
+                    } else {
+                        format!("{stale} outputs do not match the recipe and its inputs")
+                    }
                 );
                 return Err(facebake::Error::Stale(stale));
             }

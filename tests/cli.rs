@@ -249,8 +249,9 @@ fn second_bake_skips_and_verify_names_what_is_stale() {
     let trc = dir.join("fixtures/demo_expressions.trc");
     let text = std::fs::read_to_string(&trc).unwrap();
     std::fs::write(&trc, text.clone() + "\n").unwrap();
-    let (code, stdout, _) = facebake(&["verify", s(&recipe), "--out", s(&out)]);
+    let (code, stdout, err) = facebake(&["verify", s(&recipe), "--out", s(&out)]);
     assert_eq!(code, 1);
+    assert!(err.contains("1 output does not match"), "{err}");
     assert!(
         stdout.contains("stale demo_head: input changed")
             && stdout.contains("demo_expressions.trc"),
@@ -283,6 +284,14 @@ fn second_bake_skips_and_verify_names_what_is_stale() {
     // --force bakes even when up to date.
     let (_, stdout, _) = facebake(&["bake", s(&recipe), "--out", s(&out), "--force"]);
     assert!(stdout.contains("6 targets"), "{stdout}");
+
+    // An output folder that is a file is refused before anything is solved, and kept.
+    let file = dir.join("a_file");
+    std::fs::write(&file, "mine").unwrap();
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&file)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("a_file: the output folder is a file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
 }
 
 #[test]
