@@ -255,17 +255,8 @@ pub fn run(
     no_sheet: bool,
 ) -> Result<CaptureOutput> {
     let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
+    recipe::check_version(&text, recipe_path, "capture recipe ")?;
     let r: CaptureRecipe = recipe::from_yaml(&text, recipe_path)?;
-    if r.version != 1 {
-        return Err(key_err(
-            recipe_path,
-            "version",
-            format!(
-                "version {} is not supported (this facebake reads capture recipe version 1)",
-                r.version
-            ),
-        ));
-    }
     if r.methods.is_empty() {
         return Err(key_err(recipe_path, "methods", "no methods".into()));
     }

@@ -393,18 +393,8 @@ fn default_motion_scale() -> f64 {
 
 /// Parses eval recipe text. `path` is used in messages only.
 pub fn parse(text: &str, path: &Path) -> Result<EvalRecipe> {
-    let r: EvalRecipe = crate::recipe::from_yaml(text, path)?;
-    if r.version != 1 {
-        return Err(Error::RecipeKey {
-            path: path.into(),
-            key: "version".into(),
-            message: format!(
-                "version {} is not supported (this facebake reads eval recipe version 1)",
-                r.version
-            ),
-        });
-    }
-    Ok(r)
+    crate::recipe::check_version(text, path, "eval recipe ")?;
+    crate::recipe::from_yaml(text, path)
 }
 
 /// A method with its options resolved.
@@ -991,6 +981,16 @@ mod tests {
         assert!(
             msg.starts_with("e.yaml:3:") && msg.contains("far_mm"),
             "{msg}"
+        );
+    }
+
+    #[test]
+    fn another_version_is_named_before_its_keys() {
+        let newer = MIN.replace("version: 1\n", "version: 2\nshapes_dir: s\n");
+        let msg = parse(&newer, Path::new("e.yaml")).unwrap_err().to_string();
+        assert_eq!(
+            msg,
+            "e.yaml: version: version 2 is not supported (this facebake reads eval recipe version 1)"
         );
     }
 }

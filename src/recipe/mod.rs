@@ -650,27 +650,33 @@ pub(crate) fn parse_marker_map(text: &str, path: &Path) -> Result<BTreeMap<Strin
 
 /// Parses recipe text. `path` is used in error messages only.
 pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
-    // The version first: a recipe of another version is told so, not that its keys are
-    // unknown or missing here. (A recipe that parses has a mapping at the top, so this
-    // reads its version whenever it has one: the version is checked here only.)
+    check_version(text, path, "")?;
+    from_yaml(text, path)
+}
+
+/// The version of a recipe (`kind` names which: "" for a bake recipe, "eval recipe "...),
+/// read before its keys: a recipe of another version is told so, not that its keys are
+/// unknown or missing here. A text whose top is not a mapping with a `version` passes
+/// here; its full parse says what is wrong.
+pub(crate) fn check_version(text: &str, path: &Path, kind: &str) -> Result<()> {
     #[derive(serde::Deserialize)]
     struct Versioned {
         version: Option<serde_norway::Value>,
     }
-    if let Ok(Versioned { version: Some(v) }) = from_yaml::<Versioned>(text, path)
-        && v.as_u64() != Some(1)
-    {
-        let shown = serde_norway::to_string(&v).unwrap_or_default();
-        return Err(Error::RecipeKey {
-            path: path.into(),
-            key: "version".into(),
-            message: format!(
-                "version {} is not supported (this facebake reads version 1)",
-                shown.trim()
-            ),
-        });
+    match from_yaml::<Versioned>(text, path) {
+        Ok(Versioned { version: Some(v) }) if v.as_u64() != Some(1) => {
+            let shown = serde_norway::to_string(&v).unwrap_or_default();
+            Err(Error::RecipeKey {
+                path: path.into(),
+                key: "version".into(),
+                message: format!(
+                    "version {} is not supported (this facebake reads {kind}version 1)",
+                    shown.trim()
+                ),
+            })
+        }
+        _ => Ok(()),
     }
-    from_yaml(text, path)
 }
 
 /// Parses YAML `text` into `T`, with the file's `line:column` on errors. The one place YAML
