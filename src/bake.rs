@@ -1023,8 +1023,9 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
             factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
             if st.held_vertices > 0 {
                 warnings.push(format!(
-                    "{} piece(s) of the mesh with no marker ({} vertices) are held at rest",
-                    st.held_pieces, st.held_vertices
+                    "{} of the mesh with no marker ({} vertices): held at rest",
+                    crate::report::count(st.held_pieces, "piece"),
+                    st.held_vertices
                 ));
             }
             if st.weights.degenerate_triangles > 0 {
@@ -1274,8 +1275,9 @@ fn finish(
         1 + usize::from(with_normals) + usize::from(with_normals && asset.has_tangents());
     if targets.len() * attributes > 8 {
         report.warnings.push(format!(
-            "{} targets x {attributes} attribute(s) = {} morphed attributes; the glTF spec only guarantees 8 active at once (three.js and Blender blend all of them)",
+            "{} targets x {} = {} morphed attributes; the glTF spec only guarantees 8 active at once (three.js and Blender blend all of them)",
             targets.len(),
+            crate::report::count(attributes, "attribute"),
             targets.len() * attributes
         ));
     }

@@ -441,16 +441,16 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
         let name = &opts.markers[k];
         let rows_of_k: Vec<usize> = unfilled.iter().filter(|u| u.0 == k).map(|u| u.1).collect();
         return Err(format!(
-            "marker `{name}` is missing at {} frame(s) from row {f0} to {} that neither interpolation (gaps up to {} frames) nor the rigid group of its neighbours can fill; set `gaps: {{ unfillable: hold }}` or `drop`, or choose other frames",
-            rows_of_k.len(),
+            "marker `{name}` is missing at {} from row {f0} to {} that neither interpolation (gaps up to {} frames) nor the rigid group of its neighbours can fill; set `gaps: {{ unfillable: hold }}` or `drop`, or choose other frames",
+            crate::report::count(rows_of_k.len(), "frame"),
             rows_of_k.last().expect("non-empty"),
             opts.gaps.max_interpolate
         ));
     }
     if frames.len() < 2 {
         return Err(format!(
-            "only {} frame(s) left after dropping unfillable ones; a clip needs at least 2",
-            frames.len()
+            "only {} left after dropping unfillable ones; a clip needs at least 2",
+            crate::report::count(frames.len(), "frame")
         ));
     }
     report.frames = frames.len();

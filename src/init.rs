@@ -490,9 +490,9 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
             );
             if !unknown.is_empty() {
                 notes.push(format!(
-                    "{}: {} mapped marker(s) are not in the capture: {} (check will fail until they are renamed or removed)",
+                    "{}: {} not in the capture: {} (check will fail until they are renamed or removed)",
                     map.display(),
-                    unknown.len(),
+                    crate::report::count(unknown.len(), "mapped marker"),
                     unknown.join(", ")
                 ));
             }

@@ -290,8 +290,9 @@ impl BakeReport {
             .count();
         let warnings: usize = self.characters.iter().map(|c| c.warnings.len()).sum();
         s += &format!(
-            "{baked} baked, {} up to date, {warnings} warning(s); ",
-            self.characters.len() - baked
+            "{baked} baked, {} up to date, {}; ",
+            self.characters.len() - baked,
+            count(warnings, "warning")
         );
         s += &format!(
             "done in {:.2} s ({} thread{}, peak memory {:.0} MiB)\n",
@@ -328,6 +329,8 @@ mod tests {
         assert!(one.contains("  ... 1 more warning (all in"), "{one}");
         let two = summary(SUMMARY_WARNINGS + 2);
         assert!(two.contains("  ... 2 more warnings (all in"), "{two}");
+        assert!(summary(1).contains("1 baked, 0 up to date, 1 warning; "));
+        assert!(two.contains(&format!("{} warnings; ", SUMMARY_WARNINGS + 2)));
         let threads = |threads: usize| {
             BakeReport {
                 threads,

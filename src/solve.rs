@@ -68,7 +68,7 @@ pub enum SolveError {
     #[error(transparent)]
     Laplacian(#[from] laplacian::LaplacianError),
     #[error(
-        "{pieces} connected piece(s) of the mesh ({vertices} vertices, first vertex {first}) have no marker; map a marker onto them or set `unconstrained: rest`"
+        "{} of the mesh with no marker ({vertices} vertices, first vertex {first}); map a marker onto each or set `unconstrained: rest`", crate::report::count(*pieces, "connected piece")
     )]
     Unconstrained {
         pieces: usize,

@@ -902,7 +902,7 @@ fn tangent_deltas_keep_tangents_unit_and_orthogonal_to_the_deformed_normals() {
     assert!(
         rep.warnings
             .iter()
-            .any(|w| w.contains("x 3 attribute(s) = 18")),
+            .any(|w| w.contains("x 3 attributes = 18")),
         "{:?}",
         rep.warnings
     );

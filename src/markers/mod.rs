@@ -409,7 +409,7 @@ fn flags_text(flags: &[regions::Flag]) -> String {
     if flags.is_empty() {
         return "regions: every marker is where its name says\n".into();
     }
-    let mut s = format!("regions: {} flag(s)\n", flags.len());
+    let mut s = format!("regions: {}\n", crate::report::count(flags.len(), "flag"));
     for f in flags {
         s += &format!("  FLAG {}: {}\n", f.marker, f.message);
     }

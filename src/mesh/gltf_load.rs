@@ -495,9 +495,9 @@ fn pick_parts(doc: &gltf::Document, select: &MeshSelect) -> Result<Vec<Picked>, 
         let mesh = doc.meshes().nth(mesh_index).expect("index from pick_mesh");
         if select.primitive >= mesh.primitives().len() {
             return Err(format!(
-                "mesh `{}` has {} primitive(s); primitive {} does not exist",
+                "mesh `{}` has {}; primitive {} does not exist",
                 mesh.name().unwrap_or("mesh"),
-                mesh.primitives().len(),
+                crate::report::count(mesh.primitives().len(), "primitive"),
                 select.primitive
             ));
         }

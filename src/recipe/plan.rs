@@ -221,8 +221,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             return Err(key_err(
                 format!("{skey}.stable_markers"),
                 format!(
-                    "{} marker(s) given; a rigid fit needs at least 3 (or an empty list for none)",
-                    stable.len()
+                    "{} given; a rigid fit needs at least 3 (or an empty list for none)",
+                    crate::report::count(stable.len(), "marker")
                 ),
             ));
         }
@@ -656,8 +656,8 @@ fn mesh_select(
                     return Err((
                         format!("{rkey}.markers"),
                         format!(
-                            "{} distinct marker(s); a rigid fit needs at least 3",
-                            distinct.len()
+                            "{}; a rigid fit needs at least 3",
+                            crate::report::count(distinct.len(), "distinct marker")
                         ),
                     ));
                 }
