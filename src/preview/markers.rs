@@ -3,7 +3,7 @@
 
 use image::RgbaImage;
 
-use super::{Rgb, View, canvas, depth_buffer, draw_text, fill_disc, render};
+use super::{Rgb, View, canvas, depth_buffer, draw_text, fill_disc, font, render};
 use crate::geom::{self, M3, V3};
 
 const INK: [u8; 4] = [40, 40, 40, 255];
@@ -78,6 +78,7 @@ pub fn marker_sheet(
         let mut im = render(positions, triangles, colours, &view);
         // Dots hidden behind the surface are not drawn: compare with a depth probe.
         let depth = depth_buffer(positions, triangles, &view);
+        let mut shown = Vec::new();
         for d in dots {
             let q = view.project(d.position);
             let (x, y) = (q[0].floor() as i64, q[1].floor() as i64);
@@ -89,7 +90,15 @@ pub fn marker_sheet(
                 continue;
             }
             fill_disc(&mut im, q[0], q[1], d.radius, d.colour);
-            draw_text(&mut im, x + 4, y - 3, &d.label, d.label_colour, 1);
+            shown.push((x, y, d));
+        }
+        let anchors: Vec<(i64, i64, u32)> = shown
+            .iter()
+            .map(|&(x, y, d)| (x, y, font::text_width(&d.label, 1)))
+            .collect();
+        let size = (w as i64, height as i64);
+        for ((lx, ly), &(_, _, d)) in place_labels(&anchors, size).into_iter().zip(&shown) {
+            draw_text(&mut im, lx, ly, &d.label, d.label_colour, 1);
         }
         super::blit(
             &mut img,
@@ -99,4 +108,85 @@ pub fn marker_sheet(
         );
     }
     img
+}
+
+/// Text height of a label (the font's 7 rows at scale 1).
+const LABEL_H: i64 = 7;
+
+/// Where to draw the labels of dots at `(x, y)` whose text is `w` pixels wide, in a
+/// `width` × `height` picture: for each, the first of a few places around its dot (right,
+/// left, above, below, then one and two rows up and down on either side) that covers no
+/// label placed before it, no dot and no edge; else the place that covers least (text cut
+/// off by the edge counting a hundredfold). Placed top to bottom, then left to right, so
+/// the result does not depend on the order of the dots.
+fn place_labels(dots: &[(i64, i64, u32)], (width, height): (i64, i64)) -> Vec<(i64, i64)> {
+    type Rect = (i64, i64, i64, i64); // x0, y0, x1, y1 (exclusive)
+    let dot_boxes: Vec<Rect> = dots
+        .iter()
+        .map(|&(x, y, _)| (x - 2, y - 2, x + 3, y + 3))
+        .collect();
+    let mut order: Vec<usize> = (0..dots.len()).collect();
+    order.sort_by_key(|&i| (dots[i].1, dots[i].0, i));
+    let mut placed: Vec<Rect> = Vec::new();
+    let mut at = vec![(0, 0); dots.len()];
+    for i in order {
+        let (x, y, w) = dots[i];
+        let w = w as i64;
+        let (right, left, row) = (x + 4, x - 4 - w, LABEL_H + 2);
+        let mut candidates = vec![
+            (right, y - 3),
+            (left, y - 3),
+            (x - w / 2, y - 4 - LABEL_H),
+            (x - w / 2, y + 5),
+        ];
+        for k in 1..=2 {
+            for side in [right, left] {
+                candidates.extend([(side, y - 3 - k * row), (side, y - 3 + k * row)]);
+            }
+        }
+        let covered = |&(lx, ly): &(i64, i64)| -> i64 {
+            let r = (lx - 1, ly - 1, lx + w + 1, ly + LABEL_H + 1);
+            let area = |b: Rect| {
+                (r.2.min(b.2) - r.0.max(b.0)).max(0) * (r.3.min(b.3) - r.1.max(b.1)).max(0)
+            };
+            let inside = area((0, 0, width, height));
+            let off = (r.2 - r.0) * (r.3 - r.1) - inside;
+            100 * off
+                + placed
+                    .iter()
+                    .chain(&dot_boxes)
+                    .map(|&b| area(b))
+                    .sum::<i64>()
+        };
+        let (lx, ly) = candidates
+            .iter()
+            .copied()
+            .min_by_key(|c| covered(c))
+            .expect("candidates");
+        placed.push((lx - 1, ly - 1, lx + w + 1, ly + LABEL_H + 1));
+        at[i] = (lx, ly);
+    }
+    at
+}
+
+#[cfg(test)]
+mod tests {
+    use super::place_labels;
+
+    #[test]
+    fn labels_of_close_dots_do_not_cover_each_other() {
+        // Three dots in a row 10 px apart, labels 40 px wide: right of each would overlap.
+        let dots = [(100, 100, 40), (110, 100, 40), (120, 100, 40)];
+        let at = place_labels(&dots, (400, 300));
+        for a in 0..3 {
+            for b in a + 1..3 {
+                let (pa, pb) = (at[a], at[b]);
+                let apart = pa.0 + 40 <= pb.0 || pb.0 + 40 <= pa.0 || (pa.1 - pb.1).abs() >= 7;
+                assert!(apart, "{a} at {pa:?}, {b} at {pb:?}");
+            }
+        }
+        // A lone dot keeps its label on its right; at the right edge, on its left.
+        assert_eq!(place_labels(&[(50, 60, 30)], (400, 300)), [(54, 57)]);
+        assert_eq!(place_labels(&[(390, 60, 30)], (400, 300)), [(356, 57)]);
+    }
 }
