@@ -7,6 +7,7 @@
 //! that moves most like a rigid skull) and the clips (the stretches where the stabilized
 //! face moves away from the neutral pose). Everything else is a commented default.
 
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
 use crate::clean::auto_neutral;
@@ -364,15 +365,37 @@ fn mesh_info(path: &Path) -> Result<MeshInfo> {
     })
 }
 
-/// The unit in which an OBJ `span` units across (bounding-box diagonal) is a head's size,
-/// 0.15-0.6 m, if exactly one is.
-fn obj_units_guess(span: f64) -> Option<&'static str> {
+/// A head's size: the bounding-box diagonal of a head mesh, in metres.
+const HEAD_SPAN_M: RangeInclusive<f64> = 0.15..=0.6;
+
+/// The span of a face's markers (bounding-box diagonal of the neutral pose), in metres:
+/// the 41 markers of the demo capture span 0.14 m, those of the animface takes 0.25 m.
+const FACE_MARKERS_SPAN_M: RangeInclusive<f64> = 0.08..=0.45;
+
+/// The unit (mm, cm or m) in which `span` file units are `size` metres, if exactly one is.
+fn units_guess(span: f64, size: &RangeInclusive<f64>) -> Option<&'static str> {
     let fits: Vec<&str> = [("m", 1.0), ("cm", 0.01), ("mm", 0.001)]
         .into_iter()
-        .filter(|(_, to_m)| (0.15..=0.6).contains(&(span * to_m)))
+        .filter(|(_, to_m)| size.contains(&(span * to_m)))
         .map(|(u, _)| u)
         .collect();
     (fits.len() == 1).then(|| fits[0])
+}
+
+/// The unit in which an OBJ `span` units across (bounding-box diagonal) is a head's size,
+/// if exactly one is.
+fn obj_units_guess(span: f64) -> Option<&'static str> {
+    units_guess(span, &HEAD_SPAN_M)
+}
+
+/// Bounding-box diagonal of the markers present in `frame`, in file units.
+fn marker_span(clip: &MarkerClip, frame: usize) -> f64 {
+    let m = clip.names.len();
+    let present: Vec<V3> = (0..m)
+        .filter(|&k| clip.present[frame * m + k])
+        .map(|k| clip.positions[frame * m + k])
+        .collect();
+    crate::mesh::bbox_diagonal(&present)
 }
 
 /// Ignored CSV columns tried as a label column, in file order: init reads the file once
@@ -524,11 +547,27 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
             )
         }
         None => {
-            s += "    units: mm                       # the file does not state its units: set them\n";
-            notes.push(format!(
-                "{} does not state its units: `units: mm` is a guess",
-                opts.mocap.display()
-            ));
+            let span = marker_span(&clip, g.neutral);
+            match units_guess(span, &FACE_MARKERS_SPAN_M) {
+                Some(u) => {
+                    s += &format!(
+                        "    units: {u}                       # the file does not state its units; guessed: its markers span {span:.3} units, a face in {u}\n"
+                    );
+                    notes.push(format!(
+                        "{} does not state its units: `units: {u}` is guessed from the markers' span ({span:.3} units)",
+                        opts.mocap.display()
+                    ));
+                }
+                None => {
+                    s += &format!(
+                        "    units: mm                       # the file does not state its units: UNKNOWN, set them (its markers span {span:.3} units; a face's markers span 0.08-0.45 m)\n"
+                    );
+                    notes.push(format!(
+                        "{} does not state its units and its markers span {span:.3} units, not a face's size in mm, cm or m: `units: mm` is a placeholder; set `units`",
+                        opts.mocap.display()
+                    ));
+                }
+            }
         }
     }
     if let Some(r) = opts.rate_hz {
@@ -628,5 +667,15 @@ mod tests {
         assert_eq!(obj_units_guess(330.0), Some("mm")); // Suzanne subdiv
         assert_eq!(obj_units_guess(12.8), None); // Lee Perry-Smith: unit unknown
         assert_eq!(obj_units_guess(2.7), None); // Suzanne low-poly (Blender units)
+    }
+
+    #[test]
+    fn capture_units_are_guessed_from_a_faces_markers_or_not_at_all() {
+        let face = |span| super::units_guess(span, &super::FACE_MARKERS_SPAN_M);
+        assert_eq!(face(144.0), Some("mm")); // the demo capture
+        assert_eq!(face(24.9), Some("cm")); // the animface takes
+        assert_eq!(face(0.2), Some("m"));
+        assert_eq!(face(0.829), None); // blenderface Subject_01: its own units
+        assert_eq!(face(3.0), None);
     }
 }

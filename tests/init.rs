@@ -194,6 +194,7 @@ fn a_csv_without_a_rate_is_inspected_and_started_with_rate_and_its_label_column(
         "clips_from_labels: true",
         "neutral_clip: neutral ",
         "#   e6: rows 380-449 (1.17 s)",
+        "units: mm                       # the file does not state its units; guessed: its markers span 144.",
     ] {
         assert!(text.contains(line), "`{line}` in\n{text}");
     }
