@@ -31,7 +31,7 @@ use crate::report::{
     BakeReport, BasisReport, CharacterReport, ClipReport, CombinedReport, PartReport,
     QuantizationReport,
 };
-use crate::retarget;
+use crate::retarget::{self, AlignReport};
 use crate::scatter::{Scatter, SurfaceNormals};
 use crate::solve::Deformer;
 
@@ -795,9 +795,9 @@ fn place_clips(
     let report = &mut target.report;
     let mut clips = Vec::new();
     let mut problems = Vec::new();
-    // A file read by several clips is reported once; rotated clips in one warning.
+    // A file read by several clips is reported once; mirrored clips in one warning.
     let mut files_warned = BTreeSet::new();
-    let mut rotated: Vec<(&str, f64)> = Vec::new();
+    let mut mirrored: Vec<(&str, AlignReport)> = Vec::new();
     for (&ci, cleaned) in ch.clips.iter().zip(cleaned) {
         let cp = &plan.clips[ci];
         let clean_err = |message: String| clean_error(cp, message);
@@ -818,8 +818,8 @@ fn place_clips(
                 continue;
             }
         };
-        if align.rotation_deg > 45.0 {
-            rotated.push((&cp.name, align.rotation_deg));
+        if align.looks_mirrored() {
+            mirrored.push((&cp.name, align.clone()));
         }
         let fapu = match plan.solve.normalize {
             Normalize::Global => None,
@@ -903,7 +903,7 @@ fn place_clips(
         });
     }
 
-    if let Some(w) = rotation_warning(&rotated) {
+    if let Some(w) = mirror_warning(&mirrored) {
         report.warnings.push(w);
     }
     if !problems.is_empty() {
@@ -912,36 +912,28 @@ fn place_clips(
     Ok(clips)
 }
 
-/// One warning for the clips whose capture is turned more than 45° against the target:
-/// `(clip, degrees)`.
-fn rotation_warning(rotated: &[(&str, f64)]) -> Option<String> {
+/// One warning for the clips whose neutral markers a mirror image of the map fits far
+/// better than any rotation does: `(clip, its alignment)`, the numbers from the first.
+/// (A rotation alone is no warning: the alignment takes it out, whichever way the capture
+/// or the target faces.)
+fn mirror_warning(mirrored: &[(&str, AlignReport)]) -> Option<String> {
     const LISTED: usize = 3;
-    let (lo, hi) = rotated
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &(_, d)| {
-            (lo.min(d), hi.max(d))
-        });
-    let mut clips = rotated
+    let (_, first) = mirrored.first()?;
+    let mut clips = mirrored
         .iter()
         .take(LISTED)
         .map(|(c, _)| format!("`{c}`"))
         .collect::<Vec<_>>()
         .join(", ");
-    if rotated.len() > LISTED {
-        clips += &format!(" and {} more", rotated.len() - LISTED);
+    if mirrored.len() > LISTED {
+        clips += &format!(" and {} more", mirrored.len() - LISTED);
     }
-    let degrees = if hi.round() == lo.round() {
-        format!("{hi:.0}")
-    } else {
-        format!("{lo:.0} to {hi:.0}")
-    };
-    (!rotated.is_empty()).then(|| {
-        format!(
-            "{} {}: the capture is rotated {degrees} degrees against the target; check the marker map and up_axis",
-            if rotated.len() == 1 { "clip" } else { "clips" },
-            clips
-        )
-    })
+    Some(format!(
+        "{} {clips}: the marker map looks like the capture's mirror image: a mirror image fits the neutral markers with {:.2} mm RMS, the best rotation with {:.2} mm; check that the map's left (`L`) markers are on the actor's left, which is the viewer's right",
+        if mirrored.len() == 1 { "clip" } else { "clips" },
+        first.mirrored_residual_rms_mm.unwrap_or(f64::NAN),
+        first.residual_rms_mm
+    ))
 }
 
 /// Head poses fitted in the scene, as maps of solve (mesh) space: `S⁻¹ ∘ P ∘ S`. Rigid
@@ -1545,32 +1537,40 @@ fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) 
 
 #[cfg(test)]
 mod tests {
-    use super::rotation_warning;
+    use super::mirror_warning;
+    use crate::retarget::AlignReport;
 
     #[test]
-    fn rotated_clips_are_one_warning() {
-        assert_eq!(rotation_warning(&[]), None);
-        let one = rotation_warning(&[("smile", 89.6)]).unwrap();
+    fn mirrored_clips_are_one_warning() {
+        let align = AlignReport {
+            mode: "similarity".into(),
+            scale: 1.0,
+            rotation_deg: 180.0,
+            residual_rms_mm: 12.75,
+            mirrored_residual_rms_mm: Some(0.61),
+        };
+        assert!(align.looks_mirrored());
+        assert_eq!(mirror_warning(&[]), None);
+        let one = mirror_warning(&[("smile", align.clone())]).unwrap();
         assert!(
-            one.starts_with("clip `smile`: the capture is rotated 90 degrees"),
+            one.starts_with("clip `smile`: the marker map looks like the capture's mirror image: a mirror image fits the neutral markers with 0.61 mm RMS, the best rotation with 12.75 mm"),
             "{one}"
         );
-        let same = rotation_warning(&[("a", 83.2), ("b", 82.9)]).unwrap();
-        assert!(
-            same.starts_with("clips `a`, `b`: the capture is rotated 83 degrees"),
-            "{same}"
-        );
-        let five: Vec<(&str, f64)> = ["a", "b", "c", "d", "e"]
+        let five: Vec<(&str, AlignReport)> = ["a", "b", "c", "d", "e"]
             .iter()
-            .zip([80.0, 95.0, 90.0, 91.0, 88.0])
-            .map(|(&c, d)| (c, d))
+            .map(|&c| (c, align.clone()))
             .collect();
-        let many = rotation_warning(&five).unwrap();
+        let many = mirror_warning(&five).unwrap();
         assert!(
-            many.starts_with(
-                "clips `a`, `b`, `c` and 2 more: the capture is rotated 80 to 95 degrees"
-            ),
+            many.starts_with("clips `a`, `b`, `c` and 2 more: "),
             "{many}"
         );
+        // Turned but not mirrored (Suzanne faces away from the capture): no warning.
+        let turned = AlignReport {
+            residual_rms_mm: 24.7,
+            mirrored_residual_rms_mm: Some(34.4),
+            ..align
+        };
+        assert!(!turned.looks_mirrored());
     }
 }

@@ -332,9 +332,66 @@ pub fn fit_transform(from: &[V3], to: &[V3], with_scale: bool) -> Result<Similar
     })
 }
 
+/// RMS residuals of the best similarity from `from` onto `to` (Umeyama) with a proper
+/// rotation, and with a reflection instead: `(rotation, reflection)`. A mirror image of
+/// `to` fits `from` with a reflection far better than with any rotation. `None` for
+/// fewer than 3 points or collinear ones.
+pub fn similarity_residuals(from: &[V3], to: &[V3]) -> Option<(f64, f64)> {
+    let n = from.len();
+    if n < 3 || to.len() != n {
+        return None;
+    }
+    let (cf, ct) = (centroid(from), centroid(to));
+    let mut h = [[0.0; 3]; 3];
+    let (mut var_from, mut var_to) = (0.0, 0.0);
+    for (&p, &q) in from.iter().zip(to) {
+        let (a, b) = (sub(p, cf), sub(q, ct));
+        var_from += dot(a, a);
+        var_to += dot(b, b);
+        for i in 0..3 {
+            for j in 0..3 {
+                h[i][j] += a[i] * b[j];
+            }
+        }
+    }
+    let (_, sv, d) = rotation_from_covariance(&h)?;
+    // The residual of the best similarity with trace t: Σ|b|² − t² / Σ|a|² (Umeyama).
+    let rms = |t: f64| ((var_to - t * t / var_from).max(0.0) / n as f64).sqrt();
+    Some((
+        rms(sv[0] + sv[1] + d * sv[2]),
+        rms(sv[0] + sv[1] - d * sv[2]),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mirror_image_fits_with_a_reflection_not_a_rotation() {
+        let cloud: Vec<V3> = (0..12)
+            .map(|k| {
+                let t = k as f64;
+                [
+                    t.sin() * (1.0 + 0.1 * t),
+                    (0.7 * t).cos(),
+                    0.3 * t - 1.0 + (1.3 * t).sin(),
+                ]
+            })
+            .collect();
+        let turned: Vec<V3> = cloud
+            .iter()
+            .map(|p| [-p[1] * 2.0 + 1.0, p[0] * 2.0, p[2] * 2.0])
+            .collect();
+        let mirrored: Vec<V3> = turned.iter().map(|p| [-p[0], p[1], p[2]]).collect();
+        let (rot, refl) = similarity_residuals(&cloud, &turned).unwrap();
+        assert!(rot < 1e-9 && refl > 0.1, "{rot} {refl}");
+        let (rot, refl) = similarity_residuals(&cloud, &mirrored).unwrap();
+        assert!(refl < 1e-9 && rot > 0.1, "{rot} {refl}");
+        // The rotation's residual is fit_transform's.
+        let xf = fit_transform(&cloud, &mirrored, true).unwrap();
+        assert!((xf.rms_residual(&cloud, &mirrored) - rot).abs() < 1e-9);
+    }
 
     #[test]
     fn quaternions_round_trip_and_similarities_invert() {

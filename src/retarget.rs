@@ -295,6 +295,19 @@ pub struct AlignReport {
     pub rotation_deg: f64,
     /// RMS distance between the aligned neutral markers and the feature points, mm.
     pub residual_rms_mm: f64,
+    /// `residual_rms_mm` had a mirror image been fitted instead of a rotation (mode
+    /// `similarity`): far below it, the marker map is the capture's mirror image.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mirrored_residual_rms_mm: Option<f64>,
+}
+
+impl AlignReport {
+    /// The map is the capture's mirror image (left and right swapped): a reflection fits
+    /// the neutral markers with less than half the residual of the best rotation.
+    pub fn looks_mirrored(&self) -> bool {
+        self.mirrored_residual_rms_mm
+            .is_some_and(|m| m < 0.5 * self.residual_rms_mm)
+    }
 }
 
 /// Fits the source neutral cloud to the feature points.
@@ -334,6 +347,10 @@ pub fn align(
         scale: xf.scale,
         rotation_deg: geom::rotation_angle(&xf.rotation).to_degrees(),
         residual_rms_mm: xf.rms_residual(source, target) * 1e3,
+        mirrored_residual_rms_mm: (mode == Align::Similarity)
+            .then(|| geom::similarity_residuals(source, target))
+            .flatten()
+            .map(|(_, mirrored)| mirrored * 1e3),
     };
     Ok((xf, report))
 }

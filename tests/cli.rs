@@ -560,3 +560,69 @@ fn a_generated_bake_case_bakes_in_basis_mode_within_its_tolerance() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--frames 1"), "{err}");
 }
+
+#[test]
+fn a_mirrored_marker_map_is_told_and_a_turned_capture_is_not() {
+    let dir = temp_dir("cli-mirror");
+    let recipe = private_demo(&dir);
+    let map = dir.join("fixtures/demo_head.markers.yaml");
+    let (code, out, err) = facebake(&["check", s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("mirror"), "{out}");
+    // A capture read with the wrong up axis is turned 90 degrees: the alignment takes the
+    // rotation out, and nothing is said.
+    let rtext = std::fs::read_to_string(&recipe).unwrap();
+    std::fs::write(&recipe, rtext.replace("up_axis: y", "up_axis: z")).unwrap();
+    let (code, out, err) = facebake(&["check", s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("mirror") && !out.contains("rotated"), "{out}");
+    std::fs::write(&recipe, rtext).unwrap();
+    // Left and right swapped: each `L` marker takes its `R` twin's place and back.
+    let text = std::fs::read_to_string(&map).unwrap();
+    let twin = |name: &str| -> String {
+        name.chars()
+            .map(|c| match c {
+                'L' => 'R',
+                'R' => 'L',
+                c => c,
+            })
+            .collect()
+    };
+    let names: Vec<String> = text
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix("  ")?
+                .split_once(':')
+                .map(|(n, _)| n.to_string())
+        })
+        .collect();
+    let mirrored: String = text
+        .lines()
+        .map(
+            |l| match l.strip_prefix("  ").and_then(|r| r.split_once(':')) {
+                Some((name, place)) if names.contains(&twin(name)) => {
+                    let other = text
+                        .lines()
+                        .find_map(|m| m.strip_prefix(&format!("  {}:", twin(name))))
+                        .unwrap();
+                    assert_ne!(place, "", "{l}");
+                    format!("  {name}:{other}\n")
+                }
+                _ => format!("{l}\n"),
+            },
+        )
+        .collect();
+    assert_ne!(mirrored, text);
+    std::fs::write(&map, mirrored).unwrap();
+    let (code, out, err) = facebake(&["check", s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.matches("looks like the capture's mirror image").count(),
+        1,
+        "{out}"
+    );
+    assert!(
+        out.contains("clips `anger`, `disgust`, `fear` and 3 more: the marker map looks like the capture's mirror image"),
+        "{out}"
+    );
+}
