@@ -444,7 +444,18 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         message,
     })?;
     let units = clip.units.map(|u| u.as_str()).unwrap_or("file units");
-    let mm = clip.units.map_or(1.0, |u| u.to_m() * 1e3);
+    // A file that does not state its units: the unit its markers' span suggests, if any
+    // (then the millimetres in the comments below are in it too).
+    let span = marker_span(&clip, g.neutral);
+    let guessed = clip
+        .units
+        .is_none()
+        .then(|| units_guess(span, &FACE_MARKERS_SPAN_M))
+        .flatten();
+    let mm = clip
+        .units
+        .or_else(|| guessed.and_then(mocap::Units::parse))
+        .map_or(1.0, |u| u.to_m() * 1e3);
     let frames = clip.frame_count();
     let name = scalar(
         &opts
@@ -546,29 +557,26 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
                 u.as_str()
             )
         }
-        None => {
-            let span = marker_span(&clip, g.neutral);
-            match units_guess(span, &FACE_MARKERS_SPAN_M) {
-                Some(u) => {
-                    s += &format!(
-                        "    units: {u}                       # the file does not state its units; guessed: its markers span {span:.3} units, a face in {u}\n"
-                    );
-                    notes.push(format!(
+        None => match guessed {
+            Some(u) => {
+                s += &format!(
+                    "    units: {u}                       # the file does not state its units; guessed: its markers span {span:.3} units, a face in {u}\n"
+                );
+                notes.push(format!(
                         "{} does not state its units: `units: {u}` is guessed from the markers' span ({span:.3} units)",
                         opts.mocap.display()
                     ));
-                }
-                None => {
-                    s += &format!(
-                        "    units: mm                       # the file does not state its units: UNKNOWN, set them (its markers span {span:.3} units; a face's markers span 0.08-0.45 m)\n"
-                    );
-                    notes.push(format!(
+            }
+            None => {
+                s += &format!(
+                    "    units: mm                       # the file does not state its units: UNKNOWN, set them (its markers span {span:.3} units; a face's markers span 0.08-0.45 m)\n"
+                );
+                notes.push(format!(
                         "{} does not state its units and its markers span {span:.3} units, not a face's size in mm, cm or m: `units: mm` is a placeholder; set `units`",
                         opts.mocap.display()
                     ));
-                }
             }
-        }
+        },
     }
     if let Some(r) = opts.rate_hz {
         s += &format!(

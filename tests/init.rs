@@ -135,8 +135,9 @@ fn init_on_the_real_jaw_take_finds_the_hand_picked_clips() {
 
 /// The demo capture as a CSV without a time column, its rows labelled by a `Stimulus`
 /// column: `neutral` for the 30 rows before the expressions, `e1`..`e6` for each of them.
-/// Its `Frame` column skips a number once (a warning of the reader's).
-fn labelled_csv(path: &Path) {
+/// Its `Frame` column skips a number once (a warning of the reader's). Positions are the
+/// capture's mm times `scale`.
+fn labelled_csv(path: &Path, scale: f64) {
     let clip = facebake::mocap::load(&fixtures().join("demo_expressions.trc")).unwrap();
     let m = clip.names.len();
     let mut s: Vec<String> = clip
@@ -149,7 +150,7 @@ fn labelled_csv(path: &Path) {
     let mut text = s.join(";") + "\n";
     for f in 0..clip.frame_count() {
         let mut row: Vec<String> = (0..m)
-            .flat_map(|k| clip.positions[f * m + k].map(|x| format!("{x}")))
+            .flat_map(|k| clip.positions[f * m + k].map(|x| format!("{}", x * scale)))
             .collect();
         row.insert(0, (f + 1 + usize::from(f >= 200)).to_string());
         row.push(match f {
@@ -165,7 +166,7 @@ fn labelled_csv(path: &Path) {
 fn a_csv_without_a_rate_is_inspected_and_started_with_rate_and_its_label_column() {
     let dir = temp_dir("init-csv");
     let csv = dir.join("take.csv");
-    labelled_csv(&csv);
+    labelled_csv(&csv, 1.0);
     // Without a rate the reader cannot go on, and says how to give one.
     let (code, _, err) = facebake(&["inspect", s(&csv)]);
     assert_eq!(code, 1, "{err}");
@@ -206,4 +207,24 @@ fn a_csv_without_a_rate_is_inspected_and_started_with_rate_and_its_label_column(
     // The file's warning once, not once for each of the seven clips that read it.
     assert_eq!(out.matches("take.csv:").count(), 1, "{out}");
     assert!(out.contains("do not count up by one"), "{out}");
+
+    // The same take in cm: the unit is guessed, and the comments' mm are still mm.
+    let spread = |text: &str| {
+        text[text.find("distances vary <= ").unwrap()..]
+            .lines()
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    let cm = dir.join("take_cm.csv");
+    labelled_csv(&cm, 0.1);
+    let recipe_cm = dir.join("recipe_cm.yaml");
+    let (code, _, err) = init(&mesh, &cm, Some(&map), &recipe_cm, &["--rate", "60"]);
+    assert_eq!(code, 0, "{err}");
+    let text_cm = std::fs::read_to_string(&recipe_cm).unwrap();
+    assert!(
+        text_cm.contains("units: cm ") && text_cm.contains("span 14.4"),
+        "{text_cm}"
+    );
+    assert_eq!(spread(&text_cm), spread(&text));
 }
