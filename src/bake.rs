@@ -155,12 +155,18 @@ pub fn bake_with_progress(
             });
         }
     }
-    // Inputs are hashed before they are read and again before anything is written.
+    // Inputs are hashed before they are read, the captures as they are parsed (below), and
+    // again before anything is written.
     let before = todo
         .iter()
         .map(|ch| manifest::hash_inputs(plan, ch))
         .collect::<Result<Vec<_>>>()?;
-    let baked = bake_characters(plan, &todo, progress, false)?;
+    let (baked, read) = bake_characters(plan, &todo, progress, false)?;
+    // The captures' hashes are of the bytes the bake parsed.
+    let before = before
+        .into_iter()
+        .map(|b| b.with_read(&read))
+        .collect::<Result<Vec<_>>>()?;
     if !todo.is_empty() {
         std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
             path: plan.output.dir.clone(),
@@ -303,13 +309,13 @@ fn commit(
 /// Everything but writing: one document per character.
 pub fn bake_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
     let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
-    bake_characters(plan, &all, &Silent, false)
+    bake_characters(plan, &all, &Silent, false).map(|(baked, _)| baked)
 }
 
 /// [`bake_in_memory`], keeping each character's [`Solved`] targets beside its document.
 pub fn solve_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
     let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
-    bake_characters(plan, &all, &Silent, true)
+    bake_characters(plan, &all, &Silent, true).map(|(baked, _)| baked)
 }
 
 fn bake_characters(
@@ -317,9 +323,9 @@ fn bake_characters(
     characters: &[&CharacterPlan],
     progress: &dyn Progress,
     keep: bool,
-) -> Result<Vec<BakedCharacter>> {
+) -> Result<(Vec<BakedCharacter>, ReadHashes)> {
     let Some((&first, rest)) = characters.split_first() else {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), ReadHashes::new()));
     };
     let clips: Vec<usize> = characters
         .iter()
@@ -330,13 +336,13 @@ fn bake_characters(
     // system factored. Errors keep the order of one step after the other: the files',
     // then the target's, the clips', the solver's.
     progress.start(&first.name, Stage::Prepare, first.clips.len() as u64);
-    let ((files, problems, cleaned), built) = beside(
+    let ((files, read, problems, cleaned), built) = beside(
         || {
-            let (files, problems) = read_clip_files(plan, &clips);
+            let (files, read, problems) = read_clip_files(plan, &clips);
             let cleaned = problems
                 .is_empty()
                 .then(|| clean_clips(plan, first, &files));
-            (files, problems, cleaned)
+            (files, read, problems, cleaned)
         },
         || target_and_solver(plan, first),
     );
@@ -356,7 +362,7 @@ fn bake_characters(
             plan, ch, &files, cleaned, built, progress, keep,
         )?);
     }
-    Ok(baked)
+    Ok((baked, read))
 }
 
 /// Runs `here` on this thread and `there` beside it, or, with a pool of one thread
@@ -395,10 +401,16 @@ where
 /// Mocap files read once per (path, read options).
 type ClipFiles = BTreeMap<(PathBuf, String), MarkerClip>;
 
+/// SHA-256 of the bytes of each mocap file, as its reader parsed them (the first read of a
+/// file read with two sets of options; had it changed in between, the check before
+/// anything is written stops the bake).
+type ReadHashes = BTreeMap<PathBuf, String>;
+
 /// Reads the mocap file of each clip once; the files that fail are returned as problems,
 /// each once however many clips it holds.
-fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, Vec<Error>) {
+fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, ReadHashes, Vec<Error>) {
     let mut files = ClipFiles::new();
+    let mut read = ReadHashes::new();
     let mut failed = BTreeSet::new();
     let mut problems = Vec::new();
     for &ci in clips {
@@ -409,6 +421,7 @@ fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, Vec<Error>) {
         }
         match mocap::load_with(&c.file, &c.load) {
             Ok(l) => {
+                read.entry(c.file.clone()).or_insert(l.sha256);
                 files.insert(key, l.clip);
             }
             Err(e) => {
@@ -417,7 +430,7 @@ fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, Vec<Error>) {
             }
         }
     }
-    (files, problems)
+    (files, read, problems)
 }
 
 fn file_key(c: &crate::recipe::plan::ClipPlan) -> (PathBuf, String) {
@@ -432,7 +445,7 @@ fn display(p: &Path) -> String {
 /// every clip. Returns a summary, or the first problem of each character joined.
 pub fn check(plan: &Plan) -> Result<String> {
     let all: Vec<usize> = (0..plan.clips.len()).collect();
-    let (clips_by_file, mut problems) = read_clip_files(plan, &all);
+    let (clips_by_file, _, mut problems) = read_clip_files(plan, &all);
     let mut out = String::new();
     for ch in &plan.characters {
         if ch

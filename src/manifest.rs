@@ -9,6 +9,7 @@
 //! are relative to the recipe's folder with `/` separators, so a lock written in one
 //! checkout is valid in another.
 
+use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -173,24 +174,32 @@ fn recipe_dir(plan: &Plan) -> PathBuf {
         .unwrap_or_default()
 }
 
-/// The hashes of a character's inputs, taken before the bake reads them (the recipe and
-/// marker files: of the bytes the plan parsed). Compared again with [`changed_since`]
-/// before anything is written, so a lock never records an input the output was not made
-/// from.
+/// The hashes of a character's inputs, taken before the bake reads them, or of the very
+/// bytes it parsed: the recipe and marker files (by the plan), the captures (by their
+/// reader, see [`InputHashes::with_read`]). Compared again with [`changed_since`] before
+/// anything is written, so a lock never records an input the output was not made from.
 #[derive(Debug, Clone)]
 pub struct InputHashes {
     character: String,
     recipe: FileHash,
+    /// An empty `sha256`: a capture, hashed by its reader as it is parsed.
     inputs: Vec<FileHash>,
     /// The files of `recipe` and `inputs`, in that order.
     files: Vec<PathBuf>,
 }
 
-/// Hashes every input of `ch` as it is now.
+/// Hashes every input of `ch` as it is now, but its captures: their readers hash the
+/// bytes they parse (the hashes [`InputHashes::with_read`] takes).
 pub fn hash_inputs(plan: &Plan, ch: &CharacterPlan) -> Result<InputHashes> {
     let base = recipe_dir(plan);
+    let captures: Vec<&Path> = ch
+        .clips
+        .iter()
+        .map(|&ci| plan.clips[ci].file.as_path())
+        .collect();
     let hash = |f: &Path| match plan.read_hashes.get(f) {
         Some(h) => Ok(h.clone()),
+        None if captures.contains(&f) => Ok(String::new()),
         None => hash_file(f),
     };
     let files = character_inputs(plan, ch);
@@ -213,6 +222,22 @@ pub fn hash_inputs(plan: &Plan, ch: &CharacterPlan) -> Result<InputHashes> {
             .chain(files)
             .collect(),
     })
+}
+
+impl InputHashes {
+    /// With the captures' hashes of the bytes the bake parsed (`read`: path → SHA-256). A
+    /// capture the bake did not read is hashed as it is now.
+    pub fn with_read(mut self, read: &BTreeMap<PathBuf, String>) -> Result<Self> {
+        for (f, h) in self.files[1..].iter().zip(&mut self.inputs) {
+            if h.sha256.is_empty() {
+                h.sha256 = match read.get(f) {
+                    Some(r) => r.clone(),
+                    None => hash_file(f)?,
+                };
+            }
+        }
+        Ok(self)
+    }
 }
 
 /// The first input whose content on disk is no longer what `before` recorded (or that is

@@ -258,6 +258,8 @@ pub struct Loaded {
     /// Header names of the CSV columns that were not read (not a marker, the frame, the
     /// time or the label column); empty for the other formats.
     pub ignored_columns: Vec<String>,
+    /// SHA-256 (hex) of the bytes parsed: what a lock records of this file.
+    pub sha256: String,
 }
 
 /// A labelled segment of a take: `(label, first row, last row)`, rows 0-based, inclusive.
@@ -296,24 +298,63 @@ pub fn load(path: &Path) -> Result<MarkerClip> {
     load_with(path, &LoadOptions::default()).map(|l| l.clip)
 }
 
-/// Reads a mocap file, picking the reader by extension, with options.
+/// Reads a mocap file, picking the reader by extension, with options. The SHA-256 of the
+/// bytes read is taken beside the parse (`Loaded::sha256`).
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let read = || std::fs::read(path).map_err(|e| Error::io(path, e));
+    if !matches!(ext.as_str(), "trc" | "c3d" | "csv" | "tsv") {
+        return Err(Error::Mocap {
+            path: path.to_path_buf(),
+            line: None,
+            column: None,
+            message: if ext.is_empty() {
+                "no file extension to tell the mocap format by (this version reads .trc, .c3d, .csv and .tsv)".into()
+            } else {
+                format!(
+                    "unsupported mocap format `.{ext}` (this version reads .trc, .c3d, .csv and .tsv)"
+                )
+            },
+        });
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (sha256, loaded) = hashed_beside(&bytes, || parse_bytes(path, &ext, &bytes, opts));
+    Ok(Loaded { sha256, ..loaded? })
+}
+
+/// Files from this size on are hashed on a thread of their own while they are parsed.
+const HASH_BESIDE_FROM: usize = 1 << 20;
+
+/// The SHA-256 of `bytes` (hex) and `parse()`: for a large file with more than one
+/// worker thread (not `--jobs 1`), the hash on a thread of its own beside the parse.
+fn hashed_beside<R>(bytes: &[u8], parse: impl FnOnce() -> R) -> (String, R) {
+    if bytes.len() < HASH_BESIDE_FROM || rayon::current_num_threads() < 2 {
+        return (crate::manifest::hash_bytes(bytes), parse());
+    }
+    std::thread::scope(|scope| {
+        let hash = scope.spawn(|| crate::manifest::hash_bytes(bytes));
+        let parsed = parse();
+        let hash = hash
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (hash, parsed)
+    })
+}
+
+/// The reader for `ext` (one [`load_with`] takes) on the bytes of `path`.
+fn parse_bytes(path: &Path, ext: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Loaded> {
     let mocap_err = |line, column, message| Error::Mocap {
         path: path.to_path_buf(),
         line,
         column,
         message,
     };
-    match ext.as_str() {
+    match ext {
         "trc" => {
-            let bytes = read()?;
-            let text = String::from_utf8_lossy(&bytes);
+            let text = String::from_utf8_lossy(bytes);
             let clip = trc::parse(&text).map_err(|e| mocap_err(e.line, e.column, e.message))?;
             Ok(Loaded {
                 clip,
@@ -321,22 +362,22 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
                 frame_labels: None,
                 c3d: None,
                 ignored_columns: Vec::new(),
+                sha256: String::new(),
             })
         }
         "c3d" => {
-            let bytes = read()?;
-            let r = c3d::parse_full(&bytes).map_err(|e| mocap_err(None, None, e.to_string()))?;
+            let r = c3d::parse_full(bytes).map_err(|e| mocap_err(None, None, e.to_string()))?;
             Ok(Loaded {
                 clip: r.clip,
                 format: Format::C3d,
                 frame_labels: None,
                 c3d: Some(r.info),
                 ignored_columns: Vec::new(),
+                sha256: String::new(),
             })
         }
         "csv" | "tsv" => {
-            let bytes = read()?;
-            let text = String::from_utf8_lossy(&bytes);
+            let text = String::from_utf8_lossy(bytes);
             let mut o = opts.csv.clone();
             if ext == "tsv" && o.separator.is_none() {
                 o.separator = Some('\t');
@@ -348,25 +389,30 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
                 frame_labels: r.labels,
                 c3d: None,
                 ignored_columns: r.ignored_columns,
+                sha256: String::new(),
             })
         }
-        _ => Err(mocap_err(
-            None,
-            None,
-            if ext.is_empty() {
-                "no file extension to tell the mocap format by (this version reads .trc, .c3d, .csv and .tsv)".into()
-            } else {
-                format!(
-                    "unsupported mocap format `.{ext}` (this version reads .trc, .c3d, .csv and .tsv)"
-                )
-            },
-        )),
+        _ => unreachable!("load_with takes only the extensions read here"),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hash_of_a_large_file_taken_beside_its_parse_is_the_hash_of_its_bytes() {
+        let bytes: Vec<u8> = (0..3 * HASH_BESIDE_FROM).map(|k| (k * 7 % 251) as u8).collect();
+        let want = crate::manifest::hash_bytes(&bytes);
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (hash, len) = pool.install(|| hashed_beside(&bytes, || bytes.len()));
+            assert_eq!((hash.as_str(), len), (want.as_str(), bytes.len()), "{threads}");
+        }
+    }
 
     #[test]
     fn label_runs_name_each_segment_once() {
