@@ -402,7 +402,9 @@ mod tests {
 
     #[test]
     fn the_hash_of_a_large_file_taken_beside_its_parse_is_the_hash_of_its_bytes() {
-        let bytes: Vec<u8> = (0..3 * HASH_BESIDE_FROM).map(|k| (k * 7 % 251) as u8).collect();
+        let bytes: Vec<u8> = (0..3 * HASH_BESIDE_FROM)
+            .map(|k| (k * 7 % 251) as u8)
+            .collect();
         let want = crate::manifest::hash_bytes(&bytes);
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -410,7 +412,11 @@ mod tests {
                 .build()
                 .unwrap();
             let (hash, len) = pool.install(|| hashed_beside(&bytes, || bytes.len()));
-            assert_eq!((hash.as_str(), len), (want.as_str(), bytes.len()), "{threads}");
+            assert_eq!(
+                (hash.as_str(), len),
+                (want.as_str(), bytes.len()),
+                "{threads}"
+            );
         }
     }
 
