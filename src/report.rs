@@ -191,18 +191,9 @@ pub struct ClipReport {
 const SUMMARY_CLIPS: usize = 8;
 const SUMMARY_WARNINGS: usize = 4;
 
-/// "1 more warning", "2 more warnings".
-fn more(n: usize, noun: &str) -> String {
-    format!("{n} more {noun}{}", plural(n))
-}
-
-/// "1 target", "2 targets".
+/// "1 target", "2 targets"; "1 more warning", "2 more warnings".
 pub(crate) fn count(n: usize, noun: &str) -> String {
-    format!("{n} {noun}{}", plural(n))
-}
-
-fn plural(n: usize) -> &'static str {
-    if n == 1 { "" } else { "s" }
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
 }
 
 impl BakeReport {
@@ -262,7 +253,7 @@ impl BakeReport {
             if c.clips.len() > SUMMARY_CLIPS {
                 s += &format!(
                     "  ... {} (all in --report FILE or --json)\n",
-                    more(c.clips.len() - SUMMARY_CLIPS, "clip")
+                    count(c.clips.len() - SUMMARY_CLIPS, "more clip")
                 );
             }
             for w in c.warnings.iter().take(SUMMARY_WARNINGS) {
@@ -271,7 +262,7 @@ impl BakeReport {
             if c.warnings.len() > SUMMARY_WARNINGS {
                 s += &format!(
                     "  ... {} (all in --report FILE or --json)\n",
-                    more(c.warnings.len() - SUMMARY_WARNINGS, "warning")
+                    count(c.warnings.len() - SUMMARY_WARNINGS, "more warning")
                 );
             }
         }
@@ -295,10 +286,9 @@ impl BakeReport {
             count(warnings, "warning")
         );
         s += &format!(
-            "done in {:.2} s ({} thread{}, peak memory {:.0} MiB)\n",
+            "done in {:.2} s ({}, peak memory {:.0} MiB)\n",
             self.total_s,
-            self.threads,
-            plural(self.threads),
+            count(self.threads, "thread"),
             self.peak_memory_mib
         );
         s
