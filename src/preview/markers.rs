@@ -133,6 +133,9 @@ fn place_labels(dots: &[(i64, i64, u32)], (width, height): (i64, i64)) -> Vec<(i
         let (x, y, w) = dots[i];
         let w = w as i64;
         let (right, left, row) = (x + 4, x - 4 - w, LABEL_H + 2);
+        // The label's box with a pixel of margin.
+        let rect =
+            |(lx, ly): (i64, i64)| -> Rect { (lx - 1, ly - 1, lx + w + 1, ly + LABEL_H + 1) };
         let mut candidates = vec![
             (right, y - 3),
             (left, y - 3),
@@ -144,8 +147,8 @@ fn place_labels(dots: &[(i64, i64, u32)], (width, height): (i64, i64)) -> Vec<(i
                 candidates.extend([(side, y - 3 - k * row), (side, y - 3 + k * row)]);
             }
         }
-        let covered = |&(lx, ly): &(i64, i64)| -> i64 {
-            let r = (lx - 1, ly - 1, lx + w + 1, ly + LABEL_H + 1);
+        let covered = |&place: &(i64, i64)| -> i64 {
+            let r = rect(place);
             let area = |b: Rect| {
                 (r.2.min(b.2) - r.0.max(b.0)).max(0) * (r.3.min(b.3) - r.1.max(b.1)).max(0)
             };
@@ -163,7 +166,7 @@ fn place_labels(dots: &[(i64, i64, u32)], (width, height): (i64, i64)) -> Vec<(i
             .copied()
             .min_by_key(|c| covered(c))
             .expect("candidates");
-        placed.push((lx - 1, ly - 1, lx + w + 1, ly + LABEL_H + 1));
+        placed.push(rect((lx, ly)));
         at[i] = (lx, ly);
     }
     at
