@@ -175,6 +175,7 @@ fn analytic_fixture_meets_the_derived_bounds() {
     for m in METHODS {
         assert!(table.contains(m), "{m} missing from the table:\n{table}");
     }
+    assert!(!rep.markdown().contains("Mouth opening per expression"));
 
     // The re-meshed copies: one new vertex per edge, four triangles per triangle.
     let mesh = eval::load::obj_mesh(&dir.join("data/neutral.obj"), 1.0).unwrap();
@@ -202,6 +203,8 @@ fn analytic_fixture_meets_the_derived_bounds() {
                 assert!(r.rel.unwrap() < 1e-9, "{t} {m} {e}: rel {:?}", r.rel);
                 assert!(r.max_mm < 1e-6, "{t} {m} {e}: max {} mm", r.max_mm);
                 assert_eq!(r.flipped, 0);
+                // The demo head's mouth is closed: there is no opening to measure.
+                assert_eq!(r.mouth_opening_err_mm, None, "{t} {m} {e}");
             }
             // Linearity: twice the field, twice the error, the same rel.
             let (a, b) = (row(rep, t, m, "linear"), row(rep, t, m, "linear2"));
@@ -421,7 +424,21 @@ fn ict_facekit_eval_has_every_row() {
             t.eyelid_vertices
         );
         assert!(t.lip_vertices + t.eyelid_vertices < t.vertices / 2);
+        // The mouth is open at rest, 11.1 mm between the middles of the lip edges.
+        let rest = t
+            .rest_mouth_opening_mm
+            .expect("the mouth opening is measured");
+        assert!(
+            (10.0..12.5).contains(&rest),
+            "{}: rest opening {rest}",
+            t.name
+        );
     }
+    // Surprise opens the jaw: the mouth opening grows by more than 15 mm.
+    let info = |name: &str| rep.expressions.iter().find(|e| e.name == name).unwrap();
+    let rest = rep.targets[0].rest_mouth_opening_mm.unwrap();
+    let opened = info("surprise").mouth_opening_mm.unwrap() - rest;
+    assert!(opened > 15.0, "surprise opens the mouth by {opened} mm");
     let default = rep.methods.iter().find(|m| m.label == "default").unwrap();
     assert!(default.is_default);
     let table = rep.table();
@@ -445,6 +462,10 @@ fn ict_facekit_eval_has_every_row() {
                 r.lips_rms_mm,
                 r.eyelids_rms_mm
             );
+            // Every method opens the mouth, neither shut nor twice as far: its error is
+            // less than the opening's change.
+            let err = r.mouth_opening_err_mm.expect("mouth opening error");
+            assert!(err.abs() < opened, "{t} {m}: surprise mouth error {err} mm");
             let line = format!("{t:<10} {m}");
             assert!(
                 table.lines().any(|l| l.starts_with(&line)),

@@ -306,6 +306,14 @@ impl Acc {
     }
 }
 
+/// The mouth's opening on `V_rest + u`, metres (None without a measured opening; see
+/// [`regions`]).
+fn mouth_opening(t: &Target, u: &[V3]) -> Option<f64> {
+    let [a, b] = t.regions.mouth_gap?;
+    let at = |v: u32| geom::add(t.positions[v as usize], u[v as usize]);
+    Some(geom::dist(at(a), at(b)))
+}
+
 fn tri_normal(p: &[V3], u: &[V3], t: &[u32; 3]) -> V3 {
     geom::area_normal(t.map(|i| geom::add(p[i as usize], u[i as usize])))
 }
@@ -372,6 +380,10 @@ fn measure(
         far_motion_rms_mm: (far.n > 0).then(|| mm((far.truth2 / far.n as f64).sqrt())),
         lips_rms_mm: lips.rms().map(mm),
         eyelids_rms_mm: eyelids.rms().map(mm),
+        mouth_opening_mm: mouth_opening(t, solved).map(mm),
+        mouth_opening_err_mm: mouth_opening(t, solved)
+            .zip(mouth_opening(t, truth))
+            .map(|(c, tr)| mm(c - tr)),
     }
 }
 
@@ -408,6 +420,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
             far_triangles: t.far_tri.iter().filter(|&&f| f).count(),
             lip_vertices: t.regions.lips.iter().filter(|&&f| f).count(),
             eyelid_vertices: t.regions.eyelids.iter().filter(|&&f| f).count(),
+            rest_mouth_opening_mm: mouth_opening(&t, &vec![[0.0; 3]; t.positions.len()]).map(mm),
         });
         if kind == TargetKind::Same || expressions_info.is_empty() {
             expressions_info = input
@@ -441,6 +454,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                         far_motion_rms_mm: far.rms().map(mm),
                         lips_motion_rms_mm: lips.rms().map(mm),
                         eyelids_motion_rms_mm: eyelids.rms().map(mm),
+                        mouth_opening_mm: mouth_opening(&t, u).map(mm),
                     }
                 })
                 .collect();
@@ -609,6 +623,10 @@ fn summarize(input: &EvalInput, results: &[ResultRow]) -> Vec<SummaryRow> {
                     far_flipped: rows.iter().map(|r| r.far_flipped).sum(),
                     lips_mean_rms_mm: mean(rows.iter().filter_map(|r| r.lips_rms_mm)),
                     eyelids_mean_rms_mm: mean(rows.iter().filter_map(|r| r.eyelids_rms_mm)),
+                    mouth_opening_mean_abs_err_mm: mean(
+                        rows.iter()
+                            .filter_map(|r| r.mouth_opening_err_mm.map(f64::abs)),
+                    ),
                 });
             }
         }

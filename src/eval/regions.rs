@@ -10,6 +10,11 @@
 //! [`LIP_BAND_M`] of a mouth-opening vertex, the eyelids those within [`EYELID_BAND_M`] of
 //! an eye-opening vertex (straight line, rest mesh). A mesh whose mouth is closed (no
 //! opening) has no lip region.
+//!
+//! The mouth's opening is measured between two rim vertices: the one nearest the
+//! `Mouth_Up` marker and the one nearest `Mouth_Down` (the middle of the upper and the
+//! lower lip's edge). A clone that moves the lower lip less than the jaw says opens the
+//! mouth too little, which the band's RMS error averages away.
 
 use crate::geom::{self, V3};
 
@@ -25,6 +30,9 @@ pub const EYELID_BAND_M: f64 = 0.006;
 pub struct Regions {
     pub lips: Vec<bool>,
     pub eyelids: Vec<bool>,
+    /// The mouth rim vertices nearest `Mouth_Up` and `Mouth_Down`: the mouth's opening is
+    /// their distance (None without a mouth opening or those markers).
+    pub mouth_gap: Option<[u32; 2]>,
 }
 
 /// The lip and eyelid bands of a mesh, from its boundary loops and the named markers'
@@ -42,6 +50,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
         })
         .collect();
     let (mut mouth_rim, mut eye_rim) = (Vec::new(), Vec::new());
+    let mut mouth_loop: Vec<u32> = Vec::new();
     for lp in boundary_loops(positions.len(), triangles) {
         let pts: Vec<V3> = lp.iter().map(|&v| positions[v as usize]).collect();
         let c = geom::centroid(&pts);
@@ -50,11 +59,24 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
             .map(|&(mouth, g)| (geom::dist(c, g), mouth))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match nearest {
-            Some((d, true)) if d < OPENING_RADIUS_M => mouth_rim.extend(pts),
+            Some((d, true)) if d < OPENING_RADIUS_M => {
+                mouth_rim.extend(pts);
+                mouth_loop.extend(lp);
+            }
             Some((d, false)) if d < OPENING_RADIUS_M => eye_rim.extend(pts),
             _ => {}
         }
     }
+    let rim_nearest = |name: &str| -> Option<u32> {
+        let (_, p) = markers.iter().find(|(n, _)| *n == name)?;
+        mouth_loop.iter().copied().min_by(|&a, &b| {
+            geom::dist(positions[a as usize], *p).total_cmp(&geom::dist(positions[b as usize], *p))
+        })
+    };
+    let mouth_gap = match (rim_nearest("Mouth_Up"), rim_nearest("Mouth_Down")) {
+        (Some(a), Some(b)) if a != b => Some([a, b]),
+        _ => None,
+    };
     let band = |rim: &[V3], width: f64| -> Vec<bool> {
         positions
             .iter()
@@ -64,6 +86,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
     Regions {
         lips: band(&mouth_rim, LIP_BAND_M),
         eyelids: band(&eye_rim, EYELID_BAND_M),
+        mouth_gap,
     }
 }
 
@@ -167,6 +190,18 @@ mod tests {
         // The outer border (x = 0 or 0.2, y = 0 or 0.2) is in neither band.
         let corner = 0;
         assert!(!r.lips[corner] && !r.eyelids[corner]);
+        // The opening is measured across the middle of the hole, 12 mm high.
+        let [a, b] = r.mouth_gap.expect("the mouth opening is measured");
+        assert!(
+            geom::dist(p[a as usize], [0.1, 0.052, 0.0]) < 1e-12,
+            "{:?}",
+            p[a as usize]
+        );
+        assert!(
+            geom::dist(p[b as usize], [0.1, 0.04, 0.0]) < 1e-12,
+            "{:?}",
+            p[b as usize]
+        );
     }
 
     #[test]
@@ -175,9 +210,11 @@ mod tests {
         let closed = crate::mesh::grid_triangles(100, |_, _| true);
         let r = regions(&p, &closed, &m);
         assert!(r.lips.iter().all(|&x| !x) && r.eyelids.iter().all(|&x| !x));
+        assert_eq!(r.mouth_gap, None);
         // Without the named markers, no opening is recognised either.
         let (p, t, _) = face();
         let r = regions(&p, &t, &[("Chin", [0.1, 0.01, 0.0])]);
         assert!(r.lips.iter().all(|&x| !x) && r.eyelids.iter().all(|&x| !x));
+        assert_eq!(r.mouth_gap, None);
     }
 }

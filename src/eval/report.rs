@@ -46,6 +46,8 @@ pub struct TargetInfo {
     /// Vertices in the lip band and in the eyelid bands (0 without such openings).
     pub lip_vertices: usize,
     pub eyelid_vertices: usize,
+    /// The mouth's opening at rest (see `definitions`: mouth_opening).
+    pub rest_mouth_opening_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -125,6 +127,8 @@ pub struct ExpressionInfo {
     /// RMS true motion over the lip band and the eyelid bands of the source.
     pub lips_motion_rms_mm: Option<f64>,
     pub eyelids_motion_rms_mm: Option<f64>,
+    /// The mouth's true opening in this expression, on the source.
+    pub mouth_opening_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -159,6 +163,10 @@ pub struct ResultRow {
     /// RMS error over the lip band and the eyelid bands (None without them).
     pub lips_rms_mm: Option<f64>,
     pub eyelids_rms_mm: Option<f64>,
+    /// The clone's mouth opening and its error (clone − truth; negative: opened too
+    /// little). None without a measured opening.
+    pub mouth_opening_mm: Option<f64>,
+    pub mouth_opening_err_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -176,6 +184,8 @@ pub struct SummaryRow {
     pub far_flipped: usize,
     pub lips_mean_rms_mm: Option<f64>,
     pub eyelids_mean_rms_mm: Option<f64>,
+    /// Mean over the set of |mouth_opening_err_mm|.
+    pub mouth_opening_mean_abs_err_mm: Option<f64>,
 }
 
 /// The definitions written into every report.
@@ -197,6 +207,7 @@ pub fn definitions(far_mm: f64) -> BTreeMap<&'static str, String> {
     d.insert("far", format!("vertices farther than {far_mm} mm (straight line, rest mesh) from every marker point, and triangles whose three vertices are all far; far_* are the numbers above restricted to them"));
     d.insert("lips", format!("vertices within {} mm (straight line, rest mesh) of the mouth opening: the boundary loop whose centroid is within {} mm of the `Mouth*` markers' centroid and nearer to it than to either eye's; lips_rms_mm is the RMS error over them (none when the mesh has no mouth opening)", super::regions::LIP_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("eyelids", format!("vertices within {} mm of an eye opening (the boundary loop nearest the `Leye*` or `Reye*` markers' centroid, within {} mm of it); eyelids_rms_mm is the RMS error over them", super::regions::EYELID_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
+    d.insert("mouth_opening", "distance between the mouth-opening rim vertex nearest the `Mouth_Up` marker and the one nearest `Mouth_Down` (rest mesh), in the deformed mesh, mm; mouth_opening_err_mm = the clone's minus the truth's (negative: the mouth opens too little); summary rows: the mean of its absolute value".to_string());
     d.insert("mean", "summary rows: rms and max are arithmetic means over the expressions of the set (basic: the composed expressions; shape: every single shape); flipped counts are sums; rel and far_rel are pooled over the set, sqrt(sum_e sum_i e_i^2 / sum_e sum_i |U_true_i|^2), so an expression that hardly moves cannot blow them up".to_string());
     d
 }
@@ -294,7 +305,7 @@ impl EvalReport {
         let line = |s: &mut String, r: &ResultRow| {
             let _ = writeln!(
                 s,
-                "{:<tw$} {:<mw$} {:<ew$} {:>7.3} {:>7.3} {:>6.3} {:>5} {:>7.3} {:>8} {:>8} {:>7} {:>5} {:>7} {:>7}",
+                "{:<tw$} {:<mw$} {:<ew$} {:>7.3} {:>7.3} {:>6.3} {:>5} {:>7.3} {:>8} {:>8} {:>7} {:>5} {:>7} {:>7} {:>7}",
                 r.target,
                 r.method,
                 r.expression,
@@ -308,11 +319,12 @@ impl EvalReport {
                 opt(r.far_rel, 3),
                 r.far_flipped,
                 opt(r.lips_rms_mm, 3),
-                opt(r.eyelids_rms_mm, 3)
+                opt(r.eyelids_rms_mm, 3),
+                opt(r.mouth_opening_err_mm, 2)
             );
         };
         let head = format!(
-            "{:<tw$} {:<mw$} {:<ew$} {:>7} {:>7} {:>6} {:>5} {:>7} {:>8} {:>8} {:>7} {:>5} {:>7} {:>7}\n",
+            "{:<tw$} {:<mw$} {:<ew$} {:>7} {:>7} {:>6} {:>5} {:>7} {:>8} {:>8} {:>7} {:>5} {:>7} {:>7} {:>7}\n",
             "target",
             "method",
             "expression",
@@ -326,10 +338,11 @@ impl EvalReport {
             "far_rel",
             "far_f",
             "lips",
-            "eyelids"
+            "eyelids",
+            "mouth"
         );
         if !basic.is_empty() {
-            s += "\nper expression (mm; rel = RMS error / RMS true motion; flip = flipped triangles; mark = worst marker miss)\n";
+            s += "\nper expression (mm; rel = RMS error / RMS true motion; flip = flipped triangles; mark = worst marker miss; mouth = the mouth opening's error, clone − truth)\n";
             s += &head;
             for r in self
                 .results
@@ -350,7 +363,7 @@ impl EvalReport {
             let _ = writeln!(s, "\n{title} ({})", rows[0].expressions);
             let _ = writeln!(
                 s,
-                "{:<tw$} {:<mw$} {:>7} {:>7} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7}",
+                "{:<tw$} {:<mw$} {:>7} {:>7} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7} {:>7}",
                 "target",
                 "method",
                 "rms_mm",
@@ -361,12 +374,13 @@ impl EvalReport {
                 "far_rel",
                 "far_f",
                 "lips",
-                "eyelids"
+                "eyelids",
+                "|mouth|"
             );
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "{:<tw$} {:<mw$} {:>7.3} {:>7.3} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7}",
+                    "{:<tw$} {:<mw$} {:>7.3} {:>7.3} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7} {:>7}",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -377,7 +391,8 @@ impl EvalReport {
                     opt(r.far_rel, 3),
                     r.far_flipped,
                     opt(r.lips_mean_rms_mm, 3),
-                    opt(r.eyelids_mean_rms_mm, 3)
+                    opt(r.eyelids_mean_rms_mm, 3),
+                    opt(r.mouth_opening_mean_abs_err_mm, 2)
                 );
             }
         }
@@ -434,11 +449,11 @@ impl EvalReport {
                 continue;
             }
             let _ = writeln!(s, "\n**{title}** ({} expressions)\n", rows[0].expressions);
-            s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | lips RMS | eyelids RMS |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+            s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | lips RMS | eyelids RMS | mouth opening \\|err\\| |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -449,7 +464,8 @@ impl EvalReport {
                     opt(r.far_rel, 3),
                     r.far_flipped,
                     opt(r.lips_mean_rms_mm, 3),
-                    opt(r.eyelids_mean_rms_mm, 3)
+                    opt(r.eyelids_mean_rms_mm, 3),
+                    opt(r.mouth_opening_mean_abs_err_mm, 2)
                 );
             }
         }
@@ -467,7 +483,19 @@ impl EvalReport {
                 ),
                 ("Lip-band RMS error per expression, mm", 3),
                 ("Eyelid-band RMS error per expression, mm", 4),
+                (
+                    "Mouth opening per expression, mm: the clone's opening minus the truth's (negative: opened too little)",
+                    5,
+                ),
             ] {
+                if pick == 5
+                    && self
+                        .expressions
+                        .iter()
+                        .all(|e| e.mouth_opening_mm.is_none())
+                {
+                    continue; // no mouth opening measured (a closed mouth, other marker names)
+                }
                 let _ = writeln!(s, "\n**{title}**\n");
                 s += "| target | method |";
                 for b in &basic {
@@ -485,13 +513,22 @@ impl EvalReport {
                             1 => opt(e.far_motion_rms_mm, 3),
                             2 => format!("{:.2}", e.motion_max_mm),
                             3 => opt(e.lips_motion_rms_mm, 3),
-                            _ => opt(e.eyelids_motion_rms_mm, 3),
+                            4 => opt(e.eyelids_motion_rms_mm, 3),
+                            _ => opt(e.mouth_opening_mm, 2),
                         }
                     })
                     .collect();
+                let first = if pick == 5 {
+                    match self.targets.first().and_then(|t| t.rest_mouth_opening_mm) {
+                        Some(rest) => format!("(true opening; {rest:.2} at rest)"),
+                        None => "(true opening)".into(),
+                    }
+                } else {
+                    "(true motion)".into()
+                };
                 let _ = writeln!(
                     s,
-                    "| (true motion) | |{}",
+                    "| {first} | |{}",
                     motion.iter().map(|m| format!(" {m} |")).collect::<String>()
                 );
                 for t in &self.targets {
@@ -507,7 +544,8 @@ impl EvalReport {
                                     }
                                     2 => format!("{:.2} ({})", r.max_mm, r.flipped),
                                     3 => opt(r.lips_rms_mm, 3),
-                                    _ => opt(r.eyelids_rms_mm, 3),
+                                    4 => opt(r.eyelids_rms_mm, 3),
+                                    _ => opt(r.mouth_opening_err_mm, 2),
                                 },
                             };
                             let _ = write!(s, " {cell} |");
