@@ -1225,6 +1225,20 @@ fn mocap_csv_errors_and_warnings_are_located() {
     );
     let e = csv::parse("foo,bar\n1,2\n", &o).unwrap_err();
     assert!(e.message.contains("no marker columns"), "{e:?}");
+    assert!(!e.message.contains("ARKit"), "{e:?}");
+    // A face tracker's blendshape weights (the Live Link Face CSV's header) are told as such.
+    let e = csv::parse(
+        "frame_number,EyeBlinkLeft,JawOpen,MouthSmileLeft,HeadYaw\n1,0.1,0.2,0.3,0\n",
+        &o,
+    )
+    .unwrap_err();
+    assert!(
+        e.message.contains("no marker columns")
+            && e.message.contains("ARKit blendshape weights")
+            && e.message
+                .contains("(`EyeBlinkLeft`, `JawOpen`, `MouthSmileLeft`, …)"),
+        "{e:?}"
+    );
     let lo = CsvOptions {
         label_column: Some("emotion".into()),
         ..o.clone()

@@ -387,11 +387,11 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         }
     }
     if raw_names.is_empty() {
-        return Err(err(
-            hdr + 1,
-            None,
-            "no marker columns: expected `<marker>_x`, `<marker>_y`, `<marker>_z` columns, or marker names over X/Y/Z columns",
-        ));
+        let mut message = "no marker columns: expected `<marker>_x`, `<marker>_y`, `<marker>_z` columns, or marker names over X/Y/Z columns".to_string();
+        if let Some(hint) = blendshape_hint(&header) {
+            message += &hint;
+        }
+        return Err(err(hdr + 1, None, &message));
     }
     for (c, n) in names_row.iter().enumerate() {
         if cols[c] == Col::Other {
@@ -774,6 +774,44 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         labels,
         ignored_columns,
         separator: sep,
+    })
+}
+
+/// ARKit's blendshape names (Live Link Face and most face-tracking apps export one column
+/// of weights per shape), a few of them: enough to tell such a file by its header.
+const ARKIT_SHAPES: [&str; 12] = [
+    "eyeBlinkLeft",
+    "eyeBlinkRight",
+    "jawOpen",
+    "jawForward",
+    "mouthClose",
+    "mouthFunnel",
+    "mouthPucker",
+    "mouthSmileLeft",
+    "mouthSmileRight",
+    "browInnerUp",
+    "cheekPuff",
+    "noseSneerLeft",
+];
+
+/// When the header names ARKit blendshapes (at least 3 of [`ARKIT_SHAPES`], any case): what
+/// the file is, for the "no marker columns" error.
+fn blendshape_hint(header: &[String]) -> Option<String> {
+    let found: Vec<&str> = header
+        .iter()
+        .map(|h| h.trim())
+        .filter(|h| ARKIT_SHAPES.iter().any(|a| a.eq_ignore_ascii_case(h)))
+        .collect();
+    (found.len() >= 3).then(|| {
+        format!(
+            ". Its columns ({}, …) are ARKit blendshape weights (a Live Link Face or similar \
+             export), not marker positions: facebake clones the motion of markers on a face",
+            found[..3]
+                .iter()
+                .map(|h| format!("`{h}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
     })
 }
 
