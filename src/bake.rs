@@ -20,7 +20,7 @@ use crate::geom::{self, V3};
 use crate::head;
 use crate::manifest;
 use crate::mesh::{self, gltf_load};
-use crate::mocap::{self, MarkerClip};
+use crate::mocap::{self, MarkerClip, Units};
 use crate::morph::{self, MorphTarget, WeightTrack};
 use crate::normalize;
 use crate::progress::{Progress, Silent, Stage};
@@ -29,7 +29,7 @@ use crate::recipe::plan::{CharacterPlan, Plan};
 use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
 use crate::report::{
     BakeReport, BasisReport, CharacterReport, ClipReport, CombinedReport, PartReport,
-    QuantizationReport,
+    QuantizationReport, significant,
 };
 use crate::retarget::{self, AlignReport};
 use crate::scatter::{Scatter, SurfaceNormals};
@@ -539,6 +539,10 @@ struct Target {
     /// Scene → solve space (the inverse of the asset's `solve_to_scene`).
     scene_to_solve: crate::mesh::transform::Affine,
     report: CharacterReport,
+    /// Where in `report.warnings` the warning about the markers' span in the scene goes,
+    /// if it is due: it is written once the clips are aligned (it suggests a unit from
+    /// their scale).
+    span_warning_at: usize,
 }
 
 /// How far a face's markers spread in the scene, bounding-box diagonal, metres (0.13 m on
@@ -548,14 +552,38 @@ struct Target {
 const FACE_MARKER_SPAN_M: std::ops::RangeInclusive<f64> = 0.03..=1.0;
 
 /// The warning for markers that span `span` metres in the scene, if no face is that size.
-fn scene_size_warning(span: f64, ch: &CharacterPlan) -> Option<String> {
+/// `scale` is the median of the clips' alignment scales (scene metres per metre of the
+/// performer's face), when a clip was aligned: it says which unit would make the target's
+/// face the performer's size.
+fn scene_size_warning(span: f64, ch: &CharacterPlan, scale: Option<f64>) -> Option<String> {
     if span == 0.0 || FACE_MARKER_SPAN_M.contains(&span) {
         return None;
     }
+    let scale = scale.filter(|s| s.is_finite() && *s > 0.0);
     let fix = if crate::mesh::is_obj(&ch.mesh_path) {
-        "set the mesh's `units`"
+        match scale.map(|s| ch.units_to_m / s) {
+            // A named unit within a factor of 2 of the performer's size: that one (they
+            // are 10 times apart, so at most one is).
+            Some(per_unit) => match Units::ALL
+                .into_iter()
+                .find(|u| (u.to_m() / per_unit).ln().abs() < 2f64.ln())
+            {
+                Some(u) => format!(
+                    "set the mesh's `units` (`units: {}` makes its face about the performer's size)",
+                    u.as_str()
+                ),
+                None => format!(
+                    "set the mesh's `units` (`units: {}`, metres per unit, makes its face the performer's size)",
+                    significant(per_unit, 3)
+                ),
+            },
+            None => "set the mesh's `units`".into(),
+        }
     } else {
-        "glTF is in metres: check the mesh's node scale"
+        let size = scale.map_or(String::new(), |s| {
+            format!(" (its face is {}× the performer's)", significant(s, 3))
+        });
+        format!("glTF is in metres: check the mesh's node scale{size}")
     };
     Some(format!(
         "the markers span {span:.3} m in the scene, not the {}-{} m of a face: every length in mm (the report's, zero_below_mm, key_tolerance_mm, basis_tolerance_mm) is taken at that scale; {fix}",
@@ -654,9 +682,7 @@ fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
         .iter()
         .map(|f| asset.solve_to_scene.apply(f.position))
         .collect();
-    if let Some(w) = scene_size_warning(crate::mesh::bbox_diagonal(&target_points), ch) {
-        report.warnings.push(w);
-    }
+    let span_warning_at = report.warnings.len();
     report.load_s = t0.elapsed().as_secs_f64();
 
     Ok(Target {
@@ -665,6 +691,7 @@ fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
         scene_points: target_points,
         scene_to_solve,
         report,
+        span_warning_at,
     })
 }
 
@@ -807,6 +834,7 @@ fn place_clips(
     let scene_to_solve = &target.scene_to_solve;
     let report = &mut target.report;
     let mut clips = Vec::new();
+    let mut scales = Vec::new();
     let mut problems = Vec::new();
     // A file read by several clips is reported once; mirrored clips in one warning.
     let mut files_warned = BTreeSet::new();
@@ -834,6 +862,7 @@ fn place_clips(
         if align.looks_mirrored() {
             mirrored.push((&cp.name, align.clone()));
         }
+        scales.push(align.scale);
         let fapu = match plan.solve.normalize {
             Normalize::Global => None,
             Normalize::Fapu => {
@@ -916,6 +945,11 @@ fn place_clips(
         });
     }
 
+    scales.sort_by(f64::total_cmp);
+    let span = crate::mesh::bbox_diagonal(target_points);
+    if let Some(w) = scene_size_warning(span, ch, scales.get(scales.len() / 2).copied()) {
+        report.warnings.insert(target.span_warning_at, w);
+    }
     if let Some(w) = mirror_warning(&mirrored) {
         report.warnings.push(w);
     }

@@ -498,10 +498,10 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
             }
             None => {
                 s += &format!(
-                    "    units: m                      # OBJ coordinates: mm, cm or m: UNKNOWN, set them (the mesh is {span:.3} units across; a head is 0.15-0.6 m)\n"
+                    "    units: m                      # OBJ coordinates: mm, cm, m or metres per unit: UNKNOWN, set them (the mesh is {span:.3} units across; a head is 0.15-0.6 m; `facebake check` suggests a value from the capture)\n"
                 );
                 notes.push(format!(
-                    "{} is {span:.3} units across, not a head's size in m, cm or mm: `units: m` is a placeholder; set `units` (it scales the report's mm and the output's size)",
+                    "{} is {span:.3} units across, not a head's size in m, cm or mm: `units: m` is a placeholder; set `units` (it scales the report's mm and the output's size; `facebake check` suggests metres per unit from the capture)",
                     opts.mesh.display()
                 ));
             }

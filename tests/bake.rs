@@ -534,36 +534,37 @@ fn filled_gaps_stay_close_to_the_truth() {
     assert!(worst < 3.0, "fill max {worst} mm");
 }
 
-#[test]
-fn obj_target_in_cm_with_point_markers_bakes_like_the_glb() {
-    // The demo head written as an OBJ in centimetres (same vertex order), its marker map's
-    // points in centimetres too: the bake must match the glTF bake of the same head.
-    let dir = temp_dir("obj-cm");
+/// The demo head written as an OBJ in units of `per_unit` metres (same vertex order), its
+/// marker map's points in those units too, and a demo recipe for it with `units_line`
+/// (e.g. `units: cm`) on the character, or none.
+fn scaled_head_recipe(dir: &Path, per_unit: f64, units_line: Option<&str>) -> PathBuf {
     let head = fixtures::head_mesh(fixtures::HEAD_NU, fixtures::HEAD_NV);
+    let k = 1.0 / per_unit;
     let mut obj = String::new();
     for p in &head.positions {
-        obj += &format!("v {} {} {}\n", p[0] * 100.0, p[1] * 100.0, p[2] * 100.0);
+        obj += &format!("v {} {} {}\n", p[0] * k, p[1] * k, p[2] * k);
     }
     for t in &head.triangles {
         obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
     }
     std::fs::write(dir.join("head.obj"), obj).unwrap();
     let map = std::fs::read_to_string(fixture_dir().join("demo_head.markers.yaml")).unwrap();
-    let mut cm_map = String::new();
+    let mut scaled_map = String::new();
     for line in map.lines() {
         if let Some((head, rest)) = line.split_once("point: [") {
             let (nums, tail) = rest.split_once(']').unwrap();
             let v: Vec<String> = nums
                 .split(',')
-                .map(|x| format!("{}", x.trim().parse::<f64>().unwrap() * 100.0))
+                .map(|x| format!("{}", x.trim().parse::<f64>().unwrap() * k))
                 .collect();
-            cm_map += &format!("{head}point: [{}]{tail}\n", v.join(", "));
+            scaled_map += &format!("{head}point: [{}]{tail}\n", v.join(", "));
         } else {
-            cm_map += &format!("{line}\n");
+            scaled_map += &format!("{line}\n");
         }
     }
-    std::fs::write(dir.join("map.yaml"), cm_map).unwrap();
-    let recipe = demo_recipe(&dir, &[("    node: Head ", "    units: cm\n    #")]);
+    std::fs::write(dir.join("map.yaml"), scaled_map).unwrap();
+    let units = units_line.map_or(String::new(), |u| format!("    {u}\n"));
+    let recipe = demo_recipe(dir, &[("    node: Head ", &format!("{units}    #"))]);
     let text = std::fs::read_to_string(&recipe).unwrap();
     let text = text
         .replace(
@@ -578,6 +579,24 @@ fn obj_target_in_cm_with_point_markers_bakes_like_the_glb() {
             dir.join("map.yaml").to_str().unwrap(),
         );
     std::fs::write(&recipe, text).unwrap();
+    recipe
+}
+
+/// The warnings about the markers' span in the scene.
+fn span_warnings(r: &facebake::report::CharacterReport) -> Vec<String> {
+    r.warnings
+        .iter()
+        .filter(|w| w.contains("the markers span"))
+        .cloned()
+        .collect()
+}
+
+#[test]
+fn obj_target_in_cm_with_point_markers_bakes_like_the_glb() {
+    // The demo head written as an OBJ in centimetres (same vertex order), its marker map's
+    // points in centimetres too: the bake must match the glTF bake of the same head.
+    let dir = temp_dir("obj-cm");
+    let recipe = scaled_head_recipe(&dir, 0.01, Some("units: cm"));
     let (obj_bytes, obj_report) = glb_of(&recipe, &dir);
     assert!(
         obj_report
@@ -627,34 +646,68 @@ fn obj_target_in_cm_with_point_markers_bakes_like_the_glb() {
         "OBJ (cm) and glb (m) bakes differ by {worst} m"
     );
 
+    // Metres per unit as a number: the same bytes as the named unit.
+    let numeric = demo_recipe_text_replace(&recipe, "    units: cm\n", "    units: 0.01\n");
+    std::fs::write(&recipe, numeric).unwrap();
+    assert!(
+        glb_of(&recipe, &dir).0 == obj_bytes,
+        "`units: 0.01` bakes as `units: cm`"
+    );
+
     // Without `units` the same OBJ is read as metres: a face 100 times its size, which the
-    // report says (the demo head's markers span 0.13 m; read as metres, 13.3 m).
-    let spans = |r: &facebake::report::CharacterReport| -> Vec<String> {
-        r.warnings
-            .iter()
-            .filter(|w| w.contains("the markers span"))
-            .cloned()
-            .collect()
-    };
-    assert_eq!(spans(&obj_report), Vec::<String>::new());
-    std::fs::write(&recipe, text_in_metres(&recipe)).unwrap();
+    // report says (the demo head's markers span 0.13 m; read as metres, 13.3 m), with the
+    // unit that makes it the performer's size.
+    assert_eq!(span_warnings(&obj_report), Vec::<String>::new());
+    std::fs::write(
+        &recipe,
+        demo_recipe_text_replace(&recipe, "    units: 0.01\n", ""),
+    )
+    .unwrap();
     let (_, metres_report) = glb_of(&recipe, &dir);
-    let warned = spans(&metres_report);
+    let warned = span_warnings(&metres_report);
     assert_eq!(warned.len(), 1, "{:?}", metres_report.warnings);
     assert!(
         warned[0].starts_with("the markers span 13.")
             && warned[0].contains("m in the scene")
-            && warned[0].ends_with("set the mesh's `units`"),
+            && warned[0].ends_with(
+                "set the mesh's `units` (`units: cm` makes its face about the performer's size)"
+            ),
         "{}",
         warned[0]
     );
 }
 
-/// The recipe with its mesh's `units: cm` line taken out.
-fn text_in_metres(recipe: &Path) -> String {
+/// The recipe's text with `from` (which it must hold) replaced by `to`.
+fn demo_recipe_text_replace(recipe: &Path, from: &str, to: &str) -> String {
     let text = std::fs::read_to_string(recipe).unwrap();
-    assert!(text.contains("    units: cm\n"), "{text}");
-    text.replace("    units: cm\n", "")
+    assert!(text.contains(from), "{text}");
+    text.replace(from, to)
+}
+
+#[test]
+fn a_mesh_in_no_named_unit_gets_a_number_that_fits() {
+    // A scan whose unit is 5.9 cm (as Lee Perry-Smith's): read as metres its face is 17
+    // times too big, and no named unit fits; the warning gives metres per unit, and with
+    // that number the face is the performer's size (no warning).
+    let dir = temp_dir("obj-odd-units");
+    let recipe = scaled_head_recipe(&dir, 0.059, None);
+    let (_, report) = glb_of(&recipe, &dir);
+    let warned = span_warnings(&report);
+    assert_eq!(warned.len(), 1, "{:?}", report.warnings);
+    let per_unit: f64 = warned[0]
+        .split_once("(`units: ")
+        .and_then(|(_, rest)| rest.split_once("`, metres per unit"))
+        .map(|(x, _)| x.parse().unwrap())
+        .unwrap_or_else(|| panic!("no number suggested: {}", warned[0]));
+    // The demo capture's performer has a face 9% larger than the demo head's (the head
+    // in cm read as metres is told `units: cm`, which the number for it, 0.0109, rounds to).
+    assert!(
+        (1.0..1.2).contains(&(per_unit / 0.059)),
+        "suggested {per_unit} for a unit of 0.059 m"
+    );
+    let recipe = scaled_head_recipe(&dir, 0.059, Some(&format!("units: {per_unit}")));
+    let (_, report) = glb_of(&recipe, &dir);
+    assert_eq!(span_warnings(&report), Vec::<String>::new());
 }
 
 #[test]

@@ -62,9 +62,11 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
                     errors.push(format!("{at}: {}", format_args!("{v} is not {rule}")));
                 }
             }
-            "minimum" | "maximum" => {
+            "minimum" | "maximum" | "exclusiveMinimum" => {
                 if let (Some(x), Some(b)) = (v.as_f64(), rule.as_f64())
-                    && ((k == "minimum" && x < b) || (k == "maximum" && x > b))
+                    && ((k == "minimum" && x < b)
+                        || (k == "maximum" && x > b)
+                        || (k == "exclusiveMinimum" && x <= b))
                 {
                     errors.push(format!(
                         "{at}: {}",

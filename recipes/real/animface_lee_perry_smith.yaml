@@ -9,6 +9,7 @@ version: 1
 characters:
   - name: animface_lee_perry_smith
     mesh: ../../../shared/data/lee_perry_smith/LeePerrySmith.obj
+    units: 0.0594                 # metres per OBJ unit: the face at the performer's size (as `facebake check` suggests)
     marker_file: ../maps/lee_perry_smith.markers.yaml
 
 expressions:

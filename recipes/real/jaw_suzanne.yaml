@@ -8,6 +8,7 @@ version: 1
 characters:
   - name: jaw_suzanne
     mesh: ../../../shared/data/suzanne/suzanne_subdiv.obj
+    units: mm                      # the face at about the performer's size (as `facebake check` suggests)
     marker_file: ../maps/suzanne_subdiv.markers.yaml
 
 expressions:

@@ -9,6 +9,7 @@ version: 1
 characters:
   - name: jaw_suzanne_lowpoly
     mesh: ../../../shared/data/suzanne/suzanne_lowpoly.obj
+    units: 0.105                 # metres per OBJ unit: the face at the performer's size (as `facebake check` suggests)
     marker_file: ../maps/suzanne_lowpoly.markers.yaml
 
 expressions:

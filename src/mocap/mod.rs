@@ -31,6 +31,8 @@ pub enum Units {
 }
 
 impl Units {
+    pub const ALL: [Units; 3] = [Units::Mm, Units::Cm, Units::M];
+
     /// Metres per unit.
     pub fn to_m(self) -> f64 {
         match self {

@@ -64,9 +64,10 @@ pub struct CharacterSpec {
     /// Space of `point:` markers: the deformed mesh's own (default) or the scene's.
     #[serde(default)]
     pub marker_space: Option<MarkerSpace>,
-    /// Units of an OBJ file's coordinates (default m). glTF is always metres.
+    /// Units of an OBJ file's coordinates (default m): `mm`, `cm`, `m`, or metres per unit
+    /// (a positive number, for a scan or a sculpt in arbitrary units). glTF is always metres.
     #[serde(default)]
-    pub units: Option<Units>,
+    pub units: Option<MeshUnits>,
     /// Marker map inline: marker name → vertex / surface point.
     #[serde(default)]
     pub markers: Option<BTreeMap<String, MarkerSpec>>,
@@ -575,6 +576,62 @@ impl Default for OutputSpec {
     }
 }
 
+/// The length unit of an OBJ target: a named one or metres per unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MeshUnits {
+    Named(Units),
+    /// Metres per file unit (positive, finite).
+    PerUnit(f64),
+}
+
+impl MeshUnits {
+    /// Metres per file unit.
+    pub fn to_m(self) -> f64 {
+        match self {
+            MeshUnits::Named(u) => u.to_m(),
+            MeshUnits::PerUnit(m) => m,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for MeshUnits {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = MeshUnits;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("`mm`, `cm`, `m`, or metres per unit (a positive number)")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> std::result::Result<MeshUnits, E> {
+                if v.is_finite() && v > 0.0 {
+                    Ok(MeshUnits::PerUnit(v))
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Float(v), &self))
+                }
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<MeshUnits, E> {
+                if v > 0 {
+                    Ok(MeshUnits::PerUnit(v as f64))
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Unsigned(v), &self))
+                }
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> std::result::Result<MeshUnits, E> {
+                Err(E::invalid_value(de::Unexpected::Signed(v), &self))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<MeshUnits, E> {
+                match v {
+                    "mm" => Ok(MeshUnits::Named(Units::Mm)),
+                    "cm" => Ok(MeshUnits::Named(Units::Cm)),
+                    "m" => Ok(MeshUnits::Named(Units::M)),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 impl<'de> Deserialize<'de> for ApexSpec {
     fn deserialize<D: de::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
         struct V;
@@ -755,6 +812,29 @@ mod tests {
         );
         let msg = parse(&bad, Path::new("r.yaml")).unwrap_err().to_string();
         assert!(msg.ends_with("; did you mean `marker_file`?"), "{msg}");
+    }
+
+    #[test]
+    fn mesh_units_are_a_name_or_metres_per_unit() {
+        let units = |v: &str| {
+            let text = MINIMAL.replace(
+                "    mesh: a.obj",
+                &format!("    mesh: a.obj\n    units: {v}"),
+            );
+            parse(&text, Path::new("r.yaml")).map(|r| r.characters[0].units)
+        };
+        assert_eq!(units("cm").unwrap(), Some(MeshUnits::Named(Units::Cm)));
+        assert_eq!(units("0.0594").unwrap(), Some(MeshUnits::PerUnit(0.0594)));
+        assert_eq!(units("2").unwrap(), Some(MeshUnits::PerUnit(2.0)));
+        assert_eq!(units("0.0594").unwrap().unwrap().to_m(), 0.0594);
+        for bad in ["0", "-0.5", "-3", "inch", ".nan"] {
+            let msg = units(bad).unwrap_err().to_string();
+            assert!(
+                msg.starts_with("r.yaml:5:")
+                    && msg.contains("`mm`, `cm`, `m`, or metres per unit (a positive number)"),
+                "{bad}: {msg}"
+            );
+        }
     }
 
     #[test]

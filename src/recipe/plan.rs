@@ -466,7 +466,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
         ids.sort_unstable();
         let select = mesh_select(c, &key, &markers).map_err(|(k, m)| key_err(k, m))?;
         // `point:` markers are in the file's units; the mesh is loaded in metres.
-        let units_to_m = c.units.unwrap_or(Units::M).to_m();
+        let units_to_m = c.units.map_or(1.0, |u| u.to_m());
         let markers: BTreeMap<String, MarkerSpec> = markers
             .into_iter()
             .map(|(k, mut v)| {

@@ -2,14 +2,15 @@
 //! on `recipe` and the option enums it uses; serde's `rename_all`, `default` and
 //! `deny_unknown_fields` carry over). The types with hand-written deserializers get
 //! hand-written schemas here, next to each other: a marker place (a vertex index or a
-//! mapping), `apex` and `neutral_frame` (`auto` or a row). `facebake schema` writes it;
+//! mapping), `apex` and `neutral_frame` (`auto` or a row), a mesh's `units` (a name or
+//! metres per unit). `facebake schema` writes it;
 //! docs/recipe.schema.json is that output, checked by a test.
 
 use std::borrow::Cow;
 
 use schemars::{JsonSchema, Schema, SchemaGenerator, generate::SchemaSettings, json_schema};
 
-use super::{ApexSpec, MarkerPlace, MarkerSpec, NeutralSpec, Recipe};
+use super::{ApexSpec, MarkerPlace, MarkerSpec, MeshUnits, NeutralSpec, Recipe};
 
 impl JsonSchema for MarkerSpec {
     fn schema_name() -> Cow<'static, str> {
@@ -60,6 +61,22 @@ impl JsonSchema for NeutralSpec {
         auto_or_row(
             "The rest pose: a 0-based row of the file, or `auto` (the calm frame nearest to the median pose).",
         )
+    }
+}
+
+impl JsonSchema for MeshUnits {
+    fn schema_name() -> Cow<'static, str> {
+        "MeshUnits".into()
+    }
+
+    fn json_schema(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({
+            "description": "Units of an OBJ's coordinates: `mm`, `cm`, `m`, or metres per unit (a positive number, for a mesh in arbitrary units).",
+            "anyOf": [
+                { "enum": ["mm", "cm", "m"] },
+                { "type": "number", "exclusiveMinimum": 0 }
+            ]
+        })
     }
 }
 
