@@ -555,13 +555,14 @@ const FACE_MARKER_SPAN_M: std::ops::RangeInclusive<f64> = 0.03..=1.0;
 /// `scale` is the median of the clips' alignment scales (scene metres per metre of the
 /// performer's face), when a clip was aligned: it says which unit would make the target's
 /// face the performer's size.
-fn scene_size_warning(span: f64, ch: &CharacterPlan, scale: Option<f64>) -> Option<String> {
+/// `obj` and `units_to_m`: the mesh is an OBJ, read at that many metres per file unit.
+fn scene_size_warning(span: f64, obj: bool, units_to_m: f64, scale: Option<f64>) -> Option<String> {
     if span == 0.0 || FACE_MARKER_SPAN_M.contains(&span) {
         return None;
     }
     let scale = scale.filter(|s| s.is_finite() && *s > 0.0);
-    let fix = if crate::mesh::is_obj(&ch.mesh_path) {
-        match scale.map(|s| ch.units_to_m / s) {
+    let fix = if obj {
+        match scale.map(|s| units_to_m / s) {
             // A named unit within a factor of 2 of the performer's size: that one (they
             // are 10 times apart, so at most one is).
             Some(per_unit) => match Units::ALL
@@ -947,7 +948,9 @@ fn place_clips(
 
     scales.sort_by(f64::total_cmp);
     let span = crate::mesh::bbox_diagonal(target_points);
-    if let Some(w) = scene_size_warning(span, ch, scales.get(scales.len() / 2).copied()) {
+    let obj = crate::mesh::is_obj(&ch.mesh_path);
+    let scale = scales.get(scales.len() / 2).copied();
+    if let Some(w) = scene_size_warning(span, obj, ch.units_to_m, scale) {
         report.warnings.insert(target.span_warning_at, w);
     }
     if let Some(w) = mirror_warning(&mirrored) {
@@ -1584,8 +1587,50 @@ fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) 
 
 #[cfg(test)]
 mod tests {
-    use super::mirror_warning;
+    use super::{mirror_warning, scene_size_warning};
     use crate::retarget::AlignReport;
+
+    #[test]
+    fn a_face_of_the_wrong_size_is_told_the_unit_that_fits() {
+        // A face's size: no warning.
+        assert_eq!(scene_size_warning(0.2, true, 1.0, Some(1.0)), None);
+        assert_eq!(scene_size_warning(0.0, true, 1.0, None), None);
+        let w = |span, obj, units_to_m, scale| {
+            scene_size_warning(span, obj, units_to_m, scale).expect("a warning")
+        };
+        // An OBJ in cm read as metres (its face 100 times the performer's): `cm`.
+        let cm = w(13.3, true, 1.0, Some(100.0));
+        assert!(
+            cm.ends_with("(`units: cm` makes its face about the performer's size)"),
+            "{cm}"
+        );
+        // 1.5 times off still names the unit; 17 times off gives the number.
+        assert!(w(2.0, true, 1.0, Some(1.5 * 1000.0)).contains("`units: mm`"));
+        let odd = w(4.39, true, 1.0, Some(16.8));
+        assert!(
+            odd.contains("(`units: 0.0595`, metres per unit, makes its face the performer's size)"),
+            "{odd}"
+        );
+        // Read in cm and still 30 times too big: the number is metres per unit (6 times:
+        // mm fits).
+        assert!(w(4.5, true, 0.01, Some(30.0)).contains("`units: 0.000333`"));
+        assert!(w(1.5, true, 0.01, Some(6.0)).contains("`units: mm`"));
+        // Without an aligned clip there is nothing to go by.
+        assert!(w(4.39, true, 1.0, None).ends_with("set the mesh's `units`"));
+        // A glTF is metres: the node scale, and how far off the face is.
+        let g = w(13.3, false, 1.0, Some(100.0));
+        assert!(
+            g.ends_with(
+                "glTF is in metres: check the mesh's node scale (its face is 100× the performer's)"
+            ),
+            "{g}"
+        );
+        let small = w(0.002, false, 1.0, Some(0.01));
+        assert!(
+            small.ends_with("(its face is 0.0100× the performer's)"),
+            "{small}"
+        );
+    }
 
     #[test]
     fn mirrored_clips_are_one_warning() {
