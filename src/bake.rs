@@ -563,12 +563,8 @@ fn scene_size_warning(span: f64, obj: bool, units_to_m: f64, scale: Option<f64>)
     let scale = scale.filter(|s| s.is_finite() && *s > 0.0);
     let fix = if obj {
         match scale.map(|s| units_to_m / s) {
-            // A named unit within a factor of 2 of the performer's size: that one (they
-            // are 10 times apart, so at most one is).
-            Some(per_unit) => match Units::ALL
-                .into_iter()
-                .find(|u| (u.to_m() / per_unit).ln().abs() < 2f64.ln())
-            {
+            // A named unit within a factor of 2 of the performer's size: that one.
+            Some(per_unit) => match Units::near(per_unit) {
                 Some(u) => format!(
                     "set the mesh's `units` (`units: {}` makes its face about the performer's size)",
                     u.as_str()

@@ -298,6 +298,8 @@ struct MeshInfo {
     select_line: Option<String>,
     description: String,
     obj_span: Option<f64>,
+    /// The welded mesh, in file units (OBJ) or metres (glTF).
+    mesh: crate::mesh::TargetMesh,
 }
 
 fn mesh_info(path: &Path) -> Result<MeshInfo> {
@@ -362,7 +364,42 @@ fn mesh_info(path: &Path) -> Result<MeshInfo> {
             }
         ),
         obj_span: is_obj.then_some(span),
+        mesh: asset.mesh,
     })
+}
+
+/// Metres per OBJ unit that make the mapped face the performer's size: the scale that fits
+/// the capture's neutral markers (metres) to the map's points on the mesh (file units),
+/// as the bake aligns them. None when fewer than 4 mapped markers are in the neutral frame
+/// or the map does not resolve.
+fn per_unit_from_capture(
+    mesh: &crate::mesh::TargetMesh,
+    markers: &std::collections::BTreeMap<String, crate::recipe::MarkerSpec>,
+    clip: &MarkerClip,
+    neutral: usize,
+    capture_to_m: f64,
+) -> Option<f64> {
+    let m = clip.names.len();
+    let (specs, source): (Vec<_>, Vec<V3>) = markers
+        .iter()
+        .filter_map(|(name, spec)| {
+            let k = clip.marker_index(name)?;
+            clip.present[neutral * m + k].then(|| {
+                let p = clip.positions[neutral * m + k];
+                ((name.clone(), spec.clone()), geom::scale(p, capture_to_m))
+            })
+        })
+        .unzip();
+    if specs.len() < 4 {
+        return None;
+    }
+    let target: Vec<V3> = crate::retarget::resolve_markers(mesh, &specs)
+        .ok()?
+        .iter()
+        .map(|f| f.position)
+        .collect();
+    let (_, report) = crate::retarget::align(&source, &target, crate::recipe::Align::Scale).ok()?;
+    (report.scale.is_finite() && report.scale > 0.0).then(|| 1.0 / report.scale)
 }
 
 /// A head's size: the bounding-box diagonal of a head mesh, in metres.
@@ -489,12 +526,38 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
     if let Some(line) = &mesh.select_line {
         s += &format!("    {line}\n");
     }
+    let map_markers = match &opts.markers {
+        Some(map) => {
+            let text = std::fs::read_to_string(map).map_err(|e| Error::io(map, e))?;
+            Some((map, crate::recipe::parse_marker_map(&text, map)?))
+        }
+        None => None,
+    };
+    // With a marker map and a capture in known units, the unit that makes the mapped face
+    // the performer's size (what `check` would suggest).
+    let capture_unit = clip.units.or_else(|| guessed.and_then(mocap::Units::parse));
+    let fitted = map_markers
+        .as_ref()
+        .zip(capture_unit)
+        .and_then(|((_, markers), u)| {
+            per_unit_from_capture(&mesh.mesh, markers, &clip, g.neutral, u.to_m())
+        });
     if let Some(span) = mesh.obj_span {
         match obj_units_guess(span) {
             Some(u) => {
                 s += &format!(
                     "    units: {u}                     # OBJ coordinates: mm, cm or m; guessed: the mesh is {span:.3} units across, a head in {u}\n"
                 )
+            }
+            None if fitted.is_some() => {
+                let per_unit = fitted.expect("fitted");
+                let value = mocap::Units::near(per_unit).map_or_else(
+                    || crate::report::significant(per_unit, 3),
+                    |u| u.as_str().to_string(),
+                );
+                s += &format!(
+                    "    units: {value}                # OBJ coordinates: mm, cm, m or metres per unit; suggested: the mapped markers at the size of the performer's (the mesh is {span:.3} units across, a head in no named unit)\n"
+                );
             }
             None => {
                 s += &format!(
@@ -507,10 +570,8 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
             }
         }
     }
-    match &opts.markers {
-        Some(map) => {
-            let text = std::fs::read_to_string(map).map_err(|e| Error::io(map, e))?;
-            let markers = crate::recipe::parse_marker_map(&text, map)?;
+    match &map_markers {
+        Some((map, markers)) => {
             let unknown: Vec<&str> = markers
                 .keys()
                 .filter(|k| clip.marker_index(k).is_none())

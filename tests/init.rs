@@ -124,13 +124,40 @@ fn init_on_the_real_jaw_take_finds_the_hand_picked_clips() {
         &[(330, 500), (540, 700), (920, 1040), (1100, 1210)],
     );
     assert!(text.contains("# units: cm "), "{text}");
-    // The OBJ's unit is unknown (12.8 units across is no head's size in m, cm or mm): said
-    // in the recipe and on stderr, not silently `m` (it used to be).
-    assert!(text.contains("UNKNOWN, set them"), "{text}");
-    assert!(err.contains("12.786 units across"), "{err}");
+    // The OBJ is in no named unit (12.8 units across is no head's size in m, cm or mm): the
+    // map and the capture give metres per unit, about 5.9 cm (the scan's own), and `check`
+    // then has no size to warn about.
+    let per_unit: f64 = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("units: "))
+        .and_then(|v| v.split_whitespace().next())
+        .map(|v| v.parse().unwrap())
+        .unwrap_or_else(|| panic!("no units line:\n{text}"));
+    assert!((0.055..0.065).contains(&per_unit), "units: {per_unit}");
+    assert!(text.contains("suggested: the mapped markers at the size of the performer's"));
     let (code, out, err) = facebake(&["check", s(&recipe)]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.ends_with("ok\n"), "{out}");
+    assert!(
+        out.ends_with("ok\n") && !out.contains("warning: the markers span"),
+        "{out}"
+    );
+
+    // Without a map there is nothing to fit: the unit is unknown, said in the recipe and on
+    // stderr, not silently `m` (it used to be).
+    let (code, _, err) = init(
+        &data.join("lee_perry_smith/LeePerrySmith.obj"),
+        &data.join("animface_mocap/JawMoCap.trc"),
+        None,
+        &recipe,
+        &["--force"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    assert!(
+        text.contains("units: m ") && text.contains("UNKNOWN, set them"),
+        "{text}"
+    );
+    assert!(err.contains("12.786 units across"), "{err}");
 }
 
 /// The demo capture as a CSV without a time column, its rows labelled by a `Stimulus`

@@ -42,6 +42,14 @@ impl Units {
         }
     }
 
+    /// The unit within a factor of 2 of `per_unit` metres, if any (they are 10 times
+    /// apart, so at most one is).
+    pub fn near(per_unit: f64) -> Option<Units> {
+        Units::ALL
+            .into_iter()
+            .find(|u| (u.to_m() / per_unit).ln().abs() < 2f64.ln())
+    }
+
     /// Parses the spellings found in TRC/C3D headers (`mm`, `millimeters`, `cm`, `m`...).
     pub fn parse(s: &str) -> Option<Units> {
         match s.trim().to_ascii_lowercase().as_str() {
