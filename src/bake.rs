@@ -552,10 +552,10 @@ struct Target {
 const FACE_MARKER_SPAN_M: std::ops::RangeInclusive<f64> = 0.03..=1.0;
 
 /// The warning for markers that span `span` metres in the scene, if no face is that size.
-/// `scale` is the median of the clips' alignment scales (scene metres per metre of the
-/// performer's face), when a clip was aligned: it says which unit would make the target's
-/// face the performer's size.
-/// `obj` and `units_to_m`: the mesh is an OBJ, read at that many metres per file unit.
+/// `obj`: the mesh is an OBJ, read at `units_to_m` metres per file unit. `scale`: the
+/// median of the clips' alignment scales (scene metres per metre of the performer's face),
+/// when a clip was aligned; it says which unit would make the target's face the
+/// performer's size.
 fn scene_size_warning(span: f64, obj: bool, units_to_m: f64, scale: Option<f64>) -> Option<String> {
     if span == 0.0 || FACE_MARKER_SPAN_M.contains(&span) {
         return None;

@@ -362,6 +362,7 @@ fn measure(
         .zip(d)
         .map(|(s, &dk)| geom::dist(sample(s, solved), dk))
         .fold(0.0, f64::max);
+    let opening = mouth_opening(t, solved);
     ResultRow {
         target: t.kind.as_str().into(),
         method: method.into(),
@@ -380,8 +381,8 @@ fn measure(
         far_motion_rms_mm: (far.n > 0).then(|| mm((far.truth2 / far.n as f64).sqrt())),
         lips_rms_mm: lips.rms().map(mm),
         eyelids_rms_mm: eyelids.rms().map(mm),
-        mouth_opening_mm: mouth_opening(t, solved).map(mm),
-        mouth_opening_err_mm: mouth_opening(t, solved)
+        mouth_opening_mm: opening.map(mm),
+        mouth_opening_err_mm: opening
             .zip(mouth_opening(t, truth))
             .map(|(c, tr)| mm(c - tr)),
     }
