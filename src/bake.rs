@@ -1041,6 +1041,7 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
                 tension: plan.solve.tension,
                 far_pull: plan.solve.far_pull,
                 far_pull_beyond: plan.solve.far_pull_beyond,
+                incompressible: plan.solve.incompressible,
             };
             let stencils: Vec<Vec<(u32, f64)>> =
                 features.iter().map(|f| f.stencil.clone()).collect();
@@ -1080,14 +1081,23 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
             }
             basis_s = tb.elapsed().as_secs_f64() - factor_s;
             stats = Some(deformer.stats.clone());
-            if plan.solve.rotations > 0 {
+            if plan.solve.rotations > 0 || deformer.incompressible_rows() > 0 {
                 if plan.output.targets == TargetsMode::Basis {
                     // The basis is found from `B` without forming frames (docs/performance.md):
-                    // it is linear in the markers, the rotation-aware step is not.
-                    warnings.push(format!(
-                        "solve.rotations: {} is not applied with `targets: basis` (the compact basis is linear in the markers); set `rotations: 0` to silence this",
-                        plan.solve.rotations
-                    ));
+                    // it is linear in the markers and per coordinate; the rotation-aware
+                    // step is not linear, the incompressible skin couples x, y and z.
+                    if plan.solve.rotations > 0 {
+                        warnings.push(format!(
+                            "solve.rotations: {} is not applied with `targets: basis` (the compact basis is linear in the markers); set `rotations: 0` to silence this",
+                            plan.solve.rotations
+                        ));
+                    }
+                    if plan.solve.incompressible_set && plan.solve.incompressible > 0.0 {
+                        warnings.push(format!(
+                            "solve.incompressible: {} is not applied with `targets: basis` (the compact basis is per coordinate; the incompressible skin couples x, y and z); remove it to silence this",
+                            plan.solve.incompressible
+                        ));
+                    }
                 } else {
                     refiner = Some(deformer);
                 }
@@ -1570,14 +1580,15 @@ fn bake_basis(
     Ok((targets, tracks, report, cb.patterns))
 }
 
-/// The rotation-aware step (`solve.rotations`) on solved shapes, in parallel, in order.
+/// The incompressible skin (`solve.incompressible`), then the rotation-aware step
+/// (`solve.rotations`), on solved shapes, in parallel, in order.
 fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) -> Vec<Vec<V3>> {
     match deformer {
-        Some(d) if iterations > 0 => shapes
+        Some(d) => shapes
             .par_iter()
-            .map(|u| d.refine_rotations(u, iterations))
+            .map(|u| d.refine_rotations(&d.refine_incompressible(u), iterations))
             .collect(),
-        _ => shapes,
+        None => shapes,
     }
 }
 

@@ -53,6 +53,9 @@ pub struct LaplacianSetup {
     /// every marker are pulled toward rest at weight `κ (h / s)²`, see the module docs.
     pub far_pull: f64,
     pub far_pull_beyond: f64,
+    /// ν of the incompressible skin where no marker reaches (0: none), see
+    /// [`crate::incompressible`]; applied by `Deformer::refine_incompressible`.
+    pub incompressible: f64,
 }
 
 /// A factored deformer and its response basis.
@@ -142,11 +145,12 @@ pub fn build(
     // Each vertex's distance to its nearest marker, once: the anchors and the far pull
     // both start beyond a multiple of the marker spacing.
     let spacing = retarget::median_spacing(points);
-    let nearest: Vec<f64> = if setup.anchor_beyond > 0.0 || setup.far_pull > 0.0 {
-        retarget::nearest_distances(positions, points)
-    } else {
-        Vec::new()
-    };
+    let nearest: Vec<f64> =
+        if setup.anchor_beyond > 0.0 || setup.far_pull > 0.0 || setup.incompressible > 0.0 {
+            retarget::nearest_distances(positions, points)
+        } else {
+            Vec::new()
+        };
     let beyond = |radius: f64| {
         nearest
             .iter()
@@ -163,7 +167,11 @@ pub fn build(
     };
     let anchored = anchors.len();
     // λ and μ share the mesh's (h / s)²: one pass over the edges.
-    let scale = if setup.rbf_prior > 0.0 || setup.tension > 0.0 || setup.far_pull > 0.0 {
+    let scale = if setup.rbf_prior > 0.0
+        || setup.tension > 0.0
+        || setup.far_pull > 0.0
+        || setup.incompressible > 0.0
+    {
         resolution_scale(positions, triangles, points)
     } else {
         0.0
@@ -210,6 +218,15 @@ pub fn build(
     // `anchors` also holds the far pull's and the prior's diagonal terms.
     deformer.stats.anchored_vertices = anchored;
     deformer.stats.far_pulled_vertices = far_pulled;
+    if setup.incompressible > 0.0 {
+        deformer.set_incompressible(crate::incompressible::rows(
+            positions,
+            triangles,
+            &nearest,
+            spacing,
+            setup.incompressible * scale,
+        ));
+    }
     let basis = deformer.response_basis_with_prior(prior.map(|field| Prior {
         field,
         lambda,

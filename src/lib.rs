@@ -30,6 +30,7 @@ pub mod fixtures;
 pub mod fixtures_rig;
 pub mod geom;
 pub mod head;
+pub mod incompressible;
 pub mod init;
 pub mod inspect;
 pub mod laplacian;

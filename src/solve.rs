@@ -25,6 +25,7 @@ use rayon::prelude::*;
 
 use crate::basis::ResponseBasis;
 use crate::geom::{self, V3};
+use crate::incompressible;
 use crate::laplacian::{self, Laplacian, WeightScheme, WeightStats};
 use crate::mesh;
 use crate::ordering::{self, Ordering};
@@ -125,6 +126,8 @@ pub struct Deformer {
     lap: Laplacian,
     rest: Vec<V3>,
     delta: Vec<V3>,
+    /// The incompressible-skin rows, in reduced indices ([`crate::incompressible`]).
+    incompressible: Vec<incompressible::Row>,
     pub stats: DeformerStats,
 }
 
@@ -307,6 +310,7 @@ impl Deformer {
             lap,
             rest: sub_positions,
             delta,
+            incompressible: Vec::new(),
             stats,
         })
     }
@@ -407,6 +411,93 @@ impl Deformer {
         let mut out = vec![[0.0; 3]; self.n];
         for (r, &v) in self.active.iter().enumerate() {
             out[v as usize] = ur[r];
+        }
+        out
+    }
+
+    /// Sets the incompressible-skin rows (welded indices; rows touching a vertex held out of
+    /// the solve are dropped).
+    pub fn set_incompressible(&mut self, rows: Vec<incompressible::Row>) {
+        let mut reduced = vec![u32::MAX; self.n];
+        for (r, &v) in self.active.iter().enumerate() {
+            reduced[v as usize] = r as u32;
+        }
+        self.incompressible = rows
+            .into_iter()
+            .filter_map(|mut row| {
+                for v in &mut row.v {
+                    *v = reduced[*v as usize];
+                    if *v == u32::MAX {
+                        return None;
+                    }
+                }
+                Some(row)
+            })
+            .collect();
+    }
+
+    /// Triangles under the incompressible-skin term.
+    pub fn incompressible_rows(&self) -> usize {
+        self.incompressible.len()
+    }
+
+    /// The incompressible-skin refinement of a solved shape ([`crate::incompressible`]):
+    /// the minimizer of the solve's energy plus `Σ_t w_t (c_t · u)²`, from the plain
+    /// solution `u0` of every welded vertex. The extra term couples x, y and z; with `K =
+    /// A ⊗ I + Q` the correction `v = u − u0` solves `K v = −Q u0`, by conjugate gradients
+    /// preconditioned with `A`'s factor (`A` is never needed itself: `A z = r` for `z =
+    /// A⁻¹ r`, so `A p` follows `p`'s recurrence). A fixed number of iterations, each one
+    /// solve with 3 columns: the same bytes on any thread count.
+    pub fn refine_incompressible(&self, u0: &[V3]) -> Vec<V3> {
+        assert_eq!(u0.len(), self.n, "one displacement per welded vertex");
+        if self.incompressible.is_empty() {
+            return u0.to_vec();
+        }
+        let m = self.active.len();
+        let base: Vec<V3> = self.active.iter().map(|&v| u0[v as usize]).collect();
+        let q = |u: &[V3]| {
+            let mut out = vec![[0.0; 3]; m];
+            incompressible::apply(&self.incompressible, u, &mut out);
+            out
+        };
+        let precondition = |r: &[V3]| -> Vec<V3> {
+            let mut x = Mat::<f64>::from_fn(m, 3, |i, c| r[i][c]);
+            self.llt.solve_in_place(x.as_mut());
+            (0..m).map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]]).collect()
+        };
+        let dot = |a: &[V3], b: &[V3]| a.iter().zip(b).map(|(x, y)| geom::dot(*x, *y)).sum::<f64>();
+        let axpy = |y: &mut [V3], a: f64, x: &[V3]| {
+            for (yi, xi) in y.iter_mut().zip(x) {
+                *yi = geom::add(*yi, geom::scale(*xi, a));
+            }
+        };
+        let mut x = vec![[0.0; 3]; m];
+        let mut r: Vec<V3> = q(&base).iter().map(|&v| geom::scale(v, -1.0)).collect();
+        let mut z = precondition(&r);
+        let mut p = z.clone();
+        let mut ap = r.clone();
+        let mut rz = dot(&r, &z);
+        for _ in 0..incompressible::PCG_ITERATIONS {
+            if !(rz > 0.0) {
+                break;
+            }
+            let mut kp = q(&p);
+            axpy(&mut kp, 1.0, &ap);
+            let alpha = rz / dot(&p, &kp);
+            axpy(&mut x, alpha, &p);
+            axpy(&mut r, -alpha, &kp);
+            z = precondition(&r);
+            let rz_next = dot(&r, &z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for i in 0..m {
+                p[i] = geom::add(z[i], geom::scale(p[i], beta));
+                ap[i] = geom::add(r[i], geom::scale(ap[i], beta));
+            }
+        }
+        let mut out = u0.to_vec();
+        for (i, &v) in self.active.iter().enumerate() {
+            out[v as usize] = geom::add(base[i], x[i]);
         }
         out
     }

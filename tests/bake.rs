@@ -1102,3 +1102,50 @@ fn a_marker_the_capture_lacks_is_one_error_for_every_clip_that_reads_it() {
         );
     }
 }
+
+#[test]
+fn the_incompressible_skin_is_on_for_keyshapes_off_for_frames_and_told_for_basis() {
+    let dir = temp_dir("incompressible-modes");
+    let bake_with = |name: &str, edits: &[(&str, &str)]| {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        glb_of(&demo_recipe(&d, edits), &d)
+    };
+    let set = |nu: &str| format!("  incompressible: {nu}\n  constraint_weight:");
+    // Keyshapes: on unless set to 0 (the back of the demo head lies past the markers).
+    let (default, _) = bake_with("k-default", &[]);
+    let (off, _) = bake_with("k-off", &[("  constraint_weight:", &set("0"))]);
+    let (on, _) = bake_with("k-on", &[("  constraint_weight:", &set("0.01"))]);
+    assert!(
+        default == on && default != off,
+        "keyshapes: default is 0.01"
+    );
+    // Frames: off unless set (without the rotation step, which costs a solve a frame).
+    let frames = ("targets: keyshapes", "targets: frames   ");
+    let no_rotations = (
+        "  constraint_weight:",
+        "  rotations: 0\n  constraint_weight:",
+    );
+    let (default, _) = bake_with("f-default", &[frames, no_rotations]);
+    let (off, _) = bake_with(
+        "f-off",
+        &[frames, no_rotations, ("  constraint_weight:", &set("0"))],
+    );
+    assert!(default == off, "frames: default is off");
+    // Basis: it cannot apply; set, it is told.
+    let basis = ("targets: keyshapes", "targets: basis    ");
+    let told = |r: &facebake::report::CharacterReport| {
+        r.warnings
+            .iter()
+            .filter(|w| w.starts_with("solve.incompressible: 0.01 is not applied"))
+            .count()
+    };
+    let (_, quiet) = bake_with("b-default", &[basis]);
+    let (_, warned) = bake_with("b-set", &[basis, ("  constraint_weight:", &set("0.01"))]);
+    assert_eq!(
+        (told(&quiet), told(&warned)),
+        (0, 1),
+        "{:?}",
+        warned.warnings
+    );
+}

@@ -32,6 +32,7 @@ fn setup(rbf_prior: f64) -> LaplacianSetup {
         tension: 0.0,
         far_pull: 0.0,
         far_pull_beyond: 1.0,
+        incompressible: 0.0,
     }
 }
 
@@ -298,4 +299,51 @@ fn the_far_pull_holds_back_only_what_lies_past_its_radius() {
         far_rms[1] * 1e3,
         far_rms[2] * 1e3
     ));
+}
+
+#[test]
+fn squeezed_skin_past_the_markers_bulges_out_and_stretched_skin_sinks() {
+    // The sheet's middle markers move toward its centre (or away from it): past them the
+    // sheet is squeezed (stretched) along itself. With the incompressible skin it then
+    // moves out along its normal (in), against the plain solve.
+    let (b, p, m) = sheet_with(LaplacianSetup {
+        tension: 0.2,
+        incompressible: 0.05,
+        ..setup(0.0)
+    });
+    assert!(
+        b.deformer.incompressible_rows() > 0,
+        "the outer ring has rows"
+    );
+    let (_, t) = grid(21, 21, 0.2);
+    let n = geom::area_normal(t[0].map(|i| p[i as usize]));
+    let up = n[2].signum();
+    let centre = [0.1, 0.1, 0.0];
+    let far: Vec<usize> = (0..p.len())
+        .filter(|&i| {
+            let (x, y) = ((i % 21) as i32, (i / 21) as i32);
+            x <= 1 || x >= 19 || y <= 1 || y >= 19
+        })
+        .collect();
+    let mut lifts = Vec::new();
+    for squeeze in [0.1, -0.1] {
+        let d: Vec<V3> = m
+            .iter()
+            .map(|&v| geom::scale(geom::sub(p[v as usize], centre), -squeeze))
+            .collect();
+        let u0 = b.basis.apply(&d);
+        let u = b.deformer.refine_incompressible(&u0);
+        let lift = far.iter().map(|&i| (u[i][2] - u0[i][2]) * up).sum::<f64>() / far.len() as f64;
+        lifts.push(lift);
+    }
+    note(&format!(
+        "incompressible sheet: far ring lifts {:.3e} m squeezed, {:.3e} m stretched",
+        lifts[0], lifts[1]
+    ));
+    assert!(lifts[0] > 1e-5 && lifts[1] < -1e-5, "{lifts:?}");
+    // Linear in the motion: the stretch is the squeeze's mirror image.
+    assert!(
+        (lifts[0] + lifts[1]).abs() < 1e-9 * lifts[0].abs().max(1.0),
+        "{lifts:?}"
+    );
 }

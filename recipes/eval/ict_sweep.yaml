@@ -64,6 +64,13 @@ methods:
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.7, label: convex_t0.2_p0.2_rot1_far0.7 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, far_pull_beyond: 0.5, label: convex_t0.2_p0.2_rot1_far0.4_from0.5 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, far_pull_beyond: 1.5, label: convex_t0.2_p0.2_rot1_far0.4_from1.5 }
+  # The incompressible skin (src/incompressible.rs): the default without it, and other weights.
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0.2_rot1_far0.4 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.003, label: convex_t0.2_p0.2_rot1_far0.4_inc0.003 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.03, label: convex_t0.2_p0.2_rot1_far0.4_inc0.03 }
+  - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.1, label: convex_t0.2_p0.2_rot1_far0.4_inc0.1 }
+  - { method: convex, incompressible: 0.01, label: convex_inc0.01 }
+  - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, label: uniform_t0.2_p0.2_rot1_far0.4_inc0.01 }
   # The prior against the mouth opening (docs/eval.md, "The mouth opening"): the default with a weaker prior or none.
   - { method: convex, tension: 0.2, rbf_prior: 0.1, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0.1_rot1_far0.4 }
   - { method: convex, tension: 0.2, rbf_prior: 0, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0_rot1_far0.4 }

@@ -214,6 +214,7 @@ fn basis(
         tension: m.tension,
         far_pull: m.far_pull,
         far_pull_beyond: m.far_pull_beyond,
+        incompressible: m.incompressible,
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
     let built = deform::build(
@@ -262,6 +263,15 @@ fn basis(
             built.far_pull_radius * 1e3
         ));
     }
+    if d.incompressible_rows() > 0 {
+        notes.push(format!(
+            "incompressible skin: nu {} on {} triangles (beyond {} marker spacings, depth {} spacing)",
+            m.incompressible,
+            d.incompressible_rows(),
+            crate::incompressible::BEYOND_SPACINGS,
+            crate::incompressible::DEPTH_SPACINGS
+        ));
+    }
     let w = &d.stats.weights;
     if w.negative_edge_weights > 0 {
         notes.push(format!(
@@ -275,7 +285,8 @@ fn basis(
             d.stats.held_vertices, d.stats.held_pieces
         ));
     }
-    Ok((built.basis, (m.rotations > 0).then_some(d), notes))
+    let refines = m.rotations > 0 || d.incompressible_rows() > 0;
+    Ok((built.basis, refines.then_some(d), notes))
 }
 
 fn mm(x: f64) -> f64 {
@@ -480,7 +491,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 if let Some(d) = &deformer {
                     solved = solved
                         .par_iter()
-                        .map(|u| d.refine_rotations(u, m.rotations))
+                        .map(|u| d.refine_rotations(&d.refine_incompressible(u), m.rotations))
                         .collect();
                 }
                 let rows = (0..n_expr)
@@ -567,6 +578,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 tension: (m.tension > 0.0).then_some(m.tension),
                 far_pull: (m.far_pull > 0.0).then_some(m.far_pull),
                 far_pull_beyond: (m.far_pull > 0.0).then_some(m.far_pull_beyond),
+                incompressible: (m.incompressible > 0.0).then_some(m.incompressible),
             })
             .collect(),
         expressions: expressions_info,

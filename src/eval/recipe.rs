@@ -118,6 +118,8 @@ pub struct MethodSpec {
     pub far_pull: Option<f64>,
     /// Where the far pull starts, as `solve.far_pull_beyond` (default 1).
     pub far_pull_beyond: Option<f64>,
+    /// Laplacian only: ν of the incompressible skin, as `solve.incompressible` (default 0).
+    pub incompressible: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for MethodSpec {
@@ -144,6 +146,7 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     tension: None,
                     far_pull: None,
                     far_pull_beyond: None,
+                    incompressible: None,
                 })
             }
             fn visit_map<A: MapAccess<'de>>(
@@ -174,6 +177,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     far_pull: Option<f64>,
                     #[serde(default)]
                     far_pull_beyond: Option<f64>,
+                    #[serde(default)]
+                    incompressible: Option<f64>,
                 }
                 let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 Ok(MethodSpec {
@@ -188,6 +193,7 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     tension: f.tension,
                     far_pull: f.far_pull,
                     far_pull_beyond: f.far_pull_beyond,
+                    incompressible: f.incompressible,
                 })
             }
         }
@@ -215,6 +221,7 @@ fn default_methods() -> Vec<MethodSpec> {
         tension: None,
         far_pull: None,
         far_pull_beyond: None,
+        incompressible: None,
     })
     .collect()
 }
@@ -418,6 +425,8 @@ pub struct MethodPlan {
     /// Laplacian methods: κ of the far pull (0: none) and where it starts, in spacings.
     pub far_pull: f64,
     pub far_pull_beyond: f64,
+    /// Laplacian methods: ν of the incompressible skin (0: none).
+    pub incompressible: f64,
     /// Resolved from `default`.
     pub is_default: bool,
 }
@@ -469,6 +478,12 @@ pub fn default_method_plan(label: &str) -> MethodPlan {
             d.far_pull
         },
         far_pull_beyond: d.far_pull_beyond,
+        // The eval clones one shape per expression: the keyshapes setting.
+        incompressible: if method == Method::Rbf {
+            0.0
+        } else {
+            d.incompressible_for(crate::recipe::TargetsMode::Keyshapes)
+        },
         is_default: true,
     }
 }
@@ -610,6 +625,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 || m.tension.is_some()
                 || m.far_pull.is_some()
                 || m.far_pull_beyond.is_some()
+                || m.incompressible.is_some()
             {
                 return Err(err(
                     key,
@@ -657,6 +673,13 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             ));
         }
         let far_pull = non_negative("far_pull", m.far_pull.unwrap_or(0.0))?;
+        if !laplacian && m.incompressible.is_some() {
+            return Err(err(
+                format!("{key}.incompressible"),
+                "the incompressible skin is for the Laplacian methods".into(),
+            ));
+        }
+        let incompressible = non_negative("incompressible", m.incompressible.unwrap_or(0.0))?;
         let far_pull_beyond = m
             .far_pull_beyond
             .unwrap_or(crate::recipe::DEFAULT_FAR_PULL_BEYOND);
@@ -712,6 +735,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             tension,
             far_pull,
             far_pull_beyond,
+            incompressible,
             is_default: false,
         });
     }

@@ -78,6 +78,9 @@ pub struct MethodInfo {
     pub far_pull: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub far_pull_beyond: Option<f64>,
+    /// ν of the incompressible skin, when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub incompressible: Option<f64>,
 }
 
 impl MethodInfo {
@@ -101,6 +104,9 @@ impl MethodInfo {
         }
         if let (Some(k), Some(b)) = (self.far_pull, self.far_pull_beyond) {
             s += &format!(", far pull {k} beyond {b} spacings");
+        }
+        if let Some(n) = self.incompressible {
+            s += &format!(", incompressible skin {n}");
         }
         if let Some(r) = self.rotations {
             s += &format!(", {r} rotation-aware iterations");

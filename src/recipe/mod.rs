@@ -374,6 +374,28 @@ pub struct SolveSpec {
     /// Where the far pull starts, in marker spacings from the nearest marker.
     #[serde(default = "default_far_pull_beyond")]
     pub far_pull_beyond: f64,
+    /// ν of the incompressible skin (Laplacian only; see src/incompressible.rs): beyond 1.5
+    /// marker spacings from every marker, the skin's normal motion follows its tangential
+    /// compression as over incompressible tissue one marker spacing deep. 0 off. Not set:
+    /// 0.01 for `targets: keyshapes`, off for `frames` (it costs 3
+    /// solves a frame) and `basis` (where it cannot apply).
+    #[serde(default)]
+    pub incompressible: Option<f64>,
+}
+
+/// Default ν of the incompressible skin in `targets: keyshapes`: 0.01, from the ICT eval's
+/// six expressions (docs/eval.md).
+pub const DEFAULT_INCOMPRESSIBLE: f64 = 0.01;
+
+impl SolveSpec {
+    /// ν of the incompressible skin for this output mode (see `incompressible`).
+    pub fn incompressible_for(&self, targets: TargetsMode) -> f64 {
+        match (self.incompressible, targets) {
+            (Some(nu), _) => nu,
+            (None, TargetsMode::Keyshapes) => DEFAULT_INCOMPRESSIBLE,
+            (None, _) => 0.0,
+        }
+    }
 }
 
 /// Default β of the RBF prior: 0.2, with the default tension the best of 0.1 … 0.3 on the
@@ -461,6 +483,7 @@ impl Default for SolveSpec {
             tension: default_tension(),
             far_pull: default_far_pull(),
             far_pull_beyond: default_far_pull_beyond(),
+            incompressible: None,
         }
     }
 }

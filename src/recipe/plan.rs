@@ -86,6 +86,10 @@ pub struct SolvePlan {
     pub tension: f64,
     pub far_pull: f64,
     pub far_pull_beyond: f64,
+    /// ν of the incompressible skin for this recipe's output mode, and whether the recipe
+    /// set it (`SolveSpec::incompressible_for`).
+    pub incompressible: f64,
+    pub incompressible_set: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -181,6 +185,9 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
     off_or_positive("solve.rbf_prior", s.rbf_prior)?;
     off_or_positive("solve.tension", s.tension)?;
     off_or_positive("solve.far_pull", s.far_pull)?;
+    if let Some(nu) = s.incompressible {
+        off_or_positive("solve.incompressible", nu)?;
+    }
     if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
         return Err(key_err(
             "solve.far_pull_beyond".into(),
@@ -529,6 +536,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             tension: s.tension,
             far_pull: s.far_pull,
             far_pull_beyond: s.far_pull_beyond,
+            incompressible: s.incompressible_for(recipe.output.targets),
+            incompressible_set: s.incompressible.is_some(),
         },
         output: OutputPlan {
             dir: match out_override {
