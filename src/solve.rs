@@ -477,7 +477,7 @@ impl Deformer {
         let mut p = z.clone();
         let mut ap = r.clone();
         let mut rz = dot(&r, &z);
-        for _ in 0..incompressible::PCG_ITERATIONS {
+        for k in 0..incompressible::PCG_ITERATIONS {
             if !(rz > 0.0) {
                 break;
             }
@@ -485,6 +485,9 @@ impl Deformer {
             axpy(&mut kp, 1.0, &ap);
             let alpha = rz / dot(&p, &kp);
             axpy(&mut x, alpha, &p);
+            if k + 1 == incompressible::PCG_ITERATIONS {
+                break; // the next direction would not be used: one solve fewer
+            }
             axpy(&mut r, -alpha, &kp);
             z = precondition(&r);
             let rz_next = dot(&r, &z);
