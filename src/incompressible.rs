@@ -19,7 +19,7 @@
 //! into the per-coordinate factor: [`crate::solve::Deformer::refine_incompressible`]
 //! solves the coupled system by conjugate gradients preconditioned with that factor (a
 //! fixed [`PCG_ITERATIONS`]: on the ICT eval 3 are within 0.003 mm of 8 in every summary
-//! number, at 1.7 times the cost of a rotation step). Like the rotation-aware step it
+//! number, at about 1.3 times the cost of a rotation step). Like the rotation-aware step it
 //! refines each solved shape and is not applied in `targets: basis`.
 
 use crate::geom::{self, V3};
