@@ -18,8 +18,8 @@
 //! as the other terms, docs/eval.md). The term couples x, y and z, so it is not folded
 //! into the per-coordinate factor: [`crate::solve::Deformer::refine_incompressible`]
 //! solves the coupled system by conjugate gradients preconditioned with that factor (a
-//! fixed [`PCG_ITERATIONS`]: on the ICT eval 3 are within 0.003 mm of 8 in every summary
-//! number, at about 1.3 times the cost of a rotation step). Like the rotation-aware step it
+//! fixed [`PCG_ITERATIONS`]: on the ICT eval 3 are within 0.003 mm of 8 in the mean and
+//! far RMS, at about 1.3 times the cost of a rotation step). Like the rotation-aware step it
 //! refines each solved shape and is not applied in `targets: basis`.
 
 use crate::geom::{self, V3};
@@ -108,7 +108,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_hat_gradients_sum_to_zero_and_a_stretch_is_its_divergence() {
+    fn the_rows_hold_the_hat_gradients_and_a_stretch_reads_its_divergence() {
         // One triangle in the z = 0 plane, counter-clockwise seen from +z.
         let p = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         let r = &rows(&p, &[[0, 1, 2]], &[10.0; 3], 1.0, 1.0)[0];
