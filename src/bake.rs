@@ -1586,7 +1586,7 @@ fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) 
     match deformer {
         Some(d) => shapes
             .par_iter()
-            .map(|u| d.refine_rotations(&d.refine_incompressible(u), iterations))
+            .map(|u| d.refine(u, iterations))
             .collect(),
         None => shapes,
     }

@@ -415,6 +415,16 @@ impl Deformer {
         out
     }
 
+    /// Every refinement of a solved shape, in order: the incompressible skin (when the
+    /// deformer has its rows), then `rotations` rotation-aware steps. What `bake` and `eval`
+    /// apply to each morph target.
+    pub fn refine(&self, u0: &[V3], rotations: usize) -> Vec<V3> {
+        if self.incompressible.is_empty() {
+            return self.refine_rotations(u0, rotations);
+        }
+        self.refine_rotations(&self.refine_incompressible(u0), rotations)
+    }
+
     /// Sets the incompressible-skin rows (welded indices; rows touching a vertex held out of
     /// the solve are dropped).
     pub fn set_incompressible(&mut self, rows: Vec<incompressible::Row>) {

@@ -491,7 +491,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 if let Some(d) = &deformer {
                     solved = solved
                         .par_iter()
-                        .map(|u| d.refine_rotations(&d.refine_incompressible(u), m.rotations))
+                        .map(|u| d.refine(u, m.rotations))
                         .collect();
                 }
                 let rows = (0..n_expr)
