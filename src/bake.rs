@@ -20,13 +20,15 @@ use crate::geom::{self, V3};
 use crate::head;
 use crate::manifest;
 use crate::mesh::{self, gltf_load};
-use crate::mocap::{self, MarkerClip, Units};
+use crate::mocap::{self, MarkerClip};
 use crate::morph::{self, MorphTarget, WeightTrack};
 use crate::normalize;
 use crate::progress::{Progress, Silent, Stage};
 use crate::rbf;
 use crate::recipe::plan::{CharacterPlan, Plan};
-use crate::recipe::{ApexSpec, Format, MarkerSpace, MarkerSpec, Method, Normalize, TargetsMode};
+use crate::recipe::{
+    ApexSpec, Format, MarkerSpace, MarkerSpec, MeshUnits, Method, Normalize, TargetsMode,
+};
 use crate::report::{
     BakeReport, BasisReport, CharacterReport, ClipReport, CombinedReport, PartReport,
     QuantizationReport, significant,
@@ -562,18 +564,13 @@ fn scene_size_warning(span: f64, obj: bool, units_to_m: f64, scale: Option<f64>)
     }
     let scale = scale.filter(|s| s.is_finite() && *s > 0.0);
     let fix = if obj {
-        match scale.map(|s| units_to_m / s) {
-            // A named unit within a factor of 2 of the performer's size: that one.
-            Some(per_unit) => match Units::near(per_unit) {
-                Some(u) => format!(
-                    "set the mesh's `units` (`units: {}` makes its face about the performer's size)",
-                    u.as_str()
-                ),
-                None => format!(
-                    "set the mesh's `units` (`units: {}`, metres per unit, makes its face the performer's size)",
-                    significant(per_unit, 3)
-                ),
-            },
+        match scale.map(|s| MeshUnits::fitting(units_to_m / s)) {
+            Some(u @ MeshUnits::Named(_)) => format!(
+                "set the mesh's `units` (`units: {u}` makes its face about the performer's size)"
+            ),
+            Some(u @ MeshUnits::PerUnit(_)) => format!(
+                "set the mesh's `units` (`units: {u}`, metres per unit, makes its face the performer's size)"
+            ),
             None => "set the mesh's `units`".into(),
         }
     } else {
@@ -1584,10 +1581,7 @@ fn bake_basis(
 /// (`solve.rotations`), on solved shapes, in parallel, in order.
 fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) -> Vec<Vec<V3>> {
     match deformer {
-        Some(d) => shapes
-            .par_iter()
-            .map(|u| d.refine(u, iterations))
-            .collect(),
+        Some(d) => shapes.par_iter().map(|u| d.refine(u, iterations)).collect(),
         None => shapes,
     }
 }

@@ -489,10 +489,8 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         .is_none()
         .then(|| units_guess(span, &FACE_MARKERS_SPAN_M))
         .flatten();
-    let mm = clip
-        .units
-        .or_else(|| guessed.and_then(mocap::Units::parse))
-        .map_or(1.0, |u| u.to_m() * 1e3);
+    let capture_unit = clip.units.or_else(|| guessed.and_then(mocap::Units::parse));
+    let mm = capture_unit.map_or(1.0, |u| u.to_m() * 1e3);
     let frames = clip.frame_count();
     let name = scalar(
         &opts
@@ -533,33 +531,31 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         }
         None => None,
     };
-    // With a marker map and a capture in known units, the unit that makes the mapped face
-    // the performer's size (what `check` would suggest).
-    let capture_unit = clip.units.or_else(|| guessed.and_then(mocap::Units::parse));
-    let fitted = map_markers
-        .as_ref()
-        .zip(capture_unit)
-        .and_then(|((_, markers), u)| {
-            per_unit_from_capture(&mesh.mesh, markers, &clip, g.neutral, u.to_m())
-        });
     if let Some(span) = mesh.obj_span {
-        match obj_units_guess(span) {
-            Some(u) => {
+        let guess = obj_units_guess(span);
+        // No named unit makes the mesh a head: with a marker map and a capture in known
+        // units, the unit that makes the mapped face the performer's size (what `check`
+        // would suggest).
+        let fitted = map_markers
+            .as_ref()
+            .zip(capture_unit)
+            .filter(|_| guess.is_none())
+            .and_then(|((_, markers), u)| {
+                per_unit_from_capture(&mesh.mesh, markers, &clip, g.neutral, u.to_m())
+            });
+        match (guess, fitted) {
+            (Some(u), _) => {
                 s += &format!(
                     "    units: {u}                     # OBJ coordinates: mm, cm or m; guessed: the mesh is {span:.3} units across, a head in {u}\n"
                 )
             }
-            None if fitted.is_some() => {
-                let per_unit = fitted.expect("fitted");
-                let value = mocap::Units::near(per_unit).map_or_else(
-                    || crate::report::significant(per_unit, 3),
-                    |u| u.as_str().to_string(),
-                );
+            (None, Some(per_unit)) => {
+                let value = crate::recipe::MeshUnits::fitting(per_unit);
                 s += &format!(
                     "    units: {value}                # OBJ coordinates: mm, cm, m or metres per unit; suggested: the mapped markers at the size of the performer's (the mesh is {span:.3} units across, a head in no named unit)\n"
                 );
             }
-            None => {
+            (None, None) => {
                 s += &format!(
                     "    units: m                      # OBJ coordinates: mm, cm, m or metres per unit: UNKNOWN, set them (the mesh is {span:.3} units across; a head is 0.15-0.6 m; `facebake check` suggests a value from the capture)\n"
                 );

@@ -615,6 +615,22 @@ impl MeshUnits {
             MeshUnits::PerUnit(m) => m,
         }
     }
+
+    /// The unit to suggest for `per_unit` metres per file unit: the named one within a
+    /// factor of 2 ([`Units::near`]), else the number.
+    pub fn fitting(per_unit: f64) -> MeshUnits {
+        Units::near(per_unit).map_or(MeshUnits::PerUnit(per_unit), MeshUnits::Named)
+    }
+}
+
+/// As a recipe writes it: `cm`, or metres per unit to 3 significant digits (`0.0594`).
+impl fmt::Display for MeshUnits {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        match self {
+            MeshUnits::Named(u) => f.write_str(u.as_str()),
+            MeshUnits::PerUnit(m) => f.write_str(&crate::report::significant(*m, 3)),
+        }
+    }
 }
 
 impl<'de> Deserialize<'de> for MeshUnits {
@@ -643,12 +659,10 @@ impl<'de> Deserialize<'de> for MeshUnits {
                 Err(E::invalid_value(de::Unexpected::Signed(v), &self))
             }
             fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<MeshUnits, E> {
-                match v {
-                    "mm" => Ok(MeshUnits::Named(Units::Mm)),
-                    "cm" => Ok(MeshUnits::Named(Units::Cm)),
-                    "m" => Ok(MeshUnits::Named(Units::M)),
-                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
-                }
+                // The names as `Units` spells them in a recipe.
+                Units::deserialize(de::value::StrDeserializer::<de::value::Error>::new(v))
+                    .map(MeshUnits::Named)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Str(v), &self))
             }
         }
         d.deserialize_any(V)
