@@ -49,8 +49,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
             (!pts.is_empty()).then(|| (mouth, geom::centroid(&pts)))
         })
         .collect();
-    let (mut mouth_rim, mut eye_rim) = (Vec::new(), Vec::new());
-    let mut mouth_loop: Vec<u32> = Vec::new();
+    let (mut mouth_loop, mut eye_rim): (Vec<u32>, Vec<V3>) = (Vec::new(), Vec::new());
     for lp in boundary_loops(positions.len(), triangles) {
         let pts: Vec<V3> = lp.iter().map(|&v| positions[v as usize]).collect();
         let c = geom::centroid(&pts);
@@ -59,10 +58,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
             .map(|&(mouth, g)| (geom::dist(c, g), mouth))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match nearest {
-            Some((d, true)) if d < OPENING_RADIUS_M => {
-                mouth_rim.extend(pts);
-                mouth_loop.extend(lp);
-            }
+            Some((d, true)) if d < OPENING_RADIUS_M => mouth_loop.extend(lp),
             Some((d, false)) if d < OPENING_RADIUS_M => eye_rim.extend(pts),
             _ => {}
         }
@@ -77,6 +73,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
         (Some(a), Some(b)) if a != b => Some([a, b]),
         _ => None,
     };
+    let mouth_rim: Vec<V3> = mouth_loop.iter().map(|&v| positions[v as usize]).collect();
     let band = |rim: &[V3], width: f64| -> Vec<bool> {
         positions
             .iter()
