@@ -251,37 +251,112 @@ pub enum FitError {
     Degenerate,
 }
 
-/// The proper rotation `R` maximizing `Σ bᵀ R a` for the cross-covariance `h = Σ a bᵀ`
-/// (Kabsch): `R = V diag(1, 1, d) Uᵀ` from the SVD `h = U S Vᵀ`, `d = sign det(V Uᵀ)`.
-/// Also returns the singular values and `d`. `None` when `h` has rank < 2 (collinear or
-/// coincident points: the rotation is undetermined).
-pub fn rotation_from_covariance(h: &M3) -> Option<(M3, [f64; 3], f64)> {
-    let hm = faer::Mat::<f64>::from_fn(3, 3, |i, j| h[i][j]);
-    let svd = hm.svd().ok()?;
-    let (u, s, v) = (svd.U(), svd.S(), svd.V());
-    let sv = [s[0], s[1], s[2]];
-    if !(sv[0] > 0.0) || sv[1] <= 1e-12 * sv[0] {
+/// The proper rotation `R` maximizing `tr(R h) = Σ bᵀ R a` for the cross-covariance
+/// `h = Σ a bᵀ` (the Kabsch problem), and that maximum (`s_0 + s_1 ± s_2` from `h`'s
+/// singular values). `None` when `h` has rank < 2 (collinear or coincident points: the
+/// rotation is undetermined).
+///
+/// Horn's quaternion form solved as in Theobald's QCP (2005): the best rotation's
+/// quaternion is the eigenvector of the largest eigenvalue `λ` of the symmetric traceless
+/// 4 × 4 matrix `N(h)`, and `λ` is the maximum. `λ` is the largest root of `det(N − λI)`,
+/// found by Newton's method from an upper bound (from the right the quartic is increasing
+/// and convex, so the steps fall monotonically onto the root); the eigenvector is the
+/// largest column of the adjugate of `N − λI`. No allocation and no general SVD: the
+/// rotation-aware step calls this once per vertex per morph target. A fixed sequence of
+/// operations, so the same `h` gives the same bits on any thread.
+pub fn rotation_from_covariance(h: &M3) -> Option<(M3, f64)> {
+    let [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]] = *h;
+    let frob2: f64 = h.iter().flatten().map(|x| x * x).sum();
+    if !(frob2 > 0.0) || !frob2.is_finite() {
         return None;
     }
-    let mut vut = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            vut[i][j] = (0..3).map(|k| v[(i, k)] * u[(j, k)]).sum();
+    // Rank < 2: every 2 × 2 minor vanishes. ‖adj h‖_F lies between s_0 s_1 and √3 s_0 s_1
+    // and ‖h‖²_F between s_0² and 3 s_0², so this is s_1 ≲ 10⁻¹² s_0.
+    let minors: f64 = (0..3)
+        .flat_map(|i| (0..3).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            let (r, c) = ([(i + 1) % 3, (i + 2) % 3], [(j + 1) % 3, (j + 2) % 3]);
+            let m = h[r[0]][c[0]] * h[r[1]][c[1]] - h[r[0]][c[1]] * h[r[1]][c[0]];
+            m * m
+        })
+        .sum();
+    if minors.sqrt() <= 1e-12 * frob2 {
+        return None;
+    }
+    let n = [
+        [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+        [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+        [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+        [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
+    ];
+    // det(N − λI) = λ⁴ + c2 λ² + c1 λ + c0 (N is traceless).
+    let (c2, c1, c0) = (-2.0 * frob2, -8.0 * det(h), det4(&n));
+    // λ ≤ s_0 + s_1 + s_2 ≤ √3 ‖h‖_F.
+    let mut lambda = (3.0 * frob2).sqrt();
+    for _ in 0..64 {
+        let l2 = lambda * lambda;
+        let p = (l2 + c2) * l2 + c1 * lambda + c0;
+        let dp = (4.0 * l2 + 2.0 * c2) * lambda + c1;
+        let step = p / dp;
+        if !(step > 1e-16 * lambda) {
+            if step.is_finite() && step > 0.0 {
+                lambda -= step;
+            }
+            break;
+        }
+        lambda -= step;
+    }
+    let mut m = n;
+    for (k, row) in m.iter_mut().enumerate() {
+        row[k] -= lambda;
+    }
+    // adj(M) = Π_(k≠0) (λ_k − λ) q qᵀ: every column is a multiple of q. Take the largest.
+    let (mut q, mut best) = ([0.0; 4], 0.0);
+    for j in 0..4 {
+        let col: [f64; 4] = std::array::from_fn(|i| cofactor4(&m, i, j));
+        let size: f64 = col.iter().map(|x| x * x).sum();
+        if size > best {
+            (q, best) = (col, size);
         }
     }
-    let d = if det(&vut) < 0.0 { -1.0 } else { 1.0 };
-    let mut r = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            r[i][j] = (0..3)
-                .map(|k| {
-                    let dk = if k == 2 { d } else { 1.0 };
-                    v[(i, k)] * dk * u[(j, k)]
-                })
-                .sum();
-        }
+    if !(best > 0.0) || !best.is_finite() {
+        return None;
     }
-    Some((r, sv, d))
+    let inv = 1.0 / best.sqrt();
+    let [w, x, y, z] = q.map(|c| c * inv);
+    let r = [
+        [
+            w * w + x * x - y * y - z * z,
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            w * w - x * x + y * y - z * z,
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            w * w - x * x - y * y + z * z,
+        ],
+    ];
+    Some((r, lambda))
+}
+
+/// The determinant of a 4 × 4 matrix (expansion along the first row).
+fn det4(m: &[[f64; 4]; 4]) -> f64 {
+    (0..4).map(|j| m[0][j] * cofactor4(m, 0, j)).sum()
+}
+
+/// The `(i, j)` cofactor of a 4 × 4 matrix, `(−1)^(i+j)` times the minor without row `i`
+/// and column `j`: the `(j, i)` entry of the adjugate.
+fn cofactor4(m: &[[f64; 4]; 4], i: usize, j: usize) -> f64 {
+    let rows: [usize; 3] = std::array::from_fn(|k| k + usize::from(k >= i));
+    let cols: [usize; 3] = std::array::from_fn(|k| k + usize::from(k >= j));
+    let minor: M3 = std::array::from_fn(|a| std::array::from_fn(|b| m[rows[a]][cols[b]]));
+    let d = det(&minor);
+    if (i + j).is_multiple_of(2) { d } else { -d }
 }
 
 /// Least-squares rigid (`with_scale == false`, Kabsch) or similarity
@@ -313,9 +388,8 @@ pub fn fit_transform(from: &[V3], to: &[V3], with_scale: bool) -> Result<Similar
             }
         }
     }
-    let (r, sv, d) = rotation_from_covariance(&h).ok_or(FitError::Degenerate)?;
+    let (r, trace) = rotation_from_covariance(&h).ok_or(FitError::Degenerate)?;
     let scale_factor = if with_scale {
-        let trace = sv[0] + sv[1] + d * sv[2];
         if var_from > 0.0 {
             trace / var_from
         } else {
@@ -354,13 +428,14 @@ pub fn similarity_residuals(from: &[V3], to: &[V3]) -> Option<(f64, f64)> {
             }
         }
     }
-    let (_, sv, d) = rotation_from_covariance(&h)?;
+    // The best rotation's trace is s_0 + s_1 + d s_2; a reflection `−R` of `h` is a
+    // rotation of `−h`, whose best trace is s_0 + s_1 − d s_2.
+    let (_, proper) = rotation_from_covariance(&h)?;
+    let minus_h = h.map(|row| row.map(|x| -x));
+    let (_, mirrored) = rotation_from_covariance(&minus_h)?;
     // The residual of the best similarity with trace t: Σ|b|² − t² / Σ|a|² (Umeyama).
     let rms = |t: f64| ((var_to - t * t / var_from).max(0.0) / n as f64).sqrt();
-    Some((
-        rms(sv[0] + sv[1] + d * sv[2]),
-        rms(sv[0] + sv[1] - d * sv[2]),
-    ))
+    Some((rms(proper), rms(mirrored)))
 }
 
 #[cfg(test)]
@@ -384,10 +459,12 @@ mod tests {
             .map(|p| [-p[1] * 2.0 + 1.0, p[0] * 2.0, p[2] * 2.0])
             .collect();
         let mirrored: Vec<V3> = turned.iter().map(|p| [-p[0], p[1], p[2]]).collect();
+        // An exact fit leaves `Σ|b|² − t²/Σ|a|²` at rounding level (about 1e-15 of Σ|b|²
+        // here), whose square root is of the order of 1e-7.
         let (rot, refl) = similarity_residuals(&cloud, &turned).unwrap();
-        assert!(rot < 1e-9 && refl > 0.1, "{rot} {refl}");
+        assert!(rot < 1e-6 && refl > 0.1, "{rot} {refl}");
         let (rot, refl) = similarity_residuals(&cloud, &mirrored).unwrap();
-        assert!(refl < 1e-9 && rot > 0.1, "{rot} {refl}");
+        assert!(refl < 1e-6 && rot > 0.1, "{rot} {refl}");
         // The rotation's residual is fit_transform's.
         let xf = fit_transform(&cloud, &mirrored, true).unwrap();
         assert!((xf.rms_residual(&cloud, &mirrored) - rot).abs() < 1e-9);
@@ -489,5 +566,106 @@ mod tests {
             fit_transform(&from[..2], &from[..2], false),
             Err(FitError::TooFewPoints(2))
         );
+    }
+
+    /// Kabsch from faer's general SVD, `R = V diag(1, 1, d) Uᵀ`: what
+    /// `rotation_from_covariance` computed before it had its own 3 × 3 kernel.
+    fn kabsch_by_faer(h: &M3) -> (M3, [f64; 3], f64) {
+        let hm = faer::Mat::<f64>::from_fn(3, 3, |i, j| h[i][j]);
+        let svd = hm.svd().unwrap();
+        let (u, s, v) = (svd.U(), svd.S(), svd.V());
+        let mut vut = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                vut[i][j] = (0..3).map(|k| v[(i, k)] * u[(j, k)]).sum();
+            }
+        }
+        let d = if det(&vut) < 0.0 { -1.0 } else { 1.0 };
+        let mut r = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] = (0..3)
+                    .map(|k| v[(i, k)] * if k == 2 { d } else { 1.0 } * u[(j, k)])
+                    .sum();
+            }
+        }
+        (r, [s[0], s[1], s[2]], d)
+    }
+
+    #[test]
+    fn the_quaternion_kabsch_agrees_with_a_general_svd() {
+        // Covariances of one-rings: a turned and stretched fan of edges, flat (rank 2,
+        // the usual case on a surface), curved, mirrored (d = −1), nearly isotropic
+        // (two equal singular values) and tiny.
+        let mut cases = Vec::new();
+        for seed in 0..200u32 {
+            let f = |k: u32| ((seed * 7 + k) as f64 * 0.618_034).fract() - 0.5;
+            let rot = rot_z(3.0 * f(1));
+            let (stretch, lift) = (1.0 + 0.4 * f(2), [0.0, 0.2, 1.0][seed as usize % 3] * f(3));
+            let mirror = if seed % 5 == 4 { -1.0 } else { 1.0 };
+            let size = [1.0, 1e-3, 1e3][seed as usize % 3 / 2];
+            let mut h = [[0.0; 3]; 3];
+            for e in 0..6 {
+                let t = e as f64 * std::f64::consts::TAU / 6.0 + 0.3 * f(10 + e);
+                let a = scale([t.cos(), t.sin(), lift * (2.0 * t).cos()], size);
+                let moved = mat_vec(
+                    &rot,
+                    [stretch * a[0], a[1], mirror * a[2] + 0.1 * f(20 + e) * size],
+                );
+                for i in 0..3 {
+                    for j in 0..3 {
+                        h[i][j] += a[i] * moved[j];
+                    }
+                }
+            }
+            cases.push(h);
+        }
+        // An exactly flat fan, turned: the third singular value is 0.
+        let flat: M3 = {
+            let mut h = [[0.0; 3]; 3];
+            for e in 0..5 {
+                let t = e as f64 * 1.3;
+                let (a, b) = (
+                    [t.cos(), t.sin(), 0.0],
+                    mat_vec(&rot_z(0.4), [t.cos(), t.sin(), 0.0]),
+                );
+                for i in 0..3 {
+                    for j in 0..3 {
+                        h[i][j] += a[i] * b[j];
+                    }
+                }
+            }
+            h
+        };
+        cases.push(flat);
+        let mut mirrored = 0;
+        for h in &cases {
+            let (r, trace) = rotation_from_covariance(h).expect("rank 2 or more");
+            let (r_ref, sv, d) = kabsch_by_faer(h);
+            mirrored += usize::from(d < 0.0 && sv[2] > 1e-3 * sv[0]);
+            let trace_ref = sv[0] + sv[1] + d * sv[2];
+            assert!(
+                (trace - trace_ref).abs() <= 1e-12 * sv[0],
+                "{trace} {trace_ref}"
+            );
+            assert!((det(&r) - 1.0).abs() < 1e-12);
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert!((r[i][j] - r_ref[i][j]).abs() < 1e-9, "{r:?} {r_ref:?}");
+                }
+            }
+        }
+        assert!(mirrored >= 20, "{mirrored} mirrored cases");
+        let (r, _) = rotation_from_covariance(&flat).unwrap();
+        assert!(
+            r.iter()
+                .flatten()
+                .zip(rot_z(0.4).iter().flatten())
+                .all(|(a, b)| (a - b).abs() < 1e-12)
+        );
+        // Rank 1 (collinear points) and zero have no rotation.
+        let line = [[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.5, 1.0, 1.5]];
+        assert!(rotation_from_covariance(&line).is_none());
+        assert!(rotation_from_covariance(&[[0.0; 3]; 3]).is_none());
     }
 }

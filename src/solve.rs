@@ -540,7 +540,7 @@ impl Deformer {
                 }
             }
         }
-        geom::rotation_from_covariance(&h).map_or(IDENTITY, |(r, _, _)| r)
+        geom::rotation_from_covariance(&h).map_or(IDENTITY, |(r, _)| r)
     }
 
     /// `B = A^-1 Sᵀ W²` (#V × #M), by #M solves: afterwards a frame is `U = B d`.
