@@ -1581,7 +1581,7 @@ fn bake_basis(
 /// (`solve.rotations`), on solved shapes, in parallel, in order.
 fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) -> Vec<Vec<V3>> {
     match deformer {
-        Some(d) => shapes.par_iter().map(|u| d.refine(u, iterations)).collect(),
+        Some(d) => d.refine_all(shapes, iterations),
         None => shapes,
     }
 }

@@ -375,54 +375,119 @@ impl Deformer {
     /// prior); zero motion stays exactly at rest (`R_i = I`).
     pub fn refine_rotations(&self, u0: &[V3], iterations: usize) -> Vec<V3> {
         assert_eq!(u0.len(), self.n, "one displacement per welded vertex");
+        let mut shapes = vec![u0.to_vec()];
+        self.refine_rotations_batch(&mut shapes, iterations, &mut RotationScratch::default());
+        shapes.pop().expect("one shape in, one out")
+    }
+
+    /// [`Self::refine_rotations`] of several shapes at once, in place: the rotations are
+    /// fitted shape by shape, the corrections `A⁻¹ Lᵀ r` solved together (3 columns a
+    /// shape, the factor read once for all of them). The batches are cut by the mesh's size
+    /// alone ([`Self::rotation_batch`]), so the bytes do not depend on the thread count.
+    fn refine_rotations_batch(
+        &self,
+        shapes: &mut [Vec<V3>],
+        iterations: usize,
+        scratch: &mut RotationScratch,
+    ) {
         if iterations == 0 {
-            return u0.to_vec();
+            return;
         }
         let m = self.active.len();
-        let base: Vec<V3> = self.active.iter().map(|&v| u0[v as usize]).collect();
-        let mut ur = base.clone();
+        let k = shapes.len();
+        let RotationScratch { current, lt_r, b } = scratch;
+        current.resize_with(k, Vec::new);
+        lt_r.resize_with(k, Vec::new);
+        if b.nrows() != m || b.ncols() != 3 * k {
+            *b = Mat::<f64>::zeros(m, 3 * k);
+        }
+        for (cur, u) in current.iter_mut().zip(shapes.iter()) {
+            assert_eq!(u.len(), self.n, "one displacement per welded vertex");
+            cur.clear();
+            cur.extend(self.active.iter().map(|&v| u[v as usize]));
+        }
         for _ in 0..iterations {
-            let r: Vec<V3> = (0..m)
-                .into_par_iter()
-                .map(|i| {
-                    let rot = self.local_rotation(i, &ur);
-                    geom::sub(geom::mat_vec(&rot, self.delta[i]), self.delta[i])
-                })
-                .collect();
-            // Lᵀ r, then A⁻¹.
-            let mut b = Mat::<f64>::zeros(m, 3);
-            for (i, ri) in r.iter().enumerate() {
-                for k in self.lap.row_ptr[i]..self.lap.row_ptr[i + 1] {
-                    let j = self.lap.col[k] as usize;
+            // Lᵀ r per shape, r_i = (R_i − I) δ_i.
+            current[..k]
+                .par_iter()
+                .zip(lt_r[..k].par_iter_mut())
+                .for_each(|(u, out)| {
+                    let r: Vec<V3> = (0..m)
+                        .into_par_iter()
+                        .map(|i| {
+                            let rot = self.local_rotation(i, u);
+                            geom::sub(geom::mat_vec(&rot, self.delta[i]), self.delta[i])
+                        })
+                        .collect();
+                    out.clear();
+                    out.resize(m, [0.0; 3]);
+                    for (i, ri) in r.iter().enumerate() {
+                        for e in self.lap.row_ptr[i]..self.lap.row_ptr[i + 1] {
+                            let o = &mut out[self.lap.col[e] as usize];
+                            for c in 0..3 {
+                                o[c] += self.lap.val[e] * ri[c];
+                            }
+                        }
+                    }
+                });
+            for (s, x) in lt_r[..k].iter().enumerate() {
+                for (i, xi) in x.iter().enumerate() {
                     for c in 0..3 {
-                        b[(j, c)] += self.lap.val[k] * ri[c];
+                        b[(i, 3 * s + c)] = xi[c];
                     }
                 }
             }
-            self.llt.solve_in_place(b.as_mut());
-            for (i, x) in ur.iter_mut().enumerate() {
-                *x = [
-                    base[i][0] + b[(i, 0)],
-                    base[i][1] + b[(i, 1)],
-                    base[i][2] + b[(i, 2)],
-                ];
+            // Then A⁻¹: the two halves of the batch side by side.
+            let (left, right) = b.as_mut().split_at_col_mut(3 * k.div_ceil(2));
+            rayon::join(
+                || self.llt.solve_in_place(left),
+                || self.llt.solve_in_place(right),
+            );
+            // The new solution is the plain one plus the correction.
+            for (s, (cur, u)) in current.iter_mut().zip(shapes.iter()).enumerate() {
+                for (r, (x, &v)) in cur.iter_mut().zip(&self.active).enumerate() {
+                    let plain = u[v as usize];
+                    *x = std::array::from_fn(|c| plain[c] + b[(r, 3 * s + c)]);
+                }
             }
         }
-        let mut out = vec![[0.0; 3]; self.n];
-        for (r, &v) in self.active.iter().enumerate() {
-            out[v as usize] = ur[r];
+        for (cur, u) in current.iter().zip(shapes.iter_mut()) {
+            for (&x, &v) in cur.iter().zip(&self.active) {
+                u[v as usize] = x;
+            }
         }
-        out
+    }
+
+    /// Shapes per solve in [`Self::refine_all`]: 32, fewer on a mesh so large that their
+    /// right-hand sides would pass 64 MB. Depends on the mesh alone.
+    fn rotation_batch(&self) -> usize {
+        const BUDGET_BYTES: usize = 64 << 20;
+        (BUDGET_BYTES / (24 * self.active.len().max(1))).clamp(1, 32)
     }
 
     /// Every refinement of a solved shape, in order: the incompressible skin (when the
     /// deformer has its rows), then `rotations` rotation-aware steps. What `bake` and `eval`
     /// apply to each morph target.
     pub fn refine(&self, u0: &[V3], rotations: usize) -> Vec<V3> {
-        if self.incompressible.is_empty() {
-            return self.refine_rotations(u0, rotations);
+        self.refine_all(vec![u0.to_vec()], rotations)
+            .pop()
+            .expect("one shape in, one out")
+    }
+
+    /// [`Self::refine`] of many shapes, in order and in place: the incompressible skin
+    /// shape by shape, in parallel, then the rotation steps in batches of
+    /// [`Self::rotation_batch`] shapes.
+    pub fn refine_all(&self, mut shapes: Vec<Vec<V3>>, rotations: usize) -> Vec<Vec<V3>> {
+        if !self.incompressible.is_empty() {
+            shapes
+                .par_iter_mut()
+                .for_each(|u| *u = self.refine_incompressible(u));
         }
-        self.refine_rotations(&self.refine_incompressible(u0), rotations)
+        let mut scratch = RotationScratch::default();
+        for chunk in shapes.chunks_mut(self.rotation_batch()) {
+            self.refine_rotations_batch(chunk, rotations, &mut scratch);
+        }
+        shapes
     }
 
     /// Sets the incompressible-skin rows (welded indices; rows touching a vertex held out of
@@ -594,6 +659,27 @@ impl Deformer {
             }
         }
         ResponseBasis::from_mat(full)
+    }
+}
+
+/// Buffers of the batched rotation step, kept from one batch to the next (fresh buffers
+/// of this size are pages the kernel must zero: a fifth of a 50k-vertex frames bake).
+struct RotationScratch {
+    /// Each shape's current solution, reduced rows.
+    current: Vec<Vec<V3>>,
+    /// Each shape's `Lᵀ r`.
+    lt_r: Vec<Vec<V3>>,
+    /// The right-hand sides, 3 columns a shape, solved in place.
+    b: Mat<f64>,
+}
+
+impl Default for RotationScratch {
+    fn default() -> Self {
+        Self {
+            current: Vec::new(),
+            lt_r: Vec::new(),
+            b: Mat::zeros(0, 0),
+        }
     }
 }
 

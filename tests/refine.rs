@@ -347,3 +347,50 @@ fn squeezed_skin_past_the_markers_bulges_out_and_stretched_skin_sinks() {
         "{lifts:?}"
     );
 }
+
+#[test]
+fn shapes_refined_together_are_refined_as_one_by_one() {
+    // 40 shapes: more than one batch on any mesh of this size (32 a batch), the last one
+    // short. Each a different turn of the cap, one of them no motion at all.
+    let (b, p, _, m) = build(0.3);
+    let centre = [0.1, 0.1, 0.0];
+    let shapes: Vec<Vec<V3>> = (0..40)
+        .map(|k| {
+            if k == 0 {
+                return vec![[0.0; 3]; p.len()];
+            }
+            let (s, c) = (k as f64 * 1.5).to_radians().sin_cos();
+            let rot = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]];
+            let d: Vec<V3> = m
+                .iter()
+                .map(|&v| {
+                    let r = geom::sub(p[v as usize], centre);
+                    geom::sub(geom::add(geom::mat_vec(&rot, r), centre), p[v as usize])
+                })
+                .collect();
+            b.basis.apply(&d)
+        })
+        .collect();
+    for it in [1, 2] {
+        let together = b.deformer.refine_all(shapes.clone(), it);
+        assert_eq!(together.len(), shapes.len());
+        assert!(
+            together[0].iter().all(|x| *x == [0.0; 3]),
+            "no motion stays"
+        );
+        let mut worst = 0.0f64;
+        for (u, t) in shapes.iter().zip(&together) {
+            let alone = b.deformer.refine(u, it);
+            let moved = rms(&alone, u);
+            worst = worst.max(rms(&alone, t) / moved.max(1e-300));
+            if moved > 0.0 {
+                // The refinement did something, and the same thing in either order.
+                assert!(rms(t, u) > 0.5 * moved);
+            }
+        }
+        assert!(
+            worst < 1e-10,
+            "{it} steps: worst relative difference {worst:e}"
+        );
+    }
+}
