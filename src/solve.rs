@@ -376,31 +376,30 @@ impl Deformer {
     pub fn refine_rotations(&self, u0: &[V3], iterations: usize) -> Vec<V3> {
         assert_eq!(u0.len(), self.n, "one displacement per welded vertex");
         let mut shapes = vec![u0.to_vec()];
-        self.refine_rotations_batch(&mut shapes, iterations, &mut RotationScratch::default());
+        self.refine_rotations_batch(&mut shapes, iterations, &mut RefineScratch::default());
         shapes.pop().expect("one shape in, one out")
     }
 
     /// [`Self::refine_rotations`] of several shapes at once, in place: the rotations are
     /// fitted shape by shape, the corrections `A⁻¹ Lᵀ r` solved together (3 columns a
     /// shape, the factor read once for all of them). The batches are cut by the mesh's size
-    /// alone ([`Self::rotation_batch`]), so the bytes do not depend on the thread count.
+    /// alone ([`Self::refine_batch`]), so the bytes do not depend on the thread count.
     fn refine_rotations_batch(
         &self,
         shapes: &mut [Vec<V3>],
         iterations: usize,
-        scratch: &mut RotationScratch,
+        scratch: &mut RefineScratch,
     ) {
         if iterations == 0 {
             return;
         }
         let m = self.active.len();
         let k = shapes.len();
-        let RotationScratch { current, lt_r, b } = scratch;
+        let RefineScratch {
+            current, lt_r, b, ..
+        } = scratch;
         current.resize_with(k, Vec::new);
         lt_r.resize_with(k, Vec::new);
-        if b.nrows() != m || b.ncols() != 3 * k {
-            *b = Mat::<f64>::zeros(m, 3 * k);
-        }
         for (cur, u) in current.iter_mut().zip(shapes.iter()) {
             assert_eq!(u.len(), self.n, "one displacement per welded vertex");
             cur.clear();
@@ -430,19 +429,8 @@ impl Deformer {
                         }
                     }
                 });
-            for (s, x) in lt_r[..k].iter().enumerate() {
-                for (i, xi) in x.iter().enumerate() {
-                    for c in 0..3 {
-                        b[(i, 3 * s + c)] = xi[c];
-                    }
-                }
-            }
-            // Then A⁻¹: the two halves of the batch side by side.
-            let (left, right) = b.as_mut().split_at_col_mut(3 * k.div_ceil(2));
-            rayon::join(
-                || self.llt.solve_in_place(left),
-                || self.llt.solve_in_place(right),
-            );
+            let rhs: Vec<&[V3]> = lt_r[..k].iter().map(|x| x.as_slice()).collect();
+            self.solve_shapes(&rhs, b);
             // The new solution is the plain one plus the correction.
             for (s, (cur, u)) in current.iter_mut().zip(shapes.iter()).enumerate() {
                 for (r, (x, &v)) in cur.iter_mut().zip(&self.active).enumerate() {
@@ -458,11 +446,35 @@ impl Deformer {
         }
     }
 
-    /// Shapes per solve in [`Self::refine_all`]: 32, fewer on a mesh so large that their
-    /// right-hand sides would pass 64 MB. Depends on the mesh alone.
-    fn rotation_batch(&self) -> usize {
-        const BUDGET_BYTES: usize = 64 << 20;
-        (BUDGET_BYTES / (24 * self.active.len().max(1))).clamp(1, 32)
+    /// `b = A⁻¹ [x_0 x_1 …]`, 3 columns a shape (`b` is resized to fit): the two halves
+    /// of the shapes side by side, each column's arithmetic the same whichever half it is in.
+    fn solve_shapes(&self, xs: &[&[V3]], b: &mut Mat<f64>) {
+        let (m, k) = (self.active.len(), xs.len());
+        if b.nrows() != m || b.ncols() != 3 * k {
+            *b = Mat::<f64>::zeros(m, 3 * k);
+        }
+        for (s, x) in xs.iter().enumerate() {
+            for (i, xi) in x.iter().enumerate() {
+                for c in 0..3 {
+                    b[(i, 3 * s + c)] = xi[c];
+                }
+            }
+        }
+        let (left, right) = b.as_mut().split_at_col_mut(3 * k.div_ceil(2));
+        rayon::join(
+            || self.llt.solve_in_place(left),
+            || self.llt.solve_in_place(right),
+        );
+    }
+
+    /// Shapes per batch in [`Self::refine_all`]: 32, fewer on a mesh so large that their
+    /// buffers would pass 128 MB (per shape: 3 columns of right-hand side and 2 vectors for
+    /// the rotation step, 7 more for the incompressible skin's conjugate gradients).
+    /// Depends on the mesh alone.
+    fn refine_batch(&self) -> usize {
+        const BUDGET_BYTES: usize = 128 << 20;
+        let vectors = 5 + if self.incompressible.is_empty() { 0 } else { 7 };
+        (BUDGET_BYTES / (24 * vectors * self.active.len().max(1))).clamp(1, 32)
     }
 
     /// Every refinement of a solved shape, in order: the incompressible skin (when the
@@ -474,17 +486,13 @@ impl Deformer {
             .expect("one shape in, one out")
     }
 
-    /// [`Self::refine`] of many shapes, in order and in place: the incompressible skin
-    /// shape by shape, in parallel, then the rotation steps in batches of
-    /// [`Self::rotation_batch`] shapes.
+    /// [`Self::refine`] of many shapes, in order and in place, in batches of
+    /// [`Self::refine_batch`] shapes: the incompressible skin, then the rotation steps, each
+    /// shape's own arithmetic with the solves of the whole batch together.
     pub fn refine_all(&self, mut shapes: Vec<Vec<V3>>, rotations: usize) -> Vec<Vec<V3>> {
-        if !self.incompressible.is_empty() {
-            shapes
-                .par_iter_mut()
-                .for_each(|u| *u = self.refine_incompressible(u));
-        }
-        let mut scratch = RotationScratch::default();
-        for chunk in shapes.chunks_mut(self.rotation_batch()) {
+        let mut scratch = RefineScratch::default();
+        for chunk in shapes.chunks_mut(self.refine_batch()) {
+            self.refine_incompressible_batch(chunk, &mut scratch);
             self.refine_rotations_batch(chunk, rotations, &mut scratch);
         }
         shapes
@@ -525,20 +533,26 @@ impl Deformer {
     /// solve with 3 columns: the same bytes on any thread count.
     pub fn refine_incompressible(&self, u0: &[V3]) -> Vec<V3> {
         assert_eq!(u0.len(), self.n, "one displacement per welded vertex");
+        let mut shapes = vec![u0.to_vec()];
+        self.refine_incompressible_batch(&mut shapes, &mut RefineScratch::default());
+        shapes.pop().expect("one shape in, one out")
+    }
+
+    /// [`Self::refine_incompressible`] of several shapes at once, in place: each shape's
+    /// conjugate-gradient steps on their own, the preconditioner's solves of all shapes
+    /// together (3 columns a shape).
+    fn refine_incompressible_batch(&self, shapes: &mut [Vec<V3>], scratch: &mut RefineScratch) {
         if self.incompressible.is_empty() {
-            return u0.to_vec();
+            return;
         }
         let m = self.active.len();
-        let base: Vec<V3> = self.active.iter().map(|&v| u0[v as usize]).collect();
-        let q = |u: &[V3]| {
-            let mut out = vec![[0.0; 3]; m];
-            incompressible::apply(&self.incompressible, u, &mut out);
-            out
-        };
-        let precondition = |r: &[V3]| -> Vec<V3> {
-            let mut x = Mat::<f64>::from_fn(m, 3, |i, c| r[i][c]);
-            self.llt.solve_in_place(x.as_mut());
-            (0..m).map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]]).collect()
+        let k = shapes.len();
+        let RefineScratch { pcg, b, .. } = scratch;
+        pcg.resize_with(k, Pcg::default);
+        let q = |u: &[V3], out: &mut Vec<V3>| {
+            out.clear();
+            out.resize(m, [0.0; 3]);
+            incompressible::apply(&self.incompressible, u, out);
         };
         let dot = |a: &[V3], b: &[V3]| a.iter().zip(b).map(|(x, y)| geom::dot(*x, *y)).sum::<f64>();
         let axpy = |y: &mut [V3], a: f64, x: &[V3]| {
@@ -546,38 +560,73 @@ impl Deformer {
                 *yi = geom::add(*yi, geom::scale(*xi, a));
             }
         };
-        let mut x = vec![[0.0; 3]; m];
-        let mut r: Vec<V3> = q(&base).iter().map(|&v| geom::scale(v, -1.0)).collect();
-        let mut z = precondition(&r);
-        let mut p = z.clone();
-        let mut ap = r.clone();
-        let mut rz = dot(&r, &z);
-        for k in 0..incompressible::PCG_ITERATIONS {
-            if !(rz > 0.0) {
-                break;
+        // z = A⁻¹ r for every shape still iterating.
+        let precondition = |pcg: &mut [Pcg], b: &mut Mat<f64>| {
+            let rs: Vec<&[V3]> = pcg.iter().map(|s| s.r.as_slice()).collect();
+            self.solve_shapes(&rs, b);
+            for (s, st) in pcg.iter_mut().enumerate() {
+                st.z.clear();
+                st.z.extend((0..m).map(|i| std::array::from_fn(|c| b[(i, 3 * s + c)])));
             }
-            let mut kp = q(&p);
-            axpy(&mut kp, 1.0, &ap);
-            let alpha = rz / dot(&p, &kp);
-            axpy(&mut x, alpha, &p);
-            if k + 1 == incompressible::PCG_ITERATIONS {
+        };
+        pcg[..k]
+            .par_iter_mut()
+            .zip(shapes.par_iter())
+            .for_each(|(st, u)| {
+                assert_eq!(u.len(), self.n, "one displacement per welded vertex");
+                st.base.clear();
+                st.base.extend(self.active.iter().map(|&v| u[v as usize]));
+                q(&st.base, &mut st.r);
+                for x in &mut st.r {
+                    *x = geom::scale(*x, -1.0);
+                }
+                st.x.clear();
+                st.x.resize(m, [0.0; 3]);
+                st.done = false;
+            });
+        precondition(&mut pcg[..k], b);
+        pcg[..k].par_iter_mut().for_each(|st| {
+            st.p.clone_from(&st.z);
+            st.ap.clone_from(&st.r);
+            st.rz = dot(&st.r, &st.z);
+        });
+        for it in 0..incompressible::PCG_ITERATIONS {
+            let last = it + 1 == incompressible::PCG_ITERATIONS;
+            pcg[..k].par_iter_mut().for_each(|st| {
+                if st.done || !(st.rz > 0.0) {
+                    st.done = true;
+                    return;
+                }
+                q(&st.p, &mut st.kp);
+                axpy(&mut st.kp, 1.0, &st.ap);
+                let alpha = st.rz / dot(&st.p, &st.kp);
+                axpy(&mut st.x, alpha, &st.p);
+                if !last {
+                    axpy(&mut st.r, -alpha, &st.kp);
+                }
+            });
+            if last {
                 break; // the next direction would not be used: one solve fewer
             }
-            axpy(&mut r, -alpha, &kp);
-            z = precondition(&r);
-            let rz_next = dot(&r, &z);
-            let beta = rz_next / rz;
-            rz = rz_next;
-            for i in 0..m {
-                p[i] = geom::add(z[i], geom::scale(p[i], beta));
-                ap[i] = geom::add(r[i], geom::scale(ap[i], beta));
+            precondition(&mut pcg[..k], b);
+            pcg[..k].par_iter_mut().for_each(|st| {
+                if st.done {
+                    return;
+                }
+                let rz_next = dot(&st.r, &st.z);
+                let beta = rz_next / st.rz;
+                st.rz = rz_next;
+                for i in 0..m {
+                    st.p[i] = geom::add(st.z[i], geom::scale(st.p[i], beta));
+                    st.ap[i] = geom::add(st.r[i], geom::scale(st.ap[i], beta));
+                }
+            });
+        }
+        for (st, u) in pcg.iter().zip(shapes.iter_mut()) {
+            for (i, &v) in self.active.iter().enumerate() {
+                u[v as usize] = geom::add(st.base[i], st.x[i]);
             }
         }
-        let mut out = u0.to_vec();
-        for (i, &v) in self.active.iter().enumerate() {
-            out[v as usize] = geom::add(base[i], x[i]);
-        }
-        out
     }
 
     /// The rotation that best maps reduced vertex `i`'s rest one-ring edges onto those of
@@ -662,25 +711,44 @@ impl Deformer {
     }
 }
 
-/// Buffers of the batched rotation step, kept from one batch to the next (fresh buffers
-/// of this size are pages the kernel must zero: a fifth of a 50k-vertex frames bake).
-struct RotationScratch {
-    /// Each shape's current solution, reduced rows.
+/// Buffers of the batched refinements, kept from one batch to the next (fresh buffers of
+/// this size are pages the kernel must zero: a fifth of a 50k-vertex frames bake).
+struct RefineScratch {
+    /// Each shape's current solution, reduced rows (the rotation step).
     current: Vec<Vec<V3>>,
-    /// Each shape's `Lᵀ r`.
+    /// Each shape's `Lᵀ r` (the rotation step).
     lt_r: Vec<Vec<V3>>,
+    /// Each shape's conjugate-gradient state (the incompressible skin).
+    pcg: Vec<Pcg>,
     /// The right-hand sides, 3 columns a shape, solved in place.
     b: Mat<f64>,
 }
 
-impl Default for RotationScratch {
+impl Default for RefineScratch {
     fn default() -> Self {
         Self {
             current: Vec::new(),
             lt_r: Vec::new(),
+            pcg: Vec::new(),
             b: Mat::zeros(0, 0),
         }
     }
+}
+
+/// One shape's preconditioned conjugate gradients in [`Deformer::refine_incompressible`]:
+/// `base` the plain solution, `x` the correction, `r` the residual, `z = A⁻¹ r`, `p` the
+/// direction, `ap = A p` (by recurrence), `kp = K p`.
+#[derive(Default)]
+struct Pcg {
+    base: Vec<V3>,
+    x: Vec<V3>,
+    r: Vec<V3>,
+    z: Vec<V3>,
+    p: Vec<V3>,
+    ap: Vec<V3>,
+    kp: Vec<V3>,
+    rz: f64,
+    done: bool,
 }
 
 /// From this many rows the numeric factorization runs subtrees side by side

@@ -348,13 +348,40 @@ fn squeezed_skin_past_the_markers_bulges_out_and_stretched_skin_sinks() {
     );
 }
 
+/// Refines `shapes` (the first of them no motion) all together and one by one with 0–2
+/// rotation steps: the same within 1e-10 relative, and the refinement did something.
+fn refined_together_as_one_by_one(b: &deform::Built, shapes: &[Vec<V3>], label: &str) {
+    for it in [0, 1, 2] {
+        let together = b.deformer.refine_all(shapes.to_vec(), it);
+        assert_eq!(together.len(), shapes.len());
+        assert!(
+            together[0].iter().all(|x| *x == [0.0; 3]),
+            "{label}: no motion stays"
+        );
+        let mut worst = 0.0f64;
+        for (u, t) in shapes.iter().zip(&together) {
+            let alone = b.deformer.refine(u, it);
+            let moved = rms(&alone, u);
+            worst = worst.max(rms(&alone, t) / moved.max(1e-300));
+            if moved > 0.0 {
+                assert!(rms(t, u) > 0.5 * moved, "{label}");
+            }
+        }
+        assert!(
+            worst < 1e-10,
+            "{label}, {it} steps: worst relative difference {worst:e}"
+        );
+    }
+}
+
 #[test]
 fn shapes_refined_together_are_refined_as_one_by_one() {
-    // 40 shapes: more than one batch on any mesh of this size (32 a batch), the last one
-    // short. Each a different turn of the cap, one of them no motion at all.
+    // 40 shapes each: more than one batch on any mesh of this size (32 a batch), the last
+    // one short.
+    // The cap turned by 0°, 1.5°, 3°, …: the rotation step.
     let (b, p, _, m) = build(0.3);
     let centre = [0.1, 0.1, 0.0];
-    let shapes: Vec<Vec<V3>> = (0..40)
+    let turns: Vec<Vec<V3>> = (0..40)
         .map(|k| {
             if k == 0 {
                 return vec![[0.0; 3]; p.len()];
@@ -371,26 +398,24 @@ fn shapes_refined_together_are_refined_as_one_by_one() {
             b.basis.apply(&d)
         })
         .collect();
-    for it in [1, 2] {
-        let together = b.deformer.refine_all(shapes.clone(), it);
-        assert_eq!(together.len(), shapes.len());
-        assert!(
-            together[0].iter().all(|x| *x == [0.0; 3]),
-            "no motion stays"
-        );
-        let mut worst = 0.0f64;
-        for (u, t) in shapes.iter().zip(&together) {
-            let alone = b.deformer.refine(u, it);
-            let moved = rms(&alone, u);
-            worst = worst.max(rms(&alone, t) / moved.max(1e-300));
-            if moved > 0.0 {
-                // The refinement did something, and the same thing in either order.
-                assert!(rms(t, u) > 0.5 * moved);
-            }
-        }
-        assert!(
-            worst < 1e-10,
-            "{it} steps: worst relative difference {worst:e}"
-        );
-    }
+    refined_together_as_one_by_one(&b, &turns, "turned cap");
+    // A sheet squeezed and stretched by its middle markers: the incompressible skin (and
+    // the rotation step after it).
+    let (b, p, m) = sheet_with(LaplacianSetup {
+        tension: 0.2,
+        incompressible: 0.05,
+        ..setup(0.0)
+    });
+    assert!(b.deformer.incompressible_rows() > 0);
+    let squeezes: Vec<Vec<V3>> = (0..40)
+        .map(|k| {
+            let squeeze = 0.005 * k as f64 * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let d: Vec<V3> = m
+                .iter()
+                .map(|&v| geom::scale(geom::sub(p[v as usize], centre), -squeeze))
+                .collect();
+            b.basis.apply(&d)
+        })
+        .collect();
+    refined_together_as_one_by_one(&b, &squeezes, "squeezed sheet");
 }
