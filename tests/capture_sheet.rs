@@ -246,3 +246,49 @@ fn real_capture_sheets_on_lee_perry_smith_and_suzanne() {
         assert_every_cell_drawn(&out, 6, 5);
     }
 }
+
+#[test]
+fn a_capture_recipe_writes_its_table_into_markdown_between_its_markers() {
+    let p = demo_recipe(
+        "capture-markdown",
+        "version: 1\nname: demo\ncapture: { bake: DEMO, clips: [surprise, anger] }\nmethods: [convex, default]\nmarkdown: doc.md\n",
+    );
+    let doc = p.with_file_name("doc.md");
+    let (begin, end) = facebake::eval::markdown_markers("capture demo");
+    std::fs::write(
+        &doc,
+        format!("# Notes\n\nbefore\n\n{begin}\n| stale |\n{end}\n\nafter\n"),
+    )
+    .unwrap();
+    let out = capture::run(&p, None, None, true).unwrap();
+    assert!(out.written.contains(&doc), "{:?}", out.written);
+    let text = std::fs::read_to_string(&doc).unwrap();
+    // The block is replaced in place, the rest of the file kept.
+    assert!(
+        text.starts_with("# Notes\n\nbefore\n\n") && text.ends_with("\n\nafter\n"),
+        "{text}"
+    );
+    assert!(!text.contains("| stale |"), "{text}");
+    assert_eq!(text.matches(&begin).count(), 1);
+    // One row per method with every clip's largest |U| and flipped count, as the report.
+    assert!(text.contains("| demo | surprise | anger |"), "{text}");
+    for m in ["convex", "default"] {
+        let cells: Vec<String> = ["surprise", "anger"]
+            .iter()
+            .map(|c| {
+                let r = out
+                    .report
+                    .rows
+                    .iter()
+                    .find(|r| r.method == m && r.clip == *c)
+                    .unwrap();
+                format!("{:.1} / {}", r.max_mm.unwrap(), r.flipped.unwrap())
+            })
+            .collect();
+        let row = format!("| {m} | {} | {} |", cells[0], cells[1]);
+        assert!(text.contains(&row), "{row} in {text}");
+    }
+    // Run again: the same file (the block replaced, not appended).
+    capture::run(&p, None, None, true).unwrap();
+    assert_eq!(std::fs::read_to_string(&doc).unwrap(), text);
+}

@@ -15,6 +15,8 @@ capture:
 
 methods: [convex, cotangent, uniform, rbf, default]
 
+markdown: ../../docs/eval.md   # the table of largest |U| and flipped triangles, between its markers
+
 sheet:
   path: ../../docs/images/capture_sheet_lee_perry_smith.png
   cell_height: 170

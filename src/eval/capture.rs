@@ -40,6 +40,10 @@ pub struct CaptureRecipe {
     /// JSON report (the CLI's `--report` overrides it).
     #[serde(default)]
     pub report: Option<PathBuf>,
+    /// Markdown file to write the table of largest |U| and flipped triangles into, between
+    /// this eval's markers (replaced in place, appended when absent).
+    #[serde(default)]
+    pub markdown: Option<PathBuf>,
     #[serde(default)]
     pub sheet: Option<CaptureSheetSpec>,
 }
@@ -187,6 +191,44 @@ impl CaptureReport {
         s += "\n";
         s
     }
+
+    /// The Markdown table `markdown:` writes: a row per method, a column per clip, each
+    /// cell the largest |U| and the flipped triangles; first the largest marker motion.
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "*`facebake eval` of {} onto {} ({} vertices): largest |U| (mm of the performer's face) / flipped triangles; \"markers\": the largest marker motion the capture asks for.*\n\n",
+            self.bake_recipe, self.mesh, self.vertices
+        );
+        s += &format!("| {} |", self.name);
+        for c in &self.clips {
+            s += &format!(" {} |", c.name);
+        }
+        s += "\n|---|";
+        s += &"---|".repeat(self.clips.len());
+        s += "\n| markers |";
+        for c in &self.clips {
+            s += &format!(" {:.1} |", c.marker_max_mm);
+        }
+        s += "\n";
+        let mut methods: Vec<&str> = Vec::new();
+        for r in &self.rows {
+            if !methods.contains(&r.method.as_str()) {
+                methods.push(&r.method);
+            }
+        }
+        for m in methods {
+            s += &format!("| {m} |");
+            for c in &self.clips {
+                let cell = self.rows.iter().find(|r| r.method == m && r.clip == c.name);
+                match cell.and_then(|r| Some((r.max_mm?, r.flipped?))) {
+                    Some((max, flipped)) => s += &format!(" {max:.1} / {flipped} |"),
+                    None => s += " failed |",
+                }
+            }
+            s += "\n";
+        }
+        s
+    }
 }
 
 /// What [`run`] produced.
@@ -217,6 +259,7 @@ pub fn solve_spec(method: Method, recipe: &SolveSpec) -> SolveSpec {
         rbf_prior: 0.0,
         tension: 0.0,
         far_pull: 0.0,
+        incompressible: Some(0.0),
         ..data.clone()
     };
     use crate::laplacian::WeightScheme;
@@ -482,6 +525,11 @@ pub fn run(
         super::write_file(&p, format!("{text}\n").as_bytes())?;
         written.push(p);
     }
+    if let Some(md) = &r.markdown {
+        let p = redirect(md);
+        super::write_markdown_block(&p, &format!("capture {name}"), &report.markdown())?;
+        written.push(p);
+    }
     if let (Some(s), false) = (&r.sheet, no_sheet) {
         let opts = capture_sheet::Options {
             title: format!(
@@ -611,6 +659,8 @@ mod tests {
             ),
             (0.0, 0, 0.0, 0.0, 0.0)
         );
+        // The rows are keyshapes, where the skin is on unless set: plain means off.
+        assert_eq!(c.incompressible_for(recipe::TargetsMode::Keyshapes), 0.0);
         assert_eq!(c.align, recipe::Align::Scale);
         let d = solve_spec(Method::Default, &recipe);
         assert_eq!(

@@ -94,6 +94,20 @@ pub fn splice_markdown(existing: Option<&str>, name: &str, table: &str) -> Strin
     }
 }
 
+/// Replaces the block for `name` in the Markdown file `path` by `table` (the file is
+/// created, or the block appended, when absent), atomically.
+fn write_markdown_block(path: &Path, name: &str, table: &str) -> Result<()> {
+    let existing = match std::fs::read_to_string(path) {
+        Ok(t) => Some(t),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    write_file(
+        path,
+        splice_markdown(existing.as_deref(), name, table).as_bytes(),
+    )
+}
+
 /// Runs an eval recipe: loads, measures, writes the outputs it names.
 pub fn run(recipe_path: &Path, opts: &RunOptions) -> Result<RunOutput> {
     let plan = recipe::load(recipe_path)?;
@@ -136,13 +150,7 @@ pub fn run(recipe_path: &Path, opts: &RunOptions) -> Result<RunOutput> {
     }
     if let Some(md) = &plan.markdown {
         let p = redirect(md, out_dir);
-        let existing = match std::fs::read_to_string(&p) {
-            Ok(t) => Some(t),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-            Err(e) => return Err(Error::io(&p, e)),
-        };
-        let text = splice_markdown(existing.as_deref(), &plan.name, &ev.report.markdown());
-        write_file(&p, text.as_bytes())?;
+        write_markdown_block(&p, &plan.name, &ev.report.markdown())?;
         written.push(p);
     }
     if let (Some(s), Some(kept)) = (&plan.sheet, &ev.kept) {
