@@ -2,7 +2,8 @@
 //! (reading, cleaning, solving, writing) can be timed against the mesh size and the clip
 //! length: the demo head at about `vertices` vertices, its marker map, the demo capture
 //! played again and again to `frames` rows, and a recipe that bakes the whole take as one
-//! clip in `targets: basis` (the mode whose cost should not grow with the clip).
+//! clip, by default in `targets: basis` (the mode whose cost should not grow with the clip;
+//! `keyshapes` and `frames` on request).
 //! Everything comes from [`crate::fixtures`]; nothing is read.
 
 use std::path::{Path, PathBuf};
@@ -10,6 +11,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::export::write;
 use crate::fixtures;
+use crate::recipe::TargetsMode;
 
 /// What [`write_case`] wrote.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
@@ -34,8 +36,14 @@ pub fn grid_for(vertices: usize) -> (usize, usize) {
     (nu, nv)
 }
 
-/// Writes `DIR/head.glb`, `DIR/head.markers.yaml`, `DIR/take.trc` and `DIR/recipe.yaml`.
-pub fn write_case(dir: &Path, vertices: usize, frames: usize) -> Result<BakeCase> {
+/// Writes `DIR/head.glb`, `DIR/head.markers.yaml`, `DIR/take.trc` and `DIR/recipe.yaml`
+/// (output in `targets` mode).
+pub fn write_case(
+    dir: &Path,
+    vertices: usize,
+    frames: usize,
+    targets: TargetsMode,
+) -> Result<BakeCase> {
     if frames < 2 {
         return Err(Error::Usage(format!(
             "--frames {frames}: a bake case needs at least 2 frames (a neutral and one more)"
@@ -53,7 +61,7 @@ pub fn write_case(dir: &Path, vertices: usize, frames: usize) -> Result<BakeCase
         .map_err(|e| Error::io(&trc, e))?;
     let n = fixtures::head_vertices(nu, nv);
     let recipe = dir.join("recipe.yaml");
-    write::write_atomic(&recipe, recipe_text(n, frames).as_bytes())
+    write::write_atomic(&recipe, recipe_text(n, frames, targets).as_bytes())
         .map_err(|e| Error::io(&recipe, e))?;
     Ok(BakeCase {
         recipe,
@@ -64,11 +72,19 @@ pub fn write_case(dir: &Path, vertices: usize, frames: usize) -> Result<BakeCase
     })
 }
 
-fn recipe_text(vertices: usize, frames: usize) -> String {
+fn recipe_text(vertices: usize, frames: usize, targets: TargetsMode) -> String {
+    let (mode, solve) = match targets {
+        TargetsMode::Basis => (
+            "basis",
+            "\nsolve:\n  rotations: 0                          # basis mode stores the linear solve\n",
+        ),
+        TargetsMode::Frames => ("frames", ""),
+        TargetsMode::Keyshapes => ("keyshapes", ""),
+    };
     format!(
         "# A bake case written by `facebake bench --bake-case`: the demo head at {vertices} vertices,
 # the demo capture ({take} frames) played again and again to {frames} frames, baked as one clip
-# in `targets: basis`. Time it with:
+# in `targets: {mode}`. Time it with:
 #   /usr/bin/time -v facebake bake recipe.yaml --out out --report out/report.json
 version: 1
 
@@ -86,13 +102,10 @@ expressions:
     stable_markers: [ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]
     clips:
       - {{ name: take, frames: [0, {last}] }}
-
-solve:
-  rotations: 0                          # basis mode stores the linear solve
-
+{solve}
 output:
   format: glb
-  targets: basis
+  targets: {mode}
   animations: true
 ",
         last = frames - 1,

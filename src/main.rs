@@ -105,7 +105,7 @@ enum Command {
         )]
         case: Option<PathBuf>,
         /// Write a bake case into DIR instead: the demo head at --vertices, the demo
-        /// capture repeated to --frames, and a `targets: basis` recipe (docs/performance.md).
+        /// capture repeated to --frames, and a recipe in --targets mode (docs/performance.md).
         #[arg(long, value_name = "DIR")]
         bake_case: Option<PathBuf>,
         /// --bake-case: about this many vertices on the head.
@@ -114,6 +114,10 @@ enum Command {
         /// --bake-case: frames in the take.
         #[arg(long, default_value_t = 1000, requires = "bake_case")]
         frames: usize,
+        /// --bake-case: the recipe's `output.targets` (keyshapes, frames or basis). With
+        /// basis the recipe sets `rotations: 0`; the others keep the solve defaults.
+        #[arg(long, default_value = "basis", requires = "bake_case", value_parser = parse_targets)]
+        targets: facebake::recipe::TargetsMode,
         /// Weight scheme: convex, cotangent (alias cotan) or uniform.
         #[arg(long, default_value = "convex")]
         weights: String,
@@ -476,6 +480,16 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
     }
 }
 
+fn parse_targets(s: &str) -> Result<facebake::recipe::TargetsMode, String> {
+    use facebake::recipe::TargetsMode;
+    match s {
+        "keyshapes" => Ok(TargetsMode::Keyshapes),
+        "frames" => Ok(TargetsMode::Frames),
+        "basis" => Ok(TargetsMode::Basis),
+        _ => Err("one of keyshapes, frames, basis".into()),
+    }
+}
+
 fn parse_rate(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(r) if r.is_finite() && r > 0.0 => Ok(r),
@@ -618,6 +632,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             bake_case,
             vertices,
             frames,
+            targets,
             weights,
             json,
             out,
@@ -626,7 +641,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             jobs,
         } => {
             if let Some(dir) = bake_case {
-                let c = facebake::bake_case::write_case(&dir, vertices, frames)?;
+                let c = facebake::bake_case::write_case(&dir, vertices, frames, targets)?;
                 if json {
                     println!(
                         "{}",

@@ -168,7 +168,9 @@ fn demo_bake_has_one_target_and_one_animation_per_expression() {
 #[test]
 fn bytes_do_not_depend_on_thread_count_with_nested_dissection() {
     let dir = temp_dir("determinism_nd");
-    let case = facebake::bake_case::write_case(&dir, 17_000, 120).unwrap();
+    let case =
+        facebake::bake_case::write_case(&dir, 17_000, 120, facebake::recipe::TargetsMode::Basis)
+            .unwrap();
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

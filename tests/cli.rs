@@ -515,6 +515,21 @@ fn check_names_a_bad_far_pull() {
     assert_eq!(code, 0, "{err}");
 }
 
+/// Bakes the bake case in `case` into `out` and returns its report.
+fn bake_case_report(case: &Path, out: &Path) -> serde_json::Value {
+    let report = out.with_extension("report.json");
+    let (code, _, err) = facebake(&[
+        "bake",
+        s(&case.join("recipe.yaml")),
+        "--out",
+        s(out),
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap()
+}
+
 #[test]
 fn a_generated_bake_case_bakes_in_basis_mode_within_its_tolerance() {
     let dir = temp_dir("cli-bake-case");
@@ -540,18 +555,7 @@ fn a_generated_bake_case_bakes_in_basis_mode_within_its_tolerance() {
     let cells = |r: &str| r.split('\t').skip(2).map(str::to_owned).collect::<Vec<_>>();
     assert_eq!(cells(rows[450]), cells(rows[0]));
     assert!(rows[450].starts_with("451\t7.500000\t"), "{}", rows[450]);
-    let report = dir.join("report.json");
-    let (code, _, err) = facebake(&[
-        "bake",
-        s(&case.join("recipe.yaml")),
-        "--out",
-        s(&dir.join("out")),
-        "--report",
-        s(&report),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let r = bake_case_report(&case, &dir.join("out"));
     let b = &r["characters"][0]["basis"];
     assert_eq!(b["frames"], 500, "{b}");
     assert!(b["components"].as_u64().unwrap() > 0, "{b}");
@@ -559,6 +563,41 @@ fn a_generated_bake_case_bakes_in_basis_mode_within_its_tolerance() {
     let (code, _, err) = facebake(&["bench", "--bake-case", s(&dir.join("one")), "--frames", "1"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--frames 1"), "{err}");
+}
+
+#[test]
+fn a_bake_case_can_be_written_for_frames_and_keyshapes_too() {
+    let dir = temp_dir("cli-bake-case-targets");
+    for (mode, targets) in [("frames", 30), ("keyshapes", 1)] {
+        let case = dir.join(mode);
+        let (code, _, err) = facebake(&[
+            "bench",
+            "--bake-case",
+            s(&case),
+            "--vertices",
+            "600",
+            "--frames",
+            "30",
+            "--targets",
+            mode,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let recipe = std::fs::read_to_string(case.join("recipe.yaml")).unwrap();
+        assert!(recipe.contains(&format!("  targets: {mode}\n")), "{recipe}");
+        // The solve defaults (the rotation step on): no `rotations: 0` as in basis.
+        assert!(!recipe.contains("rotations"), "{recipe}");
+        let r = bake_case_report(&case, &case.join("out"));
+        assert_eq!(r["characters"][0]["targets"], targets, "{mode}");
+    }
+    let (code, _, err) = facebake(&[
+        "bench",
+        "--bake-case",
+        s(&dir.join("x")),
+        "--targets",
+        "all",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("keyshapes, frames, basis"), "{err}");
 }
 
 #[test]
