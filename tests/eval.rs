@@ -148,6 +148,35 @@ fn row<'a>(
 const METHODS: [&str; 4] = ["convex", "cotangent", "uniform", "rbf"];
 const TARGETS: [&str; 3] = ["same", "subdivided", "subdivided_regular"];
 
+/// The far region is split into the vertices below every marker and the rest: on every
+/// row with a split, the two parts' squared errors add up to the far region's.
+fn far_split_adds_up(rep: &eval::EvalReport) -> usize {
+    let mut checked = 0;
+    for t in &rep.targets {
+        let Some(below) = t.far_below_vertices else {
+            continue;
+        };
+        assert!(below <= t.far_vertices, "{}", t.name);
+        let border = t.far_vertices - below;
+        for r in rep.results.iter().filter(|r| r.target == t.name) {
+            let sq = |x: Option<f64>, n: usize| x.map_or(0.0, |x| x * x * n as f64);
+            let whole = sq(r.far_rms_mm, t.far_vertices);
+            let parts = sq(r.far_below_rms_mm, below) + sq(r.far_border_rms_mm, border);
+            assert!(
+                (whole - parts).abs() <= 1e-9 * whole.max(1e-12),
+                "{} {} {}: far {whole} against below + border {parts}",
+                t.name,
+                r.method,
+                r.expression
+            );
+            assert_eq!(r.far_below_rms_mm.is_some(), below > 0);
+            assert_eq!(r.far_border_rms_mm.is_some(), border > 0);
+            checked += 1;
+        }
+    }
+    checked
+}
+
 #[test]
 fn analytic_fixture_meets_the_derived_bounds() {
     let (dir, path) = setup("eval-analytic", RECIPE);
@@ -194,6 +223,7 @@ fn analytic_fixture_meets_the_derived_bounds() {
         rep.targets[0].far_vertices > 0,
         "the back of the head is far from the markers"
     );
+    far_split_adds_up(rep);
 
     for t in TARGETS {
         for m in METHODS {
@@ -434,6 +464,20 @@ fn ict_facekit_eval_has_every_row() {
             t.name
         );
     }
+    // Under the chin: a third of the far region lies below every marker (124 of 326
+    // vertices on the ICT mesh), and its error adds up with the border's.
+    for t in &rep.targets {
+        let below = t
+            .far_below_vertices
+            .expect("the 41 markers give a face frame");
+        assert!(
+            below > t.far_vertices / 5 && below < t.far_vertices / 2,
+            "{}: {below} of {} far vertices below every marker",
+            t.name,
+            t.far_vertices
+        );
+    }
+    assert_eq!(far_split_adds_up(&rep), rep.results.len());
     // Surprise opens the jaw: the mouth opening grows by more than 15 mm.
     let info = |name: &str| rep.expressions.iter().find(|e| e.name == name).unwrap();
     let rest = rep.targets[0].rest_mouth_opening_mm.unwrap();

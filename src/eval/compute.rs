@@ -80,6 +80,8 @@ struct Target {
     truth: Vec<Vec<V3>>,
     far: Vec<bool>,
     far_tri: Vec<bool>,
+    /// Far vertices below every marker (under the chin; None without a face frame).
+    far_below: Option<Vec<bool>>,
     /// The lip and eyelid bands (see `regions`).
     regions: regions::Regions,
 }
@@ -174,6 +176,8 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         .map(|(m, &p)| (m.marker.as_str(), p))
         .collect();
     let regions = regions::regions(&positions, &triangles, &named);
+    let far_below = below_every_marker(&positions, &named)
+        .map(|below| below.into_iter().zip(&far).map(|(b, &f)| b && f).collect());
     Ok(Target {
         kind,
         positions,
@@ -183,8 +187,26 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         truth,
         far,
         far_tri,
+        far_below,
         regions,
     })
+}
+
+/// Per vertex: lower than every marker along the markers' face frame's up axis. None when
+/// the marker names give no face frame (markers::regions::face_frame).
+fn below_every_marker(positions: &[V3], markers: &[(&str, V3)]) -> Option<Vec<bool>> {
+    let named: Vec<(String, V3)> = markers.iter().map(|(n, p)| (n.to_string(), *p)).collect();
+    let frame = crate::markers::regions::face_frame(&named).ok()?;
+    let lowest = markers
+        .iter()
+        .map(|(_, p)| frame.local(*p)[1])
+        .fold(f64::INFINITY, f64::min);
+    Some(
+        positions
+            .iter()
+            .map(|&p| frame.local(p)[1] < lowest)
+            .collect(),
+    )
 }
 
 /// The response basis of one method on one target, and notes about it.
@@ -340,12 +362,16 @@ fn measure(
     let truth = &t.truth[e];
     let (mut all, mut far) = (Acc::default(), Acc::default());
     let (mut lips, mut eyelids) = (Acc::default(), Acc::default());
+    let (mut below, mut border) = (Acc::default(), Acc::default());
     for i in 0..truth.len() {
         let err = geom::dist(solved[i], truth[i]);
         let mag = geom::norm(truth[i]);
         all.add(err, mag);
         if t.far[i] {
             far.add(err, mag);
+            if let Some(b) = &t.far_below {
+                if b[i] { &mut below } else { &mut border }.add(err, mag);
+            }
         }
         if t.regions.lips[i] {
             lips.add(err, mag);
@@ -388,6 +414,8 @@ fn measure(
         far_max_mm: (far.n > 0).then(|| mm(far.max)),
         far_rel: far.rel(),
         far_flipped,
+        far_below_rms_mm: below.rms().map(mm),
+        far_border_rms_mm: border.rms().map(mm),
         motion_rms_mm: mm((all.truth2 / all.n.max(1) as f64).sqrt()),
         far_motion_rms_mm: (far.n > 0).then(|| mm((far.truth2 / far.n as f64).sqrt())),
         lips_rms_mm: lips.rms().map(mm),
@@ -430,6 +458,10 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
             triangles: t.triangles.len(),
             far_vertices: t.far.iter().filter(|&&f| f).count(),
             far_triangles: t.far_tri.iter().filter(|&&f| f).count(),
+            far_below_vertices: t
+                .far_below
+                .as_ref()
+                .map(|b| b.iter().filter(|&&f| f).count()),
             lip_vertices: t.regions.lips.iter().filter(|&&f| f).count(),
             eyelid_vertices: t.regions.eyelids.iter().filter(|&&f| f).count(),
             rest_mouth_opening_mm: mouth_opening(&t, &vec![[0.0; 3]; t.positions.len()]).map(mm),
@@ -634,6 +666,8 @@ fn summarize(input: &EvalInput, results: &[ResultRow]) -> Vec<SummaryRow> {
                     far_mean_rms_mm: mean(rows.iter().filter_map(|r| r.far_rms_mm)),
                     far_rel: pooled(rows.iter().map(|r| (r.far_rms_mm, r.far_motion_rms_mm))),
                     far_flipped: rows.iter().map(|r| r.far_flipped).sum(),
+                    far_below_mean_rms_mm: mean(rows.iter().filter_map(|r| r.far_below_rms_mm)),
+                    far_border_mean_rms_mm: mean(rows.iter().filter_map(|r| r.far_border_rms_mm)),
                     lips_mean_rms_mm: mean(rows.iter().filter_map(|r| r.lips_rms_mm)),
                     eyelids_mean_rms_mm: mean(rows.iter().filter_map(|r| r.eyelids_rms_mm)),
                     mouth_opening_mean_abs_err_mm: mean(

@@ -43,6 +43,9 @@ pub struct TargetInfo {
     pub triangles: usize,
     pub far_vertices: usize,
     pub far_triangles: usize,
+    /// Far vertices below every marker (under the chin); the others are the border.
+    /// None when the markers give no face frame.
+    pub far_below_vertices: Option<usize>,
     /// Vertices in the lip band and in the eyelid bands (0 without such openings).
     pub lip_vertices: usize,
     pub eyelid_vertices: usize,
@@ -163,6 +166,10 @@ pub struct ResultRow {
     pub far_max_mm: Option<f64>,
     pub far_rel: Option<f64>,
     pub far_flipped: usize,
+    /// RMS error over the far vertices below every marker (under the chin) and over the
+    /// rest of the far region (the face's outer border); see `definitions`: far_below.
+    pub far_below_rms_mm: Option<f64>,
+    pub far_border_rms_mm: Option<f64>,
     /// RMS of the true motion |U_true| on this target, all vertices and far region.
     pub motion_rms_mm: f64,
     pub far_motion_rms_mm: Option<f64>,
@@ -188,6 +195,8 @@ pub struct SummaryRow {
     pub far_mean_rms_mm: Option<f64>,
     pub far_rel: Option<f64>,
     pub far_flipped: usize,
+    pub far_below_mean_rms_mm: Option<f64>,
+    pub far_border_mean_rms_mm: Option<f64>,
     pub lips_mean_rms_mm: Option<f64>,
     pub eyelids_mean_rms_mm: Option<f64>,
     /// Mean over the set of |mouth_opening_err_mm|.
@@ -211,6 +220,7 @@ pub fn definitions(far_mm: f64) -> BTreeMap<&'static str, String> {
             .to_string(),
     );
     d.insert("far", format!("vertices farther than {far_mm} mm (straight line, rest mesh) from every marker point, and triangles whose three vertices are all far; far_* are the numbers above restricted to them"));
+    d.insert("far_below", "the far vertices lower than every marker point along the markers' face frame's up axis (markers::regions::face_frame; under the chin), and far_border the rest of the far region (temples, forehead, the jaw line and the cut edges above the lowest marker); far_below_rms_mm and far_border_rms_mm are the RMS errors over them; none when the markers give no face frame".to_string());
     d.insert("lips", format!("vertices within {} mm (straight line, rest mesh) of the mouth opening: the boundary loop whose centroid is within {} mm of the `Mouth*` markers' centroid and nearer to it than to either eye's; lips_rms_mm is the RMS error over them (none when the mesh has no mouth opening)", super::regions::LIP_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("eyelids", format!("vertices within {} mm of an eye opening (the boundary loop nearest the `Leye*` or `Reye*` markers' centroid, within {} mm of it); eyelids_rms_mm is the RMS error over them", super::regions::EYELID_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("mouth_opening", "distance between the mouth-opening rim vertex nearest the `Mouth_Up` marker and the one nearest `Mouth_Down` (rest mesh), in the deformed mesh, mm; mouth_opening_err_mm = the clone's minus the truth's (negative: the mouth opens too little); summary rows: the mean of its absolute value".to_string());
@@ -369,7 +379,7 @@ impl EvalReport {
             let _ = writeln!(s, "\n{title} ({})", rows[0].expressions);
             let _ = writeln!(
                 s,
-                "{:<tw$} {:<mw$} {:>7} {:>7} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7} {:>7}",
+                "{:<tw$} {:<mw$} {:>7} {:>7} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7}",
                 "target",
                 "method",
                 "rms_mm",
@@ -379,6 +389,8 @@ impl EvalReport {
                 "far_rms",
                 "far_rel",
                 "far_f",
+                "below",
+                "border",
                 "lips",
                 "eyelids",
                 "|mouth|"
@@ -386,7 +398,7 @@ impl EvalReport {
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "{:<tw$} {:<mw$} {:>7.3} {:>7.3} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7} {:>7}",
+                    "{:<tw$} {:<mw$} {:>7.3} {:>7.3} {:>6} {:>6} {:>8} {:>7} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7}",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -396,6 +408,8 @@ impl EvalReport {
                     opt(r.far_mean_rms_mm, 3),
                     opt(r.far_rel, 3),
                     r.far_flipped,
+                    opt(r.far_below_mean_rms_mm, 3),
+                    opt(r.far_border_mean_rms_mm, 3),
                     opt(r.lips_mean_rms_mm, 3),
                     opt(r.eyelids_mean_rms_mm, 3),
                     opt(r.mouth_opening_mean_abs_err_mm, 2)
@@ -427,17 +441,19 @@ impl EvalReport {
              Errors in mm; rel = RMS error / RMS true motion; far = vertices more than {} mm from every marker.\n",
             self.name, self.source.vertices, self.source.markers, self.far_from_markers_mm
         );
-        s += "| target | vertices | triangles | far vertices | lip band | eyelid bands |\n|---|---:|---:|---:|---:|---:|\n";
+        s += "| target | vertices | triangles | far vertices | of them below every marker | lip band | eyelid bands |\n|---|---:|---:|---:|---:|---:|---:|\n";
         for t in &self.targets {
             let _ = writeln!(
                 s,
-                "| {} ({}) | {} | {} | {} ({:.0}%) | {} | {} |",
+                "| {} ({}) | {} | {} | {} ({:.0}%) | {} | {} | {} |",
                 t.name,
                 t.description,
                 t.vertices,
                 t.triangles,
                 t.far_vertices,
                 100.0 * t.far_vertices as f64 / t.vertices.max(1) as f64,
+                t.far_below_vertices
+                    .map_or_else(|| "—".to_string(), |n| n.to_string()),
                 t.lip_vertices,
                 t.eyelid_vertices
             );
@@ -455,11 +471,11 @@ impl EvalReport {
                 continue;
             }
             let _ = writeln!(s, "\n**{title}** ({} expressions)\n", rows[0].expressions);
-            s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | lips RMS | eyelids RMS | mouth opening \\|err\\| |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+            s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | far below RMS | far border RMS | lips RMS | eyelids RMS | mouth opening \\|err\\| |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -469,6 +485,8 @@ impl EvalReport {
                     opt(r.far_mean_rms_mm, 3),
                     opt(r.far_rel, 3),
                     r.far_flipped,
+                    opt(r.far_below_mean_rms_mm, 3),
+                    opt(r.far_border_mean_rms_mm, 3),
                     opt(r.lips_mean_rms_mm, 3),
                     opt(r.eyelids_mean_rms_mm, 3),
                     opt(r.mouth_opening_mean_abs_err_mm, 2)
