@@ -477,9 +477,9 @@ impl Deformer {
         (BUDGET_BYTES / (24 * vectors * self.active.len().max(1))).clamp(1, 32)
     }
 
-    /// Every refinement of a solved shape, in order: the incompressible skin (when the
-    /// deformer has its rows), then `rotations` rotation-aware steps. What `bake` and `eval`
-    /// apply to each morph target.
+    /// Every refinement of one solved shape, in order: the incompressible skin (when the
+    /// deformer has its rows), then `rotations` rotation-aware steps ([`Self::refine_all`],
+    /// which `bake` and `eval` call, for one shape).
     pub fn refine(&self, u0: &[V3], rotations: usize) -> Vec<V3> {
         self.refine_all(vec![u0.to_vec()], rotations)
             .pop()

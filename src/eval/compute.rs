@@ -521,10 +521,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 };
                 let mut solved = b.apply_frames(&motion);
                 if let Some(d) = &deformer {
-                    solved = solved
-                        .par_iter()
-                        .map(|u| d.refine(u, m.rotations))
-                        .collect();
+                    solved = d.refine_all(solved, m.rotations);
                 }
                 let rows = (0..n_expr)
                     .map(|e| {
