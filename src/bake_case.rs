@@ -73,13 +73,12 @@ pub fn write_case(
 }
 
 fn recipe_text(vertices: usize, frames: usize, targets: TargetsMode) -> String {
-    let (mode, solve) = match targets {
-        TargetsMode::Basis => (
-            "basis",
-            "\nsolve:\n  rotations: 0                          # basis mode stores the linear solve\n",
-        ),
-        TargetsMode::Frames => ("frames", ""),
-        TargetsMode::Keyshapes => ("keyshapes", ""),
+    let mode = targets.as_str();
+    let solve = match targets {
+        TargetsMode::Basis => {
+            "\nsolve:\n  rotations: 0                          # basis mode stores the linear solve\n"
+        }
+        TargetsMode::Frames | TargetsMode::Keyshapes => "",
     };
     format!(
         "# A bake case written by `facebake bench --bake-case`: the demo head at {vertices} vertices,

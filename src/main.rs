@@ -482,12 +482,10 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
 
 fn parse_targets(s: &str) -> Result<facebake::recipe::TargetsMode, String> {
     use facebake::recipe::TargetsMode;
-    match s {
-        "keyshapes" => Ok(TargetsMode::Keyshapes),
-        "frames" => Ok(TargetsMode::Frames),
-        "basis" => Ok(TargetsMode::Basis),
-        _ => Err("one of keyshapes, frames, basis".into()),
-    }
+    TargetsMode::parse(s).ok_or_else(|| {
+        let names: Vec<&str> = TargetsMode::ALL.iter().map(|m| m.as_str()).collect();
+        format!("one of {}", names.join(", "))
+    })
 }
 
 fn parse_rate(s: &str) -> Result<f64, String> {

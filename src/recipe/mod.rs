@@ -503,6 +503,29 @@ pub enum TargetsMode {
     Basis,
 }
 
+impl TargetsMode {
+    /// Every mode.
+    pub const ALL: [TargetsMode; 3] = [
+        TargetsMode::Keyshapes,
+        TargetsMode::Frames,
+        TargetsMode::Basis,
+    ];
+
+    /// As a recipe writes it (`output.targets`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TargetsMode::Keyshapes => "keyshapes",
+            TargetsMode::Frames => "frames",
+            TargetsMode::Basis => "basis",
+        }
+    }
+
+    /// The mode a recipe word names.
+    pub fn parse(s: &str) -> Option<TargetsMode> {
+        Self::ALL.into_iter().find(|m| m.as_str() == s)
+    }
+}
+
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
 )]
@@ -830,6 +853,16 @@ mod tests {
         let m = r.characters[0].markers.as_ref().unwrap();
         assert_eq!(m["Chin"].vertex, Some(3));
         assert_eq!(m["Nose"].triangle, Some(1));
+    }
+
+    #[test]
+    fn targets_modes_are_named_as_a_recipe_reads_them() {
+        for m in TargetsMode::ALL {
+            let yaml = MINIMAL.to_string() + &format!("output:\n  targets: {}\n", m.as_str());
+            assert_eq!(parse(&yaml, Path::new("r.yaml")).unwrap().output.targets, m);
+            assert_eq!(TargetsMode::parse(m.as_str()), Some(m));
+        }
+        assert_eq!(TargetsMode::parse("Frames"), None);
     }
 
     #[test]
