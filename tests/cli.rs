@@ -515,6 +515,24 @@ fn check_names_a_bad_far_pull() {
     assert_eq!(code, 0, "{err}");
 }
 
+/// Writes a 600-vertex bake case of `frames` frames into `case` (`extra`: more
+/// `bench --bake-case` flags) and returns the command's stdout.
+fn write_bake_case(case: &Path, frames: &str, extra: &[&str]) -> String {
+    let mut args = vec![
+        "bench",
+        "--bake-case",
+        s(case),
+        "--vertices",
+        "600",
+        "--frames",
+        frames,
+    ];
+    args.extend_from_slice(extra);
+    let (code, out, err) = facebake(&args);
+    assert_eq!(code, 0, "{err}");
+    out
+}
+
 /// Bakes the bake case in `case` into `out` and returns its report.
 fn bake_case_report(case: &Path, out: &Path) -> serde_json::Value {
     let report = out.with_extension("report.json");
@@ -534,17 +552,7 @@ fn bake_case_report(case: &Path, out: &Path) -> serde_json::Value {
 fn a_generated_bake_case_bakes_in_basis_mode_within_its_tolerance() {
     let dir = temp_dir("cli-bake-case");
     let case = dir.join("case");
-    let (code, out, err) = facebake(&[
-        "bench",
-        "--bake-case",
-        s(&case),
-        "--vertices",
-        "600",
-        "--frames",
-        "500",
-        "--json",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let out = write_bake_case(&case, "500", &["--json"]);
     let c: serde_json::Value = serde_json::from_str(&out).unwrap();
     let n = c["vertices"].as_u64().unwrap();
     assert!((570..=630).contains(&n), "{c}");
@@ -570,18 +578,7 @@ fn a_bake_case_can_be_written_for_frames_and_keyshapes_too() {
     let dir = temp_dir("cli-bake-case-targets");
     for (mode, targets) in [("frames", 30), ("keyshapes", 1)] {
         let case = dir.join(mode);
-        let (code, _, err) = facebake(&[
-            "bench",
-            "--bake-case",
-            s(&case),
-            "--vertices",
-            "600",
-            "--frames",
-            "30",
-            "--targets",
-            mode,
-        ]);
-        assert_eq!(code, 0, "{err}");
+        write_bake_case(&case, "30", &["--targets", mode]);
         let recipe = std::fs::read_to_string(case.join("recipe.yaml")).unwrap();
         assert!(recipe.contains(&format!("  targets: {mode}\n")), "{recipe}");
         // The solve defaults (the rotation step on): no `rotations: 0` as in basis.
