@@ -18,6 +18,7 @@ use crate::deform::{self, LaplacianSetup};
 use crate::deltas::Deltas;
 use crate::geom::{self, V3};
 use crate::head;
+use crate::jaw_bulge::JawBulge;
 use crate::manifest;
 use crate::mesh::{self, gltf_load};
 use crate::mocap::{self, MarkerClip};
@@ -1004,6 +1005,8 @@ fn to_solve_space(
 struct Solver {
     basis: ResponseBasis,
     refiner: Option<Deformer>,
+    /// Added to every refined shape (keyshapes, frames).
+    bulge: Option<JawBulge>,
     stats: Option<crate::solve::DeformerStats>,
     /// Laplacian, normal matrix and factorization (or the RBF solve), seconds.
     factor_s: f64,
@@ -1026,6 +1029,7 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
     // The response basis: U = B d; the deformer is kept when shapes are refined.
     let t = Instant::now();
     let mut refiner: Option<Deformer> = None;
+    let mut bulge: Option<JawBulge> = None;
     let basis: ResponseBasis = match plan.solve.method {
         Method::Laplacian => {
             let setup = LaplacianSetup {
@@ -1099,6 +1103,33 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
                     refiner = Some(deformer);
                 }
             }
+            if plan.solve.jaw_bulge > 0.0 {
+                if plan.output.targets == TargetsMode::Basis {
+                    warnings.push(format!(
+                        "solve.jaw_bulge: {} is not applied with `targets: basis` (the bulge is not linear in the markers); remove it to silence this",
+                        plan.solve.jaw_bulge
+                    ));
+                } else {
+                    let named: Vec<(String, V3)> = features
+                        .iter()
+                        .map(|f| (f.marker.clone(), f.position))
+                        .collect();
+                    match JawBulge::new(
+                        &mesh.positions,
+                        &mesh.triangles,
+                        &named,
+                        plan.solve.jaw_bulge,
+                    ) {
+                        Ok(b) => bulge = Some(b),
+                        // Not set: a marker layout without a named chin just has none.
+                        Err(why) if plan.solve.jaw_bulge_set => warnings.push(format!(
+                            "solve.jaw_bulge: {} is not applied: {why}",
+                            plan.solve.jaw_bulge
+                        )),
+                        Err(_) => {}
+                    }
+                }
+            }
             built.basis
         }
         Method::Rbf => {
@@ -1111,6 +1142,7 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
     Ok(Solver {
         basis,
         refiner,
+        bulge,
         stats,
         factor_s,
         basis_s,
@@ -1142,7 +1174,8 @@ fn finish(
     report.basis_s = solver.basis_s;
     report.solver = solver.stats;
     report.warnings.extend(solver.warnings);
-    let (basis, refiner) = (solver.basis, solver.refiner);
+    report.jaw_bulge_vertices = solver.bulge.as_ref().map(|b| b.vertices);
+    let (basis, refiner, bulge) = (solver.basis, solver.refiner, solver.bulge);
     progress.advance(1);
     let gram = basis.gram();
     // S B: the response at the constraints themselves, for residuals.
@@ -1213,7 +1246,9 @@ fn finish(
             target_disp = keys.clone();
             let shapes = refine(
                 basis.apply_frames(&keys),
+                &keys,
                 refiner.as_ref(),
+                bulge.as_ref(),
                 plan.solve.rotations,
             );
             for (c, u) in clips.iter().zip(shapes) {
@@ -1264,7 +1299,9 @@ fn finish(
             for c in clips.iter_mut() {
                 let shapes = refine(
                     basis.apply_frames(&c.disp),
+                    &c.disp,
                     refiner.as_ref(),
+                    bulge.as_ref(),
                     plan.solve.rotations,
                 );
                 target_disp.extend(c.disp.iter().cloned());
@@ -1578,12 +1615,26 @@ fn bake_basis(
 }
 
 /// The incompressible skin (`solve.incompressible`), then the rotation-aware step
-/// (`solve.rotations`), on solved shapes, in parallel, in order.
-fn refine(shapes: Vec<Vec<V3>>, deformer: Option<&Deformer>, iterations: usize) -> Vec<Vec<V3>> {
-    match deformer {
+/// (`solve.rotations`), on solved shapes, in parallel, in order; then the jaw bulge
+/// (`solve.jaw_bulge`) of each shape's marker displacements `disp`.
+fn refine(
+    shapes: Vec<Vec<V3>>,
+    disp: &[Vec<V3>],
+    deformer: Option<&Deformer>,
+    bulge: Option<&JawBulge>,
+    iterations: usize,
+) -> Vec<Vec<V3>> {
+    let mut shapes = match deformer {
         Some(d) => d.refine_all(shapes, iterations),
         None => shapes,
+    };
+    if let Some(b) = bulge {
+        shapes
+            .par_iter_mut()
+            .zip(disp)
+            .for_each(|(u, d)| b.apply(d, u));
     }
+    shapes
 }
 
 #[cfg(test)]

@@ -33,6 +33,7 @@ pub mod head;
 pub mod incompressible;
 pub mod init;
 pub mod inspect;
+pub mod jaw_bulge;
 pub mod laplacian;
 pub mod manifest;
 pub mod markers;

@@ -79,6 +79,9 @@ pub struct CharacterReport {
     pub target_names: Vec<String>,
     /// Laplacian setup (absent for RBF).
     pub solver: Option<DeformerStats>,
+    /// Vertices the jaw bulge moves (`solve.jaw_bulge`; absent when it is off or the
+    /// marker names give no chin and face frame).
+    pub jaw_bulge_vertices: Option<usize>,
     /// Seconds: loading the target (reading the mesh, welding and checking it, resolving
     /// the marker map; the clips are read beside it), factorization (or RBF system),
     /// response basis, dense frames, writing.

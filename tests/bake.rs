@@ -780,7 +780,7 @@ fn head_motion_is_written_as_the_nodes_rotation_and_translation() {
 }
 
 /// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`. The basis is linear in
-/// the markers, so the recipe turns the (non-linear) rotation-aware step off.
+/// the markers, so the recipe turns the (non-linear) rotation-aware step and jaw bulge off.
 pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
     demo_recipe(
         dir,
@@ -794,10 +794,11 @@ pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
     )
 }
 
-/// The demo's solve without the rotation-aware step: linear in the markers.
+/// The demo's solve without the rotation-aware step and the jaw bulge: linear in the
+/// markers.
 pub const LINEAR: (&str, &str) = (
     "constraint_weight: 5.0",
-    "rotations: 0\n  constraint_weight: 5.0",
+    "rotations: 0\n  jaw_bulge: 0\n  constraint_weight: 5.0",
 );
 
 #[test]
@@ -1105,14 +1106,65 @@ fn a_marker_the_capture_lacks_is_one_error_for_every_clip_that_reads_it() {
     }
 }
 
+/// The demo recipe with `edits`, baked in memory in its own folder `d`.
+fn demo_in(d: &Path, edits: &[(&str, &str)]) -> (Vec<u8>, facebake::report::CharacterReport) {
+    std::fs::create_dir_all(d).unwrap();
+    glb_of(&demo_recipe(d, edits), d)
+}
+
+#[test]
+fn the_jaw_bulge_is_on_for_keyshapes_and_frames_and_told_where_it_cannot_apply() {
+    let dir = temp_dir("jaw-bulge-modes");
+    let bake_with = |name: &str, edits: &[(&str, &str)]| demo_in(&dir.join(name), edits);
+    let set = |g: &str| format!("  jaw_bulge: {g}\n  constraint_weight:");
+    let told = |r: &facebake::report::CharacterReport, what: &str| {
+        r.warnings.iter().filter(|w| w.starts_with(what)).count()
+    };
+    // The demo clips open the jaw (fear, surprise): on by default, 0 turns it off.
+    for (mode, edit) in [
+        ("k", ("targets: keyshapes", "targets: keyshapes")),
+        ("f", ("targets: keyshapes", "targets: frames   ")),
+    ] {
+        let (default, rep) = bake_with(&format!("{mode}-default"), &[edit]);
+        let (off, off_rep) = bake_with(
+            &format!("{mode}-off"),
+            &[edit, ("  constraint_weight:", &set("0"))],
+        );
+        let (on, _) = bake_with(
+            &format!("{mode}-on"),
+            &[edit, ("  constraint_weight:", &set("0.3"))],
+        );
+        assert!(default == on && default != off, "{mode}: default is 0.3");
+        let moved = rep
+            .jaw_bulge_vertices
+            .expect("the bulge's vertices are reported");
+        assert!(moved > 0 && moved < rep.welded_vertices, "{moved}");
+        assert_eq!(off_rep.jaw_bulge_vertices, None);
+        assert_eq!(told(&rep, "solve.jaw_bulge"), 0, "{:?}", rep.warnings);
+    }
+    // Basis: it cannot apply; set, it is told.
+    let basis = ("targets: keyshapes", "targets: basis    ");
+    let (_, quiet) = bake_with("b-default", &[basis]);
+    let (_, warned) = bake_with("b-set", &[basis, ("  constraint_weight:", &set("0.3"))]);
+    assert_eq!(
+        (
+            told(&quiet, "solve.jaw_bulge"),
+            told(
+                &warned,
+                "solve.jaw_bulge: 0.3 is not applied with `targets: basis`"
+            )
+        ),
+        (0, 1),
+        "{:?}",
+        warned.warnings
+    );
+    assert_eq!(warned.jaw_bulge_vertices, None);
+}
+
 #[test]
 fn the_incompressible_skin_is_on_for_keyshapes_off_for_frames_and_told_for_basis() {
     let dir = temp_dir("incompressible-modes");
-    let bake_with = |name: &str, edits: &[(&str, &str)]| {
-        let d = dir.join(name);
-        std::fs::create_dir_all(&d).unwrap();
-        glb_of(&demo_recipe(&d, edits), &d)
-    };
+    let bake_with = |name: &str, edits: &[(&str, &str)]| demo_in(&dir.join(name), edits);
     let set = |nu: &str| format!("  incompressible: {nu}\n  constraint_weight:");
     // Keyshapes: on unless set to 0 (the back of the demo head lies past the markers).
     let (default, _) = bake_with("k-default", &[]);

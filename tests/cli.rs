@@ -479,12 +479,17 @@ fn a_quantized_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() 
 }
 
 #[test]
-fn check_names_a_bad_far_pull() {
+fn check_names_a_bad_far_pull_or_jaw_bulge() {
     let dir = temp_dir("cli-far-pull");
     for (edit, key, says) in [
         (
             "  far_pull: -1\n",
             "solve.far_pull",
+            "must be 0 (off) or a positive number",
+        ),
+        (
+            "  jaw_bulge: -0.3\n",
+            "solve.jaw_bulge",
             "must be 0 (off) or a positive number",
         ),
         (
@@ -508,7 +513,7 @@ fn check_names_a_bad_far_pull() {
         &dir,
         &[(
             "  constraint_weight: 5.0",
-            "  far_pull: 0\n  far_pull_beyond: 1.5\n  constraint_weight: 5.0",
+            "  far_pull: 0\n  far_pull_beyond: 1.5\n  jaw_bulge: 0\n  constraint_weight: 5.0",
         )],
     );
     let (code, _, err) = facebake(&["check", s(&ok)]);

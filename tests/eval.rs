@@ -369,6 +369,23 @@ fn bad_recipes_name_the_problem() {
         ),
         &["methods[0].kernel"],
     );
+    // The jaw bulge is a Laplacian refinement, and not negative.
+    expect_usage_error(
+        "eval-bulge-on-rbf",
+        &RECIPE.replace(
+            "methods: [convex,",
+            "methods: [{ method: rbf, jaw_bulge: 0.3 }, convex,",
+        ),
+        &["methods[0].jaw_bulge", "Laplacian"],
+    );
+    expect_usage_error(
+        "eval-bulge-negative",
+        &RECIPE.replace(
+            "methods: [convex,",
+            "methods: [{ method: convex, jaw_bulge: -1 }, convex,",
+        ),
+        &["methods[0].jaw_bulge", ">= 0"],
+    );
     // `default` is the bake's settings and takes no options.
     expect_usage_error(
         "eval-default-options",

@@ -76,6 +76,11 @@ methods:
   - { method: convex, tension: 0.2, rbf_prior: 0, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0_rot1_far0.4 }
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: uniform_t0.2_p0.2_rot1_far0.4 }
   - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: cotangent_t0.2_p0.2_rot1_far0.4 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0, label: default_bulge0 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.2, label: default_bulge0.2 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_bulge0.3 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.4, label: default_bulge0.4 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.5, label: default_bulge0.5 }
   - { method: rbf, kernel: multiquadric, label: rbf_multiquadric }
   - { method: rbf, kernel: thin_plate, label: rbf_thin_plate }
   - { method: rbf, kernel: cubic, label: rbf_cubic }

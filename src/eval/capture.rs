@@ -260,6 +260,7 @@ pub fn solve_spec(method: Method, recipe: &SolveSpec) -> SolveSpec {
         tension: 0.0,
         far_pull: 0.0,
         incompressible: Some(0.0),
+        jaw_bulge: Some(0.0),
         ..data.clone()
     };
     use crate::laplacian::WeightScheme;

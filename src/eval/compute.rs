@@ -12,6 +12,7 @@ use super::report::{
 use crate::basis::ResponseBasis;
 use crate::deform::{self, LaplacianSetup};
 use crate::geom::{self, V3};
+use crate::jaw_bulge::JawBulge;
 use crate::laplacian::WeightScheme;
 use crate::mesh::TargetMesh;
 use crate::rbf;
@@ -209,12 +210,16 @@ fn below_every_marker(positions: &[V3], markers: &[(&str, V3)]) -> Option<Vec<bo
     )
 }
 
-/// The response basis of one method on one target, and notes about it.
-fn basis(
-    m: &MethodPlan,
-    t: &Target,
-    markers: &[FeaturePoint],
-) -> Result<(ResponseBasis, Option<Deformer>, Vec<String>), String> {
+/// One method on one target: its response basis, the deformer when shapes are refined,
+/// the jaw bulge added after, and notes about them.
+struct MethodSolver {
+    basis: ResponseBasis,
+    refiner: Option<Deformer>,
+    bulge: Option<JawBulge>,
+    notes: Vec<String>,
+}
+
+fn basis(m: &MethodPlan, t: &Target, markers: &[FeaturePoint]) -> Result<MethodSolver, String> {
     let scheme = match m.method {
         Method::Convex => WeightScheme::Convex,
         Method::Cotangent => WeightScheme::Cotangent,
@@ -223,7 +228,12 @@ fn basis(
         Method::Rbf => {
             let b = rbf::response_basis(&t.positions, &t.marker_pos, m.kernel)
                 .map_err(|e| e.to_string())?;
-            return Ok((b, None, Vec::new()));
+            return Ok(MethodSolver {
+                basis: b,
+                refiner: None,
+                bulge: None,
+                notes: Vec::new(),
+            });
         }
     };
     let setup = LaplacianSetup {
@@ -307,8 +317,33 @@ fn basis(
             d.stats.held_vertices, d.stats.held_pieces
         ));
     }
+    let mut bulge = None;
+    if m.jaw_bulge > 0.0 {
+        let named: Vec<(String, V3)> = markers
+            .iter()
+            .zip(&t.marker_pos)
+            .map(|(f, &p)| (f.marker.clone(), p))
+            .collect();
+        match JawBulge::new(&t.positions, &t.triangles, &named, m.jaw_bulge) {
+            Ok(b) => {
+                notes.push(format!(
+                    "jaw bulge: g {} on {} vertices (below every marker, and lower than the mouth corners beyond {} marker spacing)",
+                    m.jaw_bulge,
+                    b.vertices,
+                    crate::jaw_bulge::FAR_SPACINGS
+                ));
+                bulge = Some(b);
+            }
+            Err(why) => notes.push(format!("jaw bulge: not applied: {why}")),
+        }
+    }
     let refines = m.rotations > 0 || d.incompressible_rows() > 0;
-    Ok((built.basis, refines.then_some(d), notes))
+    Ok(MethodSolver {
+        basis: built.basis,
+        refiner: refines.then_some(d),
+        bulge,
+        notes,
+    })
 }
 
 fn mm(x: f64) -> f64 {
@@ -515,14 +550,20 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
             .methods
             .par_iter()
             .map(|m| {
-                let (b, deformer, method_notes) = match basis(m, &t, input.markers) {
+                let ms = match basis(m, &t, input.markers) {
                     Ok(x) => x,
                     Err(e) => return (Vec::new(), Vec::new(), Err(e)),
                 };
-                let mut solved = b.apply_frames(&motion);
-                if let Some(d) = &deformer {
+                let mut solved = ms.basis.apply_frames(&motion);
+                if let Some(d) = &ms.refiner {
                     solved = d.refine_all(solved, m.rotations);
                 }
+                if let Some(b) = &ms.bulge {
+                    for (u, d) in solved.iter_mut().zip(&motion) {
+                        b.apply(d, u);
+                    }
+                }
+                let method_notes = ms.notes;
                 let rows = (0..n_expr)
                     .map(|e| {
                         measure(
@@ -608,6 +649,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 far_pull: (m.far_pull > 0.0).then_some(m.far_pull),
                 far_pull_beyond: (m.far_pull > 0.0).then_some(m.far_pull_beyond),
                 incompressible: (m.incompressible > 0.0).then_some(m.incompressible),
+                jaw_bulge: (m.jaw_bulge > 0.0).then_some(m.jaw_bulge),
             })
             .collect(),
         expressions: expressions_info,

@@ -120,6 +120,8 @@ pub struct MethodSpec {
     pub far_pull_beyond: Option<f64>,
     /// Laplacian only: ν of the incompressible skin, as `solve.incompressible` (default 0).
     pub incompressible: Option<f64>,
+    /// Laplacian only: g of the jaw bulge, as `solve.jaw_bulge` (default 0).
+    pub jaw_bulge: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for MethodSpec {
@@ -147,6 +149,7 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     far_pull: None,
                     far_pull_beyond: None,
                     incompressible: None,
+                    jaw_bulge: None,
                 })
             }
             fn visit_map<A: MapAccess<'de>>(
@@ -179,6 +182,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     far_pull_beyond: Option<f64>,
                     #[serde(default)]
                     incompressible: Option<f64>,
+                    #[serde(default)]
+                    jaw_bulge: Option<f64>,
                 }
                 let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 Ok(MethodSpec {
@@ -194,6 +199,7 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     far_pull: f.far_pull,
                     far_pull_beyond: f.far_pull_beyond,
                     incompressible: f.incompressible,
+                    jaw_bulge: f.jaw_bulge,
                 })
             }
         }
@@ -222,6 +228,7 @@ fn default_methods() -> Vec<MethodSpec> {
         far_pull: None,
         far_pull_beyond: None,
         incompressible: None,
+        jaw_bulge: None,
     })
     .collect()
 }
@@ -427,6 +434,8 @@ pub struct MethodPlan {
     pub far_pull_beyond: f64,
     /// Laplacian methods: ν of the incompressible skin (0: none).
     pub incompressible: f64,
+    /// Laplacian methods: g of the jaw bulge (0: none).
+    pub jaw_bulge: f64,
     /// Resolved from `default`.
     pub is_default: bool,
 }
@@ -483,6 +492,11 @@ pub fn default_method_plan(label: &str) -> MethodPlan {
             0.0
         } else {
             d.incompressible_for(crate::recipe::TargetsMode::Keyshapes)
+        },
+        jaw_bulge: if method == Method::Rbf {
+            0.0
+        } else {
+            d.jaw_bulge_for(crate::recipe::TargetsMode::Keyshapes)
         },
         is_default: true,
     }
@@ -626,6 +640,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
                 || m.far_pull.is_some()
                 || m.far_pull_beyond.is_some()
                 || m.incompressible.is_some()
+                || m.jaw_bulge.is_some()
             {
                 return Err(err(
                     key,
@@ -680,6 +695,13 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             ));
         }
         let incompressible = non_negative("incompressible", m.incompressible.unwrap_or(0.0))?;
+        if !laplacian && m.jaw_bulge.is_some() {
+            return Err(err(
+                format!("{key}.jaw_bulge"),
+                "the jaw bulge is for the Laplacian methods".into(),
+            ));
+        }
+        let jaw_bulge = non_negative("jaw_bulge", m.jaw_bulge.unwrap_or(0.0))?;
         let far_pull_beyond = m
             .far_pull_beyond
             .unwrap_or(crate::recipe::DEFAULT_FAR_PULL_BEYOND);
@@ -736,6 +758,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             far_pull,
             far_pull_beyond,
             incompressible,
+            jaw_bulge,
             is_default: false,
         });
     }

@@ -84,6 +84,9 @@ pub struct MethodInfo {
     /// ν of the incompressible skin, when there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub incompressible: Option<f64>,
+    /// g of the jaw bulge, when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jaw_bulge: Option<f64>,
 }
 
 impl MethodInfo {
@@ -110,6 +113,9 @@ impl MethodInfo {
         }
         if let Some(n) = self.incompressible {
             s += &format!(", incompressible skin {n}");
+        }
+        if let Some(g) = self.jaw_bulge {
+            s += &format!(", jaw bulge {g}");
         }
         if let Some(r) = self.rotations {
             s += &format!(", {r} rotation-aware iterations");

@@ -381,6 +381,12 @@ pub struct SolveSpec {
     /// solves a frame) and `basis` (where it cannot apply).
     #[serde(default)]
     pub incompressible: Option<f64>,
+    /// g of the jaw bulge (Laplacian only; see src/jaw_bulge.rs): below every marker and
+    /// at the jaw's angles, the tissue moves out along its normal by g times the chin
+    /// markers' down-and-back motion. 0 off. Not set: 0.3 in `keyshapes` and `frames`,
+    /// off in `basis` (where it cannot apply).
+    #[serde(default)]
+    pub jaw_bulge: Option<f64>,
 }
 
 /// Default ν of the incompressible skin in `targets: keyshapes`: 0.01, from the ICT eval's
@@ -394,6 +400,22 @@ impl SolveSpec {
             (Some(nu), _) => nu,
             (None, TargetsMode::Keyshapes) => DEFAULT_INCOMPRESSIBLE,
             (None, _) => 0.0,
+        }
+    }
+}
+
+/// Default g of the jaw bulge: 0.3. On the ICT eval 0.3 and 0.35 are within 0.011 mm in the
+/// far RMS of the six expressions (0.976, 0.965); 0.3 is the best on the 53 single shapes, and
+/// farther from where a wide-open jaw starts to fold the skin under the chin (0.5; docs/eval.md).
+pub const DEFAULT_JAW_BULGE: f64 = 0.3;
+
+impl SolveSpec {
+    /// g of the jaw bulge for this output mode (see `jaw_bulge`).
+    pub fn jaw_bulge_for(&self, targets: TargetsMode) -> f64 {
+        match (self.jaw_bulge, targets) {
+            (Some(g), _) => g,
+            (None, TargetsMode::Basis) => 0.0,
+            (None, _) => DEFAULT_JAW_BULGE,
         }
     }
 }
@@ -484,6 +506,7 @@ impl Default for SolveSpec {
             far_pull: default_far_pull(),
             far_pull_beyond: default_far_pull_beyond(),
             incompressible: None,
+            jaw_bulge: None,
         }
     }
 }

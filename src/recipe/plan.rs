@@ -90,6 +90,10 @@ pub struct SolvePlan {
     /// set it (`SolveSpec::incompressible_for`).
     pub incompressible: f64,
     pub incompressible_set: bool,
+    /// g of the jaw bulge for this recipe's output mode, and whether the recipe set it
+    /// (`SolveSpec::jaw_bulge_for`).
+    pub jaw_bulge: f64,
+    pub jaw_bulge_set: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -187,6 +191,9 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
     off_or_positive("solve.far_pull", s.far_pull)?;
     if let Some(nu) = s.incompressible {
         off_or_positive("solve.incompressible", nu)?;
+    }
+    if let Some(g) = s.jaw_bulge {
+        off_or_positive("solve.jaw_bulge", g)?;
     }
     if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
         return Err(key_err(
@@ -538,6 +545,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             far_pull_beyond: s.far_pull_beyond,
             incompressible: s.incompressible_for(recipe.output.targets),
             incompressible_set: s.incompressible.is_some(),
+            jaw_bulge: s.jaw_bulge_for(recipe.output.targets),
+            jaw_bulge_set: s.jaw_bulge.is_some(),
         },
         output: OutputPlan {
             dir: match out_override {
