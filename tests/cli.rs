@@ -260,6 +260,25 @@ fn second_bake_skips_and_verify_names_what_is_stale() {
     std::fs::write(&trc, text).unwrap();
     assert_eq!(facebake(&["verify", s(&recipe), "--out", s(&out)]).0, 0);
 
+    // A lock written by another facebake (whose defaults may bake other bytes) is stale,
+    // and bake does not skip it.
+    let lock = out.join("demo_head.lock");
+    let ltext = std::fs::read_to_string(&lock).unwrap();
+    let ours = format!("\"facebake\": \"{}\"", env!("CARGO_PKG_VERSION"));
+    assert!(ltext.contains(&ours), "{ltext}");
+    std::fs::write(&lock, ltext.replace(&ours, "\"facebake\": \"0.1.0\"")).unwrap();
+    let (code, stdout, _) = facebake(&["verify", s(&recipe), "--out", s(&out)]);
+    assert_eq!(code, 1);
+    assert!(
+        stdout.contains("stale demo_head: not baked (baked by facebake 0.1.0)"),
+        "{stdout}"
+    );
+    let (code, stdout, _) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("1 baked, 0 up to date"), "{stdout}");
+    assert_eq!(std::fs::read(&glb).unwrap(), first);
+    assert_eq!(std::fs::read_to_string(&lock).unwrap(), ltext);
+
     // An edited option (the recipe) and an edited output are named.
     let rtext = std::fs::read_to_string(&recipe).unwrap();
     std::fs::write(
