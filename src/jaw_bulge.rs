@@ -7,7 +7,8 @@
 //! chin, so nothing in the markers carries it; the Laplacian solve carries the chin's
 //! backward motion on under it as a sheet, and the far pull holds it. On the ICT eval
 //! (docs/eval.md) that is most of the error left in the far region: in surprise the truth
-//! moves 4–11 mm out of the surface under the chin, the solve half of that or less.
+//! moves 10–11 mm out of the surface just under the chin and 1.4–3.6 mm at the neck's cut
+//! edge, the solve without the bulge 9 mm and −1.5 mm (it sinks in).
 //!
 //! The bulge adds, to every solved shape, after the refinements,
 //!
@@ -45,8 +46,8 @@ pub const FADE_SPACINGS: f64 = 3.0;
 
 /// Radius of the normals' smoothing, marker spacings. Under the chin the surface turns
 /// into the neck: the vertex normals there converge, and moved out along them by several
-/// mm (a wide-open jaw) the crease folds over (ICT jawOpen: 20 more flipped triangles).
-/// Normals averaged over half a spacing do not (and the eval's errors are the same).
+/// mm (a wide-open jaw) the crease folds over (ICT jawOpen: 18 more flipped triangles).
+/// Normals averaged over half a spacing do not (and the eval's far RMS is 0.006 mm lower).
 pub const NORMAL_SPACINGS: f64 = 0.5;
 
 /// Unit normals at the vertices with `weight > 0` (zero elsewhere): the area normals of
