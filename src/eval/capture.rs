@@ -660,8 +660,10 @@ mod tests {
             ),
             (0.0, 0, 0.0, 0.0, 0.0)
         );
-        // The rows are keyshapes, where the skin is on unless set: plain means off.
+        // The rows are keyshapes, where the skin and the jaw bulge are on unless set:
+        // plain means off.
         assert_eq!(c.incompressible_for(recipe::TargetsMode::Keyshapes), 0.0);
+        assert_eq!(c.jaw_bulge_for(recipe::TargetsMode::Keyshapes), 0.0);
         assert_eq!(c.align, recipe::Align::Scale);
         let d = solve_spec(Method::Default, &recipe);
         assert_eq!(
@@ -670,6 +672,10 @@ mod tests {
                 align: recipe::Align::Scale,
                 ..SolveSpec::default()
             }
+        );
+        assert_eq!(
+            d.jaw_bulge_for(recipe::TargetsMode::Keyshapes),
+            recipe::DEFAULT_JAW_BULGE
         );
         assert_eq!(solve_spec(Method::Rbf, &recipe).method, recipe::Method::Rbf);
     }
