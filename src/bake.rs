@@ -1110,10 +1110,7 @@ fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solv
                         plan.solve.jaw_bulge
                     ));
                 } else {
-                    let named: Vec<(String, V3)> = features
-                        .iter()
-                        .map(|f| (f.marker.clone(), f.position))
-                        .collect();
+                    let named = retarget::named_positions(features);
                     match JawBulge::new(
                         &mesh.positions,
                         &mesh.triangles,
@@ -1463,10 +1460,7 @@ fn finish(
     // Moved, not copied, and only when the caller asked for it (a compact basis's sparse
     // targets would be made dense here).
     let solved = keep.then(|| Solved {
-        markers: features
-            .iter()
-            .map(|f| (f.marker.clone(), f.position))
-            .collect(),
+        markers: retarget::named_positions(&features),
         targets: names
             .iter()
             .zip(target_disp)

@@ -22,6 +22,15 @@ pub struct FeaturePoint {
     pub projected_from: Option<f64>,
 }
 
+/// Each feature point's marker name and rest position (what `markers::regions` and the
+/// jaw bulge read).
+pub fn named_positions(features: &[FeaturePoint]) -> Vec<(String, V3)> {
+    features
+        .iter()
+        .map(|f| (f.marker.clone(), f.position))
+        .collect()
+}
+
 /// Resolves every marker spec; on failure, every bad marker with its message.
 pub fn resolve_markers(
     mesh: &TargetMesh,

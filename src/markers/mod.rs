@@ -285,7 +285,7 @@ pub fn run_fit(req: &FitRequest) -> Result<(Fit, String)> {
         specs.push((n, s));
     }
     let lm = resolve(&asset, to_m, &specs, "landmarks")?;
-    let landmarks: Vec<(String, V3)> = lm.iter().map(|f| (f.marker.clone(), f.position)).collect();
+    let landmarks = crate::retarget::named_positions(&lm);
     for (n, _) in &landmarks {
         if !source.iter().any(|(m, _)| m == n) {
             return Err(usage(
@@ -536,10 +536,7 @@ pub fn run_check(target: &TargetSpec, map: &Path) -> Result<Checked> {
     let to_m = target.to_m()?;
     let specs = read_map(map)?;
     let points = resolve(&asset, to_m, &specs, "map")?;
-    let named: Vec<(String, V3)> = points
-        .iter()
-        .map(|f| (f.marker.clone(), f.position))
-        .collect();
+    let named = crate::retarget::named_positions(&points);
     let mut text = format!(
         "{} markers of {} on {}\n",
         points.len(),
