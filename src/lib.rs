@@ -6,50 +6,27 @@
 //! Zhang et al. 2016; uniform, cotangent and RBF as baselines), and writes glTF 2.0 files
 //! with morph targets and weights animations.
 //!
-//! Pipeline (plain data between stages; only loaders and writers touch files):
-//! `recipe` → `mesh` + `mocap` → `clean` → `retarget` → `laplacian` → `solve` / `rbf`
-//! → `basis` → `morph` → `export`, orchestrated by `bake`.
+//! The source is laid out in layers, each folder a stage that only uses the ones before
+//! it (plain data between stages; only the readers, the lock files and the writers touch
+//! files; `tests/layers.rs` checks the rule):
+//!
+//! `core` → `io` (mesh and capture readers) → `clean` → `retarget` → `solve` → `morph`
+//! → `export` → `pipeline` (recipe, plan, bake, lock files, report) → `tools` (eval,
+//! bench, init, inspect, markers, preview, fixtures).
 
 // Numeric loops over coordinates and matrix entries read best with indices.
 #![allow(clippy::needless_range_loop)]
 // `!(x > 0.0)` is deliberate: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod bake;
-pub mod bake_case;
-pub mod basis;
-pub mod bench;
 pub mod clean;
-pub mod compact;
-pub mod deform;
-pub mod deltas;
-pub mod error;
-pub mod eval;
+pub mod core;
 pub mod export;
-pub mod fixtures;
-pub mod fixtures_rig;
-pub mod geom;
-pub mod head;
-pub mod incompressible;
-pub mod init;
-pub mod inspect;
-pub mod jaw_bulge;
-pub mod laplacian;
-pub mod manifest;
-pub mod markers;
-pub mod mesh;
-pub mod mocap;
+pub mod io;
 pub mod morph;
-pub mod normalize;
-pub mod ordering;
-pub mod preview;
-pub mod progress;
-pub mod rbf;
-pub mod recipe;
-pub mod report;
+pub mod pipeline;
 pub mod retarget;
-pub mod scatter;
 pub mod solve;
-pub mod tree_llt;
+pub mod tools;
 
-pub use error::{Error, Result};
+pub use crate::core::error::{Error, Result};

@@ -117,7 +117,7 @@ enum Command {
         /// --bake-case: the recipe's `output.targets` (keyshapes, frames or basis). With
         /// basis the recipe sets `rotations: 0`; the others keep the solve defaults.
         #[arg(long, default_value = "basis", requires = "bake_case", value_parser = parse_targets)]
-        targets: facebake::recipe::TargetsMode,
+        targets: facebake::pipeline::recipe::TargetsMode,
         /// Weight scheme: convex, cotangent (alias cotan) or uniform.
         #[arg(long, default_value = "convex")]
         weights: String,
@@ -204,14 +204,14 @@ struct TargetArgs {
     primitive: usize,
     /// Units of an OBJ's coordinates: mm, cm or m (default m).
     #[arg(long, value_parser = parse_units)]
-    units: Option<facebake::mocap::Units>,
+    units: Option<facebake::io::mocap::Units>,
 }
 
 impl TargetArgs {
-    fn spec(&self) -> facebake::markers::TargetSpec {
-        facebake::markers::TargetSpec {
+    fn spec(&self) -> facebake::tools::markers::TargetSpec {
+        facebake::tools::markers::TargetSpec {
             path: self.target.clone(),
-            select: facebake::mesh::gltf_load::MeshSelect {
+            select: facebake::io::mesh::gltf_load::MeshSelect {
                 node: self.node.clone(),
                 mesh: self.mesh_name.clone(),
                 primitive: self.primitive,
@@ -222,14 +222,14 @@ impl TargetArgs {
     }
 }
 
-fn parse_units(s: &str) -> Result<facebake::mocap::Units, String> {
-    facebake::mocap::Units::parse(s).ok_or_else(|| format!("`{s}`: expected mm, cm or m"))
+fn parse_units(s: &str) -> Result<facebake::io::mocap::Units, String> {
+    facebake::io::mocap::Units::parse(s).ok_or_else(|| format!("`{s}`: expected mm, cm or m"))
 }
 
-fn parse_up(s: &str) -> Result<facebake::recipe::UpAxis, String> {
+fn parse_up(s: &str) -> Result<facebake::pipeline::recipe::UpAxis, String> {
     match s {
-        "y" | "Y" => Ok(facebake::recipe::UpAxis::Y),
-        "z" | "Z" => Ok(facebake::recipe::UpAxis::Z),
+        "y" | "Y" => Ok(facebake::pipeline::recipe::UpAxis::Y),
+        "z" | "Z" => Ok(facebake::pipeline::recipe::UpAxis::Z),
         _ => Err(format!("`{s}`: expected y or z")),
     }
 }
@@ -248,10 +248,10 @@ enum MarkersCommand {
         neutral_frame: usize,
         /// Units of the source when the file does not state them.
         #[arg(long, value_parser = parse_units)]
-        source_units: Option<facebake::mocap::Units>,
+        source_units: Option<facebake::io::mocap::Units>,
         /// Up axis of the source: y or z.
         #[arg(long, value_parser = parse_up)]
-        up_axis: Option<facebake::recipe::UpAxis>,
+        up_axis: Option<facebake::pipeline::recipe::UpAxis>,
         /// Landmarks as a marker-map YAML (marker name -> vertex or point on the target).
         #[arg(long)]
         landmarks: Option<PathBuf>,
@@ -314,7 +314,7 @@ enum MarkersCommand {
 }
 
 fn markers(cmd: MarkersCommand) -> facebake::Result<()> {
-    use facebake::markers as mk;
+    use facebake::tools::markers as mk;
     match cmd {
         MarkersCommand::Fit {
             target,
@@ -431,9 +431,9 @@ impl Bars {
     }
 }
 
-impl facebake::progress::Progress for Bars {
-    fn start(&self, character: &str, stage: facebake::progress::Stage, total: u64) {
-        use facebake::progress::Stage;
+impl facebake::pipeline::progress::Progress for Bars {
+    fn start(&self, character: &str, stage: facebake::pipeline::progress::Stage, total: u64) {
+        use facebake::pipeline::progress::Stage;
         let template = match stage {
             Stage::Write => "{prefix} {msg:13} [{bar:30}] {bytes}/{total_bytes} {elapsed}",
             Stage::Factor => "{prefix} {msg:13} {spinner} {elapsed}",
@@ -480,8 +480,8 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
     }
 }
 
-fn parse_targets(s: &str) -> Result<facebake::recipe::TargetsMode, String> {
-    use facebake::recipe::TargetsMode;
+fn parse_targets(s: &str) -> Result<facebake::pipeline::recipe::TargetsMode, String> {
+    use facebake::pipeline::recipe::TargetsMode;
     TargetsMode::parse(s).ok_or_else(|| {
         let names: Vec<&str> = TargetsMode::ALL.iter().map(|m| m.as_str()).collect();
         format!("one of {}", names.join(", "))
@@ -526,18 +526,18 @@ fn run(cli: Cli) -> facebake::Result<()> {
             depfile,
         } => {
             set_threads(jobs);
-            let plan = facebake::recipe::plan::load(&recipe, out.as_deref())?;
+            let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
             let bars = Bars::new(!quiet && !json);
-            let rep = facebake::bake::bake_with_progress(
+            let rep = facebake::pipeline::bake::bake_with_progress(
                 &plan,
-                &facebake::bake::BakeOptions { force, shard },
+                &facebake::pipeline::bake::BakeOptions { force, shard },
                 &bars,
             );
             bars.done();
             let rep = rep?;
             if let Some(path) = depfile {
-                let mine = facebake::bake::shard_characters(&plan, shard);
-                let text = facebake::manifest::depfile(&plan, &mine);
+                let mine = facebake::pipeline::bake::shard_characters(&plan, shard);
+                let text = facebake::pipeline::manifest::depfile(&plan, &mine);
                 facebake::export::write::write_atomic(&path, text.as_bytes())
                     .map_err(|e| facebake::Error::io(&path, e))?;
             }
@@ -554,10 +554,10 @@ fn run(cli: Cli) -> facebake::Result<()> {
             Ok(())
         }
         Command::Verify { recipe, out, shard } => {
-            let plan = facebake::recipe::plan::load(&recipe, out.as_deref())?;
+            let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
             let mut stale = 0;
-            for ch in facebake::bake::shard_characters(&plan, shard) {
-                match facebake::manifest::check(&plan, ch)? {
+            for ch in facebake::pipeline::bake::shard_characters(&plan, shard) {
+                match facebake::pipeline::manifest::check(&plan, ch)? {
                     None => println!("ok {}", ch.name),
                     Some(why) => {
                         stale += 1;
@@ -593,7 +593,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
                     out.display()
                 )));
             }
-            let opts = facebake::init::InitOptions {
+            let opts = facebake::tools::init::InitOptions {
                 mesh,
                 mocap,
                 markers,
@@ -601,7 +601,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 name,
                 rate_hz: rate,
             };
-            let (text, notes) = facebake::init::starter_recipe(&opts)?;
+            let (text, notes) = facebake::tools::init::starter_recipe(&opts)?;
             facebake::export::write::write_atomic(&out, text.as_bytes())
                 .map_err(|e| facebake::Error::io(&out, e))?;
             for n in notes {
@@ -611,7 +611,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             Ok(())
         }
         Command::Schema { out } => {
-            let text = facebake::recipe::schema::recipe_schema_text();
+            let text = facebake::pipeline::recipe::schema::recipe_schema_text();
             match out {
                 Some(path) => facebake::export::write::write_atomic(&path, text.as_bytes())
                     .map_err(|e| facebake::Error::io(&path, e))?,
@@ -620,8 +620,8 @@ fn run(cli: Cli) -> facebake::Result<()> {
             Ok(())
         }
         Command::Check { recipe } => {
-            let plan = facebake::recipe::plan::load(&recipe, None)?;
-            let summary = facebake::bake::check(&plan)?;
+            let plan = facebake::pipeline::recipe::plan::load(&recipe, None)?;
+            let summary = facebake::pipeline::bake::check(&plan)?;
             print!("{summary}");
             Ok(())
         }
@@ -639,7 +639,8 @@ fn run(cli: Cli) -> facebake::Result<()> {
             jobs,
         } => {
             if let Some(dir) = bake_case {
-                let c = facebake::bake_case::write_case(&dir, vertices, frames, targets)?;
+                let c =
+                    facebake::tools::bench::bake_case::write_case(&dir, vertices, frames, targets)?;
                 if json {
                     println!(
                         "{}",
@@ -660,16 +661,16 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             let case = case.expect("clap requires --case without --bake-case");
             set_threads(jobs);
-            let opts = facebake::bench::BenchOptions {
+            let opts = facebake::tools::bench::BenchOptions {
                 case,
                 weights,
                 out,
-                peer: peer.map(|script| facebake::bench::peer::PeerOptions {
+                peer: peer.map(|script| facebake::tools::bench::peer::PeerOptions {
                     script,
                     python: peer_python,
                 }),
             };
-            let result = facebake::bench::run(&opts)?;
+            let result = facebake::tools::bench::run(&opts)?;
             if json {
                 println!(
                     "{}",
@@ -681,9 +682,9 @@ fn run(cli: Cli) -> facebake::Result<()> {
             Ok(())
         }
         Command::Inspect { file, json, rate } => {
-            let summary = facebake::inspect::inspect_with(
+            let summary = facebake::tools::inspect::inspect_with(
                 &file,
-                &facebake::mocap::LoadOptions::with_rate(rate),
+                &facebake::io::mocap::LoadOptions::with_rate(rate),
             )?;
             if json {
                 println!(
@@ -706,15 +707,16 @@ fn run(cli: Cli) -> facebake::Result<()> {
         } => {
             set_threads(jobs);
             if place_markers {
-                let (path, summary) = facebake::eval::place_markers(&recipe, out.as_deref())?;
+                let (path, summary) =
+                    facebake::tools::eval::place_markers(&recipe, out.as_deref())?;
                 print!("{summary}");
                 println!("wrote {}", path.display());
                 return Ok(());
             }
             // (JSON, table, files written) of either kind of eval recipe.
             let (report_json, table, written) =
-                if facebake::eval::capture::is_capture_recipe(&recipe) {
-                    let res = facebake::eval::capture::run(
+                if facebake::tools::eval::capture::is_capture_recipe(&recipe) {
+                    let res = facebake::tools::eval::capture::run(
                         &recipe,
                         report.as_deref(),
                         out.as_deref(),
@@ -723,12 +725,12 @@ fn run(cli: Cli) -> facebake::Result<()> {
                     let j = serde_json::to_string_pretty(&res.report);
                     (j, res.report.table(), res.written)
                 } else {
-                    let opts = facebake::eval::RunOptions {
+                    let opts = facebake::tools::eval::RunOptions {
                         report,
                         out_dir: out,
                         no_sheet,
                     };
-                    let res = facebake::eval::run(&recipe, &opts)?;
+                    let res = facebake::tools::eval::run(&recipe, &opts)?;
                     let j = serde_json::to_string_pretty(&res.report);
                     (j, res.report.table(), res.written)
                 };
@@ -744,7 +746,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
         }
         Command::Markers { command } => markers(command),
         Command::Fixtures { out } => {
-            let written = facebake::fixtures::write_all(&out)?;
+            let written = facebake::tools::fixtures::write_all(&out)?;
             for p in written {
                 println!("{}", p.display());
             }

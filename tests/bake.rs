@@ -2,10 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
-use facebake::bake;
 use facebake::export::write;
-use facebake::fixtures;
-use facebake::recipe::plan;
+use facebake::pipeline::bake;
+use facebake::pipeline::recipe::plan;
+use facebake::tools::fixtures;
 
 use crate::util::{self, fixtures as fixture_dir, temp_dir};
 
@@ -28,7 +28,7 @@ fn glb_with_threads(
     recipe: &Path,
     out: &Path,
     threads: usize,
-) -> (Vec<u8>, facebake::report::CharacterReport) {
+) -> (Vec<u8>, facebake::pipeline::report::CharacterReport) {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -36,7 +36,7 @@ fn glb_with_threads(
         .install(|| glb_of(recipe, out))
 }
 
-fn glb_of(recipe: &Path, out: &Path) -> (Vec<u8>, facebake::report::CharacterReport) {
+fn glb_of(recipe: &Path, out: &Path) -> (Vec<u8>, facebake::pipeline::report::CharacterReport) {
     let plan = plan::load(recipe, Some(out)).unwrap();
     let mut baked = bake::bake_in_memory(&plan).unwrap();
     assert_eq!(baked.len(), 1);
@@ -168,9 +168,13 @@ fn demo_bake_has_one_target_and_one_animation_per_expression() {
 #[test]
 fn bytes_do_not_depend_on_thread_count_with_nested_dissection() {
     let dir = temp_dir("determinism_nd");
-    let case =
-        facebake::bake_case::write_case(&dir, 17_000, 120, facebake::recipe::TargetsMode::Basis)
-            .unwrap();
+    let case = facebake::tools::bench::bake_case::write_case(
+        &dir,
+        17_000,
+        120,
+        facebake::pipeline::recipe::TargetsMode::Basis,
+    )
+    .unwrap();
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -183,7 +187,7 @@ fn bytes_do_not_depend_on_thread_count_with_nested_dissection() {
     let solver = report.solver.expect("a Laplacian solve");
     assert_eq!(
         solver.ordering,
-        facebake::ordering::Ordering::NestedDissection
+        facebake::solve::ordering::Ordering::NestedDissection
     );
     assert!(a == b, "1 vs 2 threads differ");
 }
@@ -229,7 +233,7 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
     // The synthetic performer is the demo head scaled by 1.08, moving rigidly: after
     // stabilization and alignment, each marker's displacement at the apex must be the
     // generator's displacement (face axes = target axes), up to noise (0.05 mm per axis).
-    let clip = facebake::mocap::load(&fixture_dir().join("demo_expressions.trc")).unwrap();
+    let clip = facebake::io::mocap::load(&fixture_dir().join("demo_expressions.trc")).unwrap();
     let names: Vec<String> = fixtures::MARKERS.iter().map(|m| m.0.to_string()).collect();
     let stable: Vec<String> = fixtures::STABLE_MARKERS
         .iter()
@@ -242,7 +246,7 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
         frames: Some((a, b)),
         neutral: facebake::clean::NeutralSpec::Frame(0),
         units: None,
-        up_axis: facebake::recipe::UpAxis::Y,
+        up_axis: facebake::pipeline::recipe::UpAxis::Y,
         gaps: Default::default(),
         smoothing: None,
     };
@@ -256,9 +260,12 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
         .iter()
         .map(|m| fixtures::surface(m.1, m.2, 1.0))
         .collect();
-    let (xf, rep) =
-        facebake::retarget::align(&clean.neutral, &target, facebake::recipe::Align::Similarity)
-            .unwrap();
+    let (xf, rep) = facebake::retarget::align(
+        &clean.neutral,
+        &target,
+        facebake::pipeline::recipe::Align::Similarity,
+    )
+    .unwrap();
     assert!(
         (rep.scale - 1.0 / fixtures::PERFORMER_SCALE).abs() < 1e-3,
         "{rep:?}"
@@ -279,8 +286,8 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
 /// The demo head's markers as a performer with a 30% wider and 25% longer lower face
 /// (a smooth warp below the nose), holding each expression's apex in turn. Returns the
 /// clip (mm) and, per expression, the true displacement on the demo head itself.
-fn wide_mouthed_performer() -> (facebake::mocap::MarkerClip, Vec<Vec<[f64; 3]>>) {
-    use facebake::geom;
+fn wide_mouthed_performer() -> (facebake::io::mocap::MarkerClip, Vec<Vec<[f64; 3]>>) {
+    use facebake::core::geom;
     let s = |y: f64| ((-0.004 - y) / 0.02).clamp(0.0, 1.0); // 0 at the nose, 1 at the mouth
     let warp = |p: [f64; 3]| {
         let t = s(p[1]);
@@ -308,10 +315,10 @@ fn wide_mouthed_performer() -> (facebake::mocap::MarkerClip, Vec<Vec<[f64; 3]>>)
         truth.push(d);
     }
     let frames = positions.len() / rest.len();
-    let clip = facebake::mocap::MarkerClip {
+    let clip = facebake::io::mocap::MarkerClip {
         names: fixtures::MARKERS.iter().map(|m| m.0.to_string()).collect(),
         rate_hz: 60.0,
-        units: Some(facebake::mocap::Units::Mm),
+        units: Some(facebake::io::mocap::Units::Mm),
         present: vec![true; positions.len()],
         positions,
         warnings: Vec::new(),
@@ -332,7 +339,7 @@ fn fapu_normalization_undoes_a_performers_wider_mouth() {
         frames: None,
         neutral: facebake::clean::NeutralSpec::Frame(0),
         units: None,
-        up_axis: facebake::recipe::UpAxis::Y,
+        up_axis: facebake::pipeline::recipe::UpAxis::Y,
         gaps: Default::default(),
         smoothing: None,
     };
@@ -341,17 +348,20 @@ fn fapu_normalization_undoes_a_performers_wider_mouth() {
         .iter()
         .map(|m| fixtures::surface(m.1, m.2, 1.0))
         .collect();
-    let (xf, _) =
-        facebake::retarget::align(&clean.neutral, &target, facebake::recipe::Align::Similarity)
-            .unwrap();
+    let (xf, _) = facebake::retarget::align(
+        &clean.neutral,
+        &target,
+        facebake::pipeline::recipe::Align::Similarity,
+    )
+    .unwrap();
     let aligned: Vec<[f64; 3]> = clean.neutral.iter().map(|&p| xf.apply(p)).collect();
-    let rs = facebake::normalize::region_scales(&names, &aligned, &target).unwrap();
+    let rs = facebake::retarget::normalize::region_scales(&names, &aligned, &target).unwrap();
     let order: Vec<usize> = (0..names.len()).collect();
     let rms_mm = |disp: &[Vec<[f64; 3]>]| {
         let (mut sum, mut n) = (0.0, 0);
         for (frame, want) in disp[1..].iter().zip(&truth) {
             for (d, w) in frame.iter().zip(want) {
-                sum += facebake::geom::dist(*d, *w).powi(2);
+                sum += facebake::core::geom::dist(*d, *w).powi(2);
                 n += 1;
             }
         }
@@ -471,7 +481,7 @@ fn gltf_output_writes_json_and_bin() {
 fn filled_gaps_stay_close_to_the_truth() {
     // Delete random runs of samples (1 to 45 frames, about 6% of the samples) from the
     // synthetic capture, clean, and compare every filled sample with the deleted truth.
-    let truth = facebake::mocap::load(&fixture_dir().join("demo_expressions.trc")).unwrap();
+    let truth = facebake::io::mocap::load(&fixture_dir().join("demo_expressions.trc")).unwrap();
     let mut holed = truth.clone();
     let m = truth.names.len();
     let frames = truth.frame_count();
@@ -496,14 +506,14 @@ fn filled_gaps_stay_close_to_the_truth() {
         .iter()
         .map(|s| s.to_string())
         .collect();
-    let opts = |clip: &facebake::mocap::MarkerClip| {
+    let opts = |clip: &facebake::io::mocap::MarkerClip| {
         let o = facebake::clean::CleanOptions {
             markers: &names,
             stable_markers: &stable,
             frames: None,
             neutral: facebake::clean::NeutralSpec::Frame(0),
             units: None,
-            up_axis: facebake::recipe::UpAxis::Y,
+            up_axis: facebake::pipeline::recipe::UpAxis::Y,
             gaps: Default::default(),
             smoothing: None,
         };
@@ -518,7 +528,7 @@ fn filled_gaps_stay_close_to_the_truth() {
     );
     let (mut sum, mut worst) = (0.0, 0.0f64);
     for &(f, k) in &deleted {
-        let e = facebake::geom::dist(got.frames[f][k], want.frames[f][k]) * 1e3;
+        let e = facebake::core::geom::dist(got.frames[f][k], want.frames[f][k]) * 1e3;
         sum += e * e;
         worst = worst.max(e);
     }
@@ -585,7 +595,7 @@ fn scaled_head_recipe(dir: &Path, per_unit: f64, units_line: Option<&str>) -> Pa
 }
 
 /// The warnings about the markers' span in the scene.
-fn span_warnings(r: &facebake::report::CharacterReport) -> Vec<String> {
+fn span_warnings(r: &facebake::pipeline::report::CharacterReport) -> Vec<String> {
     r.warnings
         .iter()
         .filter(|w| w.contains("the markers span"))
@@ -752,23 +762,28 @@ fn head_motion_is_written_as_the_nodes_rotation_and_translation() {
         for (i, (q, t)) in rotations.iter().zip(&translations).enumerate().step_by(7) {
             let row = clip.clean.first_frame + i;
             let (rf, sf) = fixtures::head_pose(row);
-            let want_r = facebake::geom::mat_mul(&facebake::geom::transpose(&r0), &rf);
-            let got_r = facebake::geom::quaternion_matrix(q.map(f64::from));
-            let diff = facebake::geom::mat_mul(&facebake::geom::transpose(&want_r), &got_r);
-            worst_deg = worst_deg.max(facebake::geom::rotation_angle(&diff).to_degrees());
-            let want_t = facebake::geom::scale(
-                facebake::geom::mat_vec(
-                    &facebake::geom::transpose(&r0),
-                    facebake::geom::sub(sf, s0),
+            let want_r = facebake::core::geom::mat_mul(&facebake::core::geom::transpose(&r0), &rf);
+            let got_r = facebake::core::geom::quaternion_matrix(q.map(f64::from));
+            let diff =
+                facebake::core::geom::mat_mul(&facebake::core::geom::transpose(&want_r), &got_r);
+            worst_deg = worst_deg.max(facebake::core::geom::rotation_angle(&diff).to_degrees());
+            let want_t = facebake::core::geom::scale(
+                facebake::core::geom::mat_vec(
+                    &facebake::core::geom::transpose(&r0),
+                    facebake::core::geom::sub(sf, s0),
                 ),
                 1e-3 / fixtures::PERFORMER_SCALE,
             );
             // Where the motion takes the face: the markers' places on the demo head.
             for m in fixtures::MARKERS {
                 let p = fixtures::surface(m.1, m.2, 1.0);
-                let want = facebake::geom::add(facebake::geom::mat_vec(&want_r, p), want_t);
-                let got = facebake::geom::add(facebake::geom::mat_vec(&got_r, p), t.map(f64::from));
-                worst_mm = worst_mm.max(facebake::geom::dist(got, want) * 1e3);
+                let want =
+                    facebake::core::geom::add(facebake::core::geom::mat_vec(&want_r, p), want_t);
+                let got = facebake::core::geom::add(
+                    facebake::core::geom::mat_vec(&got_r, p),
+                    t.map(f64::from),
+                );
+                worst_mm = worst_mm.max(facebake::core::geom::dist(got, want) * 1e3);
             }
         }
     }
@@ -1077,9 +1092,9 @@ fn a_marker_the_capture_lacks_is_one_error_for_every_clip_that_reads_it() {
         ],
     );
     let plan = plan::load(&recipe, Some(&dir)).unwrap();
-    let lines = |e: facebake::error::Error| -> Vec<String> {
+    let lines = |e: facebake::core::error::Error| -> Vec<String> {
         match e {
-            facebake::error::Error::Many(all) => all.iter().map(|e| e.to_string()).collect(),
+            facebake::core::error::Error::Many(all) => all.iter().map(|e| e.to_string()).collect(),
             e => vec![e.to_string()],
         }
     };
@@ -1107,7 +1122,10 @@ fn a_marker_the_capture_lacks_is_one_error_for_every_clip_that_reads_it() {
 }
 
 /// The demo recipe with `edits`, baked in memory in its own folder `d`.
-fn demo_in(d: &Path, edits: &[(&str, &str)]) -> (Vec<u8>, facebake::report::CharacterReport) {
+fn demo_in(
+    d: &Path,
+    edits: &[(&str, &str)],
+) -> (Vec<u8>, facebake::pipeline::report::CharacterReport) {
     std::fs::create_dir_all(d).unwrap();
     glb_of(&demo_recipe(d, edits), d)
 }
@@ -1117,7 +1135,7 @@ fn the_jaw_bulge_is_on_for_keyshapes_and_frames_and_told_where_it_cannot_apply()
     let dir = temp_dir("jaw-bulge-modes");
     let bake_with = |name: &str, edits: &[(&str, &str)]| demo_in(&dir.join(name), edits);
     let set = |g: &str| format!("  jaw_bulge: {g}\n  constraint_weight:");
-    let told = |r: &facebake::report::CharacterReport, what: &str| {
+    let told = |r: &facebake::pipeline::report::CharacterReport, what: &str| {
         r.warnings.iter().filter(|w| w.starts_with(what)).count()
     };
     // The demo clips open the jaw (fear, surprise): on by default, 0 turns it off.
@@ -1188,7 +1206,7 @@ fn the_incompressible_skin_is_on_for_keyshapes_off_for_frames_and_told_for_basis
     assert!(default == off, "frames: default is off");
     // Basis: it cannot apply; set, it is told.
     let basis = ("targets: keyshapes", "targets: basis    ");
-    let told = |r: &facebake::report::CharacterReport| {
+    let told = |r: &facebake::pipeline::report::CharacterReport| {
         r.warnings
             .iter()
             .filter(|w| w.starts_with("solve.incompressible: 0.01 is not applied"))

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use facebake::eval::capture::{self, CaptureOutput};
+use facebake::tools::eval::capture::{self, CaptureOutput};
 
 use crate::util;
 
@@ -61,7 +61,7 @@ fn demo_capture_sheet_draws_every_method_and_clip() {
     let out = run(&recipe, &dir);
     let rep = &out.report;
     // The demo capture's clips are the fixture's expressions, in order.
-    let clips = facebake::fixtures::EXPRESSIONS;
+    let clips = facebake::tools::fixtures::EXPRESSIONS;
     assert_eq!(
         rep.clips
             .iter()
@@ -254,7 +254,7 @@ fn a_capture_recipe_writes_its_table_into_markdown_between_its_markers() {
         "version: 1\nname: demo\ncapture: { bake: DEMO, clips: [surprise, anger] }\nmethods: [convex, default]\nmarkdown: doc.md\n",
     );
     let doc = p.with_file_name("doc.md");
-    let (begin, end) = facebake::eval::markdown_markers("capture demo");
+    let (begin, end) = facebake::tools::eval::markdown_markers("capture demo");
     std::fs::write(
         &doc,
         format!("# Notes\n\nbefore\n\n{begin}\n| stale |\n{end}\n\nafter\n"),

@@ -4,9 +4,9 @@
 
 use std::path::PathBuf;
 
-use facebake::fixtures;
+use facebake::tools::fixtures;
 
-use crate::bake::demo_recipe;
+use crate::pipeline::bake::demo_recipe;
 use crate::util::{self, clients, temp_dir};
 
 /// Bakes the demo in several variants (and the real-data recipes when present); returns
@@ -26,7 +26,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         ("gltf", &[("format: glb", "format: gltf")]),
         ("head_motion", HEAD_MOTION),
         ("basis", &[("targets: keyshapes", "targets: basis")]),
-        ("quantized", crate::bake::QUANTIZE),
+        ("quantized", crate::pipeline::bake::QUANTIZE),
         (
             "quantized_frames",
             &[
@@ -40,8 +40,8 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         let sub = dir.join(name);
         std::fs::create_dir_all(&sub).unwrap();
         let recipe = demo_recipe(&sub, edits);
-        let plan = facebake::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
-        let rep = facebake::bake::bake(&plan).unwrap();
+        let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
+        let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         files.extend(rep.characters.iter().map(|c| PathBuf::from(&c.output)));
     }
     if util::shared_data("clients: real-data files").is_some() {
@@ -64,8 +64,8 @@ fn three_plays_the_head_motion_on_the_head_node() {
     let Some(c) = clients("three") else { return };
     let dir = temp_dir("clients-three-head");
     let recipe = demo_recipe(&dir, HEAD_MOTION);
-    let plan = facebake::recipe::plan::load(&recipe, Some(&dir.join("out"))).unwrap();
-    let rep = facebake::bake::bake(&plan).unwrap();
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let file = PathBuf::from(&rep.characters[0].output);
     let j = c.three(&file, &[]);
     for (clip, ours) in j["clips"]
@@ -146,11 +146,11 @@ fn assert_demo_shape_keys(obj: &serde_json::Value) {
 }
 
 /// Bakes the demo recipe into a fresh folder: the report and the file written.
-fn bake_demo(name: &str) -> (facebake::report::BakeReport, PathBuf) {
+fn bake_demo(name: &str) -> (facebake::pipeline::report::BakeReport, PathBuf) {
     let dir = temp_dir(name);
     let recipe = demo_recipe(&dir, &[]);
-    let plan = facebake::recipe::plan::load(&recipe, Some(&dir)).unwrap();
-    let rep = facebake::bake::bake(&plan).unwrap();
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let file = PathBuf::from(&rep.characters[0].output);
     (rep, file)
 }
@@ -326,8 +326,8 @@ fn frames_mode_plays_our_solved_frames_in_three_and_blender() {
         .map(|l| format!("{l}\n"))
         .collect();
     std::fs::write(&recipe, text).unwrap();
-    let plan = facebake::recipe::plan::load(&recipe, Some(&dir)).unwrap();
-    let rep = facebake::bake::bake(&plan).unwrap();
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let file = PathBuf::from(&rep.characters[0].output);
     let (base, targets) = base_and_targets(&file);
     assert_eq!(targets.len(), 10);
@@ -379,24 +379,26 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
         return;
     };
     let dir = temp_dir("clients-basis");
-    let plan = facebake::recipe::plan::load(
+    let plan = facebake::pipeline::recipe::plan::load(
         &demo_recipe(
             &dir,
             &[
                 ("targets: keyshapes", "targets: frames"),
-                crate::bake::LINEAR,
+                crate::pipeline::bake::LINEAR,
             ],
         ),
         Some(&dir),
     )
     .unwrap();
-    let frames = facebake::bake::bake_in_memory(&plan).unwrap().remove(0);
+    let frames = facebake::pipeline::bake::bake_in_memory(&plan)
+        .unwrap()
+        .remove(0);
     let solved = util::read_morphs(&facebake::export::write::glb_bytes(&frames.document)).targets;
     let bdir = dir.join("basis");
     std::fs::create_dir_all(&bdir).unwrap();
-    let recipe = crate::bake::basis_recipe(&bdir, 0.09);
-    let plan = facebake::recipe::plan::load(&recipe, Some(&bdir)).unwrap();
-    let rep = facebake::bake::bake(&plan).unwrap();
+    let recipe = crate::pipeline::bake::basis_recipe(&bdir, 0.09);
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&bdir)).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let ch = &rep.characters[0];
     let file = PathBuf::from(&ch.output);
     let (base, _) = base_and_targets(&file);
@@ -437,9 +439,9 @@ fn quantized_bake_plays_in_three_and_blender_within_its_bound() {
     };
     let (_, ffile) = bake_demo("clients-quantize-ref");
     let dir = temp_dir("clients-quantize");
-    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
-    let plan = facebake::recipe::plan::load(&recipe, Some(&dir)).unwrap();
-    let rep = facebake::bake::bake(&plan).unwrap();
+    let recipe = demo_recipe(&dir, crate::pipeline::bake::QUANTIZE);
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let ch = &rep.characters[0];
     let q = ch.quantization.as_ref().unwrap();
     let file = PathBuf::from(&ch.output);
@@ -494,12 +496,15 @@ fn tangent_bakes_validate_and_load_in_three_and_blender() {
     };
     let dir = temp_dir("clients-tangents");
     let mut files = Vec::new();
-    for (name, edits) in [("float", &[][..]), ("quantized", crate::bake::QUANTIZE)] {
+    for (name, edits) in [
+        ("float", &[][..]),
+        ("quantized", crate::pipeline::bake::QUANTIZE),
+    ] {
         let sub = dir.join(name);
         std::fs::create_dir_all(&sub).unwrap();
-        let recipe = crate::bake::tangent_recipe(&sub, edits);
-        let plan = facebake::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
-        let rep = facebake::bake::bake(&plan).unwrap();
+        let recipe = crate::pipeline::bake::tangent_recipe(&sub, edits);
+        let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
+        let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         files.push(PathBuf::from(&rep.characters[0].output));
     }
     for r in c.validate(&files) {
@@ -533,8 +538,8 @@ fn combined_cast_validates_and_loads_in_three_and_blender() {
         let sub = dir.join(name);
         std::fs::create_dir_all(&sub).unwrap();
         let recipe = crate::combined::cast_recipe(&sub, output, true);
-        let plan = facebake::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
-        let rep = facebake::bake::bake(&plan).unwrap();
+        let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
+        let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         baked.push((PathBuf::from(&rep.combined.as_ref().unwrap().output), rep));
     }
     let files: Vec<PathBuf> = baked.iter().map(|b| b.0.clone()).collect();

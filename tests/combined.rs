@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use facebake::export::{self, write};
-use facebake::fixtures_rig;
-use facebake::recipe::plan;
+use facebake::pipeline::recipe::plan;
+use facebake::tools::fixtures_rig;
 use serde_json::Value;
 
 use crate::cli::{facebake, s};
@@ -134,13 +134,13 @@ fn values(r: &Read, i: usize) -> Vec<f64> {
 }
 
 /// Bakes `recipe` into `out` on a pool of `threads` threads.
-fn bake_with(recipe: &Path, out: &Path, threads: usize) -> facebake::report::BakeReport {
+fn bake_with(recipe: &Path, out: &Path, threads: usize) -> facebake::pipeline::report::BakeReport {
     let plan = plan::load(recipe, Some(out)).unwrap();
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| facebake::bake::bake(&plan))
+        .install(|| facebake::pipeline::bake::bake(&plan))
         .unwrap()
 }
 
@@ -155,7 +155,7 @@ fn combined_file_holds_each_characters_bake_unchanged() {
         // Each character's document as its own file would have it.
         let apart =
             plan::load(&cast_recipe(&dir, output, false), Some(&dir.join("apart"))).unwrap();
-        let docs: Vec<export::Document> = facebake::bake::bake_in_memory(&apart)
+        let docs: Vec<export::Document> = facebake::pipeline::bake::bake_in_memory(&apart)
             .unwrap()
             .into_iter()
             .map(|b| b.document)

@@ -21,10 +21,10 @@
 
 use std::path::{Path, PathBuf};
 
-use facebake::eval::{self, RunOptions};
-use facebake::fixtures;
-use facebake::geom::{self, V3};
-use facebake::laplacian::{self, WeightScheme};
+use facebake::core::geom::{self, V3};
+use facebake::solve::laplacian::{self, WeightScheme};
+use facebake::tools::eval::{self, RunOptions};
+use facebake::tools::fixtures;
 
 use crate::util::{root, shared_data, temp_dir};
 
@@ -266,7 +266,7 @@ fn analytic_fixture_meets_the_derived_bounds() {
     }
 
     // Laplacian markers miss by at most ‖L U_true‖ / w (same mesh).
-    let w = facebake::recipe::DEFAULT_CONSTRAINT_WEIGHT;
+    let w = facebake::pipeline::recipe::DEFAULT_CONSTRAINT_WEIGHT;
     for (m, scheme) in [
         ("convex", WeightScheme::Convex),
         ("cotangent", WeightScheme::Cotangent),

@@ -97,7 +97,7 @@ fn assert_consistent(out: &Path, allowed: &[&[u8]], when: &str) {
             .unwrap_or_else(|e| panic!("{when}: the lock is not whole JSON: {e}"));
         for o in lock["outputs"].as_array().unwrap() {
             let path = out.join(o["path"].as_str().unwrap());
-            let on_disk = facebake::manifest::hash_file(&path).unwrap_or_else(|_| {
+            let on_disk = facebake::pipeline::manifest::hash_file(&path).unwrap_or_else(|_| {
                 panic!("{when}: the lock lists {} which is gone", path.display())
             });
             assert_eq!(
@@ -281,7 +281,7 @@ fn input_edited_during_the_bake_is_named_and_never_locked() {
     let original = std::fs::read(&trc).unwrap();
     let mut edited = original.clone();
     edited.extend_from_slice(b"\n");
-    let edited_hash = facebake::manifest::hash_bytes(&edited);
+    let edited_hash = facebake::core::hash::hash_bytes(&edited);
     let mut caught = false;
     for attempt in 0..5 {
         std::fs::write(&trc, &original).unwrap();

@@ -165,7 +165,7 @@ fn init_on_the_real_jaw_take_finds_the_hand_picked_clips() {
 /// Its `Frame` column skips a number once (a warning of the reader's). Positions are the
 /// capture's mm times `scale`.
 fn labelled_csv(path: &Path, scale: f64) {
-    let clip = facebake::mocap::load(&fixtures().join("demo_expressions.trc")).unwrap();
+    let clip = facebake::io::mocap::load(&fixtures().join("demo_expressions.trc")).unwrap();
     let m = clip.names.len();
     let mut s: Vec<String> = clip
         .names

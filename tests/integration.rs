@@ -34,3 +34,5 @@ mod meshes;
 mod combined;
 // The recipe's JSON Schema: generated, checked in, in agreement with the parser.
 mod schema;
+// The source layout: no file imports from a layer above it, no import cycles.
+mod layers;

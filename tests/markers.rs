@@ -1,11 +1,11 @@
 //! `facebake markers`: fitting maps from landmarks, maps from glTF nodes, region checks
 //! and previews, on meshes the project generates (and on ../shared/data when present).
 
-use facebake::fixtures;
-use facebake::geom::{self, V3};
-use facebake::markers::{self, FitOptions, fit::fit};
-use facebake::mesh::{TargetMesh, weld_exact};
+use facebake::core::geom::{self, V3};
+use facebake::io::mesh::{TargetMesh, weld_exact};
 use facebake::retarget;
+use facebake::tools::fixtures;
+use facebake::tools::markers::{self, FitOptions, fit::fit};
 
 use crate::util::note;
 
@@ -346,7 +346,7 @@ fn region_check_catches_a_swapped_upper_and_lower_lip_marker() {
 
 #[test]
 fn a_map_from_gltf_nodes_reads_through_parented_scaled_rotated_nodes() {
-    use facebake::mesh::transform::{Affine, local};
+    use facebake::io::mesh::transform::{Affine, local};
     use serde_json::json;
     let dir = crate::util::temp_dir("markers-nodes");
     let mut doc = fixtures::head_document(fixtures::HEAD_NU, fixtures::HEAD_NV);
@@ -386,7 +386,7 @@ fn a_map_from_gltf_nodes_reads_through_parented_scaled_rotated_nodes() {
 
     let target = markers::TargetSpec {
         path: glb.clone(),
-        select: facebake::mesh::gltf_load::MeshSelect {
+        select: facebake::io::mesh::gltf_load::MeshSelect {
             node: Some("Head".into()),
             ..Default::default()
         },
@@ -418,7 +418,7 @@ fn fitted_maps_of_the_real_targets_check_out() {
         return;
     };
     let maps = crate::util::root().join("recipes/maps");
-    let cm = Some(facebake::mocap::Units::Cm);
+    let cm = Some(facebake::io::mocap::Units::Cm);
     for (name, mesh, units) in [
         ("ict_facekit", "ict_facekit/neutral.obj", cm),
         ("lee_perry_smith", "lee_perry_smith/LeePerrySmith.obj", None),

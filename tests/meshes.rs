@@ -4,13 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
+use facebake::core::geom::{self, V3};
 use facebake::export::write;
-use facebake::fixtures_rig::{self, HEAD_MATERIALS};
-use facebake::geom::{self, V3};
-use facebake::mesh::transform::{self, Affine};
-use facebake::recipe::plan;
-use facebake::report::CharacterReport;
-use facebake::{bake, fixtures};
+use facebake::io::mesh::transform::{self, Affine};
+use facebake::pipeline::recipe::plan;
+use facebake::pipeline::report::CharacterReport;
+use facebake::tools::fixtures_rig::{self, HEAD_MATERIALS};
+use facebake::{pipeline::bake, tools::fixtures};
 
 use crate::util::{self, fixtures as fixture_dir, temp_dir};
 
@@ -260,7 +260,7 @@ fn rigid_primitives_move_rigidly_in_the_file() {
 fn rigid_primitive_follows_a_rigid_motion_of_its_markers_within_1e9() {
     // Drive the scatter stage directly: the jaw markers move by an exact rigid motion
     // (in the scene), everything else arbitrarily; the lower teeth must follow it.
-    use facebake::mesh::gltf_load::{self, MeshSelect, PartRule, Role};
+    use facebake::io::mesh::gltf_load::{self, MeshSelect, PartRule, Role};
     for transformed in [false, true] {
         let dir = temp_dir("rig-rigid-exact");
         let glb = dir.join("rig.glb");
@@ -285,11 +285,11 @@ fn rigid_primitive_follows_a_rigid_motion_of_its_markers_within_1e9() {
         };
         let asset = gltf_load::load(&glb, &select, 1.0).unwrap();
         let inv = asset.solve_to_scene.inverse().unwrap();
-        let specs: Vec<(String, facebake::recipe::MarkerSpec)> = fixtures::MARKERS
+        let specs: Vec<(String, facebake::pipeline::recipe::MarkerSpec)> = fixtures::MARKERS
             .iter()
             .map(|&(n, u, v)| {
                 let p = inv.apply(fixtures::surface(u, v, 1.0));
-                let spec = facebake::recipe::MarkerSpec {
+                let spec = facebake::pipeline::recipe::MarkerSpec {
                     point: Some(p),
                     ..Default::default()
                 };
@@ -325,14 +325,15 @@ fn rigid_primitive_follows_a_rigid_motion_of_its_markers_within_1e9() {
                 }
             })
             .collect();
-        let zero = vec![facebake::deltas::Deltas::Dense(vec![
+        let zero = vec![facebake::morph::deltas::Deltas::Dense(vec![
             [0.0; 3];
             asset
                 .mesh
-                .vertex_count()
+                .vertex_count(
+                )
         ])];
-        let sc =
-            facebake::scatter::Scatter::new(&asset, &features, &[d], &zero, None, 0.0).unwrap();
+        let sc = facebake::morph::scatter::Scatter::new(&asset, &features, &[d], &zero, None, 0.0)
+            .unwrap();
         let teeth = asset
             .parts
             .iter()
@@ -465,7 +466,7 @@ fn a_sliver_joining_an_unmarked_piece_leaves_it_held_not_singular() {
     // A grid with a marker, a separate unmarked quad, and a zero-area triangle from the
     // grid to the quad. Before the fix the sliver made them one piece: the quad's block
     // of A had no constraint and Cholesky failed (or returned garbage).
-    use facebake::laplacian::WeightScheme;
+    use facebake::solve::laplacian::WeightScheme;
     use facebake::solve::{Constraint, Deformer, UnconstrainedPolicy};
     let (mut p, mut t) = util::grid(6, 6, 0.1);
     let g = p.len() as u32;
@@ -598,7 +599,7 @@ fn rig_outputs_pass_the_validator_and_import_with_every_primitives_morphs() {
 fn the_demo_heads_uv_seam_is_welded() {
     // Its seam copies were surface(-π) and surface(+π): x = ∓1e-17, distinct in f32, so
     // the exact weld left the back of the head open along the seam (60 vertices).
-    use facebake::mesh::gltf_load;
+    use facebake::io::mesh::gltf_load;
     let glb = fixture_dir().join("demo_head.glb");
     let a = gltf_load::load(&glb, &Default::default(), 1.0).unwrap();
     let c = &a.check;

@@ -8,9 +8,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use facebake::mocap::c3d::{self, Processor, Storage};
-use facebake::mocap::csv::{self, CsvOptions};
-use facebake::mocap::{self, LoadOptions, MarkerClip, Units};
+use facebake::io::mocap::c3d::{self, Processor, Storage};
+use facebake::io::mocap::csv::{self, CsvOptions};
+use facebake::io::mocap::{self, LoadOptions, MarkerClip, Units};
 
 use crate::util::{noise, shared_data, temp_dir};
 

@@ -3,13 +3,13 @@
 
 use std::path::Path;
 
-use facebake::bake;
-use facebake::recipe::plan;
+use facebake::pipeline::bake;
+use facebake::pipeline::recipe::plan;
 
 use crate::util::{self, shared_data, temp_dir};
 
 /// Bakes `recipes/real/<name>.yaml` into `out`; returns the report.
-pub fn bake_real(name: &str, out: &Path) -> facebake::report::BakeReport {
+pub fn bake_real(name: &str, out: &Path) -> facebake::pipeline::report::BakeReport {
     let recipe = util::root().join(format!("recipes/real/{name}.yaml"));
     let plan = plan::load(&recipe, Some(out)).unwrap_or_else(|e| panic!("{e}"));
     bake::bake(&plan).unwrap_or_else(|e| panic!("{e}"))
@@ -20,14 +20,14 @@ fn jaw_capture_loads_with_41_markers_at_60_hz_in_cm() {
     let Some(data) = shared_data("jaw_capture_loads") else {
         return;
     };
-    let clip = facebake::mocap::load(&data.join("animface_mocap/JawMoCap.trc")).unwrap();
+    let clip = facebake::io::mocap::load(&data.join("animface_mocap/JawMoCap.trc")).unwrap();
     assert_eq!(clip.names.len(), 41);
     assert_eq!(clip.frame_count(), 1590);
     assert_eq!(clip.rate_hz, 60.0);
-    assert_eq!(clip.units, Some(facebake::mocap::Units::Cm));
+    assert_eq!(clip.units, Some(facebake::io::mocap::Units::Cm));
 }
 
-fn check_report(rep: &facebake::report::BakeReport, expect_clips: usize) {
+fn check_report(rep: &facebake::pipeline::report::BakeReport, expect_clips: usize) {
     let c = &rep.characters[0];
     assert_eq!(c.constraints, 41);
     assert_eq!(c.clips.len(), expect_clips);
@@ -117,8 +117,8 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
     let sphere = data.join("gltf_morph_samples/AnimatedMorphSphere/glTF/AnimatedMorphSphere.gltf");
     // The demo head's marker places, pushed onto the sphere (radius 0.01 m).
     let mut map = String::from("markers:\n");
-    for (name, u, v) in facebake::fixtures::MARKERS {
-        let p = facebake::fixtures::surface(u, v, 1.0);
+    for (name, u, v) in facebake::tools::fixtures::MARKERS {
+        let p = facebake::tools::fixtures::surface(u, v, 1.0);
         let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         map += &format!(
             "  {name}: {{ point: [{}, {}, {}] }}\n",
@@ -128,7 +128,7 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
         );
     }
     std::fs::write(dir.join("map.yaml"), map).unwrap();
-    let recipe = crate::bake::demo_recipe(&dir, &[]);
+    let recipe = crate::pipeline::bake::demo_recipe(&dir, &[]);
     let text = std::fs::read_to_string(&recipe).unwrap();
     let head = util::fixtures().join("demo_head.glb");
     let head_map = util::fixtures().join("demo_head.markers.yaml");
@@ -158,7 +158,7 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
         .map(|n| n.as_str().unwrap())
         .collect();
     assert_eq!(names.len(), 8);
-    assert_eq!(&names[2..], facebake::fixtures::EXPRESSIONS);
+    assert_eq!(&names[2..], facebake::tools::fixtures::EXPRESSIONS);
     // Their two targets are unchanged.
     let r_new = prim.reader(|b| Some(&buffers[b.index()]));
     let oprim = orig.meshes().next().unwrap().primitives().next().unwrap();
@@ -256,7 +256,7 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
     };
     // The demo character bakes the demo set; the blenderface set is planned and cleaned.
     let dir = temp_dir("blender_labels");
-    let demo = crate::bake::demo_recipe(&dir, &[]);
+    let demo = crate::pipeline::bake::demo_recipe(&dir, &[]);
     let mut text = std::fs::read_to_string(&demo).unwrap();
     text = text.replace(
         "    marker_file:",
@@ -290,7 +290,7 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
     );
     let c = plan.clips.iter().find(|c| c.name == "posed_happy").unwrap();
     assert_eq!(c.neutral, facebake::clean::NeutralSpec::Within(799, 984));
-    let loaded = facebake::mocap::load_with(&c.file, &c.load).unwrap();
+    let loaded = facebake::io::mocap::load_with(&c.file, &c.load).unwrap();
     let names = loaded.clip.names.clone();
     let cleaned = facebake::clean::clean(
         &loaded.clip,

@@ -1,11 +1,11 @@
 //! The refinements on top of the plain Laplacian solve (src/deform.rs, and
 //! `Deformer::refine_rotations`): what each promises, on a small curved sheet.
 
-use facebake::deform::{self, LaplacianSetup};
-use facebake::geom;
-use facebake::laplacian::WeightScheme;
-use facebake::rbf::{self, RbfKernel};
+use facebake::core::geom;
 use facebake::solve::UnconstrainedPolicy;
+use facebake::solve::deform::{self, LaplacianSetup};
+use facebake::solve::laplacian::WeightScheme;
+use facebake::solve::rbf::{self, RbfKernel};
 
 use crate::util::{V3, grid, note};
 

@@ -157,7 +157,7 @@ fn valid(schema: &Value, root_schema: &Value, v: &Value, at: &str, errors: &mut 
 }
 
 fn schema() -> Value {
-    facebake::recipe::schema::recipe_schema()
+    facebake::pipeline::recipe::schema::recipe_schema()
 }
 
 /// The schema's errors for a YAML recipe text.
@@ -173,7 +173,7 @@ fn schema_errors(yaml: &str) -> Vec<String> {
 fn the_checked_in_schema_is_the_generated_one() {
     let on_disk = std::fs::read_to_string(root().join("docs/recipe.schema.json")).unwrap();
     assert!(
-        on_disk == facebake::recipe::schema::recipe_schema_text(),
+        on_disk == facebake::pipeline::recipe::schema::recipe_schema_text(),
         "docs/recipe.schema.json is out of date: run `facebake schema -o docs/recipe.schema.json`"
     );
 }
@@ -189,7 +189,7 @@ fn every_recipe_in_the_repository_validates() {
         let text = std::fs::read_to_string(&f).unwrap();
         let errors = schema_errors(&text);
         assert!(errors.is_empty(), "{}: {errors:#?}", f.display());
-        facebake::recipe::parse(&text, &f).unwrap();
+        facebake::pipeline::recipe::parse(&text, &f).unwrap();
     }
 }
 
@@ -265,7 +265,7 @@ fn the_schema_and_the_parser_agree_on_good_and_broken_recipes() {
             base.replacen(from, replacement(name), 1)
         };
         let errors = schema_errors(&text);
-        let parsed = facebake::recipe::parse(&text, std::path::Path::new("demo.yaml"));
+        let parsed = facebake::pipeline::recipe::parse(&text, std::path::Path::new("demo.yaml"));
         assert_eq!(errors.is_empty(), ok, "{name}: schema says {errors:?}");
         assert_eq!(parsed.is_ok(), ok, "{name}: parser says {parsed:?}");
     }

@@ -1,7 +1,7 @@
 //! The solver's promises, on small generated meshes.
 
-use facebake::laplacian::WeightScheme;
-use facebake::rbf::{self, RbfKernel};
+use facebake::solve::laplacian::WeightScheme;
+use facebake::solve::rbf::{self, RbfKernel};
 use facebake::solve::{Constraint, Deformer, UnconstrainedPolicy};
 
 use crate::util::{self, V3, grid, max_abs_diff, noise};

@@ -323,7 +323,7 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
             }
             for key in ["samplers", "channels"] {
                 if let Some(Value::Array(more)) = a.get_mut(key).map(Value::take) {
-                    super::buffer::array_mut(&mut animations[i], key).extend(more);
+                    crate::io::mesh::buffer::array_mut(&mut animations[i], key).extend(more);
                 }
             }
         }

@@ -6,7 +6,6 @@
 //! All buffers of the input are merged into one (buffer 0) and external or data-URI
 //! images are embedded, so the output is self-contained wherever it is written.
 
-pub mod buffer;
 pub mod combine;
 pub mod quantize;
 pub mod write;
@@ -14,10 +13,21 @@ pub mod write;
 use rayon::prelude::*;
 use serde_json::{Value, json};
 
-use crate::mesh::gltf_load::{MeshTargets, TargetAsset};
+use crate::io::mesh::buffer::{self, ARRAY_BUFFER, BufferWriter, FLOAT, array_mut};
+use crate::io::mesh::gltf_load::{MeshTargets, TargetAsset};
 use crate::morph::WeightTrack;
-use crate::scatter::PrimitiveTarget;
-use buffer::{ARRAY_BUFFER, BufferWriter, FLOAT, array_mut};
+use crate::morph::scatter::PrimitiveTarget;
+
+// The output file: binary `.glb`, or `.gltf` JSON with a `.bin` beside it (no doc comment:
+// it would become the schema's description).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    Glb,
+    Gltf,
+}
 
 /// Targets whose deltas are formed in parallel at a time (a few MB each at 200k vertices).
 const DELTA_BATCH: usize = 16;
@@ -41,7 +51,7 @@ pub struct Bake<'a> {
     pub animations: &'a [WeightTrack],
     /// Head motion per animation (same order), written as rotation/translation channels
     /// of every node that instances the mesh; empty for none.
-    pub head_motion: &'a [crate::head::HeadTrack],
+    pub head_motion: &'a [crate::retarget::head::HeadTrack],
     /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
     pub quantize: bool,
 }
@@ -139,9 +149,9 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
         if let Some(head) = bake.head_motion.get(anims.len()) {
             let input = w.push_scalars(&head.times);
             for &node in &asset.meshes[asset.solve_mesh()].nodes {
-                let own = crate::head::node_transform(&w.json["nodes"][node])
+                let own = crate::retarget::head::node_transform(&w.json["nodes"][node])
                     .map_err(|e| format!("node {node}: head motion: {e}"))?;
-                let (t, r) = crate::head::node_keys(&own, &head.poses);
+                let (t, r) = crate::retarget::head::node_keys(&own, &head.poses);
                 for (path, output) in [
                     ("translation", w.push_output(&t)),
                     ("rotation", w.push_output(&r)),

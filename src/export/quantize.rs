@@ -23,13 +23,13 @@
 
 use serde_json::{Value, json};
 
-use super::buffer::{BufferWriter, array_mut};
-use crate::geom::{self, V3};
-use crate::mesh::gltf_load::TargetAsset;
-use crate::mesh::transform::Affine;
+use crate::core::geom::{self, V3};
+use crate::io::mesh::buffer::{BufferWriter, array_mut};
+use crate::io::mesh::gltf_load::TargetAsset;
+use crate::io::mesh::transform::Affine;
 
 /// The extension's name (extensionsUsed and extensionsRequired).
-pub const EXTENSION: &str = "KHR_mesh_quantization";
+pub const EXTENSION: &str = crate::io::mesh::gltf_load::QUANTIZATION_EXTENSION;
 
 /// Largest code of a SHORT delta.
 const SHORT_MAX: f64 = 32767.0;
@@ -147,7 +147,7 @@ pub fn move_to_leaf_nodes(
             let new = if rewrite_in_place(w, old, &data) {
                 old
             } else if is_base {
-                w.push_vec3(&data, Some(super::buffer::ARRAY_BUFFER))
+                w.push_vec3(&data, Some(crate::io::mesh::buffer::ARRAY_BUFFER))
             } else {
                 w.push_delta_vec3(&data)
             };
@@ -219,7 +219,7 @@ fn rewrite_in_place(w: &mut BufferWriter, acc: usize, data: &[[f32; 3]]) -> bool
     let Some(view) = a["bufferView"].as_u64().map(|v| v as usize) else {
         return false;
     };
-    if a["componentType"] != super::buffer::FLOAT
+    if a["componentType"] != crate::io::mesh::buffer::FLOAT
         || a["type"] != "VEC3"
         || a.get("sparse").is_some()
         || a["count"].as_u64() != Some(data.len() as u64)
@@ -246,7 +246,7 @@ fn rewrite_in_place(w: &mut BufferWriter, acc: usize, data: &[[f32; 3]]) -> bool
             w.bin[at + 4 * c..at + 4 * c + 4].copy_from_slice(&x.to_le_bytes());
         }
     }
-    let (min, max) = super::buffer::min_max(data.iter().map(|v| &v[..]), 3);
+    let (min, max) = crate::io::mesh::buffer::min_max(data.iter().map(|v| &v[..]), 3);
     w.json["accessors"][acc]["min"] = json!(min);
     w.json["accessors"][acc]["max"] = json!(max);
     true

@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Document;
-use crate::recipe::Format;
+use crate::export::Format;
 
 /// Writes `doc` as a binary glTF.
 pub fn write_glb(path: &Path, doc: &Document) -> std::io::Result<()> {
@@ -359,8 +359,8 @@ mod tests {
             assert!(rest[8 + bin_len..].iter().all(|&b| b == 0), "zero padding");
             // What the lock records is the hash of the file on disk.
             assert_eq!(
-                crate::manifest::hash_pieces(glb_file(&doc).pieces()),
-                crate::manifest::hash_bytes(&got)
+                crate::core::hash::hash_pieces(glb_file(&doc).pieces()),
+                crate::core::hash::hash_bytes(&got)
             );
         }
         std::fs::remove_dir_all(&dir).ok();

@@ -4,7 +4,7 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    if let Ok(clip) = facebake::mocap::c3d::parse(data) {
+    if let Ok(clip) = facebake::io::mocap::c3d::parse(data) {
         assert_eq!(clip.positions.len(), clip.present.len());
     }
 });

@@ -4,7 +4,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
-        if let Ok(clip) = facebake::mocap::trc::parse(text) {
+        if let Ok(clip) = facebake::io::mocap::trc::parse(text) {
             assert_eq!(clip.positions.len(), clip.present.len());
         }
     }

@@ -1,0 +1,19 @@
+//! Content hashes (SHA-256, hex) for lock files and read-once inputs.
+
+use sha2::{Digest, Sha256};
+
+/// SHA-256 of bytes, hex.
+pub fn hash_bytes(bytes: &[u8]) -> String {
+    hash_pieces(std::iter::once(bytes))
+}
+
+/// SHA-256 of pieces of bytes one after another, hex.
+pub fn hash_pieces<'a>(pieces: impl Iterator<Item = &'a [u8]>) -> String {
+    let mut h = Sha256::new();
+    pieces.for_each(|p| h.update(p));
+    hex(&h.finalize())
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}

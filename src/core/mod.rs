@@ -1,0 +1,10 @@
+//! The bottom layer: what every stage shares and nothing above it defines. Errors, small
+//! vector maths and rigid fits, plain-text helpers for messages, content hashing and path
+//! handling. Takes nothing from the rest of the crate.
+
+pub mod error;
+pub mod geom;
+pub mod hash;
+pub mod memory;
+pub mod paths;
+pub mod text;

@@ -1,0 +1,10 @@
+//! The bake as a user runs it: the recipe (`recipe`: YAML with line:column errors, then a
+//! resolved [`recipe::plan::Plan`]), the orchestration of every stage below (`bake`),
+//! the lock files that make a second bake skip what is up to date (`manifest`), the report
+//! and its summary (`report`) and the progress bars (`progress`).
+
+pub mod bake;
+pub mod manifest;
+pub mod progress;
+pub mod recipe;
+pub mod report;

@@ -1,0 +1,775 @@
+//! A parsed recipe resolved into a bake plan: absolute paths, defaults applied, names
+//! checked. Files are checked for existence here; their contents are read by the loaders.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::{
+    Align, ApexSpec, CharacterSpec, Format, MarkerSpace, MarkerSpec, Method, NeutralSpec,
+    Normalize, PrimitiveRole, Recipe, TargetsMode, UpAxis,
+};
+use crate::clean::{GapOptions, OneEuro};
+use crate::core::error::{Error, Result};
+use crate::core::paths::normalize;
+use crate::io::mesh::gltf_load::{MeshSelect, PartRule, Role};
+use crate::io::mocap::LoadOptions;
+use crate::io::mocap::Units;
+use crate::io::mocap::csv::CsvOptions;
+use crate::solve::UnconstrainedPolicy;
+use crate::solve::laplacian::WeightScheme;
+use crate::solve::rbf::RbfKernel;
+
+/// Everything a bake needs, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub recipe_path: PathBuf,
+    /// SHA-256 of the files read while resolving (the recipe, marker files), of the bytes
+    /// that were parsed: a lock records these, not a later re-read.
+    pub read_hashes: BTreeMap<PathBuf, String>,
+    pub characters: Vec<CharacterPlan>,
+    pub clips: Vec<ClipPlan>,
+    pub solve: SolvePlan,
+    pub output: OutputPlan,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct CharacterPlan {
+    pub name: String,
+    pub mesh_path: PathBuf,
+    pub select: MeshSelect,
+    /// Space of `point:` markers.
+    pub marker_space: MarkerSpace,
+    /// Metres per unit of an OBJ target.
+    pub units_to_m: f64,
+    /// Marker map, sorted by marker name.
+    pub markers: Vec<(String, MarkerSpec)>,
+    /// Where the marker map came from (recipe or marker file), for messages.
+    pub markers_from: PathBuf,
+    /// Indices into `Plan::clips`.
+    pub clips: Vec<usize>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClipPlan {
+    pub set: String,
+    pub name: String,
+    pub file: PathBuf,
+    /// Inclusive 0-based rows, if given.
+    pub frames: Option<(usize, usize)>,
+    pub neutral: NeutralSpec,
+    pub apex: ApexSpec,
+    pub gaps: GapOptions,
+    pub smoothing: Option<OneEuro>,
+    /// How to read `file`.
+    pub load: LoadOptions,
+    pub stable_markers: Vec<String>,
+    pub units: Option<Units>,
+    pub up_axis: UpAxis,
+    /// Recipe key of this clip, e.g. `expressions[0].clips[2]`, for messages.
+    pub key: String,
+    /// Recipe key of its expression set, e.g. `expressions[0]`.
+    pub set_key: String,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolvePlan {
+    pub method: Method,
+    pub weights: WeightScheme,
+    pub constraint_weight: f64,
+    pub rbf_kernel: RbfKernel,
+    pub unconstrained: UnconstrainedPolicy,
+    pub align: Align,
+    pub normalize: Normalize,
+    pub anchor_beyond: f64,
+    pub anchor_weight: f64,
+    pub rotations: usize,
+    pub rbf_prior: f64,
+    pub tension: f64,
+    pub far_pull: f64,
+    pub far_pull_beyond: f64,
+    /// ν of the incompressible skin for this recipe's output mode, and whether the recipe
+    /// set it (`SolveSpec::incompressible_for`).
+    pub incompressible: f64,
+    pub incompressible_set: bool,
+    /// g of the jaw bulge for this recipe's output mode, and whether the recipe set it
+    /// (`SolveSpec::jaw_bulge_for`).
+    pub jaw_bulge: f64,
+    pub jaw_bulge_set: bool,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputPlan {
+    pub dir: PathBuf,
+    pub format: Format,
+    pub targets: TargetsMode,
+    pub animations: bool,
+    pub normals: bool,
+    /// Metres.
+    pub zero_below: f64,
+    /// Metres.
+    pub key_tolerance: f64,
+    /// Write the head motion removed by stabilization as node rotation/translation.
+    pub head_motion: bool,
+    /// Metres (`targets: basis`).
+    pub basis_tolerance: f64,
+    /// KHR_mesh_quantization for our deltas.
+    pub quantize: bool,
+    /// File stem of the one file holding every character (`output.combined`); `None`:
+    /// one file per character.
+    pub combined: Option<String>,
+}
+
+/// Reads, parses and resolves a recipe file. `out_override` is `--out`.
+pub fn load(recipe_path: &Path, out_override: Option<&Path>) -> Result<Plan> {
+    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::RecipeKey {
+        path: recipe_path.into(),
+        key: "(file)".into(),
+        message: format!("cannot read the recipe: {e}"),
+    })?;
+    let recipe = super::parse(&text, recipe_path)?;
+    let mut plan = resolve(recipe, recipe_path, out_override)?;
+    plan.read_hashes.insert(
+        recipe_path.to_path_buf(),
+        crate::core::hash::hash_bytes(text.as_bytes()),
+    );
+    Ok(plan)
+}
+
+/// Resolves a parsed recipe against the folder of `recipe_path`.
+pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) -> Result<Plan> {
+    let dir = recipe_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let key_err = |key: String, message: String| Error::RecipeKey {
+        path: recipe_path.into(),
+        key,
+        message,
+    };
+    let existing = |key: String, rel: &Path| -> Result<PathBuf> {
+        let p = normalize(&dir.join(rel));
+        if p.is_file() {
+            Ok(p)
+        } else {
+            Err(key_err(key, format!("file not found: {}", p.display())))
+        }
+    };
+
+    if recipe.characters.is_empty() {
+        return Err(key_err("characters".into(), "no characters".into()));
+    }
+    if recipe.expressions.is_empty() {
+        return Err(key_err("expressions".into(), "no expression sets".into()));
+    }
+    let s = &recipe.solve;
+    if !(s.constraint_weight.is_finite() && s.constraint_weight > 0.0) {
+        return Err(key_err(
+            "solve.constraint_weight".into(),
+            format!("{} must be a positive number", s.constraint_weight),
+        ));
+    }
+
+    // The optional terms: 0 switches one off.
+    let off_or_positive = |key: &str, value: f64| -> Result<()> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(key_err(
+                key.into(),
+                format!("{value} must be 0 (off) or a positive number"),
+            ))
+        }
+    };
+    off_or_positive("solve.anchor_beyond", s.anchor_beyond)?;
+    if !(s.anchor_weight.is_finite() && s.anchor_weight > 0.0) {
+        return Err(key_err(
+            "solve.anchor_weight".into(),
+            format!("{} must be a positive number", s.anchor_weight),
+        ));
+    }
+    off_or_positive("solve.rbf_prior", s.rbf_prior)?;
+    off_or_positive("solve.tension", s.tension)?;
+    off_or_positive("solve.far_pull", s.far_pull)?;
+    if let Some(nu) = s.incompressible {
+        off_or_positive("solve.incompressible", nu)?;
+    }
+    if let Some(g) = s.jaw_bulge {
+        off_or_positive("solve.jaw_bulge", g)?;
+    }
+    if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
+        return Err(key_err(
+            "solve.far_pull_beyond".into(),
+            format!(
+                "{} must be a positive number of marker spacings",
+                s.far_pull_beyond
+            ),
+        ));
+    }
+
+    // Clips, set by set.
+    let mut clips = Vec::new();
+    let mut set_clips: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for (si, set) in recipe.expressions.iter().enumerate() {
+        let skey = format!("expressions[{si}]");
+        if set_clips.contains_key(&set.name) {
+            return Err(key_err(
+                format!("{skey}.name"),
+                format!("expression set `{}` is defined twice", set.name),
+            ));
+        }
+        if let Some(r) = set.rate_hz
+            && !(r.is_finite() && r > 0.0)
+        {
+            return Err(key_err(
+                format!("{skey}.rate_hz"),
+                format!("{r} must be a positive number"),
+            ));
+        }
+        let stable = set.stable_markers.clone().unwrap_or_default();
+        if recipe.output.head_motion && stable.is_empty() {
+            return Err(key_err(
+                format!("{skey}.stable_markers"),
+                "output.head_motion writes the head motion that stabilization removes, so every expression set needs stable_markers".into(),
+            ));
+        }
+        if !stable.is_empty() && stable.len() < 3 {
+            return Err(key_err(
+                format!("{skey}.stable_markers"),
+                format!(
+                    "{} given; a rigid fit needs at least 3 (or an empty list for none)",
+                    crate::core::text::count(stable.len(), "marker")
+                ),
+            ));
+        }
+        let load = LoadOptions {
+            csv: CsvOptions {
+                separator: set.csv.as_ref().and_then(|c| c.separator),
+                rate_hz: set.rate_hz,
+                units: set.units,
+                label_column: set.csv.as_ref().and_then(|c| c.label_column.clone()),
+            },
+        };
+        let specs = match &set.clips {
+            _ if set.clips_from_labels => {
+                let lkey = format!("{skey}.clips_from_labels");
+                if set.clips.is_some() {
+                    return Err(key_err(
+                        lkey,
+                        "give either `clips` or `clips_from_labels`, not both".into(),
+                    ));
+                }
+                if load.csv.label_column.is_none() {
+                    return Err(key_err(
+                        lkey,
+                        "needs `csv: { label_column: ... }` naming the column of labels".into(),
+                    ));
+                }
+                let rel = set.file.as_ref().ok_or_else(|| {
+                    key_err(
+                        format!("{skey}.file"),
+                        "`clips_from_labels` needs the set's `file`".into(),
+                    )
+                })?;
+                let file = existing(format!("{skey}.file"), rel)?;
+                let loaded = crate::io::mocap::load_with(&file, &load)?;
+                let labels = loaded.frame_labels.unwrap_or_default();
+                let runs = crate::io::mocap::label_runs(&labels);
+                if runs.is_empty() {
+                    return Err(key_err(
+                        lkey,
+                        format!("no row of {} has a label", file.display()),
+                    ));
+                }
+                runs.into_iter()
+                    .map(|(name, a, b)| super::ClipSpec {
+                        name,
+                        file: None,
+                        frames: Some([a, b]),
+                        neutral_frame: None,
+                        apex: None,
+                    })
+                    .collect()
+            }
+            Some(c) if c.is_empty() => {
+                return Err(key_err(format!("{skey}.clips"), "empty clip list".into()));
+            }
+            Some(c) => c.clone(),
+            None => vec![super::ClipSpec {
+                name: set.name.clone(),
+                file: None,
+                frames: None,
+                neutral_frame: None,
+                apex: None,
+            }],
+        };
+        let set_neutral = match &set.neutral_clip {
+            None => set.neutral_frame,
+            Some(name) => {
+                let nkey = format!("{skey}.neutral_clip");
+                if set.neutral_frame.is_some() {
+                    return Err(key_err(
+                        nkey,
+                        "give either `neutral_frame` or `neutral_clip`, not both".into(),
+                    ));
+                }
+                let c = specs.iter().find(|c| &c.name == name).ok_or_else(|| {
+                    let names: Vec<&str> = specs.iter().map(|c| c.name.as_str()).collect();
+                    key_err(
+                        nkey.clone(),
+                        format!(
+                            "no clip named `{name}` in this set (clips: {})",
+                            names.join(", ")
+                        ),
+                    )
+                })?;
+                let [a, b] = c.frames.ok_or_else(|| {
+                    key_err(
+                        nkey,
+                        format!("clip `{name}` has no `frames` range to find the neutral in"),
+                    )
+                })?;
+                Some(NeutralSpec::Within(a, b))
+            }
+        };
+        let mut ids = Vec::new();
+        for (ci, c) in specs.iter().enumerate() {
+            let ckey = if set.clips_from_labels {
+                format!("{skey}.clips_from_labels[{ci}]")
+            } else if set.clips.is_some() {
+                format!("{skey}.clips[{ci}]")
+            } else {
+                skey.clone()
+            };
+            let rel = c.file.as_ref().or(set.file.as_ref()).ok_or_else(|| {
+                key_err(
+                    format!("{ckey}.file"),
+                    "no mocap file (give `file` on the clip or its set)".into(),
+                )
+            })?;
+            let file_key = if c.file.is_some() {
+                format!("{ckey}.file")
+            } else {
+                format!("{skey}.file")
+            };
+            let file = existing(file_key, rel)?;
+            if let Some([a, b]) = c.frames
+                && a > b
+            {
+                return Err(key_err(
+                    format!("{ckey}.frames"),
+                    format!("[{a}, {b}]: the first frame is after the last"),
+                ));
+            }
+            if let (Some(ApexSpec::Frame(f)), Some([a, b])) = (c.apex, c.frames)
+                && (f < a || f > b)
+            {
+                return Err(key_err(
+                    format!("{ckey}.apex"),
+                    format!("apex frame {f} is outside the clip's frames [{a}, {b}]"),
+                ));
+            }
+            ids.push(clips.len());
+            clips.push(ClipPlan {
+                set: set.name.clone(),
+                name: c.name.clone(),
+                file,
+                frames: c.frames.map(|[a, b]| (a, b)),
+                neutral: c
+                    .neutral_frame
+                    .or(set_neutral)
+                    .unwrap_or(NeutralSpec::Frame(0)),
+                gaps: set.gaps.map(|g| g.options()).unwrap_or_default(),
+                smoothing: set.smoothing,
+                load: load.clone(),
+                apex: c.apex.unwrap_or(ApexSpec::Auto),
+                stable_markers: stable.clone(),
+                units: set.units,
+                up_axis: set.up_axis.unwrap_or(UpAxis::Y),
+                key: ckey,
+                set_key: skey.clone(),
+            });
+        }
+        set_clips.insert(set.name.clone(), ids);
+    }
+
+    let mut characters = Vec::new();
+    let mut seen_names = Vec::new();
+    let mut read_hashes = BTreeMap::new();
+    for (i, c) in recipe.characters.iter().enumerate() {
+        let key = format!("characters[{i}]");
+        if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
+            return Err(key_err(
+                format!("{key}.name"),
+                format!("`{}` cannot be used as a file name", c.name),
+            ));
+        }
+        if seen_names.contains(&c.name) {
+            return Err(key_err(
+                format!("{key}.name"),
+                format!(
+                    "character `{}` is defined twice (its output file would be written twice)",
+                    c.name
+                ),
+            ));
+        }
+        seen_names.push(c.name.clone());
+        let mesh_path = existing(format!("{key}.mesh"), &c.mesh)?;
+        let (markers, markers_from) = match (&c.markers, &c.marker_file) {
+            (Some(_), Some(_)) => {
+                return Err(key_err(
+                    format!("{key}.markers"),
+                    "give `markers` or `marker_file`, not both".into(),
+                ));
+            }
+            (None, None) => {
+                return Err(key_err(
+                    format!("{key}.markers"),
+                    "no marker map (`markers` or `marker_file`)".into(),
+                ));
+            }
+            (Some(m), None) => (m.clone(), recipe_path.to_path_buf()),
+            (None, Some(f)) => {
+                let p = existing(format!("{key}.marker_file"), f)?;
+                let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+                read_hashes.insert(p.clone(), crate::core::hash::hash_bytes(text.as_bytes()));
+                (super::parse_marker_map(&text, &p)?, p)
+            }
+        };
+        if markers.is_empty() {
+            return Err(key_err(
+                format!("{key}.markers"),
+                "the marker map is empty".into(),
+            ));
+        }
+        let ext = mesh_path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        if c.units.is_some() && ext != "obj" {
+            return Err(key_err(
+                format!("{key}.units"),
+                "`units` applies to OBJ targets only (glTF is metres)".into(),
+            ));
+        }
+        let sets: Vec<String> = match &c.expressions {
+            Some(names) => names.clone(),
+            None => set_clips.keys().cloned().collect(),
+        };
+        let mut ids: Vec<usize> = Vec::new();
+        for name in &sets {
+            let Some(set_ids) = set_clips.get(name) else {
+                return Err(key_err(
+                    format!("{key}.expressions"),
+                    format!("no expression set named `{name}`"),
+                ));
+            };
+            ids.extend(set_ids);
+        }
+        // Clip names become morph-target and animation names: unique per character.
+        for (k, &a) in ids.iter().enumerate() {
+            if let Some(&b) = ids[..k].iter().find(|&&b| clips[b].name == clips[a].name) {
+                return Err(key_err(
+                    format!("{}.name", clips[a].key),
+                    format!(
+                        "clip name `{}` is also used by {} and both are baked onto `{}`",
+                        clips[a].name, clips[b].key, c.name
+                    ),
+                ));
+            }
+        }
+        ids.sort_unstable();
+        let select = mesh_select(c, &key, &markers).map_err(|(k, m)| key_err(k, m))?;
+        // `point:` markers are in the file's units; the mesh is loaded in metres.
+        let units_to_m = c.units.map_or(1.0, |u| u.to_m());
+        let markers: BTreeMap<String, MarkerSpec> = markers
+            .into_iter()
+            .map(|(k, mut v)| {
+                v.point = v.point.map(|p| p.map(|x| x * units_to_m));
+                (k, v)
+            })
+            .collect();
+        characters.push(CharacterPlan {
+            name: c.name.clone(),
+            mesh_path,
+            select,
+            marker_space: c.marker_space.unwrap_or(MarkerSpace::Mesh),
+            units_to_m,
+            markers: markers.into_iter().collect(),
+            markers_from,
+            clips: ids,
+        });
+    }
+
+    let out = &recipe.output;
+    for (key, v) in [
+        ("output.zero_below_mm", out.zero_below_mm),
+        ("output.key_tolerance_mm", out.key_tolerance_mm),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(key_err(key.into(), format!("{v} must be a number >= 0")));
+        }
+    }
+    if !(out.basis_tolerance_mm.is_finite() && out.basis_tolerance_mm > 0.0) {
+        return Err(key_err(
+            "output.basis_tolerance_mm".into(),
+            format!("{} must be a number > 0", out.basis_tolerance_mm),
+        ));
+    }
+    if let Some(name) = &out.combined
+        && (name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.'))
+    {
+        return Err(key_err(
+            "output.combined".into(),
+            format!("`{name}` cannot be used as a file name"),
+        ));
+    }
+    let plan = Plan {
+        recipe_path: recipe_path.to_path_buf(),
+        read_hashes,
+        characters,
+        clips,
+        solve: SolvePlan {
+            method: s.method,
+            weights: s.weights,
+            constraint_weight: s.constraint_weight,
+            rbf_kernel: s.rbf_kernel,
+            unconstrained: s.unconstrained,
+            align: s.align,
+            normalize: s.normalize,
+            anchor_beyond: s.anchor_beyond,
+            anchor_weight: s.anchor_weight,
+            rotations: s.rotations,
+            rbf_prior: s.rbf_prior,
+            tension: s.tension,
+            far_pull: s.far_pull,
+            far_pull_beyond: s.far_pull_beyond,
+            incompressible: s.incompressible_for(recipe.output.targets),
+            incompressible_set: s.incompressible.is_some(),
+            jaw_bulge: s.jaw_bulge_for(recipe.output.targets),
+            jaw_bulge_set: s.jaw_bulge.is_some(),
+        },
+        output: OutputPlan {
+            dir: match out_override {
+                Some(p) => p.to_path_buf(),
+                None => dir.join(&out.dir),
+            },
+            format: out.format,
+            targets: out.targets,
+            animations: out.animations,
+            normals: out.normals,
+            zero_below: out.zero_below_mm * 1e-3,
+            key_tolerance: out.key_tolerance_mm * 1e-3,
+            head_motion: out.head_motion,
+            basis_tolerance: out.basis_tolerance_mm * 1e-3,
+            quantize: out.quantize,
+            combined: out.combined.clone(),
+        },
+    };
+    check_outputs(&plan)?;
+    Ok(plan)
+}
+
+/// Every file a character's bake reads, besides the recipe.
+pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
+    let mut files = vec![ch.mesh_path.clone()];
+    // A .gltf reads its external buffers and images too.
+    if ch
+        .mesh_path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"))
+        && let Ok(text) = std::fs::read(&ch.mesh_path)
+        && let Ok(json) = serde_json::from_slice::<serde_json::Value>(&text)
+    {
+        let dir = ch.mesh_path.parent().unwrap_or(Path::new(""));
+        for key in ["buffers", "images"] {
+            for item in json[key].as_array().into_iter().flatten() {
+                if let Some(uri) = item["uri"].as_str().filter(|u| !u.starts_with("data:")) {
+                    files.push(normalize(&dir.join(uri)));
+                }
+            }
+        }
+    }
+    if ch.markers_from != plan.recipe_path {
+        files.push(ch.markers_from.clone());
+    }
+    for &ci in &ch.clips {
+        let f = &plan.clips[ci].file;
+        if !files.contains(f) {
+            files.push(f.clone());
+        }
+    }
+    files
+}
+
+/// Output files of a character, in write order: its own file, or with
+/// `output.combined` the one file every character is written into.
+pub fn character_outputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
+    output_files(plan, plan.output.combined.as_deref().unwrap_or(&ch.name))
+}
+
+/// The files written for output stem `stem`, in write order.
+pub fn output_files(plan: &Plan, stem: &str) -> Vec<PathBuf> {
+    match plan.output.format {
+        Format::Glb => vec![plan.output.dir.join(format!("{stem}.glb"))],
+        Format::Gltf => vec![
+            plan.output.dir.join(format!("{stem}.bin")),
+            plan.output.dir.join(format!("{stem}.gltf")),
+        ],
+    }
+}
+
+/// The lock file of a character (`<out>/<character>.lock`).
+pub fn lock_path(plan: &Plan, ch: &CharacterPlan) -> PathBuf {
+    plan.output.dir.join(format!("{}.lock", ch.name))
+}
+
+/// Every file a bake would write must be written once and must not be one of the bake's
+/// inputs. Paths are compared absolute and case-insensitively: `Head.glb` and `head.glb`
+/// are one file on macOS and Windows, and a recipe must bake the same everywhere.
+fn check_outputs(plan: &Plan) -> Result<()> {
+    let same = |p: &Path| {
+        let abs = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            std::env::current_dir().unwrap_or_default().join(p)
+        };
+        normalize(&abs).to_string_lossy().to_lowercase()
+    };
+    let mut inputs: BTreeMap<String, PathBuf> = BTreeMap::new();
+    inputs.insert(same(&plan.recipe_path), plan.recipe_path.clone());
+    for ch in &plan.characters {
+        for f in character_inputs(plan, ch) {
+            inputs.insert(same(&f), f);
+        }
+    }
+    let mut written: BTreeMap<String, (PathBuf, String)> = BTreeMap::new();
+    // (recipe key, who, files): the combined file once, then each character's files and
+    // lock.
+    let mut owners: Vec<(String, String, Vec<PathBuf>)> = Vec::new();
+    if let Some(stem) = &plan.output.combined {
+        let key = "output.combined".to_string();
+        owners.push((key.clone(), key, output_files(plan, stem)));
+    }
+    for (i, ch) in plan.characters.iter().enumerate() {
+        let mut outs = match plan.output.combined {
+            Some(_) => Vec::new(),
+            None => character_outputs(plan, ch),
+        };
+        outs.push(lock_path(plan, ch));
+        owners.push((
+            format!("characters[{i}].name"),
+            format!("characters[{i}]"),
+            outs,
+        ));
+    }
+    for (key, who, outs) in owners {
+        for out in outs {
+            let k = same(&out);
+            let err = |message: String| Error::RecipeKey {
+                path: plan.recipe_path.clone(),
+                key: key.clone(),
+                message,
+            };
+            if let Some(input) = inputs.get(&k) {
+                return Err(err(format!(
+                    "its output {} would overwrite the input {} (choose another output.dir or name)",
+                    out.display(),
+                    input.display()
+                )));
+            }
+            if let Some((other, j)) = written.get(&k) {
+                return Err(err(format!(
+                    "its output {} is also written by {j} as {} (names that differ only in case are one file on macOS and Windows)",
+                    out.display(),
+                    other.display()
+                )));
+            }
+            written.insert(k, (out, who.clone()));
+        }
+    }
+    Ok(())
+}
+
+/// The primitive selection of a character: the old single `primitive:`, or its
+/// `primitives:` rules (the character's `node` / `mesh_name` are their defaults).
+/// Errors are `(recipe key, message)`.
+fn mesh_select(
+    c: &CharacterSpec,
+    key: &str,
+    markers: &BTreeMap<String, MarkerSpec>,
+) -> std::result::Result<MeshSelect, (String, String)> {
+    let Some(rules) = &c.primitives else {
+        return Ok(MeshSelect {
+            node: c.node.clone(),
+            mesh: c.mesh_name.clone(),
+            primitive: c.primitive.unwrap_or(0),
+            parts: Vec::new(),
+        });
+    };
+    if c.primitive.is_some() {
+        return Err((
+            format!("{key}.primitive"),
+            "give `primitive` or `primitives`, not both".into(),
+        ));
+    }
+    if rules.is_empty() {
+        return Err((format!("{key}.primitives"), "empty list".into()));
+    }
+    let mut parts = Vec::with_capacity(rules.len());
+    for (i, r) in rules.iter().enumerate() {
+        let rkey = format!("{key}.primitives[{i}]");
+        let role = match (r.role, &r.markers) {
+            (PrimitiveRole::Rigid, Some(names)) => {
+                let mut distinct = names.clone();
+                distinct.sort();
+                distinct.dedup();
+                if distinct.len() < 3 {
+                    return Err((
+                        format!("{rkey}.markers"),
+                        format!(
+                            "{}; a rigid fit needs at least 3",
+                            crate::core::text::count(distinct.len(), "distinct marker")
+                        ),
+                    ));
+                }
+                if let Some(bad) = names.iter().find(|n| !markers.contains_key(*n)) {
+                    return Err((
+                        format!("{rkey}.markers"),
+                        format!("marker `{bad}` is not in the character's marker map"),
+                    ));
+                }
+                Role::Rigid(names.clone())
+            }
+            (PrimitiveRole::Rigid, None) => {
+                return Err((
+                    format!("{rkey}.markers"),
+                    "`role: rigid` needs `markers`: the markers it follows".into(),
+                ));
+            }
+            (_, Some(_)) => {
+                return Err((
+                    format!("{rkey}.markers"),
+                    "`markers` goes with `role: rigid` only".into(),
+                ));
+            }
+            (PrimitiveRole::Deform, None) => Role::Deform,
+            (PrimitiveRole::Exclude, None) => Role::Exclude,
+        };
+        parts.push(PartRule {
+            node: r.node.clone().or_else(|| c.node.clone()),
+            mesh: r.mesh_name.clone().or_else(|| c.mesh_name.clone()),
+            primitive: r.primitive,
+            material: r.material.clone(),
+            role,
+            key: rkey,
+        });
+    }
+    Ok(MeshSelect {
+        node: c.node.clone(),
+        mesh: c.mesh_name.clone(),
+        primitive: 0,
+        parts,
+    })
+}

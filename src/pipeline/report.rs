@@ -1,0 +1,316 @@
+//! The bake report: what was baked, how big, how long, how well. Printed as a summary on
+//! stdout and written as JSON with `--report`.
+
+use serde::Serialize;
+
+use crate::core::text::count;
+
+use crate::clean::CleanReport;
+use crate::io::mesh::check::MeshCheck;
+use crate::retarget::AlignReport;
+use crate::solve::DeformerStats;
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct BakeReport {
+    pub facebake: String,
+    pub recipe: String,
+    pub threads: usize,
+    pub characters: Vec<CharacterReport>,
+    /// `output.combined`: the one file every character was written into (absent
+    /// otherwise; each character's `output` names it too).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub combined: Option<CombinedReport>,
+    pub total_s: f64,
+    /// Peak resident memory of the process (Linux VmHWM), MiB; 0 where unknown.
+    pub peak_memory_mib: f64,
+}
+
+/// The combined file of `output.combined`.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CombinedReport {
+    pub output: String,
+    /// Bytes written (the .gltf's .bin included).
+    pub output_bytes: usize,
+    /// The characters it holds, in recipe order.
+    pub characters: Vec<String>,
+    /// Seconds to combine the characters' documents and write the file.
+    pub write_s: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CharacterReport {
+    pub name: String,
+    /// `baked`, or `up to date` (skipped: its lock matched the inputs and outputs).
+    pub status: String,
+    pub mesh: String,
+    pub output: String,
+    /// Bytes written to `output` (a `.gltf` with its `.bin`). In memory (no file) and in a
+    /// combined file: the size of the character's binary buffer.
+    pub output_bytes: usize,
+    /// Vertices of the primitive as stored (split at seams).
+    pub vertices: usize,
+    /// Vertices after welding by position: what the solve sees.
+    pub welded_vertices: usize,
+    pub triangles: usize,
+    /// Defects of the deformed primitives, and how they were handled.
+    pub mesh_check: Option<MeshCheck>,
+    /// The primitives that got targets (deformed or rigid).
+    pub parts: Vec<PartReport>,
+    pub constraints: usize,
+    pub method: String,
+    pub weights: Option<String>,
+    pub targets: usize,
+    pub target_names: Vec<String>,
+    /// Laplacian setup (absent for RBF).
+    pub solver: Option<DeformerStats>,
+    /// Vertices the jaw bulge moves (`solve.jaw_bulge`; absent when it is off or the
+    /// marker names give no chin and face frame).
+    pub jaw_bulge_vertices: Option<usize>,
+    /// Seconds: loading the target (reading the mesh, welding and checking it, resolving
+    /// the marker map; the clips are read beside it), factorization (or RBF system),
+    /// response basis, dense frames, writing.
+    pub load_s: f64,
+    pub factor_s: f64,
+    pub basis_s: f64,
+    pub solve_s: f64,
+    pub export_s: f64,
+    /// Largest distance between a constrained feature point and its goal, over all clips
+    /// and frames, mm.
+    pub max_constraint_residual_mm: f64,
+    /// `targets: basis`: how the compact basis was chosen and how well it plays.
+    pub basis: Option<BasisReport>,
+    /// `output.quantize`: how the deltas were stored and what that cost.
+    pub quantization: Option<QuantizationReport>,
+    pub clips: Vec<ClipReport>,
+    pub warnings: Vec<String>,
+}
+
+/// One primitive that got targets.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct PartReport {
+    /// `mesh `Head` primitive 1 (material `teeth`)`.
+    pub part: String,
+    /// `deform` or `rigid`.
+    pub role: String,
+    pub vertices: usize,
+    /// Rigid: the markers it follows.
+    pub markers: Vec<String>,
+    /// Rigid: worst RMS distance, over the targets, between its markers' goals and the
+    /// rigid motion fitted to them (how far they moved from rigid), mm.
+    pub marker_rms_mm_max: Option<f64>,
+}
+
+/// `output.quantize: true` (KHR_mesh_quantization), worst over the meshes.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct QuantizationReport {
+    /// Grid step of the position deltas (one code), mm of scene space.
+    pub step_mm: f64,
+    /// Guaranteed bound on a position delta's error at weight 1 (half a step per
+    /// component), mm; a blend of targets at weights w_k is within Σ|w_k| times this.
+    pub bound_mm: f64,
+    /// Largest measured error of a written position delta, mm.
+    pub max_error_mm: f64,
+    /// Largest measured error of a NORMAL or TANGENT delta component (unitless, ≤ 1/65534).
+    pub max_normal_error: f64,
+    /// Delta accessors written as SHORT/BYTE, and those left FLOAT (all-zero targets;
+    /// NORMAL deltas beyond ±1).
+    pub quantized_accessors: usize,
+    pub float_accessors: usize,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct BasisReport {
+    /// `output.basis_tolerance_mm`.
+    pub tolerance_mm: f64,
+    /// Principal components kept (targets, without the offset).
+    pub components: usize,
+    /// Whether one more target holds the components' negative range (weight 1 throughout).
+    pub offset_target: bool,
+    /// Frames the basis reproduces (all clips).
+    pub frames: usize,
+    /// Share of the frames' (uncentered) energy the kept components hold.
+    pub energy_kept: f64,
+    /// Largest share of a frame's L2 residual one vertex can carry (≤ 1).
+    pub leverage: f64,
+    /// Worst frame's truncation residual over all vertices (L2), mm.
+    pub max_l2_residual_mm: f64,
+    /// Guaranteed bound on any vertex's error in any played frame, mm.
+    pub bound_mm: f64,
+    /// Largest per-vertex distance between a played frame (keys and weights as written)
+    /// and its solve, over every frame, mm: measured exactly for the truncation, the key
+    /// reduction and the f32 weights, plus `storage_bound_mm`. Never above `tolerance_mm`.
+    pub max_error_mm: f64,
+    /// Bound on what storing the targets (f32, deltas zeroed below `zero_below_mm`) adds to
+    /// any vertex, mm (included in `max_error_mm`).
+    pub storage_bound_mm: f64,
+    /// Frames evaluated at every vertex to establish `max_error_mm`.
+    pub dense_frames: usize,
+    /// Share of all (frame, vertex) pairs evaluated; the others are bounded below the
+    /// maximum.
+    pub evaluated_share: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ClipReport {
+    pub name: String,
+    pub set: String,
+    pub file: String,
+    pub frames: usize,
+    pub rate_hz: f64,
+    /// File row of the apex frame (keyshape source).
+    pub apex_frame: usize,
+    pub clean: CleanReport,
+    pub align: Option<AlignReport>,
+    /// Per-region normalization (`solve.normalize: fapu`).
+    pub fapu: Option<crate::retarget::normalize::FapuReport>,
+    pub max_constraint_residual_mm: f64,
+    /// Keyshape mode: RMS per-vertex distance between the blend of keyshapes and the
+    /// solved frame, worst frame, mm.
+    pub fit_rms_mm_max: Option<f64>,
+    /// Animation keys written (after reduction with `output.key_tolerance_mm`).
+    pub keys: usize,
+    /// Largest marker displacement in the clip (target space), mm.
+    pub max_marker_motion_mm: f64,
+}
+
+/// Clip lines and warning lines shown per character, so the summary of a bake fits a
+/// screen; the report (`--report`, `--json`) has everything.
+const SUMMARY_CLIPS: usize = 8;
+const SUMMARY_WARNINGS: usize = 4;
+
+impl BakeReport {
+    /// A short human-readable summary.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        for c in &self.characters {
+            if c.status == "up to date" {
+                s += &format!("{}: up to date ({})\n", c.name, c.output);
+                continue;
+            }
+            s += &format!(
+                "{}: {} -> {} ({} KiB)\n  {} vertices ({} welded), {} triangles, {} constraints, {} {}\n  {} targets; load {:.3} s, factor {:.3} s, basis {:.3} s, frames {:.3} s, write {:.3} s; max constraint residual {:.3} mm\n",
+                c.name,
+                c.mesh,
+                c.output,
+                c.output_bytes.div_ceil(1024),
+                c.vertices,
+                c.welded_vertices,
+                c.triangles,
+                c.constraints,
+                c.method,
+                c.weights.as_deref().unwrap_or(""),
+                c.targets,
+                c.load_s,
+                c.factor_s,
+                c.basis_s,
+                c.solve_s,
+                c.export_s,
+                c.max_constraint_residual_mm
+            );
+            if let Some(b) = &c.basis {
+                s += &format!(
+                    "  basis: {} components{} for {} frames, max error {:.4} mm (tolerance {:.3} mm, bound {:.4} mm, {:.1}% of vertex-frames evaluated)\n",
+                    b.components,
+                    if b.offset_target { " + offset" } else { "" },
+                    b.frames,
+                    b.max_error_mm,
+                    b.tolerance_mm,
+                    b.bound_mm,
+                    b.evaluated_share * 100.0
+                );
+            }
+            for clip in c.clips.iter().take(SUMMARY_CLIPS) {
+                s += &format!(
+                    "  clip {:<14} {:>5} frames @ {:.0} Hz, apex {:>5}, residual {:.3} mm{}\n",
+                    clip.name,
+                    clip.frames,
+                    clip.rate_hz,
+                    clip.apex_frame,
+                    clip.max_constraint_residual_mm,
+                    clip.fit_rms_mm_max
+                        .map(|f| format!(", fit rms {f:.3} mm"))
+                        .unwrap_or_default()
+                );
+            }
+            if c.clips.len() > SUMMARY_CLIPS {
+                s += &format!(
+                    "  ... {} (all in --report FILE or --json)\n",
+                    count(c.clips.len() - SUMMARY_CLIPS, "more clip")
+                );
+            }
+            for w in c.warnings.iter().take(SUMMARY_WARNINGS) {
+                s += &format!("  warning: {w}\n");
+            }
+            if c.warnings.len() > SUMMARY_WARNINGS {
+                s += &format!(
+                    "  ... {} (all in --report FILE or --json)\n",
+                    count(c.warnings.len() - SUMMARY_WARNINGS, "more warning")
+                );
+            }
+        }
+        if let Some(c) = &self.combined {
+            s += &format!(
+                "combined: {} ({} KiB): {}\n",
+                c.output,
+                c.output_bytes.div_ceil(1024),
+                c.characters.join(", ")
+            );
+        }
+        let baked = self
+            .characters
+            .iter()
+            .filter(|c| c.status == "baked")
+            .count();
+        let warnings: usize = self.characters.iter().map(|c| c.warnings.len()).sum();
+        s += &format!(
+            "{baked} baked, {} up to date, {}; ",
+            self.characters.len() - baked,
+            count(warnings, "warning")
+        );
+        s += &format!(
+            "done in {:.2} s ({}, peak memory {:.0} MiB)\n",
+            self.total_s,
+            count(self.threads, "thread"),
+            self.peak_memory_mib
+        );
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_summary_counts_what_it_leaves_out() {
+        let summary = |warnings: usize| {
+            let character = CharacterReport {
+                name: "head".into(),
+                status: "baked".into(),
+                warnings: (0..warnings).map(|k| format!("warning {k}")).collect(),
+                ..Default::default()
+            };
+            BakeReport {
+                characters: vec![character],
+                ..Default::default()
+            }
+            .summary()
+        };
+        assert!(!summary(SUMMARY_WARNINGS).contains("more"));
+        let one = summary(SUMMARY_WARNINGS + 1);
+        assert!(one.contains("  ... 1 more warning (all in"), "{one}");
+        let two = summary(SUMMARY_WARNINGS + 2);
+        assert!(two.contains("  ... 2 more warnings (all in"), "{two}");
+        assert!(summary(1).contains("1 baked, 0 up to date, 1 warning; "));
+        assert!(two.contains(&format!("{} warnings; ", SUMMARY_WARNINGS + 2)));
+        let threads = |threads: usize| {
+            BakeReport {
+                threads,
+                ..Default::default()
+            }
+            .summary()
+        };
+        assert!(threads(1).contains("(1 thread, peak"), "{}", threads(1));
+        assert!(threads(2).contains("(2 threads, peak"), "{}", threads(2));
+    }
+}

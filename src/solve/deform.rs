@@ -1,0 +1,245 @@
+//! The Laplacian clone as a recipe sets it up, shared by `bake` and `eval`: soft marker
+//! constraints, anchors far from the markers, the optional RBF prior, the response basis.
+//!
+//! The RBF prior (`solve.rbf_prior`, β) adds `λ² ||U − U_rbf||²` to the Laplacian energy,
+//! `U_rbf = P d` the RBF clone of the same markers: the Laplacian keeps the mesh's
+//! connectivity (lips are separate sheets, so a jaw opening does not drag the upper lip),
+//! the RBF field supplies the smooth spread between markers that the Laplacian alone lacks
+//! (see docs/eval.md for the measurements). Both are linear in `d`, so the bake's `U = B d`
+//! fast path is unchanged: `B = A⁻¹ (Sᵀ W² + λ² P)`, with `λ² I` in `A`.
+//!
+//! λ is made resolution-independent: `λ = β (h / s)²`, `h` the mean edge length of the
+//! mesh and `s` the median marker spacing. A row-normalized Laplacian of a smooth field
+//! scales as `h²` (a second difference), so `||L U||² / λ²` does not change when the same
+//! surface is meshed finer; `s` is the scale on which the markers say anything.
+//!
+//! The tension (`solve.tension`, γ) adds a membrane term `μ Σ_i Σ_(j in N(i)) |w_ij|
+//! |u_i − u_j|²` to the bending energy `||L U||²`: a thin plate under tension. Alone, the
+//! bending energy continues the motion linearly past the last marker (natural boundary
+//! conditions), so the face's border and the free lip edges overshoot; the membrane term
+//! makes it level off over a length of about `s / √γ`. The same count as above gives
+//! `μ = γ (h / s)²`: the membrane sum is `∫|∇u|²` whatever `h`, the bending sum `h² ∫(∇²u)²`.
+//!
+//! The far pull (`solve.far_pull`, κ) adds `a² Σ_(i far) |u_i|²`, `a = κ (h / s)²`, over the
+//! vertices farther than `far_pull_beyond` marker spacings from every marker: where no
+//! marker says anything the face is pulled softly toward rest instead of following the
+//! smooth continuation of the markers, which overshoots there (on the ICT eval the clone
+//! moved the temples 2.5–4.5 mm where the truth moves ~1 mm, and the skin under the chin
+//! ~14 mm where it moves 7–14). A diagonal term in `A`: no cost per frame. The prior still
+//! holds those vertices; the anchors (`anchor_beyond`) replace both.
+
+use crate::core::geom::{self, V3};
+use crate::retarget;
+use crate::solve::basis::ResponseBasis;
+use crate::solve::laplacian::WeightScheme;
+use crate::solve::rbf::{self, RbfKernel};
+use crate::solve::{Constraint, Deformer, Prior, SolveError, UnconstrainedPolicy};
+
+/// The Laplacian settings of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaplacianSetup {
+    pub weights: WeightScheme,
+    /// Multiplies each marker's own weight.
+    pub constraint_weight: f64,
+    /// Anchors beyond this many marker spacings (0: none), at `anchor_weight`.
+    pub anchor_beyond: f64,
+    pub anchor_weight: f64,
+    /// β of the RBF prior (0: none), with the RBF kernel it uses.
+    pub rbf_prior: f64,
+    pub rbf_kernel: RbfKernel,
+    /// γ of the tension (membrane) term (0: none): `μ = γ (h / s)²`, see the module docs.
+    pub tension: f64,
+    /// κ of the far pull (0: none): vertices beyond `far_pull_beyond` marker spacings from
+    /// every marker are pulled toward rest at weight `κ (h / s)²`, see the module docs.
+    pub far_pull: f64,
+    pub far_pull_beyond: f64,
+    /// ν of the incompressible skin where no marker reaches (0: none), see
+    /// [`crate::solve::incompressible`]; applied by `Deformer::refine_incompressible`.
+    pub incompressible: f64,
+}
+
+/// A factored deformer and its response basis.
+pub struct Built {
+    pub deformer: Deformer,
+    pub basis: ResponseBasis,
+    /// Vertices anchored at rest (beyond `anchor_beyond`) and the radius used, metres.
+    pub anchored: usize,
+    pub anchor_radius: f64,
+    /// λ of the RBF prior, when there is one.
+    pub prior_lambda: Option<f64>,
+    /// Vertices under the far pull, its weight `κ (h / s)²` and where it starts, metres.
+    pub far_pulled: usize,
+    pub far_pull_weight: f64,
+    pub far_pull_radius: f64,
+}
+
+/// Why the setup failed.
+#[derive(Debug, thiserror::Error)]
+pub enum DeformError {
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    #[error("rbf prior: {0}")]
+    Rbf(#[from] rbf::RbfError),
+}
+
+/// Mean length of the mesh's edges (each undirected edge once; 0 without triangles).
+pub fn mean_edge_length(positions: &[V3], triangles: &[[u32; 3]]) -> f64 {
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    if edges.is_empty() {
+        return 0.0;
+    }
+    edges
+        .iter()
+        .map(|&(a, b)| geom::dist(positions[a as usize], positions[b as usize]))
+        .sum::<f64>()
+        / edges.len() as f64
+}
+
+/// `λ = β (h / s)²` (see the module docs); 0 when β is 0 or the spacing is undefined.
+pub fn prior_lambda(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], beta: f64) -> f64 {
+    beta.max(0.0) * resolution_scale(positions, triangles, points)
+}
+
+/// `μ = γ (h / s)²`, the tension's weight (see the module docs).
+pub fn tension_mu(positions: &[V3], triangles: &[[u32; 3]], points: &[V3], gamma: f64) -> f64 {
+    gamma.max(0.0) * resolution_scale(positions, triangles, points)
+}
+
+/// `(h / s)²`, h the mean edge length and s the median marker spacing; 0 when the spacing
+/// is undefined.
+fn resolution_scale(positions: &[V3], triangles: &[[u32; 3]], points: &[V3]) -> f64 {
+    let s = retarget::median_spacing(points);
+    if s <= 0.0 {
+        return 0.0;
+    }
+    let h = mean_edge_length(positions, triangles);
+    (h / s) * (h / s)
+}
+
+/// Builds the deformer and basis. `stencils[k]`, `marker_weight[k]` and `points[k]` are
+/// marker k's stencil on the welded mesh, its own weight and its rest position.
+pub fn build(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    stencils: &[Vec<(u32, f64)>],
+    marker_weight: &[f64],
+    points: &[V3],
+    setup: &LaplacianSetup,
+    policy: UnconstrainedPolicy,
+) -> Result<Built, DeformError> {
+    let constraints: Vec<Constraint> = stencils
+        .iter()
+        .zip(marker_weight)
+        .map(|(s, &w)| Constraint {
+            stencil: s.clone(),
+            weight: setup.constraint_weight * w,
+        })
+        .collect();
+    // Each vertex's distance to its nearest marker, once: the anchors and the far pull
+    // both start beyond a multiple of the marker spacing.
+    let spacing = retarget::median_spacing(points);
+    let nearest: Vec<f64> =
+        if setup.anchor_beyond > 0.0 || setup.far_pull > 0.0 || setup.incompressible > 0.0 {
+            retarget::nearest_distances(positions, points)
+        } else {
+            Vec::new()
+        };
+    let beyond = |radius: f64| {
+        nearest
+            .iter()
+            .enumerate()
+            .filter(move |&(_, &d)| d > radius)
+            .map(|(v, _)| v as u32)
+    };
+    let (mut anchors, anchor_radius) = if setup.anchor_beyond > 0.0 {
+        let radius = setup.anchor_beyond * spacing;
+        let a: Vec<(u32, f64)> = beyond(radius).map(|v| (v, setup.anchor_weight)).collect();
+        (a, radius)
+    } else {
+        (Vec::new(), 0.0)
+    };
+    let anchored = anchors.len();
+    // λ and μ share the mesh's (h / s)²: one pass over the edges.
+    let scale = if setup.rbf_prior > 0.0
+        || setup.tension > 0.0
+        || setup.far_pull > 0.0
+        || setup.incompressible > 0.0
+    {
+        resolution_scale(positions, triangles, points)
+    } else {
+        0.0
+    };
+    let lambda = setup.rbf_prior.max(0.0) * scale;
+    // The prior holds every vertex the anchors do not: an anchored vertex stays at rest
+    // (the RBF field is not zero far from the markers; pulled toward it, the back of the
+    // demo head moved 0.1 mm).
+    let mut held = vec![true; positions.len()];
+    for &(v, _) in &anchors {
+        held[v as usize] = false;
+    }
+    // The far pull: the vertices the anchors do not hold, beyond its radius.
+    let far_pull_weight = setup.far_pull.max(0.0) * scale;
+    let far_pull_radius = setup.far_pull_beyond * spacing;
+    let mut far_pulled = 0;
+    if far_pull_weight > 0.0 {
+        for v in beyond(far_pull_radius) {
+            if held[v as usize] {
+                anchors.push((v, far_pull_weight));
+                far_pulled += 1;
+            }
+        }
+    }
+    let prior = if lambda > 0.0 {
+        anchors.extend(
+            (0..positions.len() as u32)
+                .filter(|&v| held[v as usize])
+                .map(|v| (v, lambda)),
+        );
+        Some(rbf::response_basis(positions, points, setup.rbf_kernel)?)
+    } else {
+        None
+    };
+    let mut deformer = Deformer::with_anchors(
+        positions,
+        triangles,
+        setup.weights,
+        &constraints,
+        &anchors,
+        setup.tension.max(0.0) * scale,
+        policy,
+    )?;
+    // `anchors` also holds the far pull's and the prior's diagonal terms.
+    deformer.stats.anchored_vertices = anchored;
+    deformer.stats.far_pulled_vertices = far_pulled;
+    if setup.incompressible > 0.0 {
+        deformer.set_incompressible(crate::solve::incompressible::rows(
+            positions,
+            triangles,
+            &nearest,
+            spacing,
+            setup.incompressible * scale,
+        ));
+    }
+    let basis = deformer.response_basis_with_prior(prior.map(|field| Prior {
+        field,
+        lambda,
+        held: &held,
+    }));
+    Ok(Built {
+        deformer,
+        basis,
+        anchored,
+        anchor_radius,
+        prior_lambda: (lambda > 0.0).then_some(lambda),
+        far_pulled,
+        far_pull_weight,
+        far_pull_radius,
+    })
+}

@@ -1,0 +1,677 @@
+//! `facebake eval` on a capture recipe: a real capture cloned onto a real target with
+//! every method, as a contact sheet to look at (there is no ground truth to measure).
+//!
+//! A capture recipe (YAML, version 1, recognized by its top-level `capture:` key) names a
+//! bake recipe; each method is that bake run in memory ([`crate::pipeline::bake::solve_in_memory`])
+//! with the recipe's `solve:` section replaced, so every cell shows what `facebake bake`
+//! would write with that method. Columns are the bake's clips at their apex frames (found
+//! once, by the first method, and held for the others so every row shows the same frame).
+//! See docs/eval.md, "The real capture on Lee Perry-Smith and Suzanne".
+//!
+//! ```text
+//! capture recipe ─▶ bake recipe ─(per method: solve section replaced)─▶ Solved targets
+//!   ─▶ |U| per vertex (mm of the performer's face) ─▶ table / JSON / contact sheet
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::capture_sheet::{self, CaptureSheet, SheetColumn, SheetRow};
+use super::recipe::Method;
+use crate::core::error::{Error, Result};
+use crate::core::geom::{self, V3};
+use crate::pipeline::bake::{self, Solved};
+use crate::pipeline::recipe::{self, ApexSpec, SolveSpec, TargetsMode};
+
+/// The capture recipe file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureRecipe {
+    /// Schema version; must be 1.
+    pub version: u32,
+    /// Name in the table and on the sheet (default: the character's).
+    #[serde(default)]
+    pub name: Option<String>,
+    pub capture: CaptureSpec,
+    /// Rows (default: convex, cotangent, uniform, rbf, default).
+    #[serde(default = "default_methods")]
+    pub methods: Vec<Method>,
+    /// JSON report (the CLI's `--report` overrides it).
+    #[serde(default)]
+    pub report: Option<PathBuf>,
+    /// Markdown file to write the table of largest |U| and flipped triangles into, between
+    /// this eval's markers (replaced in place, appended when absent).
+    #[serde(default)]
+    pub markdown: Option<PathBuf>,
+    #[serde(default)]
+    pub sheet: Option<CaptureSheetSpec>,
+}
+
+/// What is cloned onto what: a bake recipe, one of its characters, some of its clips.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureSpec {
+    /// Bake recipe, relative to this file.
+    pub bake: PathBuf,
+    /// Character of the bake recipe (default: its first).
+    #[serde(default)]
+    pub character: Option<String>,
+    /// Columns: clip names, in order (default: every clip of the character).
+    #[serde(default)]
+    pub clips: Option<Vec<String>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureSheetSpec {
+    /// PNG to write, relative to this file.
+    pub path: PathBuf,
+    /// Height of one render, pixels (default 150).
+    #[serde(default = "default_cell")]
+    pub cell_height: u32,
+    /// |U| at the top of the colour scale, mm of the performer's face (default 20).
+    #[serde(default = "default_motion_scale")]
+    pub motion_scale_mm: f64,
+    /// Camera yaw and pitch from the face's front, degrees (default 0).
+    #[serde(default)]
+    pub yaw_deg: f64,
+    #[serde(default)]
+    pub pitch_deg: f64,
+}
+
+fn default_methods() -> Vec<Method> {
+    vec![
+        Method::Convex,
+        Method::Cotangent,
+        Method::Uniform,
+        Method::Rbf,
+        Method::Default,
+    ]
+}
+fn default_cell() -> u32 {
+    150
+}
+fn default_motion_scale() -> f64 {
+    20.0
+}
+
+/// Whether `text` is a capture recipe (a mapping with a top-level `capture:` key).
+pub fn is_capture_recipe_text(text: &str) -> bool {
+    serde_norway::from_str::<serde_norway::Value>(text)
+        .ok()
+        .and_then(|v| v.as_mapping().map(|m| m.contains_key("capture")))
+        .unwrap_or(false)
+}
+
+/// Whether the file at `path` is a capture recipe (unreadable files are not: the eval
+/// recipe loader then reports them).
+pub fn is_capture_recipe(path: &Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| is_capture_recipe_text(&t))
+}
+
+/// One clip (column) of the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaptureClip {
+    pub name: String,
+    /// File row of the apex (0-based), held for every method.
+    pub apex_frame: usize,
+    /// Scene metres per metre of the performer's face (the clip's alignment).
+    pub align_scale: f64,
+    /// Largest marker motion at the apex, mm of the performer's face.
+    pub marker_max_mm: f64,
+}
+
+/// One cell of the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaptureRow {
+    pub method: String,
+    pub clip: String,
+    /// Largest and RMS |U| over the vertices, mm of the performer's face.
+    pub max_mm: Option<f64>,
+    pub rms_mm: Option<f64>,
+    /// Triangles whose normal turned by more than 90° from the rest mesh's.
+    pub flipped: Option<usize>,
+    /// Why the method failed, when it did.
+    pub error: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaptureReport {
+    pub name: String,
+    pub bake_recipe: String,
+    pub character: String,
+    pub mesh: String,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub markers: usize,
+    pub clips: Vec<CaptureClip>,
+    pub rows: Vec<CaptureRow>,
+}
+
+impl CaptureReport {
+    /// The plain-text table `facebake eval` prints.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "facebake eval (capture) {}: {} onto {} ({} vertices, {} markers); |U| in mm of the performer's face\n",
+            self.name, self.bake_recipe, self.mesh, self.vertices, self.markers
+        );
+        s += &format!(
+            "{:<10} {:<14} {:>7} {:>9} {:>9} {:>7}\n",
+            "method", "clip", "apex", "max |U|", "rms |U|", "flipped"
+        );
+        for r in &self.rows {
+            let apex = self
+                .clips
+                .iter()
+                .find(|c| c.name == r.clip)
+                .map_or(0, |c| c.apex_frame);
+            match (&r.error, r.max_mm, r.rms_mm, r.flipped) {
+                (None, Some(max), Some(rms), Some(f)) => {
+                    s += &format!(
+                        "{:<10} {:<14} {:>7} {:>9.2} {:>9.2} {:>7}\n",
+                        r.method, r.clip, apex, max, rms, f
+                    )
+                }
+                (e, ..) => {
+                    s += &format!(
+                        "{:<10} {:<14} {:>7} failed: {}\n",
+                        r.method,
+                        r.clip,
+                        apex,
+                        e.as_deref().unwrap_or("no result")
+                    )
+                }
+            }
+        }
+        s += "markers (what the capture asks for, max mm):";
+        for c in &self.clips {
+            s += &format!(" {} {:.2};", c.name, c.marker_max_mm);
+        }
+        s += "\n";
+        s
+    }
+
+    /// The Markdown table `markdown:` writes: a row per method, a column per clip, each
+    /// cell the largest |U| and the flipped triangles; first the largest marker motion.
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "*`facebake eval` of {} onto {} ({} vertices): largest |U| (mm of the performer's face) / flipped triangles; \"markers\": the largest marker motion the capture asks for.*\n\n",
+            self.bake_recipe, self.mesh, self.vertices
+        );
+        s += &format!("| {} |", self.name);
+        for c in &self.clips {
+            s += &format!(" {} |", c.name);
+        }
+        s += "\n|---|";
+        s += &"---|".repeat(self.clips.len());
+        s += "\n| markers |";
+        for c in &self.clips {
+            s += &format!(" {:.1} |", c.marker_max_mm);
+        }
+        s += "\n";
+        let mut methods: Vec<&str> = Vec::new();
+        for r in &self.rows {
+            if !methods.contains(&r.method.as_str()) {
+                methods.push(&r.method);
+            }
+        }
+        for m in methods {
+            s += &format!("| {m} |");
+            for c in &self.clips {
+                let cell = self.rows.iter().find(|r| r.method == m && r.clip == c.name);
+                match cell.and_then(|r| Some((r.max_mm?, r.flipped?))) {
+                    Some((max, flipped)) => s += &format!(" {max:.1} / {flipped} |"),
+                    None => s += " failed |",
+                }
+            }
+            s += "\n";
+        }
+        s
+    }
+}
+
+/// What [`run`] produced.
+#[derive(Debug, Clone)]
+pub struct CaptureOutput {
+    pub report: CaptureReport,
+    pub written: Vec<PathBuf>,
+    /// Where the sheet's cells are, when one was drawn.
+    pub layout: Option<capture_sheet::Layout>,
+}
+
+/// The solve section of one row. Everything about the data (`align`, `normalize`,
+/// `unconstrained`) is the bake recipe's; the method settings are either the bake's
+/// defaults (`default`) or the paper's plain method: the refinements off, as the eval's
+/// plain rows (src/eval/recipe.rs).
+pub fn solve_spec(method: Method, recipe: &SolveSpec) -> SolveSpec {
+    let data = SolveSpec {
+        align: recipe.align,
+        normalize: recipe.normalize,
+        unconstrained: recipe.unconstrained,
+        ..SolveSpec::default()
+    };
+    let plain = |weights| SolveSpec {
+        method: recipe::Method::Laplacian,
+        weights,
+        anchor_beyond: 0.0,
+        rotations: 0,
+        rbf_prior: 0.0,
+        tension: 0.0,
+        far_pull: 0.0,
+        incompressible: Some(0.0),
+        jaw_bulge: Some(0.0),
+        ..data.clone()
+    };
+    use crate::solve::laplacian::WeightScheme;
+    match method {
+        Method::Default => data,
+        Method::Convex => plain(WeightScheme::Convex),
+        Method::Cotangent => plain(WeightScheme::Cotangent),
+        Method::Uniform => plain(WeightScheme::Uniform),
+        Method::Rbf => SolveSpec {
+            method: recipe::Method::Rbf,
+            ..data
+        },
+    }
+}
+
+fn key_err(path: &Path, key: &str, message: String) -> Error {
+    Error::RecipeKey {
+        path: path.into(),
+        key: key.into(),
+        message,
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Runs a capture recipe. `report_override` overrides the recipe's `report`; `out_dir` writes the
+/// outputs there under their file names; `no_sheet` skips the picture.
+pub fn run(
+    recipe_path: &Path,
+    report_override: Option<&Path>,
+    out_dir: Option<&Path>,
+    no_sheet: bool,
+) -> Result<CaptureOutput> {
+    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
+    recipe::check_version(&text, recipe_path, "capture recipe ")?;
+    let r: CaptureRecipe = recipe::from_yaml(&text, recipe_path)?;
+    if r.methods.is_empty() {
+        return Err(key_err(recipe_path, "methods", "no methods".into()));
+    }
+    for (k, m) in r.methods.iter().enumerate() {
+        if r.methods[..k].contains(m) {
+            return Err(key_err(
+                recipe_path,
+                &format!("methods[{k}]"),
+                format!("`{}` is listed twice", m.as_str()),
+            ));
+        }
+    }
+    if let Some(s) = &r.sheet {
+        if !(s.motion_scale_mm.is_finite() && s.motion_scale_mm > 0.0) {
+            return Err(key_err(
+                recipe_path,
+                "sheet.motion_scale_mm",
+                format!("{} must be a positive number", s.motion_scale_mm),
+            ));
+        }
+        if s.cell_height < 16 {
+            return Err(key_err(
+                recipe_path,
+                "sheet.cell_height",
+                format!("{} pixels is too small (at least 16)", s.cell_height),
+            ));
+        }
+    }
+    let dir = recipe_path.parent().unwrap_or(Path::new(""));
+    let bake_path = crate::core::paths::normalize(&dir.join(&r.capture.bake));
+    let bake_text = std::fs::read_to_string(&bake_path).map_err(|e| {
+        key_err(
+            recipe_path,
+            "capture.bake",
+            format!("cannot read the bake recipe {}: {e}", bake_path.display()),
+        )
+    })?;
+    let bake_recipe = recipe::parse(&bake_text, &bake_path)?;
+
+    // The plan of one method: the bake recipe with its solve section replaced, one
+    // character, the chosen clips in the chosen order, keyshapes only.
+    let plan_for = |method: Method| -> Result<recipe::plan::Plan> {
+        let mut rr = bake_recipe.clone();
+        rr.solve = solve_spec(method, &bake_recipe.solve);
+        let mut plan = recipe::plan::resolve(rr, &bake_path, None)?;
+        let ci = match &r.capture.character {
+            None => 0,
+            Some(name) => plan
+                .characters
+                .iter()
+                .position(|c| &c.name == name)
+                .ok_or_else(|| {
+                    key_err(
+                        recipe_path,
+                        "capture.character",
+                        format!("no character `{name}` in {}", bake_path.display()),
+                    )
+                })?,
+        };
+        let mut ch = plan.characters.swap_remove(ci);
+        if let Some(names) = &r.capture.clips {
+            let mut picked = Vec::new();
+            for (k, n) in names.iter().enumerate() {
+                let Some(&i) = ch.clips.iter().find(|&&i| &plan.clips[i].name == n) else {
+                    return Err(key_err(
+                        recipe_path,
+                        &format!("capture.clips[{k}]"),
+                        format!("character `{}` has no clip `{n}`", ch.name),
+                    ));
+                };
+                picked.push(i);
+            }
+            ch.clips = picked;
+        }
+        if ch.clips.is_empty() {
+            return Err(key_err(recipe_path, "capture.clips", "no clips".into()));
+        }
+        plan.characters = vec![ch];
+        plan.output.targets = TargetsMode::Keyshapes;
+        plan.output.animations = false;
+        plan.output.normals = false;
+        plan.output.quantize = false;
+        Ok(plan)
+    };
+
+    // The first method finds the apexes; the others are held to them.
+    let mut apexes: Option<Vec<(usize, usize)>> = None;
+    let mut solved: Vec<(Method, std::result::Result<bake::BakedCharacter, String>)> = Vec::new();
+    for &m in &r.methods {
+        let mut plan = plan_for(m)?;
+        if let Some(a) = &apexes {
+            for &(ci, frame) in a {
+                plan.clips[ci].apex = ApexSpec::Frame(frame);
+            }
+        }
+        let res = bake::solve_in_memory(&plan).map(|mut v| v.remove(0));
+        match res {
+            Ok(b) => {
+                if apexes.is_none() {
+                    apexes = Some(
+                        plan.characters[0]
+                            .clips
+                            .iter()
+                            .zip(&b.report.clips)
+                            .map(|(&ci, c)| (ci, c.apex_frame))
+                            .collect(),
+                    );
+                }
+                solved.push((m, Ok(b)));
+            }
+            // A recipe or data problem fails every method alike: stop on it. Only the
+            // solve itself is allowed to fail one row.
+            Err(e @ Error::Solve { .. }) => solved.push((m, Err(e.to_string()))),
+            Err(e) => return Err(e),
+        }
+    }
+    let Some(first) = solved.iter().find_map(|(_, b)| b.as_ref().ok()) else {
+        return Err(Error::Solve {
+            character: r.name.clone().unwrap_or_default(),
+            message: format!(
+                "every method failed: {}",
+                solved
+                    .iter()
+                    .filter_map(|(m, b)| b.as_ref().err().map(|e| format!("{}: {e}", m.as_str())))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        });
+    };
+    let base: &Solved = first.solved.as_ref().expect("solve_in_memory keeps it");
+    let to_scene = base.to_scene;
+    let rest: Vec<V3> = base
+        .mesh
+        .positions
+        .iter()
+        .map(|&p| to_scene.apply(p))
+        .collect();
+    let triangles = base.mesh.triangles.clone();
+    let markers: Vec<(String, V3)> = base
+        .markers
+        .iter()
+        .map(|(n, p)| (n.clone(), to_scene.apply(*p)))
+        .collect();
+    let columns: Vec<SheetColumn> = first
+        .report
+        .clips
+        .iter()
+        .zip(&base.targets)
+        .map(|(c, t)| SheetColumn {
+            title: format!("{} (frame {})", c.name, c.apex_frame),
+            name: c.name.clone(),
+            apex_frame: c.apex_frame,
+            align_scale: c.align.as_ref().map_or(1.0, |a| a.scale),
+            marker_motion: t
+                .markers
+                .iter()
+                .map(|&d| to_scene.apply_vector(d))
+                .collect(),
+        })
+        .collect();
+    let rows: Vec<SheetRow> = solved
+        .iter()
+        .map(|(m, b)| SheetRow {
+            label: m.as_str().to_string(),
+            result: match b {
+                Ok(b) => Ok(b
+                    .solved
+                    .as_ref()
+                    .expect("solve_in_memory keeps it")
+                    .targets
+                    .iter()
+                    .map(|t| {
+                        t.displacement
+                            .iter()
+                            .map(|&u| to_scene.apply_vector(u))
+                            .collect()
+                    })
+                    .collect()),
+                Err(e) => Err(e.clone()),
+            },
+        })
+        .collect();
+    let name = r.name.clone().unwrap_or_else(|| first.report.name.clone());
+    let sheet = CaptureSheet {
+        rest,
+        triangles,
+        markers,
+        columns,
+        rows,
+    };
+    let report = CaptureReport {
+        name: name.clone(),
+        bake_recipe: file_name(&bake_path),
+        character: first.report.name.clone(),
+        mesh: file_name(Path::new(&first.report.mesh)),
+        vertices: sheet.rest.len(),
+        triangles: sheet.triangles.len(),
+        markers: sheet.markers.len(),
+        clips: sheet
+            .columns
+            .iter()
+            .map(|c| CaptureClip {
+                name: c.name.clone(),
+                apex_frame: c.apex_frame,
+                align_scale: c.align_scale,
+                marker_max_mm: c.marker_max_mm(),
+            })
+            .collect(),
+        rows: measure(&sheet),
+    };
+
+    let redirect = |p: &Path| match (out_dir, p.file_name()) {
+        (Some(d), Some(f)) => d.join(f),
+        _ => crate::core::paths::normalize(&dir.join(p)),
+    };
+    let mut written = Vec::new();
+    let mut layout = None;
+    let report_path = report_override
+        .map(Path::to_path_buf)
+        .or_else(|| r.report.as_deref().map(redirect));
+    if let Some(p) = report_path {
+        let text = serde_json::to_string_pretty(&report).expect("the report serializes");
+        super::write_file(&p, format!("{text}\n").as_bytes())?;
+        written.push(p);
+    }
+    if let Some(md) = &r.markdown {
+        let p = redirect(md);
+        super::write_markdown_block(&p, &format!("capture {name}"), &report.markdown())?;
+        written.push(p);
+    }
+    if let (Some(s), false) = (&r.sheet, no_sheet) {
+        let opts = capture_sheet::Options {
+            title: format!(
+                "facebake eval {name}: {} onto {} ({} vertices, {} markers)",
+                file_name(&bake_path),
+                report.mesh,
+                report.vertices,
+                report.markers
+            ),
+            cell_height: s.cell_height,
+            motion_scale_mm: s.motion_scale_mm,
+            yaw_deg: s.yaw_deg,
+            pitch_deg: s.pitch_deg,
+        };
+        let img = capture_sheet::draw(&sheet, &opts).map_err(|message| Error::Solve {
+            character: name.clone(),
+            message,
+        })?;
+        let p = redirect(&s.path);
+        crate::tools::preview::write_png(&p, &img)?;
+        written.push(p);
+        layout = capture_sheet::sheet_layout(&sheet, &opts).ok();
+    }
+    Ok(CaptureOutput {
+        report,
+        written,
+        layout,
+    })
+}
+
+/// The numbers of every cell: |U| in mm of the performer's face, flipped triangles.
+fn measure(sheet: &CaptureSheet) -> Vec<CaptureRow> {
+    let mut out = Vec::new();
+    for row in &sheet.rows {
+        for (k, c) in sheet.columns.iter().enumerate() {
+            let cell = match &row.result {
+                Ok(fields) => {
+                    let (max, rms, flipped) =
+                        motion_stats(&sheet.rest, &sheet.triangles, &fields[k]);
+                    CaptureRow {
+                        method: row.label.clone(),
+                        clip: c.name.clone(),
+                        max_mm: Some(c.mm(max)),
+                        rms_mm: Some(c.mm(rms)),
+                        flipped: Some(flipped),
+                        error: None,
+                    }
+                }
+                Err(e) => CaptureRow {
+                    method: row.label.clone(),
+                    clip: c.name.clone(),
+                    max_mm: None,
+                    rms_mm: None,
+                    flipped: None,
+                    error: Some(e.clone()),
+                },
+            };
+            out.push(cell);
+        }
+    }
+    out
+}
+
+/// Largest and RMS length of `u`, and the count of [`flipped_triangles`].
+pub fn motion_stats(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> (f64, f64, usize) {
+    let (mut max, mut s2) = (0.0f64, 0.0);
+    for &d in u {
+        let n = geom::norm(d);
+        max = max.max(n);
+        s2 += n * n;
+    }
+    let flipped = geom::flipped_triangles(rest, triangles, u)
+        .iter()
+        .filter(|&&f| f)
+        .count();
+    (max, (s2 / u.len().max(1) as f64).sqrt(), flipped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_capture_recipe_is_told_apart_by_its_capture_key() {
+        assert!(is_capture_recipe_text(
+            "version: 1\ncapture: { bake: demo.yaml }\n"
+        ));
+        assert!(!is_capture_recipe_text("version: 1\nname: x\nsource: {}\n"));
+        assert!(!is_capture_recipe_text("- a list\n"));
+        assert!(!is_capture_recipe_text(": not yaml ["));
+    }
+
+    #[test]
+    fn plain_rows_turn_the_refinements_off_and_default_keeps_the_data_settings() {
+        let recipe = SolveSpec {
+            align: recipe::Align::Scale,
+            rotations: 7,
+            ..SolveSpec::default()
+        };
+        let c = solve_spec(Method::Cotangent, &recipe);
+        assert_eq!(c.weights, crate::solve::laplacian::WeightScheme::Cotangent);
+        assert_eq!(
+            (
+                c.anchor_beyond,
+                c.rotations,
+                c.rbf_prior,
+                c.tension,
+                c.far_pull
+            ),
+            (0.0, 0, 0.0, 0.0, 0.0)
+        );
+        // The rows are keyshapes, where the skin and the jaw bulge are on unless set:
+        // plain means off.
+        assert_eq!(c.incompressible_for(recipe::TargetsMode::Keyshapes), 0.0);
+        assert_eq!(c.jaw_bulge_for(recipe::TargetsMode::Keyshapes), 0.0);
+        assert_eq!(c.align, recipe::Align::Scale);
+        let d = solve_spec(Method::Default, &recipe);
+        assert_eq!(
+            d,
+            SolveSpec {
+                align: recipe::Align::Scale,
+                ..SolveSpec::default()
+            }
+        );
+        assert_eq!(
+            d.jaw_bulge_for(recipe::TargetsMode::Keyshapes),
+            recipe::DEFAULT_JAW_BULGE
+        );
+        assert_eq!(solve_spec(Method::Rbf, &recipe).method, recipe::Method::Rbf);
+    }
+
+    #[test]
+    fn flips_are_counted_against_the_rest_mesh() {
+        let rest = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let tri = [[0u32, 1, 2]];
+        let still = [[0.0; 3]; 3];
+        assert_eq!(motion_stats(&rest, &tri, &still), (0.0, 0.0, 0));
+        // Vertex 2 pulled through the opposite edge: the triangle turns over.
+        let through = [[0.0; 3], [0.0; 3], [0.0, -2.0, 0.0]];
+        let (max, rms, flipped) = motion_stats(&rest, &tri, &through);
+        assert_eq!((max, flipped), (2.0, 1));
+        assert!((rms - (4.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
+}

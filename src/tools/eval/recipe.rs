@@ -1,0 +1,1046 @@
+//! The eval recipe (YAML, version 1): schema, parsing with line:column errors, and
+//! resolution into an [`EvalPlan`] of absolute paths, defaults and checked names.
+//! See docs/eval.md for the reference and recipes/eval/ for examples.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use serde::de::{self, IntoDeserializer, MapAccess, SeqAccess, Visitor};
+
+use crate::core::error::{Error, Result};
+use crate::core::paths::normalize;
+use crate::io::mocap::Units;
+use crate::pipeline::recipe::DEFAULT_CONSTRAINT_WEIGHT;
+use crate::solve::rbf::RbfKernel;
+
+/// The whole eval recipe file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalRecipe {
+    /// Schema version; must be 1.
+    pub version: u32,
+    /// Name used in the report and on the contact sheet.
+    pub name: String,
+    pub source: SourceSpec,
+    /// Methods to compare (default: convex, cotangent, uniform, rbf).
+    #[serde(default = "default_methods")]
+    pub methods: Vec<MethodSpec>,
+    /// Targets the markers are cloned onto (default: same, subdivided).
+    #[serde(default = "default_targets")]
+    pub targets: Vec<TargetKind>,
+    /// A vertex farther than this from every marker (rest mesh, straight line) belongs to
+    /// the "far" region that no marker reaches (default 30 mm; keep it above the marker
+    /// spacing, or the gaps between markers count as far).
+    #[serde(default = "default_far")]
+    pub far_from_markers_mm: f64,
+    /// Composed expressions (the six basic ones).
+    #[serde(default)]
+    pub expressions: Vec<ExpressionSpec>,
+    /// Every shape on its own too: `all`, `none` (default) or a list of names.
+    #[serde(default)]
+    pub single_shapes: SingleShapes,
+    /// How `facebake eval --place-markers` builds the marker map.
+    #[serde(default)]
+    pub placement: Option<PlacementSpec>,
+    #[serde(default)]
+    pub outputs: OutputsSpec,
+}
+
+/// The ground-truth face: a neutral mesh and a folder of shapes on its topology.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SourceSpec {
+    /// Neutral OBJ.
+    pub neutral: PathBuf,
+    /// Folder of `<shape>.obj` files, absolute meshes with the neutral's vertex order.
+    pub shapes: PathBuf,
+    /// Units of the OBJ coordinates.
+    pub units: Units,
+    /// Marker map on the neutral (`markers:` mapping, as in a bake recipe).
+    pub markers: PathBuf,
+}
+
+/// A cloning method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Laplacian, mean-value ("convex") weights: the seed paper's method.
+    Convex,
+    /// Laplacian, cotangent weights.
+    Cotangent,
+    /// Laplacian, uniform weights.
+    Uniform,
+    /// RBF cloning (Noh & Neumann 2001).
+    Rbf,
+    /// Whatever `facebake bake` does with an empty `solve:` section (resolved from
+    /// [`crate::pipeline::recipe::SolveSpec::default`], so it follows the defaults as they change).
+    Default,
+}
+
+impl Method {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Convex => "convex",
+            Method::Cotangent => "cotangent",
+            Method::Uniform => "uniform",
+            Method::Rbf => "rbf",
+            Method::Default => "default",
+        }
+    }
+}
+
+/// One entry of `methods`: a bare name (`convex`) or a mapping with options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSpec {
+    /// Row label (default: the method name).
+    pub label: Option<String>,
+    pub method: Method,
+    /// Laplacian methods only (default [`DEFAULT_CONSTRAINT_WEIGHT`]).
+    pub constraint_weight: Option<f64>,
+    /// RBF only (default multiquadric).
+    pub kernel: Option<RbfKernel>,
+    /// Laplacian only: softly hold at rest the vertices farther than this many marker
+    /// spacings from every marker, as `solve.anchor_beyond` does in a bake (default 0: off,
+    /// the paper's plain method).
+    pub anchor_beyond: Option<f64>,
+    /// Weight of each anchored vertex (default 1).
+    pub anchor_weight: Option<f64>,
+    /// Laplacian only: rotation-aware refinement iterations, as `solve.rotations` in a
+    /// bake (default 0: the paper's plain method).
+    pub rotations: Option<usize>,
+    /// Laplacian only: β of the RBF prior, as `solve.rbf_prior` in a bake (default 0).
+    pub rbf_prior: Option<f64>,
+    /// Laplacian only: γ of the tension, as `solve.tension` in a bake (default 0).
+    pub tension: Option<f64>,
+    /// Laplacian only: κ of the far pull, as `solve.far_pull` in a bake (default 0).
+    pub far_pull: Option<f64>,
+    /// Where the far pull starts, as `solve.far_pull_beyond` (default 1).
+    pub far_pull_beyond: Option<f64>,
+    /// Laplacian only: ν of the incompressible skin, as `solve.incompressible` (default 0).
+    pub incompressible: Option<f64>,
+    /// Laplacian only: g of the jaw bulge, as `solve.jaw_bulge` (default 0).
+    pub jaw_bulge: Option<f64>,
+}
+
+impl<'de> Deserialize<'de> for MethodSpec {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = MethodSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a method name (convex, cotangent, uniform, rbf, default) or a mapping with `method`",
+                )
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<MethodSpec, E> {
+                let method = Method::deserialize(v.into_deserializer())?;
+                Ok(MethodSpec {
+                    label: None,
+                    method,
+                    constraint_weight: None,
+                    kernel: None,
+                    anchor_beyond: None,
+                    anchor_weight: None,
+                    rotations: None,
+                    rbf_prior: None,
+                    tension: None,
+                    far_pull: None,
+                    far_pull_beyond: None,
+                    incompressible: None,
+                    jaw_bulge: None,
+                })
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> std::result::Result<MethodSpec, A::Error> {
+                #[derive(Deserialize)]
+                #[serde(deny_unknown_fields)]
+                struct Full {
+                    method: Method,
+                    #[serde(default)]
+                    label: Option<String>,
+                    #[serde(default)]
+                    constraint_weight: Option<f64>,
+                    #[serde(default)]
+                    kernel: Option<RbfKernel>,
+                    #[serde(default)]
+                    anchor_beyond: Option<f64>,
+                    #[serde(default)]
+                    anchor_weight: Option<f64>,
+                    #[serde(default)]
+                    rotations: Option<usize>,
+                    #[serde(default)]
+                    rbf_prior: Option<f64>,
+                    #[serde(default)]
+                    tension: Option<f64>,
+                    #[serde(default)]
+                    far_pull: Option<f64>,
+                    #[serde(default)]
+                    far_pull_beyond: Option<f64>,
+                    #[serde(default)]
+                    incompressible: Option<f64>,
+                    #[serde(default)]
+                    jaw_bulge: Option<f64>,
+                }
+                let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(MethodSpec {
+                    label: f.label,
+                    method: f.method,
+                    constraint_weight: f.constraint_weight,
+                    kernel: f.kernel,
+                    anchor_beyond: f.anchor_beyond,
+                    anchor_weight: f.anchor_weight,
+                    rotations: f.rotations,
+                    rbf_prior: f.rbf_prior,
+                    tension: f.tension,
+                    far_pull: f.far_pull,
+                    far_pull_beyond: f.far_pull_beyond,
+                    incompressible: f.incompressible,
+                    jaw_bulge: f.jaw_bulge,
+                })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+fn default_methods() -> Vec<MethodSpec> {
+    [
+        Method::Convex,
+        Method::Cotangent,
+        Method::Uniform,
+        Method::Rbf,
+    ]
+    .into_iter()
+    .map(|method| MethodSpec {
+        label: None,
+        method,
+        constraint_weight: None,
+        kernel: None,
+        anchor_beyond: None,
+        anchor_weight: None,
+        rotations: None,
+        rbf_prior: None,
+        tension: None,
+        far_pull: None,
+        far_pull_beyond: None,
+        incompressible: None,
+        jaw_bulge: None,
+    })
+    .collect()
+}
+
+/// Which mesh the markers are cloned onto.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetKind {
+    /// The source mesh itself.
+    Same,
+    /// 1-to-4 midpoint subdivision with one inner edge of every original triangle flipped
+    /// (a different vertex count, valences and triangle shapes; same surface).
+    Subdivided,
+    /// Plain 1-to-4 midpoint subdivision.
+    SubdividedRegular,
+}
+
+impl TargetKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TargetKind::Same => "same",
+            TargetKind::Subdivided => "subdivided",
+            TargetKind::SubdividedRegular => "subdivided_regular",
+        }
+    }
+}
+
+fn default_targets() -> Vec<TargetKind> {
+    vec![TargetKind::Same, TargetKind::Subdivided]
+}
+
+fn default_far() -> f64 {
+    30.0
+}
+
+/// A composed expression: `neutral + Σ weight · (shape − neutral)`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpressionSpec {
+    pub name: String,
+    /// FACS action units it stands for (documentation; shown in the report).
+    #[serde(default)]
+    pub facs: Option<String>,
+    /// Shape name (file stem in `source.shapes`) → weight.
+    pub shapes: BTreeMap<String, f64>,
+}
+
+/// `single_shapes`: which shapes are also evaluated on their own.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum SingleShapes {
+    #[default]
+    None,
+    /// Every `.obj` in the shapes folder except the neutral, sorted by name.
+    All,
+    List(Vec<String>),
+}
+
+impl<'de> Deserialize<'de> for SingleShapes {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SingleShapes;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("`all`, `none` or a list of shape names")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<SingleShapes, E> {
+                match v {
+                    "all" => Ok(SingleShapes::All),
+                    "none" => Ok(SingleShapes::None),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+            fn visit_bool<E: de::Error>(self, v: bool) -> std::result::Result<SingleShapes, E> {
+                Ok(if v {
+                    SingleShapes::All
+                } else {
+                    SingleShapes::None
+                })
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<SingleShapes, A::Error> {
+                let mut names = Vec::new();
+                while let Some(n) = seq.next_element::<String>()? {
+                    names.push(n);
+                }
+                Ok(SingleShapes::List(names))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Marker placement from landmarks and a real capture's neutral frame.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementSpec {
+    /// The capture whose marker layout is copied (.trc).
+    pub capture: PathBuf,
+    /// 0-based row of the capture's neutral frame (default 0).
+    #[serde(default)]
+    pub frame: usize,
+    /// landmarks.json with `multipie68_landmarks` (0-based vertex ids of the neutral).
+    pub landmarks: PathBuf,
+    /// Width of the Gaussian that spreads the landmark residuals to the other markers,
+    /// mm on the target (default 25).
+    #[serde(default = "default_sigma")]
+    pub sigma_mm: f64,
+}
+
+fn default_sigma() -> f64 {
+    25.0
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsSpec {
+    /// JSON report (the CLI's `--report` overrides it).
+    #[serde(default)]
+    pub report: Option<PathBuf>,
+    /// Markdown file that receives the tables (between the eval markers, see docs/eval.md).
+    #[serde(default)]
+    pub markdown: Option<PathBuf>,
+    #[serde(default)]
+    pub contact_sheet: Option<SheetSpec>,
+    /// PNG of the marker layout on the source (front and three-quarter views).
+    #[serde(default)]
+    pub marker_preview: Option<PathBuf>,
+}
+
+/// The contact sheet: rows are the truth and the methods, columns the expressions, each
+/// cell a shaded render beside a per-vertex error heat map.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SheetSpec {
+    /// PNG to write.
+    pub path: PathBuf,
+    /// Which target is drawn (default `same`).
+    #[serde(default = "default_sheet_target")]
+    pub target: TargetKind,
+    /// Height of one render, pixels (default 150).
+    #[serde(default = "default_cell")]
+    pub cell_height: u32,
+    /// Error at the top of the colour scale, mm (default 5).
+    #[serde(default = "default_scale")]
+    pub error_scale_mm: f64,
+    /// Motion at the top of the truth row's colour scale, mm (default 20).
+    #[serde(default = "default_motion_scale")]
+    pub motion_scale_mm: f64,
+    /// Camera yaw and pitch, degrees (default 0: front view).
+    #[serde(default)]
+    pub yaw_deg: f64,
+    #[serde(default)]
+    pub pitch_deg: f64,
+    /// Columns (default: the composed expressions, in recipe order).
+    #[serde(default)]
+    pub expressions: Option<Vec<String>>,
+    /// Rows below the truth (method labels; default: every method).
+    #[serde(default)]
+    pub methods: Option<Vec<String>>,
+}
+
+fn default_sheet_target() -> TargetKind {
+    TargetKind::Same
+}
+fn default_cell() -> u32 {
+    150
+}
+fn default_scale() -> f64 {
+    5.0
+}
+fn default_motion_scale() -> f64 {
+    20.0
+}
+
+/// Parses eval recipe text. `path` is used in messages only.
+pub fn parse(text: &str, path: &Path) -> Result<EvalRecipe> {
+    crate::pipeline::recipe::check_version(text, path, "eval recipe ")?;
+    crate::pipeline::recipe::from_yaml(text, path)
+}
+
+/// A method with its options resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodPlan {
+    pub label: String,
+    /// Never [`Method::Default`]: that is resolved to what it stands for.
+    pub method: Method,
+    /// Laplacian methods: the soft-constraint weight.
+    pub constraint_weight: f64,
+    pub kernel: RbfKernel,
+    /// Laplacian methods: anchors beyond this many marker spacings (0: none).
+    pub anchor_beyond: f64,
+    pub anchor_weight: f64,
+    /// Laplacian methods: rotation-aware refinement iterations (0: none).
+    pub rotations: usize,
+    /// Laplacian methods: β of the RBF prior (0: none).
+    pub rbf_prior: f64,
+    /// Laplacian methods: γ of the tension (0: none).
+    pub tension: f64,
+    /// Laplacian methods: κ of the far pull (0: none) and where it starts, in spacings.
+    pub far_pull: f64,
+    pub far_pull_beyond: f64,
+    /// Laplacian methods: ν of the incompressible skin (0: none).
+    pub incompressible: f64,
+    /// Laplacian methods: g of the jaw bulge (0: none).
+    pub jaw_bulge: f64,
+    /// Resolved from `default`.
+    pub is_default: bool,
+}
+
+/// What `default` stands for: the bake's solve settings when a recipe sets none.
+pub fn default_method_plan(label: &str) -> MethodPlan {
+    let d = crate::pipeline::recipe::SolveSpec::default();
+    let method = match (d.method, d.weights) {
+        (crate::pipeline::recipe::Method::Rbf, _) => Method::Rbf,
+        (
+            crate::pipeline::recipe::Method::Laplacian,
+            crate::solve::laplacian::WeightScheme::Convex,
+        ) => Method::Convex,
+        (
+            crate::pipeline::recipe::Method::Laplacian,
+            crate::solve::laplacian::WeightScheme::Cotangent,
+        ) => Method::Cotangent,
+        (
+            crate::pipeline::recipe::Method::Laplacian,
+            crate::solve::laplacian::WeightScheme::Uniform,
+        ) => Method::Uniform,
+    };
+    MethodPlan {
+        label: label.into(),
+        method,
+        constraint_weight: d.constraint_weight,
+        kernel: d.rbf_kernel,
+        anchor_beyond: if method == Method::Rbf {
+            0.0
+        } else {
+            d.anchor_beyond
+        },
+        anchor_weight: d.anchor_weight,
+        rotations: if method == Method::Rbf {
+            0
+        } else {
+            d.rotations
+        },
+        rbf_prior: if method == Method::Rbf {
+            0.0
+        } else {
+            d.rbf_prior
+        },
+        tension: if method == Method::Rbf {
+            0.0
+        } else {
+            d.tension
+        },
+        far_pull: if method == Method::Rbf {
+            0.0
+        } else {
+            d.far_pull
+        },
+        far_pull_beyond: d.far_pull_beyond,
+        // The eval clones one shape per expression: the keyshapes setting.
+        incompressible: if method == Method::Rbf {
+            0.0
+        } else {
+            d.incompressible_for(crate::pipeline::recipe::TargetsMode::Keyshapes)
+        },
+        jaw_bulge: if method == Method::Rbf {
+            0.0
+        } else {
+            d.jaw_bulge_for(crate::pipeline::recipe::TargetsMode::Keyshapes)
+        },
+        is_default: true,
+    }
+}
+
+/// Whether an expression is one of the composed ones or a single shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExpressionKind {
+    Basic,
+    Shape,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExpressionPlan {
+    pub name: String,
+    pub kind: ExpressionKind,
+    pub facs: Option<String>,
+    pub shapes: Vec<(String, f64)>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacementPlan {
+    pub capture: PathBuf,
+    pub frame: usize,
+    pub landmarks: PathBuf,
+    pub sigma_mm: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SheetPlan {
+    pub path: PathBuf,
+    pub target: TargetKind,
+    pub cell_height: u32,
+    pub error_scale_mm: f64,
+    pub motion_scale_mm: f64,
+    pub yaw_deg: f64,
+    pub pitch_deg: f64,
+    /// Indices into `EvalPlan::expressions`.
+    pub expressions: Vec<usize>,
+    /// Indices into `EvalPlan::methods`.
+    pub methods: Vec<usize>,
+}
+
+/// A resolved eval recipe: absolute paths, defaults applied, names checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalPlan {
+    pub recipe_path: PathBuf,
+    pub name: String,
+    pub neutral: PathBuf,
+    pub shapes_dir: PathBuf,
+    pub units: Units,
+    pub markers: PathBuf,
+    pub methods: Vec<MethodPlan>,
+    pub targets: Vec<TargetKind>,
+    pub far_mm: f64,
+    /// Composed expressions first (recipe order), then single shapes (by name).
+    pub expressions: Vec<ExpressionPlan>,
+    /// Every shape some expression uses → its file.
+    pub shape_files: BTreeMap<String, PathBuf>,
+    pub placement: Option<PlacementPlan>,
+    pub report: Option<PathBuf>,
+    pub markdown: Option<PathBuf>,
+    pub sheet: Option<SheetPlan>,
+    pub marker_preview: Option<PathBuf>,
+}
+
+/// Reads, parses and resolves an eval recipe.
+pub fn load(recipe_path: &Path) -> Result<EvalPlan> {
+    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::RecipeKey {
+        path: recipe_path.into(),
+        key: "(file)".into(),
+        message: format!("cannot read the eval recipe: {e}"),
+    })?;
+    resolve(parse(&text, recipe_path)?, recipe_path)
+}
+
+/// Resolves a parsed recipe against the folder of `recipe_path`. The marker map need not
+/// exist yet when a `placement` section says how to make it.
+pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
+    let dir = recipe_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let err = |key: String, message: String| Error::RecipeKey {
+        path: recipe_path.into(),
+        key,
+        message,
+    };
+    let path_of = |rel: &Path| normalize(&dir.join(rel));
+    let existing = |key: &str, rel: &Path| -> Result<PathBuf> {
+        let p = path_of(rel);
+        if p.is_file() {
+            Ok(p)
+        } else {
+            Err(err(key.into(), format!("file not found: {}", p.display())))
+        }
+    };
+
+    let neutral = existing("source.neutral", &r.source.neutral)?;
+    let shapes_dir = path_of(&r.source.shapes);
+    if !shapes_dir.is_dir() {
+        return Err(err(
+            "source.shapes".into(),
+            format!("folder not found: {}", shapes_dir.display()),
+        ));
+    }
+    let markers = path_of(&r.source.markers);
+    if !markers.is_file() && r.placement.is_none() {
+        return Err(err(
+            "source.markers".into(),
+            format!("file not found: {}", markers.display()),
+        ));
+    }
+
+    // Methods.
+    if r.methods.is_empty() {
+        return Err(err("methods".into(), "no methods".into()));
+    }
+    let mut methods = Vec::new();
+    for (k, m) in r.methods.iter().enumerate() {
+        let key = format!("methods[{k}]");
+        let label = m.label.clone().unwrap_or_else(|| m.method.as_str().into());
+        if label.is_empty() {
+            return Err(err(format!("{key}.label"), "empty label".into()));
+        }
+        if methods.iter().any(|p: &MethodPlan| p.label == label) {
+            return Err(err(
+                key,
+                format!("label `{label}` is used twice; give each entry its own `label`"),
+            ));
+        }
+        if m.method == Method::Default {
+            if m.constraint_weight.is_some()
+                || m.kernel.is_some()
+                || m.anchor_beyond.is_some()
+                || m.anchor_weight.is_some()
+                || m.rotations.is_some()
+                || m.rbf_prior.is_some()
+                || m.tension.is_some()
+                || m.far_pull.is_some()
+                || m.far_pull_beyond.is_some()
+                || m.incompressible.is_some()
+                || m.jaw_bulge.is_some()
+            {
+                return Err(err(
+                    key,
+                    "`default` takes no options: it is what `facebake bake` does when the recipe sets none".into(),
+                ));
+            }
+            methods.push(default_method_plan(&label));
+            continue;
+        }
+        let laplacian = m.method != Method::Rbf;
+        let non_negative = |field: &str, value: f64| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(value)
+            } else {
+                Err(err(
+                    format!("{key}.{field}"),
+                    format!("{value} must be a number >= 0"),
+                ))
+            }
+        };
+        if !laplacian && m.rotations.is_some() {
+            return Err(err(
+                format!("{key}.rotations"),
+                "the rotation-aware refinement is for the Laplacian methods".into(),
+            ));
+        }
+        if !laplacian && m.rbf_prior.is_some() {
+            return Err(err(
+                format!("{key}.rbf_prior"),
+                "the rbf prior is for the Laplacian methods".into(),
+            ));
+        }
+        let rbf_prior = non_negative("rbf_prior", m.rbf_prior.unwrap_or(0.0))?;
+        if !laplacian && m.tension.is_some() {
+            return Err(err(
+                format!("{key}.tension"),
+                "the tension is for the Laplacian methods".into(),
+            ));
+        }
+        let tension = non_negative("tension", m.tension.unwrap_or(0.0))?;
+        if !laplacian && (m.far_pull.is_some() || m.far_pull_beyond.is_some()) {
+            return Err(err(
+                format!("{key}.far_pull"),
+                "the far pull is for the Laplacian methods".into(),
+            ));
+        }
+        let far_pull = non_negative("far_pull", m.far_pull.unwrap_or(0.0))?;
+        if !laplacian && m.incompressible.is_some() {
+            return Err(err(
+                format!("{key}.incompressible"),
+                "the incompressible skin is for the Laplacian methods".into(),
+            ));
+        }
+        let incompressible = non_negative("incompressible", m.incompressible.unwrap_or(0.0))?;
+        if !laplacian && m.jaw_bulge.is_some() {
+            return Err(err(
+                format!("{key}.jaw_bulge"),
+                "the jaw bulge is for the Laplacian methods".into(),
+            ));
+        }
+        let jaw_bulge = non_negative("jaw_bulge", m.jaw_bulge.unwrap_or(0.0))?;
+        let far_pull_beyond = m
+            .far_pull_beyond
+            .unwrap_or(crate::pipeline::recipe::DEFAULT_FAR_PULL_BEYOND);
+        if !(far_pull_beyond.is_finite() && far_pull_beyond > 0.0) {
+            return Err(err(
+                format!("{key}.far_pull_beyond"),
+                format!("{far_pull_beyond} must be a positive number"),
+            ));
+        }
+        if !laplacian && (m.anchor_beyond.is_some() || m.anchor_weight.is_some()) {
+            return Err(err(
+                format!("{key}.anchor_beyond"),
+                "anchors are for the Laplacian methods".into(),
+            ));
+        }
+        let anchor_beyond = non_negative("anchor_beyond", m.anchor_beyond.unwrap_or(0.0))?;
+        let anchor_weight = m.anchor_weight.unwrap_or(1.0);
+        if !(anchor_weight.is_finite() && anchor_weight > 0.0) {
+            return Err(err(
+                format!("{key}.anchor_weight"),
+                format!("{anchor_weight} must be a positive number"),
+            ));
+        }
+        if m.kernel.is_some() && laplacian {
+            return Err(err(
+                format!("{key}.kernel"),
+                format!("`kernel` is for rbf, not for {}", m.method.as_str()),
+            ));
+        }
+        if m.constraint_weight.is_some() && !laplacian {
+            return Err(err(
+                format!("{key}.constraint_weight"),
+                "`constraint_weight` is for the Laplacian methods (rbf interpolates exactly)"
+                    .into(),
+            ));
+        }
+        let w = m.constraint_weight.unwrap_or(DEFAULT_CONSTRAINT_WEIGHT);
+        if !(w.is_finite() && w > 0.0) {
+            return Err(err(
+                format!("{key}.constraint_weight"),
+                format!("{w} must be a positive number"),
+            ));
+        }
+        methods.push(MethodPlan {
+            label,
+            method: m.method,
+            constraint_weight: w,
+            kernel: m.kernel.unwrap_or(RbfKernel::Multiquadric),
+            anchor_beyond,
+            anchor_weight,
+            rotations: m.rotations.unwrap_or(0),
+            rbf_prior,
+            tension,
+            far_pull,
+            far_pull_beyond,
+            incompressible,
+            jaw_bulge,
+            is_default: false,
+        });
+    }
+
+    // Targets.
+    if r.targets.is_empty() {
+        return Err(err("targets".into(), "no targets".into()));
+    }
+    let mut seen = BTreeSet::new();
+    for (k, t) in r.targets.iter().enumerate() {
+        if !seen.insert(*t) {
+            return Err(err(
+                format!("targets[{k}]"),
+                format!("`{}` is listed twice", t.as_str()),
+            ));
+        }
+    }
+    if !(r.far_from_markers_mm.is_finite() && r.far_from_markers_mm > 0.0) {
+        return Err(err(
+            "far_from_markers_mm".into(),
+            format!("{} must be a positive number", r.far_from_markers_mm),
+        ));
+    }
+
+    // Expressions and the shapes they need.
+    let mut shape_files: BTreeMap<String, PathBuf> = BTreeMap::new();
+    let shape_file = |name: &str| shapes_dir.join(format!("{name}.obj"));
+    let mut expressions: Vec<ExpressionPlan> = Vec::new();
+    for (k, e) in r.expressions.iter().enumerate() {
+        let key = format!("expressions[{k}]");
+        if e.name.is_empty() {
+            return Err(err(format!("{key}.name"), "empty name".into()));
+        }
+        if expressions.iter().any(|x| x.name == e.name) {
+            return Err(err(
+                format!("{key}.name"),
+                format!("expression `{}` is defined twice", e.name),
+            ));
+        }
+        if e.shapes.is_empty() {
+            return Err(err(format!("{key}.shapes"), "no shapes".into()));
+        }
+        for (s, &w) in &e.shapes {
+            if !w.is_finite() {
+                return Err(err(
+                    format!("{key}.shapes.{s}"),
+                    format!("weight {w} is not a finite number"),
+                ));
+            }
+            let p = shape_file(s);
+            if !p.is_file() {
+                return Err(err(
+                    format!("{key}.shapes.{s}"),
+                    format!("shape file not found: {}", p.display()),
+                ));
+            }
+            shape_files.insert(s.clone(), p);
+        }
+        expressions.push(ExpressionPlan {
+            name: e.name.clone(),
+            kind: ExpressionKind::Basic,
+            facs: e.facs.clone(),
+            shapes: e.shapes.iter().map(|(s, &w)| (s.clone(), w)).collect(),
+        });
+    }
+    let singles: Vec<(String, String)> = match &r.single_shapes {
+        SingleShapes::None => Vec::new(),
+        SingleShapes::All => {
+            let rd = std::fs::read_dir(&shapes_dir).map_err(|e| Error::io(&shapes_dir, e))?;
+            let mut names = Vec::new();
+            for entry in rd {
+                let entry = entry.map_err(|e| Error::io(&shapes_dir, e))?;
+                let p = entry.path();
+                if !crate::io::mesh::is_obj(&p) || !p.is_file() || normalize(&p) == neutral {
+                    continue;
+                }
+                if let Some(stem) = p.file_stem().and_then(|s| s.to_str()) {
+                    names.push(stem.to_string());
+                }
+            }
+            names.sort();
+            names
+                .into_iter()
+                .map(|n| ("single_shapes".to_string(), n))
+                .collect()
+        }
+        SingleShapes::List(list) => list
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (format!("single_shapes[{k}]"), n.clone()))
+            .collect(),
+    };
+    for (key, name) in singles {
+        let p = shape_file(&name);
+        if !p.is_file() {
+            return Err(err(key, format!("shape file not found: {}", p.display())));
+        }
+        if expressions.iter().any(|x| x.name == name) {
+            return Err(err(
+                key,
+                format!("shape `{name}` has the name of an expression (or is listed twice)"),
+            ));
+        }
+        shape_files.insert(name.clone(), p);
+        expressions.push(ExpressionPlan {
+            name: name.clone(),
+            kind: ExpressionKind::Shape,
+            facs: None,
+            shapes: vec![(name, 1.0)],
+        });
+    }
+    if expressions.is_empty() {
+        return Err(err(
+            "expressions".into(),
+            "nothing to evaluate: give `expressions` or `single_shapes`".into(),
+        ));
+    }
+
+    let placement = match &r.placement {
+        None => None,
+        Some(p) => {
+            if !(p.sigma_mm.is_finite() && p.sigma_mm > 0.0) {
+                return Err(err(
+                    "placement.sigma_mm".into(),
+                    format!("{} must be a positive number", p.sigma_mm),
+                ));
+            }
+            Some(PlacementPlan {
+                capture: existing("placement.capture", &p.capture)?,
+                frame: p.frame,
+                landmarks: existing("placement.landmarks", &p.landmarks)?,
+                sigma_mm: p.sigma_mm,
+            })
+        }
+    };
+
+    let sheet = match &r.outputs.contact_sheet {
+        None => None,
+        Some(s) => {
+            let key = "outputs.contact_sheet";
+            if !r.targets.contains(&s.target) {
+                return Err(err(
+                    format!("{key}.target"),
+                    format!("`{}` is not one of `targets`", s.target.as_str()),
+                ));
+            }
+            if !(16..=1024).contains(&s.cell_height) {
+                return Err(err(
+                    format!("{key}.cell_height"),
+                    format!("{} must be between 16 and 1024 pixels", s.cell_height),
+                ));
+            }
+            for (k, v) in [
+                ("error_scale_mm", s.error_scale_mm),
+                ("motion_scale_mm", s.motion_scale_mm),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(err(
+                        format!("{key}.{k}"),
+                        format!("{v} must be a positive number"),
+                    ));
+                }
+            }
+            let cols: Vec<usize> = match &s.expressions {
+                None => (0..expressions.len())
+                    .filter(|&i| expressions[i].kind == ExpressionKind::Basic)
+                    .collect(),
+                Some(names) => names
+                    .iter()
+                    .enumerate()
+                    .map(|(k, n)| {
+                        expressions
+                            .iter()
+                            .position(|e| &e.name == n)
+                            .ok_or_else(|| {
+                                err(
+                                    format!("{key}.expressions[{k}]"),
+                                    format!("no expression `{n}` in this recipe"),
+                                )
+                            })
+                    })
+                    .collect::<Result<_>>()?,
+            };
+            if cols.is_empty() {
+                return Err(err(
+                    format!("{key}.expressions"),
+                    "no columns: the recipe composes no expressions; list some".into(),
+                ));
+            }
+            let rows: Vec<usize> = match &s.methods {
+                None => (0..methods.len()).collect(),
+                Some(labels) => labels
+                    .iter()
+                    .enumerate()
+                    .map(|(k, l)| {
+                        methods.iter().position(|m| &m.label == l).ok_or_else(|| {
+                            err(
+                                format!("{key}.methods[{k}]"),
+                                format!("no method labelled `{l}` in `methods`"),
+                            )
+                        })
+                    })
+                    .collect::<Result<_>>()?,
+            };
+            Some(SheetPlan {
+                path: path_of(&s.path),
+                target: s.target,
+                cell_height: s.cell_height,
+                error_scale_mm: s.error_scale_mm,
+                motion_scale_mm: s.motion_scale_mm,
+                yaw_deg: s.yaw_deg,
+                pitch_deg: s.pitch_deg,
+                expressions: cols,
+                methods: rows,
+            })
+        }
+    };
+
+    Ok(EvalPlan {
+        recipe_path: recipe_path.to_path_buf(),
+        name: r.name,
+        neutral,
+        shapes_dir,
+        units: r.source.units,
+        markers,
+        methods,
+        targets: r.targets,
+        far_mm: r.far_from_markers_mm,
+        expressions,
+        shape_files,
+        placement,
+        report: r.outputs.report.as_deref().map(path_of),
+        markdown: r.outputs.markdown.as_deref().map(path_of),
+        sheet,
+        marker_preview: r.outputs.marker_preview.as_deref().map(path_of),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: &str = "version: 1\nname: t\nsource: { neutral: n.obj, shapes: s, units: cm, markers: m.yaml }\nmethods: [convex, { method: rbf, kernel: cubic, label: rbf3 }]\nexpressions:\n  - { name: a, shapes: { x: 1.0 } }\n";
+
+    #[test]
+    fn parses_method_forms() {
+        let r = parse(MIN, Path::new("e.yaml")).unwrap();
+        assert_eq!(r.methods[0].method, Method::Convex);
+        assert_eq!(r.methods[1].kernel, Some(RbfKernel::Cubic));
+        assert_eq!(r.methods[1].label.as_deref(), Some("rbf3"));
+        assert_eq!(r.targets, default_targets());
+        assert_eq!(r.single_shapes, SingleShapes::None);
+    }
+
+    #[test]
+    fn unknown_method_is_located_and_named() {
+        let bad = MIN.replace("methods: [convex,", "methods: [convex, cotan,");
+        let msg = parse(&bad, Path::new("e.yaml")).unwrap_err().to_string();
+        assert!(msg.starts_with("e.yaml:4:"), "{msg}");
+        assert!(msg.contains("cotan") && msg.contains("cotangent"), "{msg}");
+    }
+
+    #[test]
+    fn unknown_key_is_located() {
+        let bad = MIN.replace("name: t\n", "name: t\nfar_mm: 3\n");
+        let msg = parse(&bad, Path::new("e.yaml")).unwrap_err().to_string();
+        assert!(
+            msg.starts_with("e.yaml:3:") && msg.contains("far_mm"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn another_version_is_named_before_its_keys() {
+        let newer = MIN.replace("version: 1\n", "version: 2\nshapes_dir: s\n");
+        let msg = parse(&newer, Path::new("e.yaml")).unwrap_err().to_string();
+        assert_eq!(
+            msg,
+            "e.yaml: version: version 2 is not supported (this facebake reads eval recipe version 1)"
+        );
+    }
+}

@@ -1,0 +1,217 @@
+//! The lips and the eyelids: the bands of a target around its mouth and eye openings,
+//! where a clone's error concentrates (the lip line, the lid rims) and where no marker
+//! sits on the edge itself.
+//!
+//! An opening is a boundary loop of the mesh (edges with one triangle) whose centroid is
+//! within [`OPENING_RADIUS_M`] of the centroid of a marker group and nearer to it than to
+//! any other group: the mouth (markers named `Mouth*`), the left and the right eye
+//! (`Leye*`, `Reye*`), the names of the 41-marker layout. Every other loop (the face's
+//! outer border, a neck cut) belongs to neither. The lips are the vertices within
+//! [`LIP_BAND_M`] of a mouth-opening vertex, the eyelids those within [`EYELID_BAND_M`] of
+//! an eye-opening vertex (straight line, rest mesh). A mesh whose mouth is closed (no
+//! opening) has no lip region.
+//!
+//! The mouth's opening is measured between two rim vertices: the one nearest the
+//! `Mouth_Up` marker and the one nearest `Mouth_Down` (the middle of the upper and the
+//! lower lip's edge). A clone that moves the lower lip less than the jaw says opens the
+//! mouth too little, which the band's RMS error averages away.
+
+use crate::core::geom::{self, V3};
+
+/// How near a loop's centroid must be to a marker group's centroid to be its opening.
+pub const OPENING_RADIUS_M: f64 = 0.025;
+/// Width of the lip band around the mouth opening.
+pub const LIP_BAND_M: f64 = 0.008;
+/// Width of the eyelid band around each eye opening.
+pub const EYELID_BAND_M: f64 = 0.006;
+
+/// Per vertex: in the lip band, in an eyelid band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Regions {
+    pub lips: Vec<bool>,
+    pub eyelids: Vec<bool>,
+    /// The mouth rim vertices nearest `Mouth_Up` and `Mouth_Down`: the mouth's opening is
+    /// their distance (None without a mouth opening or those markers).
+    pub mouth_gap: Option<[u32; 2]>,
+}
+
+/// The lip and eyelid bands of a mesh, from its boundary loops and the named markers'
+/// rest positions (`(name, position)`, mesh space, metres).
+pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)]) -> Regions {
+    let groups: Vec<(bool, V3)> = [("Mouth", true), ("Leye", false), ("Reye", false)]
+        .iter()
+        .filter_map(|&(prefix, mouth)| {
+            let pts: Vec<V3> = markers
+                .iter()
+                .filter(|(n, _)| n.starts_with(prefix))
+                .map(|&(_, p)| p)
+                .collect();
+            (!pts.is_empty()).then(|| (mouth, geom::centroid(&pts)))
+        })
+        .collect();
+    let (mut mouth_loop, mut eye_rim): (Vec<u32>, Vec<V3>) = (Vec::new(), Vec::new());
+    for lp in boundary_loops(positions.len(), triangles) {
+        let pts: Vec<V3> = lp.iter().map(|&v| positions[v as usize]).collect();
+        let c = geom::centroid(&pts);
+        let nearest = groups
+            .iter()
+            .map(|&(mouth, g)| (geom::dist(c, g), mouth))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match nearest {
+            Some((d, true)) if d < OPENING_RADIUS_M => mouth_loop.extend(lp),
+            Some((d, false)) if d < OPENING_RADIUS_M => eye_rim.extend(pts),
+            _ => {}
+        }
+    }
+    let rim_nearest = |name: &str| -> Option<u32> {
+        let (_, p) = markers.iter().find(|(n, _)| *n == name)?;
+        mouth_loop.iter().copied().min_by(|&a, &b| {
+            geom::dist(positions[a as usize], *p).total_cmp(&geom::dist(positions[b as usize], *p))
+        })
+    };
+    let mouth_gap = match (rim_nearest("Mouth_Up"), rim_nearest("Mouth_Down")) {
+        (Some(a), Some(b)) if a != b => Some([a, b]),
+        _ => None,
+    };
+    let mouth_rim: Vec<V3> = mouth_loop.iter().map(|&v| positions[v as usize]).collect();
+    let band = |rim: &[V3], width: f64| -> Vec<bool> {
+        positions
+            .iter()
+            .map(|&p| rim.iter().any(|&r| geom::dist(p, r) < width))
+            .collect()
+    };
+    Regions {
+        lips: band(&mouth_rim, LIP_BAND_M),
+        eyelids: band(&eye_rim, EYELID_BAND_M),
+        mouth_gap,
+    }
+}
+
+/// The vertices of each boundary loop (connected set of boundary edges), in order of
+/// their lowest vertex.
+fn boundary_loops(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut count = std::collections::BTreeMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0u32) += 1;
+        }
+    }
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut v: u32) -> u32 {
+        while parent[v as usize] != v {
+            parent[v as usize] = parent[parent[v as usize] as usize];
+            v = parent[v as usize];
+        }
+        v
+    }
+    let mut on_border = vec![false; n];
+    for (&(a, b), &c) in &count {
+        if c == 1 {
+            on_border[a as usize] = true;
+            on_border[b as usize] = true;
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    let mut loops: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+    for v in 0..n as u32 {
+        if on_border[v as usize] {
+            let r = root(&mut parent, v);
+            loops.entry(r).or_default().push(v);
+        }
+    }
+    loops.into_values().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Positions, triangles and named markers.
+    type Face = (Vec<V3>, Vec<[u32; 3]>, Vec<(&'static str, V3)>);
+
+    /// A 0.2 m square grid (step 2 mm) with two square holes: one under the mouth
+    /// markers, one under the left-eye markers.
+    fn face() -> Face {
+        let (n, h) = (100usize, 0.002);
+        let positions: Vec<V3> = (0..=n)
+            .flat_map(|j| (0..=n).map(move |i| [i as f64 * h, j as f64 * h, 0.0]))
+            .collect();
+        let triangles = crate::io::mesh::grid_triangles(n, |i, j| {
+            let mouth = (40..60).contains(&i) && (20..26).contains(&j);
+            let eye = (20..32).contains(&i) && (70..76).contains(&j);
+            !(mouth || eye)
+        });
+        let markers = vec![
+            ("Mouth_Up", [0.1, 0.054, 0.0]),
+            ("Mouth_Down", [0.1, 0.038, 0.0]),
+            ("Leye_Up", [0.052, 0.154, 0.0]),
+            ("Leye_Down", [0.052, 0.138, 0.0]),
+            ("Chin", [0.1, 0.01, 0.0]),
+        ];
+        (positions, triangles, markers)
+    }
+
+    #[test]
+    fn the_bands_follow_the_openings_and_not_the_outer_border() {
+        let (p, t, m) = face();
+        let r = regions(&p, &t, &m);
+        let near = |q: V3, x0: f64, x1: f64, y0: f64, y1: f64, w: f64| {
+            // Distance from q to the rim of the hole [x0, x1] × [y0, y1].
+            let dx = (x0 - q[0]).max(q[0] - x1).max(0.0);
+            let dy = (y0 - q[1]).max(q[1] - y1).max(0.0);
+            let outside = (dx * dx + dy * dy).sqrt();
+            let inside = (q[0] - x0).min(x1 - q[0]).min(q[1] - y0).min(y1 - q[1]);
+            if outside > 0.0 {
+                outside < w
+            } else {
+                inside < w
+            }
+        };
+        for (v, &q) in p.iter().enumerate() {
+            let lip = near(q, 0.080, 0.120, 0.040, 0.052, LIP_BAND_M);
+            let lid = near(q, 0.040, 0.064, 0.140, 0.152, EYELID_BAND_M);
+            // Vertices exactly at the band's edge are left out of the check (rounding).
+            let edge = |x0: f64, x1: f64, y0: f64, y1: f64, w: f64| {
+                near(q, x0, x1, y0, y1, w + 1e-9) != near(q, x0, x1, y0, y1, w - 1e-9)
+            };
+            if !edge(0.080, 0.120, 0.040, 0.052, LIP_BAND_M) {
+                assert_eq!(r.lips[v], lip, "lips at {q:?}");
+            }
+            if !edge(0.040, 0.064, 0.140, 0.152, EYELID_BAND_M) {
+                assert_eq!(r.eyelids[v], lid, "eyelids at {q:?}");
+            }
+        }
+        assert!(r.lips.iter().any(|&x| x) && r.eyelids.iter().any(|&x| x));
+        // The outer border (x = 0 or 0.2, y = 0 or 0.2) is in neither band.
+        let corner = 0;
+        assert!(!r.lips[corner] && !r.eyelids[corner]);
+        // The opening is measured across the middle of the hole, 12 mm high.
+        let [a, b] = r.mouth_gap.expect("the mouth opening is measured");
+        assert!(
+            geom::dist(p[a as usize], [0.1, 0.052, 0.0]) < 1e-12,
+            "{:?}",
+            p[a as usize]
+        );
+        assert!(
+            geom::dist(p[b as usize], [0.1, 0.04, 0.0]) < 1e-12,
+            "{:?}",
+            p[b as usize]
+        );
+    }
+
+    #[test]
+    fn no_opening_no_band() {
+        let (p, _, m) = face();
+        let closed = crate::io::mesh::grid_triangles(100, |_, _| true);
+        let r = regions(&p, &closed, &m);
+        assert!(r.lips.iter().all(|&x| !x) && r.eyelids.iter().all(|&x| !x));
+        assert_eq!(r.mouth_gap, None);
+        // Without the named markers, no opening is recognised either.
+        let (p, t, _) = face();
+        let r = regions(&p, &t, &[("Chin", [0.1, 0.01, 0.0])]);
+        assert!(r.lips.iter().all(|&x| !x) && r.eyelids.iter().all(|&x| !x));
+        assert_eq!(r.mouth_gap, None);
+    }
+}
