@@ -1,5 +1,6 @@
 # facebake eval: sweeps of the plain methods' settings on the ICT ground truth (same mesh,
-# six expressions), the evidence behind the "what to improve" notes in docs/eval.md.
+# six expressions), the evidence behind the defaults in docs/eval.md; the tables are in
+# docs/eval_sweep.md.
 #
 #   facebake eval recipes/eval/ict_sweep.yaml
 #
@@ -97,4 +98,4 @@ expressions:
   - { name: surprise, facs: 1+2+5B+26, shapes: { browInnerUp_L: 1.0, browInnerUp_R: 1.0, browOuterUp_L: 1.0, browOuterUp_R: 1.0, eyeWide_L: 0.5, eyeWide_R: 0.5, jawOpen: 0.6 } }
 
 outputs:
-  markdown: ../../docs/eval.md          # its own block (ict_sweep) in the same page
+  markdown: ../../docs/eval_sweep.md    # its block (ict_sweep), between the markers
