@@ -30,7 +30,7 @@ methods:
   - { method: cotangent, constraint_weight: 100, label: cotangent_w100 }
   - { method: uniform, constraint_weight: 1, label: uniform_w1 }
   - { method: uniform, constraint_weight: 100, label: uniform_w100 }
-  # The refinements (src/deform.rs, docs/eval.md "Then improve"): RBF prior β, rotation steps.
+  # The refinements (src/deform.rs, docs/eval.md "The defaults"): RBF prior β, rotation steps.
   - { method: convex, rotations: 1, rbf_prior: 0, label: convex_rot1 }
   - { method: convex, rotations: 3, rbf_prior: 0, label: convex_rot3 }
   - { method: uniform, rotations: 1, rbf_prior: 0, label: uniform_rot1 }
@@ -72,7 +72,7 @@ methods:
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.1, label: convex_t0.2_p0.2_rot1_far0.4_inc0.1 }
   - { method: convex, incompressible: 0.01, label: convex_inc0.01 }
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, label: uniform_t0.2_p0.2_rot1_far0.4_inc0.01 }
-  # The prior against the mouth opening (docs/eval.md, "The mouth opening"): the default with a weaker prior or none.
+  # The prior against the mouth opening (docs/eval.md, "Lips, eyelids and the mouth opening"): the default with a weaker prior or none.
   - { method: convex, tension: 0.2, rbf_prior: 0.1, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0.1_rot1_far0.4 }
   - { method: convex, tension: 0.2, rbf_prior: 0, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0_rot1_far0.4 }
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: uniform_t0.2_p0.2_rot1_far0.4 }
