@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use crate::pipeline::bake::demo_recipe;
+use crate::bake::demo_recipe;
 use crate::util::temp_dir;
 
 pub(crate) fn facebake(args: &[&str]) -> (i32, String, String) {
@@ -466,7 +466,7 @@ fn a_quantized_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() 
     // The gltf crate rejects KHR_mesh_quantization: `inspect` of our own quantized output
     // used to fail with "Unsupported extension".
     let dir = temp_dir("cli-inspect-quantized");
-    let recipe = demo_recipe(&dir, crate::pipeline::bake::QUANTIZE);
+    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
     let out = dir.join("out");
     let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
     assert_eq!(code, 0, "{err}");

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use facebake::tools::fixtures;
 
-use crate::pipeline::bake::demo_recipe;
+use crate::bake::demo_recipe;
 use crate::util::{self, clients, temp_dir};
 
 /// Bakes the demo in several variants (and the real-data recipes when present); returns
@@ -26,7 +26,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         ("gltf", &[("format: glb", "format: gltf")]),
         ("head_motion", HEAD_MOTION),
         ("basis", &[("targets: keyshapes", "targets: basis")]),
-        ("quantized", crate::pipeline::bake::QUANTIZE),
+        ("quantized", crate::bake::QUANTIZE),
         (
             "quantized_frames",
             &[
@@ -384,7 +384,7 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
             &dir,
             &[
                 ("targets: keyshapes", "targets: frames"),
-                crate::pipeline::bake::LINEAR,
+                crate::bake::LINEAR,
             ],
         ),
         Some(&dir),
@@ -396,7 +396,7 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
     let solved = util::read_morphs(&facebake::export::write::glb_bytes(&frames.document)).targets;
     let bdir = dir.join("basis");
     std::fs::create_dir_all(&bdir).unwrap();
-    let recipe = crate::pipeline::bake::basis_recipe(&bdir, 0.09);
+    let recipe = crate::bake::basis_recipe(&bdir, 0.09);
     let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&bdir)).unwrap();
     let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let ch = &rep.characters[0];
@@ -439,7 +439,7 @@ fn quantized_bake_plays_in_three_and_blender_within_its_bound() {
     };
     let (_, ffile) = bake_demo("clients-quantize-ref");
     let dir = temp_dir("clients-quantize");
-    let recipe = demo_recipe(&dir, crate::pipeline::bake::QUANTIZE);
+    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
     let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
     let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let ch = &rep.characters[0];
@@ -496,13 +496,10 @@ fn tangent_bakes_validate_and_load_in_three_and_blender() {
     };
     let dir = temp_dir("clients-tangents");
     let mut files = Vec::new();
-    for (name, edits) in [
-        ("float", &[][..]),
-        ("quantized", crate::pipeline::bake::QUANTIZE),
-    ] {
+    for (name, edits) in [("float", &[][..]), ("quantized", crate::bake::QUANTIZE)] {
         let sub = dir.join(name);
         std::fs::create_dir_all(&sub).unwrap();
-        let recipe = crate::pipeline::bake::tangent_recipe(&sub, edits);
+        let recipe = crate::bake::tangent_recipe(&sub, edits);
         let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
         let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         files.push(PathBuf::from(&rep.characters[0].output));

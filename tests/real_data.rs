@@ -128,7 +128,7 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
         );
     }
     std::fs::write(dir.join("map.yaml"), map).unwrap();
-    let recipe = crate::pipeline::bake::demo_recipe(&dir, &[]);
+    let recipe = crate::bake::demo_recipe(&dir, &[]);
     let text = std::fs::read_to_string(&recipe).unwrap();
     let head = util::fixtures().join("demo_head.glb");
     let head_map = util::fixtures().join("demo_head.markers.yaml");
@@ -256,7 +256,7 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
     };
     // The demo character bakes the demo set; the blenderface set is planned and cleaned.
     let dir = temp_dir("blender_labels");
-    let demo = crate::pipeline::bake::demo_recipe(&dir, &[]);
+    let demo = crate::bake::demo_recipe(&dir, &[]);
     let mut text = std::fs::read_to_string(&demo).unwrap();
     text = text.replace(
         "    marker_file:",

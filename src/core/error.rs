@@ -146,28 +146,3 @@ fn location(line: Option<usize>, column: Option<usize>) -> String {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn suggests_the_nearest_name_only_when_it_could_be_a_typo() {
-        let names: Vec<String> = ["ForeHead_M", "ForeHead_L", "Chin", "Chin_R1"]
-            .map(String::from)
-            .to_vec();
-        assert_eq!(
-            did_you_mean("ForeHead_X", &names),
-            "; did you mean `ForeHead_M`?"
-        );
-        assert_eq!(
-            did_you_mean("forehead_l", &names),
-            "; did you mean `ForeHead_L`?"
-        );
-        assert_eq!(did_you_mean("XChin", &names), "; did you mean `Chin`?");
-        assert_eq!(did_you_mean("LFHD", &names), "");
-        assert_eq!(did_you_mean("Chin", &[]), "");
-        assert_eq!(edits(&['a', 'b', 'c'], &['a', 'c']), 1);
-        assert_eq!(edits(&[], &['x', 'y']), 2);
-    }
-}

@@ -17,3 +17,13 @@ pub fn hash_pieces<'a>(pieces: impl Iterator<Item = &'a [u8]>) -> String {
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hex_digits() {
+        assert_eq!(hex(&[0, 255, 16]), "00ff10");
+    }
+}

@@ -51,3 +51,17 @@ pub fn relative(path: &Path, base: &Path) -> String {
         parts.join("/")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_paths() {
+        assert_eq!(
+            relative(Path::new("/a/b/c.glb"), Path::new("/a/d")),
+            "../b/c.glb"
+        );
+        assert_eq!(relative(Path::new("/a/d/x/y"), Path::new("/a/d")), "x/y");
+    }
+}

@@ -254,18 +254,3 @@ pub fn depfile(plan: &Plan, characters: &[&CharacterPlan]) -> String {
         .map(|(out, deps)| format!("{out}: {}\n", deps.join(" ")))
         .collect()
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn relative_paths() {
-        assert_eq!(
-            relative(Path::new("/a/b/c.glb"), Path::new("/a/d")),
-            "../b/c.glb"
-        );
-        assert_eq!(relative(Path::new("/a/d/x/y"), Path::new("/a/d")), "x/y");
-        assert_eq!(hex(&[0, 255, 16]), "00ff10");
-    }
-}
