@@ -27,6 +27,22 @@ pub mod morph;
 pub mod pipeline;
 pub mod retarget;
 pub mod solve;
+/// The commands beside `bake` (eval, bench, init, inspect, markers, fixtures): reached
+/// through the `facebake` binary and used by the tests; not part of the library's API.
+#[doc(hidden)]
 pub mod tools;
 
+/// The library in a few names: load a recipe, bake it, read what it reports.
+///
+/// ```no_run
+/// let plan = facebake::Plan::load("recipes/demo.yaml".as_ref(), None)?;
+/// let report = facebake::bake(&plan)?;
+/// print!("{}", report.summary());
+/// # Ok::<(), facebake::Error>(())
+/// ```
 pub use crate::core::error::{Error, Result};
+pub use crate::io::mesh::gltf_load::{TargetAsset, load as read_target};
+pub use crate::io::mocap::{MarkerClip, load as read_capture};
+pub use crate::pipeline::bake::{BakeOptions, BakedCharacter, bake, bake_in_memory, bake_with};
+pub use crate::pipeline::recipe::plan::Plan;
+pub use crate::pipeline::report::{BakeReport, CharacterReport, ClipReport};

@@ -163,7 +163,7 @@ fn demo_bake_has_one_target_and_one_animation_per_expression() {
     assert!(prim.get(&gltf::Semantic::TexCoords(0)).is_some());
 }
 
-/// The same above the size where nested dissection is tried (src/ordering.rs), where the
+/// The same above the size where nested dissection is tried (src/solve/ordering.rs), where the
 /// two orderings are analysed side by side and the clips cleaned beside the factorization.
 #[test]
 fn bytes_do_not_depend_on_thread_count_with_nested_dissection() {
@@ -1024,7 +1024,7 @@ fn tangent_deltas_keep_tangents_unit_and_orthogonal_to_the_deformed_normals() {
 }
 
 /// The mocap files are read and cleaned while the target is loaded and factored
-/// (src/bake.rs); the error reported is still the one a bake step by step would meet
+/// (src/pipeline/bake/mod.rs); the error reported is still the one a bake step by step would meet
 /// first: the mocap file's before the mesh's, the mesh's before a clip's. A broken file
 /// is one error, not one per clip that reads it (it was six for the demo recipe).
 #[test]

@@ -1,6 +1,6 @@
 //! Meshes as artists make them: several primitives and meshes with their own roles
 //! (deform, exclude, rigid), node transforms, and every defect class of item 3, on the
-//! generated rig (src/fixtures_rig.rs).
+//! generated rig (src/tools/fixtures_rig.rs).
 
 use std::path::{Path, PathBuf};
 

@@ -1,4 +1,4 @@
-//! The refinements on top of the plain Laplacian solve (src/deform.rs, and
+//! The refinements on top of the plain Laplacian solve (src/solve/deform.rs, and
 //! `Deformer::refine_rotations`): what each promises, on a small curved sheet.
 
 use facebake::core::geom;

@@ -1,6 +1,6 @@
 # facebake eval marker map: the 41 markers of JawMoCap.trc (frame 0) on neutral.obj (6706 vertices).
 # Written by `facebake eval ict.yaml --place-markers`; re-run it rather than editing by hand.
-# Anchors: Multi-PIE 68 landmark vertices from landmarks.json (iBUG numbering, 0-based); see src/eval/place.rs.
+# Anchors: Multi-PIE 68 landmark vertices from landmarks.json (iBUG numbering, 0-based); see src/tools/eval/place.rs.
 # triangle: index after fan-triangulating the OBJ's faces in file order; bary: barycentric in it.
 # Similarity fit of the capture's feature-group centroids to their landmark centroids: scale 0.938029, rotation 6.44 deg, residual RMS 7.80 mm, max 12.92 mm.
 # Every marker: the fit, plus its group's centroid residual (group markers) or a normalized Gaussian spread (sigma 25 mm) of them (`spread`), projected onto the surface.

@@ -30,7 +30,7 @@ methods:
   - { method: cotangent, constraint_weight: 100, label: cotangent_w100 }
   - { method: uniform, constraint_weight: 1, label: uniform_w1 }
   - { method: uniform, constraint_weight: 100, label: uniform_w100 }
-  # The refinements (src/deform.rs, docs/eval.md "The defaults"): RBF prior β, rotation steps.
+  # The refinements (src/solve/deform.rs, docs/eval.md "The defaults"): RBF prior β, rotation steps.
   - { method: convex, rotations: 1, rbf_prior: 0, label: convex_rot1 }
   - { method: convex, rotations: 3, rbf_prior: 0, label: convex_rot3 }
   - { method: uniform, rotations: 1, rbf_prior: 0, label: uniform_rot1 }
@@ -43,7 +43,7 @@ methods:
   - { method: convex, rbf_prior: 0.5, rotations: 1, label: convex_prior0.5_rot1 }
   - { method: uniform, rbf_prior: 0.3, rotations: 1, label: uniform_prior0.3_rot1 }
   - { method: cotangent, rbf_prior: 0.3, rotations: 1, label: cotangent_prior0.3_rot1 }
-  # The tension (membrane term, src/deform.rs): alone, then with the prior and one rotation step.
+  # The tension (membrane term, src/solve/deform.rs): alone, then with the prior and one rotation step.
   - { method: convex, tension: 0.1, label: convex_tension0.1 }
   - { method: convex, tension: 0.2, label: convex_tension0.2 }
   - { method: convex, tension: 0.3, label: convex_tension0.3 }
@@ -58,14 +58,14 @@ methods:
   - { method: convex, tension: 0.2, rbf_prior: 0.1, rotations: 1, label: convex_tension0.2_prior0.1_rot1 }
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: uniform_tension0.2_prior0.2_rot1 }
   - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, label: cotangent_tension0.2_prior0.2_rot1 }
-  # The far pull (src/deform.rs): toward rest beyond far_pull_beyond spacings, with the other three.
+  # The far pull (src/solve/deform.rs): toward rest beyond far_pull_beyond spacings, with the other three.
   - { method: convex, far_pull: 0.4, label: convex_far0.4 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.3, label: convex_t0.2_p0.2_rot1_far0.3 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.5, label: convex_t0.2_p0.2_rot1_far0.5 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.7, label: convex_t0.2_p0.2_rot1_far0.7 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, far_pull_beyond: 0.5, label: convex_t0.2_p0.2_rot1_far0.4_from0.5 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, far_pull_beyond: 1.5, label: convex_t0.2_p0.2_rot1_far0.4_from1.5 }
-  # The incompressible skin (src/incompressible.rs): the default without it, and other weights.
+  # The incompressible skin (src/solve/incompressible.rs): the default without it, and other weights.
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0.2_rot1_far0.4 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.003, label: convex_t0.2_p0.2_rot1_far0.4_inc0.003 }
   - { method: convex, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.03, label: convex_t0.2_p0.2_rot1_far0.4_inc0.03 }

@@ -8,3 +8,11 @@ pub mod manifest;
 pub mod progress;
 pub mod recipe;
 pub mod report;
+
+impl recipe::plan::Plan {
+    /// Reads, parses and resolves a recipe file; `out` overrides its `output.dir` (as
+    /// `--out` does). Errors name the file and line:column, or the recipe key.
+    pub fn load(recipe: &std::path::Path, out: Option<&std::path::Path>) -> crate::Result<Self> {
+        recipe::plan::load(recipe, out)
+    }
+}

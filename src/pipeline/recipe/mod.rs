@@ -311,7 +311,7 @@ pub struct SolveSpec {
     pub align: Align,
     /// After `align`: `global` keeps its one scale; `fapu` rescales each face region's
     /// motion by the target's MPEG-4 distances (eye separation, eye–nose, mouth–nose,
-    /// mouth width) over the performer's (see src/normalize.rs).
+    /// mouth width) over the performer's (see src/retarget/normalize.rs).
     #[serde(default)]
     pub normalize: Normalize,
     /// Vertices farther than this many marker spacings from every marker are softly held
@@ -325,16 +325,16 @@ pub struct SolveSpec {
     /// `Deformer::refine_rotations`). 0 turns it off.
     #[serde(default = "default_rotations")]
     pub rotations: usize,
-    /// β of the RBF prior (Laplacian only; see src/deform.rs): the solve is pulled toward
+    /// β of the RBF prior (Laplacian only; see src/solve/deform.rs): the solve is pulled toward
     /// the RBF clone of the same markers with `λ = β (mean edge / marker spacing)²`. 0 off.
     #[serde(default = "default_rbf_prior")]
     pub rbf_prior: f64,
-    /// γ of the tension (Laplacian only; see src/deform.rs): a membrane term
+    /// γ of the tension (Laplacian only; see src/solve/deform.rs): a membrane term
     /// `μ Σ |w_ij| |u_i − u_j|²` with `μ = γ (mean edge / marker spacing)²`, so that motion
     /// levels off past the last marker instead of continuing. 0 off.
     #[serde(default = "default_tension")]
     pub tension: f64,
-    /// κ of the far pull (Laplacian only; see src/deform.rs): vertices farther than
+    /// κ of the far pull (Laplacian only; see src/solve/deform.rs): vertices farther than
     /// `far_pull_beyond` marker spacings from every marker are pulled softly toward rest
     /// with weight `κ (mean edge / marker spacing)²`. 0 off.
     #[serde(default = "default_far_pull")]
@@ -342,14 +342,14 @@ pub struct SolveSpec {
     /// Where the far pull starts, in marker spacings from the nearest marker.
     #[serde(default = "default_far_pull_beyond")]
     pub far_pull_beyond: f64,
-    /// ν of the incompressible skin (Laplacian only; see src/incompressible.rs): beyond 1.5
+    /// ν of the incompressible skin (Laplacian only; see src/solve/incompressible.rs): beyond 1.5
     /// marker spacings from every marker, the skin's normal motion follows its tangential
     /// compression as over incompressible tissue one marker spacing deep. 0 off. Not set:
     /// 0.01 for `targets: keyshapes`, off for `frames` (it costs 3
     /// solves a frame) and `basis` (where it cannot apply).
     #[serde(default)]
     pub incompressible: Option<f64>,
-    /// g of the jaw bulge (Laplacian only; see src/jaw_bulge.rs): below every marker and
+    /// g of the jaw bulge (Laplacian only; see src/solve/jaw_bulge.rs): below every marker and
     /// at the jaw's angles, the tissue moves out along its normal by g times the chin
     /// markers' down-and-back motion. 0 off. Not set: 0.3 in `keyshapes` and `frames`,
     /// off in `basis` (where it cannot apply).

@@ -1,0 +1,609 @@
+//! From a solved character to its document: targets and tracks per output mode, the
+//! scatter onto every primitive, and the glTF built in memory.
+
+use std::time::Instant;
+
+use crate::core::error::{Error, Result};
+use crate::export;
+use crate::morph::compact;
+use crate::solve::basis::ResponseBasis;
+use rayon::prelude::*;
+
+use crate::core::geom::{self, V3};
+use crate::io::mesh::{self, gltf_load};
+use crate::morph::deltas::Deltas;
+use crate::morph::scatter::{Scatter, SurfaceNormals};
+use crate::morph::{self, MorphTarget, WeightTrack};
+use crate::pipeline::progress::{Progress, Stage};
+use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
+use crate::pipeline::recipe::{ApexSpec, Format, TargetsMode};
+use crate::pipeline::report::CharacterReport;
+use crate::pipeline::report::{BasisReport, QuantizationReport};
+use crate::retarget;
+use crate::retarget::head;
+use crate::solve::Deformer;
+use crate::solve::jaw_bulge::JawBulge;
+
+use super::prepare::{PreparedClip, Target};
+use super::read::display;
+use super::solver::{Solver, refine};
+use super::{BakedCharacter, Solved, SolvedTarget};
+
+/// The targets, tracks and each target's marker displacements (for the rigid parts) that
+/// one output mode forms from the prepared clips.
+struct Formed {
+    targets: Vec<MorphTarget>,
+    target_disp: Vec<Vec<V3>>,
+    tracks: Vec<WeightTrack>,
+}
+
+pub(super) fn finish(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    target: Target,
+    solver: Solver,
+    clips: &mut [PreparedClip],
+    progress: &dyn Progress,
+    keep: bool,
+) -> Result<BakedCharacter> {
+    let Target {
+        asset,
+        features,
+        mut report,
+        ..
+    } = target;
+    report.factor_s = solver.factor_s;
+    report.basis_s = solver.basis_s;
+    report.solver = solver.stats;
+    report.warnings.extend(solver.warnings);
+    report.jaw_bulge_vertices = solver.bulge.as_ref().map(|b| b.vertices);
+    let (basis, refiner, bulge) = (solver.basis, solver.refiner, solver.bulge);
+    progress.advance(1);
+    let gram = basis.gram();
+
+    // Targets and animations.
+    let ts = Instant::now();
+    let frames: usize = clips.iter().map(|c| c.disp.len()).sum();
+    progress.start(&ch.name, Stage::Solve, frames as u64);
+    place_apexes(plan, &basis, &features, &gram, clips, &mut report)?;
+    let shape = Shapes {
+        basis: &basis,
+        refiner: refiner.as_ref(),
+        bulge: bulge.as_ref(),
+        rotations: plan.solve.rotations,
+    };
+    let formed = match plan.output.targets {
+        TargetsMode::Keyshapes => keyshapes(
+            plan,
+            &shape,
+            &gram,
+            clips,
+            asset.mesh.vertex_count(),
+            progress,
+        ),
+        TargetsMode::Frames => frames_as_targets(plan, &shape, clips, progress),
+        TargetsMode::Basis => {
+            let (targets, tracks, basis_report, target_disp) =
+                bake_basis(plan, &basis, clips).map_err(|m| solve_err(ch, m))?;
+            report.basis = Some(basis_report);
+            Formed {
+                targets,
+                target_disp,
+                tracks,
+            }
+        }
+    };
+    report.solve_s = ts.elapsed().as_secs_f64();
+    check_targets(ch, &formed.targets)?;
+    document(
+        plan, ch, asset, &features, formed, clips, report, progress, keep,
+    )
+}
+
+fn solve_err(ch: &CharacterPlan, message: String) -> Error {
+    Error::Solve {
+        character: ch.name.clone(),
+        message,
+    }
+}
+
+/// Each clip's apex (found, or the recipe's frame) and its largest constraint residual:
+/// how far the solved feature points land from their goals, through `S B`.
+fn place_apexes(
+    plan: &Plan,
+    basis: &ResponseBasis,
+    features: &[retarget::FeaturePoint],
+    gram: &[f64],
+    clips: &mut [PreparedClip],
+    report: &mut CharacterReport,
+) -> Result<()> {
+    // S B: the response at the constraints themselves, for residuals.
+    let m = features.len();
+    let sb: Vec<f64> = (0..m * m)
+        .map(|kj| {
+            let (k, j) = (kj / m, kj % m);
+            features[k]
+                .stencil
+                .iter()
+                .map(|&(v, b)| b * basis.get(v as usize, j))
+                .sum()
+        })
+        .collect();
+    let residual = |d: &[V3]| -> f64 {
+        (0..m)
+            .map(|k| {
+                let mut r = [-d[k][0], -d[k][1], -d[k][2]];
+                for j in 0..m {
+                    for c in 0..3 {
+                        r[c] += sb[k * m + j] * d[j][c];
+                    }
+                }
+                geom::norm(r)
+            })
+            .fold(0.0, f64::max)
+    };
+    for clip in clips.iter_mut() {
+        let apex_local = match plan.clips[clip.index].apex {
+            ApexSpec::Auto => morph::apex_frame(gram, &clip.disp),
+            ApexSpec::Frame(f) => {
+                let Some(i) = clip.rows.iter().position(|&r| r == f) else {
+                    return Err(Error::RecipeKey {
+                        path: plan.recipe_path.clone(),
+                        key: format!("{}.apex", plan.clips[clip.index].key),
+                        message: format!(
+                            "apex frame {f} is outside the clip's frames (or was dropped)"
+                        ),
+                    });
+                };
+                i
+            }
+        };
+        clip.apex = apex_local;
+        clip.report.apex_frame = clip.rows[apex_local];
+        clip.report.max_constraint_residual_mm = clip
+            .disp
+            .par_iter()
+            .map(|d| residual(d))
+            .reduce(|| 0.0, f64::max)
+            * 1e3;
+        report.max_constraint_residual_mm = report
+            .max_constraint_residual_mm
+            .max(clip.report.max_constraint_residual_mm);
+    }
+    Ok(())
+}
+
+/// What turns marker displacements into shapes: `U = B d`, then the refinements.
+struct Shapes<'a> {
+    basis: &'a ResponseBasis,
+    refiner: Option<&'a Deformer>,
+    bulge: Option<&'a JawBulge>,
+    rotations: usize,
+}
+
+impl Shapes<'_> {
+    fn of(&self, disp: &[Vec<V3>]) -> Vec<Vec<V3>> {
+        refine(
+            self.basis.apply_frames(disp),
+            disp,
+            self.refiner,
+            self.bulge,
+            self.rotations,
+        )
+    }
+}
+
+/// `targets: keyshapes`: one target per clip at its apex, and each clip's weights fitted
+/// through the Gram matrix, keys reduced within `output.key_tolerance`.
+fn keyshapes(
+    plan: &Plan,
+    shape: &Shapes,
+    gram: &[f64],
+    clips: &mut [PreparedClip],
+    vertex_count: usize,
+    progress: &dyn Progress,
+) -> Formed {
+    let keys: Vec<Vec<V3>> = clips.iter().map(|c| c.disp[c.apex].clone()).collect();
+    let targets: Vec<MorphTarget> = clips
+        .iter()
+        .zip(shape.of(&keys))
+        .map(|(c, u)| MorphTarget {
+            name: c.report.name.clone(),
+            displacement: Deltas::Dense(u),
+        })
+        .collect();
+    let mut tracks = Vec::new();
+    if plan.output.animations {
+        // Clips are independent (each fit runs sequentially over its own frames,
+        // warm-started): in parallel, in clip order, the same bytes.
+        let fitted: Vec<(Vec<f64>, Vec<f64>)> = clips
+            .par_iter()
+            .map(|c| morph::fit_weights(gram, &keys, &c.disp, vertex_count))
+            .collect();
+        for (c, (w, rms)) in clips.iter_mut().zip(fitted) {
+            c.report.fit_rms_mm_max = Some(rms.iter().copied().fold(0.0, f64::max) * 1e3);
+            let scale: Vec<f64> = targets
+                .iter()
+                .map(|t| {
+                    t.displacement
+                        .stored()
+                        .iter()
+                        .map(|&u| geom::norm(u))
+                        .fold(0.0, f64::max)
+                })
+                .collect();
+            let w32: Vec<f32> = w.iter().map(|&x| x as f32).collect();
+            let (times, weights) = morph::reduce_keys(
+                &morph::row_times(&c.rows, c.first, c.rate),
+                &w32,
+                &scale,
+                plan.output.key_tolerance,
+            );
+            c.report.keys = times.len();
+            tracks.push(WeightTrack {
+                name: c.report.name.clone(),
+                times,
+                weights,
+            });
+            progress.advance(c.disp.len() as u64);
+        }
+    }
+    Formed {
+        targets,
+        target_disp: keys,
+        tracks,
+    }
+}
+
+/// `targets: frames`: one target per frame, each clip's track stepping through its own.
+fn frames_as_targets(
+    plan: &Plan,
+    shape: &Shapes,
+    clips: &mut [PreparedClip],
+    progress: &dyn Progress,
+) -> Formed {
+    let total: usize = clips.iter().map(|c| c.disp.len()).sum();
+    let mut formed = Formed {
+        targets: Vec::new(),
+        target_disp: Vec::new(),
+        tracks: Vec::new(),
+    };
+    let mut offset = 0;
+    for c in clips.iter_mut() {
+        let shapes = shape.of(&c.disp);
+        formed.target_disp.extend(c.disp.iter().cloned());
+        for (f, u) in shapes.into_iter().enumerate() {
+            formed.targets.push(MorphTarget {
+                name: format!("{}_{:04}", c.report.name, c.rows[f]),
+                displacement: Deltas::Dense(u),
+            });
+        }
+        if plan.output.animations {
+            let n = c.disp.len();
+            c.report.keys = n;
+            let mut w = vec![0.0f32; n * total];
+            for f in 0..n {
+                w[f * total + offset + f] = 1.0;
+            }
+            formed.tracks.push(WeightTrack {
+                name: c.report.name.clone(),
+                times: morph::row_times(&c.rows, c.first, c.rate),
+                weights: w,
+            });
+        }
+        offset += c.disp.len();
+        progress.advance(c.disp.len() as u64);
+    }
+    formed
+}
+
+/// Never a NaN in a file: the solve is finite by construction, and this says so.
+fn check_targets(ch: &CharacterPlan, targets: &[MorphTarget]) -> Result<()> {
+    match targets.iter().find(|t| {
+        t.displacement
+            .stored()
+            .iter()
+            .flatten()
+            .any(|x| !x.is_finite())
+    }) {
+        Some(t) => Err(solve_err(
+            ch,
+            format!(
+                "target `{}` has a non-finite displacement (please report this with the mesh)",
+                t.name
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// What engines may not play: more than 8 morphed attributes active at once, or more than
+/// 256 targets on a mesh.
+fn attribute_warnings(targets: usize, attributes: usize) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if targets * attributes > 8 {
+        warnings.push(format!(
+            "{} targets x {} = {} morphed attributes; the glTF spec only guarantees 8 active at once (three.js and Blender blend all of them)",
+            targets,
+            crate::core::text::count(attributes, "attribute"),
+            targets * attributes
+        ));
+    }
+    if targets > 256 {
+        warnings.push(format!("{} morph targets: some engines cap a mesh at 256 (WebGL 2 guarantees 256 texture layers)", targets));
+    }
+    warnings
+}
+
+/// The document: the targets scattered onto every primitive (NORMAL deltas from the
+/// deformed surface, target by target as written), the tracks and head motion, built
+/// into glTF in memory; the report completed.
+#[allow(clippy::too_many_arguments)]
+fn document(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    asset: gltf_load::TargetAsset,
+    features: &[retarget::FeaturePoint],
+    formed: Formed,
+    clips: &[PreparedClip],
+    mut report: CharacterReport,
+    progress: &dyn Progress,
+    keep: bool,
+) -> Result<BakedCharacter> {
+    let Formed {
+        mut targets,
+        target_disp,
+        tracks,
+    } = formed;
+    let mesh = &asset.mesh;
+    // POSITION, NORMAL, TANGENT (written where the primitive has NORMAL and TANGENT).
+    let with_normals = asset.has_normals() && plan.output.normals;
+    let attributes =
+        1 + usize::from(with_normals) + usize::from(with_normals && asset.has_tangents());
+    report
+        .warnings
+        .extend(attribute_warnings(targets.len(), attributes));
+
+    // NORMAL deltas from the deformed surface, formed target by target as written.
+    let te = Instant::now();
+    let surface = with_normals.then(|| {
+        (
+            mesh::normals::Incidence::new(mesh.vertex_count(), &mesh.triangles),
+            mesh::vertex_normals(&mesh.positions, &mesh.triangles),
+        )
+    });
+    progress.start(&ch.name, Stage::Build, targets.len() as u64);
+    let head_motion: Vec<head::HeadTrack> = if plan.output.head_motion {
+        clips
+            .iter()
+            .map(|c| head::HeadTrack {
+                times: morph::row_times(&c.rows, c.first, c.rate),
+                poses: c.head.clone(),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+    let displacements: Vec<Deltas> = std::mem::take(&mut targets)
+        .into_iter()
+        .map(|t| t.displacement)
+        .collect();
+    let scatter = Scatter::new(
+        &asset,
+        features,
+        &target_disp,
+        &displacements,
+        surface.as_ref().map(|(incidence, rest)| SurfaceNormals {
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+            incidence,
+            rest,
+        }),
+        // The compact basis zeroes small deltas itself, within its error budget.
+        if plan.output.targets == TargetsMode::Basis {
+            0.0
+        } else {
+            plan.output.zero_below
+        },
+    )
+    .map_err(|m| solve_err(ch, m))?;
+    for r in &scatter.rigid {
+        let worst = r.marker_rms.iter().copied().fold(0.0, f64::max) * 1e3;
+        if let Some(pr) = report
+            .parts
+            .iter_mut()
+            .find(|p| p.part == asset.parts[r.part].label)
+        {
+            pr.marker_rms_mm_max = Some(worst);
+        }
+    }
+    let deltas = |p: usize, t: usize| {
+        let d = scatter.part_target(p, t);
+        if p == 0 {
+            progress.advance(1);
+        }
+        d
+    };
+    let positions = |p: usize, t: usize| scatter.part_positions(p, t);
+    let bake = export::Bake {
+        names: &names,
+        deltas: &deltas,
+        positions: &positions,
+        animations: &tracks,
+        head_motion: if tracks.is_empty() { &[] } else { &head_motion },
+        quantize: plan.output.quantize,
+    };
+    let document = export::build(&asset, &bake).map_err(|message| Error::Mesh {
+        path: ch.mesh_path.clone(),
+        line: None,
+        message,
+    })?;
+    report.export_s = te.elapsed().as_secs_f64();
+    let ext = match plan.output.format {
+        Format::Glb => "glb",
+        Format::Gltf => "gltf",
+    };
+    let path = plan.output.dir.join(format!("{}.{ext}", ch.name));
+    report.output = display(&path);
+    report.output_bytes = document.bin.len();
+    report.quantization = document.quantization.as_ref().map(|q| QuantizationReport {
+        step_mm: q.step_m * 1e3,
+        bound_mm: q.bound_m * 1e3,
+        max_error_mm: q.max_error_m * 1e3,
+        max_normal_error: q.max_normal_error,
+        quantized_accessors: q.quantized_accessors,
+        float_accessors: q.float_accessors,
+    });
+    report.targets = names.len();
+    report.clips = clips.iter().map(|c| c.report.clone()).collect();
+    // Moved, not copied, and only when the caller asked for it (a compact basis's sparse
+    // targets would be made dense here).
+    let solved = keep.then(|| Solved {
+        markers: retarget::named_positions(features),
+        targets: names
+            .iter()
+            .zip(target_disp)
+            .zip(displacements)
+            .map(|((name, markers), displacement)| SolvedTarget {
+                name: name.clone(),
+                markers,
+                displacement: displacement.into_dense(),
+            })
+            .collect(),
+        to_scene: asset.solve_to_scene,
+        mesh: asset.mesh,
+    });
+    report.target_names = names;
+    Ok(BakedCharacter {
+        path,
+        document,
+        report,
+        solved,
+    })
+}
+
+/// What `targets: basis` adds: targets, one track per clip, the report, and each target's
+/// marker displacements (for rigid parts).
+pub(super) type BasisBake = (
+    Vec<MorphTarget>,
+    Vec<WeightTrack>,
+    BasisReport,
+    Vec<Vec<V3>>,
+);
+
+/// `targets: basis`: the compact basis of every frame of every clip, one weights track per
+/// clip (keys reduced within what the tolerance leaves each frame), and the achieved
+/// error measured on what the file plays.
+pub(super) fn bake_basis(
+    plan: &Plan,
+    basis: &ResponseBasis,
+    clips: &mut [PreparedClip],
+) -> std::result::Result<BasisBake, String> {
+    let out = &plan.output;
+    let frames: Vec<&[V3]> = clips
+        .iter()
+        .flat_map(|c| c.disp.iter().map(Vec::as_slice))
+        .collect();
+    let opts = compact::BasisOptions {
+        tolerance: out.basis_tolerance,
+        zero_below: out.zero_below,
+    };
+    let (mut cb, analysis) = compact::choose(basis, &frames, opts)?;
+    let names = compact::target_names(&cb);
+    let nt = names.len();
+    let targets: Vec<MorphTarget> = names
+        .iter()
+        .zip(std::mem::take(&mut cb.targets))
+        .map(|(n, u)| MorphTarget {
+            name: n.clone(),
+            displacement: u,
+        })
+        .collect();
+
+    // Per clip: the keys as written, and where each frame's key sits in time.
+    let mut tracks = Vec::new();
+    let mut keyed: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> = Vec::new(); // (key times, key weights, frame times)
+    let mut first = 0;
+    let mut key_counts = Vec::new();
+    for c in clips.iter() {
+        let n = c.disp.len();
+        let w32: Vec<f32> = cb.weights[first * nt..(first + n) * nt]
+            .iter()
+            .map(|&x| x as f32)
+            .collect();
+        let times = morph::row_times(&c.rows, c.first, c.rate);
+        let (kt, kw) = if out.animations && nt > 0 {
+            let tol: Vec<f64> = (0..n)
+                .map(|f| {
+                    out.key_tolerance
+                        .min(out.basis_tolerance - cb.bounds[first + f])
+                })
+                .collect();
+            morph::reduce_keys_within(&times, &w32, &cb.target_max, &tol)
+        } else {
+            (times.clone(), w32)
+        };
+        if out.animations && nt > 0 {
+            key_counts.push(kt.len());
+            tracks.push(WeightTrack {
+                name: c.report.name.clone(),
+                times: kt.clone(),
+                weights: kw.clone(),
+            });
+        }
+        keyed.push((kt, kw, times));
+        first += n;
+    }
+    let mut owner = Vec::with_capacity(frames.len()); // (clip, frame in clip)
+    for (ci, c) in clips.iter().enumerate() {
+        owner.extend((0..c.disp.len()).map(|f| (ci, f)));
+    }
+    let played = |f: usize| -> Vec<f64> {
+        let (ci, lf) = owner[f];
+        let (kt, kw, times) = &keyed[ci];
+        morph::play(kt, kw, nt, times[lf])
+    };
+    // What the played weights (f32, keys reduced) change, per frame, at most.
+    let key_bound: Vec<f64> = (0..frames.len())
+        .map(|f| {
+            let p = played(f);
+            let exact = &cb.weights[f * nt..(f + 1) * nt];
+            (0..nt)
+                .map(|t| (p[t] - exact[t]).abs() * cb.target_max[t])
+                .sum::<f64>()
+        })
+        .collect();
+    let bound = (0..frames.len())
+        .map(|f| cb.bounds[f] + key_bound[f])
+        .fold(0.0, f64::max);
+    let measured = compact::max_error(basis, &analysis, &cb, &frames, &played, &key_bound);
+    let achieved = measured.max + cb.storage_bound;
+    if achieved > out.basis_tolerance {
+        return Err(format!(
+            "internal error: the compact basis plays a frame {:.4} mm from its solve, over the {:.4} mm tolerance",
+            achieved * 1e3,
+            out.basis_tolerance * 1e3
+        ));
+    }
+    let nframes = frames.len();
+    drop(frames);
+    for (c, k) in clips.iter_mut().zip(key_counts) {
+        c.report.keys = k;
+    }
+    let report = BasisReport {
+        tolerance_mm: out.basis_tolerance * 1e3,
+        components: cb.components,
+        offset_target: cb.offset,
+        frames: nframes,
+        energy_kept: cb.energy_kept,
+        leverage: cb.leverage,
+        max_l2_residual_mm: cb.max_l2_residual * 1e3,
+        bound_mm: bound * 1e3,
+        max_error_mm: achieved * 1e3,
+        storage_bound_mm: cb.storage_bound * 1e3,
+        dense_frames: measured.dense_frames,
+        evaluated_share: measured.pairs as f64 / (nframes as f64 * basis.vertices() as f64),
+    };
+    Ok((targets, tracks, report, cb.patterns))
+}

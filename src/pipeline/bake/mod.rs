@@ -1,0 +1,343 @@
+//! The bake: plan → (load, clean, map, solve, build) per character → files.
+//!
+//! Reading happens first and writing last: every character's document is built in memory
+//! before any file is written, so a failing character leaves every output as it was.
+
+mod commit;
+mod finish;
+mod prepare;
+mod read;
+mod solver;
+
+use commit::commit;
+use finish::finish;
+use prepare::{CleanedClip, Target, clean_clips, load_target, place_clips, prepare};
+use read::{ClipFiles, ReadHashes, beside, display, file_key, read_clip_files};
+use solver::{Solver, build_solver};
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::core::error::{Error, Result};
+use crate::export::{self, write};
+
+use crate::core::geom::V3;
+use crate::pipeline::manifest;
+use crate::pipeline::progress::{Progress, Silent, Stage};
+use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
+use crate::pipeline::report::{BakeReport, CharacterReport, CombinedReport};
+/// A baked character, ready to write.
+pub struct BakedCharacter {
+    pub path: PathBuf,
+    pub document: export::Document,
+    pub report: CharacterReport,
+    /// The solved targets before they were scattered into the document: only from
+    /// [`solve_in_memory`] (pictures such as `facebake eval`'s capture sheet).
+    pub solved: Option<Solved>,
+}
+
+/// What the solve produced for one character, in solve space (the welded deform mesh,
+/// OBJ coordinates scaled to metres as loaded): the fields the document's morph targets
+/// are scattered from (before `zero_below` and f32).
+#[derive(Debug, Clone)]
+pub struct Solved {
+    pub mesh: crate::io::mesh::TargetMesh,
+    /// Solve space → scene (the node transforms of the deformed primitive).
+    pub to_scene: crate::io::mesh::transform::Affine,
+    /// Feature points: each mapped marker on the rest mesh.
+    pub markers: Vec<(String, V3)>,
+    /// One per morph target, in the document's order.
+    pub targets: Vec<SolvedTarget>,
+}
+
+#[derive(Debug, Clone)]
+pub struct SolvedTarget {
+    pub name: String,
+    /// What the markers asked for: each feature point's displacement (as `markers`).
+    pub markers: Vec<V3>,
+    /// The solved displacement of every welded vertex.
+    pub displacement: Vec<V3>,
+}
+
+/// How to run a bake (beyond the plan).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BakeOptions {
+    /// Bake even characters whose lock says they are up to date.
+    pub force: bool,
+    /// `(k, n)`: bake only characters `i` with `i % n == k - 1` (1-based `k`).
+    pub shard: Option<(usize, usize)>,
+}
+
+/// The characters a shard owns, in recipe order.
+pub fn shard_characters(plan: &Plan, shard: Option<(usize, usize)>) -> Vec<&CharacterPlan> {
+    plan.characters
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k - 1))
+        .map(|(_, c)| c)
+        .collect()
+}
+
+/// Runs the whole recipe and writes its outputs (and their locks).
+pub fn bake(plan: &Plan) -> Result<BakeReport> {
+    bake_with(
+        plan,
+        &BakeOptions {
+            force: true,
+            shard: None,
+        },
+    )
+}
+
+/// Bakes the characters of `opts.shard` whose lock is not up to date (all with
+/// `opts.force`), writes their outputs and locks.
+pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
+    bake_with_progress(plan, opts, &Silent)
+}
+
+/// [`bake_with`], reporting each stage of each character to `progress`.
+pub fn bake_with_progress(
+    plan: &Plan,
+    opts: &BakeOptions,
+    progress: &dyn Progress,
+) -> Result<BakeReport> {
+    let t0 = Instant::now();
+    let combined = plan.output.combined.as_deref();
+    if combined.is_some() && opts.shard.is_some() {
+        return Err(Error::Usage(
+            "output.combined writes one file from every character, so a shard cannot bake a part of it; bake without --shard".into(),
+        ));
+    }
+    let dir = &plan.output.dir;
+    if dir.exists() && !dir.is_dir() {
+        // Found now, not after every character is solved.
+        return Err(Error::Usage(format!(
+            "{}: the output folder is a file (--out, or the recipe's output.dir, names a folder)",
+            dir.display()
+        )));
+    }
+    let mine = shard_characters(plan, opts.shard);
+    let mut report = BakeReport {
+        facebake: env!("CARGO_PKG_VERSION").into(),
+        recipe: plan.recipe_path.display().to_string(),
+        threads: rayon::current_num_threads(),
+        ..Default::default()
+    };
+    let mut stale = Vec::with_capacity(mine.len());
+    for ch in &mine {
+        stale.push(opts.force || manifest::check(plan, ch)?.is_some());
+    }
+    // One combined file is made from every character: one stale character bakes them all.
+    let all = combined.is_some() && stale.contains(&true);
+    let mut todo = Vec::new();
+    for (ch, stale) in mine.iter().zip(stale) {
+        if stale || all {
+            todo.push(*ch);
+        } else {
+            report.characters.push(CharacterReport {
+                name: ch.name.clone(),
+                mesh: display(&ch.mesh_path),
+                output: manifest::character_outputs(plan, ch)
+                    .last()
+                    .map(|p| display(p))
+                    .unwrap_or_default(),
+                status: "up to date".into(),
+                ..Default::default()
+            });
+        }
+    }
+    // Inputs are hashed before they are read, the captures as they are parsed (below), and
+    // again before anything is written.
+    let before = todo
+        .iter()
+        .map(|ch| manifest::hash_inputs(plan, ch))
+        .collect::<Result<Vec<_>>>()?;
+    let (baked, read) = bake_characters(plan, &todo, progress, false)?;
+    // The captures' hashes are of the bytes the bake parsed.
+    let before = before
+        .into_iter()
+        .map(|b| b.with_read(&read))
+        .collect::<Result<Vec<_>>>()?;
+    if !todo.is_empty() {
+        std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
+            path: plan.output.dir.clone(),
+            source: e,
+        })?;
+    }
+    match combined {
+        Some(stem) if !todo.is_empty() => {
+            let t = Instant::now();
+            let parts: Vec<(&str, &export::Document)> = todo
+                .iter()
+                .zip(&baked)
+                .map(|(ch, b)| (ch.name.as_str(), &b.document))
+                .collect();
+            let doc =
+                export::combine::combine(stem, &parts).map_err(|message| Error::RecipeKey {
+                    path: plan.recipe_path.clone(),
+                    key: "output.combined".into(),
+                    message,
+                })?;
+            let outputs = manifest::output_files(plan, stem);
+            let path = outputs.last().expect("a format writes a file");
+            let files = write::document_files(path, &doc, plan.output.format);
+            let locks: Vec<_> = todo.iter().copied().zip(&before).collect();
+            commit(plan, stem, &files, &locks, progress)?;
+            report.combined = Some(CombinedReport {
+                output: display(path),
+                output_bytes: files.iter().map(|(_, bytes)| bytes.len()).sum(),
+                characters: todo.iter().map(|ch| ch.name.clone()).collect(),
+                write_s: t.elapsed().as_secs_f64(),
+            });
+            for mut b in baked {
+                b.report.output = display(path);
+                b.report.status = "baked".into();
+                report.characters.push(b.report);
+            }
+        }
+        _ => {
+            for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
+                let t = Instant::now();
+                let files = write::document_files(&b.path, &b.document, plan.output.format);
+                // What lands on disk (the .gltf and its .bin together), not only the buffer.
+                b.report.output_bytes = files.iter().map(|(_, bytes)| bytes.len()).sum();
+                commit(plan, &ch.name, &files, &[(ch, before)], progress)?;
+                b.report.export_s += t.elapsed().as_secs_f64();
+                b.report.status = "baked".into();
+                report.characters.push(b.report);
+            }
+        }
+    }
+    // Recipe order, whichever were skipped.
+    report
+        .characters
+        .sort_by_key(|c| plan.characters.iter().position(|p| p.name == c.name));
+    report.total_s = t0.elapsed().as_secs_f64();
+    report.peak_memory_mib = crate::core::memory::peak_memory_mib();
+    Ok(report)
+}
+
+/// Everything but writing: one document per character.
+pub fn bake_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
+    let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
+    bake_characters(plan, &all, &Silent, false).map(|(baked, _)| baked)
+}
+
+/// [`bake_in_memory`], keeping each character's [`Solved`] targets beside its document.
+pub fn solve_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
+    let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
+    bake_characters(plan, &all, &Silent, true).map(|(baked, _)| baked)
+}
+
+fn bake_characters(
+    plan: &Plan,
+    characters: &[&CharacterPlan],
+    progress: &dyn Progress,
+    keep: bool,
+) -> Result<(Vec<BakedCharacter>, ReadHashes)> {
+    let Some((&first, rest)) = characters.split_first() else {
+        return Ok((Vec::new(), ReadHashes::new()));
+    };
+    let clips: Vec<usize> = characters
+        .iter()
+        .flat_map(|ch| ch.clips.iter().copied())
+        .collect();
+    // Reading the mocap files and cleaning a character's clips need no target, and the
+    // factorization runs on one thread: they run while the target is loaded and its
+    // system factored. Errors keep the order of one step after the other: the files',
+    // then the target's, the clips', the solver's.
+    progress.start(&first.name, Stage::Prepare, first.clips.len() as u64);
+    let ((files, read, problems, cleaned), built) = beside(
+        || {
+            let (files, read, problems) = read_clip_files(plan, &clips);
+            let cleaned = problems
+                .is_empty()
+                .then(|| clean_clips(plan, first, &files));
+            (files, read, problems, cleaned)
+        },
+        || target_and_solver(plan, first),
+    );
+    let Some(cleaned) = cleaned else {
+        return Err(Error::from_many(problems));
+    };
+    let mut baked = vec![bake_character(
+        plan, first, &files, cleaned, built, progress, keep,
+    )?];
+    for &ch in rest {
+        progress.start(&ch.name, Stage::Prepare, ch.clips.len() as u64);
+        let (cleaned, built) = beside(
+            || clean_clips(plan, ch, &files),
+            || target_and_solver(plan, ch),
+        );
+        baked.push(bake_character(
+            plan, ch, &files, cleaned, built, progress, keep,
+        )?);
+    }
+    Ok((baked, read))
+}
+
+/// Checks a plan without solving: loads every mesh and clip, maps every marker, cleans
+/// every clip. Returns a summary, or the first problem of each character joined.
+pub fn check(plan: &Plan) -> Result<String> {
+    let all: Vec<usize> = (0..plan.clips.len()).collect();
+    let (clips_by_file, _, mut problems) = read_clip_files(plan, &all);
+    let mut out = String::new();
+    for ch in &plan.characters {
+        if ch
+            .clips
+            .iter()
+            .any(|&ci| !clips_by_file.contains_key(&file_key(&plan.clips[ci])))
+        {
+            continue; // its mocap file is already listed as a problem
+        }
+        match prepare(plan, ch, &clips_by_file) {
+            Ok(p) => {
+                out += &format!(
+                    "{}: {} vertices ({} welded), {} markers mapped, {} clips ({} frames)\n",
+                    ch.name,
+                    p.report.vertices,
+                    p.report.welded_vertices,
+                    p.features.len(),
+                    p.clips.len(),
+                    p.clips.iter().map(|c| c.disp.len()).sum::<usize>()
+                );
+                for w in &p.report.warnings {
+                    out += &format!("  warning: {w}\n");
+                }
+            }
+            Err(Error::Many(all)) => problems.extend(all),
+            Err(e) => problems.push(e),
+        }
+    }
+    if !problems.is_empty() {
+        return Err(Error::Many(problems));
+    }
+    out += "ok\n";
+    Ok(out)
+}
+
+/// The target, and its solver or why it could not be built.
+type Built = Result<(Target, Result<Solver>)>;
+
+fn target_and_solver(plan: &Plan, ch: &CharacterPlan) -> Built {
+    let target = load_target(plan, ch)?;
+    let solver = build_solver(plan, ch, &target);
+    Ok((target, solver))
+}
+
+fn bake_character(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    files: &ClipFiles,
+    cleaned: Vec<CleanedClip>,
+    built: Built,
+    progress: &dyn Progress,
+    keep: bool,
+) -> Result<BakedCharacter> {
+    let (mut target, solver) = built?;
+    let mut clips = place_clips(plan, ch, files, &mut target, cleaned)?;
+    progress.advance(ch.clips.len() as u64);
+    progress.start(&ch.name, Stage::Factor, 1);
+    let solver = solver?;
+    finish(plan, ch, target, solver, &mut clips, progress, keep)
+}

@@ -1,0 +1,188 @@
+//! A character's solver: the response basis, the refiner and the jaw bulge.
+
+use std::time::Instant;
+
+use crate::core::error::{Error, Result};
+use crate::solve::basis::ResponseBasis;
+use rayon::prelude::*;
+
+use crate::core::geom::V3;
+use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
+use crate::pipeline::recipe::{Method, TargetsMode};
+use crate::retarget;
+use crate::solve::Deformer;
+use crate::solve::deform::{self, LaplacianSetup};
+use crate::solve::jaw_bulge::JawBulge;
+use crate::solve::rbf;
+
+use super::prepare::Target;
+
+/// The solver of one character: its response basis `U = B d`, and the factored system
+/// when shapes are refined by rotations.
+pub(super) struct Solver {
+    pub(super) basis: ResponseBasis,
+    pub(super) refiner: Option<Deformer>,
+    /// Added to every refined shape (keyshapes, frames).
+    pub(super) bulge: Option<JawBulge>,
+    pub(super) stats: Option<crate::solve::DeformerStats>,
+    /// Laplacian, normal matrix and factorization (or the RBF solve), seconds.
+    pub(super) factor_s: f64,
+    /// The response basis after the factorization, seconds.
+    pub(super) basis_s: f64,
+    pub(super) warnings: Vec<String>,
+}
+
+pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solver> {
+    let solve_err = |message: String| Error::Solve {
+        character: ch.name.clone(),
+        message,
+    };
+    let mesh = &target.asset.mesh;
+    let features = &target.features;
+    let mut warnings = Vec::new();
+    let factor_s;
+    let (mut basis_s, mut stats) = (0.0, None);
+    let target_points: Vec<V3> = features.iter().map(|f| f.position).collect();
+    // The response basis: U = B d; the deformer is kept when shapes are refined.
+    let t = Instant::now();
+    let mut refiner: Option<Deformer> = None;
+    let mut bulge: Option<JawBulge> = None;
+    let basis: ResponseBasis = match plan.solve.method {
+        Method::Laplacian => {
+            let setup = LaplacianSetup {
+                weights: plan.solve.weights,
+                constraint_weight: plan.solve.constraint_weight,
+                anchor_beyond: plan.solve.anchor_beyond,
+                anchor_weight: plan.solve.anchor_weight,
+                rbf_prior: plan.solve.rbf_prior,
+                rbf_kernel: plan.solve.rbf_kernel,
+                tension: plan.solve.tension,
+                far_pull: plan.solve.far_pull,
+                far_pull_beyond: plan.solve.far_pull_beyond,
+                incompressible: plan.solve.incompressible,
+            };
+            let stencils: Vec<Vec<(u32, f64)>> =
+                features.iter().map(|f| f.stencil.clone()).collect();
+            let weights: Vec<f64> = features.iter().map(|f| f.weight).collect();
+            let tb = Instant::now();
+            let built = deform::build(
+                &mesh.positions,
+                &mesh.triangles,
+                &stencils,
+                &weights,
+                &target_points,
+                &setup,
+                plan.solve.unconstrained,
+            )
+            .map_err(|e| solve_err(e.to_string()))?;
+            let deformer = built.deformer;
+            let st = &deformer.stats;
+            factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
+            if st.held_vertices > 0 {
+                warnings.push(format!(
+                    "{} of the mesh with no marker ({} vertices): held at rest",
+                    crate::core::text::count(st.held_pieces, "piece"),
+                    st.held_vertices
+                ));
+            }
+            if st.weights.degenerate_triangles > 0 {
+                warnings.push(format!(
+                    "{} degenerate triangles were left out of the Laplacian",
+                    st.weights.degenerate_triangles
+                ));
+            }
+            if st.weights.negative_edge_weights > 0 {
+                warnings.push(format!(
+                    "cotangent weights: {} edges have negative weights (min {:.3}) from obtuse triangles; the solve may be unstable (the paper's point: try `weights: convex`)",
+                    st.weights.negative_edge_weights, st.weights.min_weight
+                ));
+            }
+            basis_s = tb.elapsed().as_secs_f64() - factor_s;
+            stats = Some(deformer.stats.clone());
+            if plan.solve.rotations > 0 || deformer.incompressible_rows() > 0 {
+                if plan.output.targets == TargetsMode::Basis {
+                    // The basis is found from `B` without forming frames (docs/performance.md):
+                    // it is linear in the markers and per coordinate; the rotation-aware
+                    // step is not linear, the incompressible skin couples x, y and z.
+                    if plan.solve.rotations > 0 {
+                        warnings.push(format!(
+                            "solve.rotations: {} is not applied with `targets: basis` (the compact basis is linear in the markers); set `rotations: 0` to silence this",
+                            plan.solve.rotations
+                        ));
+                    }
+                    if plan.solve.incompressible_set && plan.solve.incompressible > 0.0 {
+                        warnings.push(format!(
+                            "solve.incompressible: {} is not applied with `targets: basis` (the compact basis is per coordinate; the incompressible skin couples x, y and z); remove it to silence this",
+                            plan.solve.incompressible
+                        ));
+                    }
+                } else {
+                    refiner = Some(deformer);
+                }
+            }
+            if plan.solve.jaw_bulge > 0.0 {
+                if plan.output.targets == TargetsMode::Basis {
+                    warnings.push(format!(
+                        "solve.jaw_bulge: {} is not applied with `targets: basis` (the bulge is not linear in the markers); remove it to silence this",
+                        plan.solve.jaw_bulge
+                    ));
+                } else {
+                    let named = retarget::named_positions(features);
+                    match JawBulge::new(
+                        &mesh.positions,
+                        &mesh.triangles,
+                        &named,
+                        plan.solve.jaw_bulge,
+                    ) {
+                        Ok(b) => bulge = Some(b),
+                        // Not set: a marker layout without a named chin just has none.
+                        Err(why) if plan.solve.jaw_bulge_set => warnings.push(format!(
+                            "solve.jaw_bulge: {} is not applied: {why}",
+                            plan.solve.jaw_bulge
+                        )),
+                        Err(_) => {}
+                    }
+                }
+            }
+            built.basis
+        }
+        Method::Rbf => {
+            let b = rbf::response_basis(&mesh.positions, &target_points, plan.solve.rbf_kernel)
+                .map_err(|e| solve_err(e.to_string()))?;
+            factor_s = t.elapsed().as_secs_f64();
+            b
+        }
+    };
+    Ok(Solver {
+        basis,
+        refiner,
+        bulge,
+        stats,
+        factor_s,
+        basis_s,
+        warnings,
+    })
+}
+
+/// The incompressible skin (`solve.incompressible`), then the rotation-aware step
+/// (`solve.rotations`), on solved shapes, in parallel, in order; then the jaw bulge
+/// (`solve.jaw_bulge`) of each shape's marker displacements `disp`.
+pub(super) fn refine(
+    shapes: Vec<Vec<V3>>,
+    disp: &[Vec<V3>],
+    deformer: Option<&Deformer>,
+    bulge: Option<&JawBulge>,
+    iterations: usize,
+) -> Vec<Vec<V3>> {
+    let mut shapes = match deformer {
+        Some(d) => d.refine_all(shapes, iterations),
+        None => shapes,
+    };
+    if let Some(b) = bulge {
+        shapes
+            .par_iter_mut()
+            .zip(disp)
+            .for_each(|(u, d)| b.apply(d, u));
+    }
+    shapes
+}
