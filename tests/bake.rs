@@ -7,21 +7,10 @@ use facebake::pipeline::bake;
 use facebake::pipeline::recipe::plan;
 use facebake::tools::fixtures;
 
-use crate::util::{self, fixtures as fixture_dir, temp_dir};
-
-/// The demo recipe with `edits` (plain text replacements) applied, written into `dir`,
-/// fixture paths made absolute. Returns its path.
-pub fn demo_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(util::root().join("recipes/demo.yaml")).unwrap();
-    text = text.replace("../fixtures", fixture_dir().to_str().unwrap());
-    for (from, to) in edits {
-        assert!(text.contains(from), "edit `{from}` does not apply");
-        text = text.replace(from, to);
-    }
-    let p = dir.join("recipe.yaml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
+use crate::util::{
+    self, LINEAR, QUANTIZE, basis_recipe, demo_recipe, fixtures as fixture_dir, tangent_recipe,
+    temp_dir,
+};
 
 /// [`glb_of`] on a pool of `threads` threads.
 fn glb_with_threads(
@@ -794,28 +783,6 @@ fn head_motion_is_written_as_the_nodes_rotation_and_translation() {
     assert!(worst_mm < 0.4, "{worst_mm} mm");
 }
 
-/// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`. The basis is linear in
-/// the markers, so the recipe turns the (non-linear) rotation-aware step and jaw bulge off.
-pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
-    demo_recipe(
-        dir,
-        &[
-            (
-                "targets: keyshapes",
-                &format!("targets: basis\n  basis_tolerance_mm: {tolerance_mm}"),
-            ),
-            LINEAR,
-        ],
-    )
-}
-
-/// The demo's solve without the rotation-aware step and the jaw bulge: linear in the
-/// markers.
-pub const LINEAR: (&str, &str) = (
-    "constraint_weight: 5.0",
-    "rotations: 0\n  jaw_bulge: 0\n  constraint_weight: 5.0",
-);
-
 #[test]
 fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
     // Reference: `targets: frames` stores every solved frame as a target (f32, deltas
@@ -883,10 +850,6 @@ fn basis_mode_plays_every_solved_frame_within_its_tolerance() {
     );
 }
 
-/// The demo recipe with `output.quantize: true`.
-pub const QUANTIZE: &[(&str, &str)] =
-    &[("animations: true ", "animations: true\n  quantize: true ")];
-
 #[test]
 fn quantized_deltas_decode_within_half_a_step_and_the_rest_shape_is_unchanged() {
     let fdir = temp_dir("quantize-ref");
@@ -952,18 +915,6 @@ fn quantized_deltas_decode_within_half_a_step_and_the_rest_shape_is_unchanged() 
     assert_eq!(required, ["KHR_mesh_quantization"]);
     let fg = gltf::Gltf::from_slice(&fbytes).unwrap();
     assert_eq!(fg.extensions_used().count(), 0);
-}
-
-/// Writes the demo head with tangents into `dir` and returns the demo recipe baking it
-/// (with `edits`).
-pub fn tangent_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
-    let mesh = dir.join("head_tangents.glb");
-    let doc = fixtures::head_document_with_tangents(fixtures::HEAD_NU, fixtures::HEAD_NV);
-    write::write_glb(&mesh, &doc).unwrap();
-    let from = format!("{}/demo_head.glb", fixture_dir().display());
-    let mut all = vec![(from.as_str(), mesh.to_str().unwrap())];
-    all.extend_from_slice(edits);
-    demo_recipe(dir, &all)
 }
 
 #[test]

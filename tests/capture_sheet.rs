@@ -172,7 +172,8 @@ fn the_eval_command_takes_a_capture_recipe() {
         "capture-cli",
         "version: 1\ncapture: { bake: DEMO, clips: [surprise] }\nmethods: [rbf, default]\n",
     );
-    let (code, stdout, stderr) = crate::cli::facebake(&["eval", p.to_str().unwrap(), "--no-sheet"]);
+    let (code, stdout, stderr) =
+        crate::util::facebake(&["eval", p.to_str().unwrap(), "--no-sheet"]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("facebake eval (capture)"), "{stdout}");
     for m in ["rbf", "default"] {
@@ -185,7 +186,8 @@ fn the_eval_command_takes_a_capture_recipe() {
     }
     // `--place-markers` is for ground-truth eval recipes: a capture recipe is told so
     // (it used to fail with the eval parser's "unknown field `capture`").
-    let (code, _, stderr) = crate::cli::facebake(&["eval", p.to_str().unwrap(), "--place-markers"]);
+    let (code, _, stderr) =
+        crate::util::facebake(&["eval", p.to_str().unwrap(), "--place-markers"]);
     assert_eq!(code, 2, "{stderr}");
     assert!(
         stderr.contains("capture")

@@ -4,24 +4,8 @@
 use std::path::Path;
 use std::process::Command;
 
-use crate::bake::demo_recipe;
 use crate::util::temp_dir;
-
-pub(crate) fn facebake(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_facebake"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-pub(crate) fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use crate::util::{demo_recipe, facebake, private_demo, s};
 
 #[test]
 fn bake_writes_the_file_and_a_json_report() {
@@ -209,24 +193,6 @@ fn inspect_summarises_mocap_and_gltf_and_fails_on_garbage() {
     let (code, _, err) = facebake(&["inspect", s(&bad)]);
     assert_eq!(code, 1);
     assert!(err.contains("bad.trc"), "{err}");
-}
-
-/// A copy of the demo fixtures and recipe in `dir`, so a test can edit the inputs.
-pub(crate) fn private_demo(dir: &Path) -> std::path::PathBuf {
-    let fx = dir.join("fixtures");
-    std::fs::create_dir_all(&fx).unwrap();
-    for f in [
-        "demo_head.glb",
-        "demo_head.markers.yaml",
-        "demo_expressions.trc",
-    ] {
-        std::fs::copy(crate::util::fixtures().join(f), fx.join(f)).unwrap();
-    }
-    let r = dir.join("recipes");
-    std::fs::create_dir_all(&r).unwrap();
-    let recipe = r.join("demo.yaml");
-    std::fs::copy(crate::util::root().join("recipes/demo.yaml"), &recipe).unwrap();
-    recipe
 }
 
 #[test]
@@ -466,7 +432,7 @@ fn a_quantized_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() 
     // The gltf crate rejects KHR_mesh_quantization: `inspect` of our own quantized output
     // used to fail with "Unsupported extension".
     let dir = temp_dir("cli-inspect-quantized");
-    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
+    let recipe = demo_recipe(&dir, crate::util::QUANTIZE);
     let out = dir.join("out");
     let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
     assert_eq!(code, 0, "{err}");

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use facebake::tools::fixtures;
 
-use crate::bake::demo_recipe;
+use crate::util::demo_recipe;
 use crate::util::{self, clients, temp_dir};
 
 /// Bakes the demo in several variants (and the real-data recipes when present); returns
@@ -26,7 +26,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
         ("gltf", &[("format: glb", "format: gltf")]),
         ("head_motion", HEAD_MOTION),
         ("basis", &[("targets: keyshapes", "targets: basis")]),
-        ("quantized", crate::bake::QUANTIZE),
+        ("quantized", crate::util::QUANTIZE),
         (
             "quantized_frames",
             &[
@@ -46,7 +46,7 @@ fn baked_files(dir: &std::path::Path) -> Vec<PathBuf> {
     }
     if util::shared_data("clients: real-data files").is_some() {
         for name in ["jaw_lee_perry_smith", "jaw_suzanne", "jaw_suzanne_lowpoly"] {
-            let rep = crate::real_data::bake_real(name, &dir.join(name));
+            let rep = crate::util::bake_real(name, &dir.join(name));
             files.push(PathBuf::from(&rep.characters[0].output));
         }
     }
@@ -260,7 +260,7 @@ fn real_data_bakes_import_in_three_and_blender() {
     }
     let dir = temp_dir("clients-real");
     for name in ["jaw_lee_perry_smith", "jaw_suzanne", "jaw_suzanne_lowpoly"] {
-        let rep = crate::real_data::bake_real(name, &dir.join(name));
+        let rep = crate::util::bake_real(name, &dir.join(name));
         let ch = &rep.characters[0];
         let file = PathBuf::from(&ch.output);
         let j = c.three(&file, &[]);
@@ -384,7 +384,7 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
             &dir,
             &[
                 ("targets: keyshapes", "targets: frames"),
-                crate::bake::LINEAR,
+                crate::util::LINEAR,
             ],
         ),
         Some(&dir),
@@ -396,7 +396,7 @@ fn basis_mode_plays_our_solved_frames_in_three_and_blender() {
     let solved = util::read_morphs(&facebake::export::write::glb_bytes(&frames.document)).targets;
     let bdir = dir.join("basis");
     std::fs::create_dir_all(&bdir).unwrap();
-    let recipe = crate::bake::basis_recipe(&bdir, 0.09);
+    let recipe = crate::util::basis_recipe(&bdir, 0.09);
     let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&bdir)).unwrap();
     let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let ch = &rep.characters[0];
@@ -439,7 +439,7 @@ fn quantized_bake_plays_in_three_and_blender_within_its_bound() {
     };
     let (_, ffile) = bake_demo("clients-quantize-ref");
     let dir = temp_dir("clients-quantize");
-    let recipe = demo_recipe(&dir, crate::bake::QUANTIZE);
+    let recipe = demo_recipe(&dir, crate::util::QUANTIZE);
     let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
     let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let ch = &rep.characters[0];
@@ -496,10 +496,10 @@ fn tangent_bakes_validate_and_load_in_three_and_blender() {
     };
     let dir = temp_dir("clients-tangents");
     let mut files = Vec::new();
-    for (name, edits) in [("float", &[][..]), ("quantized", crate::bake::QUANTIZE)] {
+    for (name, edits) in [("float", &[][..]), ("quantized", crate::util::QUANTIZE)] {
         let sub = dir.join(name);
         std::fs::create_dir_all(&sub).unwrap();
-        let recipe = crate::bake::tangent_recipe(&sub, edits);
+        let recipe = crate::util::tangent_recipe(&sub, edits);
         let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
         let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         files.push(PathBuf::from(&rep.characters[0].output));
@@ -531,10 +531,10 @@ fn combined_cast_validates_and_loads_in_three_and_blender() {
     };
     let dir = temp_dir("clients-combined");
     let mut baked = Vec::new();
-    for (name, output) in crate::combined::VARIANTS {
+    for (name, output) in crate::util::VARIANTS {
         let sub = dir.join(name);
         std::fs::create_dir_all(&sub).unwrap();
-        let recipe = crate::combined::cast_recipe(&sub, output, true);
+        let recipe = crate::util::cast_recipe(&sub, output, true);
         let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&sub.join("out"))).unwrap();
         let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         baked.push((PathBuf::from(&rep.combined.as_ref().unwrap().output), rep));

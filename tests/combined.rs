@@ -4,77 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
-use facebake::export::{self, write};
+use facebake::export::{self};
 use facebake::pipeline::recipe::plan;
-use facebake::tools::fixtures_rig;
 use serde_json::Value;
 
-use crate::cli::{facebake, s};
-use crate::meshes::{STABLE, rig_character};
-use crate::util::{fixtures as fixture_dir, temp_dir};
-
-/// Writes the rig into `dir` and a three-character recipe with `output` lines; `combined`
-/// adds `combined: cast`.
-pub fn cast_recipe(dir: &Path, output: &str, combined: bool) -> PathBuf {
-    write::write_glb(&dir.join("rig.glb"), &fixtures_rig::rig_document(true)).unwrap();
-    std::fs::write(
-        dir.join("rig.markers.yaml"),
-        fixtures_rig::rig_marker_map_yaml(),
-    )
-    .unwrap();
-    let fix = fixture_dir();
-    let fix = fix.display();
-    let set = |name: &str, clips: &str| {
-        format!(
-            "  - name: {name}
-    file: {fix}/demo_expressions.trc
-    up_axis: y
-    neutral_frame: 0
-    stable_markers: {STABLE}
-    clips:
-{clips}"
-        )
-    };
-    let text = format!(
-        "version: 1
-characters:
-  - name: demo_head
-    mesh: {fix}/demo_head.glb
-    node: Head
-    marker_file: {fix}/demo_head.markers.yaml
-    expressions: [basic]
-  - name: twin
-    mesh: {fix}/demo_head.glb
-    node: Head
-    marker_file: {fix}/demo_head.markers.yaml
-  - name: rig
-    mesh: rig.glb
-    marker_file: rig.markers.yaml
-    expressions: [basic]
-{}expressions:
-{}{}output:
-{output}{}",
-        rig_character(),
-        set(
-            "basic",
-            "      - { name: anger, frames: [30, 99] }\n      - { name: surprise, frames: [380, 449] }\n"
-        ),
-        set("extra", "      - { name: happiness, frames: [240, 309] }\n"),
-        if combined { "  combined: cast\n" } else { "" },
-    );
-    let p = dir.join(if combined { "cast.yaml" } else { "apart.yaml" });
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-/// The variants every test runs: plain GLB; `.gltf` with quantized deltas and head motion.
-pub const VARIANTS: [(&str, &str); 2] = [
-    ("glb", "  format: glb\n"),
-    (
-        "gltf_quantized",
-        "  format: gltf\n  quantize: true\n  head_motion: true\n",
-    ),
-];
+use crate::util::temp_dir;
+use crate::util::{VARIANTS, cast_recipe, facebake, s};
 
 /// A document read back: its JSON and its one buffer.
 struct Read {

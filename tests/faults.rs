@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::cli::{facebake, private_demo, s};
+use crate::util::{facebake, private_demo, s};
 use crate::util::{note, temp_dir};
 
 const GLB: &str = "demo_head.glb";

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::cli::{facebake, s};
+use crate::util::{facebake, s};
 use crate::util::{fixtures, shared_data, temp_dir};
 
 /// The `frames: [a, b]` of every `clip_NN` line of a recipe written by init.

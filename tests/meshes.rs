@@ -12,26 +12,7 @@ use facebake::pipeline::report::CharacterReport;
 use facebake::tools::fixtures_rig::{self, HEAD_MATERIALS};
 use facebake::{pipeline::bake, tools::fixtures};
 
-use crate::util::{self, fixtures as fixture_dir, temp_dir};
-
-pub(crate) const STABLE: &str = "[ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]";
-const JAW: &str = "[Chin, Chin_L1, Chin_R1, Chin_L2, Chin_R2]";
-
-/// The rig recipe's character part: every role.
-pub(crate) fn rig_character() -> String {
-    format!(
-        "    marker_space: scene
-    primitives:
-      - {{ material: skin, role: deform }}
-      - {{ material: scalp, role: deform }}
-      - {{ material: teeth_upper, role: rigid, markers: {STABLE} }}
-      - {{ material: teeth_lower, role: rigid, markers: {JAW} }}
-      - {{ material: tongue, role: rigid, markers: {JAW} }}
-      - {{ node: Eyes, role: rigid, markers: {STABLE} }}
-      - {{ material: lashes, role: exclude }}
-"
-    )
-}
+use crate::util::{self, STABLE, fixtures as fixture_dir, rig_character, temp_dir};
 
 /// Writes the rig (and its marker map) into `dir` and a recipe using `character` (the
 /// character's selection keys) and `output` extra keys; returns the recipe path.

@@ -1,19 +1,10 @@
 //! Real captures and meshes (../shared/data): the 41-marker JawMoCap take cloned onto the
 //! seed paper's human (Lee Perry-Smith) and monkey (Suzanne) targets with our maps.
 
-use std::path::Path;
-
 use facebake::pipeline::bake;
 use facebake::pipeline::recipe::plan;
 
-use crate::util::{self, shared_data, temp_dir};
-
-/// Bakes `recipes/real/<name>.yaml` into `out`; returns the report.
-pub fn bake_real(name: &str, out: &Path) -> facebake::pipeline::report::BakeReport {
-    let recipe = util::root().join(format!("recipes/real/{name}.yaml"));
-    let plan = plan::load(&recipe, Some(out)).unwrap_or_else(|e| panic!("{e}"));
-    bake::bake(&plan).unwrap_or_else(|e| panic!("{e}"))
-}
+use crate::util::{self, bake_real, shared_data, temp_dir};
 
 #[test]
 fn jaw_capture_loads_with_41_markers_at_60_hz_in_cm() {
@@ -128,7 +119,7 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
         );
     }
     std::fs::write(dir.join("map.yaml"), map).unwrap();
-    let recipe = crate::bake::demo_recipe(&dir, &[]);
+    let recipe = crate::util::demo_recipe(&dir, &[]);
     let text = std::fs::read_to_string(&recipe).unwrap();
     let head = util::fixtures().join("demo_head.glb");
     let head_map = util::fixtures().join("demo_head.markers.yaml");
@@ -256,7 +247,7 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
     };
     // The demo character bakes the demo set; the blenderface set is planned and cleaned.
     let dir = temp_dir("blender_labels");
-    let demo = crate::bake::demo_recipe(&dir, &[]);
+    let demo = crate::util::demo_recipe(&dir, &[]);
     let mut text = std::fs::read_to_string(&demo).unwrap();
     text = text.replace(
         "    marker_file:",

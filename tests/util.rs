@@ -325,3 +325,190 @@ pub fn decode_morphs(bytes: &[u8]) -> Decoded {
         scale,
     }
 }
+
+// Builders shared by the topics: the demo recipe and its variants, the command line,
+// the real recipes, the rig and the combined cast.
+
+/// The demo recipe with `edits` (plain text replacements) applied, written into `dir`,
+/// fixture paths made absolute. Returns its path.
+pub fn demo_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(root().join("recipes/demo.yaml")).unwrap();
+    text = text.replace("../fixtures", fixtures().to_str().unwrap());
+    for (from, to) in edits {
+        assert!(text.contains(from), "edit `{from}` does not apply");
+        text = text.replace(from, to);
+    }
+    let p = dir.join("recipe.yaml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`. The basis is linear in
+/// the markers, so the recipe turns the (non-linear) rotation-aware step and jaw bulge off.
+pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
+    demo_recipe(
+        dir,
+        &[
+            (
+                "targets: keyshapes",
+                &format!("targets: basis\n  basis_tolerance_mm: {tolerance_mm}"),
+            ),
+            LINEAR,
+        ],
+    )
+}
+
+/// The demo's solve without the rotation-aware step and the jaw bulge: linear in the
+/// markers.
+pub const LINEAR: (&str, &str) = (
+    "constraint_weight: 5.0",
+    "rotations: 0\n  jaw_bulge: 0\n  constraint_weight: 5.0",
+);
+
+/// The demo recipe with `output.quantize: true`.
+pub const QUANTIZE: &[(&str, &str)] =
+    &[("animations: true ", "animations: true\n  quantize: true ")];
+
+/// Writes the demo head with tangents into `dir` and returns the demo recipe baking it
+/// (with `edits`).
+pub fn tangent_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
+    let mesh = dir.join("head_tangents.glb");
+    let doc = facebake::tools::fixtures::head_document_with_tangents(
+        facebake::tools::fixtures::HEAD_NU,
+        facebake::tools::fixtures::HEAD_NV,
+    );
+    facebake::export::write::write_glb(&mesh, &doc).unwrap();
+    let from = format!("{}/demo_head.glb", fixtures().display());
+    let mut all = vec![(from.as_str(), mesh.to_str().unwrap())];
+    all.extend_from_slice(edits);
+    demo_recipe(dir, &all)
+}
+
+pub fn facebake(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_facebake"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A copy of the demo fixtures and recipe in `dir`, so a test can edit the inputs.
+pub fn private_demo(dir: &Path) -> std::path::PathBuf {
+    let fx = dir.join("fixtures");
+    std::fs::create_dir_all(&fx).unwrap();
+    for f in [
+        "demo_head.glb",
+        "demo_head.markers.yaml",
+        "demo_expressions.trc",
+    ] {
+        std::fs::copy(fixtures().join(f), fx.join(f)).unwrap();
+    }
+    let r = dir.join("recipes");
+    std::fs::create_dir_all(&r).unwrap();
+    let recipe = r.join("demo.yaml");
+    std::fs::copy(root().join("recipes/demo.yaml"), &recipe).unwrap();
+    recipe
+}
+
+/// Bakes `recipes/real/<name>.yaml` into `out`; returns the report.
+pub fn bake_real(name: &str, out: &Path) -> facebake::pipeline::report::BakeReport {
+    let recipe = root().join(format!("recipes/real/{name}.yaml"));
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(out))
+        .unwrap_or_else(|e| panic!("{e}"));
+    facebake::pipeline::bake::bake(&plan).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Writes the rig into `dir` and a three-character recipe with `output` lines; `combined`
+/// adds `combined: cast`.
+pub fn cast_recipe(dir: &Path, output: &str, combined: bool) -> PathBuf {
+    facebake::export::write::write_glb(
+        &dir.join("rig.glb"),
+        &facebake::tools::fixtures_rig::rig_document(true),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("rig.markers.yaml"),
+        facebake::tools::fixtures_rig::rig_marker_map_yaml(),
+    )
+    .unwrap();
+    let fix = fixtures();
+    let fix = fix.display();
+    let set = |name: &str, clips: &str| {
+        format!(
+            "  - name: {name}
+    file: {fix}/demo_expressions.trc
+    up_axis: y
+    neutral_frame: 0
+    stable_markers: {STABLE}
+    clips:
+{clips}"
+        )
+    };
+    let text = format!(
+        "version: 1
+characters:
+  - name: demo_head
+    mesh: {fix}/demo_head.glb
+    node: Head
+    marker_file: {fix}/demo_head.markers.yaml
+    expressions: [basic]
+  - name: twin
+    mesh: {fix}/demo_head.glb
+    node: Head
+    marker_file: {fix}/demo_head.markers.yaml
+  - name: rig
+    mesh: rig.glb
+    marker_file: rig.markers.yaml
+    expressions: [basic]
+{}expressions:
+{}{}output:
+{output}{}",
+        rig_character(),
+        set(
+            "basic",
+            "      - { name: anger, frames: [30, 99] }\n      - { name: surprise, frames: [380, 449] }\n"
+        ),
+        set("extra", "      - { name: happiness, frames: [240, 309] }\n"),
+        if combined { "  combined: cast\n" } else { "" },
+    );
+    let p = dir.join(if combined { "cast.yaml" } else { "apart.yaml" });
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The variants every test runs: plain GLB; `.gltf` with quantized deltas and head motion.
+pub const VARIANTS: [(&str, &str); 2] = [
+    ("glb", "  format: glb\n"),
+    (
+        "gltf_quantized",
+        "  format: gltf\n  quantize: true\n  head_motion: true\n",
+    ),
+];
+
+pub const STABLE: &str = "[ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]";
+
+pub const JAW: &str = "[Chin, Chin_L1, Chin_R1, Chin_L2, Chin_R2]";
+
+/// The rig recipe's character part: every role.
+pub fn rig_character() -> String {
+    format!(
+        "    marker_space: scene
+    primitives:
+      - {{ material: skin, role: deform }}
+      - {{ material: scalp, role: deform }}
+      - {{ material: teeth_upper, role: rigid, markers: {STABLE} }}
+      - {{ material: teeth_lower, role: rigid, markers: {JAW} }}
+      - {{ material: tongue, role: rigid, markers: {JAW} }}
+      - {{ node: Eyes, role: rigid, markers: {STABLE} }}
+      - {{ material: lashes, role: exclude }}
+"
+    )
+}
