@@ -230,14 +230,8 @@ fn cleaning_and_alignment_recover_the_synthetic_expression() {
         .collect();
     let (a, b) = fixtures::expression_frames(3); // happiness
     let opts = facebake::clean::CleanOptions {
-        markers: &names,
-        stable_markers: &stable,
         frames: Some((a, b)),
-        neutral: facebake::clean::NeutralSpec::Frame(0),
-        units: None,
-        up_axis: facebake::pipeline::recipe::UpAxis::Y,
-        gaps: Default::default(),
-        smoothing: None,
+        ..util::clean_options(&names, &stable)
     };
     let clean = facebake::clean::clean(&clip, &opts).unwrap();
     assert!(
@@ -322,16 +316,7 @@ fn fapu_normalization_undoes_a_performers_wider_mouth() {
     // tall on the demo head; per-region FAPU ratios must take most of that error away.
     let (clip, truth) = wide_mouthed_performer();
     let names = clip.names.clone();
-    let opts = facebake::clean::CleanOptions {
-        markers: &names,
-        stable_markers: &[],
-        frames: None,
-        neutral: facebake::clean::NeutralSpec::Frame(0),
-        units: None,
-        up_axis: facebake::pipeline::recipe::UpAxis::Y,
-        gaps: Default::default(),
-        smoothing: None,
-    };
+    let opts = util::clean_options(&names, &[]);
     let clean = facebake::clean::clean(&clip, &opts).unwrap();
     let target: Vec<[f64; 3]> = fixtures::MARKERS
         .iter()
@@ -496,17 +481,7 @@ fn filled_gaps_stay_close_to_the_truth() {
         .map(|s| s.to_string())
         .collect();
     let opts = |clip: &facebake::io::mocap::MarkerClip| {
-        let o = facebake::clean::CleanOptions {
-            markers: &names,
-            stable_markers: &stable,
-            frames: None,
-            neutral: facebake::clean::NeutralSpec::Frame(0),
-            units: None,
-            up_axis: facebake::pipeline::recipe::UpAxis::Y,
-            gaps: Default::default(),
-            smoothing: None,
-        };
-        facebake::clean::clean(clip, &o).unwrap()
+        facebake::clean::clean(clip, &util::clean_options(&names, &stable)).unwrap()
     };
     let want = opts(&truth);
     let got = opts(&holed);

@@ -286,14 +286,12 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
     let cleaned = facebake::clean::clean(
         &loaded.clip,
         &facebake::clean::CleanOptions {
-            markers: &names,
-            stable_markers: &[],
             frames: c.frames,
             neutral: c.neutral,
             units: c.units,
             up_axis: c.up_axis,
             gaps: c.gaps,
-            smoothing: None,
+            ..crate::util::clean_options(&names, &[])
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));

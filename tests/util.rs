@@ -512,3 +512,22 @@ pub fn rig_character() -> String {
 "
     )
 }
+
+/// Cleaning options for a capture already in metres and +Y up: `markers` kept, `stable`
+/// for stabilization, neutral frame 0, gaps filled by default, no smoothing. Tests change
+/// the fields they are about with `CleanOptions { frames: .., ..clean_options(..) }`.
+pub fn clean_options<'a>(
+    markers: &'a [String],
+    stable: &'a [String],
+) -> facebake::clean::CleanOptions<'a> {
+    facebake::clean::CleanOptions {
+        markers,
+        stable_markers: stable,
+        frames: None,
+        neutral: facebake::clean::NeutralSpec::Frame(0),
+        units: None,
+        up_axis: facebake::clean::UpAxis::Y,
+        gaps: Default::default(),
+        smoothing: None,
+    }
+}
