@@ -19,34 +19,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Bake a recipe: solve every clip onto every character and write glTF files.
-    Bake {
-        /// The YAML recipe.
-        recipe: PathBuf,
-        /// Output folder (default: the recipe's `output.dir`, relative to the recipe).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: all cores). The output does not depend on it.
-        #[arg(long, short = 'j', value_parser = parse_jobs)]
-        jobs: Option<usize>,
-        /// Also write the report as JSON to this file.
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Print the report as JSON on stdout instead of the summary.
-        #[arg(long)]
-        json: bool,
-        /// Print nothing on success.
-        #[arg(long, short = 'q')]
-        quiet: bool,
-        /// Bake every character, even those whose lock file says they are up to date.
-        #[arg(long)]
-        force: bool,
-        /// Bake only shard K of N (`--shard 2/4`): characters i with i mod N = K - 1.
-        #[arg(long, value_parser = parse_shard)]
-        shard: Option<(usize, usize)>,
-        /// Write a Make/Ninja depfile listing every file each output was made from.
-        #[arg(long)]
-        depfile: Option<PathBuf>,
-    },
+    Bake(BakeArgs),
     /// Check that the outputs on disk match the recipe and its inputs (exit 1 and name the
     /// stale files if not): the check a CI job runs.
     Verify {
@@ -60,31 +33,7 @@ enum Command {
     },
     /// Write a commented starter recipe for one target mesh and one capture, with the
     /// neutral frame, stable markers and clips suggested from the capture.
-    Init {
-        /// Target mesh (.glb, .gltf or .obj).
-        #[arg(long)]
-        mesh: PathBuf,
-        /// Motion capture (.trc, .c3d or .csv).
-        #[arg(long)]
-        mocap: PathBuf,
-        /// Marker map (YAML with a `markers:` mapping); without it the recipe lists the
-        /// capture's markers to be mapped.
-        #[arg(long)]
-        markers: Option<PathBuf>,
-        /// Character name (default: the mesh's file name).
-        #[arg(long)]
-        name: Option<String>,
-        /// Frame rate of a CSV capture that does not state one (no time column); written
-        /// into the recipe as the expression set's `rate_hz`.
-        #[arg(long, value_name = "HZ", value_parser = parse_rate)]
-        rate: Option<f64>,
-        /// The recipe to write.
-        #[arg(long, short = 'o', default_value = "recipe.yaml")]
-        out: PathBuf,
-        /// Overwrite an existing file.
-        #[arg(long)]
-        force: bool,
-    },
+    Init(InitArgs),
     /// Print the recipe's JSON Schema (what docs/recipe.schema.json holds), or write it.
     Schema {
         /// Write it to this file instead of stdout.
@@ -96,48 +45,7 @@ enum Command {
     /// Time the solve on a case in the Python peer's format (DIR/mesh.obj,
     /// DIR/constraints.json, DIR/frames.npy): factor, per-frame and total seconds, memory.
     /// Or, with --bake-case DIR, write a bake case of any size to time whole bakes with.
-    Bench {
-        /// Case folder (written by shared/peers/make_case.py).
-        #[arg(
-            long,
-            required_unless_present = "bake_case",
-            conflicts_with = "bake_case"
-        )]
-        case: Option<PathBuf>,
-        /// Write a bake case into DIR instead: the demo head at --vertices, the demo
-        /// capture repeated to --frames, and a recipe in --targets mode (docs/performance.md).
-        #[arg(long, value_name = "DIR")]
-        bake_case: Option<PathBuf>,
-        /// --bake-case: about this many vertices on the head.
-        #[arg(long, default_value_t = 4940, requires = "bake_case")]
-        vertices: usize,
-        /// --bake-case: frames in the take.
-        #[arg(long, default_value_t = 1000, requires = "bake_case")]
-        frames: usize,
-        /// --bake-case: the recipe's `output.targets` (keyshapes, frames or basis). With
-        /// basis the recipe sets `rotations: 0`; the others keep the solve defaults.
-        #[arg(long, default_value = "basis", requires = "bake_case", value_parser = parse_targets)]
-        targets: facebake::pipeline::recipe::TargetsMode,
-        /// Weight scheme: convex, cotangent (alias cotan) or uniform.
-        #[arg(long, default_value = "convex")]
-        weights: String,
-        /// Print JSON instead of a table.
-        #[arg(long)]
-        json: bool,
-        /// Write the solved positions, float64 (frames, n, 3), as .npy.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Also run the Python peer on the case (shared/peers/laplacian_peer.py), after our
-        /// measurements, with CHOLMOD and with its response basis, and print the ratios.
-        #[arg(long, value_name = "SCRIPT", conflicts_with = "bake_case")]
-        peer: Option<PathBuf>,
-        /// The Python for --peer (shared/peers/setup.sh makes /tmp/peer-venv).
-        #[arg(long, default_value = "python3", requires = "peer")]
-        peer_python: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long, short = 'j', value_parser = parse_jobs)]
-        jobs: Option<usize>,
-    },
+    Bench(BenchArgs),
     /// Summarise a mocap file (markers, frames, rate, units, gaps) or a glTF file (meshes,
     /// targets, animations, sizes).
     Inspect {
@@ -151,30 +59,7 @@ enum Command {
     },
     /// Measure every cloning method against ground truth (an eval recipe): a table on
     /// stdout, JSON with --report, and the Markdown tables and pictures the recipe names.
-    Eval {
-        /// The eval recipe (YAML), e.g. recipes/eval/ict.yaml; or a capture recipe
-        /// (`capture:`, e.g. recipes/eval/capture_suzanne.yaml): a real capture cloned
-        /// with every method onto a target, as a contact sheet.
-        recipe: PathBuf,
-        /// Also write the report as JSON to this file.
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Write the recipe's outputs into this folder instead of where the recipe says.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Numbers only: skip the contact sheet and the marker picture.
-        #[arg(long)]
-        no_sheet: bool,
-        /// Rewrite the recipe's marker map from its `placement` section, then stop.
-        #[arg(long)]
-        place_markers: bool,
-        /// Print the report as JSON on stdout instead of the table.
-        #[arg(long)]
-        json: bool,
-        /// Worker threads (default: all cores). The numbers do not depend on it.
-        #[arg(long, short = 'j', value_parser = parse_jobs)]
-        jobs: Option<usize>,
-    },
+    Eval(EvalArgs),
     /// Marker maps: fit one from landmarks, read one from glTF nodes, check, preview.
     Markers {
         #[command(subcommand)]
@@ -186,6 +71,133 @@ enum Command {
         #[arg(long, default_value = "fixtures")]
         out: PathBuf,
     },
+}
+
+#[derive(clap::Args)]
+struct EvalArgs {
+    /// The eval recipe (YAML), e.g. recipes/eval/ict.yaml; or a capture recipe
+    /// (`capture:`, e.g. recipes/eval/capture_suzanne.yaml): a real capture cloned
+    /// with every method onto a target, as a contact sheet.
+    recipe: PathBuf,
+    /// Also write the report as JSON to this file.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Write the recipe's outputs into this folder instead of where the recipe says.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Numbers only: skip the contact sheet and the marker picture.
+    #[arg(long)]
+    no_sheet: bool,
+    /// Rewrite the recipe's marker map from its `placement` section, then stop.
+    #[arg(long)]
+    place_markers: bool,
+    /// Print the report as JSON on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Worker threads (default: all cores). The numbers do not depend on it.
+    #[arg(long, short = 'j', value_parser = parse_jobs)]
+    jobs: Option<usize>,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Case folder (written by shared/peers/make_case.py).
+    #[arg(
+        long,
+        required_unless_present = "bake_case",
+        conflicts_with = "bake_case"
+    )]
+    case: Option<PathBuf>,
+    /// Write a bake case into DIR instead: the demo head at --vertices, the demo
+    /// capture repeated to --frames, and a recipe in --targets mode (docs/performance.md).
+    #[arg(long, value_name = "DIR")]
+    bake_case: Option<PathBuf>,
+    /// --bake-case: about this many vertices on the head.
+    #[arg(long, default_value_t = 4940, requires = "bake_case")]
+    vertices: usize,
+    /// --bake-case: frames in the take.
+    #[arg(long, default_value_t = 1000, requires = "bake_case")]
+    frames: usize,
+    /// --bake-case: the recipe's `output.targets` (keyshapes, frames or basis). With
+    /// basis the recipe sets `rotations: 0`; the others keep the solve defaults.
+    #[arg(long, default_value = "basis", requires = "bake_case", value_parser = parse_targets)]
+    targets: facebake::pipeline::recipe::TargetsMode,
+    /// Weight scheme: convex, cotangent (alias cotan) or uniform.
+    #[arg(long, default_value = "convex")]
+    weights: String,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Write the solved positions, float64 (frames, n, 3), as .npy.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also run the Python peer on the case (shared/peers/laplacian_peer.py), after our
+    /// measurements, with CHOLMOD and with its response basis, and print the ratios.
+    #[arg(long, value_name = "SCRIPT", conflicts_with = "bake_case")]
+    peer: Option<PathBuf>,
+    /// The Python for --peer (shared/peers/setup.sh makes /tmp/peer-venv).
+    #[arg(long, default_value = "python3", requires = "peer")]
+    peer_python: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j', value_parser = parse_jobs)]
+    jobs: Option<usize>,
+}
+
+#[derive(clap::Args)]
+struct InitArgs {
+    /// Target mesh (.glb, .gltf or .obj).
+    #[arg(long)]
+    mesh: PathBuf,
+    /// Motion capture (.trc, .c3d or .csv).
+    #[arg(long)]
+    mocap: PathBuf,
+    /// Marker map (YAML with a `markers:` mapping); without it the recipe lists the
+    /// capture's markers to be mapped.
+    #[arg(long)]
+    markers: Option<PathBuf>,
+    /// Character name (default: the mesh's file name).
+    #[arg(long)]
+    name: Option<String>,
+    /// Frame rate of a CSV capture that does not state one (no time column); written
+    /// into the recipe as the expression set's `rate_hz`.
+    #[arg(long, value_name = "HZ", value_parser = parse_rate)]
+    rate: Option<f64>,
+    /// The recipe to write.
+    #[arg(long, short = 'o', default_value = "recipe.yaml")]
+    out: PathBuf,
+    /// Overwrite an existing file.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(clap::Args)]
+struct BakeArgs {
+    /// The YAML recipe.
+    recipe: PathBuf,
+    /// Output folder (default: the recipe's `output.dir`, relative to the recipe).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). The output does not depend on it.
+    #[arg(long, short = 'j', value_parser = parse_jobs)]
+    jobs: Option<usize>,
+    /// Also write the report as JSON to this file.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Print the report as JSON on stdout instead of the summary.
+    #[arg(long)]
+    json: bool,
+    /// Print nothing on success.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+    /// Bake every character, even those whose lock file says they are up to date.
+    #[arg(long)]
+    force: bool,
+    /// Bake only shard K of N (`--shard 2/4`): characters i with i mod N = K - 1.
+    #[arg(long, value_parser = parse_shard)]
+    shard: Option<(usize, usize)>,
+    /// Write a Make/Ninja depfile listing every file each output was made from.
+    #[arg(long)]
+    depfile: Option<PathBuf>,
 }
 
 /// Which mesh primitive, as in a recipe's character.
@@ -514,45 +526,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
     // so results are bit-identical for any thread count.
     faer::set_global_parallelism(faer::Par::Seq);
     match cli.command {
-        Command::Bake {
-            recipe,
-            out,
-            jobs,
-            report,
-            json,
-            quiet,
-            force,
-            shard,
-            depfile,
-        } => {
-            set_threads(jobs);
-            let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
-            let bars = Bars::new(!quiet && !json);
-            let rep = facebake::pipeline::bake::bake_with_progress(
-                &plan,
-                &facebake::pipeline::bake::BakeOptions { force, shard },
-                &bars,
-            );
-            bars.done();
-            let rep = rep?;
-            if let Some(path) = depfile {
-                let mine = facebake::pipeline::bake::shard_characters(&plan, shard);
-                let text = facebake::pipeline::manifest::depfile(&plan, &mine);
-                facebake::export::write::write_atomic(&path, text.as_bytes())
-                    .map_err(|e| facebake::Error::io(&path, e))?;
-            }
-            let text = serde_json::to_string_pretty(&rep).expect("report serializes");
-            if let Some(path) = report {
-                facebake::export::write::write_atomic(&path, format!("{text}\n").as_bytes())
-                    .map_err(|e| facebake::Error::io(&path, e))?;
-            }
-            if json {
-                println!("{text}");
-            } else if !quiet {
-                print!("{}", rep.summary());
-            }
-            Ok(())
-        }
+        Command::Bake(args) => bake(args),
         Command::Verify { recipe, out, shard } => {
             let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
             let mut stale = 0;
@@ -578,38 +552,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             Ok(())
         }
-        Command::Init {
-            mesh,
-            mocap,
-            markers,
-            name,
-            rate,
-            out,
-            force,
-        } => {
-            if out.exists() && !force {
-                return Err(facebake::Error::Usage(format!(
-                    "{} exists; use --force to overwrite it",
-                    out.display()
-                )));
-            }
-            let opts = facebake::tools::init::InitOptions {
-                mesh,
-                mocap,
-                markers,
-                recipe: out.clone(),
-                name,
-                rate_hz: rate,
-            };
-            let (text, notes) = facebake::tools::init::starter_recipe(&opts)?;
-            facebake::export::write::write_atomic(&out, text.as_bytes())
-                .map_err(|e| facebake::Error::io(&out, e))?;
-            for n in notes {
-                eprintln!("note: {n}");
-            }
-            println!("wrote {}", out.display());
-            Ok(())
-        }
+        Command::Init(args) => init(args),
         Command::Schema { out } => {
             let text = facebake::pipeline::recipe::schema::recipe_schema_text();
             match out {
@@ -625,62 +568,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             print!("{summary}");
             Ok(())
         }
-        Command::Bench {
-            case,
-            bake_case,
-            vertices,
-            frames,
-            targets,
-            weights,
-            json,
-            out,
-            peer,
-            peer_python,
-            jobs,
-        } => {
-            if let Some(dir) = bake_case {
-                let c =
-                    facebake::tools::bench::bake_case::write_case(&dir, vertices, frames, targets)?;
-                if json {
-                    println!(
-                        "{}",
-                        serde_json::to_string_pretty(&c).expect("bake case serializes")
-                    );
-                } else {
-                    println!(
-                        "wrote a bake case: {} vertices ({} x {} grid), {} frames\nbake it: facebake bake {} --out {}",
-                        c.vertices,
-                        c.nu,
-                        c.nv,
-                        c.frames,
-                        c.recipe.display(),
-                        dir.join("out").display()
-                    );
-                }
-                return Ok(());
-            }
-            let case = case.expect("clap requires --case without --bake-case");
-            set_threads(jobs);
-            let opts = facebake::tools::bench::BenchOptions {
-                case,
-                weights,
-                out,
-                peer: peer.map(|script| facebake::tools::bench::peer::PeerOptions {
-                    script,
-                    python: peer_python,
-                }),
-            };
-            let result = facebake::tools::bench::run(&opts)?;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&result).expect("bench result serializes")
-                );
-            } else {
-                print!("{}", result.table());
-            }
-            Ok(())
-        }
+        Command::Bench(args) => bench(args),
         Command::Inspect { file, json, rate } => {
             let summary = facebake::tools::inspect::inspect_with(
                 &file,
@@ -696,54 +584,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             Ok(())
         }
-        Command::Eval {
-            recipe,
-            report,
-            out,
-            no_sheet,
-            place_markers,
-            json,
-            jobs,
-        } => {
-            set_threads(jobs);
-            if place_markers {
-                let (path, summary) =
-                    facebake::tools::eval::place_markers(&recipe, out.as_deref())?;
-                print!("{summary}");
-                println!("wrote {}", path.display());
-                return Ok(());
-            }
-            // (JSON, table, files written) of either kind of eval recipe.
-            let (report_json, table, written) =
-                if facebake::tools::eval::capture::is_capture_recipe(&recipe) {
-                    let res = facebake::tools::eval::capture::run(
-                        &recipe,
-                        report.as_deref(),
-                        out.as_deref(),
-                        no_sheet,
-                    )?;
-                    let j = serde_json::to_string_pretty(&res.report);
-                    (j, res.report.table(), res.written)
-                } else {
-                    let opts = facebake::tools::eval::RunOptions {
-                        report,
-                        out_dir: out,
-                        no_sheet,
-                    };
-                    let res = facebake::tools::eval::run(&recipe, &opts)?;
-                    let j = serde_json::to_string_pretty(&res.report);
-                    (j, res.report.table(), res.written)
-                };
-            if json {
-                println!("{}", report_json.expect("the report serializes"));
-            } else {
-                print!("{table}");
-            }
-            for p in &written {
-                eprintln!("wrote {}", p.display());
-            }
-            Ok(())
-        }
+        Command::Eval(args) => eval(args),
         Command::Markers { command } => markers(command),
         Command::Fixtures { out } => {
             let written = facebake::tools::fixtures::write_all(&out)?;
@@ -753,4 +594,185 @@ fn run(cli: Cli) -> facebake::Result<()> {
             Ok(())
         }
     }
+}
+
+fn bake(args: BakeArgs) -> facebake::Result<()> {
+    let BakeArgs {
+        recipe,
+        out,
+        jobs,
+        report,
+        json,
+        quiet,
+        force,
+        shard,
+        depfile,
+    } = args;
+    set_threads(jobs);
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
+    let bars = Bars::new(!quiet && !json);
+    let rep = facebake::pipeline::bake::bake_with_progress(
+        &plan,
+        &facebake::pipeline::bake::BakeOptions { force, shard },
+        &bars,
+    );
+    bars.done();
+    let rep = rep?;
+    if let Some(path) = depfile {
+        let mine = facebake::pipeline::bake::shard_characters(&plan, shard);
+        let text = facebake::pipeline::manifest::depfile(&plan, &mine);
+        facebake::export::write::write_atomic(&path, text.as_bytes())
+            .map_err(|e| facebake::Error::io(&path, e))?;
+    }
+    let text = serde_json::to_string_pretty(&rep).expect("report serializes");
+    if let Some(path) = report {
+        facebake::export::write::write_atomic(&path, format!("{text}\n").as_bytes())
+            .map_err(|e| facebake::Error::io(&path, e))?;
+    }
+    if json {
+        println!("{text}");
+    } else if !quiet {
+        print!("{}", rep.summary());
+    }
+    Ok(())
+}
+
+fn init(args: InitArgs) -> facebake::Result<()> {
+    let InitArgs {
+        mesh,
+        mocap,
+        markers,
+        name,
+        rate,
+        out,
+        force,
+    } = args;
+    if out.exists() && !force {
+        return Err(facebake::Error::Usage(format!(
+            "{} exists; use --force to overwrite it",
+            out.display()
+        )));
+    }
+    let opts = facebake::tools::init::InitOptions {
+        mesh,
+        mocap,
+        markers,
+        recipe: out.clone(),
+        name,
+        rate_hz: rate,
+    };
+    let (text, notes) = facebake::tools::init::starter_recipe(&opts)?;
+    facebake::export::write::write_atomic(&out, text.as_bytes())
+        .map_err(|e| facebake::Error::io(&out, e))?;
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn bench(args: BenchArgs) -> facebake::Result<()> {
+    let BenchArgs {
+        case,
+        bake_case,
+        vertices,
+        frames,
+        targets,
+        weights,
+        json,
+        out,
+        peer,
+        peer_python,
+        jobs,
+    } = args;
+    if let Some(dir) = bake_case {
+        let c = facebake::tools::bench::bake_case::write_case(&dir, vertices, frames, targets)?;
+        if json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&c).expect("bake case serializes")
+            );
+        } else {
+            println!(
+                "wrote a bake case: {} vertices ({} x {} grid), {} frames\nbake it: facebake bake {} --out {}",
+                c.vertices,
+                c.nu,
+                c.nv,
+                c.frames,
+                c.recipe.display(),
+                dir.join("out").display()
+            );
+        }
+        return Ok(());
+    }
+    let case = case.expect("clap requires --case without --bake-case");
+    set_threads(jobs);
+    let opts = facebake::tools::bench::BenchOptions {
+        case,
+        weights,
+        out,
+        peer: peer.map(|script| facebake::tools::bench::peer::PeerOptions {
+            script,
+            python: peer_python,
+        }),
+    };
+    let result = facebake::tools::bench::run(&opts)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&result).expect("bench result serializes")
+        );
+    } else {
+        print!("{}", result.table());
+    }
+    Ok(())
+}
+
+fn eval(args: EvalArgs) -> facebake::Result<()> {
+    let EvalArgs {
+        recipe,
+        report,
+        out,
+        no_sheet,
+        place_markers,
+        json,
+        jobs,
+    } = args;
+    set_threads(jobs);
+    if place_markers {
+        let (path, summary) = facebake::tools::eval::place_markers(&recipe, out.as_deref())?;
+        print!("{summary}");
+        println!("wrote {}", path.display());
+        return Ok(());
+    }
+    // (JSON, table, files written) of either kind of eval recipe.
+    let (report_json, table, written) =
+        if facebake::tools::eval::capture::is_capture_recipe(&recipe) {
+            let res = facebake::tools::eval::capture::run(
+                &recipe,
+                report.as_deref(),
+                out.as_deref(),
+                no_sheet,
+            )?;
+            let j = serde_json::to_string_pretty(&res.report);
+            (j, res.report.table(), res.written)
+        } else {
+            let opts = facebake::tools::eval::RunOptions {
+                report,
+                out_dir: out,
+                no_sheet,
+            };
+            let res = facebake::tools::eval::run(&recipe, &opts)?;
+            let j = serde_json::to_string_pretty(&res.report);
+            (j, res.report.table(), res.written)
+        };
+    if json {
+        println!("{}", report_json.expect("the report serializes"));
+    } else {
+        print!("{table}");
+    }
+    for p in &written {
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(())
 }
