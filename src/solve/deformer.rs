@@ -163,87 +163,16 @@ impl Deformer {
         policy: UnconstrainedPolicy,
     ) -> Result<Self, SolveError> {
         let n = positions.len();
-        if constraints.is_empty() {
-            return Err(SolveError::NoConstraints);
-        }
-        for (k, c) in constraints.iter().enumerate() {
-            let bad = |message: String| SolveError::BadConstraint { index: k, message };
-            if c.stencil.is_empty() {
-                return Err(bad("empty stencil".into()));
-            }
-            if !(c.weight.is_finite() && c.weight > 0.0) {
-                return Err(bad(format!("weight {} must be positive", c.weight)));
-            }
-            if let Some(&(v, _)) = c
-                .stencil
-                .iter()
-                .find(|(v, b)| *v as usize >= n || !b.is_finite())
-            {
-                return Err(bad(format!(
-                    "stencil vertex {v} out of range or coefficient not finite"
-                )));
-            }
-        }
-
-        // Zero-area and repeated-index triangles carry no weights: leave them out before
-        // finding pieces, or a sliver could join an unconstrained piece to a constrained
-        // one and leave its block of A singular.
-        let usable: Vec<[u32; 3]> = triangles
-            .iter()
-            .filter(|t| {
-                !laplacian::is_degenerate(
-                    positions[t[0] as usize],
-                    positions[t[1] as usize],
-                    positions[t[2] as usize],
-                )
-            })
-            .copied()
-            .collect();
-        let degenerate = triangles.len() - usable.len();
-        let mut on_triangle = vec![false; n];
-        for t in &usable {
-            for &v in t {
-                on_triangle[v as usize] = true;
-            }
-        }
-        // Pieces: keep those with a constraint, hold the others at rest.
-        let (comp, count) = mesh::components(n, &usable);
-        let mut constrained = vec![false; count];
-        for c in constraints {
-            for &(v, b) in &c.stencil {
-                if b != 0.0 {
-                    constrained[comp[v as usize] as usize] = true;
-                }
-            }
-        }
-        // Loose vertices (on no usable triangle) without a constraint are held at rest
-        // whatever the policy: they are not a piece of the surface.
-        let loose = (0..n)
-            .filter(|&v| !on_triangle[v] && !constrained[comp[v] as usize])
-            .count();
-        let held: Vec<u32> = (0..n as u32)
-            .filter(|&v| on_triangle[v as usize] && !constrained[comp[v as usize] as usize])
-            .collect();
-        let mut held_comps: Vec<u32> = held.iter().map(|&v| comp[v as usize]).collect();
-        held_comps.dedup();
-        held_comps.sort_unstable();
-        held_comps.dedup();
-        let held_pieces = held_comps.len();
-        if !held.is_empty() && policy == UnconstrainedPolicy::Fail {
-            return Err(SolveError::Unconstrained {
-                pieces: held_pieces,
-                vertices: held.len(),
-                first: held[0],
-            });
-        }
-        let mut reduced_of = vec![u32::MAX; n];
-        let mut active = Vec::with_capacity(n - held.len());
-        for v in 0..n as u32 {
-            if constrained[comp[v as usize] as usize] {
-                reduced_of[v as usize] = active.len() as u32;
-                active.push(v);
-            }
-        }
+        check_constraints(constraints, n)?;
+        let Pieces {
+            usable,
+            degenerate,
+            held,
+            held_pieces,
+            loose,
+            reduced_of,
+            active,
+        } = Pieces::find(positions, triangles, constraints, policy)?;
         let sub_positions: Vec<V3> = active.iter().map(|&v| positions[v as usize]).collect();
         let sub_triangles: Vec<[u32; 3]> = usable
             .iter()
@@ -708,6 +637,125 @@ impl Deformer {
             }
         }
         ResponseBasis::from_mat(full)
+    }
+}
+
+/// Rejects what no solve can use: no constraint, an empty stencil, a weight that is not
+/// positive, a vertex out of range or a coefficient that is not finite.
+fn check_constraints(constraints: &[Constraint], n: usize) -> Result<(), SolveError> {
+    if constraints.is_empty() {
+        return Err(SolveError::NoConstraints);
+    }
+    for (k, c) in constraints.iter().enumerate() {
+        let bad = |message: String| SolveError::BadConstraint { index: k, message };
+        if c.stencil.is_empty() {
+            return Err(bad("empty stencil".into()));
+        }
+        if !(c.weight.is_finite() && c.weight > 0.0) {
+            return Err(bad(format!("weight {} must be positive", c.weight)));
+        }
+        if let Some(&(v, _)) = c
+            .stencil
+            .iter()
+            .find(|(v, b)| *v as usize >= n || !b.is_finite())
+        {
+            return Err(bad(format!(
+                "stencil vertex {v} out of range or coefficient not finite"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The mesh's pieces as the solve sees them: the usable triangles, the vertices held at
+/// rest (pieces without a constraint, and loose vertices), and the active vertices
+/// renumbered (`reduced_of`; `u32::MAX` for a held one).
+struct Pieces {
+    usable: Vec<[u32; 3]>,
+    degenerate: usize,
+    held: Vec<u32>,
+    held_pieces: usize,
+    loose: usize,
+    reduced_of: Vec<u32>,
+    active: Vec<u32>,
+}
+
+impl Pieces {
+    fn find(
+        positions: &[V3],
+        triangles: &[[u32; 3]],
+        constraints: &[Constraint],
+        policy: UnconstrainedPolicy,
+    ) -> Result<Self, SolveError> {
+        let n = positions.len();
+        // Zero-area and repeated-index triangles carry no weights: leave them out before
+        // finding pieces, or a sliver could join an unconstrained piece to a constrained
+        // one and leave its block of A singular.
+        let usable: Vec<[u32; 3]> = triangles
+            .iter()
+            .filter(|t| {
+                !laplacian::is_degenerate(
+                    positions[t[0] as usize],
+                    positions[t[1] as usize],
+                    positions[t[2] as usize],
+                )
+            })
+            .copied()
+            .collect();
+        let degenerate = triangles.len() - usable.len();
+        let mut on_triangle = vec![false; n];
+        for t in &usable {
+            for &v in t {
+                on_triangle[v as usize] = true;
+            }
+        }
+        // Pieces: keep those with a constraint, hold the others at rest.
+        let (comp, count) = mesh::components(n, &usable);
+        let mut constrained = vec![false; count];
+        for c in constraints {
+            for &(v, b) in &c.stencil {
+                if b != 0.0 {
+                    constrained[comp[v as usize] as usize] = true;
+                }
+            }
+        }
+        // Loose vertices (on no usable triangle) without a constraint are held at rest
+        // whatever the policy: they are not a piece of the surface.
+        let loose = (0..n)
+            .filter(|&v| !on_triangle[v] && !constrained[comp[v] as usize])
+            .count();
+        let held: Vec<u32> = (0..n as u32)
+            .filter(|&v| on_triangle[v as usize] && !constrained[comp[v as usize] as usize])
+            .collect();
+        let mut held_comps: Vec<u32> = held.iter().map(|&v| comp[v as usize]).collect();
+        held_comps.dedup();
+        held_comps.sort_unstable();
+        held_comps.dedup();
+        let held_pieces = held_comps.len();
+        if !held.is_empty() && policy == UnconstrainedPolicy::Fail {
+            return Err(SolveError::Unconstrained {
+                pieces: held_pieces,
+                vertices: held.len(),
+                first: held[0],
+            });
+        }
+        let mut reduced_of = vec![u32::MAX; n];
+        let mut active = Vec::with_capacity(n - held.len());
+        for v in 0..n as u32 {
+            if constrained[comp[v as usize] as usize] {
+                reduced_of[v as usize] = active.len() as u32;
+                active.push(v);
+            }
+        }
+        Ok(Pieces {
+            usable,
+            degenerate,
+            held,
+            held_pieces,
+            loose,
+            reduced_of,
+            active,
+        })
     }
 }
 
