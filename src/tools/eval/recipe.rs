@@ -580,162 +580,233 @@ pub fn load(recipe_path: &Path) -> Result<EvalPlan> {
 /// Resolves a parsed recipe against the folder of `recipe_path`. The marker map need not
 /// exist yet when a `placement` section says how to make it.
 pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
-    let dir = recipe_path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
-    let err = |key: String, message: String| Error::RecipeKey {
-        path: recipe_path.into(),
-        key,
-        message,
+    let cx = Cx {
+        recipe_path,
+        dir: recipe_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
     };
-    let path_of = |rel: &Path| normalize(&dir.join(rel));
-    let existing = |key: &str, rel: &Path| -> Result<PathBuf> {
-        let p = path_of(rel);
+    let (neutral, shapes_dir, markers) = cx.source(&r.source, r.placement.is_some())?;
+    let methods = cx.methods(&r.methods)?;
+    cx.check_targets(&r.targets, r.far_from_markers_mm)?;
+    let (expressions, shape_files) =
+        cx.expressions(&r.expressions, &r.single_shapes, &shapes_dir, &neutral)?;
+    let placement = match &r.placement {
+        None => None,
+        Some(p) => Some(cx.placement(p)?),
+    };
+    let sheet = match &r.outputs.contact_sheet {
+        None => None,
+        Some(s) => Some(cx.sheet(s, &r.targets, &expressions, &methods)?),
+    };
+    Ok(EvalPlan {
+        recipe_path: recipe_path.to_path_buf(),
+        name: r.name,
+        neutral,
+        shapes_dir,
+        units: r.source.units,
+        markers,
+        methods,
+        targets: r.targets,
+        far_mm: r.far_from_markers_mm,
+        expressions,
+        shape_files,
+        placement,
+        report: r.outputs.report.as_deref().map(|p| cx.path_of(p)),
+        markdown: r.outputs.markdown.as_deref().map(|p| cx.path_of(p)),
+        sheet,
+        marker_preview: r.outputs.marker_preview.as_deref().map(|p| cx.path_of(p)),
+    })
+}
+
+/// What every resolution phase shares: the recipe's path (named in errors) and its folder
+/// (relative paths are resolved against it).
+struct Cx<'a> {
+    recipe_path: &'a Path,
+    dir: PathBuf,
+}
+
+impl Cx<'_> {
+    /// An error located at `key` of the recipe.
+    fn err(&self, key: String, message: String) -> Error {
+        Error::RecipeKey {
+            path: self.recipe_path.into(),
+            key,
+            message,
+        }
+    }
+
+    /// A recipe-relative path made absolute.
+    fn path_of(&self, rel: &Path) -> PathBuf {
+        normalize(&self.dir.join(rel))
+    }
+
+    /// A recipe-relative path that must name an existing file.
+    fn existing(&self, key: &str, rel: &Path) -> Result<PathBuf> {
+        let p = self.path_of(rel);
         if p.is_file() {
             Ok(p)
         } else {
-            Err(err(key.into(), format!("file not found: {}", p.display())))
+            Err(self.err(key.into(), format!("file not found: {}", p.display())))
         }
-    };
-
-    let neutral = existing("source.neutral", &r.source.neutral)?;
-    let shapes_dir = path_of(&r.source.shapes);
-    if !shapes_dir.is_dir() {
-        return Err(err(
-            "source.shapes".into(),
-            format!("folder not found: {}", shapes_dir.display()),
-        ));
-    }
-    let markers = path_of(&r.source.markers);
-    if !markers.is_file() && r.placement.is_none() {
-        return Err(err(
-            "source.markers".into(),
-            format!("file not found: {}", markers.display()),
-        ));
     }
 
-    // Methods.
-    if r.methods.is_empty() {
-        return Err(err("methods".into(), "no methods".into()));
-    }
-    let mut methods = Vec::new();
-    for (k, m) in r.methods.iter().enumerate() {
-        let key = format!("methods[{k}]");
-        let label = m.label.clone().unwrap_or_else(|| m.method.as_str().into());
-        if label.is_empty() {
-            return Err(err(format!("{key}.label"), "empty label".into()));
+    /// `value` if it is a finite number >= 0, else an error at `key.field`.
+    fn non_negative(&self, key: &str, field: &str, value: f64) -> Result<f64> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(value)
+        } else {
+            Err(self.err(
+                format!("{key}.{field}"),
+                format!("{value} must be a number >= 0"),
+            ))
         }
-        if methods.iter().any(|p: &MethodPlan| p.label == label) {
-            return Err(err(
-                key,
-                format!("label `{label}` is used twice; give each entry its own `label`"),
+    }
+
+    /// The source section: the neutral, the shapes folder and the marker map (which may
+    /// be missing when `placement` will make it).
+    fn source(&self, s: &SourceSpec, has_placement: bool) -> Result<(PathBuf, PathBuf, PathBuf)> {
+        let neutral = self.existing("source.neutral", &s.neutral)?;
+        let shapes_dir = self.path_of(&s.shapes);
+        if !shapes_dir.is_dir() {
+            return Err(self.err(
+                "source.shapes".into(),
+                format!("folder not found: {}", shapes_dir.display()),
             ));
         }
-        if m.method == Method::Default {
-            if m.constraint_weight.is_some()
-                || m.kernel.is_some()
-                || m.anchor_beyond.is_some()
-                || m.anchor_weight.is_some()
-                || m.rotations.is_some()
-                || m.rbf_prior.is_some()
-                || m.tension.is_some()
-                || m.far_pull.is_some()
-                || m.far_pull_beyond.is_some()
-                || m.incompressible.is_some()
-                || m.jaw_bulge.is_some()
-            {
-                return Err(err(
+        let markers = self.path_of(&s.markers);
+        if !markers.is_file() && !has_placement {
+            return Err(self.err(
+                "source.markers".into(),
+                format!("file not found: {}", markers.display()),
+            ));
+        }
+        Ok((neutral, shapes_dir, markers))
+    }
+
+    /// The methods, each with a unique label and its options checked and defaulted.
+    fn methods(&self, specs: &[MethodSpec]) -> Result<Vec<MethodPlan>> {
+        if specs.is_empty() {
+            return Err(self.err("methods".into(), "no methods".into()));
+        }
+        let mut methods = Vec::new();
+        for (k, m) in specs.iter().enumerate() {
+            let key = format!("methods[{k}]");
+            let label = m.label.clone().unwrap_or_else(|| m.method.as_str().into());
+            if label.is_empty() {
+                return Err(self.err(format!("{key}.label"), "empty label".into()));
+            }
+            if methods.iter().any(|p: &MethodPlan| p.label == label) {
+                return Err(self.err(
                     key,
-                    "`default` takes no options: it is what `facebake bake` does when the recipe sets none".into(),
+                    format!("label `{label}` is used twice; give each entry its own `label`"),
                 ));
             }
-            methods.push(default_method_plan(&label));
-            continue;
+            if m.method == Method::Default {
+                if m.constraint_weight.is_some()
+                    || m.kernel.is_some()
+                    || m.anchor_beyond.is_some()
+                    || m.anchor_weight.is_some()
+                    || m.rotations.is_some()
+                    || m.rbf_prior.is_some()
+                    || m.tension.is_some()
+                    || m.far_pull.is_some()
+                    || m.far_pull_beyond.is_some()
+                    || m.incompressible.is_some()
+                    || m.jaw_bulge.is_some()
+                {
+                    return Err(self.err(
+                        key,
+                        "`default` takes no options: it is what `facebake bake` does when the recipe sets none".into(),
+                    ));
+                }
+                methods.push(default_method_plan(&label));
+                continue;
+            }
+            methods.push(self.method(&key, m, label)?);
         }
+        Ok(methods)
+    }
+
+    /// One explicit (not `default`) method: options checked against its kind, ranges
+    /// checked, defaults filled in.
+    fn method(&self, key: &str, m: &MethodSpec, label: String) -> Result<MethodPlan> {
         let laplacian = m.method != Method::Rbf;
-        let non_negative = |field: &str, value: f64| {
-            if value.is_finite() && value >= 0.0 {
-                Ok(value)
+        let only_laplacian = |set: bool, field: &str, what: &str| {
+            if !laplacian && set {
+                Err(self.err(format!("{key}.{field}"), what.into()))
             } else {
-                Err(err(
-                    format!("{key}.{field}"),
-                    format!("{value} must be a number >= 0"),
-                ))
+                Ok(())
             }
         };
-        if !laplacian && m.rotations.is_some() {
-            return Err(err(
-                format!("{key}.rotations"),
-                "the rotation-aware refinement is for the Laplacian methods".into(),
-            ));
-        }
-        if !laplacian && m.rbf_prior.is_some() {
-            return Err(err(
-                format!("{key}.rbf_prior"),
-                "the rbf prior is for the Laplacian methods".into(),
-            ));
-        }
-        let rbf_prior = non_negative("rbf_prior", m.rbf_prior.unwrap_or(0.0))?;
-        if !laplacian && m.tension.is_some() {
-            return Err(err(
-                format!("{key}.tension"),
-                "the tension is for the Laplacian methods".into(),
-            ));
-        }
-        let tension = non_negative("tension", m.tension.unwrap_or(0.0))?;
-        if !laplacian && (m.far_pull.is_some() || m.far_pull_beyond.is_some()) {
-            return Err(err(
-                format!("{key}.far_pull"),
-                "the far pull is for the Laplacian methods".into(),
-            ));
-        }
-        let far_pull = non_negative("far_pull", m.far_pull.unwrap_or(0.0))?;
-        if !laplacian && m.incompressible.is_some() {
-            return Err(err(
-                format!("{key}.incompressible"),
-                "the incompressible skin is for the Laplacian methods".into(),
-            ));
-        }
-        let incompressible = non_negative("incompressible", m.incompressible.unwrap_or(0.0))?;
-        if !laplacian && m.jaw_bulge.is_some() {
-            return Err(err(
-                format!("{key}.jaw_bulge"),
-                "the jaw bulge is for the Laplacian methods".into(),
-            ));
-        }
-        let jaw_bulge = non_negative("jaw_bulge", m.jaw_bulge.unwrap_or(0.0))?;
+        only_laplacian(
+            m.rotations.is_some(),
+            "rotations",
+            "the rotation-aware refinement is for the Laplacian methods",
+        )?;
+        only_laplacian(
+            m.rbf_prior.is_some(),
+            "rbf_prior",
+            "the rbf prior is for the Laplacian methods",
+        )?;
+        let rbf_prior = self.non_negative(key, "rbf_prior", m.rbf_prior.unwrap_or(0.0))?;
+        only_laplacian(
+            m.tension.is_some(),
+            "tension",
+            "the tension is for the Laplacian methods",
+        )?;
+        let tension = self.non_negative(key, "tension", m.tension.unwrap_or(0.0))?;
+        only_laplacian(
+            m.far_pull.is_some() || m.far_pull_beyond.is_some(),
+            "far_pull",
+            "the far pull is for the Laplacian methods",
+        )?;
+        let far_pull = self.non_negative(key, "far_pull", m.far_pull.unwrap_or(0.0))?;
+        only_laplacian(
+            m.incompressible.is_some(),
+            "incompressible",
+            "the incompressible skin is for the Laplacian methods",
+        )?;
+        let incompressible =
+            self.non_negative(key, "incompressible", m.incompressible.unwrap_or(0.0))?;
+        only_laplacian(
+            m.jaw_bulge.is_some(),
+            "jaw_bulge",
+            "the jaw bulge is for the Laplacian methods",
+        )?;
+        let jaw_bulge = self.non_negative(key, "jaw_bulge", m.jaw_bulge.unwrap_or(0.0))?;
         let far_pull_beyond = m
             .far_pull_beyond
             .unwrap_or(crate::pipeline::recipe::DEFAULT_FAR_PULL_BEYOND);
         if !(far_pull_beyond.is_finite() && far_pull_beyond > 0.0) {
-            return Err(err(
+            return Err(self.err(
                 format!("{key}.far_pull_beyond"),
                 format!("{far_pull_beyond} must be a positive number"),
             ));
         }
-        if !laplacian && (m.anchor_beyond.is_some() || m.anchor_weight.is_some()) {
-            return Err(err(
-                format!("{key}.anchor_beyond"),
-                "anchors are for the Laplacian methods".into(),
-            ));
-        }
-        let anchor_beyond = non_negative("anchor_beyond", m.anchor_beyond.unwrap_or(0.0))?;
+        only_laplacian(
+            m.anchor_beyond.is_some() || m.anchor_weight.is_some(),
+            "anchor_beyond",
+            "anchors are for the Laplacian methods",
+        )?;
+        let anchor_beyond =
+            self.non_negative(key, "anchor_beyond", m.anchor_beyond.unwrap_or(0.0))?;
         let anchor_weight = m.anchor_weight.unwrap_or(1.0);
         if !(anchor_weight.is_finite() && anchor_weight > 0.0) {
-            return Err(err(
+            return Err(self.err(
                 format!("{key}.anchor_weight"),
                 format!("{anchor_weight} must be a positive number"),
             ));
         }
         if m.kernel.is_some() && laplacian {
-            return Err(err(
+            return Err(self.err(
                 format!("{key}.kernel"),
                 format!("`kernel` is for rbf, not for {}", m.method.as_str()),
             ));
         }
         if m.constraint_weight.is_some() && !laplacian {
-            return Err(err(
+            return Err(self.err(
                 format!("{key}.constraint_weight"),
                 "`constraint_weight` is for the Laplacian methods (rbf interpolates exactly)"
                     .into(),
@@ -743,12 +814,12 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
         }
         let w = m.constraint_weight.unwrap_or(DEFAULT_CONSTRAINT_WEIGHT);
         if !(w.is_finite() && w > 0.0) {
-            return Err(err(
+            return Err(self.err(
                 format!("{key}.constraint_weight"),
                 format!("{w} must be a positive number"),
             ));
         }
-        methods.push(MethodPlan {
+        Ok(MethodPlan {
             label,
             method: m.method,
             constraint_weight: w,
@@ -763,77 +834,239 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             incompressible,
             jaw_bulge,
             is_default: false,
-        });
+        })
     }
 
-    // Targets.
-    if r.targets.is_empty() {
-        return Err(err("targets".into(), "no targets".into()));
-    }
-    let mut seen = BTreeSet::new();
-    for (k, t) in r.targets.iter().enumerate() {
-        if !seen.insert(*t) {
-            return Err(err(
-                format!("targets[{k}]"),
-                format!("`{}` is listed twice", t.as_str()),
-            ));
+    /// The targets (at least one, none twice) and the far-region distance.
+    fn check_targets(&self, targets: &[TargetKind], far_mm: f64) -> Result<()> {
+        if targets.is_empty() {
+            return Err(self.err("targets".into(), "no targets".into()));
         }
-    }
-    if !(r.far_from_markers_mm.is_finite() && r.far_from_markers_mm > 0.0) {
-        return Err(err(
-            "far_from_markers_mm".into(),
-            format!("{} must be a positive number", r.far_from_markers_mm),
-        ));
-    }
-
-    // Expressions and the shapes they need.
-    let mut shape_files: BTreeMap<String, PathBuf> = BTreeMap::new();
-    let shape_file = |name: &str| shapes_dir.join(format!("{name}.obj"));
-    let mut expressions: Vec<ExpressionPlan> = Vec::new();
-    for (k, e) in r.expressions.iter().enumerate() {
-        let key = format!("expressions[{k}]");
-        if e.name.is_empty() {
-            return Err(err(format!("{key}.name"), "empty name".into()));
-        }
-        if expressions.iter().any(|x| x.name == e.name) {
-            return Err(err(
-                format!("{key}.name"),
-                format!("expression `{}` is defined twice", e.name),
-            ));
-        }
-        if e.shapes.is_empty() {
-            return Err(err(format!("{key}.shapes"), "no shapes".into()));
-        }
-        for (s, &w) in &e.shapes {
-            if !w.is_finite() {
-                return Err(err(
-                    format!("{key}.shapes.{s}"),
-                    format!("weight {w} is not a finite number"),
+        let mut seen = BTreeSet::new();
+        for (k, t) in targets.iter().enumerate() {
+            if !seen.insert(*t) {
+                return Err(self.err(
+                    format!("targets[{k}]"),
+                    format!("`{}` is listed twice", t.as_str()),
                 ));
             }
-            let p = shape_file(s);
+        }
+        if !(far_mm.is_finite() && far_mm > 0.0) {
+            return Err(self.err(
+                "far_from_markers_mm".into(),
+                format!("{far_mm} must be a positive number"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The composed expressions then the single shapes, with the file of every shape
+    /// they use; at least one of either.
+    fn expressions(
+        &self,
+        specs: &[ExpressionSpec],
+        single_shapes: &SingleShapes,
+        shapes_dir: &Path,
+        neutral: &Path,
+    ) -> Result<(Vec<ExpressionPlan>, BTreeMap<String, PathBuf>)> {
+        let mut shape_files: BTreeMap<String, PathBuf> = BTreeMap::new();
+        let mut expressions = self.composed(specs, shapes_dir, &mut shape_files)?;
+        let shape_file = |name: &str| shapes_dir.join(format!("{name}.obj"));
+        for (key, name) in single_shape_names(single_shapes, shapes_dir, neutral)? {
+            let p = shape_file(&name);
             if !p.is_file() {
-                return Err(err(
-                    format!("{key}.shapes.{s}"),
-                    format!("shape file not found: {}", p.display()),
+                return Err(self.err(key, format!("shape file not found: {}", p.display())));
+            }
+            if expressions.iter().any(|x| x.name == name) {
+                return Err(self.err(
+                    key,
+                    format!("shape `{name}` has the name of an expression (or is listed twice)"),
                 ));
             }
-            shape_files.insert(s.clone(), p);
+            shape_files.insert(name.clone(), p);
+            expressions.push(ExpressionPlan {
+                name: name.clone(),
+                kind: ExpressionKind::Shape,
+                facs: None,
+                shapes: vec![(name, 1.0)],
+            });
         }
-        expressions.push(ExpressionPlan {
-            name: e.name.clone(),
-            kind: ExpressionKind::Basic,
-            facs: e.facs.clone(),
-            shapes: e.shapes.iter().map(|(s, &w)| (s.clone(), w)).collect(),
-        });
+        if expressions.is_empty() {
+            return Err(self.err(
+                "expressions".into(),
+                "nothing to evaluate: give `expressions` or `single_shapes`".into(),
+            ));
+        }
+        Ok((expressions, shape_files))
     }
-    let singles: Vec<(String, String)> = match &r.single_shapes {
+
+    /// The composed expressions in recipe order, names unique, every shape file present
+    /// (and recorded in `shape_files`).
+    fn composed(
+        &self,
+        specs: &[ExpressionSpec],
+        shapes_dir: &Path,
+        shape_files: &mut BTreeMap<String, PathBuf>,
+    ) -> Result<Vec<ExpressionPlan>> {
+        let mut expressions: Vec<ExpressionPlan> = Vec::new();
+        for (k, e) in specs.iter().enumerate() {
+            let key = format!("expressions[{k}]");
+            if e.name.is_empty() {
+                return Err(self.err(format!("{key}.name"), "empty name".into()));
+            }
+            if expressions.iter().any(|x| x.name == e.name) {
+                return Err(self.err(
+                    format!("{key}.name"),
+                    format!("expression `{}` is defined twice", e.name),
+                ));
+            }
+            if e.shapes.is_empty() {
+                return Err(self.err(format!("{key}.shapes"), "no shapes".into()));
+            }
+            for (s, &w) in &e.shapes {
+                if !w.is_finite() {
+                    return Err(self.err(
+                        format!("{key}.shapes.{s}"),
+                        format!("weight {w} is not a finite number"),
+                    ));
+                }
+                let p = shapes_dir.join(format!("{s}.obj"));
+                if !p.is_file() {
+                    return Err(self.err(
+                        format!("{key}.shapes.{s}"),
+                        format!("shape file not found: {}", p.display()),
+                    ));
+                }
+                shape_files.insert(s.clone(), p);
+            }
+            expressions.push(ExpressionPlan {
+                name: e.name.clone(),
+                kind: ExpressionKind::Basic,
+                facs: e.facs.clone(),
+                shapes: e.shapes.iter().map(|(s, &w)| (s.clone(), w)).collect(),
+            });
+        }
+        Ok(expressions)
+    }
+
+    /// The placement section with its files checked.
+    fn placement(&self, p: &PlacementSpec) -> Result<PlacementPlan> {
+        if !(p.sigma_mm.is_finite() && p.sigma_mm > 0.0) {
+            return Err(self.err(
+                "placement.sigma_mm".into(),
+                format!("{} must be a positive number", p.sigma_mm),
+            ));
+        }
+        Ok(PlacementPlan {
+            capture: self.existing("placement.capture", &p.capture)?,
+            frame: p.frame,
+            landmarks: self.existing("placement.landmarks", &p.landmarks)?,
+            sigma_mm: p.sigma_mm,
+        })
+    }
+
+    /// The contact sheet: its target among `targets`, sizes in range, its columns and
+    /// rows looked up by name in the resolved expressions and methods.
+    fn sheet(
+        &self,
+        s: &SheetSpec,
+        targets: &[TargetKind],
+        expressions: &[ExpressionPlan],
+        methods: &[MethodPlan],
+    ) -> Result<SheetPlan> {
+        let key = "outputs.contact_sheet";
+        if !targets.contains(&s.target) {
+            return Err(self.err(
+                format!("{key}.target"),
+                format!("`{}` is not one of `targets`", s.target.as_str()),
+            ));
+        }
+        if !(16..=1024).contains(&s.cell_height) {
+            return Err(self.err(
+                format!("{key}.cell_height"),
+                format!("{} must be between 16 and 1024 pixels", s.cell_height),
+            ));
+        }
+        for (k, v) in [
+            ("error_scale_mm", s.error_scale_mm),
+            ("motion_scale_mm", s.motion_scale_mm),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(self.err(
+                    format!("{key}.{k}"),
+                    format!("{v} must be a positive number"),
+                ));
+            }
+        }
+        let cols: Vec<usize> = match &s.expressions {
+            None => (0..expressions.len())
+                .filter(|&i| expressions[i].kind == ExpressionKind::Basic)
+                .collect(),
+            Some(names) => names
+                .iter()
+                .enumerate()
+                .map(|(k, n)| {
+                    expressions
+                        .iter()
+                        .position(|e| &e.name == n)
+                        .ok_or_else(|| {
+                            self.err(
+                                format!("{key}.expressions[{k}]"),
+                                format!("no expression `{n}` in this recipe"),
+                            )
+                        })
+                })
+                .collect::<Result<_>>()?,
+        };
+        if cols.is_empty() {
+            return Err(self.err(
+                format!("{key}.expressions"),
+                "no columns: the recipe composes no expressions; list some".into(),
+            ));
+        }
+        let rows: Vec<usize> = match &s.methods {
+            None => (0..methods.len()).collect(),
+            Some(labels) => labels
+                .iter()
+                .enumerate()
+                .map(|(k, l)| {
+                    methods.iter().position(|m| &m.label == l).ok_or_else(|| {
+                        self.err(
+                            format!("{key}.methods[{k}]"),
+                            format!("no method labelled `{l}` in `methods`"),
+                        )
+                    })
+                })
+                .collect::<Result<_>>()?,
+        };
+        Ok(SheetPlan {
+            path: self.path_of(&s.path),
+            target: s.target,
+            cell_height: s.cell_height,
+            error_scale_mm: s.error_scale_mm,
+            motion_scale_mm: s.motion_scale_mm,
+            yaw_deg: s.yaw_deg,
+            pitch_deg: s.pitch_deg,
+            expressions: cols,
+            methods: rows,
+        })
+    }
+}
+
+/// The single shapes as (recipe key, name): every `.obj` in the folder but the neutral,
+/// sorted, for `all`; the listed names for a list.
+fn single_shape_names(
+    single_shapes: &SingleShapes,
+    shapes_dir: &Path,
+    neutral: &Path,
+) -> Result<Vec<(String, String)>> {
+    Ok(match single_shapes {
         SingleShapes::None => Vec::new(),
         SingleShapes::All => {
-            let rd = std::fs::read_dir(&shapes_dir).map_err(|e| Error::io(&shapes_dir, e))?;
+            let rd = std::fs::read_dir(shapes_dir).map_err(|e| Error::io(shapes_dir, e))?;
             let mut names = Vec::new();
             for entry in rd {
-                let entry = entry.map_err(|e| Error::io(&shapes_dir, e))?;
+                let entry = entry.map_err(|e| Error::io(shapes_dir, e))?;
                 let p = entry.path();
                 if !crate::io::mesh::is_obj(&p) || !p.is_file() || normalize(&p) == neutral {
                     continue;
@@ -853,150 +1086,6 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
             .enumerate()
             .map(|(k, n)| (format!("single_shapes[{k}]"), n.clone()))
             .collect(),
-    };
-    for (key, name) in singles {
-        let p = shape_file(&name);
-        if !p.is_file() {
-            return Err(err(key, format!("shape file not found: {}", p.display())));
-        }
-        if expressions.iter().any(|x| x.name == name) {
-            return Err(err(
-                key,
-                format!("shape `{name}` has the name of an expression (or is listed twice)"),
-            ));
-        }
-        shape_files.insert(name.clone(), p);
-        expressions.push(ExpressionPlan {
-            name: name.clone(),
-            kind: ExpressionKind::Shape,
-            facs: None,
-            shapes: vec![(name, 1.0)],
-        });
-    }
-    if expressions.is_empty() {
-        return Err(err(
-            "expressions".into(),
-            "nothing to evaluate: give `expressions` or `single_shapes`".into(),
-        ));
-    }
-
-    let placement = match &r.placement {
-        None => None,
-        Some(p) => {
-            if !(p.sigma_mm.is_finite() && p.sigma_mm > 0.0) {
-                return Err(err(
-                    "placement.sigma_mm".into(),
-                    format!("{} must be a positive number", p.sigma_mm),
-                ));
-            }
-            Some(PlacementPlan {
-                capture: existing("placement.capture", &p.capture)?,
-                frame: p.frame,
-                landmarks: existing("placement.landmarks", &p.landmarks)?,
-                sigma_mm: p.sigma_mm,
-            })
-        }
-    };
-
-    let sheet = match &r.outputs.contact_sheet {
-        None => None,
-        Some(s) => {
-            let key = "outputs.contact_sheet";
-            if !r.targets.contains(&s.target) {
-                return Err(err(
-                    format!("{key}.target"),
-                    format!("`{}` is not one of `targets`", s.target.as_str()),
-                ));
-            }
-            if !(16..=1024).contains(&s.cell_height) {
-                return Err(err(
-                    format!("{key}.cell_height"),
-                    format!("{} must be between 16 and 1024 pixels", s.cell_height),
-                ));
-            }
-            for (k, v) in [
-                ("error_scale_mm", s.error_scale_mm),
-                ("motion_scale_mm", s.motion_scale_mm),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(err(
-                        format!("{key}.{k}"),
-                        format!("{v} must be a positive number"),
-                    ));
-                }
-            }
-            let cols: Vec<usize> = match &s.expressions {
-                None => (0..expressions.len())
-                    .filter(|&i| expressions[i].kind == ExpressionKind::Basic)
-                    .collect(),
-                Some(names) => names
-                    .iter()
-                    .enumerate()
-                    .map(|(k, n)| {
-                        expressions
-                            .iter()
-                            .position(|e| &e.name == n)
-                            .ok_or_else(|| {
-                                err(
-                                    format!("{key}.expressions[{k}]"),
-                                    format!("no expression `{n}` in this recipe"),
-                                )
-                            })
-                    })
-                    .collect::<Result<_>>()?,
-            };
-            if cols.is_empty() {
-                return Err(err(
-                    format!("{key}.expressions"),
-                    "no columns: the recipe composes no expressions; list some".into(),
-                ));
-            }
-            let rows: Vec<usize> = match &s.methods {
-                None => (0..methods.len()).collect(),
-                Some(labels) => labels
-                    .iter()
-                    .enumerate()
-                    .map(|(k, l)| {
-                        methods.iter().position(|m| &m.label == l).ok_or_else(|| {
-                            err(
-                                format!("{key}.methods[{k}]"),
-                                format!("no method labelled `{l}` in `methods`"),
-                            )
-                        })
-                    })
-                    .collect::<Result<_>>()?,
-            };
-            Some(SheetPlan {
-                path: path_of(&s.path),
-                target: s.target,
-                cell_height: s.cell_height,
-                error_scale_mm: s.error_scale_mm,
-                motion_scale_mm: s.motion_scale_mm,
-                yaw_deg: s.yaw_deg,
-                pitch_deg: s.pitch_deg,
-                expressions: cols,
-                methods: rows,
-            })
-        }
-    };
-
-    Ok(EvalPlan {
-        recipe_path: recipe_path.to_path_buf(),
-        name: r.name,
-        neutral,
-        shapes_dir,
-        units: r.source.units,
-        markers,
-        methods,
-        targets: r.targets,
-        far_mm: r.far_from_markers_mm,
-        expressions,
-        shape_files,
-        placement,
-        report: r.outputs.report.as_deref().map(path_of),
-        markdown: r.outputs.markdown.as_deref().map(path_of),
-        sheet,
-        marker_preview: r.outputs.marker_preview.as_deref().map(path_of),
     })
 }
 
