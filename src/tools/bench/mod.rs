@@ -213,39 +213,53 @@ pub struct BenchResult {
 
 impl BenchResult {
     pub fn table(&self) -> String {
+        let mut o = Lines(String::new());
+        self.setup_lines(&mut o);
+        self.per_frame_lines(&mut o);
+        self.direct_lines(&mut o);
+        self.peer_lines(&mut o);
+        self.machine_lines(&mut o);
+        self.check_lines(&mut o);
+        format!("facebake bench\n{}", o.0)
+    }
+
+    /// The case, the sizes of the system and the one-off setup times.
+    fn setup_lines(&self, o: &mut Lines) {
         let s = &self.sizes;
         let t = &self.timing;
-        let c = &self.checks;
-        let ms = |x: f64| format!("{:.4} ms", x * 1e3);
-        let mut o = String::new();
-        let mut line = |k: &str, v: String| o.push_str(&format!("  {k:<34} {v}\n"));
-        line("case", self.case.clone());
-        line("weights", self.weights.clone());
-        line(
+        o.line("case", self.case.clone());
+        o.line("weights", self.weights.clone());
+        o.line(
             "n / welded / m / frames / faces",
             format!(
                 "{} / {} / {} / {} / {}",
                 s.n, s.welded, s.m, s.frames, s.faces
             ),
         );
-        line(
+        o.line(
             "nnz(L) / nnz(A lower)",
             format!("{} / {}", s.nnz_laplacian, s.nnz_normal_lower),
         );
-        line(
+        o.line(
             "nnz(factor), ordering",
             format!("{} ({:?})", s.nnz_factor, s.ordering),
         );
-        line("load", format!("{:.4} s", t.load_s));
-        line("laplacian", format!("{:.4} s", t.laplacian_s));
-        line("assemble", format!("{:.4} s", t.assemble_s));
-        line(
+        o.line("load", format!("{:.4} s", t.load_s));
+        o.line("laplacian", format!("{:.4} s", t.laplacian_s));
+        o.line("assemble", format!("{:.4} s", t.assemble_s));
+        o.line(
             "factor (symbolic + numeric)",
             format!("{:.4} s", t.factor_s),
         );
-        line("Deformer::new total", format!("{:.4} s", t.setup_s));
-        line("response basis (m solves)", format!("{:.4} s", t.basis_s));
-        line(
+        o.line("Deformer::new total", format!("{:.4} s", t.setup_s));
+        o.line("response basis (m solves)", format!("{:.4} s", t.basis_s));
+    }
+
+    /// The per-frame paths: basis, positions, triangular solves and the prototypes.
+    fn per_frame_lines(&self, o: &mut Lines) {
+        let s = &self.sizes;
+        let t = &self.timing;
+        o.line(
             "basis path per frame (best)",
             format!(
                 "{}  ({} runs; first run {} with {} page faults{})",
@@ -259,14 +273,14 @@ impl BenchResult {
                 }
             ),
         );
-        line(
+        o.line(
             "positions V0 + U (all frames)",
             format!(
                 "{:.4} s ({} page faults)",
                 t.positions.wall_s, t.positions.minor_faults
             ),
         );
-        line(
+        o.line(
             "triangular path per frame",
             format!(
                 "{} mean, {} median ({} frames, one at a time; {} per frame with rayon)",
@@ -277,7 +291,7 @@ impl BenchResult {
             ),
         );
         for (k, p) in self.prototypes.iter().enumerate() {
-            line(
+            o.line(
                 &format!(
                     "prototype {} per frame",
                     ["A (bake's path)", "B (faer)"].get(k).unwrap_or(&"?")
@@ -290,8 +304,13 @@ impl BenchResult {
                 ),
             );
         }
+    }
+
+    /// The private faer re-run, the end-to-end time and the write.
+    fn direct_lines(&self, o: &mut Lines) {
+        let t = &self.timing;
         let d = &self.direct;
-        line(
+        o.line(
             "faer factor (private re-run)",
             format!(
                 "{} {} supernodes, nnz {} ({:.1} MiB), symbolic {:.4} s + numeric {:.4} s",
@@ -307,7 +326,7 @@ impl BenchResult {
                 d.numeric_s
             ),
         );
-        line(
+        o.line(
             "faer solve, buffers reused",
             format!(
                 "{} per frame one at a time, {} in 32-frame solves",
@@ -315,53 +334,62 @@ impl BenchResult {
                 ms(d.per_frame_chunk32_s)
             ),
         );
-        line(
+        o.line(
             "end to end (until positions)",
             format!("{:.4} s", t.end_to_end_s),
         );
         if self.out.is_some() {
-            line("write --out", format!("{:.4} s", t.write_s));
+            o.line("write --out", format!("{:.4} s", t.write_s));
         }
-        if let Some(p) = &self.peer {
-            line(
-                "peer CHOLMOD: factor, per frame",
-                format!(
-                    "{:.4} s ({:.2}x ours), {} one at a time ({:.1}x ours)",
-                    p.cholmod.factor_s,
-                    p.factor_ratio,
-                    ms(p.cholmod.per_frame_seq_s),
-                    p.per_frame_vs_cholmod
-                ),
-            );
-            line(
-                "peer basis: per frame (best)",
-                format!(
-                    "{} ({:.1}x ours; batched {}, 32-frame {}, one at a time {})",
-                    ms(p.basis.per_frame_best_s),
-                    p.per_frame_vs_basis,
-                    ms(p.basis.per_frame_batched_s),
-                    ms(p.basis.per_frame_chunked_s),
-                    ms(p.basis.per_frame_seq_s)
-                ),
-            );
-            line(
-                "peer vs ours, max relative diff",
-                p.max_rel_diff
-                    .map_or("not compared (over 2 GiB)".into(), |d| format!("{d:.1e}")),
-            );
-        }
+    }
+
+    /// The Python peer's numbers beside ours, when it ran.
+    fn peer_lines(&self, o: &mut Lines) {
+        let Some(p) = &self.peer else {
+            return;
+        };
+        o.line(
+            "peer CHOLMOD: factor, per frame",
+            format!(
+                "{:.4} s ({:.2}x ours), {} one at a time ({:.1}x ours)",
+                p.cholmod.factor_s,
+                p.factor_ratio,
+                ms(p.cholmod.per_frame_seq_s),
+                p.per_frame_vs_cholmod
+            ),
+        );
+        o.line(
+            "peer basis: per frame (best)",
+            format!(
+                "{} ({:.1}x ours; batched {}, 32-frame {}, one at a time {})",
+                ms(p.basis.per_frame_best_s),
+                p.per_frame_vs_basis,
+                ms(p.basis.per_frame_batched_s),
+                ms(p.basis.per_frame_chunked_s),
+                ms(p.basis.per_frame_seq_s)
+            ),
+        );
+        o.line(
+            "peer vs ours, max relative diff",
+            p.max_rel_diff
+                .map_or("not compared (over 2 GiB)".into(), |d| format!("{d:.1e}")),
+        );
+    }
+
+    /// The machine and how busy it was: whether the timings can be trusted.
+    fn machine_lines(&self, o: &mut Lines) {
         if let Some(f) = self.whole_run.foreign_cores {
-            line(
+            o.line(
                 "other processes during the run",
                 format!("{f:.2} cores busy on average (timings are unreliable above ~0.1)"),
             );
         }
-        line(
+        o.line(
             "peak memory (VmHWM)",
             format!("{:.1} MiB", self.peak_memory_mib),
         );
-        line("threads", self.threads.to_string());
-        line(
+        o.line("threads", self.threads.to_string());
+        o.line(
             "machine",
             format!(
                 "{}, {} cores, {:.1} GiB",
@@ -370,7 +398,12 @@ impl BenchResult {
                 self.machine.mem_total_mib / 1024.0
             ),
         );
-        line(
+    }
+
+    /// The correctness checks.
+    fn check_lines(&self, o: &mut Lines) {
+        let c = &self.checks;
+        o.line(
             "check: basis vs triangular",
             format!(
                 "{:.2e} abs, {:.2e} rel to max|V0| ({})",
@@ -383,26 +416,40 @@ impl BenchResult {
                 }
             ),
         );
-        line(
+        o.line(
             "check: zero displacement max |U|",
             format!(
                 "{:.1e} basis, {:.1e} triangular",
                 c.zero_displacement_basis_max_abs, c.zero_displacement_triangular_max_abs
             ),
         );
-        line(
+        o.line(
             "check: marker fit max |V - c|",
             format!("{:.2e}", c.marker_fit_max_abs),
         );
-        line(
+        o.line(
             "check: normal-eq residual (rel)",
             format!(
                 "{:.2e} over {} frames",
                 c.normal_eq_rel_residual_max, c.normal_eq_checked_frames
             ),
         );
-        format!("facebake bench\n{o}")
     }
+}
+
+/// The bench table being built, one `  key  value` line at a time.
+struct Lines(String);
+
+impl Lines {
+    /// Appends one line, the key padded to 34 columns so that the values line up.
+    fn line(&mut self, k: &str, v: String) {
+        self.0.push_str(&format!("  {k:<34} {v}\n"));
+    }
+}
+
+/// Seconds shown as milliseconds, 4 decimals.
+fn ms(x: f64) -> String {
+    format!("{:.4} ms", x * 1e3)
 }
 
 /// Maps the CLI's `--weights` to a scheme (the peer's `cotan` is accepted).
@@ -552,14 +599,7 @@ fn load_case(dir: &Path) -> Result<Case> {
 }
 
 pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
-    let scheme = parse_scheme(&opts.weights).ok_or_else(|| Error::RecipeKey {
-        path: opts.case.clone(),
-        key: "--weights".into(),
-        message: format!(
-            "unknown weight scheme `{}`: use convex, cotangent (or cotan) or uniform",
-            opts.weights
-        ),
-    })?;
+    let scheme = scheme_of(opts)?;
     let case_name = opts.case.display().to_string();
     let solve_err = |message: String| Error::Solve {
         character: case_name.clone(),
@@ -570,41 +610,229 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
     let t_start = Instant::now();
     let case = load_case(&opts.case)?;
     let load_s = t_start.elapsed().as_secs_f64();
-    let (n, nw, m, frames) = (
-        case.v0.len(),
-        case.welded.len(),
-        case.indices.len(),
-        case.targets.len(),
-    );
+    let (n, frames) = (case.v0.len(), case.targets.len());
 
-    // The bake's solve path.
-    let constraints: Vec<Constraint> = case
-        .indices
-        .iter()
-        .zip(&case.weights)
-        .map(|(&i, &w)| Constraint {
-            stencil: vec![(case.to_weld[i as usize], 1.0)],
-            weight: w,
-        })
-        .collect();
-    let t0 = Instant::now();
-    let deformer = Deformer::new(
-        &case.welded,
-        &case.triangles,
+    let setup = Setup::new(&case, scheme).map_err(solve_err)?;
+    let BakePath {
+        disp,
+        u,
+        positions,
+        displacements_s,
+        basis_apply_first,
+        positions_phase,
+    } = BakePath::run(&case, &setup.basis);
+    let end_to_end_s = t_start.elapsed().as_secs_f64();
+
+    let (check_frames, u_checks, u) = keep_for_checks(u);
+
+    let mut tri = Triangular::run(&setup.deformer, &disp);
+    let checks = checks(
         scheme,
-        &constraints,
-        UnconstrainedPolicy::Fail,
+        &case,
+        &setup,
+        &Checked {
+            tri: &tri.frames,
+            u: &u,
+            positions: &positions,
+            check_frames: &check_frames,
+            u_checks: &u_checks,
+            disp: &disp,
+        },
     )
-    .map_err(|e| solve_err(e.to_string()))?;
-    let setup_s = t0.elapsed().as_secs_f64();
-    let t0 = Instant::now();
-    let basis = deformer.response_basis();
-    let basis_s = t0.elapsed().as_secs_f64();
+    .map_err(solve_err)?;
+    let tri_frames = tri.frames.len();
+    let direct = run_direct(
+        scheme,
+        &case,
+        &setup.constraints,
+        &disp[..tri_frames],
+        &tri.frames,
+    )
+    .map_err(solve_err)?;
+    tri.frames = Vec::new();
+    drop(u);
 
-    let t0 = Instant::now();
+    let write_s = write_out(opts, [frames, n, 3], &positions)?;
+
+    let (basis_apply_best, runs) = best_apply(&setup.basis, &disp, &basis_apply_first);
+
+    // The prototype, compared with V0 + apply_frames.
+    let prototypes = run_prototypes(&setup.basis, &case, &disp, &positions);
+
+    let peak_memory_mib = crate::core::memory::peak_memory_mib();
+    let st = &setup.deformer.stats;
+    let whole_run = whole.phase();
+    // The peer last, so that it does not share the machine with our measurements.
+    let ours = peer::Ours {
+        factor_s: st.factor_s,
+        per_frame_s: prototypes[0].per_frame_best_s,
+        positions: &positions,
+    };
+    let peer = run_peer(opts, scheme, &ours)?;
+    Ok(BenchResult {
+        case: case_name.clone(),
+        weights: scheme.as_str().into(),
+        sizes: sizes(&case, st),
+        timing: Timing {
+            displacements_s,
+            per_frame_basis_s: basis_apply_best.wall_s / frames.max(1) as f64,
+            basis_apply_first,
+            basis_apply_best,
+            basis_apply_runs: runs,
+            positions: positions_phase,
+            triangular_frames: tri_frames,
+            per_frame_triangular_s: tri.phase.wall_s / tri_frames.max(1) as f64,
+            per_frame_triangular_median_s: median(&mut tri.times),
+            triangular: tri.phase,
+            per_frame_triangular_parallel_s: tri.parallel_s,
+            end_to_end_s,
+            write_s,
+            ..setup.timing(load_s)
+        },
+        prototypes,
+        direct,
+        checks,
+        whole_run,
+        peak_memory_mib,
+        threads: rayon::current_num_threads(),
+        machine: machine(),
+        out: opts.out.as_ref().map(|p| p.display().to_string()),
+        peer,
+    })
+}
+
+/// The CLI's `--weights` as a scheme, or the error naming the ones there are.
+fn scheme_of(opts: &BenchOptions) -> Result<WeightScheme> {
+    parse_scheme(&opts.weights).ok_or_else(|| Error::RecipeKey {
+        path: opts.case.clone(),
+        key: "--weights".into(),
+        message: format!(
+            "unknown weight scheme `{}`: use convex, cotangent (or cotan) or uniform",
+            opts.weights
+        ),
+    })
+}
+
+/// Writes the positions to `--out` when given; returns the seconds it took (0 without).
+fn write_out(opts: &BenchOptions, shape: [usize; 3], positions: &[f64]) -> Result<f64> {
+    let mut write_s = 0.0;
+    if let Some(path) = &opts.out {
+        let t0 = Instant::now();
+        npy::write(path, &shape, positions)?;
+        write_s = t0.elapsed().as_secs_f64();
+    }
+    Ok(write_s)
+}
+
+/// Runs the Python peer on the same case when `--peer` was given, compared with ours.
+fn run_peer(
+    opts: &BenchOptions,
+    scheme: WeightScheme,
+    ours: &peer::Ours,
+) -> Result<Option<peer::PeerComparison>> {
+    Ok(match &opts.peer {
+        Some(p) => Some(peer::compare(p, &opts.case, scheme.as_str(), ours)?),
+        None => None,
+    })
+}
+
+/// The bake's solve path on a case: one constraint per marker, the factored deformer and
+/// its response basis, with the time each took.
+struct Setup {
+    constraints: Vec<Constraint>,
+    deformer: Deformer,
+    basis: ResponseBasis,
+    setup_s: f64,
+    basis_s: f64,
+}
+
+impl Setup {
+    /// Builds and times `Deformer::new` and `response_basis` as the bake does.
+    fn new(case: &Case, scheme: WeightScheme) -> std::result::Result<Setup, String> {
+        let constraints: Vec<Constraint> = case
+            .indices
+            .iter()
+            .zip(&case.weights)
+            .map(|(&i, &w)| Constraint {
+                stencil: vec![(case.to_weld[i as usize], 1.0)],
+                weight: w,
+            })
+            .collect();
+        let t0 = Instant::now();
+        let deformer = Deformer::new(
+            &case.welded,
+            &case.triangles,
+            scheme,
+            &constraints,
+            UnconstrainedPolicy::Fail,
+        )
+        .map_err(|e| e.to_string())?;
+        let setup_s = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let basis = deformer.response_basis();
+        let basis_s = t0.elapsed().as_secs_f64();
+        Ok(Setup {
+            constraints,
+            deformer,
+            basis,
+            setup_s,
+            basis_s,
+        })
+    }
+
+    /// The setup's times: loading (given), then the deformer's phases and the basis.
+    fn timing(&self, load_s: f64) -> Timing {
+        let st = &self.deformer.stats;
+        Timing {
+            load_s,
+            laplacian_s: st.laplacian_s,
+            assemble_s: st.assemble_s,
+            factor_s: st.factor_s,
+            setup_s: self.setup_s,
+            basis_s: self.basis_s,
+            ..Timing::default()
+        }
+    }
+}
+
+/// The bake's per-frame path on every frame, timed: displacements, the first
+/// `apply_frames` (what the bake sees) and positions = V0 + U.
+struct BakePath {
+    disp: Vec<Vec<V3>>,
+    u: Vec<Vec<V3>>,
+    positions: Vec<f64>,
+    displacements_s: f64,
+    basis_apply_first: Phase,
+    positions_phase: Phase,
+}
+
+impl BakePath {
+    /// Runs the three steps in order, each timed on its own.
+    fn run(case: &Case, basis: &ResponseBasis) -> BakePath {
+        let t0 = Instant::now();
+        let disp = displacements(case);
+        let displacements_s = t0.elapsed().as_secs_f64();
+        let p = Probe::now();
+        let u = basis.apply_frames(&disp);
+        let basis_apply_first = p.phase();
+        let p = Probe::now();
+        let positions = positions_of(case, &u);
+        let positions_phase = p.phase();
+        BakePath {
+            disp,
+            u,
+            positions,
+            displacements_s,
+            basis_apply_first,
+            positions_phase,
+        }
+    }
+}
+
+/// Displacements d = c - V0[idx] for every frame: what the basis and the solves take.
+fn displacements(case: &Case) -> Vec<Vec<V3>> {
     let rest: Vec<V3> = case.indices.iter().map(|&i| case.v0[i as usize]).collect();
-    let disp: Vec<Vec<V3>> = case
-        .targets
+    case.targets
         .iter()
         .map(|c| {
             c.iter()
@@ -612,17 +840,13 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
                 .map(|(c, r)| crate::core::geom::sub(*c, *r))
                 .collect()
         })
-        .collect();
-    let displacements_s = t0.elapsed().as_secs_f64();
+        .collect()
+}
 
-    // Basis path, first run: what the bake sees.
-    let p = Probe::now();
-    let u = basis.apply_frames(&disp);
-    let basis_apply_first = p.phase();
-
-    // positions = V0 + U in OBJ vertex order, frame-major (F, n, 3).
-    let p = Probe::now();
-    let mut positions = vec![0.0f64; frames * n * 3];
+/// positions = V0 + U in OBJ vertex order, frame-major (F, n, 3), as the bake writes them.
+fn positions_of(case: &Case, u: &[Vec<V3>]) -> Vec<f64> {
+    let n = case.v0.len();
+    let mut positions = vec![0.0f64; case.targets.len() * n * 3];
     positions
         .par_chunks_mut(n * 3)
         .zip(u.par_iter())
@@ -634,61 +858,114 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
                 o[2] = x[2] + du[2];
             }
         });
-    let positions_phase = p.phase();
-    let end_to_end_s = t_start.elapsed().as_secs_f64();
+    positions
+}
 
-    // Keep only the U frames the checks need (the first 100 and 10 spread over the clip),
-    // so that big cases do not hold U and the positions at once for long.
-    let check_frames: Vec<usize> = {
-        let k = frames.min(10);
-        let mut s: Vec<usize> = (0..k)
-            .map(|j| if k > 1 { j * (frames - 1) / (k - 1) } else { 0 })
-            .collect();
-        s.dedup();
-        s
-    };
+/// Keeps only the U frames the checks need (the first 100 and 10 spread over the clip),
+/// so that big cases do not hold U and the positions at once for long. Returns the spread
+/// frames, their U and the first frames of U.
+fn keep_for_checks(u: Vec<Vec<V3>>) -> (Vec<usize>, Vec<Vec<V3>>, Vec<Vec<V3>>) {
+    let frames = u.len();
+    let check_frames = spread_frames(frames);
     let u_checks: Vec<Vec<V3>> = check_frames.iter().map(|&f| u[f].clone()).collect();
     let mut u = u;
     u.truncate(frames.min(100));
     u.shrink_to_fit();
+    (check_frames, u_checks, u)
+}
 
-    // Triangular path on a subset: up to 100 frames or 2 s (at least 3 frames).
-    let max_tri = frames.min(100);
-    let p = Probe::now();
-    let mut tri: Vec<Vec<V3>> = Vec::new();
-    let mut tri_times: Vec<f64> = Vec::new();
-    for d in disp.iter().take(max_tri) {
-        let t0 = Instant::now();
-        tri.push(deformer.solve_frame(d));
-        tri_times.push(t0.elapsed().as_secs_f64());
-        if tri.len() >= 3 && p.t.elapsed().as_secs_f64() > 2.0 {
-            break;
+/// Up to 10 frames spread evenly over the clip (first and last included): the frames
+/// whose normal-equation residual is checked.
+fn spread_frames(frames: usize) -> Vec<usize> {
+    let k = frames.min(10);
+    let mut s: Vec<usize> = (0..k)
+        .map(|j| if k > 1 { j * (frames - 1) / (k - 1) } else { 0 })
+        .collect();
+    s.dedup();
+    s
+}
+
+/// The triangular path on a subset of frames, timed one at a time and with rayon.
+struct Triangular {
+    /// The solved frames (U), in order.
+    frames: Vec<Vec<V3>>,
+    /// Wall time of each solve.
+    times: Vec<f64>,
+    phase: Phase,
+    /// Wall time per frame of the same frames solved in parallel.
+    parallel_s: f64,
+}
+
+impl Triangular {
+    /// Solves up to 100 frames or 2 s (at least 3 frames) by `solve_frame`, then the
+    /// same frames again over rayon (checked to agree).
+    fn run(deformer: &Deformer, disp: &[Vec<V3>]) -> Triangular {
+        let max_tri = disp.len().min(100);
+        let p = Probe::now();
+        let mut tri: Vec<Vec<V3>> = Vec::new();
+        let mut tri_times: Vec<f64> = Vec::new();
+        for d in disp.iter().take(max_tri) {
+            let t0 = Instant::now();
+            tri.push(deformer.solve_frame(d));
+            tri_times.push(t0.elapsed().as_secs_f64());
+            if tri.len() >= 3 && p.t.elapsed().as_secs_f64() > 2.0 {
+                break;
+            }
+        }
+        let triangular = p.phase();
+        let tri_frames = tri.len();
+        let parallel_s = if tri_frames > 0 {
+            let t0 = Instant::now();
+            let par: Vec<Vec<V3>> = disp[..tri_frames]
+                .par_iter()
+                .map(|d| deformer.solve_frame(d))
+                .collect();
+            let s = t0.elapsed().as_secs_f64() / tri_frames as f64;
+            assert_eq!(par, tri, "solve_frame is deterministic");
+            s
+        } else {
+            0.0
+        };
+        Triangular {
+            frames: tri,
+            times: tri_times,
+            phase: triangular,
+            parallel_s,
         }
     }
-    let triangular = p.phase();
-    let tri_frames = tri.len();
-    let per_frame_triangular_parallel_s = if tri_frames > 0 {
-        let t0 = Instant::now();
-        let par: Vec<Vec<V3>> = disp[..tri_frames]
-            .par_iter()
-            .map(|d| deformer.solve_frame(d))
-            .collect();
-        let s = t0.elapsed().as_secs_f64() / tri_frames as f64;
-        assert_eq!(par, tri, "solve_frame is deterministic");
-        s
-    } else {
-        0.0
-    };
+}
 
-    // Checks.
+/// The results the correctness checks compare.
+struct Checked<'a> {
+    /// Frames by the triangular path and the first frames of U by the basis path.
+    tri: &'a [Vec<V3>],
+    u: &'a [Vec<V3>],
+    /// V0 + U, (F, n, 3).
+    positions: &'a [f64],
+    /// Frames whose residual is checked, their U and all displacements.
+    check_frames: &'a [usize],
+    u_checks: &'a [Vec<V3>],
+    disp: &'a [Vec<V3>],
+}
+
+/// The correctness checks (outside the timed phases): basis vs triangular, zero
+/// displacement, marker fit and the normal-equation residual.
+fn checks(
+    scheme: WeightScheme,
+    case: &Case,
+    setup: &Setup,
+    r: &Checked,
+) -> std::result::Result<Checks, String> {
+    let (n, m) = (case.v0.len(), case.indices.len());
     let max_abs_v0 = case
         .v0
         .iter()
         .flatten()
         .fold(0.0f64, |a, &x| a.max(x.abs()));
-    let basis_vs_tri = tri
+    let basis_vs_tri = r
+        .tri
         .iter()
-        .zip(&u)
+        .zip(r.u)
         .flat_map(|(a, b)| {
             a.iter()
                 .zip(b)
@@ -696,12 +973,14 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
         })
         .fold(0.0f64, f64::max);
     let zero = vec![[0.0; 3]; m];
-    let zero_basis = basis
+    let zero_basis = setup
+        .basis
         .apply(&zero)
         .iter()
         .flatten()
         .fold(0.0f64, |a, &x| a.max(x.abs()));
-    let zero_tri = deformer
+    let zero_tri = setup
+        .deformer
         .solve_frame(&zero)
         .iter()
         .flatten()
@@ -710,7 +989,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
     for (f, c) in case.targets.iter().enumerate() {
         for (k, &i) in case.indices.iter().enumerate() {
             for a in 0..3 {
-                let v = positions[(f * n + i as usize) * 3 + a];
+                let v = r.positions[(f * n + i as usize) * 3 + a];
                 marker_fit = marker_fit.max((v - c[k][a]).abs());
             }
         }
@@ -719,114 +998,56 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
         scheme,
         &case.welded,
         &case.triangles,
-        &constraints,
-        u_checks.iter().zip(check_frames.iter().map(|&f| &disp[f])),
+        &setup.constraints,
+        r.u_checks
+            .iter()
+            .zip(r.check_frames.iter().map(|&f| &r.disp[f])),
     )
-    .map_err(|e| solve_err(e.to_string()))?;
-    let direct =
-        run_direct(scheme, &case, &constraints, &disp[..tri_frames], &tri).map_err(solve_err)?;
-    drop(tri);
-    drop(u);
+    .map_err(|e| e.to_string())?;
+    Ok(Checks {
+        basis_vs_triangular_max_abs: basis_vs_tri,
+        basis_vs_triangular_max_rel: basis_vs_tri / max_abs_v0.max(f64::MIN_POSITIVE),
+        zero_displacement_basis_max_abs: zero_basis,
+        zero_displacement_triangular_max_abs: zero_tri,
+        marker_fit_max_abs: marker_fit,
+        normal_eq_rel_residual_max: residual,
+        normal_eq_checked_frames: r.check_frames.len(),
+        max_abs_v0,
+    })
+}
 
-    // Output.
-    let mut write_s = 0.0;
-    if let Some(path) = &opts.out {
-        let t0 = Instant::now();
-        npy::write(path, &[frames, n, 3], &positions)?;
-        write_s = t0.elapsed().as_secs_f64();
-    }
-
-    // Best of a few more runs of apply_frames while a run is short; always one warm
-    // rerun (glibc then reuses the pages the first run faulted in) unless runs are long.
-    let mut basis_apply_best = basis_apply_first.clone();
+/// Best of a few more runs of apply_frames while a run is short; always one warm rerun
+/// (glibc then reuses the pages the first run faulted in) unless runs are long. Returns
+/// the best phase and the number of runs, the first included.
+fn best_apply(basis: &ResponseBasis, disp: &[Vec<V3>], first: &Phase) -> (Phase, usize) {
+    let mut best = first.clone();
     let mut runs = 1;
-    while runs < 4
-        && (basis_apply_best.wall_s < 1.0 || (runs == 1 && basis_apply_best.wall_s < 30.0))
-    {
+    while runs < 4 && (best.wall_s < 1.0 || (runs == 1 && best.wall_s < 30.0)) {
         let p = Probe::now();
-        let u = basis.apply_frames(&disp);
+        let u = basis.apply_frames(disp);
         let ph = p.phase();
         drop(u);
         runs += 1;
-        if ph.wall_s < basis_apply_best.wall_s {
-            basis_apply_best = ph;
+        if ph.wall_s < best.wall_s {
+            best = ph;
         }
     }
+    (best, runs)
+}
 
-    // The prototype, compared with V0 + apply_frames.
-    let prototypes = run_prototypes(&basis, &case, &disp, &positions);
-
-    let peak_memory_mib = crate::core::memory::peak_memory_mib();
-    let st = &deformer.stats;
-    let whole_run = whole.phase();
-    // The peer last, so that it does not share the machine with our measurements.
-    let peer = match &opts.peer {
-        Some(p) => Some(peer::compare(
-            p,
-            &opts.case,
-            scheme.as_str(),
-            &peer::Ours {
-                factor_s: st.factor_s,
-                per_frame_s: prototypes[0].per_frame_best_s,
-                positions: &positions,
-            },
-        )?),
-        None => None,
-    };
-    Ok(BenchResult {
-        case: case_name.clone(),
-        weights: scheme.as_str().into(),
-        sizes: Sizes {
-            n,
-            welded: nw,
-            m,
-            frames,
-            faces: case.triangles.len(),
-            nnz_laplacian: st.nnz_laplacian,
-            nnz_normal_lower: st.nnz_normal_matrix_lower,
-            nnz_factor: st.factor_entries,
-            ordering: st.ordering,
-        },
-        timing: Timing {
-            load_s,
-            laplacian_s: st.laplacian_s,
-            assemble_s: st.assemble_s,
-            factor_s: st.factor_s,
-            setup_s,
-            basis_s,
-            displacements_s,
-            per_frame_basis_s: basis_apply_best.wall_s / frames.max(1) as f64,
-            basis_apply_first,
-            basis_apply_best,
-            basis_apply_runs: runs,
-            positions: positions_phase,
-            triangular_frames: tri_frames,
-            per_frame_triangular_s: triangular.wall_s / tri_frames.max(1) as f64,
-            per_frame_triangular_median_s: median(&mut tri_times),
-            triangular,
-            per_frame_triangular_parallel_s,
-            end_to_end_s,
-            write_s,
-        },
-        prototypes,
-        direct,
-        checks: Checks {
-            basis_vs_triangular_max_abs: basis_vs_tri,
-            basis_vs_triangular_max_rel: basis_vs_tri / max_abs_v0.max(f64::MIN_POSITIVE),
-            zero_displacement_basis_max_abs: zero_basis,
-            zero_displacement_triangular_max_abs: zero_tri,
-            marker_fit_max_abs: marker_fit,
-            normal_eq_rel_residual_max: residual,
-            normal_eq_checked_frames: check_frames.len(),
-            max_abs_v0,
-        },
-        whole_run,
-        peak_memory_mib,
-        threads: rayon::current_num_threads(),
-        machine: machine(),
-        out: opts.out.as_ref().map(|p| p.display().to_string()),
-        peer,
-    })
+/// Sizes of the case and of the system the deformer built.
+fn sizes(case: &Case, st: &crate::solve::deformer::DeformerStats) -> Sizes {
+    Sizes {
+        n: case.v0.len(),
+        welded: case.welded.len(),
+        m: case.indices.len(),
+        frames: case.targets.len(),
+        faces: case.triangles.len(),
+        nnz_laplacian: st.nnz_laplacian,
+        nnz_normal_lower: st.nnz_normal_matrix_lower,
+        nnz_factor: st.factor_entries,
+        ordering: st.ordering,
+    }
 }
 
 /// max over frames of `||A U - W² Sᵀ d||_F / ||W² Sᵀ d||_F`, with `A = LᵀL + Sᵀ W² S`
