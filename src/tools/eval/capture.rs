@@ -298,6 +298,69 @@ pub fn run(
     out_dir: Option<&Path>,
     no_sheet: bool,
 ) -> Result<CaptureOutput> {
+    let r = read_recipe(recipe_path)?;
+    let dir = recipe_path.parent().unwrap_or(Path::new(""));
+    let bake_path = crate::core::paths::normalize(&dir.join(&r.capture.bake));
+    let bake_text = std::fs::read_to_string(&bake_path).map_err(|e| {
+        key_err(
+            recipe_path,
+            "capture.bake",
+            format!("cannot read the bake recipe {}: {e}", bake_path.display()),
+        )
+    })?;
+    let bake_recipe = recipe::parse(&bake_text, &bake_path)?;
+    let capture = Capture {
+        recipe_path,
+        r: &r,
+        bake_path: &bake_path,
+        bake_recipe: &bake_recipe,
+    };
+    let solved = capture.solve_methods()?;
+    let Some(first) = solved.iter().find_map(|(_, b)| b.as_ref().ok()) else {
+        return Err(Error::Solve {
+            character: r.name.clone().unwrap_or_default(),
+            message: format!(
+                "every method failed: {}",
+                solved
+                    .iter()
+                    .filter_map(|(m, b)| b.as_ref().err().map(|e| format!("{}: {e}", m.as_str())))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        });
+    };
+    let sheet = sheet_of(first, &solved);
+    let name = r.name.clone().unwrap_or_else(|| first.report.name.clone());
+    let report = report_of(&name, &bake_path, first, &sheet);
+    let redirect = |p: &Path| match (out_dir, p.file_name()) {
+        (Some(d), Some(f)) => d.join(f),
+        _ => crate::core::paths::normalize(&dir.join(p)),
+    };
+    let report_path = report_override
+        .map(Path::to_path_buf)
+        .or_else(|| r.report.as_deref().map(redirect));
+    let (written, layout) = write_outputs(
+        &r,
+        &Written {
+            name: &name,
+            bake_path: &bake_path,
+            report: &report,
+            sheet: &sheet,
+        },
+        report_path,
+        &redirect,
+        no_sheet,
+    )?;
+    Ok(CaptureOutput {
+        report,
+        written,
+        layout,
+    })
+}
+
+/// Reads and parses a capture recipe and checks what the schema cannot: methods listed
+/// once each, the sheet's scale and cell size.
+fn read_recipe(recipe_path: &Path) -> Result<CaptureRecipe> {
     let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
     recipe::check_version(&text, recipe_path, "capture recipe ")?;
     let r: CaptureRecipe = recipe::from_yaml(&text, recipe_path)?;
@@ -329,24 +392,29 @@ pub fn run(
             ));
         }
     }
-    let dir = recipe_path.parent().unwrap_or(Path::new(""));
-    let bake_path = crate::core::paths::normalize(&dir.join(&r.capture.bake));
-    let bake_text = std::fs::read_to_string(&bake_path).map_err(|e| {
-        key_err(
-            recipe_path,
-            "capture.bake",
-            format!("cannot read the bake recipe {}: {e}", bake_path.display()),
-        )
-    })?;
-    let bake_recipe = recipe::parse(&bake_text, &bake_path)?;
+    Ok(r)
+}
 
-    // The plan of one method: the bake recipe with its solve section replaced, one
-    // character, the chosen clips in the chosen order, keyshapes only.
-    let plan_for = |method: Method| -> Result<recipe::plan::Plan> {
-        let mut rr = bake_recipe.clone();
-        rr.solve = solve_spec(method, &bake_recipe.solve);
-        let mut plan = recipe::plan::resolve(rr, &bake_path, None)?;
-        let ci = match &r.capture.character {
+/// One method's bake in memory: the method and its character, or why its solve failed.
+type MethodResult = (Method, std::result::Result<bake::BakedCharacter, String>);
+
+/// A capture recipe with the bake recipe it names: what every method's plan starts from.
+struct Capture<'a> {
+    recipe_path: &'a Path,
+    r: &'a CaptureRecipe,
+    bake_path: &'a Path,
+    bake_recipe: &'a recipe::Recipe,
+}
+
+impl Capture<'_> {
+    /// The plan of one method: the bake recipe with its solve section replaced, one
+    /// character, the chosen clips in the chosen order, keyshapes only.
+    fn plan_for(&self, method: Method) -> Result<recipe::plan::Plan> {
+        let (recipe_path, bake_path) = (self.recipe_path, self.bake_path);
+        let mut rr = self.bake_recipe.clone();
+        rr.solve = solve_spec(method, &self.bake_recipe.solve);
+        let mut plan = recipe::plan::resolve(rr, bake_path, None)?;
+        let ci = match &self.r.capture.character {
             None => 0,
             Some(name) => plan
                 .characters
@@ -361,7 +429,7 @@ pub fn run(
                 })?,
         };
         let mut ch = plan.characters.swap_remove(ci);
-        if let Some(names) = &r.capture.clips {
+        if let Some(names) = &self.r.capture.clips {
             let mut picked = Vec::new();
             for (k, n) in names.iter().enumerate() {
                 let Some(&i) = ch.clips.iter().find(|&&i| &plan.clips[i].name == n) else {
@@ -384,52 +452,48 @@ pub fn run(
         plan.output.normals = false;
         plan.output.quantize = false;
         Ok(plan)
-    };
-
-    // The first method finds the apexes; the others are held to them.
-    let mut apexes: Option<Vec<(usize, usize)>> = None;
-    let mut solved: Vec<(Method, std::result::Result<bake::BakedCharacter, String>)> = Vec::new();
-    for &m in &r.methods {
-        let mut plan = plan_for(m)?;
-        if let Some(a) = &apexes {
-            for &(ci, frame) in a {
-                plan.clips[ci].apex = ApexSpec::Frame(frame);
-            }
-        }
-        let res = bake::solve_in_memory(&plan).map(|mut v| v.remove(0));
-        match res {
-            Ok(b) => {
-                if apexes.is_none() {
-                    apexes = Some(
-                        plan.characters[0]
-                            .clips
-                            .iter()
-                            .zip(&b.report.clips)
-                            .map(|(&ci, c)| (ci, c.apex_frame))
-                            .collect(),
-                    );
-                }
-                solved.push((m, Ok(b)));
-            }
-            // A recipe or data problem fails every method alike: stop on it. Only the
-            // solve itself is allowed to fail one row.
-            Err(e @ Error::Solve { .. }) => solved.push((m, Err(e.to_string()))),
-            Err(e) => return Err(e),
-        }
     }
-    let Some(first) = solved.iter().find_map(|(_, b)| b.as_ref().ok()) else {
-        return Err(Error::Solve {
-            character: r.name.clone().unwrap_or_default(),
-            message: format!(
-                "every method failed: {}",
-                solved
-                    .iter()
-                    .filter_map(|(m, b)| b.as_ref().err().map(|e| format!("{}: {e}", m.as_str())))
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            ),
-        });
-    };
+
+    /// Bakes every method in memory, in recipe order. The first method finds the apexes;
+    /// the others are held to them.
+    fn solve_methods(&self) -> Result<Vec<MethodResult>> {
+        let mut apexes: Option<Vec<(usize, usize)>> = None;
+        let mut solved: Vec<MethodResult> = Vec::new();
+        for &m in &self.r.methods {
+            let mut plan = self.plan_for(m)?;
+            if let Some(a) = &apexes {
+                for &(ci, frame) in a {
+                    plan.clips[ci].apex = ApexSpec::Frame(frame);
+                }
+            }
+            let res = bake::solve_in_memory(&plan).map(|mut v| v.remove(0));
+            match res {
+                Ok(b) => {
+                    if apexes.is_none() {
+                        apexes = Some(
+                            plan.characters[0]
+                                .clips
+                                .iter()
+                                .zip(&b.report.clips)
+                                .map(|(&ci, c)| (ci, c.apex_frame))
+                                .collect(),
+                        );
+                    }
+                    solved.push((m, Ok(b)));
+                }
+                // A recipe or data problem fails every method alike: stop on it. Only the
+                // solve itself is allowed to fail one row.
+                Err(e @ Error::Solve { .. }) => solved.push((m, Err(e.to_string()))),
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(solved)
+    }
+}
+
+/// The contact sheet's data in scene units: the rest mesh and markers of the first method
+/// that solved, a column per clip at its apex, a row per method.
+fn sheet_of(first: &bake::BakedCharacter, solved: &[MethodResult]) -> CaptureSheet {
     let base: &Solved = first.solved.as_ref().expect("solve_in_memory keeps it");
     let to_scene = base.to_scene;
     let rest: Vec<V3> = base
@@ -483,17 +547,25 @@ pub fn run(
             },
         })
         .collect();
-    let name = r.name.clone().unwrap_or_else(|| first.report.name.clone());
-    let sheet = CaptureSheet {
+    CaptureSheet {
         rest,
         triangles,
         markers,
         columns,
         rows,
-    };
-    let report = CaptureReport {
-        name: name.clone(),
-        bake_recipe: file_name(&bake_path),
+    }
+}
+
+/// The report: what was cloned onto what, the clips and the numbers of every cell.
+fn report_of(
+    name: &str,
+    bake_path: &Path,
+    first: &bake::BakedCharacter,
+    sheet: &CaptureSheet,
+) -> CaptureReport {
+    CaptureReport {
+        name: name.to_string(),
+        bake_recipe: file_name(bake_path),
         character: first.report.name.clone(),
         mesh: file_name(Path::new(&first.report.mesh)),
         vertices: sheet.rest.len(),
@@ -509,20 +581,32 @@ pub fn run(
                 marker_max_mm: c.marker_max_mm(),
             })
             .collect(),
-        rows: measure(&sheet),
-    };
+        rows: measure(sheet),
+    }
+}
 
-    let redirect = |p: &Path| match (out_dir, p.file_name()) {
-        (Some(d), Some(f)) => d.join(f),
-        _ => crate::core::paths::normalize(&dir.join(p)),
-    };
+/// What the outputs are made of.
+struct Written<'a> {
+    name: &'a str,
+    bake_path: &'a Path,
+    report: &'a CaptureReport,
+    sheet: &'a CaptureSheet,
+}
+
+/// Writes the JSON report, the Markdown table and the contact sheet the recipe asks for;
+/// returns the files written and where the sheet's cells are.
+fn write_outputs(
+    r: &CaptureRecipe,
+    w: &Written,
+    report_path: Option<PathBuf>,
+    redirect: &dyn Fn(&Path) -> PathBuf,
+    no_sheet: bool,
+) -> Result<(Vec<PathBuf>, Option<capture_sheet::Layout>)> {
+    let (name, report, sheet) = (w.name, w.report, w.sheet);
     let mut written = Vec::new();
     let mut layout = None;
-    let report_path = report_override
-        .map(Path::to_path_buf)
-        .or_else(|| r.report.as_deref().map(redirect));
     if let Some(p) = report_path {
-        let text = serde_json::to_string_pretty(&report).expect("the report serializes");
+        let text = serde_json::to_string_pretty(report).expect("the report serializes");
         super::write_file(&p, format!("{text}\n").as_bytes())?;
         written.push(p);
     }
@@ -535,7 +619,7 @@ pub fn run(
         let opts = capture_sheet::Options {
             title: format!(
                 "facebake eval {name}: {} onto {} ({} vertices, {} markers)",
-                file_name(&bake_path),
+                file_name(w.bake_path),
                 report.mesh,
                 report.vertices,
                 report.markers
@@ -545,20 +629,16 @@ pub fn run(
             yaw_deg: s.yaw_deg,
             pitch_deg: s.pitch_deg,
         };
-        let img = capture_sheet::draw(&sheet, &opts).map_err(|message| Error::Solve {
-            character: name.clone(),
+        let img = capture_sheet::draw(sheet, &opts).map_err(|message| Error::Solve {
+            character: name.to_string(),
             message,
         })?;
         let p = redirect(&s.path);
         crate::tools::preview::write_png(&p, &img)?;
         written.push(p);
-        layout = capture_sheet::sheet_layout(&sheet, &opts).ok();
+        layout = capture_sheet::sheet_layout(sheet, &opts).ok();
     }
-    Ok(CaptureOutput {
-        report,
-        written,
-        layout,
-    })
+    Ok((written, layout))
 }
 
 /// The numbers of every cell: |U| in mm of the performer's face, flipped triangles.
