@@ -469,8 +469,6 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
         .to_path_buf();
-    let rel = |p: &Path| scalar(&relative(p, &base));
-    let mut notes = Vec::new();
     let mesh = mesh_info(&opts.mesh)?;
     let loaded = mocap::load_with(&opts.mocap, &mocap::LoadOptions::with_rate(opts.rate_hz))?;
     let labelled = label_column_guess(opts, &loaded);
@@ -481,7 +479,6 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         column: None,
         message,
     })?;
-    let units = clip.units.map(|u| u.as_str()).unwrap_or("file units");
     // A file that does not state its units: the unit its markers' span suggests, if any
     // (then the millimetres in the comments below are in it too).
     let span = marker_span(&clip, g.neutral);
@@ -491,40 +488,6 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         .then(|| units_guess(span, &FACE_MARKERS_SPAN_M))
         .flatten();
     let capture_unit = clip.units.or_else(|| guessed.and_then(mocap::Units::parse));
-    let mm = capture_unit.map_or(1.0, |u| u.to_m() * 1e3);
-    let frames = clip.frame_count();
-    let name = scalar(
-        &opts
-            .name
-            .clone()
-            .map_or_else(|| stem(&opts.mesh), |n| slug(&n)),
-    );
-
-    let mut s = String::new();
-    s += "# facebake starter recipe, written by `facebake init` from\n";
-    s += &format!(
-        "#   mesh:  {} ({})\n",
-        relative(&opts.mesh, &base),
-        mesh.description
-    );
-    s += &format!(
-        "#   mocap: {} ({} markers, {} frames at {} Hz, {})\n",
-        relative(&opts.mocap, &base),
-        clip.names.len(),
-        frames,
-        clip.rate_hz,
-        units
-    );
-    s += "# Suggestions measured on the capture are marked `suggested`: check them with\n";
-    s += "# `facebake inspect` and rename the clips. Every path is relative to this file;\n";
-    s += "# every key, its default and unit: docs/recipe.md. Then `facebake check` and\n";
-    s += "# `facebake bake` this file.\n";
-    s += "version: 1\n\ncharacters:\n";
-    s += &format!("  - name: {name}                  # output file stem: <name>.glb\n");
-    s += &format!("    mesh: {}\n", rel(&opts.mesh));
-    if let Some(line) = &mesh.select_line {
-        s += &format!("    {line}\n");
-    }
     let map_markers = match &opts.markers {
         Some(map) => {
             let text = std::fs::read_to_string(map).map_err(|e| Error::io(map, e))?;
@@ -532,194 +495,336 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
         }
         None => None,
     };
-    if let Some(span) = mesh.obj_span {
+    let mut w = Starter {
+        opts,
+        base,
+        mesh,
+        clip,
+        g,
+        labelled,
+        span,
+        guessed,
+        capture_unit,
+        mm: capture_unit.map_or(1.0, |u| u.to_m() * 1e3),
+        map_markers,
+        s: String::new(),
+        notes: Vec::new(),
+    };
+    w.header();
+    w.character();
+    w.expression();
+    w.solve_and_output();
+    Ok((w.s, w.notes))
+}
+
+/// What the starter recipe is written from (the mesh, the capture and what was guessed
+/// from them), and the recipe text and notes written so far.
+struct Starter<'a> {
+    opts: &'a InitOptions,
+    /// The recipe's folder: paths in it are relative to this.
+    base: PathBuf,
+    mesh: MeshInfo,
+    clip: MarkerClip,
+    g: CaptureGuess,
+    /// A CSV label column and its runs, when one marks segments of the take.
+    labelled: Option<(String, Vec<mocap::LabelRun>)>,
+    /// The markers' span at the neutral frame, file units.
+    span: f64,
+    /// The unit the span suggests, for a file that does not state its units.
+    guessed: Option<&'static str>,
+    /// The capture's unit, stated or guessed.
+    capture_unit: Option<mocap::Units>,
+    /// Millimetres per capture unit (1 when the unit is unknown).
+    mm: f64,
+    map_markers: Option<(
+        &'a PathBuf,
+        std::collections::BTreeMap<String, crate::pipeline::recipe::MarkerSpec>,
+    )>,
+    s: String,
+    notes: Vec<String>,
+}
+
+impl Starter<'_> {
+    /// `p` relative to the recipe's folder, as a YAML scalar.
+    fn rel(&self, p: &Path) -> String {
+        scalar(&relative(p, &self.base))
+    }
+
+    /// The comment at the top: what the recipe was written from and what to do next.
+    fn header(&mut self) {
+        let (opts, clip) = (self.opts, &self.clip);
+        let units = clip.units.map(|u| u.as_str()).unwrap_or("file units");
+        let s = &mut self.s;
+        *s += "# facebake starter recipe, written by `facebake init` from\n";
+        *s += &format!(
+            "#   mesh:  {} ({})\n",
+            relative(&opts.mesh, &self.base),
+            self.mesh.description
+        );
+        *s += &format!(
+            "#   mocap: {} ({} markers, {} frames at {} Hz, {})\n",
+            relative(&opts.mocap, &self.base),
+            clip.names.len(),
+            clip.frame_count(),
+            clip.rate_hz,
+            units
+        );
+        *s += "# Suggestions measured on the capture are marked `suggested`: check them with\n";
+        *s += "# `facebake inspect` and rename the clips. Every path is relative to this file;\n";
+        *s += "# every key, its default and unit: docs/recipe.md. Then `facebake check` and\n";
+        *s += "# `facebake bake` this file.\n";
+        *s += "version: 1\n\ncharacters:\n";
+    }
+
+    /// The `characters:` entry: name, mesh, its units and the markers.
+    fn character(&mut self) {
+        let opts = self.opts;
+        let name = scalar(
+            &opts
+                .name
+                .clone()
+                .map_or_else(|| stem(&opts.mesh), |n| slug(&n)),
+        );
+        self.s += &format!("  - name: {name}                  # output file stem: <name>.glb\n");
+        self.s += &format!("    mesh: {}\n", self.rel(&opts.mesh));
+        if let Some(line) = &self.mesh.select_line {
+            self.s += &format!("    {line}\n");
+        }
+        if let Some(span) = self.mesh.obj_span {
+            self.mesh_units(span);
+        }
+        self.markers();
+    }
+
+    /// An OBJ's `units:` line: a named unit its size suggests, else the one that fits the
+    /// mapped markers to the capture, else a placeholder (and a note).
+    fn mesh_units(&mut self, span: f64) {
         let guess = obj_units_guess(span);
         // No named unit makes the mesh a head: with a marker map and a capture in known
         // units, the unit that makes the mapped face the performer's size (what `check`
         // would suggest).
-        let fitted = map_markers
+        let fitted = self
+            .map_markers
             .as_ref()
-            .zip(capture_unit)
+            .zip(self.capture_unit)
             .filter(|_| guess.is_none())
             .and_then(|((_, markers), u)| {
-                per_unit_from_capture(&mesh.mesh, markers, &clip, g.neutral, u.to_m())
+                per_unit_from_capture(
+                    &self.mesh.mesh,
+                    markers,
+                    &self.clip,
+                    self.g.neutral,
+                    u.to_m(),
+                )
             });
+        let s = &mut self.s;
         match (guess, fitted) {
             (Some(u), _) => {
-                s += &format!(
+                *s += &format!(
                     "    units: {u}                     # OBJ coordinates: mm, cm or m; guessed: the mesh is {span:.3} units across, a head in {u}\n"
                 )
             }
             (None, Some(per_unit)) => {
                 let value = crate::pipeline::recipe::MeshUnits::fitting(per_unit);
-                s += &format!(
+                *s += &format!(
                     "    units: {value}                # OBJ coordinates: mm, cm, m or metres per unit; suggested: the mapped markers at the size of the performer's (the mesh is {span:.3} units across, a head in no named unit)\n"
                 );
             }
             (None, None) => {
-                s += &format!(
+                *s += &format!(
                     "    units: m                      # OBJ coordinates: mm, cm, m or metres per unit: UNKNOWN, set them (the mesh is {span:.3} units across; a head is 0.15-0.6 m; `facebake check` suggests a value from the capture)\n"
                 );
-                notes.push(format!(
+                self.notes.push(format!(
                     "{} is {span:.3} units across, not a head's size in m, cm or mm: `units: m` is a placeholder; set `units` (it scales the report's mm and the output's size; `facebake check` suggests metres per unit from the capture)",
-                    opts.mesh.display()
+                    self.opts.mesh.display()
                 ));
             }
         }
     }
-    match &map_markers {
-        Some((map, markers)) => {
-            let unknown: Vec<&str> = markers
-                .keys()
-                .filter(|k| clip.marker_index(k).is_none())
-                .map(String::as_str)
-                .collect();
-            s += &format!(
-                "    marker_file: {}   # {} of the capture's {} markers are mapped\n",
-                rel(map),
-                markers.len() - unknown.len(),
-                clip.names.len()
-            );
-            if !unknown.is_empty() {
-                notes.push(format!(
-                    "{}: {} not in the capture: {} (check will fail until they are renamed or removed)",
-                    map.display(),
-                    crate::core::text::count(unknown.len(), "mapped marker"),
-                    unknown.join(", ")
-                ));
-            }
-        }
-        None => {
-            s += "    # No marker map was given (facebake init --markers MAP). Map the capture's\n";
-            s +=
-                "    # markers to places on the mesh, here or in a file (`marker_file: MAP.yaml`\n";
-            s += "    # with a `markers:` mapping): a vertex index, { triangle: T, bary: [a, b, c] }\n";
-            s += "    # or { point: [x, y, z] } (projected onto the surface).\n";
-            s += "    # markers:\n";
-            for n in &clip.names {
-                s += &format!("    #   {}: VERTEX\n", scalar(n));
-            }
-            notes.push(
-                "no --markers: fill in characters[0].markers before baking (check fails until then)"
-                    .into(),
-            );
-        }
-    }
-    s += "\nexpressions:\n";
-    s += &format!("  - name: {}\n", scalar(&stem(&opts.mocap)));
-    s += &format!("    file: {}\n", rel(&opts.mocap));
-    match clip.units {
-        Some(u) => {
-            s += &format!(
-                "    # units: {}                    # stated by the file\n",
-                u.as_str()
-            )
-        }
-        None => match guessed {
-            Some(u) => {
-                s += &format!(
-                    "    units: {u}                       # the file does not state its units; guessed: its markers span {span:.3} units, a face in {u}\n"
+
+    /// The `marker_file:` line (and a note on mapped markers the capture lacks), or a
+    /// commented template to fill in when no map was given.
+    fn markers(&mut self) {
+        let clip = &self.clip;
+        match &self.map_markers {
+            Some((map, markers)) => {
+                let unknown: Vec<&str> = markers
+                    .keys()
+                    .filter(|k| clip.marker_index(k).is_none())
+                    .map(String::as_str)
+                    .collect();
+                self.s += &format!(
+                    "    marker_file: {}   # {} of the capture's {} markers are mapped\n",
+                    self.rel(map),
+                    markers.len() - unknown.len(),
+                    clip.names.len()
                 );
-                notes.push(format!(
-                        "{} does not state its units: `units: {u}` is guessed from the markers' span ({span:.3} units)",
-                        opts.mocap.display()
+                if !unknown.is_empty() {
+                    self.notes.push(format!(
+                        "{}: {} not in the capture: {} (check will fail until they are renamed or removed)",
+                        map.display(),
+                        crate::core::text::count(unknown.len(), "mapped marker"),
+                        unknown.join(", ")
                     ));
+                }
             }
             None => {
-                s += &format!(
-                    "    units: mm                       # the file does not state its units: UNKNOWN, set them (its markers span {span:.3} units; a face's markers span 0.08-0.45 m)\n"
+                let s = &mut self.s;
+                *s += "    # No marker map was given (facebake init --markers MAP). Map the capture's\n";
+                *s += "    # markers to places on the mesh, here or in a file (`marker_file: MAP.yaml`\n";
+                *s += "    # with a `markers:` mapping): a vertex index, { triangle: T, bary: [a, b, c] }\n";
+                *s += "    # or { point: [x, y, z] } (projected onto the surface).\n";
+                *s += "    # markers:\n";
+                for n in &clip.names {
+                    *s += &format!("    #   {}: VERTEX\n", scalar(n));
+                }
+                self.notes.push(
+                    "no --markers: fill in characters[0].markers before baking (check fails until then)"
+                        .into(),
                 );
-                notes.push(format!(
-                        "{} does not state its units and its markers span {span:.3} units, not a face's size in mm, cm or m: `units: mm` is a placeholder; set `units`",
-                        opts.mocap.display()
-                    ));
             }
-        },
-    }
-    if let Some(r) = opts.rate_hz {
-        s += &format!(
-            "    rate_hz: {r}                    # given to init with --rate: the file's own rate, if it states one, wins\n"
-        );
-    }
-    s += &format!(
-        "    up_axis: {}                      # suggested: the capture's height above the floor is along {}\n",
-        if g.z_up { "z" } else { "y" },
-        if g.z_up { "Z" } else { "Y" }
-    );
-    let neutral_run = labelled.as_ref().and_then(|(_, runs)| {
-        runs.iter()
-            .find(|(l, ..)| l.to_ascii_lowercase().contains("neutral"))
-    });
-    match neutral_run {
-        Some((l, a, b)) => {
-            s += &format!(
-                "    neutral_clip: {}             # suggested: the rest pose is picked among its rows ({a}-{b}), as `auto` does\n",
-                scalar(l)
-            )
-        }
-        None => {
-            s += &format!(
-                "    neutral_frame: {}                # suggested: the calmest frame near the median pose (what `auto` picks)\n",
-                g.neutral
-            )
         }
     }
-    if g.stable.len() >= 3 {
-        s += &format!(
-            "    stable_markers: [{}]   # suggested: skull markers; their distances vary <= {:.2} mm in this take\n",
-            g.stable
-                .iter()
-                .map(|n| scalar(n))
-                .collect::<Vec<_>>()
-                .join(", "),
-            g.stable_spread * mm
-        );
-    } else {
-        s +=
-            "    # stable_markers: [A, B, C]      # markers that move only with the skull (>= 3)\n";
-    }
-    if let Some((column, runs)) = &labelled {
-        s += &format!(
-            "    csv: {{ label_column: {} }}   # suggested: its labels mark {} segments of the take\n",
-            scalar(column),
-            runs.len()
-        );
-        s += "    clips_from_labels: true      # one clip per run of equal labels, named after it; rows 0-based, inclusive:\n";
-        for (l, a, b) in runs {
-            s += &format!(
-                "    #   {l}: rows {a}-{b} ({:.2} s)\n",
-                (b - a + 1) as f64 / clip.rate_hz
+
+    /// The `expressions:` entry: the capture file, its units, rate and axis, the
+    /// suggested neutral, stable markers and clips.
+    fn expression(&mut self) {
+        let opts = self.opts;
+        self.s += "\nexpressions:\n";
+        self.s += &format!("  - name: {}\n", scalar(&stem(&opts.mocap)));
+        self.s += &format!("    file: {}\n", self.rel(&opts.mocap));
+        self.capture_units();
+        let (s, g) = (&mut self.s, &self.g);
+        if let Some(r) = opts.rate_hz {
+            *s += &format!(
+                "    rate_hz: {r}                    # given to init with --rate: the file's own rate, if it states one, wins\n"
             );
         }
-    } else if g.clips.is_empty() {
-        s += "    # clips: none found; the whole file is one clip named after the set\n";
-    } else {
-        s += &format!(
-            "    clips:   # suggested: where a tenth of the markers are over {:.1} mm from neutral (head motion removed); rows are 0-based, inclusive\n",
-            g.threshold * mm
+        *s += &format!(
+            "    up_axis: {}                      # suggested: the capture's height above the floor is along {}\n",
+            if g.z_up { "z" } else { "y" },
+            if g.z_up { "Z" } else { "Y" }
         );
-        for (i, c) in g.clips.iter().enumerate() {
-            s += &format!(
-                "      - {{ name: clip_{:02}, frames: [{}, {}] }}   # {:.2} s, peak {:.1} mm at row {}\n",
-                i + 1,
-                c.first,
-                c.last,
-                (c.last - c.first + 1) as f64 / clip.rate_hz,
-                c.peak * mm,
-                c.peak_row
+        let neutral_run = self.labelled.as_ref().and_then(|(_, runs)| {
+            runs.iter()
+                .find(|(l, ..)| l.to_ascii_lowercase().contains("neutral"))
+        });
+        match neutral_run {
+            Some((l, a, b)) => {
+                *s += &format!(
+                    "    neutral_clip: {}             # suggested: the rest pose is picked among its rows ({a}-{b}), as `auto` does\n",
+                    scalar(l)
+                )
+            }
+            None => {
+                *s += &format!(
+                    "    neutral_frame: {}                # suggested: the calmest frame near the median pose (what `auto` picks)\n",
+                    g.neutral
+                )
+            }
+        }
+        if g.stable.len() >= 3 {
+            *s += &format!(
+                "    stable_markers: [{}]   # suggested: skull markers; their distances vary <= {:.2} mm in this take\n",
+                g.stable
+                    .iter()
+                    .map(|n| scalar(n))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                g.stable_spread * self.mm
             );
+        } else {
+            *s += "    # stable_markers: [A, B, C]      # markers that move only with the skull (>= 3)\n";
+        }
+        self.clips();
+    }
+
+    /// The capture's `units:` line: stated by the file (commented), guessed from the
+    /// markers' span, or a placeholder (with a note).
+    fn capture_units(&mut self) {
+        let (s, span) = (&mut self.s, self.span);
+        match self.clip.units {
+            Some(u) => {
+                *s += &format!(
+                    "    # units: {}                    # stated by the file\n",
+                    u.as_str()
+                )
+            }
+            None => match self.guessed {
+                Some(u) => {
+                    *s += &format!(
+                        "    units: {u}                       # the file does not state its units; guessed: its markers span {span:.3} units, a face in {u}\n"
+                    );
+                    self.notes.push(format!(
+                            "{} does not state its units: `units: {u}` is guessed from the markers' span ({span:.3} units)",
+                            self.opts.mocap.display()
+                        ));
+                }
+                None => {
+                    *s += &format!(
+                        "    units: mm                       # the file does not state its units: UNKNOWN, set them (its markers span {span:.3} units; a face's markers span 0.08-0.45 m)\n"
+                    );
+                    self.notes.push(format!(
+                            "{} does not state its units and its markers span {span:.3} units, not a face's size in mm, cm or m: `units: mm` is a placeholder; set `units`",
+                            self.opts.mocap.display()
+                        ));
+                }
+            },
         }
     }
-    s += "\nsolve:\n";
-    s += "  method: laplacian        # or rbf\n";
-    s += "  weights: convex          # mean-value weights (the seed paper's); cotangent, uniform\n";
-    s += "  constraint_weight: 5.0   # soft-constraint weight; marker residual falls as 1/w^2\n";
-    s += "\noutput:\n";
-    s += "  dir: out                 # relative to this file; --out overrides it\n";
-    s += "  format: glb              # or gltf (.gltf + .bin)\n";
-    s += "  targets: keyshapes       # one morph target per clip (its apex); or frames\n";
-    s += "  animations: true         # one weights animation per clip\n";
-    Ok((s, notes))
+
+    /// The clips: from a CSV label column when one marks the take, else the segments
+    /// that move away from neutral, else a comment that the file is one clip.
+    fn clips(&mut self) {
+        let (s, g, clip, mm) = (&mut self.s, &self.g, &self.clip, self.mm);
+        if let Some((column, runs)) = &self.labelled {
+            *s += &format!(
+                "    csv: {{ label_column: {} }}   # suggested: its labels mark {} segments of the take\n",
+                scalar(column),
+                runs.len()
+            );
+            *s += "    clips_from_labels: true      # one clip per run of equal labels, named after it; rows 0-based, inclusive:\n";
+            for (l, a, b) in runs {
+                *s += &format!(
+                    "    #   {l}: rows {a}-{b} ({:.2} s)\n",
+                    (b - a + 1) as f64 / clip.rate_hz
+                );
+            }
+        } else if g.clips.is_empty() {
+            *s += "    # clips: none found; the whole file is one clip named after the set\n";
+        } else {
+            *s += &format!(
+                "    clips:   # suggested: where a tenth of the markers are over {:.1} mm from neutral (head motion removed); rows are 0-based, inclusive\n",
+                g.threshold * mm
+            );
+            for (i, c) in g.clips.iter().enumerate() {
+                *s += &format!(
+                    "      - {{ name: clip_{:02}, frames: [{}, {}] }}   # {:.2} s, peak {:.1} mm at row {}\n",
+                    i + 1,
+                    c.first,
+                    c.last,
+                    (c.last - c.first + 1) as f64 / clip.rate_hz,
+                    c.peak * mm,
+                    c.peak_row
+                );
+            }
+        }
+    }
+
+    /// The `solve:` and `output:` sections: the defaults, spelled out to edit.
+    fn solve_and_output(&mut self) {
+        let s = &mut self.s;
+        *s += "\nsolve:\n";
+        *s += "  method: laplacian        # or rbf\n";
+        *s += "  weights: convex          # mean-value weights (the seed paper's); cotangent, uniform\n";
+        *s +=
+            "  constraint_weight: 5.0   # soft-constraint weight; marker residual falls as 1/w^2\n";
+        *s += "\noutput:\n";
+        *s += "  dir: out                 # relative to this file; --out overrides it\n";
+        *s += "  format: glb              # or gltf (.gltf + .bin)\n";
+        *s += "  targets: keyshapes       # one morph target per clip (its apex); or frames\n";
+        *s += "  animations: true         # one weights animation per clip\n";
+    }
 }
 
 #[cfg(test)]
