@@ -464,7 +464,6 @@ fn measure(
 
 /// Runs the whole comparison.
 pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
-    let n_expr = input.expressions.len();
     // Marker displacements, sampled on the source's ground truth: the same for every target.
     let motion: Vec<Vec<V3>> = input
         .expressions
@@ -486,99 +485,16 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
 
     for &kind in input.targets {
         let t = build_target(kind, input)?;
-        targets_info.push(TargetInfo {
-            name: kind.as_str().into(),
-            description: describe(kind).into(),
-            vertices: t.positions.len(),
-            triangles: t.triangles.len(),
-            far_vertices: t.far.iter().filter(|&&f| f).count(),
-            far_triangles: t.far_tri.iter().filter(|&&f| f).count(),
-            far_below_vertices: t
-                .far_below
-                .as_ref()
-                .map(|b| b.iter().filter(|&&f| f).count()),
-            lip_vertices: t.regions.lips.iter().filter(|&&f| f).count(),
-            eyelid_vertices: t.regions.eyelids.iter().filter(|&&f| f).count(),
-            rest_mouth_opening_mm: mouth_opening(&t, &vec![[0.0; 3]; t.positions.len()]).map(mm),
-        });
+        targets_info.push(target_info(kind, &t));
         if kind == TargetKind::Same || expressions_info.is_empty() {
-            expressions_info = input
-                .expressions
-                .iter()
-                .zip(&t.truth)
-                .map(|(e, u)| {
-                    let mut all = Acc::default();
-                    let (mut far, mut lips, mut eyelids) =
-                        (Acc::default(), Acc::default(), Acc::default());
-                    for (i, &ui) in u.iter().enumerate() {
-                        let m = geom::norm(ui);
-                        all.add(m, m);
-                        for (inside, acc) in [
-                            (t.far[i], &mut far),
-                            (t.regions.lips[i], &mut lips),
-                            (t.regions.eyelids[i], &mut eyelids),
-                        ] {
-                            if inside {
-                                acc.add(m, m);
-                            }
-                        }
-                    }
-                    ExpressionInfo {
-                        name: e.name.clone(),
-                        kind: e.kind,
-                        facs: e.facs.clone(),
-                        shapes: e.shapes.iter().cloned().collect(),
-                        motion_rms_mm: mm(all.rms().unwrap_or(0.0)),
-                        motion_max_mm: mm(all.max),
-                        far_motion_rms_mm: far.rms().map(mm),
-                        lips_motion_rms_mm: lips.rms().map(mm),
-                        eyelids_motion_rms_mm: eyelids.rms().map(mm),
-                        mouth_opening_mm: mouth_opening(&t, u).map(mm),
-                    }
-                })
-                .collect();
+            expressions_info = expression_infos(input, &t);
         }
         let keep_here: Option<&[usize]> =
             input.keep.and_then(|(k, idx)| (k == kind).then_some(idx));
-
-        type Job = (
-            Vec<ResultRow>,
-            Vec<String>,
-            Result<Option<Vec<Vec<V3>>>, String>,
-        );
         let jobs: Vec<Job> = input
             .methods
             .par_iter()
-            .map(|m| {
-                let ms = match basis(m, &t, input.markers) {
-                    Ok(x) => x,
-                    Err(e) => return (Vec::new(), Vec::new(), Err(e)),
-                };
-                let mut solved = ms.basis.apply_frames(&motion);
-                if let Some(d) = &ms.refiner {
-                    solved = d.refine_all(solved, m.rotations);
-                }
-                if let Some(b) = &ms.bulge {
-                    for (u, d) in solved.iter_mut().zip(&motion) {
-                        b.apply(d, u);
-                    }
-                }
-                let method_notes = ms.notes;
-                let rows = (0..n_expr)
-                    .map(|e| {
-                        measure(
-                            &t,
-                            e,
-                            &solved[e],
-                            &motion[e],
-                            &m.label,
-                            &input.expressions[e],
-                        )
-                    })
-                    .collect();
-                let keep = keep_here.map(|idx| idx.iter().map(|&e| solved[e].clone()).collect());
-                (rows, method_notes, Ok(keep))
-            })
+            .map(|m| solve_method(input, m, &t, &motion, keep_here))
             .collect();
         let mut solved_kept = Vec::new();
         for (m, (rows, method_notes, res)) in input.methods.iter().zip(jobs) {
@@ -630,34 +546,140 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
         },
         far_from_markers_mm: input.far_mm,
         targets: targets_info,
-        methods: input
-            .methods
-            .iter()
-            .map(|m| MethodInfo {
-                label: m.label.clone(),
-                method: m.method,
-                is_default: m.is_default,
-                constraint_weight: (m.method != Method::Rbf).then_some(m.constraint_weight),
-                kernel: (m.method == Method::Rbf).then_some(m.kernel),
-                anchor_beyond: (m.method != Method::Rbf && m.anchor_beyond > 0.0)
-                    .then_some(m.anchor_beyond),
-                anchor_weight: (m.method != Method::Rbf && m.anchor_beyond > 0.0)
-                    .then_some(m.anchor_weight),
-                rotations: (m.rotations > 0).then_some(m.rotations),
-                rbf_prior: (m.rbf_prior > 0.0).then_some(m.rbf_prior),
-                tension: (m.tension > 0.0).then_some(m.tension),
-                far_pull: (m.far_pull > 0.0).then_some(m.far_pull),
-                far_pull_beyond: (m.far_pull > 0.0).then_some(m.far_pull_beyond),
-                incompressible: (m.incompressible > 0.0).then_some(m.incompressible),
-                jaw_bulge: (m.jaw_bulge > 0.0).then_some(m.jaw_bulge),
-            })
-            .collect(),
+        methods: input.methods.iter().map(method_info).collect(),
         expressions: expressions_info,
         notes,
         results,
         summary,
     };
     Ok(Evaluation { report, kept })
+}
+
+/// What one method produced on one target: a row per expression, its notes, and the
+/// solved fields kept for the sheet (or why it failed).
+type Job = (
+    Vec<ResultRow>,
+    Vec<String>,
+    Result<Option<Vec<Vec<V3>>>, String>,
+);
+
+/// One method on one target: its basis, every expression cloned (refined and bulged as
+/// the method says) and measured against the truth.
+fn solve_method(
+    input: &EvalInput,
+    m: &MethodPlan,
+    t: &Target,
+    motion: &[Vec<V3>],
+    keep_here: Option<&[usize]>,
+) -> Job {
+    let ms = match basis(m, t, input.markers) {
+        Ok(x) => x,
+        Err(e) => return (Vec::new(), Vec::new(), Err(e)),
+    };
+    let mut solved = ms.basis.apply_frames(motion);
+    if let Some(d) = &ms.refiner {
+        solved = d.refine_all(solved, m.rotations);
+    }
+    if let Some(b) = &ms.bulge {
+        for (u, d) in solved.iter_mut().zip(motion) {
+            b.apply(d, u);
+        }
+    }
+    let method_notes = ms.notes;
+    let rows = (0..input.expressions.len())
+        .map(|e| {
+            measure(
+                t,
+                e,
+                &solved[e],
+                &motion[e],
+                &m.label,
+                &input.expressions[e],
+            )
+        })
+        .collect();
+    let keep = keep_here.map(|idx| idx.iter().map(|&e| solved[e].clone()).collect());
+    (rows, method_notes, Ok(keep))
+}
+
+/// The report's line on one target: sizes, far region and bands.
+fn target_info(kind: TargetKind, t: &Target) -> TargetInfo {
+    TargetInfo {
+        name: kind.as_str().into(),
+        description: describe(kind).into(),
+        vertices: t.positions.len(),
+        triangles: t.triangles.len(),
+        far_vertices: t.far.iter().filter(|&&f| f).count(),
+        far_triangles: t.far_tri.iter().filter(|&&f| f).count(),
+        far_below_vertices: t
+            .far_below
+            .as_ref()
+            .map(|b| b.iter().filter(|&&f| f).count()),
+        lip_vertices: t.regions.lips.iter().filter(|&&f| f).count(),
+        eyelid_vertices: t.regions.eyelids.iter().filter(|&&f| f).count(),
+        rest_mouth_opening_mm: mouth_opening(t, &vec![[0.0; 3]; t.positions.len()]).map(mm),
+    }
+}
+
+/// The true motion of every expression on a target: RMS and max overall and per region,
+/// and the mouth opening.
+fn expression_infos(input: &EvalInput, t: &Target) -> Vec<ExpressionInfo> {
+    input
+        .expressions
+        .iter()
+        .zip(&t.truth)
+        .map(|(e, u)| {
+            let mut all = Acc::default();
+            let (mut far, mut lips, mut eyelids) = (Acc::default(), Acc::default(), Acc::default());
+            for (i, &ui) in u.iter().enumerate() {
+                let m = geom::norm(ui);
+                all.add(m, m);
+                for (inside, acc) in [
+                    (t.far[i], &mut far),
+                    (t.regions.lips[i], &mut lips),
+                    (t.regions.eyelids[i], &mut eyelids),
+                ] {
+                    if inside {
+                        acc.add(m, m);
+                    }
+                }
+            }
+            ExpressionInfo {
+                name: e.name.clone(),
+                kind: e.kind,
+                facs: e.facs.clone(),
+                shapes: e.shapes.iter().cloned().collect(),
+                motion_rms_mm: mm(all.rms().unwrap_or(0.0)),
+                motion_max_mm: mm(all.max),
+                far_motion_rms_mm: far.rms().map(mm),
+                lips_motion_rms_mm: lips.rms().map(mm),
+                eyelids_motion_rms_mm: eyelids.rms().map(mm),
+                mouth_opening_mm: mouth_opening(t, u).map(mm),
+            }
+        })
+        .collect()
+}
+
+/// The report's line on one method: the settings that apply to it (the rest left out).
+fn method_info(m: &MethodPlan) -> MethodInfo {
+    MethodInfo {
+        label: m.label.clone(),
+        method: m.method,
+        is_default: m.is_default,
+        constraint_weight: (m.method != Method::Rbf).then_some(m.constraint_weight),
+        kernel: (m.method == Method::Rbf).then_some(m.kernel),
+        anchor_beyond: (m.method != Method::Rbf && m.anchor_beyond > 0.0)
+            .then_some(m.anchor_beyond),
+        anchor_weight: (m.method != Method::Rbf && m.anchor_beyond > 0.0)
+            .then_some(m.anchor_weight),
+        rotations: (m.rotations > 0).then_some(m.rotations),
+        rbf_prior: (m.rbf_prior > 0.0).then_some(m.rbf_prior),
+        tension: (m.tension > 0.0).then_some(m.tension),
+        far_pull: (m.far_pull > 0.0).then_some(m.far_pull),
+        far_pull_beyond: (m.far_pull > 0.0).then_some(m.far_pull_beyond),
+        incompressible: (m.incompressible > 0.0).then_some(m.incompressible),
+        jaw_bulge: (m.jaw_bulge > 0.0).then_some(m.jaw_bulge),
+    }
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
