@@ -115,21 +115,7 @@ pub fn fit(
     landmarks: &[(String, V3)],
     opts: &FitOptions,
 ) -> Result<Fit, String> {
-    if landmarks.len() < 4 {
-        return Err(format!(
-            "needs at least 4 landmarks (eye corners, nose tip, mouth corners, chin), got {}",
-            landmarks.len()
-        ));
-    }
-    let index = |n: &str| source.iter().position(|(m, _)| m == n);
-    let mut lm_idx = Vec::new();
-    for (n, _) in landmarks {
-        let i = index(n).ok_or_else(|| format!("landmark `{n}` is not a source marker"))?;
-        if lm_idx.contains(&i) {
-            return Err(format!("landmark `{n}` is given twice"));
-        }
-        lm_idx.push(i);
-    }
+    let lm_idx = landmark_indices(source, landmarks)?;
     let from: Vec<V3> = lm_idx.iter().map(|&i| source[i].1).collect();
     let to: Vec<V3> = landmarks.iter().map(|(_, p)| *p).collect();
     let xf = geom::fit_transform(&from, &to, true)
@@ -155,117 +141,20 @@ pub fn fit(
             Some(outer::outer_triangles(mesh, frame.forward, frame.up, 768))
         }
     };
-    let allowed_ref = allowed.as_deref();
-    let project = |p: V3| -> Result<(usize, [f64; 3], f64), String> {
-        retarget::closest_point_among(mesh, p, allowed_ref)
-            .ok_or_else(|| "the mesh has no usable triangle to project onto".to_string())
+    let f = Fitting {
+        mesh,
+        allowed: allowed.as_deref(),
+        lm_idx: &lm_idx,
+        to: &to,
+        aligned: &aligned,
     };
-
-    let sigma = match opts.sigma {
-        Some(s) if s > 0.0 => s,
-        Some(s) => return Err(format!("sigma {s} must be positive")),
-        None => {
-            let c = geom::centroid(&to);
-            let ms = to
-                .iter()
-                .map(|&p| geom::dot(geom::sub(p, c), geom::sub(p, c)))
-                .sum::<f64>()
-                / to.len() as f64;
-            2.0 * ms.sqrt()
-        }
-    };
-    if !(sigma > 0.0) {
-        return Err("the landmarks coincide".into());
-    }
-    // Landmark warp: exact at the landmarks.
-    let lm_centres: Vec<V3> = lm_idx.iter().map(|&i| aligned[i]).collect();
-    let lm_values: Vec<V3> = lm_centres
-        .iter()
-        .zip(&to)
-        .map(|(&c, &t)| geom::sub(t, c))
-        .collect();
-    let mut current = aligned.clone();
-    if opts.landmark_warp {
-        let w = gaussian_fit(
-            &lm_centres,
-            &lm_values,
-            &vec![LANDMARK_RIDGE; lm_idx.len()],
-            sigma,
-        )?;
-        for (c, &a) in current.iter_mut().zip(&aligned) {
-            *c = geom::add(a, gaussian_eval(&lm_centres, &w, sigma, a));
-        }
-    }
-
-    // Refinement.
-    let is_lm: Vec<bool> = (0..source.len()).map(|i| lm_idx.contains(&i)).collect();
+    let sigma = warp_sigma(opts.sigma, &to)?;
+    let current = f.landmark_warp(opts.landmark_warp, sigma)?;
     let width = regions::face_frame(&named)
         .map(|f| f.width)
         .unwrap_or_else(|_| crate::io::mesh::bbox_diagonal(&aligned));
-    let reg: Vec<f64> = is_lm
-        .iter()
-        .map(|&l| if l { 1e-9 } else { opts.stiffness.max(1e-9) })
-        .collect();
-    let refine_sigma = 0.5 * sigma;
-    let mut iterations = 0;
-    for _ in 0..opts.iterations {
-        iterations += 1;
-        let mut goals = Vec::with_capacity(source.len());
-        for (i, &x) in current.iter().enumerate() {
-            let goal = match lm_idx.iter().position(|&k| k == i) {
-                Some(k) => to[k],
-                None => {
-                    let (t, b, _) = project(x)?;
-                    retarget::surface_point(mesh, t, b)
-                }
-            };
-            goals.push(geom::sub(goal, aligned[i]));
-        }
-        let w = gaussian_fit(&aligned, &goals, &reg, refine_sigma)?;
-        let next: Vec<V3> = aligned
-            .iter()
-            .map(|&a| geom::add(a, gaussian_eval(&aligned, &w, refine_sigma, a)))
-            .collect();
-        let step = next
-            .iter()
-            .zip(&current)
-            .map(|(&a, &b)| geom::dist(a, b))
-            .fold(0.0, f64::max);
-        current = next;
-        if step < 1e-4 * width {
-            break;
-        }
-    }
-
-    let mut first_user = vec![u32::MAX; mesh.positions.len()];
-    for (u, &wv) in mesh.vertex_to_weld.iter().enumerate().rev() {
-        if wv != u32::MAX {
-            first_user[wv as usize] = u as u32;
-        }
-    }
-    let mut markers = Vec::with_capacity(source.len());
-    for (i, (name, _)) in source.iter().enumerate() {
-        // A landmark sits where it was given.
-        let at = match lm_idx.iter().position(|&k| k == i) {
-            Some(k) => to[k],
-            None => current[i],
-        };
-        let (t, b, d) = project(at)?;
-        let q = retarget::surface_point(mesh, t, b);
-        let (_, _, d_sim) = project(aligned[i])?;
-        let nearest = retarget::nearest_corner(mesh, t, q);
-        markers.push(Placed {
-            name: name.clone(),
-            landmark: is_lm[i],
-            triangle: t,
-            bary: b,
-            position: q,
-            nearest_vertex: first_user[nearest as usize],
-            off_surface: d,
-            similarity_off_surface: d_sim,
-            moved: geom::dist(current[i], aligned[i]),
-        });
-    }
+    let (current, iterations) = f.refine(current, opts, sigma, width)?;
+    let markers = f.place(source, &current)?;
     let placed: Vec<(String, V3)> = markers
         .iter()
         .map(|m| (m.name.clone(), m.position))
@@ -287,6 +176,180 @@ pub fn fit(
         frame,
         flags,
     })
+}
+
+/// The source index of every landmark, in landmark order: at least 4, each a source
+/// marker, none given twice.
+fn landmark_indices(
+    source: &[(String, V3)],
+    landmarks: &[(String, V3)],
+) -> Result<Vec<usize>, String> {
+    if landmarks.len() < 4 {
+        return Err(format!(
+            "needs at least 4 landmarks (eye corners, nose tip, mouth corners, chin), got {}",
+            landmarks.len()
+        ));
+    }
+    let index = |n: &str| source.iter().position(|(m, _)| m == n);
+    let mut lm_idx = Vec::new();
+    for (n, _) in landmarks {
+        let i = index(n).ok_or_else(|| format!("landmark `{n}` is not a source marker"))?;
+        if lm_idx.contains(&i) {
+            return Err(format!("landmark `{n}` is given twice"));
+        }
+        lm_idx.push(i);
+    }
+    Ok(lm_idx)
+}
+
+/// The landmark warp's width: the given one, or twice the RMS distance of the target
+/// landmarks `to` from their centroid.
+fn warp_sigma(given: Option<f64>, to: &[V3]) -> Result<f64, String> {
+    let sigma = match given {
+        Some(s) if s > 0.0 => s,
+        Some(s) => return Err(format!("sigma {s} must be positive")),
+        None => {
+            let c = geom::centroid(to);
+            let ms = to
+                .iter()
+                .map(|&p| geom::dot(geom::sub(p, c), geom::sub(p, c)))
+                .sum::<f64>()
+                / to.len() as f64;
+            2.0 * ms.sqrt()
+        }
+    };
+    if !(sigma > 0.0) {
+        return Err("the landmarks coincide".into());
+    }
+    Ok(sigma)
+}
+
+/// The similarity-aligned cloud and where it is fitted to: what steps 2 to 4 share.
+struct Fitting<'a> {
+    mesh: &'a TargetMesh,
+    /// Triangles markers may land on (None: every triangle).
+    allowed: Option<&'a [bool]>,
+    /// Source index of each landmark, and its place on the target.
+    lm_idx: &'a [usize],
+    to: &'a [V3],
+    /// Every source marker through the similarity.
+    aligned: &'a [V3],
+}
+
+impl Fitting<'_> {
+    /// The closest allowed surface point to `p`: triangle, barycentric, distance.
+    fn project(&self, p: V3) -> Result<(usize, [f64; 3], f64), String> {
+        retarget::closest_point_among(self.mesh, p, self.allowed)
+            .ok_or_else(|| "the mesh has no usable triangle to project onto".to_string())
+    }
+
+    /// Step 2: the aligned cloud moved by a Gaussian field of the landmark residuals
+    /// (unmoved when `warp` is off).
+    fn landmark_warp(&self, warp: bool, sigma: f64) -> Result<Vec<V3>, String> {
+        // Landmark warp: exact at the landmarks.
+        let lm_centres: Vec<V3> = self.lm_idx.iter().map(|&i| self.aligned[i]).collect();
+        let lm_values: Vec<V3> = lm_centres
+            .iter()
+            .zip(self.to)
+            .map(|(&c, &t)| geom::sub(t, c))
+            .collect();
+        let mut current = self.aligned.to_vec();
+        if warp {
+            let w = gaussian_fit(
+                &lm_centres,
+                &lm_values,
+                &vec![LANDMARK_RIDGE; self.lm_idx.len()],
+                sigma,
+            )?;
+            for (c, &a) in current.iter_mut().zip(self.aligned) {
+                *c = geom::add(a, gaussian_eval(&lm_centres, &w, sigma, a));
+            }
+        }
+        Ok(current)
+    }
+
+    /// Step 3: at most `opts.iterations` closest-point passes, until nothing moves by
+    /// more than 1e-4 of the face `width`; returns the cloud and the passes made.
+    fn refine(
+        &self,
+        mut current: Vec<V3>,
+        opts: &FitOptions,
+        sigma: f64,
+        width: f64,
+    ) -> Result<(Vec<V3>, usize), String> {
+        let aligned = self.aligned;
+        let reg: Vec<f64> = (0..aligned.len())
+            .map(|i| self.lm_idx.contains(&i))
+            .map(|l| if l { 1e-9 } else { opts.stiffness.max(1e-9) })
+            .collect();
+        let refine_sigma = 0.5 * sigma;
+        let mut iterations = 0;
+        for _ in 0..opts.iterations {
+            iterations += 1;
+            let mut goals = Vec::with_capacity(aligned.len());
+            for (i, &x) in current.iter().enumerate() {
+                let goal = match self.lm_idx.iter().position(|&k| k == i) {
+                    Some(k) => self.to[k],
+                    None => {
+                        let (t, b, _) = self.project(x)?;
+                        retarget::surface_point(self.mesh, t, b)
+                    }
+                };
+                goals.push(geom::sub(goal, aligned[i]));
+            }
+            let w = gaussian_fit(aligned, &goals, &reg, refine_sigma)?;
+            let next: Vec<V3> = aligned
+                .iter()
+                .map(|&a| geom::add(a, gaussian_eval(aligned, &w, refine_sigma, a)))
+                .collect();
+            let step = next
+                .iter()
+                .zip(&current)
+                .map(|(&a, &b)| geom::dist(a, b))
+                .fold(0.0, f64::max);
+            current = next;
+            if step < 1e-4 * width {
+                break;
+            }
+        }
+        Ok((current, iterations))
+    }
+
+    /// Step 4: every marker projected onto the surface (a landmark from where it was
+    /// given), with its distances before projection and its nearest user vertex.
+    fn place(&self, source: &[(String, V3)], current: &[V3]) -> Result<Vec<Placed>, String> {
+        let mesh = self.mesh;
+        let mut first_user = vec![u32::MAX; mesh.positions.len()];
+        for (u, &wv) in mesh.vertex_to_weld.iter().enumerate().rev() {
+            if wv != u32::MAX {
+                first_user[wv as usize] = u as u32;
+            }
+        }
+        let mut markers = Vec::with_capacity(source.len());
+        for (i, (name, _)) in source.iter().enumerate() {
+            // A landmark sits where it was given.
+            let at = match self.lm_idx.iter().position(|&k| k == i) {
+                Some(k) => self.to[k],
+                None => current[i],
+            };
+            let (t, b, d) = self.project(at)?;
+            let q = retarget::surface_point(mesh, t, b);
+            let (_, _, d_sim) = self.project(self.aligned[i])?;
+            let nearest = retarget::nearest_corner(mesh, t, q);
+            markers.push(Placed {
+                name: name.clone(),
+                landmark: self.lm_idx.contains(&i),
+                triangle: t,
+                bary: b,
+                position: q,
+                nearest_vertex: first_user[nearest as usize],
+                off_surface: d,
+                similarity_off_surface: d_sim,
+                moved: geom::dist(current[i], self.aligned[i]),
+            });
+        }
+        Ok(markers)
+    }
 }
 
 /// Weights of a Gaussian radial-basis field through `values` at `centres`, with a ridge
