@@ -58,7 +58,7 @@ pub struct Sizes {
     pub nnz_laplacian: usize,
     /// Stored entries of A's lower triangle (the diagonal included).
     pub nnz_normal_lower: usize,
-    /// Entries of the bake's Cholesky factor, and the ordering it kept (src/ordering.rs).
+    /// Entries of the bake's Cholesky factor, and the ordering it kept (src/solve/ordering.rs).
     pub nnz_factor: usize,
     pub ordering: crate::solve::ordering::Ordering,
 }
@@ -147,7 +147,7 @@ pub struct Direct {
     /// Stored values of the Cholesky factor (supernodal: dense panels included).
     pub nnz_factor: usize,
     pub factor_mib: f64,
-    /// Ordering (the bake's, src/ordering.rs) + symbolic analysis.
+    /// Ordering (the bake's, src/solve/ordering.rs) + symbolic analysis.
     pub symbolic_s: f64,
     pub numeric_s: f64,
     pub frames: usize,
@@ -1183,7 +1183,7 @@ fn run_direct(
     let a = normal_matrix_lower(&lap, constraints);
     let n = lap.n;
     let t0 = Instant::now();
-    // The bake's ordering (src/ordering.rs).
+    // The bake's ordering (src/solve/ordering.rs).
     let (sym, _) = crate::solve::ordering::symbolic_cholesky(a.symbolic(), &case.welded)
         .map_err(|e| format!("{e:?}"))?;
     let symbolic_s = t0.elapsed().as_secs_f64();

@@ -243,7 +243,7 @@ pub struct CaptureOutput {
 /// The solve section of one row. Everything about the data (`align`, `normalize`,
 /// `unconstrained`) is the bake recipe's; the method settings are either the bake's
 /// defaults (`default`) or the paper's plain method: the refinements off, as the eval's
-/// plain rows (src/eval/recipe.rs).
+/// plain rows (src/tools/eval/recipe.rs).
 pub fn solve_spec(method: Method, recipe: &SolveSpec) -> SolveSpec {
     let data = SolveSpec {
         align: recipe.align,

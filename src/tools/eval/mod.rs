@@ -328,7 +328,7 @@ pub fn place_markers(recipe_path: &Path, out_dir: Option<&Path>) -> Result<(Path
             file_name(recipe_path)
         ),
         format!(
-            "Anchors: Multi-PIE 68 landmark vertices from {} (iBUG numbering, 0-based); see src/eval/place.rs.",
+            "Anchors: Multi-PIE 68 landmark vertices from {} (iBUG numbering, 0-based); see src/tools/eval/place.rs.",
             file_name(&pl.landmarks)
         ),
         "triangle: index after fan-triangulating the OBJ's faces in file order; bary: barycentric in it.".into(),
