@@ -95,8 +95,8 @@ fn code_only(text: &str) -> String {
             out.push_str("\"\"");
         } else if b[i] == b'\'' {
             // A char literal ('x', '\n', '\u{..}') or a lifetime ('a).
-            if rest.starts_with("'\\") {
-                i += 2 + rest[2..].find('\'').unwrap() + 1;
+            if let Some(escaped) = rest.strip_prefix("'\\") {
+                i += 2 + escaped.find('\'').unwrap() + 1;
                 out.push_str("' '");
             } else if rest.chars().nth(2) == Some('\'') {
                 i += rest.char_indices().nth(3).map_or(rest.len(), |(k, _)| k);
@@ -340,10 +340,11 @@ fn import_graph(srcs: &[Source]) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>>
     for s in srcs {
         let mut to = BTreeSet::new();
         for p in paths(&code_only(&s.text)) {
-            if let Some(m) = resolve(&s.module, &p, &modules) {
-                if m != s.module && !m.starts_with(&s.module) {
-                    to.insert(m);
-                }
+            if let Some(m) = resolve(&s.module, &p, &modules)
+                && m != s.module
+                && !m.starts_with(&s.module)
+            {
+                to.insert(m);
             }
         }
         graph.insert(s.module.clone(), to);
