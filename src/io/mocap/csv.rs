@@ -29,6 +29,7 @@
 //! Lines and columns in errors and warnings are 1-based.
 
 use super::{MarkerClip, ReadWarning, Units, unique_names};
+use crate::core::geom::V3;
 
 /// How to read a CSV file; every field is optional.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -214,6 +215,89 @@ enum Col {
 pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let lines: Vec<&str> = text.lines().collect();
+    let first = first_row(&lines, opts)?;
+    let mut warnings = Vec::new();
+    let (hdr, vicon_rate) = vicon_preamble(&lines, first)?;
+    let header_line = *lines
+        .get(hdr)
+        .ok_or_else(|| err(hdr + 1, None, "no marker-name row after the rate"))?;
+    let sep = separator(header_line, hdr, opts)?;
+    let header = split(header_line, sep);
+    let ncols = header.len();
+    let layout = layout(&lines, &header, hdr, sep, opts, &mut warnings)?;
+    let columns = columns(&layout, hdr, opts)?;
+    let Layout {
+        cols,
+        raw_names,
+        data_start,
+        ..
+    } = layout;
+    let m = raw_names.len();
+    let names = unique_names(raw_names, "marker", |msg| {
+        warnings.push(ReadWarning {
+            line: Some(hdr + 1),
+            message: format!("marker names: {msg}"),
+        })
+    });
+    let (file_units, data_start) =
+        units_row(&lines, data_start, sep, &columns.marker_cols, &mut warnings);
+    let units = pick_units(file_units, opts.units, data_start, &mut warnings);
+    let needed = columns
+        .marker_cols
+        .iter()
+        .flatten()
+        .copied()
+        .max()
+        .unwrap_or(0)
+        + 1;
+    let rows = RowReader {
+        sep,
+        ncols,
+        needed,
+        columns: &columns,
+        names: &names,
+        stop_at_blank: vicon_rate.is_some(),
+    };
+    let samples = rows.read(&lines, data_start)?;
+    samples.warn(m, &names, needed, &mut warnings);
+    let time_rate = columns.time_col.and_then(|c| {
+        let unit = match cols[c] {
+            Col::Time(s) => s,
+            _ => 1.0,
+        };
+        time_rate(&samples.times, unit, samples.time_decimals, &mut warnings)
+    });
+    let rate_hz = pick_rate(time_rate, vicon_rate, opts, &mut warnings)?;
+    let Samples {
+        positions,
+        present,
+        labels,
+        ..
+    } = samples;
+    if let Some(msg) = super::implausible_extent(&positions, &present, units) {
+        warnings.push(ReadWarning {
+            line: None,
+            message: msg,
+        });
+    }
+    Ok(CsvClip {
+        clip: MarkerClip {
+            names,
+            rate_hz,
+            units,
+            positions,
+            present,
+            warnings,
+        },
+        labels,
+        ignored_columns: columns.ignored_columns,
+        separator: sep,
+    })
+}
+
+/// The index of the first non-blank line; fails first on an empty file or an unusable
+/// separator option, before anything is read.
+fn first_row(lines: &[&str], opts: &CsvOptions) -> Result<usize, CsvError> {
     let Some(first) = lines.iter().position(|l| !l.trim().is_empty()) else {
         return Err(CsvError {
             line: None,
@@ -230,9 +314,12 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             message: format!("`{}` cannot be a separator", s.escape_debug()),
         });
     }
-    let mut warnings = Vec::new();
+    Ok(first)
+}
 
-    // Vicon: `Trajectories` (perhaps after a `Devices` section), the rate, the names row.
+/// The index of the marker-name row and the Vicon rate: a `Trajectories` section header
+/// (perhaps after a `Devices` section) puts the rate on the next line and the names below.
+fn vicon_preamble(lines: &[&str], first: usize) -> Result<(usize, Option<f64>), CsvError> {
     let first_cell = |l: &str| {
         l.split([',', ';', '\t', '|'])
             .next()
@@ -241,168 +328,247 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             .trim_matches('"')
             .to_ascii_lowercase()
     };
-    let trajectories = lines.iter().position(|l| first_cell(l) == "trajectories");
-    let (hdr, vicon_rate) = if let Some(first) = trajectories {
-        let line_no = first + 2;
-        let cell = lines
-            .get(first + 1)
-            .and_then(|l| l.split([',', ';', '\t', '|']).next())
-            .unwrap_or("")
-            .trim();
-        let r: f64 = cell.parse().map_err(|_| {
-            err(
-                line_no,
-                Some(1),
-                format!("expected the frame rate after `Trajectories`, found `{cell}`"),
-            )
-        })?;
-        if !(r.is_finite() && r > 0.0) {
-            return Err(err(
-                line_no,
-                Some(1),
-                format!("frame rate {cell} must be a positive number"),
-            ));
-        }
-        (first + 2, Some(r))
-    } else {
-        (first, None)
+    let Some(first) = lines.iter().position(|l| first_cell(l) == "trajectories") else {
+        return Ok((first, None));
     };
-    let header_line = *lines
-        .get(hdr)
-        .ok_or_else(|| err(hdr + 1, None, "no marker-name row after the rate"))?;
-    let sep = match opts.separator {
-        Some(s) => s,
+    let line_no = first + 2;
+    let cell = lines
+        .get(first + 1)
+        .and_then(|l| l.split([',', ';', '\t', '|']).next())
+        .unwrap_or("")
+        .trim();
+    let r: f64 = cell.parse().map_err(|_| {
+        err(
+            line_no,
+            Some(1),
+            format!("expected the frame rate after `Trajectories`, found `{cell}`"),
+        )
+    })?;
+    if !(r.is_finite() && r > 0.0) {
+        return Err(err(
+            line_no,
+            Some(1),
+            format!("frame rate {cell} must be a positive number"),
+        ));
+    }
+    Ok((first + 2, Some(r)))
+}
+
+/// The separator: the option's, else the one the header row uses most.
+fn separator(header_line: &str, hdr: usize, opts: &CsvOptions) -> Result<char, CsvError> {
+    match opts.separator {
+        Some(s) => Ok(s),
         None => detect_separator(header_line).ok_or_else(|| {
             err(
                 hdr + 1,
                 None,
                 "cannot tell the separator from the header row (no `,`, `;`, tab or `|`): set it",
             )
-        })?,
-    };
-    let header = split(header_line, sep);
-    let ncols = header.len();
-    let mut cols = vec![Col::Other; ncols];
-    let mut raw_names: Vec<String> = Vec::new();
-    let mut names_row: Vec<String> = header.clone();
-    let mut data_start = hdr + 1;
+        }),
+    }
+}
 
+/// What the header rows say each column holds.
+struct Layout {
+    /// One per header cell.
+    cols: Vec<Col>,
+    /// Marker names as written, indexed by the `Col::Axis` marker number.
+    raw_names: Vec<String>,
+    /// Column names: the header's, or in triplet files the X/Y/Z row's where the header's
+    /// is empty.
+    names_row: Vec<String>,
+    /// Index of the first line below the header rows.
+    data_start: usize,
+}
+
+/// Reads the header rows into a [`Layout`] (named columns or triplets), then marks frame
+/// and time columns; fails when no marker columns are found.
+fn layout(
+    lines: &[&str],
+    header: &[String],
+    hdr: usize,
+    sep: char,
+    opts: &CsvOptions,
+    warnings: &mut Vec<ReadWarning>,
+) -> Result<Layout, CsvError> {
     let named: Vec<(usize, String, usize)> = header
         .iter()
         .enumerate()
         .filter_map(|(c, h)| axis_column(h).map(|(b, a)| (c, b, a)))
         .collect();
-    if !named.is_empty() {
-        // Group axis columns into markers, in order of first appearance.
-        let mut groups: Vec<(String, [Option<usize>; 3])> = Vec::new();
-        for (c, base, axis) in &named {
-            match groups
-                .iter_mut()
-                .find(|(b, g)| b == base && g[*axis].is_none())
-            {
-                Some((_, g)) => g[*axis] = Some(*c),
-                None => {
-                    let mut g = [None; 3];
-                    g[*axis] = Some(*c);
-                    groups.push((base.clone(), g));
-                }
-            }
-        }
-        let mut incomplete = Vec::new();
-        for (base, g) in groups {
-            if let [Some(x), Some(y), Some(z)] = g {
-                let k = raw_names.len();
-                raw_names.push(base);
-                cols[x] = Col::Axis(k, 0);
-                cols[y] = Col::Axis(k, 1);
-                cols[z] = Col::Axis(k, 2);
-            } else {
-                incomplete.push(base);
-            }
-        }
-        if !incomplete.is_empty() {
-            warnings.push(ReadWarning {
-                line: Some(hdr + 1),
-                message: format!(
-                    "columns of {} lack an x, y or z column; ignored",
-                    incomplete
-                        .iter()
-                        .map(|b| format!("`{b}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            });
-        }
+    let mut layout = if !named.is_empty() {
+        named_layout(header, &named, hdr, warnings)
     } else {
-        // Triplets: names, then (optionally) an X/Y/Z row.
-        let comp = lines
-            .get(hdr + 1)
-            .map(|l| split(l, sep))
-            .unwrap_or_default();
-        let is_axis = |s: &str, a: &str| s.eq_ignore_ascii_case(a);
-        let comp_count = comp
-            .iter()
-            .filter(|s| ["x", "y", "z"].iter().any(|a| is_axis(s, a)))
-            .count();
-        let has_comp = comp_count >= 3;
-        let mut c = 0;
-        while c < ncols {
-            let h = cell(&header, c);
-            let special = is_frame_column(h)
-                || time_column(h).is_some()
-                || opts
-                    .label_column
-                    .as_deref()
-                    .is_some_and(|l| l.trim().eq_ignore_ascii_case(h));
-            let triplet = if has_comp {
-                c + 2 < ncols
-                    && is_axis(cell(&comp, c), "x")
-                    && is_axis(cell(&comp, c + 1), "y")
-                    && is_axis(cell(&comp, c + 2), "z")
-            } else {
-                c + 2 < ncols
-                    && [c + 1, c + 2]
-                        .iter()
-                        .all(|&j| cell(&header, j).is_empty() || cell(&header, j) == h)
-            };
-            if !h.is_empty() && !special && triplet {
-                let k = raw_names.len();
-                raw_names.push(h.to_string());
-                for a in 0..3 {
-                    cols[c + a] = Col::Axis(k, a);
-                }
-                c += 3;
-            } else {
-                c += 1;
-            }
-        }
-        if has_comp {
-            // Frame/time names may sit in the X/Y/Z row (Vicon: `Frame`, `Sub Frame`).
-            for (c, n) in names_row.iter_mut().enumerate() {
-                if n.is_empty() && cols[c] == Col::Other {
-                    *n = cell(&comp, c).to_string();
-                }
-            }
-            data_start = hdr + 2;
-        }
-    }
-    if raw_names.is_empty() {
+        triplet_layout(lines, header, hdr, sep, opts)
+    };
+    if layout.raw_names.is_empty() {
         let mut message = "no marker columns: expected `<marker>_x`, `<marker>_y`, `<marker>_z` columns, or marker names over X/Y/Z columns".to_string();
-        if let Some(hint) = blendshape_hint(&header) {
+        if let Some(hint) = blendshape_hint(header) {
             message += &hint;
         }
         return Err(err(hdr + 1, None, &message));
     }
-    for (c, n) in names_row.iter().enumerate() {
-        if cols[c] == Col::Other {
+    for (c, n) in layout.names_row.iter().enumerate() {
+        if layout.cols[c] == Col::Other {
             if is_frame_column(n) {
-                cols[c] = Col::Frame;
+                layout.cols[c] = Col::Frame;
             } else if let Some(s) = time_column(n) {
-                cols[c] = Col::Time(s);
+                layout.cols[c] = Col::Time(s);
             }
         }
     }
-    // Only the first frame and time columns count.
+    Ok(layout)
+}
+
+/// Named columns: groups the `<marker>_<axis>` columns into markers in order of first
+/// appearance, warning about (and dropping) those without all three axes.
+fn named_layout(
+    header: &[String],
+    named: &[(usize, String, usize)],
+    hdr: usize,
+    warnings: &mut Vec<ReadWarning>,
+) -> Layout {
+    let mut cols = vec![Col::Other; header.len()];
+    let mut raw_names: Vec<String> = Vec::new();
+    let mut groups: Vec<(String, [Option<usize>; 3])> = Vec::new();
+    for (c, base, axis) in named {
+        match groups
+            .iter_mut()
+            .find(|(b, g)| b == base && g[*axis].is_none())
+        {
+            Some((_, g)) => g[*axis] = Some(*c),
+            None => {
+                let mut g = [None; 3];
+                g[*axis] = Some(*c);
+                groups.push((base.clone(), g));
+            }
+        }
+    }
+    let mut incomplete = Vec::new();
+    for (base, g) in groups {
+        if let [Some(x), Some(y), Some(z)] = g {
+            let k = raw_names.len();
+            raw_names.push(base);
+            cols[x] = Col::Axis(k, 0);
+            cols[y] = Col::Axis(k, 1);
+            cols[z] = Col::Axis(k, 2);
+        } else {
+            incomplete.push(base);
+        }
+    }
+    if !incomplete.is_empty() {
+        warnings.push(ReadWarning {
+            line: Some(hdr + 1),
+            message: format!(
+                "columns of {} lack an x, y or z column; ignored",
+                incomplete
+                    .iter()
+                    .map(|b| format!("`{b}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        });
+    }
+    Layout {
+        cols,
+        raw_names,
+        names_row: header.to_vec(),
+        data_start: hdr + 1,
+    }
+}
+
+/// Triplets: a marker name over three columns, then (optionally) an X/Y/Z row, which also
+/// may name the frame and time columns (Vicon: `Frame`, `Sub Frame`).
+fn triplet_layout(
+    lines: &[&str],
+    header: &[String],
+    hdr: usize,
+    sep: char,
+    opts: &CsvOptions,
+) -> Layout {
+    let ncols = header.len();
+    let mut cols = vec![Col::Other; ncols];
+    let mut raw_names: Vec<String> = Vec::new();
+    let mut names_row: Vec<String> = header.to_vec();
+    let mut data_start = hdr + 1;
+    let comp = lines
+        .get(hdr + 1)
+        .map(|l| split(l, sep))
+        .unwrap_or_default();
+    let is_axis = |s: &str, a: &str| s.eq_ignore_ascii_case(a);
+    let comp_count = comp
+        .iter()
+        .filter(|s| ["x", "y", "z"].iter().any(|a| is_axis(s, a)))
+        .count();
+    let has_comp = comp_count >= 3;
+    let mut c = 0;
+    while c < ncols {
+        let h = cell(header, c);
+        let special = is_frame_column(h)
+            || time_column(h).is_some()
+            || opts
+                .label_column
+                .as_deref()
+                .is_some_and(|l| l.trim().eq_ignore_ascii_case(h));
+        let triplet = if has_comp {
+            c + 2 < ncols
+                && is_axis(cell(&comp, c), "x")
+                && is_axis(cell(&comp, c + 1), "y")
+                && is_axis(cell(&comp, c + 2), "z")
+        } else {
+            c + 2 < ncols
+                && [c + 1, c + 2]
+                    .iter()
+                    .all(|&j| cell(header, j).is_empty() || cell(header, j) == h)
+        };
+        if !h.is_empty() && !special && triplet {
+            let k = raw_names.len();
+            raw_names.push(h.to_string());
+            for a in 0..3 {
+                cols[c + a] = Col::Axis(k, a);
+            }
+            c += 3;
+        } else {
+            c += 1;
+        }
+    }
+    if has_comp {
+        for (c, n) in names_row.iter_mut().enumerate() {
+            if n.is_empty() && cols[c] == Col::Other {
+                *n = cell(&comp, c).to_string();
+            }
+        }
+        data_start = hdr + 2;
+    }
+    Layout {
+        cols,
+        raw_names,
+        names_row,
+        data_start,
+    }
+}
+
+/// The columns the data rows are read from, picked from a [`Layout`].
+struct Columns {
+    /// The first frame column.
+    frame_col: Option<usize>,
+    /// The first time column.
+    time_col: Option<usize>,
+    label_col: Option<usize>,
+    ignored_columns: Vec<String>,
+    /// The x, y, z columns of each marker.
+    marker_cols: Vec<[usize; 3]>,
+}
+
+/// Picks the frame, time and label columns (only the first frame and time columns count)
+/// and lists the others as ignored; fails when the label column option names none.
+fn columns(layout: &Layout, hdr: usize, opts: &CsvOptions) -> Result<Columns, CsvError> {
+    let Layout {
+        cols,
+        raw_names,
+        names_row,
+        ..
+    } = layout;
     let frame_col = cols.iter().position(|c| *c == Col::Frame);
     let time_col = cols.iter().position(|c| matches!(c, Col::Time(_)));
     let label_col = match &opts.label_column {
@@ -443,21 +609,30 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         })
         .map(|(_, n)| n.clone())
         .collect();
-    let m = raw_names.len();
-    let mut marker_cols = vec![[0usize; 3]; m];
+    let mut marker_cols = vec![[0usize; 3]; raw_names.len()];
     for (c, col) in cols.iter().enumerate() {
         if let Col::Axis(k, a) = *col {
             marker_cols[k][a] = c;
         }
     }
-    let names = unique_names(raw_names, "marker", |msg| {
-        warnings.push(ReadWarning {
-            line: Some(hdr + 1),
-            message: format!("marker names: {msg}"),
-        })
-    });
+    Ok(Columns {
+        frame_col,
+        time_col,
+        label_col,
+        ignored_columns,
+        marker_cols,
+    })
+}
 
-    // A units row right after the header rows.
+/// The units of a units row right after the header rows, if there is one, and the index
+/// of the first data line (below that row).
+fn units_row(
+    lines: &[&str],
+    mut data_start: usize,
+    sep: char,
+    marker_cols: &[[usize; 3]],
+    warnings: &mut Vec<ReadWarning>,
+) -> (Option<Units>, usize) {
     let mut file_units = None;
     if let Some(l) = lines.get(data_start) {
         let cells = split(l, sep);
@@ -494,7 +669,17 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             data_start += 1;
         }
     }
-    let units = match (file_units, opts.units) {
+    (file_units, data_start)
+}
+
+/// The file's units, else the option's; a disagreement is reported and the file wins.
+fn pick_units(
+    file: Option<Units>,
+    opt: Option<Units>,
+    data_start: usize,
+    warnings: &mut Vec<ReadWarning>,
+) -> Option<Units> {
+    match (file, opt) {
         (Some(f), Some(o)) if f != o => {
             warnings.push(ReadWarning {
                 line: Some(data_start),
@@ -507,30 +692,69 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             Some(f)
         }
         (f, o) => f.or(o),
-    };
+    }
+}
 
-    // Data rows.
-    let mut positions = Vec::new();
-    let mut present = Vec::new();
-    let mut labels = label_col.map(|_| Vec::new());
-    let mut times: Vec<(usize, f64, usize)> = Vec::new(); // (row, time, line)
-    let mut time_decimals = 0usize;
-    let mut prev_frame: Option<(f64, usize)> = None;
-    let mut frame_jumps = (0usize, None::<String>);
-    let mut short_rows = (0usize, None::<usize>);
-    let needed = marker_cols.iter().flatten().copied().max().unwrap_or(0) + 1;
-    let mut rows = 0usize;
-    let mut seen_data = false;
-    for (k, line) in lines.iter().enumerate().skip(data_start) {
-        let line_no = k + 1;
-        if line.trim().is_empty() {
-            if vicon_rate.is_some() && seen_data {
-                break;
+/// How to read the data rows.
+struct RowReader<'a> {
+    sep: char,
+    /// Header cells: a row with more non-empty cells is an error.
+    ncols: usize,
+    /// Cells up to the last marker column: a shorter row is reported.
+    needed: usize,
+    columns: &'a Columns,
+    names: &'a [String],
+    /// Vicon files: the rows end at the first blank line after data.
+    stop_at_blank: bool,
+}
+
+/// What the data rows hold, and what was odd about them.
+#[derive(Default)]
+struct Samples {
+    positions: Vec<V3>,
+    present: Vec<bool>,
+    labels: Option<Vec<String>>,
+    /// (row, time, line) of each row with a time.
+    times: Vec<(usize, f64, usize)>,
+    /// Most decimals a time is printed with.
+    time_decimals: usize,
+    /// (frame, line) of the previous row.
+    prev_frame: Option<(f64, usize)>,
+    /// Rows whose frame number does not follow, and the first of them.
+    frame_jumps: (usize, Option<String>),
+    /// Rows shorter than needed, and the line of the first.
+    short_rows: (usize, Option<usize>),
+    rows: usize,
+}
+
+impl RowReader<'_> {
+    /// Reads the data rows from `data_start` on; fails on a bad cell or when there is none.
+    fn read(&self, lines: &[&str], data_start: usize) -> Result<Samples, CsvError> {
+        let mut s = Samples {
+            labels: self.columns.label_col.map(|_| Vec::new()),
+            ..Samples::default()
+        };
+        let mut seen_data = false;
+        for (k, line) in lines.iter().enumerate().skip(data_start) {
+            let line_no = k + 1;
+            if line.trim().is_empty() {
+                if self.stop_at_blank && seen_data {
+                    break;
+                }
+                continue;
             }
-            continue;
+            seen_data = true;
+            self.row(&mut s, &split(line, self.sep), line_no)?;
         }
-        seen_data = true;
-        let cells = split(line, sep);
+        if s.rows == 0 {
+            return Err(err(lines.len().max(1), None, "no data rows"));
+        }
+        Ok(s)
+    }
+
+    /// Reads one row's cells into `s`.
+    fn row(&self, s: &mut Samples, cells: &[String], line_no: usize) -> Result<(), CsvError> {
+        let (sep, ncols) = (self.sep, self.ncols);
         if cells.len() > ncols
             && let Some((j, _)) = cells
                 .iter()
@@ -548,177 +772,206 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
                 ),
             ));
         }
-        if cells.len() < needed {
-            short_rows.0 += 1;
-            short_rows.1.get_or_insert(line_no);
+        if cells.len() < self.needed {
+            s.short_rows.0 += 1;
+            s.short_rows.1.get_or_insert(line_no);
         }
-        for (j, mc) in marker_cols.iter().enumerate() {
-            let mut p = [0.0; 3];
-            let mut ok = true;
-            for (a, &c) in mc.iter().enumerate() {
-                let s = cells.get(c).map(String::as_str).unwrap_or("");
-                match value(s, sep) {
-                    Value::Missing => ok = false,
-                    Value::Num(x) => p[a] = x,
-                    Value::Infinite => {
-                        return Err(err(
-                            line_no,
-                            Some(c + 1),
-                            format!("marker `{}`: infinite value `{s}`", names[j]),
-                        ));
-                    }
-                    Value::Text => {
-                        return Err(err(
-                            line_no,
-                            Some(c + 1),
-                            format!("marker `{}`: `{s}` is not a number", names[j]),
-                        ));
-                    }
-                }
-            }
-            positions.push(if ok { p } else { [0.0; 3] });
-            present.push(ok);
-        }
-        if let (Some(l), Some(c)) = (labels.as_mut(), label_col) {
+        self.markers(s, cells, line_no)?;
+        if let (Some(l), Some(c)) = (s.labels.as_mut(), self.columns.label_col) {
             l.push(cells.get(c).cloned().unwrap_or_default());
         }
-        if let Some(c) = frame_col {
-            let s = cells.get(c).map(String::as_str).unwrap_or("");
-            match value(s, sep) {
-                Value::Num(f) => {
-                    if let Some((pf, pl)) = prev_frame
-                        && f != pf + 1.0
-                    {
-                        frame_jumps.0 += 1;
-                        frame_jumps.1.get_or_insert(format!(
-                            "from {pf} (line {pl}) to {f} (line {line_no})"
-                        ));
-                    }
-                    prev_frame = Some((f, line_no));
-                }
-                _ => {
-                    frame_jumps.0 += 1;
-                    frame_jumps
-                        .1
-                        .get_or_insert(format!("`{s}` at line {line_no} is not a frame number"));
-                    prev_frame = None;
-                }
-            }
+        if let Some(c) = self.columns.frame_col {
+            s.frame(cell(cells, c), line_no, sep);
         }
-        if let Some(c) = time_col {
-            let s = cells.get(c).map(String::as_str).unwrap_or("");
-            match value(s, sep) {
+        if let Some(c) = self.columns.time_col {
+            let v = cell(cells, c);
+            match value(v, sep) {
                 Value::Num(t) => {
-                    let dec = s
+                    let dec = v
                         .split_once(['.', ','])
                         .map(|(_, d)| d.chars().take_while(char::is_ascii_digit).count())
                         .unwrap_or(0);
-                    time_decimals = time_decimals.max(dec);
-                    times.push((rows, t, line_no));
+                    s.time_decimals = s.time_decimals.max(dec);
+                    s.times.push((s.rows, t, line_no));
                 }
                 Value::Missing => {}
                 _ => {
                     return Err(err(
                         line_no,
                         Some(c + 1),
-                        format!("time `{s}` is not a number"),
+                        format!("time `{v}` is not a number"),
                     ));
                 }
             }
         }
-        rows += 1;
-    }
-    if rows == 0 {
-        return Err(err(lines.len().max(1), None, "no data rows"));
-    }
-    if short_rows.0 > 0 {
-        warnings.push(ReadWarning {
-            line: short_rows.1,
-            message: format!(
-                "{} rows end before the last marker column ({needed} cells); their missing cells are missing samples",
-                short_rows.0
-            ),
-        });
-    }
-    if frame_jumps.0 > 0 {
-        warnings.push(ReadWarning {
-            line: None,
-            message: format!(
-                "frame numbers do not count up by one at {} rows (first: {}); rows are read as consecutive frames",
-                frame_jumps.0,
-                frame_jumps.1.unwrap_or_default()
-            ),
-        });
-    }
-    let never: Vec<&str> = (0..m)
-        .filter(|&j| (0..rows).all(|f| !present[f * m + j]))
-        .map(|j| names[j].as_str())
-        .collect();
-    if !never.is_empty() {
-        warnings.push(ReadWarning {
-            line: None,
-            message: format!(
-                "{} markers are never present: {}",
-                never.len(),
-                never.join(", ")
-            ),
-        });
+        s.rows += 1;
+        Ok(())
     }
 
-    // Rate.
-    let time_rate = match (time_col, times.first(), times.last()) {
-        (Some(c), Some(&(r0, t0, l0)), Some(&(r1, t1, l1))) if times.len() >= 2 => {
-            let unit = match cols[c] {
-                Col::Time(s) => s,
-                _ => 1.0,
-            };
-            let span = (t1 - t0) / (r1 - r0) as f64;
-            let mut steps: Vec<f64> = times
-                .windows(2)
-                .map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0) as f64)
-                .collect();
-            steps.sort_by(f64::total_cmp);
-            let median = steps[steps.len() / 2];
-            if !(span > 0.0 && span.is_finite() && median > 0.0 && median.is_finite()) {
-                warnings.push(ReadWarning {
-                    line: Some(l1),
-                    message: format!(
-                        "the time column does not increase (line {l0}: {t0}, line {l1}: {t1}); not used for the rate"
-                    ),
-                });
-                None
-            } else {
-                // Times printed with d decimals have steps off by up to 10^-d.
-                let tol = (1e-3 * median).max(1.01 * 10f64.powi(-(time_decimals.min(15) as i32)));
-                let mut bad = (0usize, None);
-                for w in times.windows(2) {
-                    let step = (w[1].1 - w[0].1) / (w[1].0 - w[0].0) as f64;
-                    if (step - median).abs() > tol {
-                        bad.0 += 1;
-                        bad.1.get_or_insert((w[1].2, step));
+    /// Reads each marker's three cells: a missing one makes the marker missing in the row.
+    fn markers(&self, s: &mut Samples, cells: &[String], line_no: usize) -> Result<(), CsvError> {
+        for (j, mc) in self.columns.marker_cols.iter().enumerate() {
+            let mut p = [0.0; 3];
+            let mut ok = true;
+            for (a, &c) in mc.iter().enumerate() {
+                let v = cell(cells, c);
+                match value(v, self.sep) {
+                    Value::Missing => ok = false,
+                    Value::Num(x) => p[a] = x,
+                    Value::Infinite => {
+                        return Err(err(
+                            line_no,
+                            Some(c + 1),
+                            format!("marker `{}`: infinite value `{v}`", self.names[j]),
+                        ));
+                    }
+                    Value::Text => {
+                        return Err(err(
+                            line_no,
+                            Some(c + 1),
+                            format!("marker `{}`: `{v}` is not a number", self.names[j]),
+                        ));
                     }
                 }
-                let dt = if let (n, Some((line, step))) = bad {
-                    warnings.push(ReadWarning {
-                        line: Some(line),
-                        message: format!(
-                            "time steps are not uniform ({n} of {} steps differ from the median {median}; this one is {step}); the rate is from the median step",
-                            times.len() - 1
-                        ),
-                    });
-                    median
-                } else {
-                    span
-                };
-                let mut r = 1.0 / (dt * unit);
-                if (r - r.round()).abs() <= 1e-4 * r {
-                    r = r.round();
+            }
+            s.positions.push(if ok { p } else { [0.0; 3] });
+            s.present.push(ok);
+        }
+        Ok(())
+    }
+}
+
+impl Samples {
+    /// Notes a frame number that does not follow the previous row's.
+    fn frame(&mut self, v: &str, line_no: usize, sep: char) {
+        match value(v, sep) {
+            Value::Num(f) => {
+                if let Some((pf, pl)) = self.prev_frame
+                    && f != pf + 1.0
+                {
+                    self.frame_jumps.0 += 1;
+                    self.frame_jumps
+                        .1
+                        .get_or_insert(format!("from {pf} (line {pl}) to {f} (line {line_no})"));
                 }
-                Some(r)
+                self.prev_frame = Some((f, line_no));
+            }
+            _ => {
+                self.frame_jumps.0 += 1;
+                self.frame_jumps
+                    .1
+                    .get_or_insert(format!("`{v}` at line {line_no} is not a frame number"));
+                self.prev_frame = None;
             }
         }
-        _ => None,
+    }
+
+    /// Warns about short rows, frame-number jumps and markers never present.
+    fn warn(&self, m: usize, names: &[String], needed: usize, warnings: &mut Vec<ReadWarning>) {
+        if self.short_rows.0 > 0 {
+            warnings.push(ReadWarning {
+                line: self.short_rows.1,
+                message: format!(
+                    "{} rows end before the last marker column ({needed} cells); their missing cells are missing samples",
+                    self.short_rows.0
+                ),
+            });
+        }
+        if self.frame_jumps.0 > 0 {
+            warnings.push(ReadWarning {
+                line: None,
+                message: format!(
+                    "frame numbers do not count up by one at {} rows (first: {}); rows are read as consecutive frames",
+                    self.frame_jumps.0,
+                    self.frame_jumps.1.clone().unwrap_or_default()
+                ),
+            });
+        }
+        let never: Vec<&str> = (0..m)
+            .filter(|&j| (0..self.rows).all(|f| !self.present[f * m + j]))
+            .map(|j| names[j].as_str())
+            .collect();
+        if !never.is_empty() {
+            warnings.push(ReadWarning {
+                line: None,
+                message: format!(
+                    "{} markers are never present: {}",
+                    never.len(),
+                    never.join(", ")
+                ),
+            });
+        }
+    }
+}
+
+/// The rate from the time column's times (`unit` seconds each): from the whole span when
+/// the steps are uniform to print precision, else from the median step, with a warning;
+/// `None` (with a warning) when the times do not increase.
+fn time_rate(
+    times: &[(usize, f64, usize)],
+    unit: f64,
+    time_decimals: usize,
+    warnings: &mut Vec<ReadWarning>,
+) -> Option<f64> {
+    let (Some(&(r0, t0, l0)), Some(&(r1, t1, l1))) = (times.first(), times.last()) else {
+        return None;
     };
+    if times.len() < 2 {
+        return None;
+    }
+    let span = (t1 - t0) / (r1 - r0) as f64;
+    let mut steps: Vec<f64> = times
+        .windows(2)
+        .map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0) as f64)
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
+    if !(span > 0.0 && span.is_finite() && median > 0.0 && median.is_finite()) {
+        warnings.push(ReadWarning {
+            line: Some(l1),
+            message: format!(
+                "the time column does not increase (line {l0}: {t0}, line {l1}: {t1}); not used for the rate"
+            ),
+        });
+        return None;
+    }
+    // Times printed with d decimals have steps off by up to 10^-d.
+    let tol = (1e-3 * median).max(1.01 * 10f64.powi(-(time_decimals.min(15) as i32)));
+    let mut bad = (0usize, None);
+    for w in times.windows(2) {
+        let step = (w[1].1 - w[0].1) / (w[1].0 - w[0].0) as f64;
+        if (step - median).abs() > tol {
+            bad.0 += 1;
+            bad.1.get_or_insert((w[1].2, step));
+        }
+    }
+    let dt = if let (n, Some((line, step))) = bad {
+        warnings.push(ReadWarning {
+            line: Some(line),
+            message: format!(
+                "time steps are not uniform ({n} of {} steps differ from the median {median}; this one is {step}); the rate is from the median step",
+                times.len() - 1
+            ),
+        });
+        median
+    } else {
+        span
+    };
+    let mut r = 1.0 / (dt * unit);
+    if (r - r.round()).abs() <= 1e-4 * r {
+        r = r.round();
+    }
+    Some(r)
+}
+
+/// The rate: the time column's, else the Vicon rate line's, else the option's (a
+/// disagreeing option is reported); fails when there is none or the option is not positive.
+fn pick_rate(
+    time_rate: Option<f64>,
+    vicon_rate: Option<f64>,
+    opts: &CsvOptions,
+    warnings: &mut Vec<ReadWarning>,
+) -> Result<f64, CsvError> {
     let file_rate = time_rate.or(vicon_rate);
     if let Some(o) = opts.rate_hz
         && !(o.is_finite() && o > 0.0)
@@ -729,7 +982,7 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
             message: format!("rate {o} Hz must be a positive number"),
         });
     }
-    let rate_hz = match (file_rate, opts.rate_hz) {
+    match (file_rate, opts.rate_hz) {
         (Some(f), Some(o)) => {
             if (f - o).abs() > 1e-3 * f {
                 warnings.push(ReadWarning {
@@ -744,37 +997,16 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
                     ),
                 });
             }
-            f
+            Ok(f)
         }
-        (Some(f), None) => f,
-        (None, Some(o)) => o,
-        (None, None) => {
-            return Err(CsvError {
-                line: None,
-                column: None,
-                message: "the file has no time column, so its frame rate is unknown: give it (`rate_hz` on the expression set in a recipe, `--rate HZ` for `inspect` and `init`)".into(),
-            });
-        }
-    };
-    if let Some(msg) = super::implausible_extent(&positions, &present, units) {
-        warnings.push(ReadWarning {
+        (Some(f), None) => Ok(f),
+        (None, Some(o)) => Ok(o),
+        (None, None) => Err(CsvError {
             line: None,
-            message: msg,
-        });
+            column: None,
+            message: "the file has no time column, so its frame rate is unknown: give it (`rate_hz` on the expression set in a recipe, `--rate HZ` for `inspect` and `init`)".into(),
+        }),
     }
-    Ok(CsvClip {
-        clip: MarkerClip {
-            names,
-            rate_hz,
-            units,
-            positions,
-            present,
-            warnings,
-        },
-        labels,
-        ignored_columns,
-        separator: sep,
-    })
 }
 
 /// ARKit's blendshape names (Live Link Face and most face-tracking apps export one column
