@@ -55,6 +55,7 @@ use std::collections::HashSet;
 use std::fmt;
 
 use super::{MarkerClip, ReadWarning, Units, unique_names};
+use crate::core::geom::V3;
 
 /// A C3D read failure, located.
 #[derive(Debug, Clone, PartialEq)]
@@ -368,6 +369,91 @@ impl Ctx<'_> {
 /// Parses a whole C3D file: the clip and what the file says about itself.
 pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
     let len = bytes.len() as u64;
+    let (proc, param_block, pstart) = preamble(bytes)?;
+    let param_blocks = bytes[pstart as usize + 2] as u64;
+    let rd = Rd { b: bytes, proc };
+    let mut warnings = Vec::new();
+    let params = parse_params(&rd, pstart, param_blocks, &mut warnings);
+    let mut cx = Ctx {
+        rd,
+        params,
+        warnings,
+    };
+    let h = Header::read(&cx.rd);
+    let points = cx.point_count(&h)?;
+    let hint = format!(
+        "decoded as {} floats; is the processor type byte at byte {} right?",
+        proc.as_str(),
+        pstart + 3
+    );
+    let scale = cx.scale(&h, &hint)?;
+    let storage = if scale < 0.0 {
+        Storage::Float
+    } else {
+        Storage::Int16
+    };
+    let elem: u64 = match storage {
+        Storage::Int16 => 2,
+        Storage::Float => 4,
+    };
+    let rate_hz = cx.rate(&h, &hint)?;
+    let (analog_channels, analog_per_frame) = cx.analog(&h, rate_hz);
+    let data_block = cx.data_block(&h, param_block, len)?;
+    let data_offset = (data_block - 1) * 512;
+    let counts = cx.frame_counts(&h);
+
+    // What the data section holds.
+    let frame_bytes = points
+        .checked_mul(4 * elem)
+        .and_then(|p| p.checked_add(analog_per_frame.checked_mul(elem)?))
+        .ok_or_else(|| C3dError::at(2, "frame size overflows"))?;
+    let data_len = len - data_offset;
+    let layout = DataLayout {
+        points,
+        storage,
+        elem,
+        scale,
+        analog_per_frame,
+        data_offset,
+        data_len,
+        frame_bytes,
+    };
+    let frames = cx.frames(&counts, &layout)?;
+
+    let names = labels(&mut cx, points as usize);
+    let units = units(&mut cx);
+    let (positions, present) = cx.samples(&layout, frames, &names)?;
+    if let Some(m) = super::implausible_extent(&positions, &present, units) {
+        cx.warn(format!("POINT:UNITS: {m}"));
+    }
+    let info = C3dInfo {
+        processor: proc,
+        storage,
+        scale,
+        first_frame: h.first,
+        declared_frames: counts.declared,
+        analog_channels: analog_channels as usize,
+        analog_per_frame: analog_per_frame as usize,
+        data_offset,
+        frame_bytes,
+    };
+    Ok(C3dRead {
+        clip: MarkerClip {
+            names,
+            rate_hz,
+            units,
+            positions,
+            present,
+            warnings: cx.warnings,
+        },
+        info,
+    })
+}
+
+/// Checks the size, key and parameter-section pointer, and reads the processor type:
+/// `(processor, parameter start block, parameter section byte offset)`.
+fn preamble(bytes: &[u8]) -> Result<(Processor, u64, u64), C3dError> {
+    let len = bytes.len() as u64;
     if len < 512 {
         return Err(C3dError::at(
             0,
@@ -413,409 +499,449 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
             ));
         }
     };
-    let param_blocks = bytes[pstart as usize + 2] as u64;
-    let rd = Rd { b: bytes, proc };
-    let mut warnings = Vec::new();
-    let params = parse_params(&rd, pstart, param_blocks, &mut warnings);
-    let mut cx = Ctx {
-        rd,
-        params,
-        warnings,
-    };
-    // Header words (all present: the file has at least 512 bytes).
-    let hword = |word: u64| cx.rd.u16(2 * (word - 1)).unwrap_or(0);
-    let h_points = hword(2) as u64;
-    let h_analog = hword(3) as u64;
-    let h_first = hword(4);
-    let h_last = hword(5);
-    let h_scale = cx.rd.f32(12).unwrap_or(f64::NAN);
-    let h_data_start = hword(9) as u64;
-    let h_analog_spf = hword(10) as u64;
-    let h_rate = cx.rd.f32(20).unwrap_or(f64::NAN);
+    Ok((proc, param_block, pstart))
+}
 
-    // Point count.
-    let points = match cx.count("POINT", "USED") {
-        Some(n) => {
-            if n != h_points {
-                cx.warn(format!(
-                    "header (byte 2): point count {h_points} disagrees with POINT:USED {n}; using POINT:USED"
-                ));
+/// The header's copies of what the parameters say: fallbacks, and checked against them.
+struct Header {
+    points: u64,
+    analog: u64,
+    first: u16,
+    last: u16,
+    scale: f64,
+    data_start: u64,
+    analog_spf: u64,
+    rate: f64,
+}
+
+impl Header {
+    /// Reads the header words (all present: the file has at least 512 bytes).
+    fn read(rd: &Rd) -> Header {
+        let hword = |word: u64| rd.u16(2 * (word - 1)).unwrap_or(0);
+        Header {
+            points: hword(2) as u64,
+            analog: hword(3) as u64,
+            first: hword(4),
+            last: hword(5),
+            scale: rd.f32(12).unwrap_or(f64::NAN),
+            data_start: hword(9) as u64,
+            analog_spf: hword(10) as u64,
+            rate: rd.f32(20).unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// The frame counts the file states, and which one is used.
+struct FrameCounts {
+    /// From the header's first and last frame.
+    header: Option<u64>,
+    /// POINT:FRAMES.
+    point: Option<u64>,
+    /// From TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD.
+    trial: Option<u64>,
+    /// The one used: TRIAL, POINT:FRAMES, header, in that order.
+    declared: Option<u64>,
+    /// What states `declared`, for messages.
+    declared_by: &'static str,
+}
+
+/// How the data section is laid out.
+struct DataLayout {
+    points: u64,
+    storage: Storage,
+    /// Bytes per stored number.
+    elem: u64,
+    scale: f64,
+    analog_per_frame: u64,
+    data_offset: u64,
+    data_len: u64,
+    frame_bytes: u64,
+}
+
+impl Ctx<'_> {
+    /// The point count: POINT:USED, else the header's; fails on 0.
+    fn point_count(&mut self, h: &Header) -> Result<u64, C3dError> {
+        let h_points = h.points;
+        let points = match self.count("POINT", "USED") {
+            Some(n) => {
+                if n != h_points {
+                    self.warn(format!(
+                        "header (byte 2): point count {h_points} disagrees with POINT:USED {n}; using POINT:USED"
+                    ));
+                }
+                n
             }
-            n
-        }
-        None => {
-            cx.warn(format!(
-                "POINT:USED: missing or unusable; using the header's point count {h_points}"
+            None => {
+                self.warn(format!(
+                    "POINT:USED: missing or unusable; using the header's point count {h_points}"
+                ));
+                h_points
+            }
+        };
+        if points == 0 {
+            return Err(C3dError::param(
+                "POINT:USED",
+                None,
+                "the file has no 3D points (count 0)",
             ));
-            h_points
         }
-    };
-    if points == 0 {
-        return Err(C3dError::param(
-            "POINT:USED",
-            None,
-            "the file has no 3D points (count 0)",
-        ));
+        Ok(points)
     }
 
-    // Scale: its sign picks the storage.
-    let p_scale = cx.float("POINT", "SCALE");
-    // Bounds far outside any real file: a value beyond them is a wrong processor type or a
-    // corrupt word (a DEC file read as Intel has a rate near 1e-41).
-    let usable = |s: f64| s.is_finite() && (1e-12..=1e12).contains(&s.abs());
-    let hint = format!(
-        "decoded as {} floats; is the processor type byte at byte {} right?",
-        proc.as_str(),
-        pstart + 3
-    );
-    let scale = match p_scale {
-        Some(s) if usable(s) => {
-            if usable(h_scale) && h_scale != s {
-                cx.warn(format!(
-                    "header (byte 12): scale {h_scale} disagrees with POINT:SCALE {s}; using POINT:SCALE"
-                ));
-            }
-            s
-        }
-        other => {
-            if let Some(s) = other {
-                cx.warn(format!("POINT:SCALE: {s} is not a plausible scale"));
-            } else {
-                cx.warn("POINT:SCALE: missing");
-            }
-            if usable(h_scale) {
-                cx.warn(format!(
-                    "header (byte 12): using the header's scale {h_scale}"
-                ));
-                h_scale
-            } else {
-                return Err(C3dError::param(
-                    "POINT:SCALE",
-                    Some(12),
-                    format!(
-                        "no plausible scale (POINT:SCALE {}, header {h_scale}; {hint}): cannot tell int16 from float storage",
-                        other
-                            .map(|s| s.to_string())
-                            .unwrap_or_else(|| "missing".into())
-                    ),
-                ));
-            }
-        }
-    };
-    let storage = if scale < 0.0 {
-        Storage::Float
-    } else {
-        Storage::Int16
-    };
-    let elem: u64 = match storage {
-        Storage::Int16 => 2,
-        Storage::Float => 4,
-    };
-
-    // Rate.
-    let rate_ok = |r: f64| (1e-3..=1e6).contains(&r);
-    let p_rate = cx.float("POINT", "RATE");
-    let rate_hz = match p_rate {
-        Some(r) if rate_ok(r) => {
-            if rate_ok(h_rate) && h_rate != r {
-                cx.warn(format!(
-                    "header (byte 20): frame rate {h_rate} disagrees with POINT:RATE {r}; using POINT:RATE"
-                ));
-            }
-            r
-        }
-        other => {
-            match other {
-                Some(r) => cx.warn(format!(
-                    "POINT:RATE: {r} Hz is not a plausible rate (1e-3 to 1e6 Hz)"
-                )),
-                None => cx.warn("POINT:RATE: missing"),
-            }
-            if rate_ok(h_rate) {
-                cx.warn(format!(
-                    "header (byte 20): using the header's frame rate {h_rate}"
-                ));
-                h_rate
-            } else {
-                return Err(C3dError::param(
-                    "POINT:RATE",
-                    Some(20),
-                    format!(
-                        "no plausible frame rate (POINT:RATE {}, header {h_rate}; {hint})",
-                        p_rate
-                            .map(|r| r.to_string())
-                            .unwrap_or_else(|| "missing".into())
-                    ),
-                ));
-            }
-        }
-    };
-
-    // Analog values per frame.
-    let analog_channels = cx.count("ANALOG", "USED");
-    let analog_rate = cx.float("ANALOG", "RATE");
-    let spf_from_rate = analog_rate.and_then(|ar| {
-        let q = ar / rate_hz;
-        (ar.is_finite() && q >= 0.0 && (q - q.round()).abs() < 1e-6 && q <= 65535.0)
-            .then(|| q.round() as u64)
-    });
-    let analog_per_frame = match analog_channels {
-        Some(0) => {
-            if h_analog != 0 {
-                cx.warn(format!(
-                    "header (byte 4): {h_analog} analog values per frame, but ANALOG:USED is 0; using 0"
-                ));
-            }
-            0
-        }
-        Some(ch) => {
-            let spf = spf_from_rate.or((h_analog_spf > 0).then_some(h_analog_spf));
-            match spf {
-                Some(spf) => {
-                    let n = ch * spf;
-                    if n != h_analog {
-                        cx.warn(format!(
-                            "header (byte 4): {h_analog} analog values per frame disagrees with ANALOG:USED {ch} × {spf} samples per frame; using {n}"
-                        ));
-                    }
-                    n
+    /// The scale (its sign picks the storage): POINT:SCALE, else the header's; fails when
+    /// neither is plausible.
+    fn scale(&mut self, h: &Header, hint: &str) -> Result<f64, C3dError> {
+        let h_scale = h.scale;
+        let p_scale = self.float("POINT", "SCALE");
+        // Bounds far outside any real file: a value beyond them is a wrong processor type or a
+        // corrupt word (a DEC file read as Intel has a rate near 1e-41).
+        let usable = |s: f64| s.is_finite() && (1e-12..=1e12).contains(&s.abs());
+        match p_scale {
+            Some(s) if usable(s) => {
+                if usable(h_scale) && h_scale != s {
+                    self.warn(format!(
+                        "header (byte 12): scale {h_scale} disagrees with POINT:SCALE {s}; using POINT:SCALE"
+                    ));
                 }
-                None => {
-                    if !h_analog.is_multiple_of(ch) {
-                        cx.warn(format!(
-                            "header (byte 4): {h_analog} analog values per frame is not a multiple of ANALOG:USED {ch}"
-                        ));
-                    }
-                    h_analog
+                Ok(s)
+            }
+            other => {
+                if let Some(s) = other {
+                    self.warn(format!("POINT:SCALE: {s} is not a plausible scale"));
+                } else {
+                    self.warn("POINT:SCALE: missing");
+                }
+                if usable(h_scale) {
+                    self.warn(format!(
+                        "header (byte 12): using the header's scale {h_scale}"
+                    ));
+                    Ok(h_scale)
+                } else {
+                    Err(C3dError::param(
+                        "POINT:SCALE",
+                        Some(12),
+                        format!(
+                            "no plausible scale (POINT:SCALE {}, header {h_scale}; {hint}): cannot tell int16 from float storage",
+                            other
+                                .map(|s| s.to_string())
+                                .unwrap_or_else(|| "missing".into())
+                        ),
+                    ))
                 }
             }
         }
-        None => h_analog,
-    };
-    let analog_channels =
-        analog_channels.unwrap_or_else(|| h_analog.checked_div(h_analog_spf).unwrap_or(0));
+    }
 
-    // Data start.
-    let block_ok = |b: u64| b > param_block && (b - 1) * 512 < len;
-    let data_block = match cx.count("POINT", "DATA_START") {
-        Some(b) if block_ok(b) => {
-            if b != h_data_start {
-                cx.warn(format!(
-                    "header (byte 16): data start block {h_data_start} disagrees with POINT:DATA_START {b}; using POINT:DATA_START"
-                ));
+    /// The frame rate: POINT:RATE, else the header's; fails when neither is plausible.
+    fn rate(&mut self, h: &Header, hint: &str) -> Result<f64, C3dError> {
+        let h_rate = h.rate;
+        let rate_ok = |r: f64| (1e-3..=1e6).contains(&r);
+        let p_rate = self.float("POINT", "RATE");
+        match p_rate {
+            Some(r) if rate_ok(r) => {
+                if rate_ok(h_rate) && h_rate != r {
+                    self.warn(format!(
+                        "header (byte 20): frame rate {h_rate} disagrees with POINT:RATE {r}; using POINT:RATE"
+                    ));
+                }
+                Ok(r)
             }
-            b
+            other => {
+                match other {
+                    Some(r) => self.warn(format!(
+                        "POINT:RATE: {r} Hz is not a plausible rate (1e-3 to 1e6 Hz)"
+                    )),
+                    None => self.warn("POINT:RATE: missing"),
+                }
+                if rate_ok(h_rate) {
+                    self.warn(format!(
+                        "header (byte 20): using the header's frame rate {h_rate}"
+                    ));
+                    Ok(h_rate)
+                } else {
+                    Err(C3dError::param(
+                        "POINT:RATE",
+                        Some(20),
+                        format!(
+                            "no plausible frame rate (POINT:RATE {}, header {h_rate}; {hint})",
+                            p_rate
+                                .map(|r| r.to_string())
+                                .unwrap_or_else(|| "missing".into())
+                        ),
+                    ))
+                }
+            }
         }
-        other => {
-            if let Some(b) = other {
-                cx.warn(format!(
-                    "POINT:DATA_START: block {b} is not a valid data block (the parameters start at block {param_block}); using the header's {h_data_start}"
-                ));
-            }
-            if block_ok(h_data_start) {
-                h_data_start
-            } else {
-                return Err(C3dError::at(
-                    16,
-                    format!(
-                        "data start block {h_data_start} is invalid: it must be after the parameter section (block {param_block}) and inside the {len}-byte file"
-                    ),
-                ));
-            }
-        }
-    };
-    let data_offset = (data_block - 1) * 512;
+    }
 
-    // Frame count: TRIAL, POINT:FRAMES, header.
-    let header_frames = if h_last >= h_first {
-        Some(h_last as u64 - h_first as u64 + 1)
-    } else {
-        cx.warn(format!(
-            "header (byte 6): last frame {h_last} is before first frame {h_first}"
-        ));
-        None
-    };
-    let field32 = |cx: &mut Ctx, name: &str| -> Option<u64> {
-        let v = cx.numbers("TRIAL", name, true)?;
-        if v.len() < 2 {
-            return None;
+    /// `(analog channels, analog values per frame)`, from ANALOG:USED and ANALOG:RATE or
+    /// the header's samples per frame, else the header's count.
+    fn analog(&mut self, h: &Header, rate_hz: f64) -> (u64, u64) {
+        let (h_analog, h_analog_spf) = (h.analog, h.analog_spf);
+        let analog_channels = self.count("ANALOG", "USED");
+        let analog_rate = self.float("ANALOG", "RATE");
+        let spf_from_rate = analog_rate.and_then(|ar| {
+            let q = ar / rate_hz;
+            (ar.is_finite() && q >= 0.0 && (q - q.round()).abs() < 1e-6 && q <= 65535.0)
+                .then(|| q.round() as u64)
+        });
+        let analog_per_frame = match analog_channels {
+            Some(0) => {
+                if h_analog != 0 {
+                    self.warn(format!(
+                        "header (byte 4): {h_analog} analog values per frame, but ANALOG:USED is 0; using 0"
+                    ));
+                }
+                0
+            }
+            Some(ch) => {
+                let spf = spf_from_rate.or((h_analog_spf > 0).then_some(h_analog_spf));
+                match spf {
+                    Some(spf) => {
+                        let n = ch * spf;
+                        if n != h_analog {
+                            self.warn(format!(
+                                "header (byte 4): {h_analog} analog values per frame disagrees with ANALOG:USED {ch} × {spf} samples per frame; using {n}"
+                            ));
+                        }
+                        n
+                    }
+                    None => {
+                        if !h_analog.is_multiple_of(ch) {
+                            self.warn(format!(
+                                "header (byte 4): {h_analog} analog values per frame is not a multiple of ANALOG:USED {ch}"
+                            ));
+                        }
+                        h_analog
+                    }
+                }
+            }
+            None => h_analog,
+        };
+        let analog_channels =
+            analog_channels.unwrap_or_else(|| h_analog.checked_div(h_analog_spf).unwrap_or(0));
+        (analog_channels, analog_per_frame)
+    }
+
+    /// The data start block: POINT:DATA_START, else the header's; fails when neither lies
+    /// after the parameters and inside the file.
+    fn data_block(&mut self, h: &Header, param_block: u64, len: u64) -> Result<u64, C3dError> {
+        let h_data_start = h.data_start;
+        let block_ok = |b: u64| b > param_block && (b - 1) * 512 < len;
+        match self.count("POINT", "DATA_START") {
+            Some(b) if block_ok(b) => {
+                if b != h_data_start {
+                    self.warn(format!(
+                        "header (byte 16): data start block {h_data_start} disagrees with POINT:DATA_START {b}; using POINT:DATA_START"
+                    ));
+                }
+                Ok(b)
+            }
+            other => {
+                if let Some(b) = other {
+                    self.warn(format!(
+                        "POINT:DATA_START: block {b} is not a valid data block (the parameters start at block {param_block}); using the header's {h_data_start}"
+                    ));
+                }
+                if block_ok(h_data_start) {
+                    Ok(h_data_start)
+                } else {
+                    Err(C3dError::at(
+                        16,
+                        format!(
+                            "data start block {h_data_start} is invalid: it must be after the parameter section (block {param_block}) and inside the {len}-byte file"
+                        ),
+                    ))
+                }
+            }
         }
-        Some(v[0] as u64 + 65536 * v[1] as u64)
-    };
-    let trial = match (
-        field32(&mut cx, "ACTUAL_START_FIELD"),
-        field32(&mut cx, "ACTUAL_END_FIELD"),
-    ) {
-        (Some(s), Some(e)) if e >= s => Some(e - s + 1),
-        (Some(s), Some(e)) => {
-            cx.warn(format!(
-                "TRIAL:ACTUAL_END_FIELD {e} is before ACTUAL_START_FIELD {s}; ignored"
+    }
+
+    /// The stated frame counts (TRIAL, POINT:FRAMES, header) and the one used, warning
+    /// where the header disagrees.
+    fn frame_counts(&mut self, h: &Header) -> FrameCounts {
+        let (h_first, h_last) = (h.first, h.last);
+        let header_frames = if h_last >= h_first {
+            Some(h_last as u64 - h_first as u64 + 1)
+        } else {
+            self.warn(format!(
+                "header (byte 6): last frame {h_last} is before first frame {h_first}"
             ));
             None
-        }
-        _ => None,
-    };
-    let point_frames = cx.count("POINT", "FRAMES");
-    let (declared, declared_by) = if let Some(t) = trial.filter(|&t| t > 0) {
-        (Some(t), "TRIAL:ACTUAL_START/END_FIELD")
-    } else if let Some(p) = point_frames.filter(|&p| p > 0) {
-        (Some(p), "POINT:FRAMES")
-    } else if let Some(h) = header_frames {
-        (Some(h), "the header")
-    } else {
-        (None, "")
-    };
-    if let (Some(d), Some(h)) = (declared, header_frames) {
-        // The header's 16-bit frame numbers cannot state more than 65535 frames.
-        if d != h && !(d > 65535 && declared_by.starts_with("TRIAL")) {
-            cx.warn(format!(
-                "header (byte 6): frames {h_first}..{h_last} ({h} frames) disagree with {declared_by} {d}; using {d}"
-            ));
-        }
-    }
-
-    // What the data section holds.
-    let frame_bytes = points
-        .checked_mul(4 * elem)
-        .and_then(|p| p.checked_add(analog_per_frame.checked_mul(elem)?))
-        .ok_or_else(|| C3dError::at(2, "frame size overflows"))?;
-    let data_len = len - data_offset;
-    let avail = data_len / frame_bytes;
-    let frames = match declared {
-        Some(d) if d <= avail => d,
-        Some(d) => {
-            if avail == 0 {
-                return Err(C3dError::at(
-                    data_offset,
-                    format!(
-                        "{declared_by} says {d} frames, but the data section holds {data_len} bytes and one frame takes {frame_bytes} ({points} points, {analog_per_frame} analog values, {}): not one complete frame",
-                        storage_name(storage)
-                    ),
+        };
+        let field32 = |cx: &mut Ctx, name: &str| -> Option<u64> {
+            let v = cx.numbers("TRIAL", name, true)?;
+            if v.len() < 2 {
+                return None;
+            }
+            Some(v[0] as u64 + 65536 * v[1] as u64)
+        };
+        let trial = match (
+            field32(self, "ACTUAL_START_FIELD"),
+            field32(self, "ACTUAL_END_FIELD"),
+        ) {
+            (Some(s), Some(e)) if e >= s => Some(e - s + 1),
+            (Some(s), Some(e)) => {
+                self.warn(format!(
+                    "TRIAL:ACTUAL_END_FIELD {e} is before ACTUAL_START_FIELD {s}; ignored"
+                ));
+                None
+            }
+            _ => None,
+        };
+        let point_frames = self.count("POINT", "FRAMES");
+        let (declared, declared_by) = if let Some(t) = trial.filter(|&t| t > 0) {
+            (Some(t), "TRIAL:ACTUAL_START/END_FIELD")
+        } else if let Some(p) = point_frames.filter(|&p| p > 0) {
+            (Some(p), "POINT:FRAMES")
+        } else if let Some(h) = header_frames {
+            (Some(h), "the header")
+        } else {
+            (None, "")
+        };
+        if let (Some(d), Some(h)) = (declared, header_frames) {
+            // The header's 16-bit frame numbers cannot state more than 65535 frames.
+            if d != h && !(d > 65535 && declared_by.starts_with("TRIAL")) {
+                self.warn(format!(
+                    "header (byte 6): frames {h_first}..{h_last} ({h} frames) disagree with {declared_by} {d}; using {d}"
                 ));
             }
-            let partial = data_len % frame_bytes;
-            let plus = if partial > 0 {
-                format!(" and {partial} bytes of an incomplete one")
-            } else {
-                String::new()
-            };
-            let mut sources: Vec<&str> = Vec::new();
-            if header_frames == Some(d) {
-                sources.push("header");
-            }
-            if point_frames == Some(d) {
-                sources.push("POINT:FRAMES");
-            }
-            if trial == Some(d) {
-                sources.push("TRIAL");
-            }
-            let who = match sources.as_slice() {
-                [one] => format!("{one} says"),
-                many => format!("{} say", many.join(" and ")),
-            };
-            cx.warn(format!(
-                "data (byte {data_offset}): {who} {d} frames, the file holds {avail}{plus} (truncated?); reading {avail}"
-            ));
-            avail
         }
-        None => {
-            if avail == 0 {
-                return Err(C3dError::at(
-                    data_offset,
-                    "the frame count is not stated and the data section holds no complete frame",
+        FrameCounts {
+            header: header_frames,
+            point: point_frames,
+            trial,
+            declared,
+            declared_by,
+        }
+    }
+
+    /// The frames to read: the stated count, or the complete frames present when fewer
+    /// (a truncated file, with a warning) or none is stated; fails when that is 0.
+    fn frames(&mut self, counts: &FrameCounts, l: &DataLayout) -> Result<u64, C3dError> {
+        let (data_offset, data_len, frame_bytes) = (l.data_offset, l.data_len, l.frame_bytes);
+        let (points, analog_per_frame) = (l.points, l.analog_per_frame);
+        let declared_by = counts.declared_by;
+        let avail = data_len / frame_bytes;
+        let frames = match counts.declared {
+            Some(d) if d <= avail => d,
+            Some(d) => {
+                if avail == 0 {
+                    return Err(C3dError::at(
+                        data_offset,
+                        format!(
+                            "{declared_by} says {d} frames, but the data section holds {data_len} bytes and one frame takes {frame_bytes} ({points} points, {analog_per_frame} analog values, {}): not one complete frame",
+                            storage_name(l.storage)
+                        ),
+                    ));
+                }
+                let partial = data_len % frame_bytes;
+                let plus = if partial > 0 {
+                    format!(" and {partial} bytes of an incomplete one")
+                } else {
+                    String::new()
+                };
+                let mut sources: Vec<&str> = Vec::new();
+                if counts.header == Some(d) {
+                    sources.push("header");
+                }
+                if counts.point == Some(d) {
+                    sources.push("POINT:FRAMES");
+                }
+                if counts.trial == Some(d) {
+                    sources.push("TRIAL");
+                }
+                let who = match sources.as_slice() {
+                    [one] => format!("{one} says"),
+                    many => format!("{} say", many.join(" and ")),
+                };
+                self.warn(format!(
+                    "data (byte {data_offset}): {who} {d} frames, the file holds {avail}{plus} (truncated?); reading {avail}"
                 ));
+                avail
             }
-            cx.warn(format!(
-                "data (byte {data_offset}): the frame count is not stated; reading the {avail} complete frames present"
+            None => {
+                if avail == 0 {
+                    return Err(C3dError::at(
+                        data_offset,
+                        "the frame count is not stated and the data section holds no complete frame",
+                    ));
+                }
+                self.warn(format!(
+                    "data (byte {data_offset}): the frame count is not stated; reading the {avail} complete frames present"
+                ));
+                avail
+            }
+        };
+        if frames == 0 {
+            return Err(C3dError::at(data_offset, "the file holds 0 frames"));
+        }
+        Ok(frames)
+    }
+
+    /// Reads the samples of `frames` frames: positions and presence (a negative residual
+    /// word is missing; NaN or infinite coordinates are too, with one warning).
+    fn samples(
+        &mut self,
+        l: &DataLayout,
+        frames: u64,
+        names: &[String],
+    ) -> Result<(Vec<V3>, Vec<bool>), C3dError> {
+        let (points, elem, scale) = (l.points, l.elem, l.scale);
+        let m = points as usize;
+        let n = frames as usize * m;
+        let mut positions = Vec::with_capacity(n);
+        let mut present = Vec::with_capacity(n);
+        let mut nonfinite = 0usize;
+        let mut first_nonfinite = None;
+        let rd = &self.rd;
+        for f in 0..frames {
+            let base = l.data_offset + f * l.frame_bytes;
+            let row = rd.slice(base, points * 4 * elem).ok_or(C3dError {
+                offset: Some(base),
+                parameter: None,
+                frame: Some(f as usize + 1),
+                message: "frame is past the end of the file".into(),
+            })?;
+            for (k, s) in row.chunks_exact((4 * elem) as usize).enumerate() {
+                let (p, valid) = match l.storage {
+                    Storage::Int16 => {
+                        let w = |i: usize| rd.dec_u16([s[2 * i], s[2 * i + 1]]) as i16;
+                        (
+                            [
+                                w(0) as f64 * scale,
+                                w(1) as f64 * scale,
+                                w(2) as f64 * scale,
+                            ],
+                            w(3) >= 0,
+                        )
+                    }
+                    Storage::Float => {
+                        let w = |i: usize| {
+                            rd.dec_f32([s[4 * i], s[4 * i + 1], s[4 * i + 2], s[4 * i + 3]])
+                        };
+                        ([w(0), w(1), w(2)], w(3) >= 0.0)
+                    }
+                };
+                if valid && !p.iter().all(|x| x.is_finite()) {
+                    nonfinite += 1;
+                    first_nonfinite.get_or_insert((f + 1, k));
+                    positions.push([0.0; 3]);
+                    present.push(false);
+                } else {
+                    positions.push(if valid { p } else { [0.0; 3] });
+                    present.push(valid);
+                }
+            }
+        }
+        if let Some((f, k)) = first_nonfinite {
+            self.warn(format!(
+                "data: {nonfinite} valid samples have NaN or infinite coordinates, read as missing (first: frame {f}, point `{}`)",
+                names[k]
             ));
-            avail
         }
-    };
-    if frames == 0 {
-        return Err(C3dError::at(data_offset, "the file holds 0 frames"));
+        Ok((positions, present))
     }
-
-    let names = labels(&mut cx, points as usize);
-    let units = units(&mut cx);
-
-    // Samples.
-    let m = points as usize;
-    let n = frames as usize * m;
-    let mut positions = Vec::with_capacity(n);
-    let mut present = Vec::with_capacity(n);
-    let mut nonfinite = 0usize;
-    let mut first_nonfinite = None;
-    for f in 0..frames {
-        let base = data_offset + f * frame_bytes;
-        let row = cx.rd.slice(base, points * 4 * elem).ok_or(C3dError {
-            offset: Some(base),
-            parameter: None,
-            frame: Some(f as usize + 1),
-            message: "frame is past the end of the file".into(),
-        })?;
-        for (k, s) in row.chunks_exact((4 * elem) as usize).enumerate() {
-            let (p, valid) = match storage {
-                Storage::Int16 => {
-                    let w = |i: usize| cx.rd.dec_u16([s[2 * i], s[2 * i + 1]]) as i16;
-                    (
-                        [
-                            w(0) as f64 * scale,
-                            w(1) as f64 * scale,
-                            w(2) as f64 * scale,
-                        ],
-                        w(3) >= 0,
-                    )
-                }
-                Storage::Float => {
-                    let w = |i: usize| {
-                        cx.rd
-                            .dec_f32([s[4 * i], s[4 * i + 1], s[4 * i + 2], s[4 * i + 3]])
-                    };
-                    ([w(0), w(1), w(2)], w(3) >= 0.0)
-                }
-            };
-            if valid && !p.iter().all(|x| x.is_finite()) {
-                nonfinite += 1;
-                first_nonfinite.get_or_insert((f + 1, k));
-                positions.push([0.0; 3]);
-                present.push(false);
-            } else {
-                positions.push(if valid { p } else { [0.0; 3] });
-                present.push(valid);
-            }
-        }
-    }
-    if let Some((f, k)) = first_nonfinite {
-        cx.warn(format!(
-            "data: {nonfinite} valid samples have NaN or infinite coordinates, read as missing (first: frame {f}, point `{}`)",
-            names[k]
-        ));
-    }
-    if let Some(m) = super::implausible_extent(&positions, &present, units) {
-        cx.warn(format!("POINT:UNITS: {m}"));
-    }
-    let info = C3dInfo {
-        processor: proc,
-        storage,
-        scale,
-        first_frame: h_first,
-        declared_frames: declared,
-        analog_channels: analog_channels as usize,
-        analog_per_frame: analog_per_frame as usize,
-        data_offset,
-        frame_bytes,
-    };
-    Ok(C3dRead {
-        clip: MarkerClip {
-            names,
-            rate_hz,
-            units,
-            positions,
-            present,
-            warnings: cx.warnings,
-        },
-        info,
-    })
 }
 
 fn storage_name(s: Storage) -> &'static str {
