@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::{
-    Align, ApexSpec, CharacterSpec, Format, MarkerSpace, MarkerSpec, Method, NeutralSpec,
-    Normalize, PrimitiveRole, Recipe, TargetsMode, UpAxis,
+    Align, ApexSpec, CharacterSpec, ExpressionSetSpec, Format, MarkerSpace, MarkerSpec, Method,
+    NeutralSpec, Normalize, OutputSpec, PrimitiveRole, Recipe, SolveSpec, TargetsMode, UpAxis,
 };
 use crate::clean::{GapOptions, OneEuro};
 use crate::core::error::{Error, Result};
@@ -137,110 +137,201 @@ pub fn load(recipe_path: &Path, out_override: Option<&Path>) -> Result<Plan> {
 
 /// Resolves a parsed recipe against the folder of `recipe_path`.
 pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) -> Result<Plan> {
-    let dir = recipe_path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
-    let key_err = |key: String, message: String| Error::RecipeKey {
-        path: recipe_path.into(),
-        key,
-        message,
+    let r = Resolver {
+        recipe_path,
+        dir: recipe_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
     };
-    let existing = |key: String, rel: &Path| -> Result<PathBuf> {
-        let p = normalize(&dir.join(rel));
+    if recipe.characters.is_empty() {
+        return Err(r.key_err("characters".into(), "no characters".into()));
+    }
+    if recipe.expressions.is_empty() {
+        return Err(r.key_err("expressions".into(), "no expression sets".into()));
+    }
+    let s = &recipe.solve;
+    r.check_solve(s)?;
+    let (clips, set_clips) = r.clips(&recipe)?;
+    let mut characters = Vec::new();
+    let mut seen_names = Vec::new();
+    let mut read_hashes = BTreeMap::new();
+    for (i, c) in recipe.characters.iter().enumerate() {
+        characters.push(r.character(
+            i,
+            c,
+            &clips,
+            &set_clips,
+            &mut seen_names,
+            &mut read_hashes,
+        )?);
+    }
+    let out = &recipe.output;
+    r.check_output(out)?;
+    let plan = Plan {
+        recipe_path: recipe_path.to_path_buf(),
+        read_hashes,
+        characters,
+        clips,
+        solve: solve_plan(s, out.targets),
+        output: OutputPlan {
+            dir: match out_override {
+                Some(p) => p.to_path_buf(),
+                None => r.dir.join(&out.dir),
+            },
+            format: out.format,
+            targets: out.targets,
+            animations: out.animations,
+            normals: out.normals,
+            zero_below: out.zero_below_mm * 1e-3,
+            key_tolerance: out.key_tolerance_mm * 1e-3,
+            head_motion: out.head_motion,
+            basis_tolerance: out.basis_tolerance_mm * 1e-3,
+            quantize: out.quantize,
+            combined: out.combined.clone(),
+        },
+    };
+    check_outputs(&plan)?;
+    Ok(plan)
+}
+
+/// The solve settings of a plan, with ν and g for the output mode `targets`.
+fn solve_plan(s: &SolveSpec, targets: TargetsMode) -> SolvePlan {
+    SolvePlan {
+        method: s.method,
+        weights: s.weights,
+        constraint_weight: s.constraint_weight,
+        rbf_kernel: s.rbf_kernel,
+        unconstrained: s.unconstrained,
+        align: s.align,
+        normalize: s.normalize,
+        anchor_beyond: s.anchor_beyond,
+        anchor_weight: s.anchor_weight,
+        rotations: s.rotations,
+        rbf_prior: s.rbf_prior,
+        tension: s.tension,
+        far_pull: s.far_pull,
+        far_pull_beyond: s.far_pull_beyond,
+        incompressible: s.incompressible_for(targets),
+        incompressible_set: s.incompressible.is_some(),
+        jaw_bulge: s.jaw_bulge_for(targets),
+        jaw_bulge_set: s.jaw_bulge.is_some(),
+    }
+}
+
+/// The indices into `Plan::clips` of each expression set's clips, by set name.
+type SetClips = BTreeMap<String, Vec<usize>>;
+
+/// What resolving needs throughout: where the recipe is, for located errors and for
+/// relative paths.
+struct Resolver<'a> {
+    recipe_path: &'a Path,
+    /// The recipe's folder, which relative paths start from.
+    dir: PathBuf,
+}
+
+impl Resolver<'_> {
+    /// An error at recipe key `key`.
+    fn key_err(&self, key: String, message: String) -> Error {
+        Error::RecipeKey {
+            path: self.recipe_path.into(),
+            key,
+            message,
+        }
+    }
+
+    /// `rel` against the recipe's folder, which must be a file (else an error at `key`).
+    fn existing(&self, key: String, rel: &Path) -> Result<PathBuf> {
+        let p = normalize(&self.dir.join(rel));
         if p.is_file() {
             Ok(p)
         } else {
-            Err(key_err(key, format!("file not found: {}", p.display())))
+            Err(self.key_err(key, format!("file not found: {}", p.display())))
         }
-    };
-
-    if recipe.characters.is_empty() {
-        return Err(key_err("characters".into(), "no characters".into()));
-    }
-    if recipe.expressions.is_empty() {
-        return Err(key_err("expressions".into(), "no expression sets".into()));
-    }
-    let s = &recipe.solve;
-    if !(s.constraint_weight.is_finite() && s.constraint_weight > 0.0) {
-        return Err(key_err(
-            "solve.constraint_weight".into(),
-            format!("{} must be a positive number", s.constraint_weight),
-        ));
     }
 
-    // The optional terms: 0 switches one off.
-    let off_or_positive = |key: &str, value: f64| -> Result<()> {
-        if value.is_finite() && value >= 0.0 {
-            Ok(())
-        } else {
-            Err(key_err(
-                key.into(),
-                format!("{value} must be 0 (off) or a positive number"),
-            ))
-        }
-    };
-    off_or_positive("solve.anchor_beyond", s.anchor_beyond)?;
-    if !(s.anchor_weight.is_finite() && s.anchor_weight > 0.0) {
-        return Err(key_err(
-            "solve.anchor_weight".into(),
-            format!("{} must be a positive number", s.anchor_weight),
-        ));
-    }
-    off_or_positive("solve.rbf_prior", s.rbf_prior)?;
-    off_or_positive("solve.tension", s.tension)?;
-    off_or_positive("solve.far_pull", s.far_pull)?;
-    if let Some(nu) = s.incompressible {
-        off_or_positive("solve.incompressible", nu)?;
-    }
-    if let Some(g) = s.jaw_bulge {
-        off_or_positive("solve.jaw_bulge", g)?;
-    }
-    if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
-        return Err(key_err(
-            "solve.far_pull_beyond".into(),
-            format!(
-                "{} must be a positive number of marker spacings",
-                s.far_pull_beyond
-            ),
-        ));
-    }
-
-    // Clips, set by set.
-    let mut clips = Vec::new();
-    let mut set_clips: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-    for (si, set) in recipe.expressions.iter().enumerate() {
-        let skey = format!("expressions[{si}]");
-        if set_clips.contains_key(&set.name) {
-            return Err(key_err(
-                format!("{skey}.name"),
-                format!("expression set `{}` is defined twice", set.name),
+    /// Checks the solve numbers' ranges (the optional terms: 0 switches one off).
+    fn check_solve(&self, s: &SolveSpec) -> Result<()> {
+        if !(s.constraint_weight.is_finite() && s.constraint_weight > 0.0) {
+            return Err(self.key_err(
+                "solve.constraint_weight".into(),
+                format!("{} must be a positive number", s.constraint_weight),
             ));
         }
+        let off_or_positive = |key: &str, value: f64| -> Result<()> {
+            if value.is_finite() && value >= 0.0 {
+                Ok(())
+            } else {
+                Err(self.key_err(
+                    key.into(),
+                    format!("{value} must be 0 (off) or a positive number"),
+                ))
+            }
+        };
+        off_or_positive("solve.anchor_beyond", s.anchor_beyond)?;
+        if !(s.anchor_weight.is_finite() && s.anchor_weight > 0.0) {
+            return Err(self.key_err(
+                "solve.anchor_weight".into(),
+                format!("{} must be a positive number", s.anchor_weight),
+            ));
+        }
+        off_or_positive("solve.rbf_prior", s.rbf_prior)?;
+        off_or_positive("solve.tension", s.tension)?;
+        off_or_positive("solve.far_pull", s.far_pull)?;
+        if let Some(nu) = s.incompressible {
+            off_or_positive("solve.incompressible", nu)?;
+        }
+        if let Some(g) = s.jaw_bulge {
+            off_or_positive("solve.jaw_bulge", g)?;
+        }
+        if !(s.far_pull_beyond.is_finite() && s.far_pull_beyond > 0.0) {
+            return Err(self.key_err(
+                "solve.far_pull_beyond".into(),
+                format!(
+                    "{} must be a positive number of marker spacings",
+                    s.far_pull_beyond
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Every clip, set by set, and the indices of each set's clips by set name.
+    fn clips(&self, recipe: &Recipe) -> Result<(Vec<ClipPlan>, SetClips)> {
+        let mut clips = Vec::new();
+        let mut set_clips: SetClips = BTreeMap::new();
+        for (si, set) in recipe.expressions.iter().enumerate() {
+            let skey = format!("expressions[{si}]");
+            if set_clips.contains_key(&set.name) {
+                return Err(self.key_err(
+                    format!("{skey}.name"),
+                    format!("expression set `{}` is defined twice", set.name),
+                ));
+            }
+            let ids = self.set_clips(&skey, set, recipe.output.head_motion, &mut clips)?;
+            set_clips.insert(set.name.clone(), ids);
+        }
+        Ok((clips, set_clips))
+    }
+
+    /// Resolves the clips of one expression set (recipe key `skey`) onto `clips`, and
+    /// returns their indices.
+    fn set_clips(
+        &self,
+        skey: &str,
+        set: &ExpressionSetSpec,
+        head_motion: bool,
+        clips: &mut Vec<ClipPlan>,
+    ) -> Result<Vec<usize>> {
         if let Some(r) = set.rate_hz
             && !(r.is_finite() && r > 0.0)
         {
-            return Err(key_err(
+            return Err(self.key_err(
                 format!("{skey}.rate_hz"),
                 format!("{r} must be a positive number"),
             ));
         }
-        let stable = set.stable_markers.clone().unwrap_or_default();
-        if recipe.output.head_motion && stable.is_empty() {
-            return Err(key_err(
-                format!("{skey}.stable_markers"),
-                "output.head_motion writes the head motion that stabilization removes, so every expression set needs stable_markers".into(),
-            ));
-        }
-        if !stable.is_empty() && stable.len() < 3 {
-            return Err(key_err(
-                format!("{skey}.stable_markers"),
-                format!(
-                    "{} given; a rigid fit needs at least 3 (or an empty list for none)",
-                    crate::core::text::count(stable.len(), "marker")
-                ),
-            ));
-        }
+        let stable = self.stable_markers(skey, set, head_motion)?;
         let load = LoadOptions {
             csv: CsvOptions {
                 separator: set.csv.as_ref().and_then(|c| c.separator),
@@ -249,88 +340,8 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 label_column: set.csv.as_ref().and_then(|c| c.label_column.clone()),
             },
         };
-        let specs = match &set.clips {
-            _ if set.clips_from_labels => {
-                let lkey = format!("{skey}.clips_from_labels");
-                if set.clips.is_some() {
-                    return Err(key_err(
-                        lkey,
-                        "give either `clips` or `clips_from_labels`, not both".into(),
-                    ));
-                }
-                if load.csv.label_column.is_none() {
-                    return Err(key_err(
-                        lkey,
-                        "needs `csv: { label_column: ... }` naming the column of labels".into(),
-                    ));
-                }
-                let rel = set.file.as_ref().ok_or_else(|| {
-                    key_err(
-                        format!("{skey}.file"),
-                        "`clips_from_labels` needs the set's `file`".into(),
-                    )
-                })?;
-                let file = existing(format!("{skey}.file"), rel)?;
-                let loaded = crate::io::mocap::load_with(&file, &load)?;
-                let labels = loaded.frame_labels.unwrap_or_default();
-                let runs = crate::io::mocap::label_runs(&labels);
-                if runs.is_empty() {
-                    return Err(key_err(
-                        lkey,
-                        format!("no row of {} has a label", file.display()),
-                    ));
-                }
-                runs.into_iter()
-                    .map(|(name, a, b)| super::ClipSpec {
-                        name,
-                        file: None,
-                        frames: Some([a, b]),
-                        neutral_frame: None,
-                        apex: None,
-                    })
-                    .collect()
-            }
-            Some(c) if c.is_empty() => {
-                return Err(key_err(format!("{skey}.clips"), "empty clip list".into()));
-            }
-            Some(c) => c.clone(),
-            None => vec![super::ClipSpec {
-                name: set.name.clone(),
-                file: None,
-                frames: None,
-                neutral_frame: None,
-                apex: None,
-            }],
-        };
-        let set_neutral = match &set.neutral_clip {
-            None => set.neutral_frame,
-            Some(name) => {
-                let nkey = format!("{skey}.neutral_clip");
-                if set.neutral_frame.is_some() {
-                    return Err(key_err(
-                        nkey,
-                        "give either `neutral_frame` or `neutral_clip`, not both".into(),
-                    ));
-                }
-                let c = specs.iter().find(|c| &c.name == name).ok_or_else(|| {
-                    let names: Vec<&str> = specs.iter().map(|c| c.name.as_str()).collect();
-                    key_err(
-                        nkey.clone(),
-                        format!(
-                            "no clip named `{name}` in this set (clips: {})",
-                            names.join(", ")
-                        ),
-                    )
-                })?;
-                let [a, b] = c.frames.ok_or_else(|| {
-                    key_err(
-                        nkey,
-                        format!("clip `{name}` has no `frames` range to find the neutral in"),
-                    )
-                })?;
-                Some(NeutralSpec::Within(a, b))
-            }
-        };
+        let specs = self.clip_specs(skey, set, &load)?;
+        let set_neutral = self.set_neutral(skey, set, &specs)?;
         let mut ids = Vec::new();
         for (ci, c) in specs.iter().enumerate() {
             let ckey = if set.clips_from_labels {
@@ -338,10 +349,10 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             } else if set.clips.is_some() {
                 format!("{skey}.clips[{ci}]")
             } else {
-                skey.clone()
+                skey.to_string()
             };
             let rel = c.file.as_ref().or(set.file.as_ref()).ok_or_else(|| {
-                key_err(
+                self.key_err(
                     format!("{ckey}.file"),
                     "no mocap file (give `file` on the clip or its set)".into(),
                 )
@@ -351,11 +362,11 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             } else {
                 format!("{skey}.file")
             };
-            let file = existing(file_key, rel)?;
+            let file = self.existing(file_key, rel)?;
             if let Some([a, b]) = c.frames
                 && a > b
             {
-                return Err(key_err(
+                return Err(self.key_err(
                     format!("{ckey}.frames"),
                     format!("[{a}, {b}]: the first frame is after the last"),
                 ));
@@ -363,7 +374,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             if let (Some(ApexSpec::Frame(f)), Some([a, b])) = (c.apex, c.frames)
                 && (f < a || f > b)
             {
-                return Err(key_err(
+                return Err(self.key_err(
                     format!("{ckey}.apex"),
                     format!("apex frame {f} is outside the clip's frames [{a}, {b}]"),
                 ));
@@ -386,25 +397,158 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 units: set.units,
                 up_axis: set.up_axis.unwrap_or(UpAxis::Y),
                 key: ckey,
-                set_key: skey.clone(),
+                set_key: skey.to_string(),
             });
         }
-        set_clips.insert(set.name.clone(), ids);
+        Ok(ids)
     }
 
-    let mut characters = Vec::new();
-    let mut seen_names = Vec::new();
-    let mut read_hashes = BTreeMap::new();
-    for (i, c) in recipe.characters.iter().enumerate() {
+    /// A set's stable markers (none, or at least 3 for a rigid fit; some are needed
+    /// when `head_motion` writes what stabilization removes).
+    fn stable_markers(
+        &self,
+        skey: &str,
+        set: &ExpressionSetSpec,
+        head_motion: bool,
+    ) -> Result<Vec<String>> {
+        let stable = set.stable_markers.clone().unwrap_or_default();
+        if head_motion && stable.is_empty() {
+            return Err(self.key_err(
+                format!("{skey}.stable_markers"),
+                "output.head_motion writes the head motion that stabilization removes, so every expression set needs stable_markers".into(),
+            ));
+        }
+        if !stable.is_empty() && stable.len() < 3 {
+            return Err(self.key_err(
+                format!("{skey}.stable_markers"),
+                format!(
+                    "{} given; a rigid fit needs at least 3 (or an empty list for none)",
+                    crate::core::text::count(stable.len(), "marker")
+                ),
+            ));
+        }
+        Ok(stable)
+    }
+
+    /// A set's clip list: as given, one clip per label run of the set's file
+    /// (`clips_from_labels`, which reads the file), or the whole file as one clip.
+    fn clip_specs(
+        &self,
+        skey: &str,
+        set: &ExpressionSetSpec,
+        load: &LoadOptions,
+    ) -> Result<Vec<super::ClipSpec>> {
+        Ok(match &set.clips {
+            _ if set.clips_from_labels => {
+                let lkey = format!("{skey}.clips_from_labels");
+                if set.clips.is_some() {
+                    return Err(self.key_err(
+                        lkey,
+                        "give either `clips` or `clips_from_labels`, not both".into(),
+                    ));
+                }
+                if load.csv.label_column.is_none() {
+                    return Err(self.key_err(
+                        lkey,
+                        "needs `csv: { label_column: ... }` naming the column of labels".into(),
+                    ));
+                }
+                let rel = set.file.as_ref().ok_or_else(|| {
+                    self.key_err(
+                        format!("{skey}.file"),
+                        "`clips_from_labels` needs the set's `file`".into(),
+                    )
+                })?;
+                let file = self.existing(format!("{skey}.file"), rel)?;
+                let loaded = crate::io::mocap::load_with(&file, load)?;
+                let labels = loaded.frame_labels.unwrap_or_default();
+                let runs = crate::io::mocap::label_runs(&labels);
+                if runs.is_empty() {
+                    return Err(
+                        self.key_err(lkey, format!("no row of {} has a label", file.display()))
+                    );
+                }
+                runs.into_iter()
+                    .map(|(name, a, b)| super::ClipSpec {
+                        name,
+                        file: None,
+                        frames: Some([a, b]),
+                        neutral_frame: None,
+                        apex: None,
+                    })
+                    .collect()
+            }
+            Some(c) if c.is_empty() => {
+                return Err(self.key_err(format!("{skey}.clips"), "empty clip list".into()));
+            }
+            Some(c) => c.clone(),
+            None => vec![super::ClipSpec {
+                name: set.name.clone(),
+                file: None,
+                frames: None,
+                neutral_frame: None,
+                apex: None,
+            }],
+        })
+    }
+
+    /// The set's default neutral: `neutral_frame`, or within the frames of the clip named
+    /// by `neutral_clip`.
+    fn set_neutral(
+        &self,
+        skey: &str,
+        set: &ExpressionSetSpec,
+        specs: &[super::ClipSpec],
+    ) -> Result<Option<NeutralSpec>> {
+        let Some(name) = &set.neutral_clip else {
+            return Ok(set.neutral_frame);
+        };
+        let nkey = format!("{skey}.neutral_clip");
+        if set.neutral_frame.is_some() {
+            return Err(self.key_err(
+                nkey,
+                "give either `neutral_frame` or `neutral_clip`, not both".into(),
+            ));
+        }
+        let c = specs.iter().find(|c| &c.name == name).ok_or_else(|| {
+            let names: Vec<&str> = specs.iter().map(|c| c.name.as_str()).collect();
+            self.key_err(
+                nkey.clone(),
+                format!(
+                    "no clip named `{name}` in this set (clips: {})",
+                    names.join(", ")
+                ),
+            )
+        })?;
+        let [a, b] = c.frames.ok_or_else(|| {
+            self.key_err(
+                nkey,
+                format!("clip `{name}` has no `frames` range to find the neutral in"),
+            )
+        })?;
+        Ok(Some(NeutralSpec::Within(a, b)))
+    }
+
+    /// Resolves character `i`: its name (unique, in `seen_names`), mesh, marker map (a
+    /// marker file's hash goes to `read_hashes`) and clips.
+    fn character(
+        &self,
+        i: usize,
+        c: &CharacterSpec,
+        clips: &[ClipPlan],
+        set_clips: &SetClips,
+        seen_names: &mut Vec<String>,
+        read_hashes: &mut BTreeMap<PathBuf, String>,
+    ) -> Result<CharacterPlan> {
         let key = format!("characters[{i}]");
         if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
-            return Err(key_err(
+            return Err(self.key_err(
                 format!("{key}.name"),
                 format!("`{}` cannot be used as a file name", c.name),
             ));
         }
         if seen_names.contains(&c.name) {
-            return Err(key_err(
+            return Err(self.key_err(
                 format!("{key}.name"),
                 format!(
                     "character `{}` is defined twice (its output file would be written twice)",
@@ -413,73 +557,21 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             ));
         }
         seen_names.push(c.name.clone());
-        let mesh_path = existing(format!("{key}.mesh"), &c.mesh)?;
-        let (markers, markers_from) = match (&c.markers, &c.marker_file) {
-            (Some(_), Some(_)) => {
-                return Err(key_err(
-                    format!("{key}.markers"),
-                    "give `markers` or `marker_file`, not both".into(),
-                ));
-            }
-            (None, None) => {
-                return Err(key_err(
-                    format!("{key}.markers"),
-                    "no marker map (`markers` or `marker_file`)".into(),
-                ));
-            }
-            (Some(m), None) => (m.clone(), recipe_path.to_path_buf()),
-            (None, Some(f)) => {
-                let p = existing(format!("{key}.marker_file"), f)?;
-                let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-                read_hashes.insert(p.clone(), crate::core::hash::hash_bytes(text.as_bytes()));
-                (super::parse_marker_map(&text, &p)?, p)
-            }
-        };
-        if markers.is_empty() {
-            return Err(key_err(
-                format!("{key}.markers"),
-                "the marker map is empty".into(),
-            ));
-        }
+        let mesh_path = self.existing(format!("{key}.mesh"), &c.mesh)?;
+        let (markers, markers_from) = self.marker_map(&key, c, read_hashes)?;
         let ext = mesh_path
             .extension()
             .and_then(|e| e.to_str())
             .unwrap_or("")
             .to_ascii_lowercase();
         if c.units.is_some() && ext != "obj" {
-            return Err(key_err(
+            return Err(self.key_err(
                 format!("{key}.units"),
                 "`units` applies to OBJ targets only (glTF is metres)".into(),
             ));
         }
-        let sets: Vec<String> = match &c.expressions {
-            Some(names) => names.clone(),
-            None => set_clips.keys().cloned().collect(),
-        };
-        let mut ids: Vec<usize> = Vec::new();
-        for name in &sets {
-            let Some(set_ids) = set_clips.get(name) else {
-                return Err(key_err(
-                    format!("{key}.expressions"),
-                    format!("no expression set named `{name}`"),
-                ));
-            };
-            ids.extend(set_ids);
-        }
-        // Clip names become morph-target and animation names: unique per character.
-        for (k, &a) in ids.iter().enumerate() {
-            if let Some(&b) = ids[..k].iter().find(|&&b| clips[b].name == clips[a].name) {
-                return Err(key_err(
-                    format!("{}.name", clips[a].key),
-                    format!(
-                        "clip name `{}` is also used by {} and both are baked onto `{}`",
-                        clips[a].name, clips[b].key, c.name
-                    ),
-                ));
-            }
-        }
-        ids.sort_unstable();
-        let select = mesh_select(c, &key, &markers).map_err(|(k, m)| key_err(k, m))?;
+        let ids = self.character_clips(&key, c, clips, set_clips)?;
+        let select = mesh_select(c, &key, &markers).map_err(|(k, m)| self.key_err(k, m))?;
         // `point:` markers are in the file's units; the mesh is loaded in metres.
         let units_to_m = c.units.map_or(1.0, |u| u.to_m());
         let markers: BTreeMap<String, MarkerSpec> = markers
@@ -489,7 +581,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
                 (k, v)
             })
             .collect();
-        characters.push(CharacterPlan {
+        Ok(CharacterPlan {
             name: c.name.clone(),
             mesh_path,
             select,
@@ -498,76 +590,109 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             markers: markers.into_iter().collect(),
             markers_from,
             clips: ids,
-        });
+        })
     }
 
-    let out = &recipe.output;
-    for (key, v) in [
-        ("output.zero_below_mm", out.zero_below_mm),
-        ("output.key_tolerance_mm", out.key_tolerance_mm),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(key_err(key.into(), format!("{v} must be a number >= 0")));
+    /// A character's marker map (inline, or read from its marker file) and where it came
+    /// from; fails when there is none, both, or it is empty.
+    fn marker_map(
+        &self,
+        key: &str,
+        c: &CharacterSpec,
+        read_hashes: &mut BTreeMap<PathBuf, String>,
+    ) -> Result<(BTreeMap<String, MarkerSpec>, PathBuf)> {
+        let (markers, markers_from) = match (&c.markers, &c.marker_file) {
+            (Some(_), Some(_)) => {
+                return Err(self.key_err(
+                    format!("{key}.markers"),
+                    "give `markers` or `marker_file`, not both".into(),
+                ));
+            }
+            (None, None) => {
+                return Err(self.key_err(
+                    format!("{key}.markers"),
+                    "no marker map (`markers` or `marker_file`)".into(),
+                ));
+            }
+            (Some(m), None) => (m.clone(), self.recipe_path.to_path_buf()),
+            (None, Some(f)) => {
+                let p = self.existing(format!("{key}.marker_file"), f)?;
+                let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+                read_hashes.insert(p.clone(), crate::core::hash::hash_bytes(text.as_bytes()));
+                (super::parse_marker_map(&text, &p)?, p)
+            }
+        };
+        if markers.is_empty() {
+            return Err(self.key_err(format!("{key}.markers"), "the marker map is empty".into()));
         }
+        Ok((markers, markers_from))
     }
-    if !(out.basis_tolerance_mm.is_finite() && out.basis_tolerance_mm > 0.0) {
-        return Err(key_err(
-            "output.basis_tolerance_mm".into(),
-            format!("{} must be a number > 0", out.basis_tolerance_mm),
-        ));
+
+    /// The sorted indices of the clips a character is baked with (its `expressions`, else
+    /// every set); fails on an unknown set or two clips of the same name.
+    fn character_clips(
+        &self,
+        key: &str,
+        c: &CharacterSpec,
+        clips: &[ClipPlan],
+        set_clips: &SetClips,
+    ) -> Result<Vec<usize>> {
+        let sets: Vec<String> = match &c.expressions {
+            Some(names) => names.clone(),
+            None => set_clips.keys().cloned().collect(),
+        };
+        let mut ids: Vec<usize> = Vec::new();
+        for name in &sets {
+            let Some(set_ids) = set_clips.get(name) else {
+                return Err(self.key_err(
+                    format!("{key}.expressions"),
+                    format!("no expression set named `{name}`"),
+                ));
+            };
+            ids.extend(set_ids);
+        }
+        // Clip names become morph-target and animation names: unique per character.
+        for (k, &a) in ids.iter().enumerate() {
+            if let Some(&b) = ids[..k].iter().find(|&&b| clips[b].name == clips[a].name) {
+                return Err(self.key_err(
+                    format!("{}.name", clips[a].key),
+                    format!(
+                        "clip name `{}` is also used by {} and both are baked onto `{}`",
+                        clips[a].name, clips[b].key, c.name
+                    ),
+                ));
+            }
+        }
+        ids.sort_unstable();
+        Ok(ids)
     }
-    if let Some(name) = &out.combined
-        && (name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.'))
-    {
-        return Err(key_err(
-            "output.combined".into(),
-            format!("`{name}` cannot be used as a file name"),
-        ));
+
+    /// Checks the output tolerances and the combined file's name.
+    fn check_output(&self, out: &OutputSpec) -> Result<()> {
+        for (key, v) in [
+            ("output.zero_below_mm", out.zero_below_mm),
+            ("output.key_tolerance_mm", out.key_tolerance_mm),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(self.key_err(key.into(), format!("{v} must be a number >= 0")));
+            }
+        }
+        if !(out.basis_tolerance_mm.is_finite() && out.basis_tolerance_mm > 0.0) {
+            return Err(self.key_err(
+                "output.basis_tolerance_mm".into(),
+                format!("{} must be a number > 0", out.basis_tolerance_mm),
+            ));
+        }
+        if let Some(name) = &out.combined
+            && (name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.'))
+        {
+            return Err(self.key_err(
+                "output.combined".into(),
+                format!("`{name}` cannot be used as a file name"),
+            ));
+        }
+        Ok(())
     }
-    let plan = Plan {
-        recipe_path: recipe_path.to_path_buf(),
-        read_hashes,
-        characters,
-        clips,
-        solve: SolvePlan {
-            method: s.method,
-            weights: s.weights,
-            constraint_weight: s.constraint_weight,
-            rbf_kernel: s.rbf_kernel,
-            unconstrained: s.unconstrained,
-            align: s.align,
-            normalize: s.normalize,
-            anchor_beyond: s.anchor_beyond,
-            anchor_weight: s.anchor_weight,
-            rotations: s.rotations,
-            rbf_prior: s.rbf_prior,
-            tension: s.tension,
-            far_pull: s.far_pull,
-            far_pull_beyond: s.far_pull_beyond,
-            incompressible: s.incompressible_for(recipe.output.targets),
-            incompressible_set: s.incompressible.is_some(),
-            jaw_bulge: s.jaw_bulge_for(recipe.output.targets),
-            jaw_bulge_set: s.jaw_bulge.is_some(),
-        },
-        output: OutputPlan {
-            dir: match out_override {
-                Some(p) => p.to_path_buf(),
-                None => dir.join(&out.dir),
-            },
-            format: out.format,
-            targets: out.targets,
-            animations: out.animations,
-            normals: out.normals,
-            zero_below: out.zero_below_mm * 1e-3,
-            key_tolerance: out.key_tolerance_mm * 1e-3,
-            head_motion: out.head_motion,
-            basis_tolerance: out.basis_tolerance_mm * 1e-3,
-            quantize: out.quantize,
-            combined: out.combined.clone(),
-        },
-    };
-    check_outputs(&plan)?;
-    Ok(plan)
 }
 
 /// Every file a character's bake reads, besides the recipe.
