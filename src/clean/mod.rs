@@ -195,6 +195,59 @@ pub fn to_gltf_axes(p: V3, up: UpAxis) -> V3 {
 /// Cleans `clip`. Errors are plain messages; the caller adds the clip and file.
 pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String> {
     let total = clip.frame_count();
+    let (first, last) = check_frames(total, opts)?;
+    let (units, mut report) = units(clip, opts)?;
+    report.first_frame = first;
+    let (cols, mut data) = marker_data(clip, opts, units)?;
+    interpolate_short_gaps(
+        &mut data,
+        first,
+        last,
+        opts.gaps.max_interpolate,
+        &mut report,
+    );
+    let neutral_row = neutral_row(&data, opts.neutral, &mut report)?;
+    let neutral: Vec<V3> = (0..cols.len())
+        .map(|k| {
+            data[neutral_row][k].ok_or_else(|| {
+                format!(
+                    "marker `{}` is missing in the neutral frame {neutral_row}",
+                    opts.markers[k]
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    if opts.gaps.long == LongGaps::Rigid {
+        fill_long_gaps(&mut data, &neutral, first, last, &mut report);
+    }
+    let to_m = units.to_m();
+    let (rows, mut frames) =
+        kept_frames(clip, opts, &cols, to_m, &data, (first, last), &mut report)?;
+    fill_warnings(&mut report);
+    let head = if opts.stable_markers.is_empty() {
+        Vec::new()
+    } else {
+        stabilize(opts, &neutral, &rows, &mut frames, &mut report)?
+    };
+    if let Some(filter) = opts.smoothing {
+        one_euro(&mut frames, clip.rate_hz, &filter);
+        report.smoothed = true;
+    }
+    Ok(CleanClip {
+        names: opts.markers.to_vec(),
+        rate_hz: clip.rate_hz,
+        first_frame: first,
+        rows,
+        neutral,
+        frames,
+        head,
+        report,
+    })
+}
+
+/// The clip's inclusive row range; fails when it or the neutral frame is outside the
+/// file, or the range has fewer than 2 frames.
+fn check_frames(total: usize, opts: &CleanOptions) -> Result<(usize, usize), String> {
     let (first, last) = opts.frames.unwrap_or((0, total.saturating_sub(1)));
     if last >= total {
         return Err(format!(
@@ -214,6 +267,12 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             "neutral frame {n} is outside the file, which has {total} frames"
         ));
     }
+    Ok((first, last))
+}
+
+/// The units (the file's, else the recipe's) and a report that says which; a recipe
+/// that disagrees with the file is a warning.
+fn units(clip: &MarkerClip, opts: &CleanOptions) -> Result<(Units, CleanReport), String> {
     let (units, units_from) = match (clip.units, opts.units) {
         (Some(u), _) => (u, "file"),
         (None, Some(u)) => (u, "recipe"),
@@ -224,7 +283,6 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
     let mut report = CleanReport {
         units: units.as_str().into(),
         units_from: units_from.into(),
-        first_frame: first,
         ..Default::default()
     };
     if let (Some(file_units), Some(recipe_units)) = (clip.units, opts.units)
@@ -236,8 +294,27 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             file_units.as_str()
         ));
     }
+    Ok((units, report))
+}
 
-    // The needed markers, for the whole file: metres, glTF axes.
+/// Samples of the needed markers: rows × markers, `None` where missing.
+type MarkerData = Vec<Vec<Option<V3>>>;
+
+/// Sample `c` of file row `f` in metres and glTF axes.
+fn sample(clip: &MarkerClip, c: usize, f: usize, to_m: f64, up: UpAxis) -> V3 {
+    to_gltf_axes(
+        geom::scale(clip.positions[f * clip.names.len() + c], to_m),
+        up,
+    )
+}
+
+/// The file columns of the needed markers, and their samples for the whole file (rows ×
+/// markers, `None` where missing) in metres and glTF axes.
+fn marker_data(
+    clip: &MarkerClip,
+    opts: &CleanOptions,
+    units: Units,
+) -> Result<(Vec<usize>, MarkerData), String> {
     let mut cols = Vec::with_capacity(opts.markers.len());
     for name in opts.markers {
         cols.push(clip.marker_index(name).ok_or_else(|| {
@@ -247,25 +324,31 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             )
         })?);
     }
-    let m = cols.len();
     let m_file = clip.names.len();
     let to_m = units.to_m();
-    let mut data: Vec<Vec<Option<V3>>> = (0..total)
+    let data = (0..clip.frame_count())
         .map(|f| {
             cols.iter()
                 .map(|&c| {
-                    clip.present[f * m_file + c].then(|| {
-                        to_gltf_axes(
-                            geom::scale(clip.positions[f * m_file + c], to_m),
-                            opts.up_axis,
-                        )
-                    })
+                    clip.present[f * m_file + c].then(|| sample(clip, c, f, to_m, opts.up_axis))
                 })
                 .collect()
         })
         .collect();
+    Ok((cols, data))
+}
 
-    // 1. Short interior gaps: cubic Hermite in time.
+/// Step 1: fills interior gaps up to `max_interpolate` frames by cubic Hermite in time,
+/// and records the longest gap met in rows `first..=last`.
+fn interpolate_short_gaps(
+    data: &mut [Vec<Option<V3>>],
+    first: usize,
+    last: usize,
+    max_interpolate: usize,
+    report: &mut CleanReport,
+) {
+    let total = data.len();
+    let m = data.first().map_or(0, Vec::len);
     for k in 0..m {
         let mut f = 0;
         while f < total {
@@ -283,7 +366,7 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             if overlaps {
                 report.longest_gap = report.longest_gap.max(len);
             }
-            if a == 0 || b == total || len > opts.gaps.max_interpolate {
+            if a == 0 || b == total || len > max_interpolate {
                 continue;
             }
             let p0 = data[a - 1][k].expect("recorded before the gap");
@@ -315,16 +398,23 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             }
         }
     }
+}
 
-    // Neutral frame.
-    let neutral_row = match opts.neutral {
+/// The neutral row: the recipe's, or the stillest complete frame (of the file, or of the
+/// neutral clip's rows); the report says which.
+fn neutral_row(
+    data: &[Vec<Option<V3>>],
+    spec: NeutralSpec,
+    report: &mut CleanReport,
+) -> Result<usize, String> {
+    let neutral_row = match spec {
         NeutralSpec::Frame(n) => {
             report.neutral_from = "recipe".into();
             n
         }
         NeutralSpec::Auto => {
             report.neutral_from = "auto".into();
-            auto_neutral(&data)
+            auto_neutral(data)
                 .ok_or("`neutral_frame: auto` found no frame where every marker is recorded")?
         }
         NeutralSpec::Within(a, b) => {
@@ -337,91 +427,95 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
         }
     };
     report.neutral_frame = neutral_row;
-    let neutral: Vec<V3> = (0..m)
-        .map(|k| {
-            data[neutral_row][k].ok_or_else(|| {
-                format!(
-                    "marker `{}` is missing in the neutral frame {neutral_row}",
-                    opts.markers[k]
-                )
-            })
-        })
-        .collect::<Result<_, _>>()?;
+    Ok(neutral_row)
+}
 
-    // 2. Long gaps (and gaps at the ends of the file) in the clip's range: the rigid motion
-    // of the nearest recorded neighbours, corrected by a linear blend of its offsets from
-    // the recorded samples at both ends of the gap, so the fill joins them continuously.
-    if opts.gaps.long == LongGaps::Rigid {
-        for k in 0..m {
-            let mut f = first;
-            while f <= last {
-                if data[f][k].is_some() {
-                    f += 1;
-                    continue;
-                }
-                let mut a = f;
-                while a > 0 && data[a - 1][k].is_none() {
-                    a -= 1;
-                }
-                let mut b = f;
-                while b < total && data[b][k].is_none() {
-                    b += 1;
-                }
-                // Missing rows a..b; fill those in the range.
-                let offset_at = |row: usize| -> Option<V3> {
-                    let actual = data[row][k]?;
-                    Some(geom::sub(actual, rigid_fill(&data[row], &neutral, k)?))
-                };
-                let off_a = if a > 0 { offset_at(a - 1) } else { None };
-                let off_b = if b < total { offset_at(b) } else { None };
-                let fills: Vec<(usize, Option<V3>)> = (f..b.min(last + 1))
-                    .map(|g| {
-                        let t = (g + 1 - a) as f64 / (b - a + 1) as f64;
-                        let off = match (off_a, off_b) {
-                            (Some(x), Some(y)) => {
-                                geom::add(geom::scale(x, 1.0 - t), geom::scale(y, t))
-                            }
-                            (Some(x), None) => x,
-                            (None, Some(y)) => y,
-                            (None, None) => [0.0; 3],
-                        };
-                        (
-                            g,
-                            rigid_fill(&data[g], &neutral, k).map(|p| geom::add(p, off)),
-                        )
-                    })
-                    .collect();
-                for (g, p) in fills {
-                    if let Some(p) = p {
-                        data[g][k] = Some(p);
-                        report.rigid_filled_samples += 1;
-                    }
-                }
-                f = b.max(f + 1);
+/// Step 2: long gaps (and gaps at the ends of the file) in the clip's range: the rigid
+/// motion of the nearest recorded neighbours, corrected by a linear blend of its offsets
+/// from the recorded samples at both ends of the gap, so the fill joins them continuously.
+fn fill_long_gaps(
+    data: &mut [Vec<Option<V3>>],
+    neutral: &[V3],
+    first: usize,
+    last: usize,
+    report: &mut CleanReport,
+) {
+    let total = data.len();
+    for k in 0..neutral.len() {
+        let mut f = first;
+        while f <= last {
+            if data[f][k].is_some() {
+                f += 1;
+                continue;
             }
+            let mut a = f;
+            while a > 0 && data[a - 1][k].is_none() {
+                a -= 1;
+            }
+            let mut b = f;
+            while b < total && data[b][k].is_none() {
+                b += 1;
+            }
+            // Missing rows a..b; fill those in the range.
+            let offset_at = |row: usize| -> Option<V3> {
+                let actual = data[row][k]?;
+                Some(geom::sub(actual, rigid_fill(&data[row], neutral, k)?))
+            };
+            let off_a = if a > 0 { offset_at(a - 1) } else { None };
+            let off_b = if b < total { offset_at(b) } else { None };
+            let fills: Vec<(usize, Option<V3>)> = (f..b.min(last + 1))
+                .map(|g| {
+                    let t = (g + 1 - a) as f64 / (b - a + 1) as f64;
+                    let off = match (off_a, off_b) {
+                        (Some(x), Some(y)) => geom::add(geom::scale(x, 1.0 - t), geom::scale(y, t)),
+                        (Some(x), None) => x,
+                        (None, Some(y)) => y,
+                        (None, None) => [0.0; 3],
+                    };
+                    (
+                        g,
+                        rigid_fill(&data[g], neutral, k).map(|p| geom::add(p, off)),
+                    )
+                })
+                .collect();
+            for (g, p) in fills {
+                if let Some(p) = p {
+                    data[g][k] = Some(p);
+                    report.rigid_filled_samples += 1;
+                }
+            }
+            f = b.max(f + 1);
         }
     }
+}
 
-    // 3. What is still missing in the clip's range.
+/// Step 3: the rows `first..=last` kept and their complete frames, after applying
+/// `unfillable` to what is still missing; fails on samples left unfilled (`fail`) or
+/// fewer than 2 frames left.
+fn kept_frames(
+    clip: &MarkerClip,
+    opts: &CleanOptions,
+    cols: &[usize],
+    to_m: f64,
+    data: &[Vec<Option<V3>>],
+    (first, last): (usize, usize),
+    report: &mut CleanReport,
+) -> Result<(Vec<usize>, Vec<Vec<V3>>), String> {
     let mut rows = Vec::with_capacity(last - first + 1);
     let mut frames = Vec::with_capacity(last - first + 1);
     let mut unfilled: Vec<(usize, usize)> = Vec::new(); // (marker, row)
     for f in first..=last {
         let mut row = data[f].clone();
         let mut keep = true;
-        for k in 0..m {
+        for k in 0..cols.len() {
             if row[k].is_some() {
                 continue;
             }
             match opts.gaps.unfillable {
                 Unfillable::Fail => unfilled.push((k, f)),
                 Unfillable::Hold => {
-                    row[k] = nearest_recorded(clip, cols[k], f).map(|g| {
-                        to_gltf_axes(
-                            geom::scale(clip.positions[g * m_file + cols[k]], to_m),
-                            opts.up_axis,
-                        )
-                    });
+                    row[k] = nearest_recorded(clip, cols[k], f)
+                        .map(|g| sample(clip, cols[k], g, to_m, opts.up_axis));
                     report.held_samples += 1;
                     if row[k].is_none() {
                         return Err(format!(
@@ -464,6 +558,11 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
         ));
     }
     report.frames = frames.len();
+    Ok((rows, frames))
+}
+
+/// Warns about the samples filled and the frames dropped, if any.
+fn fill_warnings(report: &mut CleanReport) {
     let filled = report.interpolated_samples + report.rigid_filled_samples + report.held_samples;
     if filled > 0 {
         report.warnings.push(format!(
@@ -477,78 +576,69 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
             report.dropped_frames
         ));
     }
+}
 
-    // Head stabilization: rigid fit of the stable markers to the neutral frame.
+/// Head stabilization: fits the stable markers of each frame rigidly to the neutral frame
+/// and applies the fit, reporting the residuals; returns the head motion removed.
+fn stabilize(
+    opts: &CleanOptions,
+    neutral: &[V3],
+    rows: &[usize],
+    frames: &mut [Vec<V3>],
+    report: &mut CleanReport,
+) -> Result<Vec<geom::Similarity>, String> {
     let mut head = Vec::new();
-    if !opts.stable_markers.is_empty() {
-        let idx: Vec<usize> =
-            opts.stable_markers
+    let idx: Vec<usize> = opts
+        .stable_markers
+        .iter()
+        .map(|s| {
+            opts.markers
                 .iter()
-                .map(|s| {
-                    opts.markers.iter().position(|n| n == s).ok_or_else(|| {
-                        format!("stable marker `{s}` is not among the clip's markers")
-                    })
-                })
-                .collect::<Result<_, _>>()?;
-        let target: Vec<V3> = idx.iter().map(|&k| neutral[k]).collect();
-        // The fits are independent: computed in parallel, used in frame order (the first
-        // failing frame is the error).
-        let fits: Vec<Result<(geom::Similarity, f64), String>> = frames
-            .par_iter()
-            .zip(&rows)
-            .map(|(frame, &row)| {
-                let from: Vec<V3> = idx.iter().map(|&k| frame[k]).collect();
-                let fit = geom::fit_transform(&from, &target, false).map_err(|e| {
-                    format!("head stabilization at frame {row}: stable markers: {e}")
-                })?;
-                let rms_mm = fit.rms_residual(&from, &target) * 1e3;
-                Ok((fit, rms_mm))
-            })
-            .collect();
-        let mut sum = 0.0;
-        for ((frame, &row), fit) in frames.iter_mut().zip(&rows).zip(fits) {
-            let (fit, rms_mm) = fit?;
-            sum += rms_mm;
-            report.stabilization_rms_mm.push(rms_mm);
-            if rms_mm > report.stabilization_rms_mm_max
-                || report.stabilization_worst_frame.is_none()
-            {
-                report.stabilization_rms_mm_max = rms_mm;
-                report.stabilization_worst_frame = Some(row);
-            }
-            for p in frame.iter_mut() {
-                *p = fit.apply(*p);
-            }
-            head.push(fit.inverse());
+                .position(|n| n == s)
+                .ok_or_else(|| format!("stable marker `{s}` is not among the clip's markers"))
+        })
+        .collect::<Result<_, _>>()?;
+    let target: Vec<V3> = idx.iter().map(|&k| neutral[k]).collect();
+    // The fits are independent: computed in parallel, used in frame order (the first
+    // failing frame is the error).
+    let fits: Vec<Result<(geom::Similarity, f64), String>> = frames
+        .par_iter()
+        .zip(rows)
+        .map(|(frame, &row)| {
+            let from: Vec<V3> = idx.iter().map(|&k| frame[k]).collect();
+            let fit = geom::fit_transform(&from, &target, false)
+                .map_err(|e| format!("head stabilization at frame {row}: stable markers: {e}"))?;
+            let rms_mm = fit.rms_residual(&from, &target) * 1e3;
+            Ok((fit, rms_mm))
+        })
+        .collect();
+    let mut sum = 0.0;
+    for ((frame, &row), fit) in frames.iter_mut().zip(rows).zip(fits) {
+        let (fit, rms_mm) = fit?;
+        sum += rms_mm;
+        report.stabilization_rms_mm.push(rms_mm);
+        if rms_mm > report.stabilization_rms_mm_max || report.stabilization_worst_frame.is_none() {
+            report.stabilization_rms_mm_max = rms_mm;
+            report.stabilization_worst_frame = Some(row);
         }
-        report.stabilization_rms_mm_mean = sum / frames.len() as f64;
-        let mut sorted = report.stabilization_rms_mm.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted[sorted.len() / 2];
-        if report.stabilization_rms_mm_max > 1.0 && report.stabilization_rms_mm_max > 3.0 * median {
-            report.warnings.push(format!(
-                "stable markers fit worst at frame {} ({:.2} mm RMS against a median of {:.2} mm): a `stable` marker may have slid",
-                report.stabilization_worst_frame.expect("set with max"),
-                report.stabilization_rms_mm_max,
-                median
-            ));
+        for p in frame.iter_mut() {
+            *p = fit.apply(*p);
         }
+        head.push(fit.inverse());
     }
-
-    if let Some(filter) = opts.smoothing {
-        one_euro(&mut frames, clip.rate_hz, &filter);
-        report.smoothed = true;
+    report.stabilization_rms_mm_mean = sum / frames.len() as f64;
+    let mut sorted = report.stabilization_rms_mm.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    if report.stabilization_rms_mm_max > 1.0 && report.stabilization_rms_mm_max > 3.0 * median {
+        report.warnings.push(format!(
+            "stable markers fit worst at frame {} ({:.2} mm RMS against a median of {:.2} mm): a `stable` marker may have slid",
+            report.stabilization_worst_frame.expect("set with max"),
+            report.stabilization_rms_mm_max,
+            median
+        ));
     }
-    Ok(CleanClip {
-        names: opts.markers.to_vec(),
-        rate_hz: clip.rate_hz,
-        first_frame: first,
-        rows,
-        neutral,
-        frames,
-        head,
-        report,
-    })
+    Ok(head)
 }
 
 /// Fills marker `k` of one frame from the 4 markers nearest to it in the neutral pose that
