@@ -262,100 +262,141 @@ fn from_document(
 
     let mut parts = Vec::new();
     let mut geometry: Vec<DeformGeometry> = Vec::new();
-    for (mesh_i, prim_i, node, role) in picked {
-        let mesh = doc.meshes().nth(mesh_i).expect("index from pick_parts");
-        let prim = mesh
-            .primitives()
-            .nth(prim_i)
-            .expect("index from pick_parts");
-        let label = part_label(&mesh, &prim);
-        let err = |m: String| mesh_err(format!("{label}: {m}"));
-        let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
-        let positions: Vec<V3> = reader
-            .read_positions()
-            .ok_or_else(|| err("no POSITION attribute".into()))?
-            .map(|p| p.map(f64::from))
-            .collect();
-        if let Some(bad) = positions
-            .iter()
-            .position(|p| p.iter().any(|c| !c.is_finite()))
-        {
-            return Err(err(format!("vertex {bad} has a non-finite position")));
-        }
-        let to_scene = node.map_or(Affine::IDENTITY, |n| world[n]);
-        let has_normals = prim.get(&gltf::Semantic::Normals).is_some();
-        let mut part = Part {
-            mesh: mesh_i,
-            primitive: prim_i,
-            node,
-            role: role.clone(),
-            label: label.clone(),
-            to_scene,
-            vertex_count: positions.len(),
-            render_to_weld: Vec::new(),
-            positions: Vec::new(),
-            normals: None,
-            has_normals,
-            tangents: None,
-        };
-        if has_normals {
-            part.tangents = reader.read_tangents().map(|t| {
-                t.map(|v| {
-                    let d = geom::normalize([v[0], v[1], v[2]].map(f64::from));
-                    [d[0], d[1], d[2], if v[3] < 0.0 { -1.0 } else { 1.0 }]
-                })
-                .collect()
-            });
-        }
-        if part.tangents.is_some() || role != Role::Deform {
-            part.normals = reader
-                .read_normals()
-                .map(|n| n.map(|v| geom::normalize(v.map(f64::from))).collect());
-        }
-        if role == Role::Deform {
-            if prim.mode() != gltf::mesh::Mode::Triangles {
-                return Err(err(format!(
-                    "mode {:?}, only triangles can deform (make it `rigid` or `exclude`)",
-                    prim.mode()
-                )));
-            }
-            let indices: Vec<u32> = match reader.read_indices() {
-                Some(ix) => ix.into_u32().collect(),
-                None => (0..positions.len() as u32).collect(),
-            };
-            if !indices.len().is_multiple_of(3) {
-                return Err(err(format!(
-                    "index count {} is not a multiple of 3",
-                    indices.len()
-                )));
-            }
-            if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-                return Err(err(format!(
-                    "index {bad} out of range ({} vertices)",
-                    positions.len()
-                )));
-            }
-            let triangles = indices
-                .chunks_exact(3)
-                .map(|c| [c[0], c[1], c[2]])
-                .collect();
-            geometry.push(DeformGeometry {
-                positions,
-                triangles,
-            });
-        } else {
-            part.positions = positions;
-        }
+    for p in picked {
+        let (part, geo) = read_part(&doc, &buffers, &world, p).map_err(mesh_err)?;
+        geometry.extend(geo);
         parts.push(part);
     }
+    let (solve_to_scene, mesh) =
+        weld_deform_parts(&doc, &mut parts, &geometry).map_err(mesh_err)?;
+    let render_vertices: usize = geometry.iter().map(|g| g.positions.len()).sum();
+    let check = check::check(&mesh, render_vertices);
+    let meshes = mesh_targets(&doc, &parts);
+    Ok(TargetAsset {
+        path: path.to_path_buf(),
+        json,
+        buffers,
+        base_dir,
+        parts,
+        meshes,
+        solve_to_scene,
+        mesh,
+        render_vertices,
+        check,
+    })
+}
 
+/// Reads one picked primitive: the part, and for a deform part its geometry (which
+/// must be triangles with valid indices). Errors start with the part's label.
+fn read_part(
+    doc: &gltf::Document,
+    buffers: &[Vec<u8>],
+    world: &[Affine],
+    (mesh_i, prim_i, node, role): Picked,
+) -> Result<(Part, Option<DeformGeometry>), String> {
+    let mesh = doc.meshes().nth(mesh_i).expect("index from pick_parts");
+    let prim = mesh
+        .primitives()
+        .nth(prim_i)
+        .expect("index from pick_parts");
+    let label = part_label(&mesh, &prim);
+    let err = |m: String| format!("{label}: {m}");
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
+    let positions: Vec<V3> = reader
+        .read_positions()
+        .ok_or_else(|| err("no POSITION attribute".into()))?
+        .map(|p| p.map(f64::from))
+        .collect();
+    if let Some(bad) = positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        return Err(err(format!("vertex {bad} has a non-finite position")));
+    }
+    let to_scene = node.map_or(Affine::IDENTITY, |n| world[n]);
+    let has_normals = prim.get(&gltf::Semantic::Normals).is_some();
+    let mut part = Part {
+        mesh: mesh_i,
+        primitive: prim_i,
+        node,
+        role: role.clone(),
+        label: label.clone(),
+        to_scene,
+        vertex_count: positions.len(),
+        render_to_weld: Vec::new(),
+        positions: Vec::new(),
+        normals: None,
+        has_normals,
+        tangents: None,
+    };
+    if has_normals {
+        part.tangents = reader.read_tangents().map(|t| {
+            t.map(|v| {
+                let d = geom::normalize([v[0], v[1], v[2]].map(f64::from));
+                [d[0], d[1], d[2], if v[3] < 0.0 { -1.0 } else { 1.0 }]
+            })
+            .collect()
+        });
+    }
+    if part.tangents.is_some() || role != Role::Deform {
+        part.normals = reader
+            .read_normals()
+            .map(|n| n.map(|v| geom::normalize(v.map(f64::from))).collect());
+    }
+    if role != Role::Deform {
+        part.positions = positions;
+        return Ok((part, None));
+    }
+    if prim.mode() != gltf::mesh::Mode::Triangles {
+        return Err(err(format!(
+            "mode {:?}, only triangles can deform (make it `rigid` or `exclude`)",
+            prim.mode()
+        )));
+    }
+    let indices: Vec<u32> = match reader.read_indices() {
+        Some(ix) => ix.into_u32().collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if !indices.len().is_multiple_of(3) {
+        return Err(err(format!(
+            "index count {} is not a multiple of 3",
+            indices.len()
+        )));
+    }
+    if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(err(format!(
+            "index {bad} out of range ({} vertices)",
+            positions.len()
+        )));
+    }
+    let triangles = indices
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    Ok((
+        part,
+        Some(DeformGeometry {
+            positions,
+            triangles,
+        }),
+    ))
+}
+
+/// Welds the deform parts into one mesh in solve space (the first deform part's mesh
+/// space) and sets each deform part's vertex map; returns solve space → scene and the
+/// mesh. Fails when solve space cannot be inverted.
+fn weld_deform_parts(
+    doc: &gltf::Document,
+    parts: &mut [Part],
+    geometry: &[DeformGeometry],
+) -> Result<(Affine, TargetMesh), String> {
     let solve_to_scene = parts
         .iter()
         .find(|p| p.role == Role::Deform)
         .map(|p| p.to_scene)
         .expect("pick_parts returns a deform part");
     let scene_to_solve = solve_to_scene.inverse().ok_or_else(|| {
-        mesh_err("the deformed mesh's node has a zero scale: its space cannot be solved in".into())
+        "the deformed mesh's node has a zero scale: its space cannot be solved in".to_string()
     })?;
     let deform_parts: Vec<usize> = (0..parts.len())
         .filter(|&i| parts[i].role == Role::Deform)
@@ -370,7 +411,7 @@ fn from_document(
             }
         })
         .collect();
-    let (mesh, maps) = weld_parts(&geometry, &to_solve);
+    let (mesh, maps) = weld_parts(geometry, &to_solve);
     let name = doc
         .meshes()
         .nth(parts[deform_parts[0]].mesh)
@@ -380,12 +421,15 @@ fn from_document(
     for (&i, map) in deform_parts.iter().zip(maps) {
         parts[i].render_to_weld = map;
     }
-    let render_vertices: usize = geometry.iter().map(|g| g.positions.len()).sum();
-    let check = check::check(&mesh, render_vertices);
+    Ok((solve_to_scene, mesh))
+}
 
+/// The meshes holding a part (in part order, consecutive repeats merged), with their
+/// existing target counts and the nodes that instance them.
+fn mesh_targets(doc: &gltf::Document, parts: &[Part]) -> Vec<MeshTargets> {
     let mut mesh_ids: Vec<usize> = parts.iter().map(|p| p.mesh).collect();
     mesh_ids.dedup();
-    let meshes = mesh_ids
+    mesh_ids
         .into_iter()
         .map(|m| MeshTargets {
             mesh: m,
@@ -400,20 +444,7 @@ fn from_document(
                 .map(|n| n.index())
                 .collect(),
         })
-        .collect();
-
-    Ok(TargetAsset {
-        path: path.to_path_buf(),
-        json,
-        buffers,
-        base_dir,
-        parts,
-        meshes,
-        solve_to_scene,
-        mesh,
-        render_vertices,
-        check,
-    })
+        .collect()
 }
 
 /// Welds the deform primitives (brought into solve space by `to_solve`) into one mesh.
