@@ -15,6 +15,7 @@ use serde_json::{Value, json};
 
 use crate::io::mesh::buffer::{self, ARRAY_BUFFER, BufferWriter, FLOAT, array_mut};
 use crate::io::mesh::gltf_load::{MeshTargets, TargetAsset};
+use crate::io::mesh::transform::Affine;
 use crate::morph::WeightTrack;
 use crate::morph::scatter::PrimitiveTarget;
 
@@ -197,7 +198,6 @@ fn add_mesh_targets(
     mut stats: Option<&mut quantize::Stats>,
 ) -> Result<Option<f64>, String> {
     let mesh_i = mt.mesh;
-    let old_k = mt.existing_targets;
     let new_k = bake.names.len();
     let prim_count = json["meshes"][mesh_i]["primitives"]
         .as_array()
@@ -208,104 +208,154 @@ fn add_mesh_targets(
             .iter()
             .position(|q| q.mesh == mesh_i && q.primitive == p)
     };
-    // One grid for the whole mesh (its primitives share the node): the finest that
-    // holds its largest delta.
     let step = stats.is_some().then(|| {
-        let pairs: Vec<(usize, usize)> = (0..prim_count)
-            .filter_map(part_of)
-            .flat_map(|pi| (0..new_k).map(move |t| (pi, t)))
-            .collect();
-        let max_abs = pairs
-            .par_iter()
-            .map(|&(pi, t)| {
-                (bake.positions)(pi, t)
-                    .iter()
-                    .flatten()
-                    .fold(0.0f64, |m, &x| m.max(x.abs() as f64))
-            })
-            .reduce(|| 0.0, f64::max);
-        quantize::grid_step(max_abs)
+        let parts: Vec<usize> = (0..prim_count).filter_map(part_of).collect();
+        mesh_grid_step(&parts, bake)
     });
     let mut w = BufferWriter { json, bin };
     let mut per_prim: Vec<Vec<Value>> = vec![Vec::new(); prim_count];
     for (p, slot) in per_prim.iter_mut().enumerate() {
         if let Some(pi) = part_of(p) {
             let to_scene = &asset.parts[pi].to_scene;
-            // The deltas of a batch of targets in parallel (bounded memory), written in
-            // target order.
-            // Float deltas are encoded there too; the quantized ones here (their grid
-            // and statistics are the mesh's).
-            let float = step.is_none() || stats.is_none();
-            let prepared = (0..new_k).step_by(DELTA_BATCH).flat_map(|t0| {
-                (t0..new_k.min(t0 + DELTA_BATCH))
-                    .into_par_iter()
-                    .map(|t| {
-                        let d = (bake.deltas)(pi, t);
-                        if !float {
-                            return Prepared::Raw(d);
-                        }
-                        let mut enc = vec![("POSITION", buffer::encode_delta_vec3(&d.positions))];
-                        for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
-                            if let Some(n) = unit {
-                                enc.push((key, buffer::encode_delta_vec3(n)));
-                            }
-                        }
-                        Prepared::Float(enc)
-                    })
-                    .collect::<Vec<_>>()
-            });
-            for prepared in prepared {
-                let entry = match (prepared, step, stats.as_deref_mut()) {
-                    (Prepared::Raw(d), Some(step), Some(st)) => {
-                        let (codes, err) = quantize::grid_codes(&d.positions, step, to_scene);
-                        st.max_error_m = st.max_error_m.max(err);
-                        st.bound_m = st.bound_m.max(quantize::corner_bound(step / 2.0, to_scene));
-                        st.step_m = st
-                            .step_m
-                            .max(quantize::corner_bound(step, to_scene) / 3f64.sqrt());
-                        let acc = w.push_delta_codes(&codes, false);
-                        count_accessor(w.json, acc, st);
-                        let mut entry = json!({ "POSITION": acc });
-                        for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
-                            if let Some(n) = unit {
-                                let acc = match quantize::unit_codes(n) {
-                                    Some((codes, err)) => {
-                                        st.max_normal_error = st.max_normal_error.max(err);
-                                        w.push_delta_codes(&codes, true)
-                                    }
-                                    None => w.push_delta_vec3(n),
-                                };
-                                count_accessor(w.json, acc, st);
-                                entry[key] = json!(acc);
-                            }
-                        }
-                        entry
-                    }
-                    (Prepared::Float(enc), _, _) => {
-                        let mut entry = json!({});
-                        for (key, e) in enc {
-                            entry[key] = json!(w.push_encoded_delta(e));
-                        }
-                        entry
-                    }
-                    (Prepared::Raw(_), _, _) => unreachable!("raw deltas only when quantizing"),
-                };
-                slot.push(entry);
-            }
+            *slot = part_targets(&mut w, bake, pi, to_scene, step, stats.as_deref_mut());
         } else if new_k > 0 {
-            // All-zero accessor (backed by the shared zeros, see `back_zero_accessors`).
-            let pos_acc =
-                w.json["meshes"][mesh_i]["primitives"][p]["attributes"]["POSITION"].as_u64();
-            let count = pos_acc
-                .and_then(|a| w.json["accessors"][a as usize]["count"].as_u64())
-                .unwrap_or(0);
-            let accessors = array_mut(w.json, "accessors");
-            accessors.push(json!({ "componentType": FLOAT, "count": count, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0] }));
-            let acc = accessors.len() - 1;
-            slot.extend((0..new_k).map(|_| json!({ "POSITION": acc })));
+            *slot = zero_targets(&mut w, mesh_i, p, new_k);
         }
     }
+    attach_targets(json, mesh_i, mt.existing_targets, bake.names, per_prim)?;
+    Ok(step)
+}
 
+/// The quantization grid of a mesh whose parts are `parts`: one for the whole mesh (its
+/// primitives share the node), the finest that holds its largest delta.
+fn mesh_grid_step(parts: &[usize], bake: &Bake) -> f64 {
+    let new_k = bake.names.len();
+    let pairs: Vec<(usize, usize)> = parts
+        .iter()
+        .flat_map(|&pi| (0..new_k).map(move |t| (pi, t)))
+        .collect();
+    let max_abs = pairs
+        .par_iter()
+        .map(|&(pi, t)| {
+            (bake.positions)(pi, t)
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, &x| m.max(x.abs() as f64))
+        })
+        .reduce(|| 0.0, f64::max);
+    quantize::grid_step(max_abs)
+}
+
+/// Writes the targets of part `pi` (one `targets` entry per new target): float deltas,
+/// or with `step` and `stats` quantized on that grid.
+fn part_targets(
+    w: &mut BufferWriter,
+    bake: &Bake,
+    pi: usize,
+    to_scene: &Affine,
+    step: Option<f64>,
+    mut stats: Option<&mut quantize::Stats>,
+) -> Vec<Value> {
+    let new_k = bake.names.len();
+    let mut slot = Vec::with_capacity(new_k);
+    // The deltas of a batch of targets in parallel (bounded memory), written in
+    // target order.
+    // Float deltas are encoded there too; the quantized ones here (their grid
+    // and statistics are the mesh's).
+    let float = step.is_none() || stats.is_none();
+    let prepared = (0..new_k).step_by(DELTA_BATCH).flat_map(|t0| {
+        (t0..new_k.min(t0 + DELTA_BATCH))
+            .into_par_iter()
+            .map(|t| {
+                let d = (bake.deltas)(pi, t);
+                if !float {
+                    return Prepared::Raw(d);
+                }
+                let mut enc = vec![("POSITION", buffer::encode_delta_vec3(&d.positions))];
+                for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
+                    if let Some(n) = unit {
+                        enc.push((key, buffer::encode_delta_vec3(n)));
+                    }
+                }
+                Prepared::Float(enc)
+            })
+            .collect::<Vec<_>>()
+    });
+    for prepared in prepared {
+        let entry = match (prepared, step, stats.as_deref_mut()) {
+            (Prepared::Raw(d), Some(step), Some(st)) => quantized_target(w, &d, step, to_scene, st),
+            (Prepared::Float(enc), _, _) => {
+                let mut entry = json!({});
+                for (key, e) in enc {
+                    entry[key] = json!(w.push_encoded_delta(e));
+                }
+                entry
+            }
+            (Prepared::Raw(_), _, _) => unreachable!("raw deltas only when quantizing"),
+        };
+        slot.push(entry);
+    }
+    slot
+}
+
+/// Writes one target's deltas as integers on the grid `step` (normals and tangents on
+/// their own grid where it is fine enough), updating `st`; returns the `targets` entry.
+fn quantized_target(
+    w: &mut BufferWriter,
+    d: &PrimitiveTarget,
+    step: f64,
+    to_scene: &Affine,
+    st: &mut quantize::Stats,
+) -> Value {
+    let (codes, err) = quantize::grid_codes(&d.positions, step, to_scene);
+    st.max_error_m = st.max_error_m.max(err);
+    st.bound_m = st.bound_m.max(quantize::corner_bound(step / 2.0, to_scene));
+    st.step_m = st
+        .step_m
+        .max(quantize::corner_bound(step, to_scene) / 3f64.sqrt());
+    let acc = w.push_delta_codes(&codes, false);
+    count_accessor(w.json, acc, st);
+    let mut entry = json!({ "POSITION": acc });
+    for (key, unit) in [("NORMAL", &d.normals), ("TANGENT", &d.tangents)] {
+        if let Some(n) = unit {
+            let acc = match quantize::unit_codes(n) {
+                Some((codes, err)) => {
+                    st.max_normal_error = st.max_normal_error.max(err);
+                    w.push_delta_codes(&codes, true)
+                }
+                None => w.push_delta_vec3(n),
+            };
+            count_accessor(w.json, acc, st);
+            entry[key] = json!(acc);
+        }
+    }
+    entry
+}
+
+/// The targets of primitive `p` that holds no part: `new_k` times one all-zero accessor
+/// (backed by the shared zeros, see `back_zero_accessors`).
+fn zero_targets(w: &mut BufferWriter, mesh_i: usize, p: usize, new_k: usize) -> Vec<Value> {
+    let pos_acc = w.json["meshes"][mesh_i]["primitives"][p]["attributes"]["POSITION"].as_u64();
+    let count = pos_acc
+        .and_then(|a| w.json["accessors"][a as usize]["count"].as_u64())
+        .unwrap_or(0);
+    let accessors = array_mut(w.json, "accessors");
+    accessors.push(json!({ "componentType": FLOAT, "count": count, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0] }));
+    let acc = accessors.len() - 1;
+    (0..new_k).map(|_| json!({ "POSITION": acc })).collect()
+}
+
+/// Appends `per_prim` to the primitives' `targets` of mesh `mesh_i`, which had `old_k`
+/// targets, and extends its default weights (ours at 0) and `extras.targetNames`
+/// (`names` appended to theirs).
+fn attach_targets(
+    json: &mut Value,
+    mesh_i: usize,
+    old_k: usize,
+    new_names: &[String],
+    per_prim: Vec<Vec<Value>>,
+) -> Result<(), String> {
+    let new_k = new_names.len();
     let accessor_names: Vec<Option<String>> = json["accessors"]
         .as_array()
         .map(|a| {
@@ -354,7 +404,7 @@ fn add_mesh_targets(
             .unwrap_or_else(|| format!("target_{i}"));
         names.push(json!(fallback));
     }
-    names.extend(bake.names.iter().map(|t| json!(t)));
+    names.extend(new_names.iter().map(|t| json!(t)));
     match mesh.get_mut("extras") {
         Some(Value::Object(extras)) => {
             extras.insert("targetNames".into(), Value::Array(names));
@@ -364,7 +414,7 @@ fn add_mesh_targets(
         }
         None => mesh["extras"] = json!({ "targetNames": names }),
     }
-    Ok(step)
+    Ok(())
 }
 
 /// Counts accessor `acc` as quantized (integer) or FLOAT in `st`.
