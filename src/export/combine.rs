@@ -224,37 +224,73 @@ fn unique(name: &str, seen: &mut std::collections::BTreeSet<String>) -> String {
 /// Every document of `parts` (character name, its document, in recipe order) in one;
 /// `name` names the scene.
 pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, String> {
-    let mut out = Map::new();
-    let mut bin: Vec<u8> = Vec::new();
-    let mut arrays: Vec<Vec<Value>> = vec![Vec::new(); ARRAYS.len()];
-    let mut lights: Vec<Value> = Vec::new();
-    let mut animations: Vec<Value> = Vec::new();
-    let mut used: Vec<Value> = Vec::new();
-    let mut required: Vec<Value> = Vec::new();
-    // (character, its extras, its roots in the combined node list)
-    let mut characters: Vec<(&str, Option<Value>, Vec<usize>)> = Vec::new();
-    let mut stats: Option<quantize::Stats> = None;
-
+    let mut c = Combined {
+        asset: None,
+        bin: Vec::new(),
+        arrays: vec![Vec::new(); ARRAYS.len()],
+        lights: Vec::new(),
+        animations: Vec::new(),
+        used: Vec::new(),
+        required: Vec::new(),
+        characters: Vec::new(),
+        stats: None,
+    };
     for &(character, doc) in parts {
-        let mut json = doc.json.clone();
-        for ext in json["extensionsUsed"].as_array().into_iter().flatten() {
-            let e = ext.as_str().unwrap_or("");
-            if !KNOWN_EXTENSIONS.contains(&e) {
-                return Err(format!(
-                    "character `{character}` uses the extension {e}, which output.combined cannot move into a shared file; bake one file per character"
-                ));
-            }
+        let json = doc.json.clone();
+        check_movable(character, &json)?;
+        c.append(character, json, doc);
+    }
+    let scene_nodes = c.character_roots();
+    Ok(c.finish(name, scene_nodes))
+}
+
+/// Fails when a character's document cannot be moved into a shared file: an extension
+/// whose indices are unknown, or an image that still refers to a file.
+fn check_movable(character: &str, json: &Value) -> Result<(), String> {
+    for ext in json["extensionsUsed"].as_array().into_iter().flatten() {
+        let e = ext.as_str().unwrap_or("");
+        if !KNOWN_EXTENSIONS.contains(&e) {
+            return Err(format!(
+                "character `{character}` uses the extension {e}, which output.combined cannot move into a shared file; bake one file per character"
+            ));
         }
-        for img in json["images"].as_array().into_iter().flatten() {
-            if img.get("uri").is_some() {
-                return Err(format!(
-                    "character `{character}`: an image still refers to a file (internal error: images are embedded)"
-                ));
-            }
+    }
+    for img in json["images"].as_array().into_iter().flatten() {
+        if img.get("uri").is_some() {
+            return Err(format!(
+                "character `{character}`: an image still refers to a file (internal error: images are embedded)"
+            ));
         }
+    }
+    Ok(())
+}
+
+/// The combined document as it is built, one character after another.
+struct Combined<'a> {
+    /// The first character's `asset`.
+    asset: Option<Value>,
+    bin: Vec<u8>,
+    /// The concatenated [`ARRAYS`], in that order.
+    arrays: Vec<Vec<Value>>,
+    lights: Vec<Value>,
+    animations: Vec<Value>,
+    used: Vec<Value>,
+    required: Vec<Value>,
+    /// (character, its extras, its roots in the combined node list)
+    characters: Vec<(&'a str, Option<Value>, Vec<usize>)>,
+    stats: Option<quantize::Stats>,
+}
+
+impl<'a> Combined<'a> {
+    /// Appends one character's document (`json`, a copy of `doc`'s): its buffer, its
+    /// arrays with their indices moved and its names prefixed, its extensions, animations
+    /// and quantization statistics.
+    fn append(&mut self, character: &'a str, mut json: Value, doc: &Document) {
+        let bin = &mut self.bin;
         while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
+        let arrays = &self.arrays;
         let len = |k: &str| arrays[ARRAYS.iter().position(|a| *a == k).expect("listed")].len();
         let off = Offsets {
             accessors: len("accessors"),
@@ -267,7 +303,7 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
             samplers: len("samplers"),
             skins: len("skins"),
             cameras: len("cameras"),
-            lights: lights.len(),
+            lights: self.lights.len(),
             bin: bin.len(),
         };
         bin.extend_from_slice(&doc.bin);
@@ -283,7 +319,7 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
         };
         items(&mut json, "nodes").for_each(prefix);
         items(&mut json, "meshes").for_each(prefix);
-        for (slot, key) in arrays.iter_mut().zip(ARRAYS) {
+        for (slot, key) in self.arrays.iter_mut().zip(ARRAYS) {
             if let Some(Value::Array(a)) = json.get_mut(*key).map(Value::take) {
                 slot.extend(a);
             }
@@ -292,11 +328,11 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
             .pointer_mut("/extensions/KHR_lights_punctual/lights")
             .map(Value::take)
         {
-            lights.extend(l);
+            self.lights.extend(l);
         }
         for (list, key) in [
-            (&mut used, "extensionsUsed"),
-            (&mut required, "extensionsRequired"),
+            (&mut self.used, "extensionsUsed"),
+            (&mut self.required, "extensionsRequired"),
         ] {
             for e in json[key].as_array().into_iter().flatten() {
                 if !list.contains(e) {
@@ -304,11 +340,31 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
                 }
             }
         }
-        // Animations: joined by name with the first one of that name this character has
-        // not joined yet (so a character's own two animations of one name stay two).
+        self.join_animations(&mut json);
+        if let Some(q) = &doc.quantization {
+            let s = self.stats.get_or_insert_with(quantize::Stats::default);
+            s.step_m = s.step_m.max(q.step_m);
+            s.bound_m = s.bound_m.max(q.bound_m);
+            s.max_error_m = s.max_error_m.max(q.max_error_m);
+            s.max_normal_error = s.max_normal_error.max(q.max_normal_error);
+            s.quantized_accessors += q.quantized_accessors;
+            s.float_accessors += q.float_accessors;
+        }
+        if self.asset.is_none() {
+            self.asset = Some(json["asset"].clone());
+        }
+        self.characters
+            .push((character, json.get("extras").cloned(), roots));
+    }
+
+    /// Takes one character's animations (indices already moved): each is joined by name
+    /// with the first one of that name this character has not joined yet (so a
+    /// character's own two animations of one name stay two), else appended.
+    fn join_animations(&mut self, json: &mut Value) {
+        let animations = &mut self.animations;
         let first_new = animations.len();
         let mut joined: Vec<usize> = Vec::new();
-        for mut a in items(&mut json, "animations").map(Value::take) {
+        for mut a in items(json, "animations").map(Value::take) {
             let target = a["name"].as_str().and_then(|n| {
                 (0..first_new).find(|&i| animations[i]["name"] == n && !joined.contains(&i))
             });
@@ -327,72 +383,72 @@ pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, Stri
                 }
             }
         }
-        if let Some(q) = &doc.quantization {
-            let s = stats.get_or_insert_with(quantize::Stats::default);
-            s.step_m = s.step_m.max(q.step_m);
-            s.bound_m = s.bound_m.max(q.bound_m);
-            s.max_error_m = s.max_error_m.max(q.max_error_m);
-            s.max_normal_error = s.max_normal_error.max(q.max_normal_error);
-            s.quantized_accessors += q.quantized_accessors;
-            s.float_accessors += q.float_accessors;
-        }
-        if out.is_empty() {
-            out.insert("asset".into(), json["asset"].clone());
-        }
-        characters.push((character, json.get("extras").cloned(), roots));
     }
 
-    // One root node per character, then names made unique (roots first: they keep theirs).
-    let nodes_at = ARRAYS.iter().position(|a| *a == "nodes").expect("listed");
-    let mut scene_nodes = Vec::new();
-    for (character, extras, roots) in &characters {
-        let mut root = json!({ "name": character, "children": roots });
-        if let Some(e) = extras {
-            root["extras"] = e.clone();
+    /// Adds one root node per character, then makes node names unique (roots first: they
+    /// keep theirs); returns the roots' indices, the scene's nodes.
+    fn character_roots(&mut self) -> Vec<usize> {
+        let nodes_at = ARRAYS.iter().position(|a| *a == "nodes").expect("listed");
+        let nodes = &mut self.arrays[nodes_at];
+        let mut scene_nodes = Vec::new();
+        for (character, extras, roots) in &self.characters {
+            let mut root = json!({ "name": character, "children": roots });
+            if let Some(e) = extras {
+                root["extras"] = e.clone();
+            }
+            scene_nodes.push(nodes.len());
+            nodes.push(root);
         }
-        scene_nodes.push(arrays[nodes_at].len());
-        arrays[nodes_at].push(root);
-    }
-    let mut seen = std::collections::BTreeSet::new();
-    let count = arrays[nodes_at].len();
-    for i in (count - characters.len()..count).chain(0..count - characters.len()) {
-        let node = &mut arrays[nodes_at][i];
-        if let Some(n) = node["name"].as_str().map(str::to_string) {
-            node["name"] = json!(unique(&n, &mut seen));
+        let mut seen = std::collections::BTreeSet::new();
+        let count = nodes.len();
+        let chars = self.characters.len();
+        for i in (count - chars..count).chain(0..count - chars) {
+            let node = &mut nodes[i];
+            if let Some(n) = node["name"].as_str().map(str::to_string) {
+                node["name"] = json!(unique(&n, &mut seen));
+            }
         }
+        scene_nodes
     }
 
-    for (key, a) in ARRAYS.iter().zip(arrays) {
-        if !a.is_empty() {
-            out.insert((*key).into(), Value::Array(a));
+    /// The combined document, with one scene named `name` holding `scene_nodes`.
+    fn finish(self, name: &str, scene_nodes: Vec<usize>) -> Document {
+        let mut out = Map::new();
+        if let Some(asset) = self.asset {
+            out.insert("asset".into(), asset);
         }
-    }
-    if !animations.is_empty() {
-        out.insert("animations".into(), Value::Array(animations));
-    }
-    if !lights.is_empty() {
+        for (key, a) in ARRAYS.iter().zip(self.arrays) {
+            if !a.is_empty() {
+                out.insert((*key).into(), Value::Array(a));
+            }
+        }
+        if !self.animations.is_empty() {
+            out.insert("animations".into(), Value::Array(self.animations));
+        }
+        if !self.lights.is_empty() {
+            out.insert(
+                "extensions".into(),
+                json!({ "KHR_lights_punctual": { "lights": self.lights } }),
+            );
+        }
+        if !self.used.is_empty() {
+            out.insert("extensionsUsed".into(), Value::Array(self.used));
+        }
+        if !self.required.is_empty() {
+            out.insert("extensionsRequired".into(), Value::Array(self.required));
+        }
+        out.insert("scene".into(), json!(0));
         out.insert(
-            "extensions".into(),
-            json!({ "KHR_lights_punctual": { "lights": lights } }),
+            "scenes".into(),
+            json!([{ "name": name, "nodes": scene_nodes }]),
         );
+        out.insert("buffers".into(), json!([{ "byteLength": self.bin.len() }]));
+        Document {
+            json: Value::Object(out),
+            bin: self.bin,
+            quantization: self.stats,
+        }
     }
-    if !used.is_empty() {
-        out.insert("extensionsUsed".into(), Value::Array(used));
-    }
-    if !required.is_empty() {
-        out.insert("extensionsRequired".into(), Value::Array(required));
-    }
-    out.insert("scene".into(), json!(0));
-    out.insert(
-        "scenes".into(),
-        json!([{ "name": name, "nodes": scene_nodes }]),
-    );
-    out.insert("buffers".into(), json!([{ "byteLength": bin.len() }]));
-    Ok(Document {
-        json: Value::Object(out),
-        bin,
-        quantization: stats,
-    })
 }
 
 #[cfg(test)]
