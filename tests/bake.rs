@@ -1147,3 +1147,31 @@ fn the_incompressible_skin_is_on_for_keyshapes_off_for_frames_and_told_for_basis
         warned.warnings
     );
 }
+
+#[test]
+fn a_clean_error_names_the_clip_and_keeps_the_stage_error_as_its_source() {
+    let dir = temp_dir("clean-error-source");
+    let recipe = demo_recipe(&dir, &[("frames: [240, 309]", "frames: [240, 99999]")]);
+    let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+    let err = bake::bake(&plan).unwrap_err();
+    assert!(
+        matches!(&err, facebake::Error::Clean { clip, .. } if clip == "happiness"),
+        "{err:?}"
+    );
+    let source = std::error::Error::source(&err).expect("the clean stage's error");
+    assert_eq!(
+        source.downcast_ref::<facebake::clean::CleanError>(),
+        Some(&facebake::clean::CleanError::FramesOutside {
+            first: 240,
+            last: 99999,
+            total: 450
+        })
+    );
+    assert!(
+        err.to_string().starts_with(
+            "clip `happiness`: frames [240, 99999] are outside the file, which has 450 frames"
+        ),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists(), "nothing is written");
+}

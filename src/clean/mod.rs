@@ -16,6 +16,10 @@
 //!    and frames), `hold` (the nearest recorded sample of that marker), or `drop` (the frame
 //!    is left out of the clip). Never silently.
 
+mod error;
+
+pub use error::CleanError;
+
 use crate::core::geom::{self, V3};
 use crate::io::mocap::{MarkerClip, Units};
 
@@ -193,7 +197,7 @@ pub fn to_gltf_axes(p: V3, up: UpAxis) -> V3 {
 }
 
 /// Cleans `clip`. Errors are plain messages; the caller adds the clip and file.
-pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String> {
+pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, CleanError> {
     let total = clip.frame_count();
     let (first, last) = check_frames(total, opts)?;
     let (units, mut report) = units(clip, opts)?;
@@ -209,11 +213,9 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
     let neutral_row = neutral_row(&data, opts.neutral, &mut report)?;
     let neutral: Vec<V3> = (0..cols.len())
         .map(|k| {
-            data[neutral_row][k].ok_or_else(|| {
-                format!(
-                    "marker `{}` is missing in the neutral frame {neutral_row}",
-                    opts.markers[k]
-                )
+            data[neutral_row][k].ok_or_else(|| CleanError::MissingInNeutral {
+                marker: opts.markers[k].clone(),
+                frame: neutral_row,
             })
         })
         .collect::<Result<_, _>>()?;
@@ -247,37 +249,30 @@ pub fn clean(clip: &MarkerClip, opts: &CleanOptions) -> Result<CleanClip, String
 
 /// The clip's inclusive row range; fails when it or the neutral frame is outside the
 /// file, or the range has fewer than 2 frames.
-fn check_frames(total: usize, opts: &CleanOptions) -> Result<(usize, usize), String> {
+fn check_frames(total: usize, opts: &CleanOptions) -> Result<(usize, usize), CleanError> {
     let (first, last) = opts.frames.unwrap_or((0, total.saturating_sub(1)));
     if last >= total {
-        return Err(format!(
-            "frames [{first}, {last}] are outside the file, which has {total} frames (rows 0..={})",
-            total.saturating_sub(1)
-        ));
+        return Err(CleanError::FramesOutside { first, last, total });
     }
     if last < first + 1 {
-        return Err(format!(
-            "frames [{first}, {last}]: a clip needs at least 2 frames"
-        ));
+        return Err(CleanError::TooFewFrames { first, last });
     }
     if let NeutralSpec::Frame(n) | NeutralSpec::Within(_, n) = opts.neutral
         && n >= total
     {
-        return Err(format!(
-            "neutral frame {n} is outside the file, which has {total} frames"
-        ));
+        return Err(CleanError::NeutralOutside { frame: n, total });
     }
     Ok((first, last))
 }
 
 /// The units (the file's, else the recipe's) and a report that says which; a recipe
 /// that disagrees with the file is a warning.
-fn units(clip: &MarkerClip, opts: &CleanOptions) -> Result<(Units, CleanReport), String> {
+fn units(clip: &MarkerClip, opts: &CleanOptions) -> Result<(Units, CleanReport), CleanError> {
     let (units, units_from) = match (clip.units, opts.units) {
         (Some(u), _) => (u, "file"),
         (None, Some(u)) => (u, "recipe"),
         (None, None) => {
-            return Err("the file does not state its units; set `units` (mm, cm or m) on the expression set".into());
+            return Err(CleanError::NoUnits);
         }
     };
     let mut report = CleanReport {
@@ -314,15 +309,16 @@ fn marker_data(
     clip: &MarkerClip,
     opts: &CleanOptions,
     units: Units,
-) -> Result<(Vec<usize>, MarkerData), String> {
+) -> Result<(Vec<usize>, MarkerData), CleanError> {
     let mut cols = Vec::with_capacity(opts.markers.len());
     for name in opts.markers {
-        cols.push(clip.marker_index(name).ok_or_else(|| {
-            format!(
-                "marker `{name}` is not in the file (it has: {})",
-                clip.names.join(", ")
-            )
-        })?);
+        cols.push(
+            clip.marker_index(name)
+                .ok_or_else(|| CleanError::NotInFile {
+                    marker: name.clone(),
+                    file_markers: clip.names.clone(),
+                })?,
+        );
     }
     let m_file = clip.names.len();
     let to_m = units.to_m();
@@ -406,7 +402,7 @@ fn neutral_row(
     data: &[Vec<Option<V3>>],
     spec: NeutralSpec,
     report: &mut CleanReport,
-) -> Result<usize, String> {
+) -> Result<usize, CleanError> {
     let neutral_row = match spec {
         NeutralSpec::Frame(n) => {
             report.neutral_from = "recipe".into();
@@ -414,16 +410,12 @@ fn neutral_row(
         }
         NeutralSpec::Auto => {
             report.neutral_from = "auto".into();
-            auto_neutral(data)
-                .ok_or("`neutral_frame: auto` found no frame where every marker is recorded")?
+            auto_neutral(data).ok_or(CleanError::NoNeutral)?
         }
         NeutralSpec::Within(a, b) => {
             report.neutral_from = format!("auto within rows {a}..={b}");
-            a + auto_neutral(&data[a..=b]).ok_or_else(|| {
-                format!(
-                    "the neutral clip (rows {a}..={b}) has no frame where every marker is recorded"
-                )
-            })?
+            a + auto_neutral(&data[a..=b])
+                .ok_or(CleanError::NoNeutralWithin { first: a, last: b })?
         }
     };
     report.neutral_frame = neutral_row;
@@ -500,7 +492,7 @@ fn kept_frames(
     data: &[Vec<Option<V3>>],
     (first, last): (usize, usize),
     report: &mut CleanReport,
-) -> Result<(Vec<usize>, Vec<Vec<V3>>), String> {
+) -> Result<(Vec<usize>, Vec<Vec<V3>>), CleanError> {
     let mut rows = Vec::with_capacity(last - first + 1);
     let mut frames = Vec::with_capacity(last - first + 1);
     let mut unfilled: Vec<(usize, usize)> = Vec::new(); // (marker, row)
@@ -518,10 +510,9 @@ fn kept_frames(
                         .map(|g| sample(clip, cols[k], g, to_m, opts.up_axis));
                     report.held_samples += 1;
                     if row[k].is_none() {
-                        return Err(format!(
-                            "marker `{}` is never recorded in the file",
-                            opts.markers[k]
-                        ));
+                        return Err(CleanError::NeverRecorded {
+                            marker: opts.markers[k].clone(),
+                        });
                     }
                 }
                 Unfillable::Drop => keep = false,
@@ -544,18 +535,18 @@ fn kept_frames(
     if let Some(&(k, f0)) = unfilled.first() {
         let name = &opts.markers[k];
         let rows_of_k: Vec<usize> = unfilled.iter().filter(|u| u.0 == k).map(|u| u.1).collect();
-        return Err(format!(
-            "marker `{name}` is missing at {} from row {f0} to {} that neither interpolation (gaps up to {} frames) nor the rigid group of its neighbours can fill; set `gaps: {{ unfillable: hold }}` or `drop`, or choose other frames",
-            crate::core::text::count(rows_of_k.len(), "frame"),
-            rows_of_k.last().expect("non-empty"),
-            opts.gaps.max_interpolate
-        ));
+        return Err(CleanError::Unfillable {
+            marker: name.clone(),
+            frames: rows_of_k.len(),
+            from: f0,
+            to: *rows_of_k.last().expect("non-empty"),
+            max_interpolate: opts.gaps.max_interpolate,
+        });
     }
     if frames.len() < 2 {
-        return Err(format!(
-            "only {} left after dropping unfillable ones; a clip needs at least 2",
-            crate::core::text::count(frames.len(), "frame")
-        ));
+        return Err(CleanError::TooFewLeft {
+            frames: frames.len(),
+        });
     }
     report.frames = frames.len();
     Ok((rows, frames))
@@ -586,7 +577,7 @@ fn stabilize(
     rows: &[usize],
     frames: &mut [Vec<V3>],
     report: &mut CleanReport,
-) -> Result<Vec<geom::Similarity>, String> {
+) -> Result<Vec<geom::Similarity>, CleanError> {
     let mut head = Vec::new();
     let idx: Vec<usize> = opts
         .stable_markers
@@ -595,19 +586,19 @@ fn stabilize(
             opts.markers
                 .iter()
                 .position(|n| n == s)
-                .ok_or_else(|| format!("stable marker `{s}` is not among the clip's markers"))
+                .ok_or_else(|| CleanError::StableNotKept { marker: s.clone() })
         })
         .collect::<Result<_, _>>()?;
     let target: Vec<V3> = idx.iter().map(|&k| neutral[k]).collect();
     // The fits are independent: computed in parallel, used in frame order (the first
     // failing frame is the error).
-    let fits: Vec<Result<(geom::Similarity, f64), String>> = frames
+    let fits: Vec<Result<(geom::Similarity, f64), CleanError>> = frames
         .par_iter()
         .zip(rows)
         .map(|(frame, &row)| {
             let from: Vec<V3> = idx.iter().map(|&k| frame[k]).collect();
             let fit = geom::fit_transform(&from, &target, false)
-                .map_err(|e| format!("head stabilization at frame {row}: stable markers: {e}"))?;
+                .map_err(|source| CleanError::Stabilization { row, source })?;
             let rms_mm = fit.rms_residual(&from, &target) * 1e3;
             Ok((fit, rms_mm))
         })
@@ -865,8 +856,13 @@ mod tests {
         };
         let e = clean(&clip, &opts(&names, strict)).unwrap_err();
         assert!(
-            e.contains("marker `c`") && e.contains("row 40 to 49"),
-            "{e}"
+            matches!(&e, CleanError::Unfillable { marker, from: 40, to: 49, .. } if marker == "c"),
+            "{e:?}"
+        );
+        let text = e.to_string();
+        assert!(
+            text.contains("marker `c`") && text.contains("row 40 to 49"),
+            "{text}"
         );
         let drop = GapOptions {
             unfillable: Unfillable::Drop,

@@ -3,6 +3,11 @@
 
 use std::path::PathBuf;
 
+/// A stage's own typed error (`clean::CleanError`, `solve::SolveError`, …) carried as the
+/// source of an [`Error`]: its message is the stage's, and `source()` reaches it. Boxed
+/// because this layer sits below the stages that define them.
+pub type StageError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Errors of every stage. `main` prints them with `{}` and picks the exit code from
 /// [`Error::is_usage`].
 #[derive(Debug, thiserror::Error)]
@@ -54,13 +59,25 @@ pub enum Error {
         message: String,
     },
 
-    /// Cleaning a clip failed (gaps that cannot be filled, a degenerate stabilization...).
-    #[error("clip `{clip}`: {message}")]
-    Clean { clip: String, message: String },
+    /// Cleaning a clip failed (gaps that cannot be filled, a degenerate stabilization...):
+    /// the clean stage's error, with the clip's file and recipe key.
+    #[error("clip `{clip}`: {source} (file {}, recipe key {key})", file.display())]
+    Clean {
+        clip: String,
+        file: PathBuf,
+        key: String,
+        #[source]
+        source: StageError,
+    },
 
-    /// The deformation system could not be built or factored.
-    #[error("character `{character}`: {message}")]
-    Solve { character: String, message: String },
+    /// The deformation system could not be built or factored, or the solved targets could
+    /// not be formed: the stage's error (a `SolveError`, an RBF or basis error...).
+    #[error("character `{character}`: {source}")]
+    Solve {
+        character: String,
+        #[source]
+        source: StageError,
+    },
 
     /// Several problems, each on its own line (what `check` and a bake list at once).
     #[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
@@ -113,6 +130,14 @@ impl Error {
             all.remove(0)
         } else {
             Error::Many(all)
+        }
+    }
+
+    /// A stage's error (or message) while solving `character`.
+    pub fn solve(character: &str, source: impl Into<StageError>) -> Self {
+        Error::Solve {
+            character: character.to_string(),
+            source: source.into(),
         }
     }
 

@@ -101,10 +101,7 @@ pub(super) fn finish(
 }
 
 fn solve_err(ch: &CharacterPlan, message: String) -> Error {
-    Error::Solve {
-        character: ch.name.clone(),
-        message,
-    }
+    Error::solve(&ch.name, message)
 }
 
 /// Each clip's apex (found, or the recipe's frame) and its largest constraint residual:

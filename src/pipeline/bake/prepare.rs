@@ -319,14 +319,17 @@ pub(super) fn missing_markers(
     mapped.chain(stable).collect()
 }
 
-pub(super) fn clean_error(cp: &crate::pipeline::recipe::plan::ClipPlan, message: String) -> Error {
+/// A clip that could not be cleaned or aligned: the stage's error with the clip's file and
+/// recipe key.
+pub(super) fn clean_error(
+    cp: &crate::pipeline::recipe::plan::ClipPlan,
+    e: impl Into<crate::core::error::StageError>,
+) -> Error {
     Error::Clean {
         clip: cp.name.clone(),
-        message: format!(
-            "{message} (file {}, recipe key {})",
-            cp.file.display(),
-            cp.key
-        ),
+        file: cp.file.clone(),
+        key: cp.key.clone(),
+        source: e.into(),
     }
 }
 
@@ -352,7 +355,6 @@ pub(super) fn place_clips(
     let mut mirrored: Vec<(&str, AlignReport)> = Vec::new();
     for (&ci, cleaned) in ch.clips.iter().zip(cleaned) {
         let cp = &plan.clips[ci];
-        let clean_err = |message: String| clean_error(cp, message);
         let source = &files[&file_key(cp)];
         let cleaned = match cleaned {
             Ok(c) => c,
@@ -366,7 +368,7 @@ pub(super) fn place_clips(
         let (xf, align) = match retarget::align(&neutral, target_points, plan.solve.align) {
             Ok(a) => a,
             Err(e) => {
-                problems.push(clean_err(e));
+                problems.push(clean_error(cp, e));
                 continue;
             }
         };
@@ -391,7 +393,7 @@ pub(super) fn place_clips(
                         Some(rs)
                     }
                     Err(e) => {
-                        problems.push(clean_err(e));
+                        problems.push(clean_error(cp, e));
                         continue;
                     }
                 }

@@ -33,9 +33,9 @@ pub(super) struct Solver {
 }
 
 pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solver> {
-    let solve_err = |message: String| Error::Solve {
+    let solve_err = |e: crate::core::error::StageError| Error::Solve {
         character: ch.name.clone(),
-        message,
+        source: e,
     };
     let mesh = &target.asset.mesh;
     let features = &target.features;
@@ -74,7 +74,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                 &setup,
                 plan.solve.unconstrained,
             )
-            .map_err(|e| solve_err(e.to_string()))?;
+            .map_err(|e| solve_err(e.into()))?;
             let deformer = built.deformer;
             let st = &deformer.stats;
             factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
@@ -148,7 +148,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
         }
         Method::Rbf => {
             let b = rbf::response_basis(&mesh.positions, &target_points, plan.solve.rbf_kernel)
-                .map_err(|e| solve_err(e.to_string()))?;
+                .map_err(|e| solve_err(e.into()))?;
             factor_s = t.elapsed().as_secs_f64();
             b
         }

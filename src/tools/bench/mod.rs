@@ -601,10 +601,7 @@ fn load_case(dir: &Path) -> Result<Case> {
 pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
     let scheme = scheme_of(opts)?;
     let case_name = opts.case.display().to_string();
-    let solve_err = |message: String| Error::Solve {
-        character: case_name.clone(),
-        message,
-    };
+    let solve_err = |message: String| Error::solve(&case_name, message);
 
     let whole = Probe::now();
     let t_start = Instant::now();

@@ -317,9 +317,9 @@ pub fn run(
     };
     let solved = capture.solve_methods()?;
     let Some(first) = solved.iter().find_map(|(_, b)| b.as_ref().ok()) else {
-        return Err(Error::Solve {
-            character: r.name.clone().unwrap_or_default(),
-            message: format!(
+        return Err(Error::solve(
+            &r.name.clone().unwrap_or_default(),
+            format!(
                 "every method failed: {}",
                 solved
                     .iter()
@@ -327,7 +327,7 @@ pub fn run(
                     .collect::<Vec<_>>()
                     .join("; ")
             ),
-        });
+        ));
     };
     let sheet = sheet_of(first, &solved);
     let name = r.name.clone().unwrap_or_else(|| first.report.name.clone());
@@ -629,10 +629,8 @@ fn write_outputs(
             yaw_deg: s.yaw_deg,
             pitch_deg: s.pitch_deg,
         };
-        let img = capture_sheet::draw(sheet, &opts).map_err(|message| Error::Solve {
-            character: name.to_string(),
-            message,
-        })?;
+        let img =
+            capture_sheet::draw(sheet, &opts).map_err(|message| Error::solve(name, message))?;
         let p = redirect(&s.path);
         crate::tools::preview::write_png(&p, &img)?;
         written.push(p);

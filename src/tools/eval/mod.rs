@@ -132,10 +132,7 @@ pub fn run(recipe_path: &Path, opts: &RunOptions) -> Result<RunOutput> {
         far_mm: plan.far_mm,
         keep,
     };
-    let ev = evaluate(&input).map_err(|message| Error::Solve {
-        character: plan.name.clone(),
-        message,
-    })?;
+    let ev = evaluate(&input).map_err(|message| Error::solve(&plan.name, message))?;
     let mut written = Vec::new();
     let out_dir = opts.out_dir.as_deref();
 
@@ -302,13 +299,8 @@ pub fn place_markers(recipe_path: &Path, out_dir: Option<&Path>) -> Result<(Path
             crate::core::geom::scale(clip.positions[idx], units.to_m()),
         ));
     }
-    let placement =
-        place::place(&mesh, &landmarks, &capture, pl.sigma_mm * 1e-3).map_err(|message| {
-            Error::Solve {
-                character: plan.name.clone(),
-                message: format!("placing markers: {message}"),
-            }
-        })?;
+    let placement = place::place(&mesh, &landmarks, &capture, pl.sigma_mm * 1e-3)
+        .map_err(|message| Error::solve(&plan.name, format!("placing markers: {message}")))?;
     let file_name = |p: &Path| {
         p.file_name()
             .map(|f| f.to_string_lossy().into_owned())
