@@ -858,9 +858,11 @@ impl Factor {
     }
 }
 
-/// Lower triangle of `A = LᵀL + Σ_k w_k² s_k s_kᵀ`, CSC, built column by column
-/// (Gustavson): `A[:, j] = Σ_r L[r, j] L[r, :]ᵀ + constraint terms`.
-fn normal_matrix_lower(
+/// Lower triangle of `A = LᵀL + Σ_k w_k² s_k s_kᵀ` (+ `diag_extra` on the diagonal, + the
+/// tension's membrane term), CSC, built column by column (Gustavson):
+/// `A[:, j] = Σ_r L[r, j] L[r, :]ᵀ + constraint terms`. Also what `bench` times faer's
+/// lower-level factorization on.
+pub fn normal_matrix_lower(
     lap: &Laplacian,
     constraints: &[Constraint],
     diag_extra: &[f64],

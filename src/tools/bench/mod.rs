@@ -1095,73 +1095,6 @@ fn normal_eq_residual<'a>(
 
 // ------------------------------------------------------------------ direct solver
 
-/// Lower triangle of `A = LᵀL + Σ w² s sᵀ` (CSC), assembled like `solve.rs` does.
-fn normal_matrix_lower(
-    lap: &laplacian::Laplacian,
-    constraints: &[Constraint],
-) -> faer::sparse::SparseColMat<usize, f64> {
-    let n = lap.n;
-    let mut ptr = vec![0usize; n + 1];
-    for &j in &lap.col {
-        ptr[j as usize + 1] += 1;
-    }
-    for j in 0..n {
-        ptr[j + 1] += ptr[j];
-    }
-    let mut fill = ptr.clone();
-    let (mut t_row, mut t_val) = (vec![0usize; lap.col.len()], vec![0.0; lap.col.len()]);
-    for r in 0..n {
-        for k in lap.row_ptr[r]..lap.row_ptr[r + 1] {
-            let j = lap.col[k] as usize;
-            t_row[fill[j]] = r;
-            t_val[fill[j]] = lap.val[k];
-            fill[j] += 1;
-        }
-    }
-    let mut touching: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    for (k, c) in constraints.iter().enumerate() {
-        for &(v, b) in &c.stencil {
-            touching[v as usize].push((k, b));
-        }
-    }
-    let (mut acc, mut seen) = (vec![0.0; n], vec![usize::MAX; n]);
-    let (mut col_ptr, mut row_idx, mut vals) = (vec![0usize], Vec::new(), Vec::new());
-    let mut rows: Vec<usize> = Vec::new();
-    for j in 0..n {
-        rows.clear();
-        let mut add = |i: usize, x: f64, rows: &mut Vec<usize>| {
-            if i >= j {
-                if seen[i] != j {
-                    seen[i] = j;
-                    acc[i] = 0.0;
-                    rows.push(i);
-                }
-                acc[i] += x;
-            }
-        };
-        for t in ptr[j]..ptr[j + 1] {
-            let (r, lrj) = (t_row[t], t_val[t]);
-            for k in lap.row_ptr[r]..lap.row_ptr[r + 1] {
-                add(lap.col[k] as usize, lrj * lap.val[k], &mut rows);
-            }
-        }
-        for &(k, bj) in &touching[j] {
-            let c = &constraints[k];
-            for &(v, bv) in &c.stencil {
-                add(v as usize, c.weight * c.weight * bj * bv, &mut rows);
-            }
-        }
-        rows.sort_unstable();
-        for &i in &rows {
-            row_idx.push(i);
-            vals.push(acc[i]);
-        }
-        col_ptr.push(row_idx.len());
-    }
-    let symbolic = faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-    faer::sparse::SparseColMat::new(symbolic, vals)
-}
-
 /// Refactors A with faer's lower-level API and times the triangular solves with reused
 /// buffers. `disp` and `reference` are the triangular subset and its `solve_frame` results.
 fn run_direct(
@@ -1177,7 +1110,7 @@ fn run_direct(
 
     let lap =
         laplacian::assemble(scheme, &case.welded, &case.triangles).map_err(|e| e.to_string())?;
-    let a = normal_matrix_lower(&lap, constraints);
+    let a = crate::solve::normal_matrix_lower(&lap, constraints, &vec![0.0; lap.n], 0.0);
     let n = lap.n;
     let t0 = Instant::now();
     // The bake's ordering (src/solve/ordering.rs).
