@@ -355,9 +355,9 @@ fn a_map_from_gltf_nodes_reads_through_parented_scaled_rotated_nodes() {
     let rig = json!({ "name": "Rig", "translation": [0.3, 1.2, -0.5], "rotation": [0.0, 0.3826834, 0.0, 0.9238795], "scale": [2.0, 2.0, 2.0] });
     let head = json!({ "name": "Head", "mesh": 0, "rotation": [0.2588190, 0.0, 0.0, 0.9659258], "scale": [1.0, 1.5, 0.8], "translation": [0.0, 0.1, 0.0] });
     let group = json!({ "name": "Markers", "rotation": [0.0, 0.0, 0.5, 0.8660254], "scale": [0.5, 0.5, 0.5], "translation": [0.01, -0.02, 0.03] });
-    let w_rig = local(&rig);
-    let w_head = local(&head).then(&w_rig);
-    let w_group = local(&group).then(&w_rig);
+    let w_rig = local(&rig).unwrap();
+    let w_head = local(&head).unwrap().then(&w_rig);
+    let w_group = local(&group).unwrap().then(&w_rig);
     let to_group: Affine = w_group.inverse().unwrap();
     let mut nodes = vec![rig, head, group];
     let mut children = Vec::new();

@@ -109,7 +109,7 @@ fn prim<'a>(all: &'a [PrimData], material: &str) -> &'a PrimData {
 
 /// Mesh → scene transform of each primitive's node (Head for mesh 0, Eyes for mesh 1).
 fn to_scene(json: &serde_json::Value, mesh: usize) -> Affine {
-    transform::world_transforms(json)[mesh + 1]
+    transform::world_transforms(json).unwrap()[mesh + 1]
 }
 
 fn max_norm<'a>(v: impl Iterator<Item = &'a V3>) -> f64 {

@@ -33,21 +33,8 @@ pub fn to_target(head: &[Similarity], xf: &Similarity) -> Vec<Similarity> {
 
 /// A node's local transform as a similarity (uniform scale), from `matrix` or TRS.
 pub fn node_transform(node: &Value) -> Result<Similarity, String> {
-    let floats = |key: &str, n: usize| -> Result<Option<Vec<f64>>, String> {
-        match node.get(key) {
-            None => Ok(None),
-            Some(v) => {
-                let a: Option<Vec<f64>> = v
-                    .as_array()
-                    .map(|a| a.iter().filter_map(Value::as_f64).collect());
-                match a {
-                    Some(a) if a.len() == n => Ok(Some(a)),
-                    _ => Err(format!("its `{key}` is not {n} numbers")),
-                }
-            }
-        }
-    };
-    if let Some(m) = floats("matrix", 16)? {
+    let fields = crate::io::mesh::transform::node_fields(node)?;
+    if let Some(m) = fields.matrix {
         // Column-major 4×4.
         let cols: [V3; 3] = [[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]];
         let s = geom::norm(cols[0]);
@@ -72,9 +59,7 @@ pub fn node_transform(node: &Value) -> Result<Similarity, String> {
             translation: [m[12], m[13], m[14]],
         });
     }
-    let t = floats("translation", 3)?.unwrap_or(vec![0.0; 3]);
-    let q = floats("rotation", 4)?.unwrap_or(vec![0.0, 0.0, 0.0, 1.0]);
-    let s = floats("scale", 3)?.unwrap_or(vec![1.0; 3]);
+    let (t, q, s) = (fields.translation, fields.rotation, fields.scale);
     if (s[0] - s[1]).abs() > 1e-9 * s[0].abs() || (s[0] - s[2]).abs() > 1e-9 * s[0].abs() {
         return Err(format!(
             "its scale {s:?} is not uniform, so a rigid head motion cannot be written as its TRS"
@@ -161,6 +146,11 @@ mod tests {
         assert!(geom::dist(s.apply([1.0, 0.0, 0.0]), [5.0, 2.0, 0.0]) < 1e-12);
         let bad = json!({ "scale": [1.0, 2.0, 1.0] });
         assert!(node_transform(&bad).unwrap_err().contains("not uniform"));
+        // The fields are decoded as the mesh loader decodes them (io::mesh::transform).
+        assert_eq!(
+            node_transform(&json!({ "scale": 2.0 })).unwrap_err(),
+            "its `scale` is not 3 numbers"
+        );
         // Keys compose the node with the pose and keep quaternions in one hemisphere.
         let poses: Vec<Similarity> = (0..8)
             .map(|i| Similarity {

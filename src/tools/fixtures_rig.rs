@@ -319,7 +319,8 @@ pub fn rig_document(transformed: bool) -> export::Document {
         "nodes": nodes,
         "buffers": [{ "byteLength": 0 }],
     });
-    let world = transform::world_transforms(&json);
+    let world =
+        transform::world_transforms(&json).expect("the rig's node transforms are well formed");
     let inv = |n: usize| world[n].inverse().expect("invertible node transforms");
     let materials: Vec<Value> = HEAD_MATERIALS
         .iter()

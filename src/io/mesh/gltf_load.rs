@@ -257,7 +257,7 @@ fn from_document(
         .map_err(|e| mesh_err(format!("bad glTF JSON: {e}")))?;
     let doc =
         gltf::Document::from_json(root).map_err(|e| mesh_err(format!("invalid glTF: {e:?}")))?;
-    let world = transform::world_transforms(&json);
+    let world = transform::world_transforms(&json).map_err(mesh_err)?;
     let picked = pick_parts(&doc, select).map_err(mesh_err)?;
 
     let mut parts = Vec::new();

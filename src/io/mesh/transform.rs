@@ -85,29 +85,56 @@ pub fn invert3(a: &M3) -> Option<M3> {
     Some(inv)
 }
 
+/// A node's transform as glTF stores it, checked: a present `matrix` is 16 numbers
+/// (column-major), a present `translation`, `rotation` (`[x, y, z, w]`) or `scale` 3, 4
+/// or 3 numbers; absent parts are the identity's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeFields {
+    pub matrix: Option<[f64; 16]>,
+    pub translation: V3,
+    pub rotation: [f64; 4],
+    pub scale: V3,
+}
+
+/// Decodes a node's transform fields; the error says which field is malformed.
+pub fn node_fields(node: &Value) -> Result<NodeFields, String> {
+    fn numbers<const N: usize>(node: &Value, key: &str) -> Result<Option<[f64; N]>, String> {
+        let Some(v) = node.get(key) else {
+            return Ok(None);
+        };
+        let a: Option<Vec<f64>> = v
+            .as_array()
+            .map(|a| a.iter().filter_map(Value::as_f64).collect());
+        match a {
+            Some(a) if a.len() == N && v.as_array().is_some_and(|all| all.len() == N) => {
+                Ok(Some(std::array::from_fn(|i| a[i])))
+            }
+            _ => Err(format!("its `{key}` is not {N} numbers")),
+        }
+    }
+    Ok(NodeFields {
+        matrix: numbers::<16>(node, "matrix")?,
+        translation: numbers::<3>(node, "translation")?.unwrap_or([0.0; 3]),
+        rotation: numbers::<4>(node, "rotation")?.unwrap_or([0.0, 0.0, 0.0, 1.0]),
+        scale: numbers::<3>(node, "scale")?.unwrap_or([1.0; 3]),
+    })
+}
+
 /// A node's local transform from its JSON (`matrix`, else TRS; absent parts are identity).
-pub fn local(node: &Value) -> Affine {
-    let num = |v: &Value| v.as_f64().unwrap_or(0.0);
-    if let Some(m) = node["matrix"].as_array().filter(|m| m.len() == 16) {
+pub fn local(node: &Value) -> Result<Affine, String> {
+    let f = node_fields(node)?;
+    if let Some(m) = f.matrix {
         // glTF matrices are column-major: element (row r, col c) is m[c * 4 + r].
-        let e = |r: usize, c: usize| num(&m[c * 4 + r]);
-        return Affine {
+        let e = |r: usize, c: usize| m[c * 4 + r];
+        return Ok(Affine {
             m: [0, 1, 2].map(|r| [0, 1, 2].map(|c| e(r, c))),
             t: [e(0, 3), e(1, 3), e(2, 3)],
-        };
+        });
     }
-    let arr = |key: &str, n: usize| -> Option<Vec<f64>> {
-        node[key]
-            .as_array()
-            .filter(|a| a.len() == n)
-            .map(|a| a.iter().map(num).collect())
-    };
-    let t = arr("translation", 3).map_or([0.0; 3], |v| [v[0], v[1], v[2]]);
-    let s = arr("scale", 3).map_or([1.0; 3], |v| [v[0], v[1], v[2]]);
-    let r = arr("rotation", 4).map_or(geom::IDENTITY, |q| quat_matrix([q[0], q[1], q[2], q[3]]));
+    let (t, s, r) = (f.translation, f.scale, quat_matrix(f.rotation));
     // T · R · S: column c of R scaled by s[c].
     let m = [0, 1, 2].map(|i| [0, 1, 2].map(|j| r[i][j] * s[j]));
-    Affine { m, t }
+    Ok(Affine { m, t })
 }
 
 /// Rotation matrix of a unit quaternion `[x, y, z, w]` (glTF order; normalized here).
@@ -121,8 +148,8 @@ pub fn quat_matrix(q: [f64; 4]) -> M3 {
 
 /// World (scene) transform of every node: the product of its ancestors' local transforms.
 /// A node that no other node lists as a child is a root. Cycles (invalid glTF) stop at the
-/// repeated node.
-pub fn world_transforms(json: &Value) -> Vec<Affine> {
+/// repeated node. A malformed transform is an error naming its node.
+pub fn world_transforms(json: &Value) -> Result<Vec<Affine>, String> {
     let nodes = json["nodes"].as_array().map_or(&[][..], Vec::as_slice);
     let mut parent = vec![usize::MAX; nodes.len()];
     for (i, n) in nodes.iter().enumerate() {
@@ -134,7 +161,12 @@ pub fn world_transforms(json: &Value) -> Vec<Affine> {
             }
         }
     }
-    (0..nodes.len())
+    let locals = nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| local(n).map_err(|e| format!("node {i}: {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((0..nodes.len())
         .map(|i| {
             let mut chain = vec![i];
             let mut p = parent[i];
@@ -144,9 +176,9 @@ pub fn world_transforms(json: &Value) -> Vec<Affine> {
             }
             chain
                 .iter()
-                .fold(Affine::IDENTITY, |acc, &n| acc.then(&local(&nodes[n])))
+                .fold(Affine::IDENTITY, |acc, &n| acc.then(&locals[n]))
         })
-        .collect()
+        .collect())
 }
 
 #[cfg(test)]
@@ -159,7 +191,7 @@ mod tests {
         let h = std::f64::consts::FRAC_1_SQRT_2;
         // 90 degrees about +Z, scale 2, translation (1, 0, 0).
         let trs = json!({ "translation": [1.0, 0.0, 0.0], "rotation": [0.0, 0.0, h, h], "scale": [2.0, 2.0, 2.0] });
-        let a = local(&trs);
+        let a = local(&trs).unwrap();
         let p = a.apply([1.0, 0.0, 0.0]);
         assert!(geom::dist(p, [1.0, 2.0, 0.0]) < 1e-12, "{p:?}");
         // The same as a column-major matrix.
@@ -175,18 +207,36 @@ mod tests {
                 }
             })
             .collect();
-        let b = local(&json!({ "matrix": m }));
+        let b = local(&json!({ "matrix": m })).unwrap();
         assert!(geom::dist(b.apply([0.3, -0.2, 0.5]), a.apply([0.3, -0.2, 0.5])) < 1e-12);
         // Parent translates by (0, 0, 5): the child's world map is parent ∘ child.
         let doc = json!({ "nodes": [ { "children": [1], "translation": [0.0, 0.0, 5.0] }, trs ] });
-        let w = world_transforms(&doc);
+        let w = world_transforms(&doc).unwrap();
         assert!(geom::dist(w[1].apply([1.0, 0.0, 0.0]), [1.0, 2.0, 5.0]) < 1e-12);
         let inv = w[1].inverse().unwrap();
         assert!(geom::dist(inv.apply([1.0, 2.0, 5.0]), [1.0, 0.0, 0.0]) < 1e-12);
         assert!(
             local(&json!({ "scale": [0.0, 1.0, 1.0] }))
+                .unwrap()
                 .inverse()
                 .is_none()
+        );
+    }
+
+    #[test]
+    fn a_malformed_transform_is_an_error_naming_its_node_and_field() {
+        assert_eq!(
+            local(&json!({ "matrix": [1.0, 0.0] })).unwrap_err(),
+            "its `matrix` is not 16 numbers"
+        );
+        assert_eq!(
+            local(&json!({ "rotation": [0.0, 0.0, "x", 1.0] })).unwrap_err(),
+            "its `rotation` is not 4 numbers"
+        );
+        let doc = json!({ "nodes": [ {}, { "scale": 2.0 } ] });
+        assert_eq!(
+            world_transforms(&doc).unwrap_err(),
+            "node 1: its `scale` is not 3 numbers"
         );
     }
 }

@@ -25,7 +25,7 @@ pub fn marker_positions(
     scene_to_solve: &Affine,
     names: &[&str],
 ) -> Result<Vec<(String, V3)>, String> {
-    let world = transform::world_transforms(json);
+    let world = transform::world_transforms(json)?;
     let nodes = json["nodes"].as_array().map_or(&[][..], Vec::as_slice);
     let mut out: Vec<(String, V3, usize)> = Vec::new();
     for (i, n) in nodes.iter().enumerate() {
@@ -66,7 +66,9 @@ mod tests {
             { "name": "Chin.001", "translation": [1.0, 0.0, 0.0] },
             { "name": "Head", "mesh": 0, "matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1] }
         ]});
-        let head = transform::world_transforms(&doc)[2].inverse().unwrap();
+        let head = transform::world_transforms(&doc).unwrap()[2]
+            .inverse()
+            .unwrap();
         let m = marker_positions(&doc, &head, &["Chin", "NoseHead"]).unwrap();
         assert_eq!(m.len(), 1);
         assert_eq!(m[0].0, "Chin");
