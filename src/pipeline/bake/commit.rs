@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use crate::core::error::{Error, Result};
 use crate::export::write;
-
 use crate::pipeline::manifest;
 use crate::pipeline::progress::{Progress, Stage};
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};

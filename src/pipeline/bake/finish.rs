@@ -3,14 +3,13 @@
 
 use std::time::Instant;
 
-use crate::core::error::{Error, Result};
-use crate::export;
-use crate::morph::compact;
-use crate::solve::basis::ResponseBasis;
 use rayon::prelude::*;
 
+use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
+use crate::export;
 use crate::io::mesh::{self, gltf_load};
+use crate::morph::compact;
 use crate::morph::deltas::Deltas;
 use crate::morph::scatter::{Scatter, SurfaceNormals};
 use crate::morph::{self, MorphTarget, WeightTrack};
@@ -22,6 +21,7 @@ use crate::pipeline::report::{BasisReport, QuantizationReport};
 use crate::retarget;
 use crate::retarget::head;
 use crate::solve::Deformer;
+use crate::solve::basis::ResponseBasis;
 use crate::solve::jaw_bulge::JawBulge;
 
 use super::prepare::{PreparedClip, Target};

@@ -9,23 +9,23 @@ mod prepare;
 mod read;
 mod solver;
 
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::core::error::{Error, Result};
+use crate::core::geom::V3;
+use crate::export::{self, write};
+use crate::pipeline::manifest;
+use crate::pipeline::progress::{Progress, Silent, Stage};
+use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
+use crate::pipeline::report::{BakeReport, CharacterReport, CombinedReport};
+
 use commit::commit;
 use finish::finish;
 use prepare::{CleanedClip, Target, clean_clips, load_target, place_clips, prepare};
 use read::{ClipFiles, ReadHashes, beside, display, file_key, read_clip_files};
 use solver::{Solver, build_solver};
 
-use std::path::PathBuf;
-use std::time::Instant;
-
-use crate::core::error::{Error, Result};
-use crate::export::{self, write};
-
-use crate::core::geom::V3;
-use crate::pipeline::manifest;
-use crate::pipeline::progress::{Progress, Silent, Stage};
-use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
-use crate::pipeline::report::{BakeReport, CharacterReport, CombinedReport};
 /// A baked character, ready to write.
 pub struct BakedCharacter {
     pub path: PathBuf,

@@ -6,7 +6,6 @@ use std::time::Instant;
 
 use crate::clean::{self, CleanOptions};
 use crate::core::error::{Error, Result};
-
 use crate::core::geom::{self, V3};
 use crate::io::mesh::gltf_load;
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};

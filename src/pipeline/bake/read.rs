@@ -4,7 +4,6 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use crate::core::error::Error;
-
 use crate::io::mocap::{self, MarkerClip};
 use crate::pipeline::recipe::plan::Plan;
 

@@ -2,15 +2,15 @@
 
 use std::time::Instant;
 
-use crate::core::error::{Error, Result};
-use crate::solve::basis::ResponseBasis;
 use rayon::prelude::*;
 
+use crate::core::error::{Error, Result};
 use crate::core::geom::V3;
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 use crate::pipeline::recipe::{Method, TargetsMode};
 use crate::retarget;
 use crate::solve::Deformer;
+use crate::solve::basis::ResponseBasis;
 use crate::solve::deform::{self, LaplacianSetup};
 use crate::solve::jaw_bulge::JawBulge;
 use crate::solve::rbf;
