@@ -10,16 +10,22 @@ use crate::io::mesh::check::MeshCheck;
 use crate::retarget::AlignReport;
 use crate::solve::DeformerStats;
 
+/// What a bake did: printed by `summary`, written as JSON with `--report`.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct BakeReport {
+    /// Version of facebake that baked.
     pub facebake: String,
+    /// The recipe file, as given.
     pub recipe: String,
+    /// Threads of the rayon pool the bake ran on.
     pub threads: usize,
+    /// One per character baked or found up to date (the shard's), in recipe order.
     pub characters: Vec<CharacterReport>,
     /// `output.combined`: the one file every character was written into (absent
     /// otherwise; each character's `output` names it too).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub combined: Option<CombinedReport>,
+    /// Seconds for the whole bake, until the last file was written.
     pub total_s: f64,
     /// Peak resident memory of the process (Linux VmHWM), MiB; 0 where unknown.
     pub peak_memory_mib: f64,
@@ -28,6 +34,7 @@ pub struct BakeReport {
 /// The combined file of `output.combined`.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct CombinedReport {
+    /// The combined file: `<out>/<combined>.glb`, or its `.gltf`.
     pub output: String,
     /// Bytes written (the .gltf's .bin included).
     pub output_bytes: usize,
@@ -37,12 +44,17 @@ pub struct CombinedReport {
     pub write_s: f64,
 }
 
+/// One character: its mesh, solve, targets, timings and clips (only `name`, `status`, `mesh`
+/// and `output` when it is up to date).
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct CharacterReport {
+    /// Character name (the recipe's `name`).
     pub name: String,
     /// `baked`, or `up to date` (skipped: its lock matched the inputs and outputs).
     pub status: String,
+    /// Target mesh file, as resolved from the recipe.
     pub mesh: String,
+    /// Its file (`<out>/<name>.glb` or `.gltf`), or the combined file with `output.combined`.
     pub output: String,
     /// Bytes written to `output` (a `.gltf` with its `.bin`). In memory (no file) and in a
     /// combined file: the size of the character's binary buffer.
@@ -51,15 +63,21 @@ pub struct CharacterReport {
     pub vertices: usize,
     /// Vertices after welding by position: what the solve sees.
     pub welded_vertices: usize,
+    /// Triangles of the welded deform mesh.
     pub triangles: usize,
     /// Defects of the deformed primitives, and how they were handled.
     pub mesh_check: Option<MeshCheck>,
     /// The primitives that got targets (deformed or rigid).
     pub parts: Vec<PartReport>,
+    /// Markers mapped onto the target: the solve's feature points.
     pub constraints: usize,
+    /// `laplacian` or `rbf` (`solve.method`).
     pub method: String,
+    /// Laplacian edge weights (`convex`, `cotangent`, `uniform`); absent for RBF.
     pub weights: Option<String>,
+    /// Morph targets written.
     pub targets: usize,
+    /// Their names, in the document's order.
     pub target_names: Vec<String>,
     /// Laplacian setup (absent for RBF).
     pub solver: Option<DeformerStats>,
@@ -70,9 +88,14 @@ pub struct CharacterReport {
     /// the marker map; the clips are read beside it), factorization (or RBF system),
     /// response basis, dense frames, writing.
     pub load_s: f64,
+    /// Seconds: Laplacian, normal matrix and factorization (or the RBF solve).
     pub factor_s: f64,
+    /// Seconds: the response basis after the factorization (0 for RBF).
     pub basis_s: f64,
+    /// Seconds: placing the apexes and forming the targets and weight tracks (dense frames).
     pub solve_s: f64,
+    /// Seconds: scattering the targets and building the document, then writing its files (a
+    /// combined file's write is `CombinedReport::write_s`).
     pub export_s: f64,
     /// Largest distance between a constrained feature point and its goal, over all clips
     /// and frames, mm.
@@ -81,7 +104,9 @@ pub struct CharacterReport {
     pub basis: Option<BasisReport>,
     /// `output.quantize`: how the deltas were stored and what that cost.
     pub quantization: Option<QuantizationReport>,
+    /// One per clip baked onto the character, in recipe order.
     pub clips: Vec<ClipReport>,
+    /// Problems that did not stop the bake (mesh, markers, files, clips, engine limits).
     pub warnings: Vec<String>,
 }
 
@@ -92,6 +117,7 @@ pub struct PartReport {
     pub part: String,
     /// `deform` or `rigid`.
     pub role: String,
+    /// Vertices the primitive stores.
     pub vertices: usize,
     /// Rigid: the markers it follows.
     pub markers: Vec<String>,
@@ -115,9 +141,11 @@ pub struct QuantizationReport {
     /// Delta accessors written as SHORT/BYTE, and those left FLOAT (all-zero targets;
     /// NORMAL deltas beyond ±1).
     pub quantized_accessors: usize,
+    /// Delta accessors left FLOAT (see `quantized_accessors`).
     pub float_accessors: usize,
 }
 
+/// `targets: basis`: the compact basis chosen and the error it plays with.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct BasisReport {
     /// `output.basis_tolerance_mm`.
@@ -150,19 +178,29 @@ pub struct BasisReport {
     pub evaluated_share: f64,
 }
 
+/// One clip baked onto a character.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct ClipReport {
+    /// Clip name: its animation's name (and its keyshape's, in `targets: keyshapes`).
     pub name: String,
+    /// Name of its expression set.
     pub set: String,
+    /// Mocap file read, as resolved from the recipe.
     pub file: String,
+    /// Frames kept after cleaning (the clip's rows, less those `drop` left out).
     pub frames: usize,
+    /// Frame rate, Hz: the file's, or the set's `rate_hz` where the file has none.
     pub rate_hz: f64,
     /// File row of the apex frame (keyshape source).
     pub apex_frame: usize,
+    /// What cleaning did: units, neutral, gaps, smoothing, head stabilization.
     pub clean: CleanReport,
+    /// How the clip's neutral markers were fitted to the target (`solve.align`).
     pub align: Option<AlignReport>,
     /// Per-region normalization (`solve.normalize: fapu`).
     pub fapu: Option<crate::retarget::normalize::FapuReport>,
+    /// Largest distance between a constrained feature point and its goal, over the clip's
+    /// frames, mm.
     pub max_constraint_residual_mm: f64,
     /// Keyshape mode: RMS per-vertex distance between the blend of keyshapes and the
     /// solved frame, worst frame, mm.

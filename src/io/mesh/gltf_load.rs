@@ -108,6 +108,7 @@ pub struct MeshTargets {
 /// A loaded target file plus what each primitive does.
 #[derive(Debug, Clone)]
 pub struct TargetAsset {
+    /// The target file read (.gltf, .glb or .obj), as given to `load`.
     pub path: PathBuf,
     /// The whole glTF document, as read.
     pub json: Value,

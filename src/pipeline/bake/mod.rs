@@ -28,8 +28,12 @@ use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 use crate::pipeline::report::{BakeReport, CharacterReport, CombinedReport};
 /// A baked character, ready to write.
 pub struct BakedCharacter {
+    /// Its own file, `<out>/<name>.glb` or `.gltf` (with `output.combined` the combined
+    /// file is written instead).
     pub path: PathBuf,
+    /// The glTF built in memory: JSON and the one binary buffer.
     pub document: export::Document,
+    /// Its report; `status` and the written `output_bytes` are set when the files are written.
     pub report: CharacterReport,
     /// The solved targets before they were scattered into the document: only from
     /// [`solve_in_memory`] (pictures such as `facebake eval`'s capture sheet).
@@ -41,6 +45,7 @@ pub struct BakedCharacter {
 /// are scattered from (before `zero_below` and f32).
 #[derive(Debug, Clone)]
 pub struct Solved {
+    /// The welded deform mesh (the asset's `mesh`), in solve space.
     pub mesh: crate::io::mesh::TargetMesh,
     /// Solve space → scene (the node transforms of the deformed primitive).
     pub to_scene: crate::io::mesh::transform::Affine,
@@ -50,8 +55,10 @@ pub struct Solved {
     pub targets: Vec<SolvedTarget>,
 }
 
+/// One solved morph target, in solve space.
 #[derive(Debug, Clone)]
 pub struct SolvedTarget {
+    /// Target name, as in the document.
     pub name: String,
     /// What the markers asked for: each feature point's displacement (as `markers`).
     pub markers: Vec<V3>,

@@ -22,20 +22,29 @@ use crate::solve::rbf::RbfKernel;
 /// Everything a bake needs, resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The recipe file, as given; relative paths in it start from its folder.
     pub recipe_path: PathBuf,
     /// SHA-256 of the files read while resolving (the recipe, marker files), of the bytes
     /// that were parsed: a lock records these, not a later re-read.
     pub read_hashes: BTreeMap<PathBuf, String>,
+    /// The characters, in recipe order.
     pub characters: Vec<CharacterPlan>,
+    /// Every clip of every expression set, set by set in recipe order.
     pub clips: Vec<ClipPlan>,
+    /// The `solve:` settings, defaults applied.
     pub solve: SolvePlan,
+    /// The `output:` settings, lengths in metres.
     pub output: OutputPlan,
 }
 
+/// One character, resolved: its mesh, primitive selection, marker map and clips.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CharacterPlan {
+    /// The recipe's `name`: output file stem, lock file name and report key (unique).
     pub name: String,
+    /// Target mesh (.glb, .gltf or .obj), against the recipe's folder; checked to exist.
     pub mesh_path: PathBuf,
+    /// Which primitives are deformed, excluded or rigid (`node`, `mesh_name`, `primitive(s)`).
     pub select: MeshSelect,
     /// Space of `point:` markers.
     pub marker_space: MarkerSpace,
@@ -49,21 +58,35 @@ pub struct CharacterPlan {
     pub clips: Vec<usize>,
 }
 
+/// One clip of an expression set, resolved: its file, rows, neutral, apex and the set's
+/// cleaning options.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClipPlan {
+    /// Name of its expression set.
     pub set: String,
+    /// Clip name (the set's name when it lists no clips; the label with `clips_from_labels`).
     pub name: String,
+    /// Mocap file (the clip's `file`, else its set's), against the recipe's folder; checked
+    /// to exist.
     pub file: PathBuf,
     /// Inclusive 0-based rows, if given.
     pub frames: Option<(usize, usize)>,
+    /// Neutral frame: the clip's `neutral_frame`, else the set's (or `neutral_clip`), else
+    /// row 0.
     pub neutral: NeutralSpec,
+    /// Apex frame for the keyshape: the clip's `apex`, default `auto`.
     pub apex: ApexSpec,
+    /// Gap filling: the set's `gaps`, defaults when absent.
     pub gaps: GapOptions,
+    /// One Euro filter of the set (`smoothing`); `None`: off.
     pub smoothing: Option<OneEuro>,
     /// How to read `file`.
     pub load: LoadOptions,
+    /// The set's stable markers for head stabilization (none, or at least 3).
     pub stable_markers: Vec<String>,
+    /// The set's `units`, for files that do not state theirs.
     pub units: Option<Units>,
+    /// Up axis of the capture: the set's `up_axis`, default y.
     pub up_axis: UpAxis,
     /// Recipe key of this clip, e.g. `expressions[0].clips[2]`, for messages.
     pub key: String,
@@ -71,38 +94,61 @@ pub struct ClipPlan {
     pub set_key: String,
 }
 
+/// The `solve:` settings, defaults applied (each term is described on `SolveSpec`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolvePlan {
+    /// Deformation method (`solve.method`, default laplacian).
     pub method: Method,
+    /// Laplacian edge weights (`solve.weights`, default convex).
     pub weights: WeightScheme,
+    /// Weight of each marker constraint (`solve.constraint_weight`, > 0, default 5).
     pub constraint_weight: f64,
+    /// RBF kernel of `method: rbf` and of the RBF prior (`solve.rbf_kernel`).
     pub rbf_kernel: RbfKernel,
+    /// Mesh pieces with no marker: held at rest or an error (`solve.unconstrained`).
     pub unconstrained: UnconstrainedPolicy,
+    /// How each clip's neutral markers are fitted to the target's (`solve.align`).
     pub align: Align,
+    /// After `align`: one global scale, or per-region FAPU ratios (`solve.normalize`).
     pub normalize: Normalize,
+    /// Marker spacings beyond which vertices are softly held at rest; 0: off.
     pub anchor_beyond: f64,
+    /// Weight of each anchored vertex (> 0).
     pub anchor_weight: f64,
+    /// Rotation-aware refinement iterations per solved shape (Laplacian only); 0: off.
     pub rotations: usize,
+    /// β of the RBF prior (Laplacian only); 0: off.
     pub rbf_prior: f64,
+    /// γ of the tension (Laplacian only); 0: off.
     pub tension: f64,
+    /// κ of the far pull (Laplacian only); 0: off.
     pub far_pull: f64,
+    /// Where the far pull starts, in marker spacings from the nearest marker.
     pub far_pull_beyond: f64,
     /// ν of the incompressible skin for this recipe's output mode, and whether the recipe
     /// set it (`SolveSpec::incompressible_for`).
     pub incompressible: f64,
+    /// Whether `solve.incompressible` is set in the recipe (else the output mode's default).
     pub incompressible_set: bool,
     /// g of the jaw bulge for this recipe's output mode, and whether the recipe set it
     /// (`SolveSpec::jaw_bulge_for`).
     pub jaw_bulge: f64,
+    /// Whether `solve.jaw_bulge` is set in the recipe (else the output mode's default).
     pub jaw_bulge_set: bool,
 }
 
+/// The `output:` settings, resolved: lengths in metres (the recipe gives them in mm).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputPlan {
+    /// Output folder: `--out` as given, else `output.dir` against the recipe's folder.
     pub dir: PathBuf,
+    /// File format: `glb`, or `gltf` with a `.bin` beside it (`output.format`).
     pub format: Format,
+    /// Which morph targets are written (`output.targets`, default keyshapes).
     pub targets: TargetsMode,
+    /// Write one weights animation per clip (`output.animations`).
     pub animations: bool,
+    /// Write NORMAL (and TANGENT) deltas where the primitive has them (`output.normals`).
     pub normals: bool,
     /// Metres.
     pub zero_below: f64,
