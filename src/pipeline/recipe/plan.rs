@@ -1,4 +1,4 @@
-//! A parsed recipe resolved into a bake plan: absolute paths, defaults applied, names
+//! A parsed recipe resolved into a bake plan: paths joined to the recipe's folder, defaults applied, names
 //! checked. Files are checked for existence here; their contents are read by the loaders.
 
 use std::collections::BTreeMap;
