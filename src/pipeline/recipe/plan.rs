@@ -1,5 +1,6 @@
-//! A parsed recipe resolved into a bake plan: paths joined to the recipe's folder, defaults applied, names
-//! checked. Files are checked for existence here; their contents are read by the loaders.
+//! A parsed recipe resolved into a bake plan: paths joined to the recipe's folder,
+//! defaults applied, names checked. Files are checked for existence here; their contents
+//! are read by the loaders.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
