@@ -35,6 +35,25 @@ use crate::core::geom::{self, V3};
 use crate::morph::deltas::Deltas;
 use crate::solve::basis::{FRAMES_PER_CHUNK, ResponseBasis};
 
+/// Why a compact basis cannot be made within the recipe's tolerance.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BasisError {
+    #[error(
+        "no basis reproduces every frame within {tolerance_mm:.4} mm: with all {components} components the bound is {bound_mm:.4} mm (output.zero_below_mm too large?)"
+    )]
+    Unreachable {
+        tolerance_mm: f64,
+        components: usize,
+        bound_mm: f64,
+    },
+    /// The measured maximum error of what the file plays is over the tolerance: the
+    /// bound's guarantee failed (a bug, to be reported).
+    #[error(
+        "internal error: the compact basis plays a frame {achieved_mm:.4} mm from its solve, over the {tolerance_mm:.4} mm tolerance"
+    )]
+    Missed { achieved_mm: f64, tolerance_mm: f64 },
+}
+
 /// Relative eigenvalue of `BᵀB` below which a direction of marker motion is treated as
 /// producing no vertex motion (rank-deficient B, e.g. two markers on one vertex).
 const RANK_EPS: f64 = 1e-12;
@@ -450,7 +469,7 @@ pub fn choose(
     basis: &ResponseBasis,
     frames: &[&[V3]],
     opts: BasisOptions,
-) -> Result<(CompactBasis, Analysis), String> {
+) -> Result<(CompactBasis, Analysis), BasisError> {
     let a = analyse(basis, frames);
     let dim = a.dimension();
     let total: f64 = a.energy.iter().sum();
@@ -470,11 +489,11 @@ pub fn choose(
             return Ok((CompactBasis { energy_kept, ..b }, a));
         }
         if k == dim {
-            return Err(format!(
-                "no basis reproduces every frame within {:.4} mm: with all {dim} components the bound is {:.4} mm (output.zero_below_mm too large?)",
-                opts.tolerance * 1e3,
-                worst * 1e3
-            ));
+            return Err(BasisError::Unreachable {
+                tolerance_mm: opts.tolerance * 1e3,
+                components: dim,
+                bound_mm: worst * 1e3,
+            });
         }
         k += 1;
     }

@@ -13,6 +13,19 @@ use crate::io::mesh::transform::Affine;
 use crate::morph::deltas::Deltas;
 use crate::retarget::FeaturePoint;
 
+/// Why a rigid part cannot follow its markers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScatterError {
+    #[error("{part}: marker `{marker}` is not in the marker map")]
+    UnknownMarker { part: String, marker: String },
+    #[error("{part}: rigid fit of its markers: {source}")]
+    RigidFit {
+        part: String,
+        #[source]
+        source: geom::FitError,
+    },
+}
+
 /// NORMAL deltas shorter than this (unit-normal lengths, ~0.006 degrees) are written as 0.
 pub const NORMAL_ZERO_BELOW: f64 = 1e-4;
 
@@ -69,7 +82,7 @@ impl<'a> Scatter<'a> {
         displacements: &'a [Deltas],
         normals: Option<SurfaceNormals<'a>>,
         zero_below: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ScatterError> {
         let s = &asset.solve_to_scene;
         let mut rigid = Vec::new();
         let mut rigid_of = vec![None; asset.parts.len()];
@@ -81,7 +94,10 @@ impl<'a> Scatter<'a> {
                 .iter()
                 .map(|n| {
                     features.iter().position(|f| &f.marker == n).ok_or_else(|| {
-                        format!("{}: marker `{n}` is not in the marker map", part.label)
+                        ScatterError::UnknownMarker {
+                            part: part.label.clone(),
+                            marker: n.clone(),
+                        }
                     })
                 })
                 .collect::<Result<_, _>>()?;
@@ -94,8 +110,12 @@ impl<'a> Scatter<'a> {
                     .zip(&rest)
                     .map(|(&k, &q)| geom::add(q, s.apply_vector(d[k])))
                     .collect();
-                let fit = geom::fit_transform(&rest, &goal, false)
-                    .map_err(|e| format!("{}: rigid fit of its markers: {e}", part.label))?;
+                let fit = geom::fit_transform(&rest, &goal, false).map_err(|source| {
+                    ScatterError::RigidFit {
+                        part: part.label.clone(),
+                        source,
+                    }
+                })?;
                 marker_rms.push(fit.rms_residual(&rest, &goal));
                 motions.push(fit);
             }

@@ -2,9 +2,12 @@
 //! surface, aligning the source's neutral marker cloud to the feature points, and mapping
 //! per-frame marker displacements into the target's space and proportions.
 
+mod error;
 pub mod head;
 pub mod normalize;
 pub mod regions;
+
+pub use error::{AlignError, FapuError};
 
 use crate::clean::CleanClip;
 use crate::core::geom::{self, Similarity, V3};
@@ -353,10 +356,9 @@ pub fn align(
     source: &[V3],
     target: &[V3],
     mode: Align,
-) -> Result<(Similarity, AlignReport), String> {
+) -> Result<(Similarity, AlignReport), AlignError> {
     let xf = match mode {
-        Align::Similarity => geom::fit_transform(source, target, true)
-            .map_err(|e| format!("aligning the neutral markers to the target: {e}"))?,
+        Align::Similarity => geom::fit_transform(source, target, true).map_err(AlignError::Fit)?,
         Align::Scale | Align::None => {
             let (cs, ct) = (geom::centroid(source), geom::centroid(target));
             let var = |pts: &[V3], c: V3| {
@@ -367,7 +369,7 @@ pub fn align(
             let s = if mode == Align::Scale {
                 let vs = var(source, cs);
                 if !(vs > 0.0) {
-                    return Err("the neutral markers all coincide".into());
+                    return Err(AlignError::Coincident);
                 }
                 (var(target, ct) / vs).sqrt()
             } else {

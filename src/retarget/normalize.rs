@@ -17,6 +17,7 @@
 //!
 //! All distances are metres in target space; reported in mm.
 
+use super::error::FapuError;
 use crate::core::geom::{self, M3, V3};
 
 /// Ratios outside this range are clamped (and reported): a factor of 2 between two faces'
@@ -106,15 +107,18 @@ struct Face {
     vertical: V3,
 }
 
-fn measure(names: &[String], points: &[V3], frame: Option<(V3, V3)>) -> Result<Face, String> {
-    let at = |want: &str| -> Result<V3, String> {
+fn measure(names: &[String], points: &[V3], frame: Option<(V3, V3)>) -> Result<Face, FapuError> {
+    let at = |want: &str| -> Result<V3, FapuError> {
         names
             .iter()
             .position(|n| n == want)
             .map(|k| points[k])
-            .ok_or_else(|| want.to_string())
+            .ok_or_else(|| FapuError::MissingLandmarks {
+                landmarks: landmarks().into_iter().map(String::from).collect(),
+                missing: vec![want.to_string()],
+            })
     };
-    let mean = |set: &[&str]| -> Result<V3, String> {
+    let mean = |set: &[&str]| -> Result<V3, FapuError> {
         let mut c = [0.0; 3];
         for s in set {
             c = geom::add(c, at(s)?);
@@ -127,11 +131,10 @@ fn measure(names: &[String], points: &[V3], frame: Option<(V3, V3)>) -> Result<F
         .map(String::from)
         .collect();
     if !missing.is_empty() {
-        return Err(format!(
-            "`normalize: fapu` needs the landmark markers {}; missing: {}",
-            landmarks().join(", "),
-            missing.join(", ")
-        ));
+        return Err(FapuError::MissingLandmarks {
+            landmarks: landmarks().into_iter().map(String::from).collect(),
+            missing,
+        });
     }
     let (le, re) = (mean(&LEFT_EYE)?, mean(&RIGHT_EYE)?);
     let eyes = geom::scale(geom::add(le, re), 0.5);
@@ -146,7 +149,7 @@ fn measure(names: &[String], points: &[V3], frame: Option<(V3, V3)>) -> Result<F
             let vertical =
                 geom::normalize(geom::sub(up, geom::scale(lateral, geom::dot(up, lateral))));
             if !(geom::norm(lateral) > 0.0) || !(geom::norm(vertical) > 0.0) {
-                return Err("the eye and mouth landmarks coincide: no face frame".into());
+                return Err(FapuError::NoFaceFrame);
             }
             (lateral, vertical)
         }
@@ -171,16 +174,16 @@ pub fn region_scales(
     names: &[String],
     source: &[V3],
     target: &[V3],
-) -> Result<RegionScales, String> {
+) -> Result<RegionScales, FapuError> {
     let t = measure(names, target, None)?;
     let s = measure(names, source, Some((t.lateral, t.vertical)))?;
     let mut clamped = Vec::new();
-    let mut ratio = |label: &str, tv: f64, sv: f64| -> Result<f64, String> {
+    let mut ratio = |label: &'static str, tv: f64, sv: f64| -> Result<f64, FapuError> {
         if !(sv > 1e-9) || !(tv > 1e-9) {
-            return Err(format!(
-                "FAPU {label} is zero on the {} (landmarks coincide along the face's axes)",
-                if sv > 1e-9 { "target" } else { "capture" }
-            ));
+            return Err(FapuError::ZeroFapu {
+                label,
+                on: if sv > 1e-9 { "target" } else { "capture" },
+            });
         }
         let r = tv / sv;
         let c = r.clamp(RATIO_RANGE.0, RATIO_RANGE.1);
@@ -319,7 +322,11 @@ mod tests {
         let (mut names, pts) = face(0.05, 0.015);
         names[5] = "Nose".into();
         let e = region_scales(&names, &pts, &pts).unwrap_err();
-        assert!(e.contains("missing: NoseHead"), "{e}");
+        assert!(
+            matches!(&e, FapuError::MissingLandmarks { missing, .. } if missing == &["NoseHead"]),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("missing: NoseHead"), "{e}");
         let (names, src) = face(0.05, 0.015);
         let (_, tgt) = face(0.2, 0.015);
         let rs = region_scales(&names, &src, &tgt).unwrap();

@@ -100,8 +100,8 @@ pub(super) fn finish(
     )
 }
 
-fn solve_err(ch: &CharacterPlan, message: String) -> Error {
-    Error::solve(&ch.name, message)
+fn solve_err(ch: &CharacterPlan, e: impl Into<crate::core::error::StageError>) -> Error {
+    Error::solve(&ch.name, e)
 }
 
 /// Each clip's apex (found, or the recipe's frame) and its largest constraint residual:
@@ -496,7 +496,7 @@ pub(super) fn bake_basis(
     plan: &Plan,
     basis: &ResponseBasis,
     clips: &mut [PreparedClip],
-) -> std::result::Result<BasisBake, String> {
+) -> std::result::Result<BasisBake, compact::BasisError> {
     let out = &plan.output;
     let frames: Vec<&[V3]> = clips
         .iter()
@@ -577,11 +577,10 @@ pub(super) fn bake_basis(
     let measured = compact::max_error(basis, &analysis, &cb, &frames, &played, &key_bound);
     let achieved = measured.max + cb.storage_bound;
     if achieved > out.basis_tolerance {
-        return Err(format!(
-            "internal error: the compact basis plays a frame {:.4} mm from its solve, over the {:.4} mm tolerance",
-            achieved * 1e3,
-            out.basis_tolerance * 1e3
-        ));
+        return Err(compact::BasisError::Missed {
+            achieved_mm: achieved * 1e3,
+            tolerance_mm: out.basis_tolerance * 1e3,
+        });
     }
     let nframes = frames.len();
     drop(frames);
