@@ -564,7 +564,9 @@ fn pad_existing_weight_animations(
     }
     let root: gltf::json::Root =
         serde_json::from_value(asset.json.clone()).map_err(|e| e.to_string())?;
-    let doc = gltf::Document::from_json(root).map_err(|e| format!("{e:?}"))?;
+    // Checked before the crate reads it: an unknown channel path would panic in
+    // `property()` (the loader has rejected it already; this is the writer's own guard).
+    let doc = crate::io::mesh::gltf_guard::document(root)?;
     let mut done: Vec<(usize, usize)> = Vec::new();
     for anim in doc.animations() {
         for ch in anim.channels() {

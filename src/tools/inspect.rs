@@ -146,9 +146,11 @@ fn inspect_gltf(path: &Path) -> Result<GltfSummary> {
         line: None,
         message,
     };
-    let bytes = std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len();
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(err("is a directory, not a glTF file".into()));
+    }
+    let bytes = meta.len();
     let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let g = crate::io::mesh::gltf_load::parse_allowing_quantization(&file)
         .map_err(|e| err(format!("cannot read: {e}")))?;

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 
 use super::check::{self, MeshCheck};
+use super::gltf_guard;
 use super::transform::{self, Affine};
 use super::{TargetMesh, obj, weld_exact};
 use crate::core::error::{Error, Result};
@@ -160,6 +161,13 @@ impl TargetAsset {
 /// Loads `.gltf`, `.glb` or `.obj`. `units_to_m` scales OBJ coordinates to metres
 /// (glTF is metres by definition and is not scaled).
 pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetAsset> {
+    if path.is_dir() {
+        return Err(Error::Mesh {
+            path: path.to_path_buf(),
+            line: None,
+            message: "is a directory, not a mesh file (.gltf, .glb or .obj)".into(),
+        });
+    }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let ext = path
@@ -190,7 +198,14 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
             (json, vec![bin], Some((data.positions.len(), v_of_render)))
         }
         "gltf" | "glb" => {
-            let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| {
+            // Parsed without the crate's validation, which is not safe on untrusted
+            // input (see gltf_guard): our checks first, then the crate's.
+            let raw = gltf::Gltf::from_slice_without_validation(&bytes)
+                .map_err(|e| mesh_err(format!("not a valid glTF 2.0 file: {e}")))?;
+            gltf_guard::check(raw.document.as_json())
+                .map_err(|e| mesh_err(format!("not a valid glTF 2.0 file: {e}")))?;
+            let blob = raw.blob;
+            let document = gltf::Document::from_json(raw.document.into_json()).map_err(|e| {
                 if parse_allowing_quantization(&bytes).is_ok() {
                     mesh_err(
                         "uses KHR_mesh_quantization (integer-coded attributes, e.g. a facebake bake with `output.quantize: true`): targets must be float meshes; bake from the unquantized file".into(),
@@ -209,7 +224,7 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
             };
             let json: Value = serde_json::from_slice(&json_bytes)
                 .map_err(|e| mesh_err(format!("bad JSON: {e}")))?;
-            let buffers = gltf::import_buffers(&gltf.document, Some(&base_dir), gltf.blob.clone())
+            let buffers = gltf::import_buffers(&document, Some(&base_dir), blob)
                 .map_err(|e| mesh_err(format!("cannot read buffers: {e}")))?
                 .into_iter()
                 .map(|d| d.0)
@@ -256,6 +271,7 @@ fn from_document(
     };
     let root: gltf::json::Root = serde_json::from_value(json.clone())
         .map_err(|e| mesh_err(format!("bad glTF JSON: {e}")))?;
+    gltf_guard::check(&root).map_err(|e| mesh_err(format!("invalid glTF: {e}")))?;
     let doc =
         gltf::Document::from_json(root).map_err(|e| mesh_err(format!("invalid glTF: {e:?}")))?;
     let world = transform::world_transforms(&json).map_err(mesh_err)?;
@@ -765,24 +781,31 @@ fn obj_to_gltf(
 /// Parses a glTF/GLB, also when its only unsupported required extension is
 /// KHR_mesh_quantization (which the gltf crate does not know): for reading a file's
 /// structure (`facebake inspect` on a quantized bake), not its vertex data.
-pub fn parse_allowing_quantization(bytes: &[u8]) -> Result<gltf::Gltf, gltf::Error> {
-    match gltf::Gltf::from_slice(bytes) {
-        Ok(g) => Ok(g),
+pub fn parse_allowing_quantization(bytes: &[u8]) -> Result<gltf::Gltf, String> {
+    let g = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+    // The crate's validation is not safe on untrusted input: ours first (gltf_guard).
+    gltf_guard::check(g.document.as_json())?;
+    let only_quantization = g
+        .document
+        .extensions_required()
+        .all(|x| x == QUANTIZATION_EXTENSION);
+    let blob = g.blob;
+    let json = g.document.into_json();
+    match gltf::Document::from_json(json.clone()) {
+        Ok(document) => Ok(gltf::Gltf { document, blob }),
         Err(e) => {
-            let g = gltf::Gltf::from_slice_without_validation(bytes)?;
-            let only_quantization = g
-                .document
-                .extensions_required()
-                .all(|x| x == QUANTIZATION_EXTENSION);
             let unsupported_only = matches!(&e, gltf::Error::Validation(errs)
             if errs.iter().all(|(path, v)| {
                 matches!(v, gltf::json::validation::Error::Unsupported)
                     && path.as_str().starts_with("extensionsRequired")
             }));
             if only_quantization && unsupported_only {
-                Ok(g)
+                Ok(gltf::Gltf {
+                    document: gltf::Document::from_json_without_validation(json),
+                    blob,
+                })
             } else {
-                Err(e)
+                Err(e.to_string())
             }
         }
     }

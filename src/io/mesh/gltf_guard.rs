@@ -1,0 +1,274 @@
+//! What the `gltf` crate's own validation leaves open, checked before it runs.
+//!
+//! `gltf-json` 1.4.1 validates most indices and enums, but not all, and part of its
+//! validation trusts what it has not checked yet:
+//!
+//! - a primitive's POSITION accessor is looked up (to check its `min`/`max`) before its
+//!   index is known to be in range, so an index past the accessors panics inside the
+//!   validation itself;
+//! - an animation channel's `target` (its node and its `path`) is not validated at all,
+//!   so an unknown `path` reaches `Target::property()`, which unwraps it;
+//! - nothing checks that an accessor's elements fit its buffer view, or a buffer view
+//!   its buffer: such an accessor reads as absent (or reports a count it cannot hold).
+//!
+//! [`check`] answers each of these with the JSON place
+//! (`meshes[0].primitives[0].attributes.POSITION: index 0 out of range …`), and
+//! [`document`] runs it before the crate's validation, so that no untrusted document
+//! reaches the crate's accessors.
+
+use gltf::json::Root;
+use gltf::json::accessor::{ComponentType, Type};
+use gltf::json::validation::Checked;
+
+/// Most faults listed in one message.
+const MAX_LISTED: usize = 5;
+
+/// Checks what the crate's validation misses or panics on. The error lists the faults
+/// (the first few), each with its JSON place.
+pub fn check(root: &Root) -> Result<(), String> {
+    let mut faults = Vec::new();
+    check_primitives(root, &mut faults);
+    check_animations(root, &mut faults);
+    check_ranges(root, &mut faults);
+    if faults.is_empty() {
+        return Ok(());
+    }
+    let more = faults.len().saturating_sub(MAX_LISTED);
+    faults.truncate(MAX_LISTED);
+    let mut message = faults.join("; ");
+    if more > 0 {
+        message.push_str(&format!(" (and {more} more)"));
+    }
+    Err(message)
+}
+
+/// [`check`], then the crate's validation: a document safe to read with the crate.
+pub fn document(root: Root) -> Result<gltf::Document, String> {
+    check(&root)?;
+    gltf::Document::from_json(root).map_err(|e| format!("{e}"))
+}
+
+fn out_of_range(place: String, index: usize, what: &str, len: usize) -> String {
+    format!("{place}: index {index} out of range (the file has {len} {what})")
+}
+
+/// Every attribute of every primitive names an existing accessor (the crate's
+/// validation indexes the POSITION accessor before it checks the index).
+fn check_primitives(root: &Root, faults: &mut Vec<String>) {
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let mut attributes: Vec<(String, usize)> = prim
+                .attributes
+                .iter()
+                .map(|(semantic, index)| {
+                    let name = match semantic {
+                        Checked::Valid(s) => s.to_string(),
+                        Checked::Invalid => "<unknown>".to_string(),
+                    };
+                    (name, index.value())
+                })
+                .collect();
+            // HashMap order: sort, so the message is the same on every run.
+            attributes.sort();
+            for (name, index) in attributes {
+                if index >= accessors {
+                    faults.push(out_of_range(
+                        format!("meshes[{m}].primitives[{p}].attributes.{name}"),
+                        index,
+                        "accessors",
+                        accessors,
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// Every channel targets an existing node with a known property (the crate does not
+/// validate channel targets).
+fn check_animations(root: &Root, faults: &mut Vec<String>) {
+    let nodes = root.nodes.len();
+    for (a, anim) in root.animations.iter().enumerate() {
+        for (c, ch) in anim.channels.iter().enumerate() {
+            let place = format!("animations[{a}].channels[{c}].target");
+            let node = ch.target.node.value();
+            if node >= nodes {
+                faults.push(out_of_range(format!("{place}.node"), node, "nodes", nodes));
+            }
+            if matches!(ch.target.path, Checked::Invalid) {
+                faults.push(format!(
+                    "{place}.path: not a known property (translation, rotation, scale or weights)"
+                ));
+            }
+            let sampler = ch.sampler.value();
+            if sampler >= anim.samplers.len() {
+                faults.push(out_of_range(
+                    format!("animations[{a}].channels[{c}].sampler"),
+                    sampler,
+                    "samplers in this animation",
+                    anim.samplers.len(),
+                ));
+            }
+        }
+    }
+}
+
+/// Bytes one element takes: columns of 1- and 2-byte matrices are padded to 4 bytes.
+fn element_size(component: ComponentType, ty: Type) -> u64 {
+    let c = component.size() as u64;
+    match (ty, c) {
+        (Type::Mat2, 1) => 8,
+        (Type::Mat3, 1) => 12,
+        (Type::Mat3, 2) => 24,
+        _ => c * ty.multiplicity() as u64,
+    }
+}
+
+/// Accessor elements fit their buffer view, and buffer views their buffer (by the
+/// lengths the JSON declares; the loaded buffers are checked against those by the
+/// crate's import). Indices out of range are left to the crate's validation.
+fn check_ranges(root: &Root, faults: &mut Vec<String>) {
+    for (v, view) in root.buffer_views.iter().enumerate() {
+        let Some(buffer) = root.buffers.get(view.buffer.value()) else {
+            continue;
+        };
+        let start = view.byte_offset.map_or(0, |o| o.0);
+        let end = start as u128 + view.byte_length.0 as u128;
+        if end > buffer.byte_length.0 as u128 {
+            faults.push(format!(
+                "bufferViews[{v}]: bytes {start}..{end} do not fit buffer {} ({} bytes)",
+                view.buffer.value(),
+                buffer.byte_length.0
+            ));
+        }
+    }
+    // (place, view, offset, stride, count, element size)
+    let fits = |place: String,
+                view: usize,
+                offset: u64,
+                stride: Option<u64>,
+                count: u64,
+                elem: u64,
+                faults: &mut Vec<String>| {
+        let Some(view_json) = root.buffer_views.get(view) else {
+            return;
+        };
+        if count == 0 {
+            return;
+        }
+        let stride = stride.unwrap_or(elem).max(elem);
+        let need = offset as u128 + stride as u128 * (count as u128 - 1) + elem as u128;
+        let have = view_json.byte_length.0;
+        if need > have as u128 {
+            faults.push(format!(
+                "{place}: {count} elements of {elem} bytes need {need} bytes of bufferView {view}, which has {have}"
+            ));
+        }
+    };
+    for (i, acc) in root.accessors.iter().enumerate() {
+        let (Checked::Valid(component), Checked::Valid(ty)) = (&acc.component_type, &acc.type_)
+        else {
+            continue;
+        };
+        let elem = element_size(component.0, *ty);
+        if let Some(view) = acc.buffer_view {
+            let stride = root
+                .buffer_views
+                .get(view.value())
+                .and_then(|v| v.byte_stride)
+                .map(|s| s.0 as u64);
+            fits(
+                format!("accessors[{i}]"),
+                view.value(),
+                acc.byte_offset.map_or(0, |o| o.0),
+                stride,
+                acc.count.0,
+                elem,
+                faults,
+            );
+        }
+        if let Some(sparse) = &acc.sparse {
+            let count = sparse.count.0;
+            if count > acc.count.0 {
+                faults.push(format!(
+                    "accessors[{i}].sparse.count: {count} is more than the accessor's {}",
+                    acc.count.0
+                ));
+            }
+            if let Checked::Valid(ic) = &sparse.indices.component_type {
+                fits(
+                    format!("accessors[{i}].sparse.indices"),
+                    sparse.indices.buffer_view.value(),
+                    sparse.indices.byte_offset.0,
+                    None,
+                    count,
+                    ic.0.size() as u64,
+                    faults,
+                );
+            }
+            fits(
+                format!("accessors[{i}].sparse.values"),
+                sparse.values.buffer_view.value(),
+                sparse.values.byte_offset.0,
+                None,
+                count,
+                elem,
+                faults,
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root(text: &str) -> Root {
+        serde_json::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn position_past_the_accessors_is_named() {
+        let r = root(
+            r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#,
+        );
+        let e = document(r).unwrap_err();
+        assert_eq!(
+            e,
+            "meshes[0].primitives[0].attributes.POSITION: index 0 out of range (the file has 0 accessors)"
+        );
+    }
+
+    #[test]
+    fn unknown_channel_path_and_node_are_named() {
+        let r = root(
+            r#"{"asset":{"version":"2.0"},"nodes":[{}],"buffers":[{"byteLength":4}],"bufferViews":[{"buffer":0,"byteLength":4}],"accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"SCALAR"}],"animations":[{"channels":[{"sampler":0,"target":{"node":3,"path":"x"}}],"samplers":[{"input":0,"output":0}]}]}"#,
+        );
+        let e = check(&r).unwrap_err();
+        assert!(
+            e.contains("animations[0].channels[0].target.node: index 3 out of range"),
+            "{e}"
+        );
+        assert!(
+            e.contains("animations[0].channels[0].target.path: not a known property"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn accessor_too_long_for_its_view_is_named() {
+        let r = root(
+            r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12}],"bufferViews":[{"buffer":0,"byteLength":12}],"accessors":[{"bufferView":0,"componentType":5126,"count":4294967295,"type":"VEC3"}]}"#,
+        );
+        let e = check(&r).unwrap_err();
+        assert!(
+            e.starts_with("accessors[0]: 4294967295 elements of 12 bytes"),
+            "{e}"
+        );
+        let ok = root(
+            r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12}],"bufferViews":[{"buffer":0,"byteLength":12}],"accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3"}]}"#,
+        );
+        assert_eq!(check(&ok), Ok(()));
+    }
+}
