@@ -34,5 +34,7 @@ mod meshes;
 mod combined;
 // The recipe's JSON Schema: generated, checked in, in agreement with the parser.
 mod schema;
+// Hostile glTF: invalid indices and enums are errors naming the file and place, not panics.
+mod hostile;
 // The source layout: no file imports from a layer above it, no import cycles.
 mod layers;
