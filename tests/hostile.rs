@@ -138,3 +138,17 @@ fn a_directory_given_as_a_gltf_is_named_a_directory() {
         "{err}"
     );
 }
+
+#[test]
+fn a_mesh_path_that_is_a_directory_is_told_so() {
+    let dir = temp_dir("hostile-dir-mesh");
+    let folder = dir.join("head.glb");
+    std::fs::create_dir_all(&folder).unwrap();
+    let recipe = recipe_with_mesh(&dir, &folder);
+    for cmd in ["check", "bake"] {
+        let (code, _, err) = facebake(&[cmd, s(&recipe)]);
+        assert_eq!(code, 2, "{cmd}: {err}");
+        assert!(err.contains("is a directory, not a file"), "{cmd}: {err}");
+        assert!(err.contains("characters[0].mesh"), "{cmd}: {err}");
+    }
+}

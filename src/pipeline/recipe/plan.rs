@@ -292,6 +292,8 @@ impl Resolver<'_> {
         let p = normalize(&self.dir.join(rel));
         if p.is_file() {
             Ok(p)
+        } else if p.is_dir() {
+            Err(self.key_err(key, format!("{} is a directory, not a file", p.display())))
         } else {
             Err(self.key_err(key, format!("file not found: {}", p.display())))
         }
