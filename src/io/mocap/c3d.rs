@@ -51,7 +51,7 @@
 //! (1-based position in the data section). Warnings put the same location at the start of
 //! their message (`ReadWarning::line` is `None`).
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 use super::{MarkerClip, ReadWarning, Units, unique_names};
@@ -264,13 +264,20 @@ impl Param<'_> {
 /// The parameter section, parsed.
 struct Params<'a> {
     list: Vec<Param<'a>>,
+    /// `GROUP:NAME` (as [`Param::key`] gives it) → index in `list`.
+    index: HashMap<String, usize>,
 }
 
 impl<'a> Params<'a> {
+    /// The parameter `group:name`, either in any ASCII case (the file's names are kept in
+    /// upper case).
     fn get(&self, group: &str, name: &str) -> Option<&Param<'a>> {
-        self.list
-            .iter()
-            .find(|p| p.group.eq_ignore_ascii_case(group) && p.name.eq_ignore_ascii_case(name))
+        let key = format!(
+            "{}:{}",
+            group.to_ascii_uppercase(),
+            name.to_ascii_uppercase()
+        );
+        self.index.get(&key).map(|&k| &self.list[k])
     }
 }
 
@@ -1079,11 +1086,16 @@ fn parse_params<'a>(
             None => break,
         }
     }
+    // The first group of each id counts.
+    let mut group_names: HashMap<i8, String> = HashMap::new();
+    for (g, name) in groups {
+        group_names.entry(g).or_insert(name);
+    }
     let mut list = Vec::with_capacity(raw.len());
-    let mut seen = HashSet::new();
+    let mut index = HashMap::with_capacity(raw.len());
     for (gid, mut p) in raw {
-        match groups.iter().find(|(g, _)| *g == gid) {
-            Some((_, gname)) => p.group = gname.clone(),
+        match group_names.get(&gid) {
+            Some(gname) => p.group = gname.clone(),
             None => {
                 warn(format!(
                     "parameter section (byte {}): parameter `{}` belongs to group {gid}, which is not defined; ignored",
@@ -1092,7 +1104,7 @@ fn parse_params<'a>(
                 continue;
             }
         }
-        if !seen.insert(p.key()) {
+        if index.contains_key(&p.key()) {
             warn(format!(
                 "{}, byte {}: defined twice; the first definition is used",
                 p.key(),
@@ -1100,9 +1112,10 @@ fn parse_params<'a>(
             ));
             continue;
         }
+        index.insert(p.key(), list.len());
         list.push(p);
     }
-    Params { list }
+    Params { list, index }
 }
 
 /// POINT:LABELS, LABELS2, ... up to `m` names, unique and non-empty.
@@ -1141,8 +1154,9 @@ fn units(cx: &mut Ctx) -> Option<Units> {
         return None;
     };
     let mut distinct: Vec<String> = Vec::new();
+    let mut seen = HashSet::new();
     for s in v {
-        if !s.is_empty() && !distinct.contains(&s) {
+        if !s.is_empty() && seen.insert(s.clone()) {
             distinct.push(s);
         }
     }
