@@ -28,6 +28,8 @@
 //!
 //! Lines and columns in errors and warnings are 1-based.
 
+use std::collections::HashMap;
+
 use super::{MarkerClip, ReadWarning, Units, unique_names};
 use crate::core::geom::V3;
 
@@ -254,6 +256,7 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         sep,
         ncols,
         needed,
+        short_budget: super::short_row_budget(text.len()),
         columns: &columns,
         names: &names,
         stop_at_blank: vicon_rate.is_some(),
@@ -431,18 +434,22 @@ fn named_layout(
     let mut cols = vec![Col::Other; header.len()];
     let mut raw_names: Vec<String> = Vec::new();
     let mut groups: Vec<(String, [Option<usize>; 3])> = Vec::new();
+    // A column joins the first group of its base without its axis. Per base and axis,
+    // the groups that have the axis are always the first ones (a new group has one axis
+    // only, and is made when every group of the base has it), so a count finds it.
+    let mut by_base: HashMap<&str, (Vec<usize>, [usize; 3])> = HashMap::new();
     for (c, base, axis) in named {
-        match groups
-            .iter_mut()
-            .find(|(b, g)| b == base && g[*axis].is_none())
-        {
-            Some((_, g)) => g[*axis] = Some(*c),
+        let (of_base, filled) = by_base.entry(base.as_str()).or_default();
+        match of_base.get(filled[*axis]) {
+            Some(&k) => groups[k].1[*axis] = Some(*c),
             None => {
                 let mut g = [None; 3];
                 g[*axis] = Some(*c);
+                of_base.push(groups.len());
                 groups.push((base.clone(), g));
             }
         }
+        filled[*axis] += 1;
     }
     let mut incomplete = Vec::new();
     for (base, g) in groups {
@@ -702,6 +709,8 @@ struct RowReader<'a> {
     ncols: usize,
     /// Cells up to the last marker column: a shorter row is reported.
     needed: usize,
+    /// Samples the short rows may leave out together ([`super::short_row_budget`]).
+    short_budget: usize,
     columns: &'a Columns,
     names: &'a [String],
     /// Vicon files: the rows end at the first blank line after data.
@@ -724,6 +733,8 @@ struct Samples {
     frame_jumps: (usize, Option<String>),
     /// Rows shorter than needed, and the line of the first.
     short_rows: (usize, Option<usize>),
+    /// Samples the short rows leave out.
+    left_out: usize,
     rows: usize,
 }
 
@@ -775,6 +786,26 @@ impl RowReader<'_> {
         if cells.len() < self.needed {
             s.short_rows.0 += 1;
             s.short_rows.1.get_or_insert(line_no);
+            let n = cells.len();
+            s.left_out += self
+                .columns
+                .marker_cols
+                .iter()
+                .filter(|mc| mc.iter().any(|&c| c >= n))
+                .count();
+            if s.left_out > self.short_budget {
+                return Err(err(
+                    line_no,
+                    None,
+                    format!(
+                        "short row ({n} of {} cells): the short rows up to here leave out {} samples, more than the {} a file of this size may (one per 3 bytes, at least {}); write missing samples as empty cells or NA",
+                        self.needed,
+                        s.left_out,
+                        self.short_budget,
+                        super::SHORT_ROW_SAMPLES
+                    ),
+                ));
+            }
         }
         self.markers(s, cells, line_no)?;
         if let (Some(l), Some(c)) = (s.labels.as_mut(), self.columns.label_col) {

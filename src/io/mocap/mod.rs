@@ -90,6 +90,18 @@ pub(crate) fn text_error(
     }
 }
 
+/// Samples that short rows (text rows that end before the last marker's cells) may leave
+/// out in a file of any size: past [`short_row_budget`], reading stops with an error.
+pub(crate) const SHORT_ROW_SAMPLES: usize = 1 << 20;
+
+/// Samples that the short rows of a text file of `bytes` bytes may leave out: one per 3
+/// bytes (what the empty cells of a missing sample take), at least [`SHORT_ROW_SAMPLES`].
+/// A missing sample costs as much memory as a present one, so this keeps memory in step
+/// with the file's size.
+pub(crate) fn short_row_budget(bytes: usize) -> usize {
+    SHORT_ROW_SAMPLES.max(bytes / 3)
+}
+
 /// A located, recoverable problem found while reading.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ReadWarning {

@@ -14,6 +14,8 @@
 //! samples are empty cells, `NaN`, or a short row (only with tabs can an empty cell be
 //! told apart). A marker whose three cells are not all present is missing for that frame.
 
+use std::collections::HashSet;
+
 use rayon::prelude::*;
 
 use super::{MarkerClip, ReadWarning, Units};
@@ -102,8 +104,9 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     if names.is_empty() {
         return Err(err(4, None, "no marker names"));
     }
-    for (k, n) in names.iter().enumerate() {
-        if names[..k].contains(n) {
+    let mut seen = HashSet::with_capacity(names.len());
+    for n in &names {
+        if !seen.insert(n.as_str()) {
             return Err(err(4, None, format!("marker name `{n}` appears twice")));
         }
     }
@@ -121,18 +124,20 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     let m = names.len();
 
     // Data rows in parallel chunks, merged in file order: the first bad row (by line)
-    // is the error, the warnings keep their order.
+    // is the error, the warnings keep their order. Short rows are counted first, so that
+    // the rows read stay within what they may leave out.
     let expected = 2 + 3 * m;
-    let chunks: Vec<Result<Rows, TrcError>> = lines
-        .get(5..)
-        .unwrap_or(&[])
+    let data = lines.get(5..).unwrap_or(&[]);
+    let short = ShortRows::count(data, m, tabbed, text.len());
+    let chunks: Vec<Result<Rows, TrcError>> = data[..short.read_rows]
         .par_chunks(ROWS_PER_TASK)
         .enumerate()
         .map(|(c, chunk)| {
             let mut rows = Rows::default();
             for (k, line) in chunk.iter().enumerate() {
                 let line_no = 6 + c * ROWS_PER_TASK + k;
-                parse_row(line, line_no, &names, expected, tabbed, &mut rows)?;
+                let warn = line_no <= short.warn_through;
+                parse_row(line, line_no, &names, expected, tabbed, warn, &mut rows)?;
             }
             Ok(rows)
         })
@@ -144,6 +149,17 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
         positions.extend(rows.positions);
         present.extend(rows.present);
         warnings.extend(rows.warnings);
+    }
+    if let Some((line, message)) = short.over {
+        return Err(err(line, None, message));
+    }
+    if let (n @ 1.., Some(line)) = short.more {
+        warnings.push(ReadWarning {
+            line: Some(line),
+            message: format!(
+                "{n} more short rows from here on (warned about one by one: the first {SHORT_ROW_WARNINGS}); their missing cells are missing samples"
+            ),
+        });
     }
     let frames = positions.len() / m;
     if frames == 0 {
@@ -165,6 +181,69 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
         present,
         warnings,
     })
+}
+
+/// Short rows warned about one by one; the others are counted in one warning.
+const SHORT_ROW_WARNINGS: usize = 100;
+
+/// The short data rows, counted before any row is read: a short row leaves out the
+/// samples of the markers whose cells it lacks, and together they may leave out at most
+/// [`super::short_row_budget`] samples, so that memory follows what the file holds.
+struct ShortRows {
+    /// Data rows to read: those before the one past the budget (all when none is).
+    read_rows: usize,
+    /// Line of the last short row warned about one by one (0 when none is).
+    warn_through: usize,
+    /// Short rows after those, among the rows read, and the line of the first.
+    more: (usize, Option<usize>),
+    /// The line of the row past the budget, and what to say.
+    over: Option<(usize, String)>,
+}
+
+impl ShortRows {
+    /// Counts over `data` (the lines from line 6 on) for `m` markers.
+    fn count(data: &[&str], m: usize, tabbed: bool, bytes: usize) -> ShortRows {
+        let expected = 2 + 3 * m;
+        let budget = super::short_row_budget(bytes);
+        let mut short = ShortRows {
+            read_rows: data.len(),
+            warn_through: 0,
+            more: (0, None),
+            over: None,
+        };
+        let (mut rows, mut left_out) = (0usize, 0usize);
+        for (k, line) in data.iter().enumerate() {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let cells = cell_count(line, tabbed);
+            // Fewer than 2 cells is an error of its own, when the row is read.
+            if cells < 2 || cells >= expected {
+                continue;
+            }
+            let line_no = 6 + k;
+            left_out += m - ((cells - 2) / 3).min(m);
+            if left_out > budget {
+                short.read_rows = k;
+                short.over = Some((
+                    line_no,
+                    format!(
+                        "short row ({cells} of {expected} cells): the short rows up to here leave out {left_out} samples, more than the {budget} a file of {bytes} bytes may (one per 3 bytes, at least {}); write missing samples as empty cells or NaN",
+                        super::SHORT_ROW_SAMPLES
+                    ),
+                ));
+                break;
+            }
+            rows += 1;
+            if rows <= SHORT_ROW_WARNINGS {
+                short.warn_through = line_no;
+            } else {
+                short.more.0 += 1;
+                short.more.1.get_or_insert(line_no);
+            }
+        }
+        short
+    }
 }
 
 /// Data rows per parallel task.
@@ -190,13 +269,24 @@ fn split_cells(s: &str, tabbed: bool) -> Vec<&str> {
     }
 }
 
-/// Parses data row `line_no` (1-based) into `rows`: one position and flag per marker.
+/// How many cells [`split_cells`] makes of `s`, without making them.
+fn cell_count(s: &str, tabbed: bool) -> usize {
+    if tabbed {
+        s.bytes().filter(|&b| b == b'\t').count() + 1
+    } else {
+        s.split_whitespace().count()
+    }
+}
+
+/// Parses data row `line_no` (1-based) into `rows`: one position and flag per marker;
+/// a short row is warned about when `warn_short`.
 fn parse_row(
     line: &str,
     line_no: usize,
     names: &[String],
     expected: usize,
     tabbed: bool,
+    warn_short: bool,
     rows: &mut Rows,
 ) -> Result<(), TrcError> {
     if line.trim().is_empty() {
@@ -217,7 +307,7 @@ fn parse_row(
             ),
         ));
     }
-    if cells.len() < expected {
+    if cells.len() < expected && warn_short {
         rows.warnings.push(ReadWarning {
             line: Some(line_no),
             message: format!(
