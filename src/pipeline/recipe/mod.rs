@@ -747,8 +747,15 @@ pub(crate) fn parse_marker_map(text: &str, path: &Path) -> Result<BTreeMap<Strin
 
 /// Parses recipe text. `path` is used in error messages only.
 pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
-    check_version(text, path, "")?;
-    from_yaml(text, path)
+    // Parsed once; only a text that fails (or is not version 1) is read again for its
+    // version, which is told before whatever else is wrong.
+    match from_yaml::<Recipe>(text, path) {
+        Ok(r) if r.version == 1 => Ok(r),
+        parsed => {
+            check_version(text, path, "")?;
+            parsed
+        }
+    }
 }
 
 /// The version of a recipe (`kind` names which: "" for a bake recipe, "eval recipe "...),
@@ -779,7 +786,120 @@ pub(crate) fn check_version(text: &str, path: &Path, kind: &str) -> Result<()> {
 /// Parses YAML `text` into `T`, with the file's `line:column` on errors. The one place YAML
 /// text is parsed (recipes, marker maps, eval recipes).
 pub(crate) fn from_yaml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
+    if let Some((line, column)) = too_deep(text) {
+        return Err(Error::Recipe {
+            path: path.into(),
+            line: Some(line),
+            column: Some(column),
+            message: format!(
+                "nested more than {MAX_NESTING} levels deep (the most a YAML file read here may be)"
+            ),
+        });
+    }
     serde_norway::from_str(text).map_err(|e| yaml_error(path, e))
+}
+
+/// The deepest nesting a YAML text may have: the YAML crate's own recursion limit, checked
+/// before the text is handed to it (which takes time quadratic in the depth to refuse it).
+pub(crate) const MAX_NESTING: usize = 128;
+
+/// Where `text` first nests deeper than [`MAX_NESTING`] (1-based line and column), if it
+/// does. Levels are counted over-generously, so a text it passes is within the YAML
+/// crate's limit: each indentation level, each `- ` or `? ` that starts a node on a line,
+/// and each open `[` or `{` (outside quotes and comments). Block scalars (`|`, `>`) are
+/// skipped.
+fn too_deep(text: &str) -> Option<(usize, usize)> {
+    let mut indents: Vec<usize> = Vec::new();
+    let mut flow = 0usize;
+    let mut quote: Option<u8> = None;
+    // Block scalar: lines indented more than this are its text.
+    let mut scalar_of: Option<usize> = None;
+    for (l, line) in text.lines().enumerate() {
+        let b = line.as_bytes();
+        let indent = b.iter().take_while(|&&c| c == b' ').count();
+        let blank = b[indent..].iter().all(|c| c.is_ascii_whitespace());
+        if let Some(parent) = scalar_of {
+            if blank || indent > parent {
+                continue;
+            }
+            scalar_of = None;
+        }
+        let mut i = indent;
+        if quote.is_none() && flow == 0 {
+            if blank || b[i] == b'#' {
+                continue;
+            }
+            while indents.last().is_some_and(|&top| top >= indent) {
+                indents.pop();
+            }
+            indents.push(indent);
+            // `- ` and `? ` at the start of a node open one more level each.
+            while i < b.len()
+                && matches!(b[i], b'-' | b'?')
+                && b.get(i + 1).is_none_or(|c| *c == b' ' || *c == b'\t')
+            {
+                i += 1;
+                while i < b.len() && matches!(b[i], b' ' | b'\t') {
+                    i += 1;
+                }
+                indents.push(i);
+                if indents.len() > MAX_NESTING {
+                    return Some((l + 1, i + 1));
+                }
+            }
+            if indents.len() > MAX_NESTING {
+                return Some((l + 1, indent + 1));
+            }
+        }
+        // Where a node may start: after a separator, not inside a plain scalar.
+        let mut at_node = true;
+        while i < b.len() {
+            let c = b[i];
+            match quote {
+                Some(b'"') => match c {
+                    b'\\' => i += 1,
+                    b'"' => quote = None,
+                    _ => {}
+                },
+                Some(_) => {
+                    if c == b'\'' {
+                        if b.get(i + 1) == Some(&b'\'') {
+                            i += 1;
+                        } else {
+                            quote = None;
+                        }
+                    }
+                }
+                None => match c {
+                    b'#' if i == 0 || matches!(b[i - 1], b' ' | b'\t') => break,
+                    b'"' | b'\'' if at_node => quote = Some(c),
+                    b'[' | b'{' if at_node || flow > 0 => {
+                        flow += 1;
+                        if indents.len() + flow > MAX_NESTING {
+                            return Some((l + 1, i + 1));
+                        }
+                    }
+                    b']' | b'}' if flow > 0 => flow -= 1,
+                    b'|' | b'>' if at_node && flow == 0 => {
+                        // A block scalar: its text is on the lines indented more.
+                        let rest = line[i + 1..].trim_start_matches(|c: char| {
+                            c.is_ascii_digit() || c == '+' || c == '-'
+                        });
+                        let rest = rest.trim_start();
+                        if rest.is_empty() || rest.starts_with('#') {
+                            scalar_of = Some(indent);
+                            break;
+                        }
+                    }
+                    _ => {}
+                },
+            }
+            at_node = quote.is_none()
+                && (matches!(c, b' ' | b'\t' | b',' | b'[' | b'{') || (c == b':' && flow > 0));
+            i += 1;
+        }
+    }
+    None
 }
 
 fn yaml_error(path: &Path, e: serde_norway::Error) -> Error {
