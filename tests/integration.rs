@@ -36,3 +36,5 @@ mod combined;
 mod schema;
 // The source layout: no file imports from a layer above it, no import cycles.
 mod layers;
+// Hostile files: short rows, many names, columns and groups, deep nesting (issue 28).
+mod hostile_readers;
