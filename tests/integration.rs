@@ -38,3 +38,5 @@ mod schema;
 mod hostile;
 // The source layout: no file imports from a layer above it, no import cycles.
 mod layers;
+// Hostile files: short rows, many names, columns and groups, deep nesting (issue 28).
+mod hostile_readers;
