@@ -84,7 +84,7 @@ pub(super) fn finish(
         TargetsMode::Frames => frames_as_targets(plan, &shape, clips, progress),
         TargetsMode::Basis => {
             let (targets, tracks, basis_report, target_disp) =
-                bake_basis(plan, &basis, clips).map_err(|m| solve_err(ch, m))?;
+                bake_basis(plan, &basis, clips).map_err(|m| Error::solve(&ch.name, m))?;
             report.basis = Some(basis_report);
             Formed {
                 targets,
@@ -98,10 +98,6 @@ pub(super) fn finish(
     document(
         plan, ch, asset, &features, formed, clips, report, progress, keep,
     )
-}
-
-fn solve_err(ch: &CharacterPlan, e: impl Into<crate::core::error::StageError>) -> Error {
-    Error::solve(&ch.name, e)
 }
 
 /// Each clip's apex (found, or the recipe's frame) and its largest constraint residual:
@@ -303,8 +299,8 @@ fn check_targets(ch: &CharacterPlan, targets: &[MorphTarget]) -> Result<()> {
             .flatten()
             .any(|x| !x.is_finite())
     }) {
-        Some(t) => Err(solve_err(
-            ch,
+        Some(t) => Err(Error::solve(
+            &ch.name,
             format!(
                 "target `{}` has a non-finite displacement (please report this with the mesh)",
                 t.name
@@ -404,7 +400,7 @@ fn document(
             plan.output.zero_below
         },
     )
-    .map_err(|m| solve_err(ch, m))?;
+    .map_err(|m| Error::solve(&ch.name, m))?;
     for r in &scatter.rigid {
         let worst = r.marker_rms.iter().copied().fold(0.0, f64::max) * 1e3;
         if let Some(pr) = report

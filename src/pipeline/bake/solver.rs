@@ -33,10 +33,6 @@ pub(super) struct Solver {
 }
 
 pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solver> {
-    let solve_err = |e: crate::core::error::StageError| Error::Solve {
-        character: ch.name.clone(),
-        source: e,
-    };
     let mesh = &target.asset.mesh;
     let features = &target.features;
     let mut warnings = Vec::new();
@@ -74,7 +70,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                 &setup,
                 plan.solve.unconstrained,
             )
-            .map_err(|e| solve_err(e.into()))?;
+            .map_err(|e| Error::solve(&ch.name, e))?;
             let deformer = built.deformer;
             let st = &deformer.stats;
             factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
@@ -148,7 +144,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
         }
         Method::Rbf => {
             let b = rbf::response_basis(&mesh.positions, &target_points, plan.solve.rbf_kernel)
-                .map_err(|e| solve_err(e.into()))?;
+                .map_err(|e| Error::solve(&ch.name, e))?;
             factor_s = t.elapsed().as_secs_f64();
             b
         }
