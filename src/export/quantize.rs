@@ -25,11 +25,8 @@ use serde_json::{Value, json};
 
 use crate::core::geom::{self, V3};
 use crate::io::mesh::buffer::{BufferWriter, array_mut};
-use crate::io::mesh::gltf_load::TargetAsset;
+use crate::io::mesh::gltf_load::{QUANTIZATION_EXTENSION, TargetAsset};
 use crate::io::mesh::transform::Affine;
-
-/// The extension's name (extensionsUsed and extensionsRequired).
-pub const EXTENSION: &str = crate::io::mesh::gltf_load::QUANTIZATION_EXTENSION;
 
 /// Largest code of a SHORT delta.
 const SHORT_MAX: f64 = 32767.0;
@@ -305,8 +302,8 @@ fn view_references(json: &Value, view: usize) -> usize {
 pub fn declare(json: &mut Value) {
     for key in ["extensionsUsed", "extensionsRequired"] {
         let list = array_mut(json, key);
-        if !list.iter().any(|e| e == EXTENSION) {
-            list.push(json!(EXTENSION));
+        if !list.iter().any(|e| e == QUANTIZATION_EXTENSION) {
+            list.push(json!(QUANTIZATION_EXTENSION));
         }
     }
 }
