@@ -85,8 +85,7 @@ pub struct CharacterReport {
     /// marker names give no chin and face frame).
     pub jaw_bulge_vertices: Option<usize>,
     /// Seconds: loading the target (reading the mesh, welding and checking it, resolving
-    /// the marker map; the clips are read beside it), factorization (or RBF system),
-    /// response basis, dense frames, writing.
+    /// the marker map; the clips are read beside it).
     pub load_s: f64,
     /// Seconds: Laplacian, normal matrix and factorization (or the RBF solve).
     pub factor_s: f64,
@@ -138,10 +137,9 @@ pub struct QuantizationReport {
     pub max_error_mm: f64,
     /// Largest measured error of a NORMAL or TANGENT delta component (unitless, ≤ 1/65534).
     pub max_normal_error: f64,
-    /// Delta accessors written as SHORT/BYTE, and those left FLOAT (all-zero targets;
-    /// NORMAL deltas beyond ±1).
+    /// Delta accessors written as SHORT/BYTE.
     pub quantized_accessors: usize,
-    /// Delta accessors left FLOAT (see `quantized_accessors`).
+    /// Delta accessors left FLOAT (all-zero targets; NORMAL deltas beyond ±1).
     pub float_accessors: usize,
 }
 

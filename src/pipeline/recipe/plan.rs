@@ -126,13 +126,12 @@ pub struct SolvePlan {
     pub far_pull: f64,
     /// Where the far pull starts, in marker spacings from the nearest marker.
     pub far_pull_beyond: f64,
-    /// ν of the incompressible skin for this recipe's output mode, and whether the recipe
-    /// set it (`SolveSpec::incompressible_for`).
+    /// ν of the incompressible skin for this recipe's output mode
+    /// (`SolveSpec::incompressible_for`).
     pub incompressible: f64,
     /// Whether `solve.incompressible` is set in the recipe (else the output mode's default).
     pub incompressible_set: bool,
-    /// g of the jaw bulge for this recipe's output mode, and whether the recipe set it
-    /// (`SolveSpec::jaw_bulge_for`).
+    /// g of the jaw bulge for this recipe's output mode (`SolveSpec::jaw_bulge_for`).
     pub jaw_bulge: f64,
     /// Whether `solve.jaw_bulge` is set in the recipe (else the output mode's default).
     pub jaw_bulge_set: bool,
