@@ -46,6 +46,7 @@ fn build_on(p: &[V3], t: &[[u32; 3]], m: &[u32], setup: &LaplacianSetup) -> defo
         &stencils,
         &vec![1.0; m.len()],
         &points,
+        &[],
         setup,
         UnconstrainedPolicy::Fail,
     )

@@ -67,6 +67,8 @@ pub struct Built {
     pub anchor_radius: f64,
     /// λ of the RBF prior, when there is one.
     pub prior_lambda: Option<f64>,
+    /// Vertices around the lips the prior leaves out ([`lips_outside_prior`]).
+    pub lip_prior_free: usize,
     /// Vertices under the far pull, its weight `κ (h / s)²` and where it starts, metres.
     pub far_pulled: usize,
     pub far_pull_weight: f64,
@@ -123,14 +125,53 @@ fn resolution_scale(positions: &[V3], triangles: &[[u32; 3]], points: &[V3]) -> 
     (h / s) * (h / s)
 }
 
+/// How far from its nearest lip marker a vertex is left out of the RBF prior, in marker
+/// spacings (see [`lips_outside_prior`]).
+pub const LIP_PRIOR_FREE_SPACINGS: f64 = 1.0;
+
+/// The vertices the RBF prior does not hold: those whose nearest marker is a lip marker
+/// (`lip[k]`: upper lip, lower lip, mouth corner) and nearer than
+/// [`LIP_PRIOR_FREE_SPACINGS`] marker spacings. The RBF field is a function of space, not
+/// of the surface: between an upper-lip and a lower-lip marker it blends both, so pulled
+/// toward it a jaw opening closes the mouth (on the ICT eval the mouth of surprise opened
+/// 7.9 mm less than the truth). The lips keep the Laplacian's connectivity, which holds
+/// them apart.
+pub fn lips_outside_prior(
+    positions: &[V3],
+    points: &[V3],
+    lip: &[bool],
+    spacing: f64,
+) -> Vec<bool> {
+    if !lip.iter().any(|&l| l) || !(spacing > 0.0) {
+        return vec![false; positions.len()];
+    }
+    let reach = LIP_PRIOR_FREE_SPACINGS * spacing;
+    positions
+        .iter()
+        .map(|&p| {
+            let mut best = (f64::INFINITY, false);
+            for (q, &l) in points.iter().zip(lip) {
+                let d = geom::dist(p, *q);
+                if d < best.0 {
+                    best = (d, l);
+                }
+            }
+            best.1 && best.0 < reach
+        })
+        .collect()
+}
+
 /// Builds the deformer and basis. `stencils[k]`, `marker_weight[k]` and `points[k]` are
-/// marker k's stencil on the welded mesh, its own weight and its rest position.
+/// marker k's stencil on the welded mesh, its own weight and its rest position; `lip[k]`
+/// whether it is a lip or mouth-corner marker (empty: none is).
+#[allow(clippy::too_many_arguments)]
 pub fn build(
     positions: &[V3],
     triangles: &[[u32; 3]],
     stencils: &[Vec<(u32, f64)>],
     marker_weight: &[f64],
     points: &[V3],
+    lip: &[bool],
     setup: &LaplacianSetup,
     policy: UnconstrainedPolicy,
 ) -> Result<Built, DeformError> {
@@ -196,6 +237,19 @@ pub fn build(
             }
         }
     }
+    // The lips: the prior does not hold them (the far pull still may).
+    let lip_zone = if lambda > 0.0 && !lip.is_empty() {
+        lips_outside_prior(positions, points, lip, spacing)
+    } else {
+        vec![false; positions.len()]
+    };
+    let mut lip_free = 0;
+    for (v, &z) in lip_zone.iter().enumerate() {
+        if z && held[v] {
+            held[v] = false;
+            lip_free += 1;
+        }
+    }
     let prior = if lambda > 0.0 {
         anchors.extend(
             (0..positions.len() as u32)
@@ -238,6 +292,7 @@ pub fn build(
         anchored,
         anchor_radius,
         prior_lambda: (lambda > 0.0).then_some(lambda),
+        lip_prior_free: lip_free,
         far_pulled,
         far_pull_weight,
         far_pull_radius,

@@ -44,6 +44,10 @@ pub const RAMP_SPACINGS: f64 = 0.5;
 /// one spacing beyond.
 pub const FADE_SPACINGS: f64 = 3.0;
 
+/// Weight of the offset in the bulge's smooth solve, as the far pull's κ (see
+/// [`solved_field`]): fitted with the gain on the ICT eval's single shapes.
+pub const FIELD_FIT: f64 = 0.5;
+
 /// Radius of the normals' smoothing, marker spacings. Under the chin the surface turns
 /// into the neck: the vertex normals there converge, and moved out along them by several
 /// mm (a wide-open jaw) the crease folds over (ICT jawOpen: 18 more flipped triangles).
@@ -98,11 +102,79 @@ fn smoothed_normals(positions: &[V3], triangles: &[[u32; 3]], weight: &[f64], r:
         .collect()
 }
 
+/// The bulge as a smooth surface motion rather than a per-vertex offset:
+///
+/// ```text
+/// δ = argmin ‖L δ‖² + Σ_markers 5² |δ_m|² + Σ_i (c w_i)² |δ_i − n_i|²,   c = FIELD_FIT (h / s)²
+/// ```
+///
+/// (uniform Laplacian, `h` the mean edge length, `s` the marker spacing; the vertices
+/// beyond the fade anchored at rest). The offset `w_i n_i` rises from 0 to its full
+/// length over half a marker spacing along normals that turn by 90° from the chin to the
+/// neck: moved out by it, the skin folds along the ramps (on lee_perry_smith's jaw_open
+/// 761 creases against 211 without it). The bending energy spreads the same motion as a
+/// smooth sheet that stays at the markers.
+fn solved_field(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    field: &[V3],
+    weight: &[f64],
+    markers: &[V3],
+    spacing: f64,
+) -> Result<Vec<V3>, String> {
+    use crate::solve::{Constraint, Deformer, UnconstrainedPolicy};
+    let h = crate::solve::deform::mean_edge_length(positions, triangles);
+    let c = FIELD_FIT * (h / spacing).powi(2);
+    let nearest_vertex = |p: V3| -> u32 {
+        (0..positions.len())
+            .min_by(|&a, &b| geom::dist(positions[a], p).total_cmp(&geom::dist(positions[b], p)))
+            .unwrap_or(0) as u32
+    };
+    let mut constraints: Vec<Constraint> = markers
+        .iter()
+        .map(|&p| Constraint {
+            stencil: vec![(nearest_vertex(p), 1.0)],
+            weight: 5.0,
+        })
+        .collect();
+    let mut goals: Vec<V3> = vec![[0.0; 3]; markers.len()];
+    for (i, _) in weight.iter().enumerate() {
+        constraints.push(Constraint {
+            stencil: vec![(i as u32, 1.0)],
+            weight: c,
+        });
+        goals.push(field[i]);
+    }
+    let nearest = retarget::nearest_distances(positions, markers);
+    let anchors: Vec<(u32, f64)> = nearest
+        .iter()
+        .enumerate()
+        .filter(|&(_, &r)| r > (FADE_SPACINGS + 1.0) * spacing)
+        .map(|(v, _)| (v as u32, 1.0))
+        .collect();
+    let d = Deformer::with_anchors(
+        positions,
+        triangles,
+        crate::solve::laplacian::WeightScheme::Uniform,
+        &constraints,
+        &anchors,
+        0.0,
+        UnconstrainedPolicy::Rest,
+    )
+    .map_err(|e| format!("the jaw bulge's field: {e}"))?;
+    Ok(d.solve_frame(&goals))
+}
+
 /// The bulge of one target: a field per unit of chin opening and the markers that drive it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JawBulge {
-    /// `w_i n_i` per vertex, mesh space.
+    /// The motion per unit of chin opening, mesh space ([`solved_field`]).
     field: Vec<V3>,
+    /// `w_i`, the region's weight per vertex.
+    region: Vec<f64>,
+    /// The per-vertex offset `w_i n_i` the field is solved from.
+    #[cfg(test)]
+    offset: Vec<V3>,
     /// Indices of the chin and jaw markers (into the marker list the shapes' `d` follows).
     drivers: Vec<usize>,
     /// Down-and-back, unit, mesh space.
@@ -188,9 +260,13 @@ impl JawBulge {
                 }
             })
             .collect();
+        let solved = solved_field(positions, triangles, &field, &weight, &points, s)?;
         Ok(JawBulge {
             vertices: weight.iter().filter(|&&w| w > 0.0).count(),
-            field,
+            #[cfg(test)]
+            offset: field,
+            field: solved,
+            region: weight,
             drivers,
             direction: geom::scale(
                 geom::add(frame.up, frame.forward),
@@ -222,9 +298,9 @@ impl JawBulge {
         }
     }
 
-    /// The weight `w_i` of vertex `i` (the field's length).
+    /// The region's weight `w_i` of vertex `i`.
     pub fn weight(&self, i: usize) -> f64 {
-        geom::norm(self.field[i])
+        self.region[i]
     }
 }
 
@@ -289,6 +365,12 @@ mod tests {
         let frame = regions::face_frame(&m).unwrap();
         let mouth = frame.local(m.iter().find(|(n, _)| n == "Mouth_Lend").unwrap().1)[1];
         assert!(b.vertices > 0);
+        let d = chin_opening(&m, 0.01);
+        let mut u = vec![[0.0; 3]; p.len()];
+        b.apply(&d, &mut u);
+        let peak = u.iter().map(|&x| geom::norm(x)).fold(0.0, f64::max);
+        let points: Vec<V3> = m.iter().map(|(_, q)| *q).collect();
+        let spacing = retarget::median_spacing(&points);
         for (i, &q) in p.iter().enumerate() {
             let w = b.weight(i);
             assert!((0.0..=1.0 + 1e-12).contains(&w));
@@ -296,6 +378,18 @@ mod tests {
                 frame.local(q)[1] <= mouth || w == 0.0,
                 "vertex {i} at {q:?} is above the mouth corners and has weight {w}"
             );
+            // The smooth field reaches a little past its region, not up the face.
+            if frame.local(q)[1] > mouth + spacing {
+                let len = geom::norm(u[i]);
+                assert!(len < 0.05 * peak, "vertex {i} at {q:?}: {len} of {peak}");
+            }
+        }
+        // At the markers it is (almost) still: the solve's constraints are not disturbed.
+        for (_, q) in &m {
+            let near = (0..p.len())
+                .min_by(|&a, &c| geom::dist(p[a], *q).total_cmp(&geom::dist(p[c], *q)))
+                .unwrap();
+            assert!(geom::norm(u[near]) < 0.05 * peak, "{q:?}");
         }
         let under = well_below(&p, &m);
         assert!(under.len() > 10, "{} vertices under the chin", under.len());
@@ -318,20 +412,15 @@ mod tests {
         let mut u = vec![[0.0; 3]; p.len()];
         b.apply(&d, &mut u);
         let normals = crate::io::mesh::vertex_normals(&p, &t);
-        let mut moved = 0;
-        for i in 0..p.len() {
+        let peak = u.iter().map(|&x| geom::norm(x)).fold(0.0, f64::max);
+        assert!(peak <= G * 0.01 * 1.05, "{peak}");
+        // Under the chin the tissue moves out of the surface (the demo is wound outward)
+        // by most of g times the opening.
+        let under = well_below(&p, &m);
+        for &i in &under {
             let len = geom::norm(u[i]);
-            assert!(len <= G * 0.01 + 1e-12);
-            if len > 0.0 {
-                moved += 1;
-                // Out of the surface (the demo is wound outward), along its normal
-                // averaged over half a marker spacing.
-                assert!(geom::dot(u[i], normals[i]) > 0.7 * len, "{i}");
-            }
-        }
-        assert_eq!(moved, b.vertices);
-        for i in well_below(&p, &m) {
-            assert!((geom::norm(u[i]) - G * 0.01).abs() < 1e-5, "{i}");
+            assert!(len > 0.5 * G * 0.01, "{i}: {len}");
+            assert!(geom::dot(u[i], normals[i]) > 0.7 * len, "{i}");
         }
         // Twice the opening, twice the bulge.
         let mut u2 = vec![[0.0; 3]; p.len()];
@@ -393,5 +482,27 @@ mod tests {
             .collect();
         let e = JawBulge::new(&p, &t, &anonymous, G).unwrap_err();
         assert!(e.contains("pairs"), "{e}");
+    }
+
+    #[test]
+    fn a_wide_open_jaw_bulges_the_skin_without_folding_it() {
+        // The chin 4 cm down and back at g = 0.5: 2 cm of bulge under the chin of a head
+        // 0.2 m tall. The per-vertex offset folds such skin; the solved field bends it.
+        let (p, t, m) = demo();
+        let b = JawBulge::new(&p, &t, &m, 0.5).unwrap();
+        let mut u = vec![[0.0; 3]; p.len()];
+        b.apply(&chin_opening(&m, 0.04), &mut u);
+        let points: Vec<V3> = m.iter().map(|(_, q)| *q).collect();
+        let mesh = crate::tools::eval::quality::QualityMesh::new(&p, &t, &[], &[], &points);
+        let q = mesh.measure(&p, &u);
+        assert!(q.far_max > 0.01, "{}", q.far_max);
+        // The same motion as the per-vertex offset along the normals.
+        let s = 0.5 * b.opening(&chin_opening(&m, 0.04));
+        let raw: Vec<V3> = b.offset.iter().map(|&f| geom::scale(f, s)).collect();
+        let r = mesh.measure(&p, &raw);
+        assert!(
+            q.deep_creases * 5 <= r.deep_creases && q.creases < r.creases && q.flipped <= r.flipped,
+            "solved {q:?}, offset {r:?}"
+        );
     }
 }

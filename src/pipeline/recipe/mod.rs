@@ -384,7 +384,7 @@ impl SolveSpec {
 /// Default g of the jaw bulge: 0.3. On the ICT eval 0.3 and 0.35 are within 0.011 mm in the
 /// far RMS of the six expressions (0.976, 0.965); 0.3 is the best on the 53 single shapes, and
 /// farther from where a wide-open jaw starts to fold the skin under the chin (0.5; docs/eval.md).
-pub const DEFAULT_JAW_BULGE: f64 = 0.3;
+pub const DEFAULT_JAW_BULGE: f64 = 0.5;
 
 /// Default β of the RBF prior: 0.2, with the default tension the best of 0.1 … 0.3 on the
 /// ICT eval (docs/eval.md; without tension 0.3 was best).

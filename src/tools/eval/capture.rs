@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::capture_sheet::{self, CaptureSheet, SheetColumn, SheetRow};
+use super::quality::QualityMesh;
 use super::recipe::Method;
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
@@ -37,6 +38,10 @@ pub struct CaptureRecipe {
     /// Rows (default: convex, cotangent, uniform, rbf, default).
     #[serde(default = "default_methods")]
     pub methods: Vec<Method>,
+    /// More rows after the methods: each the bake with this `solve:` section in place of
+    /// the bake recipe's (every key the bake takes, its default when left out).
+    #[serde(default)]
+    pub variants: Vec<CaptureVariant>,
     /// JSON report (the CLI's `--report` overrides it).
     #[serde(default)]
     pub report: Option<PathBuf>,
@@ -46,6 +51,45 @@ pub struct CaptureRecipe {
     pub markdown: Option<PathBuf>,
     #[serde(default)]
     pub sheet: Option<CaptureSheetSpec>,
+    /// Full-size renders of two rows side by side.
+    #[serde(default)]
+    pub renders: Option<CaptureRendersSpec>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureRendersSpec {
+    /// PNG to write, relative to this file.
+    pub path: PathBuf,
+    /// Height of one render, pixels (default 600).
+    #[serde(default = "default_render_height")]
+    pub height: u32,
+    /// Rows to compare, by label (default: convex and default).
+    #[serde(default = "default_render_rows")]
+    pub rows: Vec<String>,
+    /// Yaw of the second view from the face front, degrees (default 35).
+    #[serde(default = "default_three_quarter")]
+    pub three_quarter_deg: f64,
+}
+
+fn default_render_height() -> u32 {
+    600
+}
+fn default_render_rows() -> Vec<String> {
+    vec!["convex".into(), "default".into()]
+}
+fn default_three_quarter() -> f64 {
+    35.0
+}
+
+/// A row with solve settings of its own.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureVariant {
+    /// Row label; not a method's name and not another variant's.
+    pub name: String,
+    #[serde(default)]
+    pub solve: SolveSpec,
 }
 
 /// What is cloned onto what: a bake recipe, one of its characters, some of its clips.
@@ -120,6 +164,10 @@ pub struct CaptureClip {
     pub align_scale: f64,
     /// Largest marker motion at the apex, mm of the performer's face.
     pub marker_max_mm: f64,
+    /// How much the capture opens the mouth at the apex: the change of the distance
+    /// between `Mouth_Up` and `Mouth_Down`, mm of the performer's face (None without
+    /// those markers).
+    pub marker_mouth_opening_mm: Option<f64>,
 }
 
 /// One cell of the report.
@@ -132,6 +180,22 @@ pub struct CaptureRow {
     pub rms_mm: Option<f64>,
     /// Triangles whose normal turned by more than 90° from the rest mesh's.
     pub flipped: Option<usize>,
+    /// Edges of the welded mesh whose fold angle changed by more than 15° / 30°
+    /// (tools::eval::quality).
+    pub creases: Option<usize>,
+    pub deep_creases: Option<usize>,
+    /// Triangles of the lip band / the eyelid bands crossing another of the same band
+    /// (None: the mesh has no mouth / eye opening).
+    pub lip_crossings: Option<usize>,
+    pub lid_crossings: Option<usize>,
+    /// How much the clone opens the mouth (the change of the distance between the mouth
+    /// rim's middle vertices), mm of the performer's face, and that minus the capture's
+    /// opening: negative when the clone opens the mouth less than the capture.
+    pub mouth_opening_mm: Option<f64>,
+    pub mouth_opening_err_mm: Option<f64>,
+    /// Largest |U| farther than 1.5 marker spacings from every marker, mm of the
+    /// performer's face.
+    pub far_max_mm: Option<f64>,
     /// Why the method failed, when it did.
     pub error: Option<String>,
 }
@@ -153,29 +217,55 @@ impl CaptureReport {
     /// The plain-text table `facebake eval` prints.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "facebake eval (capture) {}: {} onto {} ({} vertices, {} markers); |U| in mm of the performer's face\n",
+            "facebake eval (capture) {}: {} onto {} ({} vertices, {} markers); lengths in mm of the performer's face\n",
             self.name, self.bake_recipe, self.mesh, self.vertices, self.markers
         );
         s += &format!(
-            "{:<10} {:<14} {:>7} {:>9} {:>9} {:>7}\n",
-            "method", "clip", "apex", "max |U|", "rms |U|", "flipped"
+            "{:<10} {:<12} {:>5} {:>7} {:>6} {:>5} {:>6} {:>5} {:>5} {:>5} {:>7} {:>7} {:>6}\n",
+            "method",
+            "clip",
+            "apex",
+            "max|U|",
+            "rms",
+            "flip",
+            ">15°",
+            ">30°",
+            "lips",
+            "lids",
+            "mouth",
+            "m.err",
+            "far"
         );
+        let opt = |v: Option<usize>| v.map_or("—".to_string(), |v| v.to_string());
+        let optf = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.2}"));
         for r in &self.rows {
             let apex = self
                 .clips
                 .iter()
                 .find(|c| c.name == r.clip)
                 .map_or(0, |c| c.apex_frame);
-            match (&r.error, r.max_mm, r.rms_mm, r.flipped) {
-                (None, Some(max), Some(rms), Some(f)) => {
+            match (&r.error, r.max_mm, r.rms_mm) {
+                (None, Some(max), Some(rms)) => {
                     s += &format!(
-                        "{:<10} {:<14} {:>7} {:>9.2} {:>9.2} {:>7}\n",
-                        r.method, r.clip, apex, max, rms, f
+                        "{:<10} {:<12} {:>5} {:>7.2} {:>6.2} {:>5} {:>6} {:>5} {:>5} {:>5} {:>7} {:>7} {:>6}\n",
+                        r.method,
+                        r.clip,
+                        apex,
+                        max,
+                        rms,
+                        opt(r.flipped),
+                        opt(r.creases),
+                        opt(r.deep_creases),
+                        opt(r.lip_crossings),
+                        opt(r.lid_crossings),
+                        optf(r.mouth_opening_mm),
+                        optf(r.mouth_opening_err_mm),
+                        optf(r.far_max_mm),
                     )
                 }
                 (e, ..) => {
                     s += &format!(
-                        "{:<10} {:<14} {:>7} failed: {}\n",
+                        "{:<10} {:<12} {:>5} failed: {}\n",
                         r.method,
                         r.clip,
                         apex,
@@ -184,48 +274,97 @@ impl CaptureReport {
                 }
             }
         }
-        s += "markers (what the capture asks for, max mm):";
+        s += "totals over the clips (creases >15°, >30°, flipped):";
+        for (m, t) in self.totals() {
+            s += &format!(" {m} {} {} {};", t[0], t[1], t[2]);
+        }
+        s += "\nmarkers (what the capture asks for: max motion / mouth opening, mm):";
         for c in &self.clips {
-            s += &format!(" {} {:.2};", c.name, c.marker_max_mm);
+            s += &format!(
+                " {} {:.2} / {};",
+                c.name,
+                c.marker_max_mm,
+                optf(c.marker_mouth_opening_mm)
+            );
         }
         s += "\n";
         s
     }
 
-    /// The Markdown table `markdown:` writes: a row per method, a column per clip, each
-    /// cell the largest |U| and the flipped triangles; first the largest marker motion.
-    pub fn markdown(&self) -> String {
-        let mut s = format!(
-            "*`facebake eval` of {} onto {} ({} vertices): largest |U| (mm of the performer's face) / flipped triangles; \"markers\": the largest marker motion the capture asks for.*\n\n",
-            self.bake_recipe, self.mesh, self.vertices
-        );
-        s += &format!("| {} |", self.name);
-        for c in &self.clips {
-            s += &format!(" {} |", c.name);
-        }
-        s += "\n|---|";
-        s += &"---|".repeat(self.clips.len());
-        s += "\n| markers |";
-        for c in &self.clips {
-            s += &format!(" {:.1} |", c.marker_max_mm);
-        }
-        s += "\n";
+    /// The methods in report order.
+    fn methods(&self) -> Vec<&str> {
         let mut methods: Vec<&str> = Vec::new();
         for r in &self.rows {
             if !methods.contains(&r.method.as_str()) {
                 methods.push(&r.method);
             }
         }
-        for m in methods {
-            s += &format!("| {m} |");
-            for c in &self.clips {
-                let cell = self.rows.iter().find(|r| r.method == m && r.clip == c.name);
-                match cell.and_then(|r| Some((r.max_mm?, r.flipped?))) {
-                    Some((max, flipped)) => s += &format!(" {max:.1} / {flipped} |"),
-                    None => s += " failed |",
+        methods
+    }
+
+    /// Per method: creases over 15°, over 30° and flipped triangles summed over the clips.
+    pub fn totals(&self) -> Vec<(String, [usize; 3])> {
+        self.methods()
+            .into_iter()
+            .map(|m| {
+                let mut t = [0; 3];
+                for r in self.rows.iter().filter(|r| r.method == m) {
+                    t[0] += r.creases.unwrap_or(0);
+                    t[1] += r.deep_creases.unwrap_or(0);
+                    t[2] += r.flipped.unwrap_or(0);
                 }
+                (m.to_string(), t)
+            })
+            .collect()
+    }
+
+    /// The Markdown tables `markdown:` writes: the clips (apex, what the markers ask
+    /// for), then a row per clip and method with every measure, then the totals.
+    pub fn markdown(&self) -> String {
+        let f1 = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
+        let n = |v: Option<usize>| v.map_or("—".to_string(), |v| v.to_string());
+        let mut s = format!(
+            "*`facebake eval` of {} onto {} ({} vertices, {} triangles). Lengths in mm of the performer's face. \
+             \"creases\": edges whose fold angle changed by more than 15° / 30°; \"crossings\": lip / eyelid triangles through another; \
+             \"mouth\": how much the clone opens the mouth rim, and that minus what the markers open (`Mouth_Up`–`Mouth_Down`); \
+             \"far\": the largest |U| beyond 1.5 marker spacings.*\n\n",
+            self.bake_recipe, self.mesh, self.vertices, self.triangles
+        );
+        s +=
+            "| clip | method | max \\|U\\| | flipped | creases | crossings | mouth (err) | far |\n";
+        s += "|---|---|---:|---:|---:|---:|---:|---:|\n";
+        for c in &self.clips {
+            s += &format!(
+                "| **{}** (frame {}) | markers | {:.1} | | | | {} | |\n",
+                c.name,
+                c.apex_frame,
+                c.marker_max_mm,
+                f1(c.marker_mouth_opening_mm)
+            );
+            for r in self.rows.iter().filter(|r| r.clip == c.name) {
+                if r.error.is_some() {
+                    s += &format!("| | {} | failed | | | | | |\n", r.method);
+                    continue;
+                }
+                s += &format!(
+                    "| | {} | {} | {} | {} / {} | {} / {} | {} ({}) | {} |\n",
+                    r.method,
+                    f1(r.max_mm),
+                    n(r.flipped),
+                    n(r.creases),
+                    n(r.deep_creases),
+                    n(r.lip_crossings),
+                    n(r.lid_crossings),
+                    f1(r.mouth_opening_mm),
+                    r.mouth_opening_err_mm
+                        .map_or("—".to_string(), |v| format!("{v:+.1}")),
+                    f1(r.far_max_mm)
+                );
             }
-            s += "\n";
+        }
+        s += "\n| totals over the clips | creases >15° | >30° | flipped |\n|---|---:|---:|---:|\n";
+        for (m, t) in self.totals() {
+            s += &format!("| {m} | {} | {} | {} |\n", t[0], t[1], t[2]);
         }
         s
     }
@@ -323,7 +462,7 @@ pub fn run(
                 "every method failed: {}",
                 solved
                     .iter()
-                    .filter_map(|(m, b)| b.as_ref().err().map(|e| format!("{}: {e}", m.as_str())))
+                    .filter_map(|(m, b)| b.as_ref().err().map(|e| format!("{m}: {e}")))
                     .collect::<Vec<_>>()
                     .join("; ")
             ),
@@ -342,6 +481,7 @@ pub fn run(
     let (written, layout) = write_outputs(
         &r,
         &Written {
+            recipe_path,
             name: &name,
             bake_path: &bake_path,
             report: &report,
@@ -376,6 +516,17 @@ fn read_recipe(recipe_path: &Path) -> Result<CaptureRecipe> {
             ));
         }
     }
+    for (k, v) in r.variants.iter().enumerate() {
+        let taken = r.methods.iter().any(|m| m.as_str() == v.name)
+            || r.variants[..k].iter().any(|w| w.name == v.name);
+        if taken || v.name.trim().is_empty() {
+            return Err(key_err(
+                recipe_path,
+                &format!("variants[{k}].name"),
+                format!("`{}` is empty or already a row's label", v.name),
+            ));
+        }
+    }
     if let Some(s) = &r.sheet {
         if !(s.motion_scale_mm.is_finite() && s.motion_scale_mm > 0.0) {
             return Err(key_err(
@@ -392,11 +543,34 @@ fn read_recipe(recipe_path: &Path) -> Result<CaptureRecipe> {
             ));
         }
     }
+    if let Some(s) = &r.renders {
+        if !(16..=4096).contains(&s.height) {
+            return Err(key_err(
+                recipe_path,
+                "renders.height",
+                format!("{} pixels is outside 16 … 4096", s.height),
+            ));
+        }
+        if s.rows.is_empty() {
+            return Err(key_err(recipe_path, "renders.rows", "no rows".into()));
+        }
+        for (k, l) in s.rows.iter().enumerate() {
+            let known = r.methods.iter().any(|m| m.as_str() == l)
+                || r.variants.iter().any(|v| &v.name == l);
+            if !known {
+                return Err(key_err(
+                    recipe_path,
+                    &format!("renders.rows[{k}]"),
+                    format!("`{l}` is not one of the methods or variants"),
+                ));
+            }
+        }
+    }
     Ok(r)
 }
 
-/// One method's bake in memory: the method and its character, or why its solve failed.
-type MethodResult = (Method, std::result::Result<bake::BakedCharacter, String>);
+/// One row's bake in memory: its label and character, or why its solve failed.
+type MethodResult = (String, std::result::Result<bake::BakedCharacter, String>);
 
 /// A capture recipe with the bake recipe it names: what every method's plan starts from.
 struct Capture<'a> {
@@ -409,10 +583,10 @@ struct Capture<'a> {
 impl Capture<'_> {
     /// The plan of one method: the bake recipe with its solve section replaced, one
     /// character, the chosen clips in the chosen order, keyshapes only.
-    fn plan_for(&self, method: Method) -> Result<recipe::plan::Plan> {
+    fn plan_for(&self, solve: SolveSpec) -> Result<recipe::plan::Plan> {
         let (recipe_path, bake_path) = (self.recipe_path, self.bake_path);
         let mut rr = self.bake_recipe.clone();
-        rr.solve = solve_spec(method, &self.bake_recipe.solve);
+        rr.solve = solve;
         let mut plan = recipe::plan::resolve(rr, bake_path, None)?;
         let ci = match &self.r.capture.character {
             None => 0,
@@ -459,8 +633,24 @@ impl Capture<'_> {
     fn solve_methods(&self) -> Result<Vec<MethodResult>> {
         let mut apexes: Option<Vec<(usize, usize)>> = None;
         let mut solved: Vec<MethodResult> = Vec::new();
-        for &m in &self.r.methods {
-            let mut plan = self.plan_for(m)?;
+        let rows = self
+            .r
+            .methods
+            .iter()
+            .map(|&m| {
+                (
+                    m.as_str().to_string(),
+                    solve_spec(m, &self.bake_recipe.solve),
+                )
+            })
+            .chain(
+                self.r
+                    .variants
+                    .iter()
+                    .map(|v| (v.name.clone(), v.solve.clone())),
+            );
+        for (m, solve) in rows {
+            let mut plan = self.plan_for(solve)?;
             if let Some(a) = &apexes {
                 for &(ci, frame) in a {
                     plan.clips[ci].apex = ApexSpec::Frame(frame);
@@ -528,7 +718,7 @@ fn sheet_of(first: &bake::BakedCharacter, solved: &[MethodResult]) -> CaptureShe
     let rows: Vec<SheetRow> = solved
         .iter()
         .map(|(m, b)| SheetRow {
-            label: m.as_str().to_string(),
+            label: m.clone(),
             result: match b {
                 Ok(b) => Ok(b
                     .solved
@@ -579,6 +769,7 @@ fn report_of(
                 apex_frame: c.apex_frame,
                 align_scale: c.align_scale,
                 marker_max_mm: c.marker_max_mm(),
+                marker_mouth_opening_mm: marker_opening(sheet, c).map(|o| c.mm(o)),
             })
             .collect(),
         rows: measure(sheet),
@@ -587,6 +778,7 @@ fn report_of(
 
 /// What the outputs are made of.
 struct Written<'a> {
+    recipe_path: &'a Path,
     name: &'a str,
     bake_path: &'a Path,
     report: &'a CaptureReport,
@@ -636,36 +828,119 @@ fn write_outputs(
         written.push(p);
         layout = capture_sheet::sheet_layout(sheet, &opts).ok();
     }
+    if let (Some(s), false) = (&r.renders, no_sheet) {
+        let opts = super::capture_renders::RenderOptions {
+            title: format!(
+                "facebake eval {name}: {} onto {}, {} vs {}",
+                file_name(w.bake_path),
+                report.mesh,
+                s.rows.first().map_or("", String::as_str),
+                s.rows.get(1).map_or("", String::as_str),
+            ),
+            height: s.height,
+            rows: s.rows.clone(),
+            three_quarter_deg: s.three_quarter_deg,
+        };
+        let img = super::capture_renders::draw(sheet, &opts)
+            .map_err(|message| key_err(w.recipe_path, "renders.rows", message))?;
+        let p = redirect(&s.path);
+        crate::tools::preview::write_png(&p, &img)?;
+        written.push(p);
+    }
     Ok((written, layout))
 }
 
-/// The numbers of every cell: |U| in mm of the performer's face, flipped triangles.
+/// What the measures of one sheet share: the quality mesh (bands, far region) and the
+/// mouth rim's gap vertices.
+struct Measures {
+    quality: QualityMesh,
+    mouth_gap: Option<[u32; 2]>,
+}
+
+impl Measures {
+    fn new(sheet: &CaptureSheet) -> Measures {
+        let named: Vec<(&str, V3)> = sheet
+            .markers
+            .iter()
+            .map(|(n, p)| (n.as_str(), *p))
+            .collect();
+        let bands = super::regions::regions(&sheet.rest, &sheet.triangles, &named);
+        let points: Vec<V3> = sheet.markers.iter().map(|(_, p)| *p).collect();
+        Measures {
+            quality: QualityMesh::new(
+                &sheet.rest,
+                &sheet.triangles,
+                &bands.lips,
+                &bands.eyelids,
+                &points,
+            ),
+            mouth_gap: bands.mouth_gap,
+        }
+    }
+
+    /// The change of the mouth rim's gap under `u`, scene metres.
+    fn opening(&self, rest: &[V3], u: &[V3]) -> Option<f64> {
+        let [a, b] = self.mouth_gap?;
+        let (a, b) = (a as usize, b as usize);
+        Some(
+            geom::dist(geom::add(rest[a], u[a]), geom::add(rest[b], u[b]))
+                - geom::dist(rest[a], rest[b]),
+        )
+    }
+}
+
+/// The capture's own mouth opening at a column's apex: the change of the distance
+/// between `Mouth_Up` and `Mouth_Down`, scene metres.
+fn marker_opening(sheet: &CaptureSheet, c: &SheetColumn) -> Option<f64> {
+    let at = |name: &str| sheet.markers.iter().position(|(n, _)| n == name);
+    let (a, b) = (at("Mouth_Up")?, at("Mouth_Down")?);
+    let (pa, pb) = (sheet.markers[a].1, sheet.markers[b].1);
+    let (da, db) = (c.marker_motion[a], c.marker_motion[b]);
+    Some(geom::dist(geom::add(pa, da), geom::add(pb, db)) - geom::dist(pa, pb))
+}
+
+/// The numbers of every cell, lengths in mm of the performer's face.
 fn measure(sheet: &CaptureSheet) -> Vec<CaptureRow> {
+    let m = Measures::new(sheet);
     let mut out = Vec::new();
     for row in &sheet.rows {
         for (k, c) in sheet.columns.iter().enumerate() {
-            let cell = match &row.result {
-                Ok(fields) => {
-                    let (max, rms, flipped) =
-                        motion_stats(&sheet.rest, &sheet.triangles, &fields[k]);
-                    CaptureRow {
-                        method: row.label.clone(),
-                        clip: c.name.clone(),
-                        max_mm: Some(c.mm(max)),
-                        rms_mm: Some(c.mm(rms)),
-                        flipped: Some(flipped),
-                        error: None,
-                    }
-                }
-                Err(e) => CaptureRow {
-                    method: row.label.clone(),
-                    clip: c.name.clone(),
-                    max_mm: None,
-                    rms_mm: None,
-                    flipped: None,
-                    error: Some(e.clone()),
-                },
+            let mut cell = CaptureRow {
+                method: row.label.clone(),
+                clip: c.name.clone(),
+                max_mm: None,
+                rms_mm: None,
+                flipped: None,
+                creases: None,
+                deep_creases: None,
+                lip_crossings: None,
+                lid_crossings: None,
+                mouth_opening_mm: None,
+                mouth_opening_err_mm: None,
+                far_max_mm: None,
+                error: None,
             };
+            match &row.result {
+                Ok(fields) => {
+                    let u = &fields[k];
+                    let (max, rms, _) = motion_stats(&sheet.rest, &sheet.triangles, u);
+                    let q = m.quality.measure(&sheet.rest, u);
+                    let opening = m.opening(&sheet.rest, u);
+                    cell.max_mm = Some(c.mm(max));
+                    cell.rms_mm = Some(c.mm(rms));
+                    cell.flipped = Some(q.flipped);
+                    cell.creases = Some(q.creases);
+                    cell.deep_creases = Some(q.deep_creases);
+                    cell.lip_crossings = q.lip_crossings;
+                    cell.lid_crossings = q.lid_crossings;
+                    cell.mouth_opening_mm = opening.map(|o| c.mm(o));
+                    cell.mouth_opening_err_mm = opening
+                        .zip(marker_opening(sheet, c))
+                        .map(|(o, want)| c.mm(o - want));
+                    cell.far_max_mm = Some(c.mm(q.far_max));
+                }
+                Err(e) => cell.error = Some(e.clone()),
+            }
             out.push(cell);
         }
     }

@@ -91,7 +91,7 @@ const FLIP: preview::Rgb = [255, 0, 200];
 /// The camera (rotation and framing) shared by every render: the face's front from the
 /// marker map's own face frame, framed on the markers at rest and at every apex with a
 /// border for what lies beyond them (jaw, cheeks, forehead).
-fn camera(sheet: &CaptureSheet, opts: &Options) -> Result<(View, u32), String> {
+pub(super) fn camera(sheet: &CaptureSheet, opts: &Options) -> Result<(View, u32), String> {
     let frame = regions::face_frame(&sheet.markers)
         .map_err(|e| format!("the sheet's camera faces the markers' face frame: {e}"))?;
     let turn = View::new(1, 1)

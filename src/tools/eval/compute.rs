@@ -249,12 +249,17 @@ fn basis(m: &MethodPlan, t: &Target, markers: &[FeaturePoint]) -> Result<MethodS
         incompressible: m.incompressible,
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
+    let lip: Vec<bool> = markers
+        .iter()
+        .map(|f| crate::retarget::regions::is_lip(&f.marker))
+        .collect();
     let built = deform::build(
         &t.positions,
         &t.triangles,
         &t.stencils,
         &weights,
         &t.marker_pos,
+        &lip,
         &setup,
         UnconstrainedPolicy::Rest,
     )

@@ -15,10 +15,12 @@
 //! plain data (tests call it on generated meshes).
 
 pub mod capture;
+pub mod capture_renders;
 pub mod capture_sheet;
 pub mod compute;
 pub mod load;
 pub mod place;
+pub mod quality;
 pub mod recipe;
 pub mod regions;
 pub mod remesh;

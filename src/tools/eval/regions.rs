@@ -71,6 +71,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
     };
     let mouth_gap = match (rim_nearest("Mouth_Up"), rim_nearest("Mouth_Down")) {
         (Some(a), Some(b)) if a != b => Some([a, b]),
+        _ if mouth_loop.is_empty() => closed_mouth_gap(positions, markers),
         _ => None,
     };
     let mouth_rim: Vec<V3> = mouth_loop.iter().map(|&v| positions[v as usize]).collect();
@@ -84,6 +85,63 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
         lips: band(&mouth_rim, LIP_BAND_M),
         eyelids: band(&eye_rim, EYELID_BAND_M),
         mouth_gap,
+    }
+}
+
+/// The lips' meeting line on a mesh whose mouth is no opening (sealed lips, or lips that
+/// curl into a closed mouth bag): in the face frame of the markers, among the vertices
+/// within a tenth of the mouth's width of its middle, between the heights of `Mouth_Down`
+/// and `Mouth_Up` and in front of the mouth corners (not the mouth bag), the deepest one
+/// is where the lips meet; the gap is measured between the nearest such vertex above it
+/// and the nearest below it. None without the markers or such vertices.
+fn closed_mouth_gap(positions: &[V3], markers: &[(&str, V3)]) -> Option<[u32; 2]> {
+    let named: Vec<(String, V3)> = markers.iter().map(|(n, p)| (n.to_string(), *p)).collect();
+    let frame = crate::retarget::regions::face_frame(&named).ok()?;
+    let at = |n: &str| {
+        markers
+            .iter()
+            .find(|(m, _)| *m == n)
+            .map(|(_, p)| frame.local(*p))
+    };
+    let (up, down, l, r) = (
+        at("Mouth_Up")?,
+        at("Mouth_Down")?,
+        at("Mouth_Lend")?,
+        at("Mouth_Rend")?,
+    );
+    let width = (l[0] - r[0]).abs();
+    let mid = (up[0] + down[0]) / 2.0;
+    let corner_depth = l[2].max(r[2]);
+    let local: Vec<V3> = positions.iter().map(|&p| frame.local(p)).collect();
+    let column: Vec<u32> = (0..positions.len() as u32)
+        .filter(|&v| {
+            let q = local[v as usize];
+            (q[0] - mid).abs() < 0.1 * width
+                && q[1] < up[1]
+                && q[1] > down[1]
+                && q[2] > corner_depth
+        })
+        .collect();
+    let deepest = *column.iter().min_by(|&&a, &&b| {
+        local[a as usize][2]
+            .total_cmp(&local[b as usize][2])
+            .then(a.cmp(&b))
+    })?;
+    let c = local[deepest as usize];
+    let nearest = |above: bool| {
+        column
+            .iter()
+            .copied()
+            .filter(|&v| (local[v as usize][1] > c[1]) == above && v != deepest)
+            .min_by(|&a, &b| {
+                geom::dist(local[a as usize], c)
+                    .total_cmp(&geom::dist(local[b as usize], c))
+                    .then(a.cmp(&b))
+            })
+    };
+    match (nearest(true), nearest(false)) {
+        (Some(a), Some(b)) => Some([a, b]),
+        _ => None,
     }
 }
 
