@@ -11,14 +11,19 @@ name: lee_perry_smith
 
 capture:
   bake: ../real/animface_lee_perry_smith.yaml
-  clips: [jaw_open, jaw_forward, jaw_right, jaw_left, cheeks, eyebrows]
 
 methods: [convex, cotangent, uniform, rbf, default]
+variants:                      # more rows: the default with one setting changed
+  - { name: no_jaw_bulge, solve: { jaw_bulge: 0 } }
 
-markdown: ../../docs/eval.md   # the table of largest |U| and flipped triangles, between its markers
+markdown: ../../docs/eval.md   # the table of every measure, between its markers
 
 sheet:
   path: ../../docs/images/capture_sheet_lee_perry_smith.png
   cell_height: 170
   yaw_deg: 20                  # the camera turned from the face front (the face frame of the markers)
   motion_scale_mm: 20          # |U| at the top of the colour bar, mm of the performer's face
+
+renders:                       # full size, plain convex beside the default, front and three quarters
+  path: ../../docs/images/capture_renders_lee_perry_smith.png
+  height: 600

@@ -326,7 +326,8 @@ pub struct SolveSpec {
     #[serde(default = "default_rotations")]
     pub rotations: usize,
     /// β of the RBF prior (Laplacian only; see src/solve/deform.rs): the solve is pulled toward
-    /// the RBF clone of the same markers with `λ = β (mean edge / marker spacing)²`. 0 off.
+    /// the RBF clone of the same markers with `λ = β (mean edge / marker spacing)²`, except
+    /// around the lips (vertices whose nearest marker is a lip marker). 0 off.
     #[serde(default = "default_rbf_prior")]
     pub rbf_prior: f64,
     /// γ of the tension (Laplacian only; see src/solve/deform.rs): a membrane term
@@ -350,9 +351,9 @@ pub struct SolveSpec {
     #[serde(default)]
     pub incompressible: Option<f64>,
     /// g of the jaw bulge (Laplacian only; see src/solve/jaw_bulge.rs): below every marker and
-    /// at the jaw's angles, the tissue moves out along its normal by g times the chin
-    /// markers' down-and-back motion. 0 off. Not set: 0.3 in `keyshapes` and `frames`,
-    /// off in `basis` (where it cannot apply).
+    /// at the jaw's angles, the tissue moves out of the surface, a smooth field solved once
+    /// per character, by g times the chin markers' down-and-back motion. 0 off. Not set: 0.5
+    /// in `keyshapes` and `frames`, off in `basis` (where it cannot apply).
     #[serde(default)]
     pub jaw_bulge: Option<f64>,
 }
@@ -381,9 +382,8 @@ impl SolveSpec {
     }
 }
 
-/// Default g of the jaw bulge: 0.3. On the ICT eval 0.3 and 0.35 are within 0.011 mm in the
-/// far RMS of the six expressions (0.976, 0.965); 0.3 is the best on the 53 single shapes, and
-/// farther from where a wide-open jaw starts to fold the skin under the chin (0.5; docs/eval.md).
+/// Default g of the jaw bulge: 0.5, the best on the ICT eval's 53 single shapes (far RMS;
+/// docs/eval.md, where the six expressions and the real captures report it).
 pub const DEFAULT_JAW_BULGE: f64 = 0.5;
 
 /// Default β of the RBF prior: 0.2, with the default tension the best of 0.1 … 0.3 on the
