@@ -7,7 +7,9 @@
 //! images are embedded, so the output is self-contained wherever it is written.
 
 pub mod combine;
+pub mod meshopt;
 pub mod quantize;
+pub mod viewer;
 pub mod write;
 
 use rayon::prelude::*;
@@ -28,6 +30,27 @@ use crate::morph::scatter::PrimitiveTarget;
 pub enum Format {
     Glb,
     Gltf,
+}
+
+// How the output's buffers are stored: `none`, or `meshopt` (EXT_meshopt_compression with
+// KHR_mesh_quantization, see [`meshopt`]). No doc comment: it would become the schema's
+// description.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Deserialize,
+    serde::Serialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Compress {
+    #[default]
+    None,
+    Meshopt,
 }
 
 /// Targets whose deltas are formed in parallel at a time (a few MB each at 200k vertices).
@@ -55,6 +78,10 @@ pub struct Bake<'a> {
     pub head_motion: &'a [crate::retarget::head::HeadTrack],
     /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
     pub quantize: bool,
+    /// With `quantize`: the grid of the position deltas may be as coarse as this bound on
+    /// a delta's error (metres of scene space; a power-of-two step whose half-step corner
+    /// error is within it). `None`: the finest grid that holds the largest delta.
+    pub grid_tolerance: Option<f64>,
 }
 
 /// A finished document: JSON plus the single binary buffer.
@@ -210,7 +237,7 @@ fn add_mesh_targets(
     };
     let step = stats.is_some().then(|| {
         let parts: Vec<usize> = (0..prim_count).filter_map(part_of).collect();
-        mesh_grid_step(&parts, bake)
+        mesh_grid_step(&parts, bake, asset)
     });
     let mut w = BufferWriter { json, bin };
     let mut per_prim: Vec<Vec<Value>> = vec![Vec::new(); prim_count];
@@ -228,7 +255,7 @@ fn add_mesh_targets(
 
 /// The quantization grid of a mesh whose parts are `parts`: one for the whole mesh (its
 /// primitives share the node), the finest that holds its largest delta.
-fn mesh_grid_step(parts: &[usize], bake: &Bake) -> f64 {
+fn mesh_grid_step(parts: &[usize], bake: &Bake, asset: &TargetAsset) -> f64 {
     let new_k = bake.names.len();
     let pairs: Vec<(usize, usize)> = parts
         .iter()
@@ -243,7 +270,19 @@ fn mesh_grid_step(parts: &[usize], bake: &Bake) -> f64 {
                 .fold(0.0f64, |m, &x| m.max(x.abs() as f64))
         })
         .reduce(|| 0.0, f64::max);
-    quantize::grid_step(max_abs)
+    let finest = quantize::grid_step(max_abs);
+    let Some(tol) = bake.grid_tolerance else {
+        return finest;
+    };
+    let coarse = parts
+        .iter()
+        .map(|&pi| quantize::tolerance_step(tol, &asset.parts[pi].to_scene))
+        .fold(f64::INFINITY, f64::min);
+    if coarse.is_finite() {
+        coarse.max(finest)
+    } else {
+        finest
+    }
 }
 
 /// Writes the targets of part `pi` (one `targets` entry per new target): float deltas,

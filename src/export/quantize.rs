@@ -64,6 +64,23 @@ pub fn grid_step(max_abs: f64) -> f64 {
     step
 }
 
+/// The coarsest power-of-two step (mesh units) whose error bound (half a step per
+/// component, through `to_scene`) is within `tol` metres of scene space.
+pub fn tolerance_step(tol: f64, to_scene: &Affine) -> f64 {
+    let per_unit = corner_bound(1.0, to_scene);
+    if !(tol > 0.0) || !(per_unit > 0.0) || !per_unit.is_finite() {
+        return f64::INFINITY;
+    }
+    let mut step = 2f64.powi((2.0 * tol / per_unit).log2().floor() as i32);
+    while corner_bound(step / 2.0, to_scene) > tol {
+        step /= 2.0;
+    }
+    while corner_bound(step, to_scene) <= tol {
+        step *= 2.0;
+    }
+    step
+}
+
 /// Grid codes of position deltas and the largest error in scene metres (through the
 /// part's `to_scene`).
 pub fn grid_codes(data: &[[f32; 3]], step: f64, to_scene: &Affine) -> (Vec<[i16; 3]>, f64) {

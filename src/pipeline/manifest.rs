@@ -19,7 +19,7 @@ use crate::core::hash::hash_bytes;
 use crate::core::paths::relative;
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 pub use crate::pipeline::recipe::plan::{
-    character_inputs, character_outputs, lock_path, output_files,
+    character_inputs, character_outputs, lock_path, output_files, viewer_file,
 };
 
 /// A file and the SHA-256 of its contents.

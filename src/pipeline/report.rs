@@ -103,6 +103,10 @@ pub struct CharacterReport {
     pub basis: Option<BasisReport>,
     /// `output.quantize`: how the deltas were stored and what that cost.
     pub quantization: Option<QuantizationReport>,
+    /// `output.compress: meshopt`: what the compressed storage costs beyond `quantization`.
+    pub compression: Option<CompressionReport>,
+    /// `output.viewer`: the page written beside the output.
+    pub viewer: Option<String>,
     /// One per clip baked onto the character, in recipe order.
     pub clips: Vec<ClipReport>,
     /// Problems that did not stop the bake (mesh, markers, files, clips, engine limits).
@@ -123,6 +127,36 @@ pub struct PartReport {
     /// Rigid: worst RMS distance, over the targets, between its markers' goals and the
     /// rigid motion fitted to them (how far they moved from rigid), mm.
     pub marker_rms_mm_max: Option<f64>,
+}
+
+/// `output.compress: meshopt` (EXT_meshopt_compression): sizes and the errors of the
+/// lossy steps, measured on what a decoder gets back (the position deltas' are in
+/// `quantization`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CompressionReport {
+    /// `meshopt`.
+    pub method: String,
+    /// Binary buffer before compression (quantized, uncompressed) and after, bytes.
+    pub bytes_before: usize,
+    pub bytes_after: usize,
+    /// Guaranteed bound and measured maximum of a rest position's error, mm.
+    pub rest_bound_mm: f64,
+    pub rest_max_error_mm: f64,
+    /// Largest error of a base NORMAL/TANGENT component (8-bit octahedral).
+    pub max_normal_error: f64,
+    /// Largest error of a NORMAL/TANGENT delta component (normalized BYTE), including the
+    /// 16-bit step before it.
+    pub max_normal_delta_error: f64,
+    /// NORMAL/TANGENT delta components beyond ±1, clamped to ±1.
+    pub clamped_normal_components: usize,
+    /// Largest error of a TEXCOORD component (normalized 16-bit).
+    pub max_texcoord_error: f64,
+    /// Largest error of an animated weight (normalized 16-bit where all are within ±1),
+    /// and the most it moves a vertex (times the sum of the targets' largest deltas), mm.
+    pub max_weight_error: f64,
+    pub weight_bound_mm: f64,
+    /// Who can load the file: the extension is required (no uncompressed fallback).
+    pub note: String,
 }
 
 /// `output.quantize: true` (KHR_mesh_quantization), worst over the meshes.
@@ -254,6 +288,22 @@ impl BakeReport {
                     b.bound_mm,
                     b.evaluated_share * 100.0
                 );
+            }
+            if let (Some(q), Some(z)) = (&c.quantization, &c.compression) {
+                s += &format!(
+                    "  meshopt: {} -> {} bytes; position deltas within {:.4} mm (measured {:.4} mm), rest positions within {:.4} mm (measured {:.4} mm), weights within {:.1e}\n  note: {}\n",
+                    z.bytes_before,
+                    z.bytes_after,
+                    q.bound_mm,
+                    q.max_error_mm,
+                    z.rest_bound_mm,
+                    z.rest_max_error_mm,
+                    z.max_weight_error,
+                    z.note
+                );
+            }
+            if let Some(v) = &c.viewer {
+                s += &format!("  viewer: {v}\n");
             }
             for clip in c.clips.iter().take(SUMMARY_CLIPS) {
                 s += &format!(

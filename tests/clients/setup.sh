@@ -2,13 +2,16 @@
 # Installs the third-party glTF clients used by facebake's tests into a cache
 # outside the repo. Idempotent; concurrent runs are serialised with flock.
 #
-#   bash tests/clients/setup.sh           # both
+#   bash tests/clients/setup.sh           # all three
 #   bash tests/clients/setup.sh node      # npm: gltf-validator, three (package.json here)
 #   bash tests/clients/setup.sh blender   # PyPI: bpy==5.0.1 in a CPython 3.11 venv
+#   bash tests/clients/setup.sh web       # npm: gltfpack, playwright-core (web/package.json);
+#                                         # Debian: chromium (headless, for the viewer page)
 #
 # Cache: ${FACEBAKE_CLIENTS_CACHE:-$HOME/.cache/facebake-clients}
 #   node/           npm install of package.json (redone only when it changes)
 #   bpy-5.0.1/      venv; run scripts with $CACHE/bpy-5.0.1/bin/python
+#   web/            npm install of web/package.json (redone only when it changes)
 # All progress goes to stderr; stdout stays empty.
 set -euo pipefail
 
@@ -47,6 +50,33 @@ install_node() {
     || die "npm install failed in $CACHE/node"
   cp "$HERE/package.json" "$CACHE/node/.installed-package.json"
   log "node clients ready."
+}
+
+web_ready() {
+  [[ -d "$CACHE/web/node_modules" ]] && cmp -s "$HERE/web/package.json" "$CACHE/web/.installed-package.json" \
+    && command -v chromium >/dev/null
+}
+
+install_web() {
+  web_ready && return 0
+  command -v npm >/dev/null || die "npm is not on PATH"
+  if ! command -v chromium >/dev/null; then
+    [[ "$(id -u)" == 0 ]] || die "chromium is not installed and apt-get needs root"
+    export DEBIAN_FRONTEND=noninteractive
+    log "apt-get install chromium ..."
+    if ! apt-get install -y --no-install-recommends chromium 1>&2; then
+      apt-get update 1>&2 || die "apt-get update failed"
+      apt-get install -y --no-install-recommends chromium 1>&2 || die "apt-get install chromium failed"
+    fi
+  fi
+  log "npm install (gltfpack, playwright-core) into $CACHE/web ..."
+  mkdir -p "$CACHE/web"
+  rm -f "$CACHE/web/.installed-package.json"
+  cp "$HERE/web/package.json" "$CACHE/web/package.json"
+  (cd "$CACHE/web" && npm install --no-audit --no-fund --loglevel=error 1>&2) \
+    || die "npm install failed in $CACHE/web"
+  cp "$HERE/web/package.json" "$CACHE/web/.installed-package.json"
+  log "web clients ready."
 }
 
 bpy_ready() { [[ -f "$VENV/.ready" ]]; }
@@ -94,12 +124,13 @@ install_bpy() {
 
 what="${1:-all}"
 case "$what" in
-  all|node|blender) ;;
+  all|node|blender|web) ;;
   -h|--help) sed -n '2,12p' "$0" >&2; exit 0 ;;
-  *) echo "usage: setup.sh [node|blender]" >&2; exit 2 ;;
+  *) echo "usage: setup.sh [node|blender|web]" >&2; exit 2 ;;
 esac
 mkdir -p "$CACHE" || die "cannot create $CACHE"
 # (not "ready || install": set -e is off on the left of || and inside its callee)
-if [[ "$what" != blender ]] && ! node_ready; then locked node install_node; fi
-if [[ "$what" != node ]] && ! bpy_ready; then locked bpy install_bpy; fi
+if [[ "$what" == all || "$what" == node ]] && ! node_ready; then locked node install_node; fi
+if [[ "$what" == all || "$what" == blender ]] && ! bpy_ready; then locked bpy install_bpy; fi
+if [[ "$what" == all || "$what" == web ]] && ! web_ready; then locked web install_web; fi
 log "ok ($what) in $CACHE"

@@ -1,4 +1,4 @@
-// node three_inspect.mjs FILE [--time T] [--clip NAME]
+// node three_inspect.mjs FILE [--time T] [--clip NAME] [--weights W0,W1,...] [--world]
 // Loads a .glb/.gltf with three.js GLTFLoader under plain Node.js (no browser,
 // no WebGL) and prints one JSON object:
 //   {"meshes":[{"name","nodeName","meshName","vertexCount","morphTargetDictionary",
@@ -15,6 +15,11 @@
 // Times past the clip's end hold its last keyframe (LoopOnce + clampWhenFinished,
 // not three's default LoopRepeat). Without animations, --time samples the
 // default weights ("clip": null).
+// --weights sets every morphed mesh's influences to W0, W1, ... (instead of a clip; with
+// --time 0 for the sample). --world gives the sampled positions in scene space (the
+// mesh's matrixWorld applied): a quantized or compressed file stores them in grid units
+// under a leaf node's scale and offset. Files with EXT_meshopt_compression are decoded
+// with three's MeshoptDecoder (examples/jsm/libs/meshopt_decoder.module.js).
 // Exit 1 on a load error or an unknown --clip, 2 on usage error / not installed.
 import fs from 'node:fs';
 import path from 'node:path';
@@ -28,11 +33,13 @@ function usage(msg) {
   process.exit(2);
 }
 const args = process.argv.slice(2);
-let file = null, time = null, clipName = null;
+let file = null, time = null, clipName = null, weightsArg = null, world = false;
 for (let i = 0; i < args.length; i++) {
   const a = args[i];
   if (a === '--time') { time = Number(args[++i]); if (!Number.isFinite(time)) usage('--time needs a number'); }
   else if (a === '--clip') { clipName = args[++i]; if (clipName === undefined) usage('--clip needs a name'); }
+  else if (a === '--weights') { weightsArg = String(args[++i]).split(',').map(Number); if (weightsArg.some((w) => !Number.isFinite(w))) usage('--weights needs numbers'); }
+  else if (a === '--world') world = true;
   else if (a.startsWith('-')) usage(`unknown option ${a}`);
   else if (file === null) file = a;
   else usage('only one FILE');
@@ -71,6 +78,7 @@ if (!fs.existsSync(threeDir)) {
 // `import 'three'` resolves to the same build/three.module.js instance.
 const THREE = await import(pathToFileURL(path.join(threeDir, 'build', 'three.module.js')).href);
 const { GLTFLoader } = await import(pathToFileURL(path.join(threeDir, 'examples', 'jsm', 'loaders', 'GLTFLoader.js')).href);
+const { MeshoptDecoder } = await import(pathToFileURL(path.join(threeDir, 'examples', 'jsm', 'libs', 'meshopt_decoder.module.js')).href);
 
 const r7 = (x) => Math.round(x * 1e7) / 1e7;
 const INTERP = { [THREE.InterpolateDiscrete]: 'DISCRETE', [THREE.InterpolateLinear]: 'LINEAR', [THREE.InterpolateSmooth]: 'SMOOTH' };
@@ -84,7 +92,8 @@ try {
   const abs = path.resolve(file);
   const buf = fs.readFileSync(abs);
   const ab = buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength);
-  gltf = await new GLTFLoader().parseAsync(ab, pathToFileURL(path.dirname(abs)).href + '/');
+  await MeshoptDecoder.ready;
+  gltf = await new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).parseAsync(ab, pathToFileURL(path.dirname(abs)).href + '/');
 } catch (e) {
   emit({ error: String(e && e.message ? e.message : e), meshes: [], clips: [], messages }, 1);
   await new Promise(() => {}); // wait for emit's exit
@@ -145,7 +154,9 @@ if (time !== null) {
     out.error = `no clip named ${JSON.stringify(clipName)}`;
     code = 1;
   } else {
-    if (clip) {
+    if (weightsArg) {
+      for (const o of meshes) if (o.morphTargetInfluences) weightsArg.forEach((w, k) => { o.morphTargetInfluences[k] = w; });
+    } else if (clip) {
       // LoopOnce + clamp: past the clip's end the last keyframe holds (as in
       // Blender and the glTF spec) instead of three's default wrap-around.
       const mixer = new THREE.AnimationMixer(gltf.scene);
@@ -155,7 +166,9 @@ if (time !== null) {
       action.play();
       mixer.setTime(time);
     } // a file without animations is sampled at its default weights (mesh.weights)
-    out.sample = { clip: clip ? clip.name : null, time };
+    out.sample = { clip: clip && !weightsArg ? clip.name : null, time };
+    gltf.scene.updateMatrixWorld(true);
+    const v = new THREE.Vector3();
     meshes.forEach((o, mi) => {
       const g = o.geometry, pos = g.attributes.position;
       const w = o.morphTargetInfluences ? Array.from(o.morphTargetInfluences) : [];
@@ -170,6 +183,7 @@ if (time !== null) {
           if (g.morphTargetsRelative) { x += wk * d.getX(i); y += wk * d.getY(i); z += wk * d.getZ(i); }
           else { x += wk * (d.getX(i) - pos.getX(i)); y += wk * (d.getY(i) - pos.getY(i)); z += wk * (d.getZ(i) - pos.getZ(i)); }
         }
+        if (world) { v.set(x, y, z).applyMatrix4(o.matrixWorld); x = v.x; y = v.y; z = v.z; }
         positions.push([r7(x), r7(y), r7(z)]);
       }
       out.meshes[mi].sample = { weights: w.map(r7), positions };

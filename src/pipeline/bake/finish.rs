@@ -17,7 +17,7 @@ use crate::pipeline::progress::{Progress, Stage};
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 use crate::pipeline::recipe::{ApexSpec, Format, TargetsMode};
 use crate::pipeline::report::CharacterReport;
-use crate::pipeline::report::{BasisReport, QuantizationReport};
+use crate::pipeline::report::{BasisReport, CompressionReport, QuantizationReport};
 use crate::retarget;
 use crate::retarget::head;
 use crate::solve::Deformer;
@@ -419,19 +419,51 @@ fn document(
         d
     };
     let positions = |p: usize, t: usize| scatter.part_positions(p, t);
+    let meshopt = plan.output.compress == export::Compress::Meshopt;
     let bake = export::Bake {
         names: &names,
         deltas: &deltas,
         positions: &positions,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
-        quantize: plan.output.quantize,
+        quantize: plan.output.quantize || meshopt,
+        grid_tolerance: meshopt.then_some(plan.output.compress_tolerance),
     };
-    let document = export::build(&asset, &bake).map_err(|message| Error::Mesh {
+    let mut document = export::build(&asset, &bake).map_err(|message| Error::Mesh {
         path: ch.mesh_path.clone(),
         line: None,
         message,
     })?;
+    if meshopt {
+        let (compressed, z) =
+            export::meshopt::compress(&document, plan.output.compress_tolerance).map_err(|message| Error::RecipeKey {
+                path: plan.recipe_path.clone(),
+                key: "output.compress".into(),
+                message: format!("{}: {message}", ch.name),
+            })?;
+        document = compressed;
+        report.compression = Some(CompressionReport {
+            method: "meshopt".into(),
+            bytes_before: z.bytes_before,
+            bytes_after: z.bytes_after,
+            rest_bound_mm: z.rest_bound_m * 1e3,
+            rest_max_error_mm: z.rest_max_error_m * 1e3,
+            max_normal_error: z.max_normal_error,
+            max_normal_delta_error: z.max_normal_delta_error
+                + document.quantization.as_ref().map_or(0.0, |q| q.max_normal_error),
+            clamped_normal_components: z.clamped_normal_components,
+            max_texcoord_error: z.max_texcoord_error,
+            max_weight_error: z.max_weight_error,
+            weight_bound_mm: z.weight_bound_m * 1e3,
+            note: export::meshopt::LOADERS.into(),
+        });
+        if z.clamped_normal_components > 0 {
+            report.warnings.push(format!(
+                "output.compress: {} NORMAL/TANGENT delta components beyond ±1 (normals turned by more than 90°) were clamped to ±1 (largest normal-delta error {:.3})",
+                z.clamped_normal_components, z.max_normal_delta_error
+            ));
+        }
+    }
     report.export_s = te.elapsed().as_secs_f64();
     let ext = match plan.output.format {
         Format::Glb => "glb",
@@ -450,6 +482,10 @@ fn document(
     });
     report.targets = names.len();
     report.clips = clips.iter().map(|c| c.report.clone()).collect();
+    let markers: Vec<(String, V3)> = retarget::named_positions(features)
+        .into_iter()
+        .map(|(n, p)| (n, asset.solve_to_scene.apply(p)))
+        .collect();
     // Moved, not copied, and only when the caller asked for it (a compact basis's sparse
     // targets would be made dense here).
     let solved = keep.then(|| Solved {
@@ -473,6 +509,7 @@ fn document(
         document,
         report,
         solved,
+        markers,
     })
 }
 

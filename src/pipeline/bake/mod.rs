@@ -38,6 +38,8 @@ pub struct BakedCharacter {
     /// The solved targets before they were scattered into the document: only from
     /// [`solve_in_memory`] (pictures such as `facebake eval`'s capture sheet).
     pub solved: Option<Solved>,
+    /// The marker points on the rest mesh, scene space (the viewer page's dots).
+    pub markers: Vec<(String, V3)>,
 }
 
 /// What the solve produced for one character, in solve space (the welded deform mesh,
@@ -144,8 +146,11 @@ pub fn bake_with_progress(
             report.characters.push(CharacterReport {
                 name: ch.name.clone(),
                 mesh: display(&ch.mesh_path),
-                output: manifest::character_outputs(plan, ch)
-                    .last()
+                output: manifest::output_files(
+                    plan,
+                    plan.output.combined.as_deref().unwrap_or(&ch.name),
+                )
+                .last()
                     .map(|p| display(p))
                     .unwrap_or_default(),
                 status: "up to date".into(),
@@ -205,9 +210,16 @@ pub fn bake_with_progress(
         _ => {
             for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
                 let t = Instant::now();
-                let files = write::document_files(&b.path, &b.document, plan.output.format);
+                let mut files = write::document_files(&b.path, &b.document, plan.output.format);
                 // What lands on disk (the .gltf and its .bin together), not only the buffer.
                 b.report.output_bytes = files.iter().map(|(_, bytes)| bytes.len()).sum();
+                if let Some(page) = manifest::viewer_file(plan, ch) {
+                    // The page embeds the document as a .glb, whatever the format on disk
+                    // (a .gltf's external .bin is inside it too).
+                    let html = viewer_page(&b);
+                    b.report.viewer = Some(display(&page));
+                    files.push((page, html.into_bytes().into()));
+                }
                 commit(plan, &ch.name, &files, &[(ch, before)], progress)?;
                 b.report.export_s += t.elapsed().as_secs_f64();
                 b.report.status = "baked".into();
@@ -222,6 +234,60 @@ pub fn bake_with_progress(
     report.total_s = t0.elapsed().as_secs_f64();
     report.peak_memory_mib = crate::core::memory::peak_memory_mib();
     Ok(report)
+}
+
+/// The viewer page of a baked character: its document as a .glb, and the key numbers.
+fn viewer_page(b: &BakedCharacter) -> String {
+    let r = &b.report;
+    let mut numbers = vec![
+        ("targets".to_string(), r.targets.to_string()),
+        ("clips".to_string(), r.clips.len().to_string()),
+        ("vertices".to_string(), r.vertices.to_string()),
+        ("markers".to_string(), r.constraints.to_string()),
+        (
+            "max constraint residual".to_string(),
+            format!("{:.3} mm", r.max_constraint_residual_mm),
+        ),
+    ];
+    if let Some(fit) = r
+        .clips
+        .iter()
+        .filter_map(|c| c.fit_rms_mm_max)
+        .reduce(f64::max)
+    {
+        numbers.push(("max fit RMS".into(), format!("{fit:.3} mm")));
+    }
+    if let Some(basis) = &r.basis {
+        numbers.push((
+            "basis error".into(),
+            format!(
+                "{:.4} mm (bound {:.4} mm)",
+                basis.max_error_mm, basis.bound_mm
+            ),
+        ));
+    }
+    if let Some(q) = &r.quantization {
+        numbers.push((
+            "delta error".into(),
+            format!("{:.4} mm (bound {:.4} mm)", q.max_error_mm, q.bound_mm),
+        ));
+    }
+    if let Some(z) = &r.compression {
+        numbers.push((
+            "rest error".into(),
+            format!(
+                "{:.4} mm (bound {:.4} mm)",
+                z.rest_max_error_mm, z.rest_bound_mm
+            ),
+        ));
+    }
+    numbers.push(("file".into(), format!("{} bytes", r.output_bytes)));
+    let info = export::viewer::PageInfo {
+        name: r.name.clone(),
+        numbers,
+        markers: b.markers.clone(),
+    };
+    export::viewer::page(&write::glb_bytes(&b.document), &info)
 }
 
 /// Everything but writing: one document per character.

@@ -9,7 +9,7 @@ pub mod points;
 pub mod schema;
 
 pub use crate::clean::UpAxis;
-pub use crate::export::Format;
+pub use crate::export::{Compress, Format};
 pub use crate::retarget::{Align, MarkerSpec};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -552,6 +552,18 @@ pub struct OutputSpec {
     /// false.
     #[serde(default)]
     pub quantize: bool,
+    #[serde(default)]
+    pub compress: Compress,
+    /// `compress: meshopt`: bound on a morph-target position delta's error at weight 1
+    /// (and on the rest positions' error), mm; the grid is the coarsest power-of-two step
+    /// within it. Default 0.03.
+    #[serde(default = "default_compress_tolerance_mm")]
+    pub compress_tolerance_mm: f64,
+    /// Write `<character>.html` beside the output: a self-contained page (the file and
+    /// three.js embedded) showing the character with a slider per target and its clips.
+    /// Default false.
+    #[serde(default)]
+    pub viewer: bool,
     /// Write every character into one file, `<combined>.glb` (or `.gltf`), instead of one
     /// file per character: one scene with a root node per character (its nodes and meshes
     /// prefixed `<character>_`), one animation per clip name. Default: absent, one file
@@ -562,6 +574,10 @@ pub struct OutputSpec {
 
 fn default_basis_tolerance_mm() -> f64 {
     0.1
+}
+
+fn default_compress_tolerance_mm() -> f64 {
+    0.03
 }
 
 fn default_zero_below_mm() -> f64 {
@@ -597,6 +613,9 @@ impl Default for OutputSpec {
             head_motion: false,
             basis_tolerance_mm: default_basis_tolerance_mm(),
             quantize: false,
+            compress: Compress::None,
+            compress_tolerance_mm: default_compress_tolerance_mm(),
+            viewer: false,
             combined: None,
         }
     }

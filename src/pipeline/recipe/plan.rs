@@ -160,6 +160,12 @@ pub struct OutputPlan {
     pub basis_tolerance: f64,
     /// KHR_mesh_quantization for our deltas.
     pub quantize: bool,
+    /// How the buffers are stored (`output.compress`).
+    pub compress: crate::export::Compress,
+    /// Metres (`output.compress_tolerance_mm`).
+    pub compress_tolerance: f64,
+    /// Write `<character>.html` beside the output (`output.viewer`).
+    pub viewer: bool,
     /// File stem of the one file holding every character (`output.combined`); `None`:
     /// one file per character.
     pub combined: Option<String>,
@@ -234,6 +240,9 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             head_motion: out.head_motion,
             basis_tolerance: out.basis_tolerance_mm * 1e-3,
             quantize: out.quantize,
+            compress: out.compress,
+            compress_tolerance: out.compress_tolerance_mm * 1e-3,
+            viewer: out.viewer,
             combined: out.combined.clone(),
         },
     };
@@ -731,6 +740,24 @@ impl Resolver<'_> {
                 format!("{} must be a number > 0", out.basis_tolerance_mm),
             ));
         }
+        if !(out.compress_tolerance_mm.is_finite() && out.compress_tolerance_mm > 0.0) {
+            return Err(self.key_err(
+                "output.compress_tolerance_mm".into(),
+                format!("{} must be a number > 0", out.compress_tolerance_mm),
+            ));
+        }
+        if out.compress == crate::export::Compress::Meshopt && out.combined.is_some() {
+            return Err(self.key_err(
+                "output.compress".into(),
+                "`meshopt` cannot be used with output.combined (the combined file is merged from uncompressed documents); drop one of the two".into(),
+            ));
+        }
+        if out.viewer && out.combined.is_some() {
+            return Err(self.key_err(
+                "output.viewer".into(),
+                "the viewer page is written beside each character's own file, and output.combined writes none; drop one of the two".into(),
+            ));
+        }
         if let Some(name) = &out.combined
             && (name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.'))
         {
@@ -779,7 +806,16 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
 /// Output files of a character, in write order: its own file, or with
 /// `output.combined` the one file every character is written into.
 pub fn character_outputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
-    output_files(plan, plan.output.combined.as_deref().unwrap_or(&ch.name))
+    let mut files = output_files(plan, plan.output.combined.as_deref().unwrap_or(&ch.name));
+    files.extend(viewer_file(plan, ch));
+    files
+}
+
+/// The viewer page of a character (`output.viewer`), written after its file.
+pub fn viewer_file(plan: &Plan, ch: &CharacterPlan) -> Option<PathBuf> {
+    plan.output
+        .viewer
+        .then(|| plan.output.dir.join(format!("{}.html", ch.name)))
 }
 
 /// The files written for output stem `stem`, in write order.

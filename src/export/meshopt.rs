@@ -1,0 +1,1085 @@
+//! EXT_meshopt_compression (`output.compress: meshopt`), with the meshoptimizer library
+//! itself (the `meshopt` crate builds its C++ sources).
+//!
+//! It runs on a finished, quantized document ([`super::quantize`], the grid of the deltas
+//! chosen from `output.compress_tolerance_mm`) and rewrites its storage, one buffer view
+//! per accessor:
+//! - base POSITION of a mesh on a grid: UNSIGNED_SHORT codes of that grid, the offset in
+//!   the translation of the leaf node that carries the grid's scale (the rest shape moves
+//!   by at most half a step per component: measured and reported);
+//! - base NORMAL and TANGENT: 8-bit octahedral (filter OCTAHEDRAL);
+//! - TEXCOORD in [0, 1]: normalized UNSIGNED_SHORT;
+//! - morph-target POSITION deltas: the integer codes, dense (sparse accessors become
+//!   dense: runs of zeros cost almost nothing in the codec); NORMAL/TANGENT deltas as
+//!   normalized BYTE (a component beyond ±1, a normal turned by more than 90° at a fold,
+//!   is clamped: counted, measured and reported);
+//! - indices: UNSIGNED_SHORT where they fit, mode TRIANGLES (INDICES for other modes);
+//! - animation times and transforms: FLOAT; `weights` outputs: normalized SHORT where
+//!   every weight is within ±1, else FLOAT;
+//! - everything else keeps its format; images are copied uncompressed.
+//!
+//! Every view is encoded (vertex codec version 0, the one the extension defines), decoded
+//! again and compared with what was meant; the errors of the lossy steps are measured on
+//! the decoded values. The uncompressed layout lives in a second buffer marked
+//! `fallback` with no data, so the extension is listed in `extensionsRequired` too: a
+//! loader without a meshopt decoder (Blender's importer, 5.0) refuses the file.
+
+use rayon::prelude::*;
+use serde_json::{Value, json};
+
+use super::Document;
+use crate::core::geom;
+use crate::io::mesh::buffer::{
+    ARRAY_BUFFER, BYTE, ELEMENT_ARRAY_BUFFER, FLOAT, SHORT, UNSIGNED_SHORT, array_mut,
+};
+use crate::io::mesh::gltf_load::QUANTIZATION_EXTENSION;
+use crate::io::mesh::transform::{self, Affine};
+
+/// Who loads a compressed file, as the bake summary says it.
+pub const LOADERS: &str = "the file requires EXT_meshopt_compression: three.js with its MeshoptDecoder loads it; Blender's importer (bpy 5.0.1) refuses it (bake without output.compress for Blender)";
+
+/// The extension's name.
+pub const EXTENSION: &str = "EXT_meshopt_compression";
+
+const UNSIGNED_INT: u64 = 5125;
+
+/// What compression did and cost (the worst over the document).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Stats {
+    /// Bytes of the binary buffer before (the quantized document) and after.
+    pub bytes_before: usize,
+    pub bytes_after: usize,
+    /// Buffer views written compressed.
+    pub compressed_views: usize,
+    /// Guaranteed bound and measured maximum of the rest-position error, metres of scene.
+    pub rest_bound_m: f64,
+    pub rest_max_error_m: f64,
+    /// Largest error of a base NORMAL/TANGENT component after the octahedral filter.
+    pub max_normal_error: f64,
+    /// Largest error of a NORMAL/TANGENT delta component (8-bit), against the 16-bit
+    /// codes it was made from.
+    pub max_normal_delta_error: f64,
+    /// NORMAL/TANGENT delta components beyond ±1 that were clamped (normalized BYTE
+    /// holds ±1).
+    pub clamped_normal_components: usize,
+    /// Largest error of a TEXCOORD component.
+    pub max_texcoord_error: f64,
+    /// Largest error of an animated weight.
+    pub max_weight_error: f64,
+    /// What that weight error moves a vertex at most: `max_weight_error` times the sum
+    /// of the targets' largest deltas, metres of scene.
+    pub weight_bound_m: f64,
+}
+
+/// How one accessor is used, which decides how it is stored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    Position(usize),
+    Normal,
+    Tangent,
+    TexCoord,
+    Attribute,
+    Indices(bool),
+    TargetPosition(usize),
+    TargetUnit,
+    AnimInput,
+    Weights,
+    AnimOutput,
+    Other,
+}
+
+/// An accessor as stored after compression: tightly packed elements padded to `stride`.
+struct Stored {
+    component: u64,
+    normalized: bool,
+    /// Element size in bytes as the codec sees it (a multiple of 4 for attributes).
+    stride: usize,
+    count: usize,
+    bytes: Vec<u8>,
+    mode: &'static str,
+    filter: Option<&'static str>,
+    /// Buffer view target and whether the view states its stride (vertex attributes).
+    target: Option<u32>,
+    min_max: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+fn component_size(c: u64) -> usize {
+    match c {
+        5120 | 5121 => 1,
+        5122 | 5123 => 2,
+        _ => 4,
+    }
+}
+
+fn type_width(t: &str) -> usize {
+    match t {
+        "SCALAR" => 1,
+        "VEC2" => 2,
+        "VEC3" => 3,
+        "VEC4" | "MAT2" => 4,
+        "MAT3" => 9,
+        "MAT4" => 16,
+        _ => 0,
+    }
+}
+
+fn u(v: &Value) -> usize {
+    v.as_u64().unwrap_or(0) as usize
+}
+
+/// The dense, tightly packed bytes of accessor `a` (sparse substitution applied).
+fn dense_bytes(json: &Value, bin: &[u8], a: &Value) -> Result<Vec<u8>, String> {
+    let csize = component_size(a["componentType"].as_u64().unwrap_or(FLOAT as u64));
+    let elem = csize * type_width(a["type"].as_str().unwrap_or(""));
+    let count = u(&a["count"]);
+    let mut out = vec![0u8; elem * count];
+    let slice = |view: usize, offset: usize, len: usize| -> Result<&[u8], String> {
+        let v = &json["bufferViews"][view];
+        let start = u(&v["byteOffset"]) + offset;
+        bin.get(start..start + len)
+            .ok_or_else(|| format!("buffer view {view} is outside the buffer"))
+    };
+    if let Some(view) = a["bufferView"].as_u64().map(|v| v as usize) {
+        let stride = json["bufferViews"][view]["byteStride"]
+            .as_u64()
+            .map_or(elem, |s| s as usize);
+        let off = u(&a["byteOffset"]);
+        for i in 0..count {
+            out[i * elem..(i + 1) * elem].copy_from_slice(slice(view, off + i * stride, elem)?);
+        }
+    }
+    if let Some(s) = a.get("sparse") {
+        let n = u(&s["count"]);
+        let ic = s["indices"]["componentType"].as_u64().unwrap_or(UNSIGNED_INT);
+        let isz = component_size(ic);
+        let idx = slice(
+            u(&s["indices"]["bufferView"]),
+            u(&s["indices"]["byteOffset"]),
+            n * isz,
+        )?;
+        let vals = slice(
+            u(&s["values"]["bufferView"]),
+            u(&s["values"]["byteOffset"]),
+            n * elem,
+        )?;
+        for k in 0..n {
+            let b = &idx[k * isz..(k + 1) * isz];
+            let i = match isz {
+                1 => b[0] as usize,
+                2 => u16::from_le_bytes([b[0], b[1]]) as usize,
+                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+            };
+            if i >= count {
+                return Err(format!("a sparse index ({i}) is beyond the accessor's count"));
+            }
+            out[i * elem..(i + 1) * elem].copy_from_slice(&vals[k * elem..(k + 1) * elem]);
+        }
+    }
+    Ok(out)
+}
+
+/// The component values of packed bytes (normalized ones as their glTF value).
+fn values(bytes: &[u8], component: u64, normalized: bool) -> Vec<f64> {
+    let n = |x: f64, m: f64| if normalized { (x / m).max(-1.0) } else { x };
+    match component {
+        5120 => bytes.iter().map(|&b| n(b as i8 as f64, 127.0)).collect(),
+        5121 => bytes.iter().map(|&b| n(b as f64, 255.0)).collect(),
+        5122 => bytes
+            .chunks_exact(2)
+            .map(|c| n(i16::from_le_bytes([c[0], c[1]]) as f64, 32767.0))
+            .collect(),
+        5123 => bytes
+            .chunks_exact(2)
+            .map(|c| n(u16::from_le_bytes([c[0], c[1]]) as f64, 65535.0))
+            .collect(),
+        5125 => bytes
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+            .collect(),
+        _ => bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+            .collect(),
+    }
+}
+
+/// Pads each `elem`-byte element of `bytes` to `stride` bytes with zeros.
+fn pad(bytes: &[u8], elem: usize, stride: usize) -> Vec<u8> {
+    if elem == stride {
+        return bytes.to_vec();
+    }
+    let mut out = Vec::with_capacity(bytes.len() / elem.max(1) * stride);
+    for e in bytes.chunks_exact(elem) {
+        out.extend_from_slice(e);
+        out.resize(out.len() + stride - elem, 0);
+    }
+    out
+}
+
+/// The role of every accessor (`Other` where two uses disagree).
+fn roles(json: &Value) -> Vec<Role> {
+    let n = json["accessors"].as_array().map_or(0, Vec::len);
+    let mut roles: Vec<Option<Role>> = vec![None; n];
+    let mut set = |i: &Value, r: Role| {
+        if let Some(i) = i.as_u64().map(|i| i as usize).filter(|&i| i < n) {
+            roles[i] = Some(match roles[i] {
+                None => r,
+                Some(old) if old == r => r,
+                Some(_) => Role::Other,
+            });
+        }
+    };
+    for (m, mesh) in json["meshes"].as_array().into_iter().flatten().enumerate() {
+        for p in mesh["primitives"].as_array().into_iter().flatten() {
+            for (k, a) in p["attributes"].as_object().into_iter().flatten() {
+                let r = match k.as_str() {
+                    "POSITION" => Role::Position(m),
+                    "NORMAL" => Role::Normal,
+                    "TANGENT" => Role::Tangent,
+                    t if t.starts_with("TEXCOORD_") => Role::TexCoord,
+                    _ => Role::Attribute,
+                };
+                set(a, r);
+            }
+            let triangles = p["mode"].as_u64().unwrap_or(4) == 4;
+            set(&p["indices"], Role::Indices(triangles));
+            for t in p["targets"].as_array().into_iter().flatten() {
+                for (k, a) in t.as_object().into_iter().flatten() {
+                    let r = match k.as_str() {
+                        "POSITION" => Role::TargetPosition(m),
+                        "NORMAL" | "TANGENT" => Role::TargetUnit,
+                        _ => Role::Other,
+                    };
+                    set(a, r);
+                }
+            }
+        }
+    }
+    for a in json["animations"].as_array().into_iter().flatten() {
+        let samplers = a["samplers"].as_array().map_or(&[][..], Vec::as_slice);
+        for ch in a["channels"].as_array().into_iter().flatten() {
+            let Some(s) = samplers.get(u(&ch["sampler"])) else {
+                continue;
+            };
+            set(&s["input"], Role::AnimInput);
+            let r = if ch["target"]["path"] == "weights" {
+                Role::Weights
+            } else {
+                Role::AnimOutput
+            };
+            set(&s["output"], r);
+        }
+    }
+    roles
+        .into_iter()
+        .map(|r| r.unwrap_or(Role::Other))
+        .collect()
+}
+
+/// A mesh whose deltas are on a grid: its nodes, their common uniform scale (the step),
+/// and the integer offset of its base positions (`None`: they do not fit in 16 bits).
+struct Grid {
+    nodes: Vec<usize>,
+    offset: Option<[f64; 3]>,
+}
+
+/// The grid of mesh `m`: every node instancing it is a quantization leaf (a uniform scale
+/// and nothing else) and one of its target POSITION accessors is integer.
+fn mesh_grid(json: &Value, bin: &[u8], m: usize) -> Result<Option<Grid>, String> {
+    let nodes: Vec<usize> = json["nodes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .filter(|(_, n)| n["mesh"].as_u64() == Some(m as u64))
+        .map(|(i, _)| i)
+        .collect();
+    let leaf = |n: &Value| {
+        let obj = n.as_object();
+        let s = &n["scale"];
+        obj.is_some_and(|o| {
+            !o.contains_key("translation")
+                && !o.contains_key("rotation")
+                && !o.contains_key("matrix")
+                && !o.contains_key("children")
+                && !o.contains_key("skin")
+        }) && s.as_array().is_some_and(|a| a.len() == 3 && a[0] == a[1] && a[1] == a[2])
+    };
+    if nodes.is_empty() || !nodes.iter().all(|&n| leaf(&json["nodes"][n])) {
+        return Ok(None);
+    }
+    let prims = json["meshes"][m]["primitives"]
+        .as_array()
+        .map_or(&[][..], Vec::as_slice);
+    let integer_target = prims.iter().any(|p| {
+        p["targets"].as_array().into_iter().flatten().any(|t| {
+            t["POSITION"]
+                .as_u64()
+                .is_some_and(|a| json["accessors"][a as usize]["componentType"] != FLOAT)
+        })
+    });
+    if !integer_target {
+        return Ok(None);
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in prims {
+        let a = &json["accessors"][u(&p["attributes"]["POSITION"])];
+        if a["componentType"] != FLOAT || a["type"] != "VEC3" {
+            return Ok(Some(Grid {
+                nodes,
+                offset: None,
+            }));
+        }
+        let v = values(&dense_bytes(json, bin, a)?, FLOAT as u64, false);
+        for q in v.chunks_exact(3) {
+            for c in 0..3 {
+                lo[c] = lo[c].min(q[c]);
+                hi[c] = hi[c].max(q[c]);
+            }
+        }
+    }
+    let offset = lo.map(f64::floor);
+    let fits = (0..3).all(|c| hi[c].is_finite() && (hi[c] - offset[c]).round() <= 65535.0);
+    Ok(Some(Grid {
+        nodes,
+        offset: fits.then_some(offset),
+    }))
+}
+
+/// The largest `|world (e)|` over the instances, `e` a per-component error.
+fn scene_norm(worlds: &[Affine], e: [f64; 3]) -> f64 {
+    worlds
+        .iter()
+        .map(|w| geom::norm(w.apply_vector(e)))
+        .fold(0.0, f64::max)
+}
+
+/// Compresses `doc` (a quantized document): see the module comment. `tolerance` (metres
+/// of scene) bounds what the animated weights' rounding may move a vertex.
+pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), String> {
+    let mut json = doc.json.clone();
+    let bin = &doc.bin;
+    let mut stats = Stats {
+        bytes_before: bin.len(),
+        ..Default::default()
+    };
+    let roles = roles(&json);
+    let mesh_count = json["meshes"].as_array().map_or(0, Vec::len);
+    let grids = (0..mesh_count)
+        .map(|m| mesh_grid(&json, bin, m))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The offsets go into the leaves' translations first: the worlds below include them.
+    for g in grids.iter().flatten() {
+        if let Some(o) = g.offset {
+            for &n in &g.nodes {
+                let s = json["nodes"][n]["scale"][0].as_f64().unwrap_or(1.0);
+                json["nodes"][n]["translation"] = json!(o.map(|x| x * s));
+            }
+        }
+    }
+    let worlds = transform::world_transforms(&json)?;
+    let mesh_worlds: Vec<Vec<Affine>> = (0..mesh_count)
+        .map(|m| {
+            json["nodes"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .enumerate()
+                .filter(|(_, n)| n["mesh"].as_u64() == Some(m as u64))
+                .map(|(i, _)| worlds[i])
+                .collect()
+        })
+        .collect();
+
+    let accessors = json["accessors"].as_array().cloned().unwrap_or_default();
+    let target_max = target_maxima(&json, bin, &mesh_worlds)?;
+    let mut stored = Vec::with_capacity(accessors.len());
+    for (i, a) in accessors.iter().enumerate() {
+        let component = a["componentType"].as_u64().unwrap_or(FLOAT as u64);
+        let normalized = a["normalized"].as_bool().unwrap_or(false);
+        let ty = a["type"].as_str().unwrap_or("");
+        let width = type_width(ty);
+        let count = u(&a["count"]);
+        if width == 0 {
+            return Err(format!("accessor {i}: unknown type `{ty}`"));
+        }
+        let raw = dense_bytes(&json, bin, a)?;
+        let vals = || values(&raw, component, normalized);
+        let elem = component_size(component) * width;
+        let keep = |mode: &'static str, target: Option<u32>| {
+            // Matrices of bytes or shorts have column padding: not handled, kept FLOAT-sized
+            // elements only (the others are rare enough to be refused).
+            let stride = elem.next_multiple_of(4);
+            Stored {
+                component,
+                normalized,
+                stride,
+                count,
+                bytes: pad(&raw, elem, stride),
+                mode,
+                filter: None,
+                target,
+                min_max: None,
+            }
+        };
+        if ty.starts_with("MAT") && component != FLOAT as u64 {
+            return Err(format!(
+                "accessor {i}: integer matrices are not supported by output.compress"
+            ));
+        }
+        let role = roles[i];
+        let s = match role {
+            Role::Position(m)
+                if component == FLOAT as u64
+                    && ty == "VEC3"
+                    && grids[m].as_ref().is_some_and(|g| g.offset.is_some()) =>
+            {
+                let o = grids[m].as_ref().and_then(|g| g.offset).expect("checked");
+                let v = vals();
+                let mut bytes = Vec::with_capacity(count * 8);
+                for q in v.chunks_exact(3) {
+                    let mut e = [0.0; 3];
+                    for c in 0..3 {
+                        let code = (q[c] - o[c]).round().clamp(0.0, 65535.0);
+                        e[c] = code + o[c] - q[c];
+                        bytes.extend_from_slice(&(code as u16).to_le_bytes());
+                    }
+                    bytes.extend_from_slice(&[0, 0]);
+                    stats.rest_max_error_m =
+                        stats.rest_max_error_m.max(scene_norm(&mesh_worlds[m], e));
+                }
+                let half = [0.5; 3];
+                let bound = (0..8)
+                    .map(|k| {
+                        scene_norm(
+                            &mesh_worlds[m],
+                            [0, 1, 2].map(|c| if k >> c & 1 == 1 { half[c] } else { -half[c] }),
+                        )
+                    })
+                    .fold(0.0, f64::max);
+                stats.rest_bound_m = stats.rest_bound_m.max(bound);
+                let mut st = Stored {
+                    component: UNSIGNED_SHORT as u64,
+                    normalized: false,
+                    stride: 8,
+                    count,
+                    bytes,
+                    mode: "ATTRIBUTES",
+                    filter: None,
+                    target: Some(ARRAY_BUFFER),
+                    min_max: None,
+                };
+                st.min_max = Some(min_max_of(&st, 3));
+                st
+            }
+            Role::Normal | Role::Tangent
+                if component == FLOAT as u64
+                    && (ty == "VEC3" && role == Role::Normal
+                        || ty == "VEC4" && role == Role::Tangent) =>
+            {
+                let v = vals();
+                let unit: Vec<[f32; 4]> = v
+                    .chunks_exact(width)
+                    .map(|q| {
+                        [
+                            q[0] as f32,
+                            q[1] as f32,
+                            q[2] as f32,
+                            if width == 4 { q[3] as f32 } else { 0.0 },
+                        ]
+                    })
+                    .collect();
+                if unit.iter().any(|q| {
+                    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                    !(0.99..=1.01).contains(&n)
+                }) {
+                    keep("ATTRIBUTES", Some(ARRAY_BUFFER))
+                } else {
+                    let enc: Vec<[i8; 4]> = meshopt::encode_filter_oct(&unit, 8);
+                    let mut dec = enc.clone();
+                    meshopt::decode_filter_oct(&mut dec);
+                    for (q, d) in unit.iter().zip(&dec) {
+                        for c in 0..width {
+                            let got = (d[c] as f64 / 127.0).max(-1.0);
+                            stats.max_normal_error =
+                                stats.max_normal_error.max((got - q[c] as f64).abs());
+                        }
+                    }
+                    Stored {
+                        component: BYTE as u64,
+                        normalized: true,
+                        stride: 4,
+                        count,
+                        bytes: enc.iter().flatten().map(|&b| b as u8).collect(),
+                        mode: "ATTRIBUTES",
+                        filter: Some("OCTAHEDRAL"),
+                        target: Some(ARRAY_BUFFER),
+                        min_max: None,
+                    }
+                }
+            }
+            Role::TexCoord
+                if component == FLOAT as u64
+                    && vals().iter().all(|&x| (0.0..=1.0).contains(&x)) =>
+            {
+                let v = vals();
+                let mut bytes = Vec::with_capacity(v.len() * 2);
+                for &x in &v {
+                    // 12 bits of the 16 (gltfpack's default precision): 1/8192 of the
+                    // texture at most.
+                    let c = ((x * 4096.0).round() * 16.0).min(65535.0);
+                    stats.max_texcoord_error = stats.max_texcoord_error.max((c / 65535.0 - x).abs());
+                    bytes.extend_from_slice(&(c as u16).to_le_bytes());
+                }
+                let stride = (2 * width).next_multiple_of(4);
+                Stored {
+                    component: UNSIGNED_SHORT as u64,
+                    normalized: true,
+                    stride,
+                    count,
+                    bytes: pad(&bytes, 2 * width, stride),
+                    mode: "ATTRIBUTES",
+                    filter: None,
+                    target: Some(ARRAY_BUFFER),
+                    min_max: None,
+                }
+            }
+            Role::Indices(triangles) => {
+                let v = vals();
+                let max = v.iter().copied().fold(0.0, f64::max);
+                let short = max < 65535.0;
+                let mut bytes = Vec::with_capacity(v.len() * 4);
+                for &x in &v {
+                    if short {
+                        bytes.extend_from_slice(&(x as u16).to_le_bytes());
+                    } else {
+                        bytes.extend_from_slice(&(x as u32).to_le_bytes());
+                    }
+                }
+                Stored {
+                    component: if short {
+                        UNSIGNED_SHORT as u64
+                    } else {
+                        UNSIGNED_INT
+                    },
+                    normalized: false,
+                    stride: if short { 2 } else { 4 },
+                    count,
+                    bytes,
+                    mode: if triangles && count.is_multiple_of(3) {
+                        "TRIANGLES"
+                    } else {
+                        "INDICES"
+                    },
+                    filter: None,
+                    target: Some(ELEMENT_ARRAY_BUFFER),
+                    min_max: None,
+                }
+            }
+            Role::TargetPosition(_) => {
+                let mut st = keep("ATTRIBUTES", Some(ARRAY_BUFFER));
+                st.min_max = Some(min_max_of(&st, width));
+                st
+            }
+            Role::TargetUnit if component == FLOAT as u64 && width == 3 => {
+                // Components beyond ±1 (a normal turned by more than 90°, a few vertices
+                // of a fold) are clamped, counted and measured like the rest.
+                let v = vals();
+                let mut bytes = Vec::with_capacity(count * 4);
+                for q in v.chunks_exact(3) {
+                    for &x in q {
+                        if x.abs() > 1.0 {
+                            stats.clamped_normal_components += 1;
+                        }
+                        let c = (x * 127.0).round().clamp(-127.0, 127.0);
+                        stats.max_normal_delta_error =
+                            stats.max_normal_delta_error.max((c / 127.0 - x).abs());
+                        bytes.push(c as i8 as u8);
+                    }
+                    bytes.push(0);
+                }
+                Stored {
+                    component: BYTE as u64,
+                    normalized: true,
+                    stride: 4,
+                    count,
+                    bytes,
+                    mode: "ATTRIBUTES",
+                    filter: None,
+                    target: Some(ARRAY_BUFFER),
+                    min_max: None,
+                }
+            }
+            Role::TargetUnit if component == SHORT as u64 && normalized => {
+                let v = vals();
+                let mut bytes = Vec::with_capacity(count * 4);
+                for q in v.chunks_exact(width) {
+                    for &x in q {
+                        let c = (x * 127.0).round().clamp(-127.0, 127.0);
+                        stats.max_normal_delta_error =
+                            stats.max_normal_delta_error.max((c / 127.0 - x).abs());
+                        bytes.push(c as i8 as u8);
+                    }
+                }
+                let stride = width.next_multiple_of(4);
+                Stored {
+                    component: BYTE as u64,
+                    normalized: true,
+                    stride,
+                    count,
+                    bytes: pad(&bytes, width, stride),
+                    mode: "ATTRIBUTES",
+                    filter: None,
+                    target: Some(ARRAY_BUFFER),
+                    min_max: None,
+                }
+            }
+            Role::Weights if component == FLOAT as u64 => {
+                let v = vals();
+                let keys = keys_of(&json, i);
+                let k = (count / keys.max(1)).max(1);
+                let d: Vec<f64> = weights_mesh(&json, i)
+                    .and_then(|m| target_max.get(m))
+                    .cloned()
+                    .unwrap_or_default();
+                let d_at = |t: usize| d.get(t).copied().unwrap_or(0.0);
+                let sum: f64 = (0..k).map(d_at).sum();
+                if v.iter().all(|x| x.abs() <= 1.0) {
+                    // Normalized SHORT on a coarser grid of `q` codes where the bound allows:
+                    // each weight within q/2 codes moves a vertex by at most that times Σ|d|.
+                    let mut q = 1.0f64;
+                    while q < 256.0 && q / 32767.0 * sum <= tolerance {
+                        q *= 2.0;
+                    }
+                    let mut bytes = Vec::with_capacity(v.len() * 2);
+                    let mut worst = vec![0.0f64; k];
+                    for (j, &x) in v.iter().enumerate() {
+                        let c = ((x * 32767.0 / q).round() * q).clamp(-32767.0, 32767.0);
+                        let e = (c / 32767.0 - x).abs();
+                        worst[j % k] = worst[j % k].max(e);
+                        bytes.extend_from_slice(&(c as i16).to_le_bytes());
+                    }
+                    note_weights(&mut stats, &worst, &d_at);
+                    weights_stored(bytes, SHORT as u64, 2, count, keys, None)
+                } else {
+                    // FLOAT with the exponential filter (one exponent per target over the
+                    // clip): the fewest mantissa bits within the bound.
+                    let f: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+                    let width = if 4 * k <= 256 && count.is_multiple_of(k) { k } else { 1 };
+                    let mut chosen = None;
+                    for bits in 8..=24 {
+                        let (bytes, back) = exp_filter(&f, width, bits, 2);
+                        let mut worst = vec![0.0f64; k];
+                        for (j, (a, b)) in f.iter().zip(&back).enumerate() {
+                            let e = (*a as f64 - *b as f64).abs();
+                            worst[j % k] = worst[j % k].max(e);
+                        }
+                        let bound: f64 = worst.iter().enumerate().map(|(t, e)| e * d_at(t)).sum();
+                        let done = bound <= tolerance || bits == 24;
+                        chosen = Some((bytes, worst));
+                        if done {
+                            break;
+                        }
+                    }
+                    let (bytes, worst) = chosen.expect("bits 8..=24");
+                    note_weights(&mut stats, &worst, &d_at);
+                    weights_stored(bytes, FLOAT as u64, 4, count, keys, Some("EXPONENTIAL"))
+                }
+            }
+            Role::Weights => {
+                let (bytes, c, k) = (raw.clone(), component, keys_of(&json, i));
+                weights_stored(bytes, c, component_size(c), count, k, None)
+            }
+            Role::AnimInput | Role::AnimOutput => keep("ATTRIBUTES", None),
+            Role::Position(_) | Role::Normal | Role::Tangent | Role::TexCoord | Role::Attribute
+            | Role::TargetUnit => keep("ATTRIBUTES", Some(ARRAY_BUFFER)),
+            Role::Other => keep("ATTRIBUTES", None),
+        };
+        stored.push(s);
+    }
+
+    // Encode in parallel (in order), then check each by decoding it.
+    let encoded: Vec<Vec<u8>> = stored
+        .par_iter()
+        .map(|s| encode(s))
+        .collect::<Result<_, _>>()?;
+    for (i, (s, e)) in stored.iter().zip(&encoded).enumerate() {
+        let back = decode(s, e).map_err(|m| format!("accessor {i}: {m}"))?;
+        if !same_data(s, &back) {
+            return Err(format!(
+                "accessor {i}: meshopt did not decode to what was encoded (please report this)"
+            ));
+        }
+    }
+
+    // Layout: compressed data in buffer 0 (images kept raw there too), the uncompressed
+    // layout in buffer 1, the fallback without data.
+    let old_views = json["bufferViews"].as_array().cloned().unwrap_or_default();
+    let mut new_bin = Vec::new();
+    let mut views = Vec::new();
+    let mut fallback = 0usize;
+    let align = |v: &mut Vec<u8>| {
+        while !v.len().is_multiple_of(4) {
+            v.push(0);
+        }
+    };
+    for (i, (s, e)) in stored.iter().zip(&encoded).enumerate() {
+        align(&mut new_bin);
+        let off = new_bin.len();
+        new_bin.extend_from_slice(e);
+        fallback = fallback.next_multiple_of(4);
+        let length = s.bytes.len();
+        let mut ext = json!({
+            "buffer": 0, "byteOffset": off, "byteLength": e.len(),
+            "byteStride": s.stride, "count": s.bytes.len() / s.stride, "mode": s.mode,
+        });
+        if let Some(f) = s.filter {
+            ext["filter"] = json!(f);
+        }
+        let mut view = json!({
+            "buffer": 1, "byteOffset": fallback, "byteLength": length,
+            "extensions": { EXTENSION: ext },
+        });
+        if let Some(t) = s.target {
+            view["target"] = json!(t);
+            if t == ARRAY_BUFFER {
+                view["byteStride"] = json!(s.stride);
+            }
+        }
+        fallback += length;
+        views.push(view);
+        let a = &mut json["accessors"][i];
+        let obj = a.as_object_mut().ok_or("accessor is not an object")?;
+        obj.remove("sparse");
+        obj.remove("byteOffset");
+        obj.insert("bufferView".into(), json!(views.len() - 1));
+        obj.insert("componentType".into(), json!(s.component));
+        if s.normalized {
+            obj.insert("normalized".into(), json!(true));
+        } else {
+            obj.remove("normalized");
+        }
+        match &s.min_max {
+            Some((lo, hi)) => {
+                obj.insert("min".into(), json!(lo));
+                obj.insert("max".into(), json!(hi));
+            }
+            None if s.component != a_component(&accessors[i]) || s.normalized => {
+                obj.remove("min");
+                obj.remove("max");
+            }
+            None => {}
+        }
+        stats.compressed_views += 1;
+    }
+    // Images (and anything else outside an accessor) keep their bytes, uncompressed.
+    for (i, img) in json["images"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default()
+        .iter()
+        .enumerate()
+    {
+        let Some(v) = img["bufferView"].as_u64().map(|v| v as usize) else {
+            continue;
+        };
+        let ov = &old_views[v];
+        let start = u(&ov["byteOffset"]);
+        let data = bin
+            .get(start..start + u(&ov["byteLength"]))
+            .ok_or_else(|| format!("image {i}: its buffer view is outside the buffer"))?;
+        align(&mut new_bin);
+        views.push(json!({ "buffer": 0, "byteOffset": new_bin.len(), "byteLength": data.len() }));
+        new_bin.extend_from_slice(data);
+        json["images"][i]["bufferView"] = json!(views.len() - 1);
+    }
+    align(&mut new_bin);
+    json["bufferViews"] = Value::Array(views);
+    json["buffers"] = json!([
+        { "byteLength": new_bin.len() },
+        { "byteLength": fallback.max(4), "extensions": { EXTENSION: { "fallback": true } } },
+    ]);
+    for key in ["extensionsUsed", "extensionsRequired"] {
+        let list = array_mut(&mut json, key);
+        for ext in [QUANTIZATION_EXTENSION, EXTENSION] {
+            if !list.iter().any(|e| e == ext) {
+                list.push(json!(ext));
+            }
+        }
+    }
+    stats.bytes_after = new_bin.len();
+    Ok((
+        Document {
+            json,
+            bin: new_bin,
+            quantization: doc.quantization.clone(),
+        },
+        stats,
+    ))
+}
+
+fn a_component(a: &Value) -> u64 {
+    a["componentType"].as_u64().unwrap_or(FLOAT as u64)
+}
+
+/// Keys of the sampler whose output is accessor `out`: weights per key is its count over
+/// this.
+fn keys_of(json: &Value, out: usize) -> usize {
+    for a in json["animations"].as_array().into_iter().flatten() {
+        for s in a["samplers"].as_array().into_iter().flatten() {
+            if u(&s["output"]) == out {
+                return u(&json["accessors"][u(&s["input"])]["count"]).max(1);
+            }
+        }
+    }
+    1
+}
+
+/// A weights output of `count` values of `size` bytes, `keys` keys: one codec element per
+/// key where its weights make a legal element (the codec predicts each key from the one
+/// before), else per 4 bytes (the view padded to whole elements).
+fn weights_stored(
+    bytes: Vec<u8>,
+    component: u64,
+    size: usize,
+    count: usize,
+    keys: usize,
+    filter: Option<&'static str>,
+) -> Stored {
+    let per_key = (count / keys.max(1)) * size;
+    let stride = if count.is_multiple_of(keys.max(1))
+        && per_key.is_multiple_of(4)
+        && (4..=256).contains(&per_key)
+        && (filter.is_none() || per_key <= 256)
+    {
+        per_key
+    } else {
+        4
+    };
+    let mut bytes = bytes;
+    bytes.resize(bytes.len().next_multiple_of(stride), 0);
+    Stored {
+        component,
+        normalized: component != FLOAT as u64,
+        stride,
+        count,
+        bytes,
+        mode: "ATTRIBUTES",
+        filter,
+        target: None,
+        min_max: None,
+    }
+}
+
+/// Records the weights' worst error per target and what it moves a vertex.
+fn note_weights(stats: &mut Stats, worst: &[f64], d_at: &dyn Fn(usize) -> f64) {
+    for &e in worst {
+        stats.max_weight_error = stats.max_weight_error.max(e);
+    }
+    let bound: f64 = worst.iter().enumerate().map(|(t, e)| e * d_at(t)).sum();
+    stats.weight_bound_m = stats.weight_bound_m.max(bound);
+}
+
+/// The exponential filter over `v` in elements of `width` floats (`mode`: meshopt's
+/// exponent sharing): the encoded bytes and the values a decoder gets back.
+fn exp_filter(v: &[f32], width: usize, bits: i32, mode: u32) -> (Vec<u8>, Vec<f32>) {
+    let n = v.len() / width;
+    let mut enc = vec![0u32; n * width];
+    // SAFETY: `enc` and `v` hold `n` elements of `width` 4-byte components each.
+    unsafe {
+        meshopt::ffi::meshopt_encodeFilterExp(
+            enc.as_mut_ptr().cast(),
+            n,
+            width * 4,
+            bits,
+            v.as_ptr(),
+            mode as meshopt::ffi::meshopt_EncodeExpMode,
+        );
+    }
+    let bytes: Vec<u8> = enc.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let mut back = enc.clone();
+    // SAFETY: as above, in place.
+    unsafe {
+        meshopt::ffi::meshopt_decodeFilterExp(back.as_mut_ptr().cast(), n, width * 4);
+    }
+    (bytes, back.into_iter().map(f32::from_bits).collect())
+}
+
+/// Per mesh, per target: the largest delta of any vertex of any instance, metres of scene.
+fn target_maxima(
+    json: &Value,
+    bin: &[u8],
+    mesh_worlds: &[Vec<Affine>],
+) -> Result<Vec<Vec<f64>>, String> {
+    let mut out = Vec::with_capacity(mesh_worlds.len());
+    for (m, worlds) in mesh_worlds.iter().enumerate() {
+        let mut maxima: Vec<f64> = Vec::new();
+        for p in json["meshes"][m]["primitives"].as_array().into_iter().flatten() {
+            for (t, target) in p["targets"].as_array().into_iter().flatten().enumerate() {
+                let Some(acc) = target["POSITION"].as_u64() else {
+                    continue;
+                };
+                let a = &json["accessors"][acc as usize];
+                let c = a_component(a);
+                let v = values(
+                    &dense_bytes(json, bin, a)?,
+                    c,
+                    a["normalized"].as_bool().unwrap_or(false),
+                );
+                let worst = v
+                    .chunks_exact(3)
+                    .map(|q| scene_norm(worlds, [q[0], q[1], q[2]]))
+                    .fold(0.0, f64::max);
+                if maxima.len() <= t {
+                    maxima.resize(t + 1, 0.0);
+                }
+                maxima[t] = maxima[t].max(worst);
+            }
+        }
+        out.push(maxima);
+    }
+    Ok(out)
+}
+
+/// The mesh whose weights a sampler output drives (through its first channel's node).
+fn weights_mesh(json: &Value, out: usize) -> Option<usize> {
+    for a in json["animations"].as_array().into_iter().flatten() {
+        let samplers = a["samplers"].as_array()?;
+        for ch in a["channels"].as_array().into_iter().flatten() {
+            if ch["target"]["path"] == "weights"
+                && samplers
+                    .get(u(&ch["sampler"]))
+                    .is_some_and(|s| u(&s["output"]) == out)
+            {
+                return json["nodes"][u(&ch["target"]["node"])]["mesh"]
+                    .as_u64()
+                    .map(|m| m as usize);
+            }
+        }
+    }
+    None
+}
+
+/// Per-component min and max of an integer or float accessor as stored.
+fn min_max_of(s: &Stored, width: usize) -> (Vec<f64>, Vec<f64>) {
+    let elem = component_size(s.component) * width;
+    let mut lo = vec![f64::INFINITY; width];
+    let mut hi = vec![f64::NEG_INFINITY; width];
+    for e in s.bytes.chunks_exact(s.stride).take(s.count) {
+        let v = values(&e[..elem], s.component, s.normalized);
+        for c in 0..width {
+            lo[c] = lo[c].min(v[c]);
+            hi[c] = hi[c].max(v[c]);
+        }
+    }
+    if s.count == 0 {
+        return (vec![0.0; width], vec![0.0; width]);
+    }
+    // f32 as JSON numbers: the validator compares them as f32.
+    let f = |v: Vec<f64>| v.into_iter().map(|x| x as f32 as f64).collect();
+    (f(lo), f(hi))
+}
+
+fn encode(s: &Stored) -> Result<Vec<u8>, String> {
+    let err = |e: meshopt::Error| e.to_string();
+    match s.mode {
+        "TRIANGLES" | "INDICES" => {
+            let idx = index_values(s);
+            let vertices = idx.iter().copied().max().map_or(0, |m| m as usize + 1);
+            if s.mode == "TRIANGLES" {
+                meshopt::encode_index_buffer(&idx, vertices).map_err(err)
+            } else {
+                meshopt::encode_index_sequence(&idx, vertices).map_err(err)
+            }
+        }
+        _ => {
+            // The codec takes elements of `stride` bytes; version 0 is the extension's.
+            let n = s.bytes.len() / s.stride;
+            let mut out =
+                vec![0u8; unsafe { meshopt::ffi::meshopt_encodeVertexBufferBound(n, s.stride) }];
+            let size = unsafe {
+                meshopt::ffi::meshopt_encodeVertexBufferLevel(
+                    out.as_mut_ptr(),
+                    out.len(),
+                    s.bytes.as_ptr().cast(),
+                    n,
+                    s.stride,
+                    2,
+                    0,
+                )
+            };
+            if size == 0 && n > 0 {
+                return Err("meshopt could not encode a vertex stream".into());
+            }
+            out.truncate(size);
+            Ok(out)
+        }
+    }
+}
+
+/// Whether decoded bytes are what was encoded: equal, except that the TRIANGLES codec may
+/// rotate a triangle's corners (its winding kept).
+fn same_data(s: &Stored, back: &[u8]) -> bool {
+    if s.mode != "TRIANGLES" {
+        return back == s.bytes;
+    }
+    let want = index_values(s);
+    let got: Vec<u32> = values(back, s.component, false)
+        .into_iter()
+        .map(|x| x as u32)
+        .collect();
+    want.len() == got.len()
+        && want.chunks_exact(3).zip(got.chunks_exact(3)).all(|(w, g)| {
+            (0..3).any(|r| (0..3).all(|k| w[k] == g[(k + r) % 3]))
+        })
+}
+
+fn index_values(s: &Stored) -> Vec<u32> {
+    values(&s.bytes, s.component, false)
+        .into_iter()
+        .map(|x| x as u32)
+        .collect()
+}
+
+/// The bytes a decoder gets back from `e` (before any filter).
+fn decode(s: &Stored, e: &[u8]) -> Result<Vec<u8>, String> {
+    let n = s.bytes.len() / s.stride;
+    match s.mode {
+        "TRIANGLES" | "INDICES" => {
+            let to_bytes = |v: Vec<u32>| -> Vec<u8> {
+                v.into_iter()
+                    .flat_map(|x| {
+                        if s.stride == 2 {
+                            (x as u16).to_le_bytes().to_vec()
+                        } else {
+                            x.to_le_bytes().to_vec()
+                        }
+                    })
+                    .collect()
+            };
+            let v: Vec<u32> = if s.mode == "TRIANGLES" {
+                meshopt::decode_index_buffer::<u32>(e, n).map_err(|e| e.to_string())?
+            } else {
+                meshopt::decode_index_sequence::<u32>(e, n).map_err(|e| e.to_string())?
+            };
+            Ok(to_bytes(v))
+        }
+        _ => {
+            let mut out = vec![0u8; s.bytes.len()];
+            let rc = unsafe {
+                meshopt::ffi::meshopt_decodeVertexBuffer(
+                    out.as_mut_ptr().cast(),
+                    n,
+                    s.stride,
+                    e.as_ptr(),
+                    e.len(),
+                )
+            };
+            if rc != 0 {
+                return Err(format!("meshopt could not decode a vertex stream ({rc})"));
+            }
+            Ok(out)
+        }
+    }
+}
