@@ -624,3 +624,161 @@ fn combined_cast_validates_and_loads_in_three_and_blender() {
         }
     }
 }
+
+/// World positions of three.js's sample (`--world`).
+fn world_positions(j: &serde_json::Value) -> Vec<[f64; 3]> {
+    j["meshes"][0]["sample"]["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [0, 1, 2].map(|c| p[c].as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn meshopt_bake_validates_and_plays_in_three_within_its_bound() {
+    // three.js with its MeshoptDecoder must show the plain bake's morphs within the stated
+    // bounds: rest positions within rest_bound, each target's deltas within the delta
+    // bound (so Σ|w| times it for a blend), and a clip's weights within their own bound.
+    let Some(c) = clients("meshopt in validator/three") else {
+        return;
+    };
+    let (_, plain) = bake_demo("clients-meshopt-ref");
+    let dir = temp_dir("clients-meshopt");
+    let recipe = demo_recipe(
+        &dir,
+        &[("animations: true ", "animations: true\n  compress: meshopt ")],
+    );
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
+    let ch = &rep.characters[0];
+    let (q, z) = (
+        ch.quantization.as_ref().unwrap(),
+        ch.compression.as_ref().unwrap(),
+    );
+    let file = PathBuf::from(&ch.output);
+    for r in c.validate(std::slice::from_ref(&file)) {
+        assert_eq!(r["numErrors"], 0, "{r}");
+        assert_eq!(r["numWarnings"], 0, "{r}");
+    }
+    // f32 in three, and its output rounded to 1e-7 m, on both sides.
+    let slack = 5e-7;
+    let mut cases: Vec<(Vec<String>, f64)> = Vec::new();
+    for w in ["1,0,0,0,0,0", "0,0,0,0,0,1", "0.5,0.25,0,0.75,0,1", "0,0,0,0,0,0"] {
+        let sum: f64 = w.split(',').map(|x| x.parse::<f64>().unwrap().abs()).sum();
+        let args = vec!["--time".into(), "0".into(), "--weights".into(), w.into()];
+        cases.push((args, z.rest_bound_mm * 1e-3 + sum * q.bound_mm * 1e-3));
+    }
+    for (clip, t) in [("surprise", 0.2), ("surprise", 0.6), ("anger", 1.0)] {
+        let args = vec![
+            "--time".into(),
+            format!("{t}"),
+            "--clip".into(),
+            clip.to_string(),
+        ];
+        cases.push((args, f64::NAN));
+    }
+    for (args, allowed) in cases {
+        let mut a: Vec<&str> = args.iter().map(String::as_str).collect();
+        a.push("--world");
+        let got = c.three(&file, &a);
+        let want = c.three(&plain, &a);
+        assert!(
+            got["messages"].as_array().unwrap().is_empty(),
+            "{}",
+            got["messages"]
+        );
+        let allowed = if allowed.is_nan() {
+            // A clip: the weights three plays from the compressed file.
+            let w = numbers(&got["meshes"][0]["sample"]["weights"]);
+            z.rest_bound_mm * 1e-3
+                + w.iter().map(|x| x.abs()).sum::<f64>() * q.bound_mm * 1e-3
+                + z.weight_bound_mm * 1e-3
+        } else {
+            allowed
+        };
+        let e = world_positions(&got)
+            .iter()
+            .zip(world_positions(&want))
+            .map(|(g, w)| {
+                (0..3)
+                    .map(|k| (g[k] - w[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            e <= allowed + slack,
+            "{args:?}: three.js shows the compressed file {e} m from the plain one (allowed {allowed})"
+        );
+        assert!(e > 0.0, "{args:?}: the compressed file is not quantized?");
+    }
+}
+
+#[test]
+fn the_viewer_page_loads_offline_and_renders_like_three() {
+    // Headless Chromium (the system's, driven by playwright-core): the page opens from
+    // file:// with no console error and no request, lists the targets and clips, a slider
+    // changes the picture, and the frame at a clip time is three.js's own render of it
+    // (three's npm build in a bare page, same camera and lights) within 0.1% of the
+    // pixels differing by more than 8/255.
+    let Some(c) = clients("viewer page in chromium") else {
+        return;
+    };
+    let web = c.cache.join("web/node_modules/playwright-core");
+    let chromium = std::path::Path::new("/usr/bin/chromium");
+    if !web.is_dir() || !chromium.exists() {
+        if std::env::var("FACEBAKE_REQUIRE_CLIENTS").is_ok_and(|v| v == "1") {
+            panic!("viewer page: the web clients are not installed (bash tests/clients/setup.sh web)");
+        }
+        util::note("SKIPPED viewer page in chromium: bash tests/clients/setup.sh web");
+        return;
+    }
+    let dir = temp_dir("clients-viewer");
+    let recipe = demo_recipe(
+        &dir,
+        &[(
+            "animations: true ",
+            "animations: true\n  compress: meshopt\n  viewer: true ",
+        )],
+    );
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
+    let page = rep.characters[0].viewer.clone().unwrap();
+    let script = util::root().join("tests/clients/viewer_check.mjs");
+    let out = std::process::Command::new("node")
+        .args([
+            script.to_str().unwrap(),
+            &page,
+            "--clip",
+            "surprise",
+            "--time",
+            "0.6",
+        ])
+        .env("FACEBAKE_CLIENTS_CACHE", &c.cache)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| {
+        panic!(
+            "viewer_check: {e}: {text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    assert!(j.get("error").is_none(), "{j}");
+    assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+    assert!(j["requests"].as_array().unwrap().is_empty(), "{j}");
+    let names: Vec<&str> = j["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    assert_eq!(names, fixtures::EXPRESSIONS);
+    assert_eq!(j["clips"].as_array().unwrap().len(), 6);
+    assert!(j["slider"]["changed"].as_u64().unwrap() > 1000, "{j}");
+    let f = &j["frame"];
+    assert_eq!(f["sameSize"], true, "{j}");
+    let (differing, pixels) = (f["differing"].as_f64().unwrap(), f["pixels"].as_f64().unwrap());
+    assert!(differing <= pixels * 1e-3, "{j}");
+}

@@ -32,6 +32,8 @@ mod init;
 mod meshes;
 // output.combined: every character in one file.
 mod combined;
+// output.compress (EXT_meshopt_compression) and output.viewer (the page beside a bake).
+mod compress;
 // The recipe's JSON Schema: generated, checked in, in agreement with the parser.
 mod schema;
 // Hostile glTF: invalid indices and enums are errors naming the file and place, not panics.

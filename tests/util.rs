@@ -262,6 +262,8 @@ pub struct Decoded {
     pub position_types: Vec<gltf::accessor::DataType>,
     /// The uniform scale of the node holding the mesh (1 when unquantized).
     pub scale: f64,
+    /// Its translation (the offset of UNSIGNED_SHORT base positions, `output.compress`).
+    pub offset: [f64; 3],
 }
 
 pub fn decode_morphs(bytes: &[u8]) -> Decoded {
@@ -274,9 +276,10 @@ pub fn decode_morphs(bytes: &[u8]) -> Decoded {
         .nodes()
         .find(|n| n.mesh().is_some_and(|m| m.index() == 0))
         .expect("a node holds mesh 0");
-    let s = node.transform().decomposed().2;
+    let (t, _, s) = node.transform().decomposed();
     assert!(s[0] == s[1] && s[1] == s[2], "uniform scale: {s:?}");
     let scale = s[0] as f64;
+    let offset = t.map(|c| c as f64);
     let read = |a: gltf::Accessor| -> Vec<[f64; 3]> {
         let norm = a.normalized();
         let v: Vec<[f64; 3]> = match a.data_type() {
@@ -292,6 +295,10 @@ pub fn decode_morphs(bytes: &[u8]) -> Decoded {
                 .unwrap()
                 .map(|x| x.map(|c| if norm { c as f64 / 127.0 } else { c as f64 }))
                 .collect(),
+            DataType::U16 => Iter::<[u16; 3]>::new(a, get)
+                .unwrap()
+                .map(|x| x.map(|c| if norm { c as f64 / 65535.0 } else { c as f64 }))
+                .collect(),
             t => panic!("unexpected component type {t:?}"),
         };
         v
@@ -304,8 +311,13 @@ pub fn decode_morphs(bytes: &[u8]) -> Decoded {
         .primitives()
         .next()
         .unwrap();
-    let times_scale = |v: Vec<[f64; 3]>| v.into_iter().map(|x| x.map(|c| c * scale)).collect();
-    let base = times_scale(read(prim.get(&gltf::Semantic::Positions).unwrap()));
+    let times_scale = |v: Vec<[f64; 3]>| -> Vec<[f64; 3]> {
+        v.into_iter().map(|x| x.map(|c| c * scale)).collect()
+    };
+    let base = times_scale(read(prim.get(&gltf::Semantic::Positions).unwrap()))
+        .into_iter()
+        .map(|p: [f64; 3]| [0, 1, 2].map(|c| p[c] + offset[c]))
+        .collect();
     let mut targets = Vec::new();
     let mut normals = Vec::new();
     let mut position_types = Vec::new();
@@ -323,7 +335,113 @@ pub fn decode_morphs(bytes: &[u8]) -> Decoded {
         normals,
         position_types,
         scale,
+        offset,
     }
+}
+
+/// A .glb with EXT_meshopt_compression turned back into a plain (quantized) .glb: every
+/// compressed buffer view decoded with meshoptimizer (the `meshopt` crate) and its filter
+/// undone, the fallback buffer dropped, the extension unlisted.
+pub fn unpack_meshopt(bytes: &[u8]) -> Vec<u8> {
+    let (mut json, bin) = glb_parts(bytes);
+    let mut out = Vec::new();
+    for v in json["bufferViews"].as_array_mut().unwrap() {
+        let ext = v["extensions"]["EXT_meshopt_compression"].clone();
+        let data = if ext.is_null() {
+            let o = v["byteOffset"].as_u64().unwrap_or(0) as usize;
+            bin[o..o + v["byteLength"].as_u64().unwrap() as usize].to_vec()
+        } else {
+            let o = ext["byteOffset"].as_u64().unwrap_or(0) as usize;
+            let enc = &bin[o..o + ext["byteLength"].as_u64().unwrap() as usize];
+            let (n, stride) = (
+                ext["count"].as_u64().unwrap() as usize,
+                ext["byteStride"].as_u64().unwrap() as usize,
+            );
+            let mut d = match ext["mode"].as_str().unwrap() {
+                "ATTRIBUTES" => {
+                    let mut d = vec![0u8; n * stride];
+                    let rc = unsafe {
+                        meshopt::ffi::meshopt_decodeVertexBuffer(
+                            d.as_mut_ptr().cast(),
+                            n,
+                            stride,
+                            enc.as_ptr(),
+                            enc.len(),
+                        )
+                    };
+                    assert_eq!(rc, 0, "meshopt decodes {v}");
+                    d
+                }
+                "TRIANGLES" => {
+                    let i: Vec<u32> = meshopt::decode_index_buffer(enc, n).unwrap();
+                    if stride == 2 {
+                        i.iter().flat_map(|&x| (x as u16).to_le_bytes()).collect()
+                    } else {
+                        i.iter().flat_map(|&x| x.to_le_bytes()).collect()
+                    }
+                }
+                m => panic!("mode {m}"),
+            };
+            match ext["filter"].as_str() {
+                None | Some("NONE") => {}
+                Some("OCTAHEDRAL") => unsafe {
+                    meshopt::ffi::meshopt_decodeFilterOct(d.as_mut_ptr().cast(), n, stride)
+                },
+                Some("EXPONENTIAL") => unsafe {
+                    meshopt::ffi::meshopt_decodeFilterExp(d.as_mut_ptr().cast(), n, stride)
+                },
+                Some(f) => panic!("filter {f}"),
+            }
+            d.truncate(v["byteLength"].as_u64().unwrap() as usize);
+            d
+        };
+        while out.len() % 4 != 0 {
+            out.push(0);
+        }
+        v["buffer"] = serde_json::json!(0);
+        v["byteOffset"] = serde_json::json!(out.len());
+        v["byteLength"] = serde_json::json!(data.len());
+        v.as_object_mut().unwrap().remove("extensions");
+        out.extend_from_slice(&data);
+    }
+    while out.len() % 4 != 0 {
+        out.push(0);
+    }
+    json["buffers"] = serde_json::json!([{ "byteLength": out.len() }]);
+    for key in ["extensionsUsed", "extensionsRequired"] {
+        json[key]
+            .as_array_mut()
+            .unwrap()
+            .retain(|e| e != "EXT_meshopt_compression");
+    }
+    let mut text = serde_json::to_vec(&json).unwrap();
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let mut glb = b"glTF".to_vec();
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&((28 + text.len() + out.len()) as u32).to_le_bytes());
+    glb.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(&text);
+    glb.extend_from_slice(&(out.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&out);
+    glb
+}
+
+/// The JSON and BIN chunks of a .glb.
+pub fn glb_parts(bytes: &[u8]) -> (serde_json::Value, Vec<u8>) {
+    let u = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;
+    let json_len = u(12);
+    let json = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let rest = 20 + json_len;
+    let bin = if rest + 8 <= bytes.len() {
+        bytes[rest + 8..rest + 8 + u(rest)].to_vec()
+    } else {
+        Vec::new()
+    };
+    (json, bin)
 }
 
 // Builders shared by the topics: the demo recipe and its variants, the command line,

@@ -163,7 +163,7 @@
     info.markers.forEach((m, i) => { pos[3 * i] = m[1]; pos[3 * i + 1] = m[2]; pos[3 * i + 2] = m[3]; });
     const g = new THREE.BufferGeometry();
     g.setAttribute('position', new THREE.BufferAttribute(pos, 3));
-    const dots = new THREE.Points(g, new THREE.PointsMaterial({ color: 0xff5a36, size: size / 150, depthTest: false }));
+    const dots = new THREE.Points(g, new THREE.PointsMaterial({ color: 0xff5a36, size: size / 70, depthTest: false }));
     dots.renderOrder = 1;
     scene.add(dots);
     $('dots').addEventListener('change', () => { dots.visible = $('dots').checked; draw(); });

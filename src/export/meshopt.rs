@@ -395,6 +395,8 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
     let accessors = json["accessors"].as_array().cloned().unwrap_or_default();
     let target_max = target_maxima(&json, bin, &mesh_worlds)?;
     let mut stored = Vec::with_capacity(accessors.len());
+    // Each accessor's storage (its bytes moved into its group) and its length in bytes.
+    let mut stored_meta: Vec<(Stored, usize)> = Vec::with_capacity(accessors.len());
     for (i, a) in accessors.iter().enumerate() {
         let component = a["componentType"].as_u64().unwrap_or(FLOAT as u64);
         let normalized = a["normalized"].as_bool().unwrap_or(false);
@@ -699,16 +701,53 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
         stored.push(s);
     }
 
+    // Accessors stored alike share one buffer view (fewer views, and the codec runs over
+    // the streams one after another): attributes by stride, filter and target; indices
+    // one view each.
+    let mut groups: Vec<(Vec<usize>, Stored)> = Vec::new();
+    for (i, mut st) in stored.into_iter().enumerate() {
+        let len = st.bytes.len();
+        let alike = |g: &Stored| {
+            st.mode == "ATTRIBUTES"
+                && g.mode == "ATTRIBUTES"
+                && g.stride == st.stride
+                && g.filter == st.filter
+                && g.target == st.target
+        };
+        match groups.iter_mut().find(|(_, g)| alike(g)) {
+            Some((members, g)) => {
+                members.push(i);
+                g.bytes.append(&mut st.bytes);
+                g.count += len / st.stride;
+            }
+            None => {
+                let first = Stored {
+                    component: st.component,
+                    normalized: st.normalized,
+                    stride: st.stride,
+                    count: len / st.stride,
+                    bytes: std::mem::take(&mut st.bytes),
+                    mode: st.mode,
+                    filter: st.filter,
+                    target: st.target,
+                    min_max: None,
+                };
+                groups.push((vec![i], first));
+            }
+        }
+        stored_meta.push((st, len));
+    }
     // Encode in parallel (in order), then check each by decoding it.
-    let encoded: Vec<Vec<u8>> = stored
+    let encoded: Vec<Vec<u8>> = groups
         .par_iter()
-        .map(|s| encode(s))
+        .map(|(_, g)| encode(g))
         .collect::<Result<_, _>>()?;
-    for (i, (s, e)) in stored.iter().zip(&encoded).enumerate() {
-        let back = decode(s, e).map_err(|m| format!("accessor {i}: {m}"))?;
-        if !same_data(s, &back) {
+    for ((members, g), e) in groups.iter().zip(&encoded) {
+        let back = decode(g, e).map_err(|m| format!("accessor {}: {m}", members[0]))?;
+        if !same_data(g, &back) {
             return Err(format!(
-                "accessor {i}: meshopt did not decode to what was encoded (please report this)"
+                "accessor {}: meshopt did not decode to what was encoded (please report this)",
+                members[0]
             ));
         }
     }
@@ -724,52 +763,60 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
             v.push(0);
         }
     };
-    for (i, (s, e)) in stored.iter().zip(&encoded).enumerate() {
+    for ((members, g), e) in groups.iter().zip(&encoded) {
         align(&mut new_bin);
         let off = new_bin.len();
         new_bin.extend_from_slice(e);
         fallback = fallback.next_multiple_of(4);
-        let length = s.bytes.len();
+        let length = g.bytes.len();
         let mut ext = json!({
             "buffer": 0, "byteOffset": off, "byteLength": e.len(),
-            "byteStride": s.stride, "count": s.bytes.len() / s.stride, "mode": s.mode,
+            "byteStride": g.stride, "count": g.bytes.len() / g.stride, "mode": g.mode,
         });
-        if let Some(f) = s.filter {
+        if let Some(f) = g.filter {
             ext["filter"] = json!(f);
         }
         let mut view = json!({
             "buffer": 1, "byteOffset": fallback, "byteLength": length,
             "extensions": { EXTENSION: ext },
         });
-        if let Some(t) = s.target {
+        if let Some(t) = g.target {
             view["target"] = json!(t);
             if t == ARRAY_BUFFER {
-                view["byteStride"] = json!(s.stride);
+                view["byteStride"] = json!(g.stride);
             }
         }
         fallback += length;
         views.push(view);
-        let a = &mut json["accessors"][i];
-        let obj = a.as_object_mut().ok_or("accessor is not an object")?;
-        obj.remove("sparse");
-        obj.remove("byteOffset");
-        obj.insert("bufferView".into(), json!(views.len() - 1));
-        obj.insert("componentType".into(), json!(s.component));
-        if s.normalized {
-            obj.insert("normalized".into(), json!(true));
-        } else {
-            obj.remove("normalized");
-        }
-        match &s.min_max {
-            Some((lo, hi)) => {
-                obj.insert("min".into(), json!(lo));
-                obj.insert("max".into(), json!(hi));
+        let mut within = 0usize;
+        for &i in members {
+            let (s, len) = &stored_meta[i];
+            let a = &mut json["accessors"][i];
+            let obj = a.as_object_mut().ok_or("accessor is not an object")?;
+            obj.remove("sparse");
+            obj.remove("byteOffset");
+            if within > 0 {
+                obj.insert("byteOffset".into(), json!(within));
             }
-            None if s.component != a_component(&accessors[i]) || s.normalized => {
-                obj.remove("min");
-                obj.remove("max");
+            within += len;
+            obj.insert("bufferView".into(), json!(views.len() - 1));
+            obj.insert("componentType".into(), json!(s.component));
+            if s.normalized {
+                obj.insert("normalized".into(), json!(true));
+            } else {
+                obj.remove("normalized");
             }
-            None => {}
+            match &s.min_max {
+                Some((lo, hi)) => {
+                    obj.insert("min".into(), json!(lo));
+                    obj.insert("max".into(), json!(hi));
+                }
+                None if s.component != a_component(&accessors[i]) || s.normalized => {
+                    obj.remove("min");
+                    obj.remove("max");
+                }
+                None => {}
+            }
         }
         stats.compressed_views += 1;
     }
@@ -1081,5 +1128,65 @@ fn decode(s: &Stored, e: &[u8]) -> Result<Vec<u8>, String> {
             }
             Ok(out)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_exponential_filter_is_within_its_mantissa() {
+        // Weights beyond ±1, one exponent per component over the stream (mode 2).
+        let v: Vec<f32> = (0..64).map(|i| (i as f32 * 0.37).sin() * 3.0).collect();
+        for bits in [8, 12, 16] {
+            let (bytes, back) = exp_filter(&v, 4, bits, 2);
+            assert_eq!(bytes.len(), v.len() * 4);
+            let worst = v
+                .iter()
+                .zip(&back)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            // |x| < 4 = 2^2: a step of 2^(2 - (bits - 1)), half of it at most.
+            assert!(worst <= 2f32.powi(2 - (bits - 1)), "{bits}: {worst}");
+            assert!(worst > 0.0);
+        }
+    }
+
+    #[test]
+    fn a_stream_decodes_to_what_was_encoded_and_triangles_keep_their_winding() {
+        let attr = Stored {
+            component: SHORT as u64,
+            normalized: false,
+            stride: 8,
+            count: 100,
+            bytes: (0..800).map(|i| (i * 7 % 251) as u8).collect(),
+            mode: "ATTRIBUTES",
+            filter: None,
+            target: None,
+            min_max: None,
+        };
+        let e = encode(&attr).unwrap();
+        assert!(same_data(&attr, &decode(&attr, &e).unwrap()));
+        let idx: Vec<u8> = [0u16, 1, 2, 2, 1, 3, 3, 1, 4]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
+        let tri = Stored {
+            component: UNSIGNED_SHORT as u64,
+            stride: 2,
+            count: 9,
+            bytes: idx,
+            mode: "TRIANGLES",
+            ..attr
+        };
+        let e = encode(&tri).unwrap();
+        let back = decode(&tri, &e).unwrap();
+        assert!(same_data(&tri, &back));
+        // A flipped triangle is not the same data.
+        let mut flipped = back.clone();
+        flipped.swap(0, 2);
+        flipped.swap(1, 3);
+        assert!(!same_data(&tri, &flipped));
     }
 }
