@@ -647,7 +647,10 @@ fn meshopt_bake_validates_and_plays_in_three_within_its_bound() {
     let dir = temp_dir("clients-meshopt");
     let recipe = demo_recipe(
         &dir,
-        &[("animations: true ", "animations: true\n  compress: meshopt ")],
+        &[(
+            "animations: true ",
+            "animations: true\n  compress: meshopt ",
+        )],
     );
     let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
     let rep = facebake::pipeline::bake::bake(&plan).unwrap();
@@ -664,7 +667,12 @@ fn meshopt_bake_validates_and_plays_in_three_within_its_bound() {
     // f32 in three, and its output rounded to 1e-7 m, on both sides.
     let slack = 5e-7;
     let mut cases: Vec<(Vec<String>, f64)> = Vec::new();
-    for w in ["1,0,0,0,0,0", "0,0,0,0,0,1", "0.5,0.25,0,0.75,0,1", "0,0,0,0,0,0"] {
+    for w in [
+        "1,0,0,0,0,0",
+        "0,0,0,0,0,1",
+        "0.5,0.25,0,0.75,0,1",
+        "0,0,0,0,0,0",
+    ] {
         let sum: f64 = w.split(',').map(|x| x.parse::<f64>().unwrap().abs()).sum();
         let args = vec!["--time".into(), "0".into(), "--weights".into(), w.into()];
         cases.push((args, z.rest_bound_mm * 1e-3 + sum * q.bound_mm * 1e-3));
@@ -700,12 +708,7 @@ fn meshopt_bake_validates_and_plays_in_three_within_its_bound() {
         let e = world_positions(&got)
             .iter()
             .zip(world_positions(&want))
-            .map(|(g, w)| {
-                (0..3)
-                    .map(|k| (g[k] - w[k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
+            .map(|(g, w)| (0..3).map(|k| (g[k] - w[k]).powi(2)).sum::<f64>().sqrt())
             .fold(0.0, f64::max);
         assert!(
             e <= allowed + slack,
@@ -729,7 +732,9 @@ fn the_viewer_page_loads_offline_and_renders_like_three() {
     let chromium = std::path::Path::new("/usr/bin/chromium");
     if !web.is_dir() || !chromium.exists() {
         if std::env::var("FACEBAKE_REQUIRE_CLIENTS").is_ok_and(|v| v == "1") {
-            panic!("viewer page: the web clients are not installed (bash tests/clients/setup.sh web)");
+            panic!(
+                "viewer page: the web clients are not installed (bash tests/clients/setup.sh web)"
+            );
         }
         util::note("SKIPPED viewer page in chromium: bash tests/clients/setup.sh web");
         return;
@@ -779,6 +784,9 @@ fn the_viewer_page_loads_offline_and_renders_like_three() {
     assert!(j["slider"]["changed"].as_u64().unwrap() > 1000, "{j}");
     let f = &j["frame"];
     assert_eq!(f["sameSize"], true, "{j}");
-    let (differing, pixels) = (f["differing"].as_f64().unwrap(), f["pixels"].as_f64().unwrap());
+    let (differing, pixels) = (
+        f["differing"].as_f64().unwrap(),
+        f["pixels"].as_f64().unwrap(),
+    );
     assert!(differing <= pixels * 1e-3, "{j}");
 }

@@ -10,7 +10,10 @@ use facebake::tools::fixtures;
 use crate::util::{self, basis_recipe, demo_recipe, temp_dir};
 
 /// The demo recipe with `output.compress: meshopt`.
-const MESHOPT: (&str, &str) = ("animations: true ", "animations: true\n  compress: meshopt ");
+const MESHOPT: (&str, &str) = (
+    "animations: true ",
+    "animations: true\n  compress: meshopt ",
+);
 
 fn bake_at(dir: &std::path::Path, recipe: PathBuf) -> facebake::BakeReport {
     let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
@@ -47,7 +50,10 @@ fn compare(name: &str, edits: &[(&str, &str)], basis: bool) -> facebake::Charact
     };
     let plain = make("plain", &[]);
     let packed = make("meshopt", &[MESHOPT]);
-    let q = packed.quantization.as_ref().expect("the deltas are quantized");
+    let q = packed
+        .quantization
+        .as_ref()
+        .expect("the deltas are quantized");
     let z = packed.compression.as_ref().expect("a compression report");
     let pbytes = std::fs::read(&plain.output).unwrap();
     let cbytes = std::fs::read(&packed.output).unwrap();
@@ -67,7 +73,10 @@ fn compare(name: &str, edits: &[(&str, &str)], basis: bool) -> facebake::Charact
             );
         }
     }
-    assert_eq!(json["buffers"][1]["extensions"]["EXT_meshopt_compression"]["fallback"], true);
+    assert_eq!(
+        json["buffers"][1]["extensions"]["EXT_meshopt_compression"]["fallback"],
+        true
+    );
     // Names survive.
     let (pjson, _) = util::glb_parts(&pbytes);
     assert_eq!(
@@ -149,7 +158,9 @@ fn compare(name: &str, edits: &[(&str, &str)], basis: bool) -> facebake::Charact
             times.len()
         );
     }
-    assert!(packed.warnings.iter().all(|w| !w.contains("clamped")) || z.clamped_normal_components > 0);
+    assert!(
+        packed.warnings.iter().all(|w| !w.contains("clamped")) || z.clamped_normal_components > 0
+    );
     packed
 }
 
@@ -176,14 +187,21 @@ fn the_default_bake_is_not_compressed() {
     let c = &rep.characters[0];
     assert!(c.compression.is_none() && c.viewer.is_none());
     let (json, _) = util::glb_parts(&std::fs::read(&c.output).unwrap());
-    assert!(json.get("extensionsUsed").is_none(), "{}", json["extensionsUsed"]);
+    assert!(
+        json.get("extensionsUsed").is_none(),
+        "{}",
+        json["extensionsUsed"]
+    );
     assert!(!dir.join("out/demo_head.html").exists());
 }
 
 #[test]
 fn the_viewer_page_embeds_the_file_and_fetches_nothing() {
     for (format, edits) in [
-        ("glb", vec![("animations: true ", "animations: true\n  viewer: true ")]),
+        (
+            "glb",
+            vec![("animations: true ", "animations: true\n  viewer: true ")],
+        ),
         (
             "gltf",
             vec![
@@ -208,7 +226,13 @@ fn the_viewer_page_embeds_the_file_and_fetches_nothing() {
         } else {
             let (json, bin) = util::glb_parts(&glb);
             assert_eq!(bin, std::fs::read(dir.join("out/demo_head.bin")).unwrap());
-            assert_eq!(json["meshes"][0]["extras"]["targetNames"].as_array().unwrap().len(), 6);
+            assert_eq!(
+                json["meshes"][0]["extras"]["targetNames"]
+                    .as_array()
+                    .unwrap()
+                    .len(),
+                6
+            );
         }
         assert!(html.contains("FACEBAKE_THREE") && html.contains("MIT License"));
         // (three.js itself can fetch; what the page asks for is checked in Chromium,
@@ -269,6 +293,9 @@ fn bad_compress_and_viewer_settings_name_their_key() {
         &dir,
         &[("animations: true ", "animations: true\n  compress: zstd ")],
     );
-    let err = plan::load(&recipe, None).map(|_| ()).unwrap_err().to_string();
+    let err = plan::load(&recipe, None)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("meshopt") && err.contains("none"), "{err}");
 }

@@ -150,7 +150,9 @@ fn dense_bytes(json: &Value, bin: &[u8], a: &Value) -> Result<Vec<u8>, String> {
     }
     if let Some(s) = a.get("sparse") {
         let n = u(&s["count"]);
-        let ic = s["indices"]["componentType"].as_u64().unwrap_or(UNSIGNED_INT);
+        let ic = s["indices"]["componentType"]
+            .as_u64()
+            .unwrap_or(UNSIGNED_INT);
         let isz = component_size(ic);
         let idx = slice(
             u(&s["indices"]["bufferView"]),
@@ -170,7 +172,9 @@ fn dense_bytes(json: &Value, bin: &[u8], a: &Value) -> Result<Vec<u8>, String> {
                 _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
             };
             if i >= count {
-                return Err(format!("a sparse index ({i}) is beyond the accessor's count"));
+                return Err(format!(
+                    "a sparse index ({i}) is beyond the accessor's count"
+                ));
             }
             out[i * elem..(i + 1) * elem].copy_from_slice(&vals[k * elem..(k + 1) * elem]);
         }
@@ -303,7 +307,9 @@ fn mesh_grid(json: &Value, bin: &[u8], m: usize) -> Result<Option<Grid>, String>
                 && !o.contains_key("matrix")
                 && !o.contains_key("children")
                 && !o.contains_key("skin")
-        }) && s.as_array().is_some_and(|a| a.len() == 3 && a[0] == a[1] && a[1] == a[2])
+        }) && s
+            .as_array()
+            .is_some_and(|a| a.len() == 3 && a[0] == a[1] && a[1] == a[2])
     };
     if nodes.is_empty() || !nodes.iter().all(|&n| leaf(&json["nodes"][n])) {
         return Ok(None);
@@ -531,7 +537,8 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
                     // 12 bits of the 16 (gltfpack's default precision): 1/8192 of the
                     // texture at most.
                     let c = ((x * 4096.0).round() * 16.0).min(65535.0);
-                    stats.max_texcoord_error = stats.max_texcoord_error.max((c / 65535.0 - x).abs());
+                    stats.max_texcoord_error =
+                        stats.max_texcoord_error.max((c / 65535.0 - x).abs());
                     bytes.extend_from_slice(&(c as u16).to_le_bytes());
                 }
                 let stride = (2 * width).next_multiple_of(4);
@@ -668,7 +675,11 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
                     // FLOAT with the exponential filter (one exponent per target over the
                     // clip): the fewest mantissa bits within the bound.
                     let f: Vec<f32> = v.iter().map(|&x| x as f32).collect();
-                    let width = if 4 * k <= 256 && count.is_multiple_of(k) { k } else { 1 };
+                    let width = if 4 * k <= 256 && count.is_multiple_of(k) {
+                        k
+                    } else {
+                        1
+                    };
                     let mut chosen = None;
                     for bits in 8..=24 {
                         let (bytes, back) = exp_filter(&f, width, bits, 2);
@@ -694,7 +705,11 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
                 weights_stored(bytes, c, component_size(c), count, k, None)
             }
             Role::AnimInput | Role::AnimOutput => keep("ATTRIBUTES", None),
-            Role::Position(_) | Role::Normal | Role::Tangent | Role::TexCoord | Role::Attribute
+            Role::Position(_)
+            | Role::Normal
+            | Role::Tangent
+            | Role::TexCoord
+            | Role::Attribute
             | Role::TargetUnit => keep("ATTRIBUTES", Some(ARRAY_BUFFER)),
             Role::Other => keep("ATTRIBUTES", None),
         };
@@ -962,7 +977,11 @@ fn target_maxima(
     let mut out = Vec::with_capacity(mesh_worlds.len());
     for (m, worlds) in mesh_worlds.iter().enumerate() {
         let mut maxima: Vec<f64> = Vec::new();
-        for p in json["meshes"][m]["primitives"].as_array().into_iter().flatten() {
+        for p in json["meshes"][m]["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+        {
             for (t, target) in p["targets"].as_array().into_iter().flatten().enumerate() {
                 let Some(acc) = target["POSITION"].as_u64() else {
                     continue;
@@ -1077,9 +1096,10 @@ fn same_data(s: &Stored, back: &[u8]) -> bool {
         .map(|x| x as u32)
         .collect();
     want.len() == got.len()
-        && want.chunks_exact(3).zip(got.chunks_exact(3)).all(|(w, g)| {
-            (0..3).any(|r| (0..3).all(|k| w[k] == g[(k + r) % 3]))
-        })
+        && want
+            .chunks_exact(3)
+            .zip(got.chunks_exact(3))
+            .all(|(w, g)| (0..3).any(|r| (0..3).all(|k| w[k] == g[(k + r) % 3])))
 }
 
 fn index_values(s: &Stored) -> Vec<u32> {

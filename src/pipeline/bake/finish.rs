@@ -435,8 +435,8 @@ fn document(
         message,
     })?;
     if meshopt {
-        let (compressed, z) =
-            export::meshopt::compress(&document, plan.output.compress_tolerance).map_err(|message| Error::RecipeKey {
+        let (compressed, z) = export::meshopt::compress(&document, plan.output.compress_tolerance)
+            .map_err(|message| Error::RecipeKey {
                 path: plan.recipe_path.clone(),
                 key: "output.compress".into(),
                 message: format!("{}: {message}", ch.name),
@@ -450,7 +450,10 @@ fn document(
             rest_max_error_mm: z.rest_max_error_m * 1e3,
             max_normal_error: z.max_normal_error,
             max_normal_delta_error: z.max_normal_delta_error
-                + document.quantization.as_ref().map_or(0.0, |q| q.max_normal_error),
+                + document
+                    .quantization
+                    .as_ref()
+                    .map_or(0.0, |q| q.max_normal_error),
             clamped_normal_components: z.clamped_normal_components,
             max_texcoord_error: z.max_texcoord_error,
             max_weight_error: z.max_weight_error,

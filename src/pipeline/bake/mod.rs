@@ -151,8 +151,8 @@ pub fn bake_with_progress(
                     plan.output.combined.as_deref().unwrap_or(&ch.name),
                 )
                 .last()
-                    .map(|p| display(p))
-                    .unwrap_or_default(),
+                .map(|p| display(p))
+                .unwrap_or_default(),
                 status: "up to date".into(),
                 ..Default::default()
             });
