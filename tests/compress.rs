@@ -299,3 +299,40 @@ fn bad_compress_and_viewer_settings_name_their_key() {
         .to_string();
     assert!(err.contains("meshopt") && err.contains("none"), "{err}");
 }
+
+#[test]
+fn a_compressed_bake_and_its_page_are_the_same_bytes_for_any_jobs() {
+    let dir = temp_dir("meshopt-jobs");
+    let recipe = demo_recipe(
+        &dir,
+        &[(
+            "animations: true ",
+            "animations: true\n  compress: meshopt\n  viewer: true ",
+        )],
+    );
+    let mut files = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.join(format!("out{jobs}"));
+        let (code, summary, err) = util::facebake(&[
+            "bake",
+            util::s(&recipe),
+            "--out",
+            util::s(&out),
+            "--jobs",
+            jobs,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        // The summary states the bounds and who cannot load the file.
+        assert!(
+            summary.contains("meshopt:")
+                && summary.contains("Blender")
+                && summary.contains("viewer:"),
+            "{summary}"
+        );
+        files.push((
+            std::fs::read(out.join("demo_head.glb")).unwrap(),
+            std::fs::read(out.join("demo_head.html")).unwrap(),
+        ));
+    }
+    assert!(files[0] == files[1], "--jobs 1 and 2 wrote different bytes");
+}

@@ -191,7 +191,7 @@ pub fn move_to_leaf_nodes(
         let node = &mut w.json["nodes"][n];
         if node.get("skin").is_some() {
             return Err(format!(
-                "output.quantize: node {n} is skinned (a skin ignores the node transform that carries the dequantization scale); quantize is not supported for skinned meshes"
+                "output.quantize (or output.compress): node {n} is skinned (a skin ignores the node transform that carries the dequantization scale); quantize and compress are not supported for skinned meshes"
             ));
         }
         let obj = node.as_object_mut().ok_or("node is not an object")?;
