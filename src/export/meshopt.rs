@@ -416,8 +416,8 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
         let vals = || values(&raw, component, normalized);
         let elem = component_size(component) * width;
         let keep = |mode: &'static str, target: Option<u32>| {
-            // Matrices of bytes or shorts have column padding: not handled, kept FLOAT-sized
-            // elements only (the others are rare enough to be refused).
+            // The format as it was, each element padded to a multiple of 4 bytes (the
+            // codec's rule for attributes; integer matrices are refused below).
             let stride = elem.next_multiple_of(4);
             Stored {
                 component,
@@ -1060,10 +1060,13 @@ fn encode(s: &Stored) -> Result<Vec<u8>, String> {
             }
         }
         _ => {
-            // The codec takes elements of `stride` bytes; version 0 is the extension's.
+            // The codec takes elements of `stride` bytes; version 0 is the extension's
+            // (the crate's safe wrapper encodes the library's default, version 1).
             let n = s.bytes.len() / s.stride;
+            // SAFETY: a pure function of two sizes.
             let mut out =
                 vec![0u8; unsafe { meshopt::ffi::meshopt_encodeVertexBufferBound(n, s.stride) }];
+            // SAFETY: `out` has the bound's size, `s.bytes` holds `n` elements of `stride`.
             let size = unsafe {
                 meshopt::ffi::meshopt_encodeVertexBufferLevel(
                     out.as_mut_ptr(),
@@ -1134,6 +1137,7 @@ fn decode(s: &Stored, e: &[u8]) -> Result<Vec<u8>, String> {
         }
         _ => {
             let mut out = vec![0u8; s.bytes.len()];
+            // SAFETY: `out` holds `n` elements of `stride`; the decoder checks `e`'s length.
             let rc = unsafe {
                 meshopt::ffi::meshopt_decodeVertexBuffer(
                     out.as_mut_ptr().cast(),
