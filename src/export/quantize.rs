@@ -64,6 +64,23 @@ pub fn grid_step(max_abs: f64) -> f64 {
     step
 }
 
+/// The coarsest power-of-two step (mesh units) whose error bound (half a step per
+/// component, through `to_scene`) is within `tol` metres of scene space.
+pub fn tolerance_step(tol: f64, to_scene: &Affine) -> f64 {
+    let per_unit = corner_bound(1.0, to_scene);
+    if !(tol > 0.0) || !(per_unit > 0.0) || !per_unit.is_finite() {
+        return f64::INFINITY;
+    }
+    let mut step = 2f64.powi((2.0 * tol / per_unit).log2().floor() as i32);
+    while corner_bound(step / 2.0, to_scene) > tol {
+        step /= 2.0;
+    }
+    while corner_bound(step, to_scene) <= tol {
+        step *= 2.0;
+    }
+    step
+}
+
 /// Grid codes of position deltas and the largest error in scene metres (through the
 /// part's `to_scene`).
 pub fn grid_codes(data: &[[f32; 3]], step: f64, to_scene: &Affine) -> (Vec<[i16; 3]>, f64) {
@@ -174,7 +191,7 @@ pub fn move_to_leaf_nodes(
         let node = &mut w.json["nodes"][n];
         if node.get("skin").is_some() {
             return Err(format!(
-                "output.quantize: node {n} is skinned (a skin ignores the node transform that carries the dequantization scale); quantize is not supported for skinned meshes"
+                "output.quantize (or output.compress): node {n} is skinned (a skin ignores the node transform that carries the dequantization scale); quantize and compress are not supported for skinned meshes"
             ));
         }
         let obj = node.as_object_mut().ok_or("node is not an object")?;
