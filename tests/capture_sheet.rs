@@ -212,8 +212,8 @@ fn real_capture_sheets_on_lee_perry_smith_and_suzanne() {
         let out = run(&recipe, &dir);
         let rep = &out.report;
         assert_eq!(rep.markers, 41, "{t}");
-        assert_eq!(rep.clips.len(), 6, "{t}");
-        assert_eq!(rep.rows.len(), 30, "{t}");
+        assert_eq!(rep.clips.len(), 7, "{t}");
+        assert_eq!(rep.rows.len(), 42, "{t}");
         for r in &rep.rows {
             assert!(r.error.is_none(), "{t}: {r:?}");
         }
@@ -245,7 +245,45 @@ fn real_capture_sheets_on_lee_perry_smith_and_suzanne() {
             brows("convex"),
             brows("default")
         ));
-        assert_every_cell_drawn(&out, 6, 5);
+        assert_every_cell_drawn(&out, 7, 6);
+    }
+}
+
+/// The measures that need no ground truth, on every real target (docs/eval.md): every
+/// cell measured, the default with fewer creases over the clips than plain convex, the
+/// mouth opening measured where the mesh has a mouth (an opening or a closed mouth bag),
+/// and the renders drawn full size.
+#[test]
+fn real_captures_are_measured_and_rendered_on_every_real_target() {
+    let Some(_) = util::shared_data("real_captures_are_measured_and_rendered_on_every_real_target")
+    else {
+        return;
+    };
+    for (t, has_mouth) in [
+        ("lee_perry_smith", true),
+        ("suzanne", false),
+        ("ict_facekit", true),
+        ("mediapipe_canonical", true),
+    ] {
+        let dir = util::temp_dir(&format!("capture-measures-{t}"));
+        let recipe = util::root().join(format!("recipes/eval/capture_{t}.yaml"));
+        let out = run(&recipe, &dir);
+        let rep = &out.report;
+        for r in &rep.rows {
+            assert!(r.creases.is_some() && r.far_max_mm.is_some(), "{t}: {r:?}");
+            assert_eq!(r.mouth_opening_err_mm.is_some(), has_mouth, "{t}: {r:?}");
+        }
+        let totals = rep.totals();
+        let of = |m: &str| totals.iter().find(|(n, _)| n == m).unwrap().1;
+        assert!(of("default")[0] < of("convex")[0], "{t}: {totals:?}");
+        let png = dir.join(format!("capture_renders_{t}.png"));
+        let img = image::open(&png).unwrap();
+        assert!(
+            img.height() >= 600 * rep.clips.len() as u32,
+            "{t}: {}",
+            img.height()
+        );
+        util::note(&format!("{t}: creases over the clips: {totals:?}"));
     }
 }
 
@@ -272,23 +310,26 @@ fn a_capture_recipe_writes_its_table_into_markdown_between_its_markers() {
     );
     assert!(!text.contains("| stale |"), "{text}");
     assert_eq!(text.matches(&begin).count(), 1);
-    // One row per method with every clip's largest |U| and flipped count, as the report.
-    assert!(text.contains("| demo | surprise | anger |"), "{text}");
-    for m in ["convex", "default"] {
-        let cells: Vec<String> = ["surprise", "anger"]
-            .iter()
-            .map(|c| {
-                let r = out
-                    .report
-                    .rows
-                    .iter()
-                    .find(|r| r.method == m && r.clip == *c)
-                    .unwrap();
-                format!("{:.1} / {}", r.max_mm.unwrap(), r.flipped.unwrap())
-            })
-            .collect();
-        let row = format!("| {m} | {} | {} |", cells[0], cells[1]);
-        assert!(text.contains(&row), "{row} in {text}");
+    // A row per clip and method with its largest |U| and flipped count, as the report.
+    for c in ["surprise", "anger"] {
+        assert!(
+            text.contains(&format!("| **{c}** (frame ")),
+            "{c} in {text}"
+        );
+        for m in ["convex", "default"] {
+            let r = out
+                .report
+                .rows
+                .iter()
+                .find(|r| r.method == m && r.clip == c)
+                .unwrap();
+            let row = format!(
+                "| | {m} | {:.1} | {} |",
+                r.max_mm.unwrap(),
+                r.flipped.unwrap()
+            );
+            assert!(text.contains(&row), "{row} in {text}");
+        }
     }
     // Run again: the same file (the block replaced, not appended).
     capture::run(&p, None, None, true).unwrap();
