@@ -1,10 +1,11 @@
 //! The bottom layer: what every stage shares and nothing above it defines. Errors, small
-//! vector maths and rigid fits, plain-text helpers for messages, content hashing and path
-//! handling. Takes nothing from the rest of the crate.
+//! vector maths and rigid fits, plain-text helpers for messages, content hashing, path
+//! handling and bounded reading of input files. Takes nothing from the rest of the crate.
 
 pub mod error;
 pub mod geom;
 pub mod hash;
 pub mod memory;
 pub mod paths;
+pub mod read;
 pub mod text;

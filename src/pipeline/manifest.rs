@@ -15,8 +15,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::core::error::{Error, Result};
-use crate::core::hash::hash_bytes;
 use crate::core::paths::relative;
+use crate::core::read;
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 pub use crate::pipeline::recipe::plan::{
     character_inputs, character_outputs, lock_path, output_files,
@@ -67,10 +67,10 @@ impl std::fmt::Display for Stale {
     }
 }
 
-/// SHA-256 of a file, hex.
+/// SHA-256 of a file (an input or an output), hex, read in pieces: a regular file of at
+/// most [`read::OUTPUT`].
 pub fn hash_file(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    Ok(hash_bytes(&bytes))
+    crate::core::hash::hash_file(path, read::OUTPUT).map_err(|e| Error::io(path, e))
 }
 
 fn recipe_dir(plan: &Plan) -> PathBuf {
@@ -183,7 +183,7 @@ pub fn lock_bytes(lock: &Lock) -> Vec<u8> {
 /// Compares the lock on disk with the inputs and outputs on disk.
 pub fn check(plan: &Plan, ch: &CharacterPlan) -> Result<Option<Stale>> {
     let path = lock_path(plan, ch);
-    let Ok(text) = std::fs::read_to_string(&path) else {
+    let Ok(text) = read::read_string(&path, read::TEXT) else {
         return Ok(Some(Stale::NotBaked(format!(
             "no lock file {}",
             path.display()

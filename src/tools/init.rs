@@ -490,7 +490,8 @@ pub fn starter_recipe(opts: &InitOptions) -> Result<(String, Vec<String>)> {
     let capture_unit = clip.units.or_else(|| guessed.and_then(mocap::Units::parse));
     let map_markers = match &opts.markers {
         Some(map) => {
-            let text = std::fs::read_to_string(map).map_err(|e| Error::io(map, e))?;
+            let text = crate::core::read::read_string(map, crate::core::read::TEXT)
+                .map_err(|e| Error::io(map, e))?;
             Some((map, crate::pipeline::recipe::parse_marker_map(&text, map)?))
         }
         None => None,

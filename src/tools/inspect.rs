@@ -146,15 +146,14 @@ fn inspect_gltf(path: &Path) -> Result<GltfSummary> {
         line: None,
         message,
     };
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.is_dir() {
+    if path.is_dir() {
         return Err(err("is a directory, not a glTF file".into()));
     }
-    let bytes = meta.len();
-    let file = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::io::mesh::gltf_load::read_mesh_file(path)?;
+    let bytes = file.len() as u64;
     let g = crate::io::mesh::gltf_load::parse_allowing_quantization(&file)
         .map_err(|e| err(format!("cannot read: {e}")))?;
-    let buffers: Vec<gltf::buffer::Data> = gltf::import_buffers(&g.document, path.parent(), g.blob)
+    let buffers = crate::io::mesh::gltf_buffers::import(&g.document, path.parent(), g.blob)
         .map_err(|e| err(format!("cannot read its buffers: {e}")))?;
     let doc = g.document;
     let meshes = doc
@@ -205,7 +204,7 @@ fn inspect_gltf(path: &Path) -> Result<GltfSummary> {
             let mut duration = 0.0f32;
             let mut paths = Vec::new();
             for ch in a.channels() {
-                let r = ch.reader(|b| Some(&buffers[b.index()]));
+                let r = ch.reader(|b| Some(buffers[b.index()].as_slice()));
                 if let Some(t) = r.read_inputs() {
                     let t: Vec<f32> = t.collect();
                     keys = keys.max(t.len());

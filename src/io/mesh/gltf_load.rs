@@ -11,11 +11,12 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 
 use super::check::{self, MeshCheck};
-use super::gltf_guard;
+use super::{gltf_buffers, gltf_guard};
 use super::transform::{self, Affine};
 use super::{TargetMesh, obj, weld_exact};
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
+use crate::core::read;
 use crate::io::mesh::buffer::{ARRAY_BUFFER, BufferWriter};
 
 /// The glTF extension that lets accessors be integers (quantized positions and deltas).
@@ -168,7 +169,7 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
             message: "is a directory, not a mesh file (.gltf, .glb or .obj)".into(),
         });
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_mesh_file(path)?;
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let ext = path
         .extension()
@@ -224,11 +225,8 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
             };
             let json: Value = serde_json::from_slice(&json_bytes)
                 .map_err(|e| mesh_err(format!("bad JSON: {e}")))?;
-            let buffers = gltf::import_buffers(&document, Some(&base_dir), blob)
-                .map_err(|e| mesh_err(format!("cannot read buffers: {e}")))?
-                .into_iter()
-                .map(|d| d.0)
-                .collect();
+            let buffers = gltf_buffers::import(&document, Some(&base_dir), blob)
+                .map_err(|e| mesh_err(format!("cannot read buffers: {e}")))?;
             (json, buffers, None)
         }
         _ => {
@@ -248,6 +246,44 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
         asset.mesh.vertex_to_weld = v_to_weld;
     }
     Ok(asset)
+}
+
+/// Bytes of a mesh file's start its header is checked by before the rest is read.
+const HEAD: usize = 4096;
+
+/// The bytes of a mesh file: a regular file within [`read::MESH`]. A glTF file longer
+/// than its head that starts neither with the GLB magic `glTF` nor with JSON's `{` is
+/// refused before the rest is read ([`sniff`]).
+pub fn read_mesh_file(path: &Path) -> Result<Vec<u8>> {
+    let io = |e| Error::io(path, e);
+    let mut input = read::open(path, read::MESH).map_err(io)?;
+    let gltf = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    if gltf && input.len() > HEAD as u64 {
+        sniff(input.head(HEAD).map_err(io)?).map_err(|message| Error::Mesh {
+            path: path.to_path_buf(),
+            line: None,
+            message,
+        })?;
+    }
+    input.read_all().map_err(io)
+}
+
+/// A glTF file's first bytes: the GLB magic, or JSON's `{` after any whitespace (and a
+/// UTF-8 byte order mark).
+pub fn sniff(head: &[u8]) -> Result<(), String> {
+    if head.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let text = head.strip_prefix("\u{feff}".as_bytes()).unwrap_or(head);
+    match text.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(b'{') | None => Ok(()),
+        Some(&b) => Err(format!(
+            "not a valid glTF 2.0 file: it starts with neither the GLB magic `glTF` nor a JSON object (first byte 0x{b:02x})"
+        )),
+    }
 }
 
 /// Geometry of one deform primitive, as stored.

@@ -7,6 +7,7 @@
 
 pub mod buffer;
 pub mod check;
+pub mod gltf_buffers;
 pub mod gltf_guard;
 pub mod gltf_load;
 pub mod normals;

@@ -457,6 +457,19 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
     })
 }
 
+/// Checks what the first bytes of a file say (the key at byte 1), so that a file that is
+/// not C3D is refused before the rest of it is read. `head` is the file's start, at
+/// least 2 bytes of it; the same check [`parse_full`] makes first.
+pub fn check_head(head: &[u8]) -> Result<(), C3dError> {
+    match head.get(1) {
+        Some(&k) if k != 0x50 => Err(C3dError::at(
+            1,
+            format!("not a C3D file: byte 1 is 0x{k:02x}, expected the key 0x50"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Checks the size, key and parameter-section pointer, and reads the processor type:
 /// `(processor, parameter start block, parameter section byte offset)`.
 fn preamble(bytes: &[u8]) -> Result<(Processor, u64, u64), C3dError> {
@@ -467,15 +480,7 @@ fn preamble(bytes: &[u8]) -> Result<(Processor, u64, u64), C3dError> {
             format!("too short for a C3D file ({len} bytes; the header alone has 512)"),
         ));
     }
-    if bytes[1] != 0x50 {
-        return Err(C3dError::at(
-            1,
-            format!(
-                "not a C3D file: byte 1 is 0x{:02x}, expected the key 0x50",
-                bytes[1]
-            ),
-        ));
-    }
+    check_head(bytes)?;
     let param_block = bytes[0] as u64;
     if param_block < 2 {
         return Err(C3dError::at(

@@ -17,6 +17,7 @@ use std::collections::HashSet;
 use std::path::Path;
 
 use crate::core::error::{Error, Result};
+use crate::core::read;
 use crate::core::geom::V3;
 
 /// Length unit of a mocap file.
@@ -342,9 +343,37 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
             },
         });
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_checked(path, &ext)?;
     let (sha256, loaded) = hashed_beside(&bytes, || parse_bytes(path, &ext, &bytes, opts));
     Ok(Loaded { sha256, ..loaded? })
+}
+
+/// Bytes of a file's start its header is checked by before the rest is read.
+const HEAD: usize = 4096;
+
+/// The bytes of `path`, a regular file within [`read::MOCAP`]; a file longer than its
+/// head whose head already tells it is not a TRC or C3D file is refused before the rest is
+/// read (a 2 GB file named `.c3d` is not read whole to say "not a C3D file"). A shorter
+/// file is left to the reader, whose message is the same.
+fn read_checked(path: &Path, ext: &str) -> Result<Vec<u8>> {
+    let io = |e| Error::io(path, e);
+    let mut input = read::open(path, read::MOCAP).map_err(io)?;
+    let long = input.len() > HEAD as u64;
+    let head = input.head(HEAD).map_err(io)?;
+    let fault = match ext {
+        "c3d" if long => c3d::check_head(head).err().map(|e| e.to_string()),
+        "trc" if long => trc::check_head(head).err().map(|e| e.message),
+        _ => None,
+    };
+    if let Some(message) = fault {
+        return Err(Error::Mocap {
+            path: path.to_path_buf(),
+            line: (ext == "trc").then_some(1),
+            column: None,
+            message,
+        });
+    }
+    input.read_all().map_err(io)
 }
 
 /// Files from this size on are hashed on a thread of their own while they are parsed.

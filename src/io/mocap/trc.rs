@@ -25,6 +25,27 @@ pub type TrcError = super::TextError;
 
 use super::text_error as err;
 
+/// What the first line says, from a file's first bytes: an error when it cannot start
+/// with `PathFileType` (the same one [`parse`] gives), so that a file that is not TRC is
+/// refused before the rest of it is read.
+pub fn check_head(head: &[u8]) -> Result<(), TrcError> {
+    let text = String::from_utf8_lossy(head);
+    let (first, whole) = match text.split_once('\n') {
+        Some((line, _)) => (line, true),
+        None => (text.as_ref(), false),
+    };
+    let first = first.trim_start();
+    let key = "PathFileType";
+    if first.starts_with(key) || (!whole && key.starts_with(first)) {
+        return Ok(());
+    }
+    Err(err(
+        1,
+        None,
+        "not a TRC file: the first line should start with `PathFileType`",
+    ))
+}
+
 /// Parses a whole TRC file.
 pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     let lines: Vec<&str> = text.lines().collect();

@@ -747,12 +747,22 @@ pub(crate) fn parse_marker_map(text: &str, path: &Path) -> Result<BTreeMap<Strin
 
 /// Parses recipe text. `path` is used in error messages only.
 pub fn parse(text: &str, path: &Path) -> Result<Recipe> {
-    // Parsed once; only a text that fails (or is not version 1) is read again for its
-    // version, which is told before whatever else is wrong.
-    match from_yaml::<Recipe>(text, path) {
-        Ok(r) if r.version == 1 => Ok(r),
+    parse_versioned(text, path, "", |r: &Recipe| r.version)
+}
+
+/// A recipe of some kind (`kind` as [`check_version`] takes it) whose `version` is read
+/// by `version`, parsed once: only a text that fails (or is not version 1) is read again
+/// for its version, which is told before whatever else is wrong.
+pub(crate) fn parse_versioned<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+    kind: &str,
+    version: impl Fn(&T) -> u32,
+) -> Result<T> {
+    match from_yaml::<T>(text, path) {
+        Ok(r) if version(&r) == 1 => Ok(r),
         parsed => {
-            check_version(text, path, "")?;
+            check_version(text, path, kind)?;
             parsed
         }
     }

@@ -12,6 +12,7 @@ use super::{
 use crate::clean::{GapOptions, OneEuro};
 use crate::core::error::{Error, Result};
 use crate::core::paths::normalize;
+use crate::core::read;
 use crate::io::mesh::gltf_load::{MeshSelect, PartRule, Role};
 use crate::io::mocap::LoadOptions;
 use crate::io::mocap::Units;
@@ -167,7 +168,7 @@ pub struct OutputPlan {
 
 /// Reads, parses and resolves a recipe file. `out_override` is `--out`.
 pub fn load(recipe_path: &Path, out_override: Option<&Path>) -> Result<Plan> {
-    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::RecipeKey {
+    let text = read::read_string(recipe_path, read::TEXT).map_err(|e| Error::RecipeKey {
         path: recipe_path.into(),
         key: "(file)".into(),
         message: format!("cannot read the recipe: {e}"),
@@ -665,7 +666,7 @@ impl Resolver<'_> {
             (Some(m), None) => (m.clone(), self.recipe_path.to_path_buf()),
             (None, Some(f)) => {
                 let p = self.existing(format!("{key}.marker_file"), f)?;
-                let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+                let text = read::read_string(&p, read::TEXT).map_err(|e| Error::io(&p, e))?;
                 read_hashes.insert(p.clone(), crate::core::hash::hash_bytes(text.as_bytes()));
                 (super::parse_marker_map(&text, &p)?, p)
             }
@@ -752,7 +753,7 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"))
-        && let Ok(text) = std::fs::read(&ch.mesh_path)
+        && let Ok(text) = read::read(&ch.mesh_path, read::MESH)
         && let Ok(json) = serde_json::from_slice::<serde_json::Value>(&text)
     {
         let dir = ch.mesh_path.parent().unwrap_or(Path::new(""));

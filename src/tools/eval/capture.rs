@@ -96,18 +96,26 @@ fn default_motion_scale() -> f64 {
     20.0
 }
 
-/// Whether `text` is a capture recipe (a mapping with a top-level `capture:` key).
+/// Whether `text` is a capture recipe (a mapping with a top-level `capture:` key). Read
+/// without building the document (every other key is skipped), behind the recipes'
+/// nesting limit.
 pub fn is_capture_recipe_text(text: &str) -> bool {
-    serde_norway::from_str::<serde_norway::Value>(text)
-        .ok()
-        .and_then(|v| v.as_mapping().map(|m| m.contains_key("capture")))
-        .unwrap_or(false)
+    fn present<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<bool, D::Error> {
+        serde::de::IgnoredAny::deserialize(d).map(|_| true)
+    }
+    #[derive(Deserialize)]
+    struct Probe {
+        #[serde(default, deserialize_with = "present")]
+        capture: bool,
+    }
+    recipe::from_yaml::<Probe>(text, Path::new("")).is_ok_and(|p| p.capture)
 }
 
 /// Whether the file at `path` is a capture recipe (unreadable files are not: the eval
 /// recipe loader then reports them).
 pub fn is_capture_recipe(path: &Path) -> bool {
-    std::fs::read_to_string(path).is_ok_and(|t| is_capture_recipe_text(&t))
+    crate::core::read::read_string(path, crate::core::read::TEXT)
+        .is_ok_and(|t| is_capture_recipe_text(&t))
 }
 
 /// One clip (column) of the report.
@@ -301,7 +309,7 @@ pub fn run(
     let r = read_recipe(recipe_path)?;
     let dir = recipe_path.parent().unwrap_or(Path::new(""));
     let bake_path = crate::core::paths::normalize(&dir.join(&r.capture.bake));
-    let bake_text = std::fs::read_to_string(&bake_path).map_err(|e| {
+    let bake_text = crate::core::read::read_string(&bake_path, crate::core::read::TEXT).map_err(|e| {
         key_err(
             recipe_path,
             "capture.bake",
@@ -361,9 +369,12 @@ pub fn run(
 /// Reads and parses a capture recipe and checks what the schema cannot: methods listed
 /// once each, the sheet's scale and cell size.
 fn read_recipe(recipe_path: &Path) -> Result<CaptureRecipe> {
-    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
-    recipe::check_version(&text, recipe_path, "capture recipe ")?;
-    let r: CaptureRecipe = recipe::from_yaml(&text, recipe_path)?;
+    let text = crate::core::read::read_string(recipe_path, crate::core::read::TEXT)
+        .map_err(|e| Error::io(recipe_path, e))?;
+    let r: CaptureRecipe =
+        recipe::parse_versioned(&text, recipe_path, "capture recipe ", |r: &CaptureRecipe| {
+            r.version
+        })?;
     if r.methods.is_empty() {
         return Err(key_err(recipe_path, "methods", "no methods".into()));
     }

@@ -24,7 +24,7 @@ pub struct Source {
 }
 
 fn read_obj(path: &Path) -> Result<obj::ObjData> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::core::read::read(path, crate::core::read::MESH).map_err(|e| Error::io(path, e))?;
     obj::parse(&String::from_utf8_lossy(&bytes)).map_err(|e| Error::Mesh {
         path: path.to_path_buf(),
         line: Some(e.line),
@@ -147,7 +147,7 @@ pub fn load(plan: &EvalPlan) -> Result<Source> {
 /// The marker map resolved on the neutral. `point:` entries are in the OBJ's units.
 pub fn markers(plan: &EvalPlan, mesh: &TargetMesh) -> Result<Vec<FeaturePoint>> {
     let path = &plan.markers;
-    let text = std::fs::read_to_string(path).map_err(|e| Error::RecipeKey {
+    let text = crate::core::read::read_string(path, crate::core::read::TEXT).map_err(|e| Error::RecipeKey {
         path: plan.recipe_path.clone(),
         key: "source.markers".into(),
         message: format!(

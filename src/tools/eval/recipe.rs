@@ -407,8 +407,9 @@ fn default_motion_scale() -> f64 {
 
 /// Parses eval recipe text. `path` is used in messages only.
 pub fn parse(text: &str, path: &Path) -> Result<EvalRecipe> {
-    crate::pipeline::recipe::check_version(text, path, "eval recipe ")?;
-    crate::pipeline::recipe::from_yaml(text, path)
+    crate::pipeline::recipe::parse_versioned(text, path, "eval recipe ", |r: &EvalRecipe| {
+        r.version
+    })
 }
 
 /// A method with its options resolved.
@@ -569,7 +570,7 @@ pub struct EvalPlan {
 
 /// Reads, parses and resolves an eval recipe.
 pub fn load(recipe_path: &Path) -> Result<EvalPlan> {
-    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::RecipeKey {
+    let text = crate::core::read::read_string(recipe_path, crate::core::read::TEXT).map_err(|e| Error::RecipeKey {
         path: recipe_path.into(),
         key: "(file)".into(),
         message: format!("cannot read the eval recipe: {e}"),

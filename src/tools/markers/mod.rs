@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
+use crate::core::read;
 use crate::export::write::write_atomic;
 use crate::io::mesh::gltf_load::{self, MeshSelect, TargetAsset};
 use crate::io::mocap::{self, Units};
@@ -87,7 +88,7 @@ pub fn load_source(
         .unwrap_or("")
         .to_ascii_lowercase();
     if ext == "yaml" || ext == "yml" {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = read::read_string(path, read::TEXT).map_err(|e| Error::io(path, e))?;
         let f = crate::pipeline::recipe::points::parse(&text, path)?;
         let to_m = f.units.or(units).map_or(1.0, Units::to_m);
         let up = up_axis.or(f.up_axis).unwrap_or(UpAxis::Y);
@@ -175,7 +176,7 @@ pub fn parse_landmark(arg: &str) -> std::result::Result<(String, MarkerSpec), St
 
 /// Reads a marker-map file (`markers:` mapping).
 pub fn read_map(path: &Path) -> Result<Vec<(String, MarkerSpec)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = read::read_string(path, read::TEXT).map_err(|e| Error::io(path, e))?;
     Ok(crate::pipeline::recipe::parse_marker_map(&text, path)?
         .into_iter()
         .collect())
@@ -444,7 +445,7 @@ pub fn run_nodes(
         Some(p) => gltf_load::load(p, &MeshSelect::default(), 1.0)
             .map(|a| a.json)
             .or_else(|_| {
-                let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
+                let bytes = read::read(p, read::MESH).map_err(|e| Error::io(p, e))?;
                 serde_json::from_slice(&bytes).map_err(|e| Error::Mesh {
                     path: p.to_path_buf(),
                     line: None,
