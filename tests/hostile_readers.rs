@@ -160,10 +160,34 @@ fn many_c3d_groups_and_parameters_are_read() {
     let (code, out, err) = facebake(&["inspect", s(&f)]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("1 markers, 1 frames at 100 Hz"), "{out}");
+    // One warning per ignored parameter up to the cap, then one that counts the rest.
     assert_eq!(
         out.matches("belongs to group 2, which is not defined; ignored")
             .count(),
-        20_000
+        facebake::io::mocap::c3d::MAX_WARNINGS
+    );
+    let more = 20_000 - facebake::io::mocap::c3d::MAX_WARNINGS;
+    assert!(
+        out.contains(&format!(
+            "{more} more warnings about the parameter section (warned about one by one: the first 100)"
+        )),
+        "{out}"
+    );
+}
+
+#[test]
+fn c3d_warnings_are_capped_for_140k_ignored_parameters() {
+    let d = temp_dir("hostile-c3d-warnings");
+    let f = d.join("params.c3d");
+    std::fs::write(&f, c3d_with_groups(0, 140_000)).unwrap();
+    let (code, out, err) = facebake(&["inspect", s(&f)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.lines().count() < 200, "{} lines", out.lines().count());
+    assert!(
+        out.contains(
+            "139900 more warnings about the parameter section (warned about one by one: the first 100)"
+        ),
+        "{out}"
     );
 }
 

@@ -36,6 +36,7 @@ mod combined;
 mod schema;
 // Hostile glTF: invalid indices and enums are errors naming the file and place, not panics.
 mod hostile;
+mod hostile_files;
 // The source layout: no file imports from a layer above it, no import cycles.
 mod layers;
 // Hostile files: short rows, many names, columns and groups, deep nesting (issue 28).

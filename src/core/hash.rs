@@ -16,7 +16,10 @@ pub fn hash_pieces<'a>(pieces: impl Iterator<Item = &'a [u8]>) -> String {
 
 /// SHA-256 of a file, hex, read in pieces (never held whole) through
 /// [`crate::core::read::open`]: a regular file within `limit`.
-pub fn hash_file(path: &std::path::Path, limit: crate::core::read::Limit) -> std::io::Result<String> {
+pub fn hash_file(
+    path: &std::path::Path,
+    limit: crate::core::read::Limit,
+) -> std::io::Result<String> {
     let mut h = Sha256::new();
     crate::core::read::open(path, limit)?.for_each_piece(|p| h.update(p))?;
     Ok(hex(&h.finalize()))

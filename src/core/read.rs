@@ -132,6 +132,13 @@ impl Input {
     }
 }
 
+/// What `path` is when it exists but is not a regular file (`is a FIFO (named pipe)`,
+/// `is a directory`…), symlinks followed; None for a regular file or nothing there.
+pub fn not_regular(path: &Path) -> Option<&'static str> {
+    let meta = std::fs::metadata(path).ok()?;
+    (!meta.is_file()).then(|| kind_of(&meta.file_type()))
+}
+
 fn check_len(len: u64, limit: Limit) -> std::io::Result<()> {
     if len <= limit.bytes {
         return Ok(());
@@ -213,7 +220,10 @@ mod tests {
         };
         let e = read(&f, small).unwrap_err();
         assert_eq!(e.kind(), ErrorKind::FileTooLarge);
-        assert!(e.to_string().contains("is 11 bytes, more than the 5 bytes a test file may be"));
+        assert!(
+            e.to_string()
+                .contains("is 11 bytes, more than the 5 bytes a test file may be")
+        );
         let mut input = open(&f, TEXT).unwrap();
         assert_eq!(input.head(5).unwrap(), b"hello");
         assert_eq!(input.head(50).unwrap(), b"hello world");
@@ -221,10 +231,15 @@ mod tests {
         let mut pieces = Vec::new();
         let mut input = open(&f, TEXT).unwrap();
         input.head(3).unwrap();
-        input.for_each_piece(|p| pieces.extend_from_slice(p)).unwrap();
+        input
+            .for_each_piece(|p| pieces.extend_from_slice(p))
+            .unwrap();
         assert_eq!(pieces, b"hello world");
         let e = read(&dir, TEXT).unwrap_err();
-        assert!(e.to_string().contains("is a directory, not a regular file"), "{e}");
+        assert!(
+            e.to_string().contains("is a directory, not a regular file"),
+            "{e}"
+        );
         #[cfg(unix)]
         {
             let e = read(Path::new("/dev/zero"), TEXT).unwrap_err();

@@ -21,9 +21,9 @@ pub fn import(
     for buffer in document.buffers() {
         let i = buffer.index();
         let mut data = match buffer.source() {
-            gltf::buffer::Source::Bin => blob
-                .take()
-                .ok_or_else(|| format!("buffers[{i}]: names the GLB's BIN chunk, which the file does not have"))?,
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                format!("buffers[{i}]: names the GLB's BIN chunk, which the file does not have")
+            })?,
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
                 gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None)
                     .map_err(|e| format!("buffers[{i}].uri: {e}"))?
@@ -107,7 +107,11 @@ mod tests {
     fn uris_decode_like_the_gltf_crate_or_fail_without_a_panic() {
         assert_eq!(percent_decode("a%20b.bin").unwrap(), "a b.bin");
         assert!(percent_decode("%FF.bin").unwrap_err().contains("not UTF-8"));
-        assert!(percent_decode("x%4").unwrap_err().contains("two hex digits"));
+        assert!(
+            percent_decode("x%4")
+                .unwrap_err()
+                .contains("two hex digits")
+        );
         let base = Path::new("/m");
         assert_eq!(file_of("b.bin", Some(base)).unwrap(), Path::new("/m/b.bin"));
         assert_eq!(

@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 
 use super::check::{self, MeshCheck};
-use super::{gltf_buffers, gltf_guard};
 use super::transform::{self, Affine};
 use super::{TargetMesh, obj, weld_exact};
+use super::{gltf_buffers, gltf_guard};
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
 use crate::core::read;

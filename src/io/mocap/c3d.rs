@@ -281,18 +281,64 @@ impl<'a> Params<'a> {
     }
 }
 
+/// Most warnings a C3D file gets one by one about its parameter section, and about the
+/// rest (labels, scale, rate, samples); the rest of each are counted in one summary (a
+/// parameter section of 140,000 bad records is not 140,000 lines).
+pub const MAX_WARNINGS: usize = 100;
+
+/// The warnings about one part of a file: the first [`MAX_WARNINGS`], and how many more
+/// there were.
+struct Warnings {
+    about: &'static str,
+    listed: Vec<ReadWarning>,
+    more: usize,
+}
+
+impl Warnings {
+    fn new(about: &'static str) -> Self {
+        Warnings {
+            about,
+            listed: Vec::new(),
+            more: 0,
+        }
+    }
+
+    fn push(&mut self, message: String) {
+        if self.listed.len() < MAX_WARNINGS {
+            self.listed.push(ReadWarning {
+                line: None,
+                message,
+            });
+        } else {
+            self.more += 1;
+        }
+    }
+
+    /// The listed warnings, then one that counts the rest.
+    fn into_list(mut self) -> Vec<ReadWarning> {
+        if self.more > 0 {
+            self.listed.push(ReadWarning {
+                line: None,
+                message: format!(
+                    "{} about {} (warned about one by one: the first {MAX_WARNINGS})",
+                    crate::core::text::count(self.more, "more warning"),
+                    self.about
+                ),
+            });
+        }
+        self.listed
+    }
+}
+
 struct Ctx<'a> {
     rd: Rd<'a>,
     params: Params<'a>,
-    warnings: Vec<ReadWarning>,
+    warnings: Warnings,
 }
 
 impl Ctx<'_> {
     fn warn(&mut self, message: impl Into<String>) {
-        self.warnings.push(ReadWarning {
-            line: None,
-            message: message.into(),
-        });
+        self.warnings.push(message.into());
     }
 
     /// Numbers of a numeric parameter (int16 as signed), or None with a warning when the
@@ -379,12 +425,12 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
     let (proc, param_block, pstart) = preamble(bytes)?;
     let param_blocks = bytes[pstart as usize + 2] as u64;
     let rd = Rd { b: bytes, proc };
-    let mut warnings = Vec::new();
-    let params = parse_params(&rd, pstart, param_blocks, &mut warnings);
+    let mut param_warnings = Warnings::new("the parameter section");
+    let params = parse_params(&rd, pstart, param_blocks, &mut param_warnings);
     let mut cx = Ctx {
         rd,
         params,
-        warnings,
+        warnings: Warnings::new("the points"),
     };
     let h = Header::read(&cx.rd);
     let points = cx.point_count(&h)?;
@@ -451,7 +497,7 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
             units,
             positions,
             present,
-            warnings: cx.warnings,
+            warnings: [param_warnings.into_list(), cx.warnings.into_list()].concat(),
         },
         info,
     })
@@ -966,12 +1012,7 @@ fn storage_name(s: Storage) -> &'static str {
 /// Reads the group and parameter records. Navigation follows each record's pointer to
 /// the next, which must move forward, so the walk ends; a record cut by the end of the
 /// section or file ends it with a warning.
-fn parse_params<'a>(
-    rd: &Rd<'a>,
-    pstart: u64,
-    blocks: u64,
-    warnings: &mut Vec<ReadWarning>,
-) -> Params<'a> {
+fn parse_params<'a>(rd: &Rd<'a>, pstart: u64, blocks: u64, warnings: &mut Warnings) -> Params<'a> {
     let len = rd.b.len() as u64;
     let end = if blocks > 0 {
         (pstart + 512 * blocks).min(len)
@@ -981,12 +1022,7 @@ fn parse_params<'a>(
     let mut groups: Vec<(i8, String)> = Vec::new();
     let mut raw: Vec<(i8, Param<'a>)> = Vec::new();
     let mut pos = pstart + 4;
-    let mut warn = |m: String| {
-        warnings.push(ReadWarning {
-            line: None,
-            message: m,
-        })
-    };
+    let mut warn = |m: String| warnings.push(m);
     loop {
         if pos + 2 > end {
             break;

@@ -17,8 +17,8 @@ use std::collections::HashSet;
 use std::path::Path;
 
 use crate::core::error::{Error, Result};
-use crate::core::read;
 use crate::core::geom::V3;
+use crate::core::read;
 
 /// Length unit of a mocap file.
 #[derive(

@@ -294,6 +294,8 @@ impl Resolver<'_> {
             Ok(p)
         } else if p.is_dir() {
             Err(self.key_err(key, format!("{} is a directory, not a file", p.display())))
+        } else if let Some(what) = read::not_regular(&p) {
+            Err(self.key_err(key, format!("{} {what}, not a regular file", p.display())))
         } else {
             Err(self.key_err(key, format!("file not found: {}", p.display())))
         }

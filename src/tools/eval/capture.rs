@@ -309,13 +309,14 @@ pub fn run(
     let r = read_recipe(recipe_path)?;
     let dir = recipe_path.parent().unwrap_or(Path::new(""));
     let bake_path = crate::core::paths::normalize(&dir.join(&r.capture.bake));
-    let bake_text = crate::core::read::read_string(&bake_path, crate::core::read::TEXT).map_err(|e| {
-        key_err(
-            recipe_path,
-            "capture.bake",
-            format!("cannot read the bake recipe {}: {e}", bake_path.display()),
-        )
-    })?;
+    let bake_text =
+        crate::core::read::read_string(&bake_path, crate::core::read::TEXT).map_err(|e| {
+            key_err(
+                recipe_path,
+                "capture.bake",
+                format!("cannot read the bake recipe {}: {e}", bake_path.display()),
+            )
+        })?;
     let bake_recipe = recipe::parse(&bake_text, &bake_path)?;
     let capture = Capture {
         recipe_path,
@@ -371,10 +372,12 @@ pub fn run(
 fn read_recipe(recipe_path: &Path) -> Result<CaptureRecipe> {
     let text = crate::core::read::read_string(recipe_path, crate::core::read::TEXT)
         .map_err(|e| Error::io(recipe_path, e))?;
-    let r: CaptureRecipe =
-        recipe::parse_versioned(&text, recipe_path, "capture recipe ", |r: &CaptureRecipe| {
-            r.version
-        })?;
+    let r: CaptureRecipe = recipe::parse_versioned(
+        &text,
+        recipe_path,
+        "capture recipe ",
+        |r: &CaptureRecipe| r.version,
+    )?;
     if r.methods.is_empty() {
         return Err(key_err(recipe_path, "methods", "no methods".into()));
     }

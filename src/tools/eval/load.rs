@@ -24,7 +24,8 @@ pub struct Source {
 }
 
 fn read_obj(path: &Path) -> Result<obj::ObjData> {
-    let bytes = crate::core::read::read(path, crate::core::read::MESH).map_err(|e| Error::io(path, e))?;
+    let bytes =
+        crate::core::read::read(path, crate::core::read::MESH).map_err(|e| Error::io(path, e))?;
     obj::parse(&String::from_utf8_lossy(&bytes)).map_err(|e| Error::Mesh {
         path: path.to_path_buf(),
         line: Some(e.line),
@@ -147,18 +148,20 @@ pub fn load(plan: &EvalPlan) -> Result<Source> {
 /// The marker map resolved on the neutral. `point:` entries are in the OBJ's units.
 pub fn markers(plan: &EvalPlan, mesh: &TargetMesh) -> Result<Vec<FeaturePoint>> {
     let path = &plan.markers;
-    let text = crate::core::read::read_string(path, crate::core::read::TEXT).map_err(|e| Error::RecipeKey {
-        path: plan.recipe_path.clone(),
-        key: "source.markers".into(),
-        message: format!(
-            "cannot read the marker map {}: {e}{}",
-            path.display(),
-            if plan.placement.is_some() {
-                " (write it with `facebake eval --place-markers`)"
-            } else {
-                ""
-            }
-        ),
+    let text = crate::core::read::read_string(path, crate::core::read::TEXT).map_err(|e| {
+        Error::RecipeKey {
+            path: plan.recipe_path.clone(),
+            key: "source.markers".into(),
+            message: format!(
+                "cannot read the marker map {}: {e}{}",
+                path.display(),
+                if plan.placement.is_some() {
+                    " (write it with `facebake eval --place-markers`)"
+                } else {
+                    ""
+                }
+            ),
+        }
     })?;
     let map = crate::pipeline::recipe::parse_marker_map(&text, path)?;
     let to_m = plan.units.to_m();

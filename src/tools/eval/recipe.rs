@@ -407,9 +407,7 @@ fn default_motion_scale() -> f64 {
 
 /// Parses eval recipe text. `path` is used in messages only.
 pub fn parse(text: &str, path: &Path) -> Result<EvalRecipe> {
-    crate::pipeline::recipe::parse_versioned(text, path, "eval recipe ", |r: &EvalRecipe| {
-        r.version
-    })
+    crate::pipeline::recipe::parse_versioned(text, path, "eval recipe ", |r: &EvalRecipe| r.version)
 }
 
 /// A method with its options resolved.
@@ -570,11 +568,14 @@ pub struct EvalPlan {
 
 /// Reads, parses and resolves an eval recipe.
 pub fn load(recipe_path: &Path) -> Result<EvalPlan> {
-    let text = crate::core::read::read_string(recipe_path, crate::core::read::TEXT).map_err(|e| Error::RecipeKey {
-        path: recipe_path.into(),
-        key: "(file)".into(),
-        message: format!("cannot read the eval recipe: {e}"),
-    })?;
+    let text =
+        crate::core::read::read_string(recipe_path, crate::core::read::TEXT).map_err(|e| {
+            Error::RecipeKey {
+                path: recipe_path.into(),
+                key: "(file)".into(),
+                message: format!("cannot read the eval recipe: {e}"),
+            }
+        })?;
     resolve(parse(&text, recipe_path)?, recipe_path)
 }
 
