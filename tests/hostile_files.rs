@@ -197,3 +197,50 @@ fn a_gltf_buffer_cannot_name_a_device_or_undecodable_escapes() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("3 vertices"), "{out}");
 }
+
+/// A one-triangle glTF (3 float positions, then 3 indices) whose indices accessor has
+/// `index_type` and whose POSITION accessor has `position_type` (component types).
+fn gltf_typed(index_type: u32, position_type: u32) -> String {
+    let zeros = "A".repeat(64); // 48 zero bytes, base64
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":48,"uri":"data:application/octet-stream;base64,{zeros}"}}],"bufferViews":[{{"buffer":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":12}}],"accessors":[{{"bufferView":0,"componentType":{position_type},"count":3,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}},{{"bufferView":1,"componentType":{index_type},"count":3,"type":"SCALAR"}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],"nodes":[{{"name":"Head","mesh":0}}],"scenes":[{{"nodes":[0]}}]}}"#
+    )
+}
+
+#[test]
+fn accessor_types_that_the_gltf_crate_cannot_read_are_errors_naming_the_place() {
+    // Found by the gltf fuzz target: float indices reached `unreachable!()` in the gltf
+    // crate's index reader.
+    let d = temp_dir("hostile-accessor-types");
+    for (name, text, want) in [
+        (
+            "float_indices.gltf",
+            gltf_typed(5126, 5126),
+            "meshes[0].primitives[0].indices: accessor 1 is Scalar of F32; it must be Scalar of U8 or U16 or U32",
+        ),
+        (
+            "byte_positions.gltf",
+            gltf_typed(5125, 5121),
+            "meshes[0].primitives[0].attributes.POSITION: accessor 0 is Vec3 of U8; it must be Vec3 of F32",
+        ),
+    ] {
+        let f = d.join(name);
+        std::fs::write(&f, text).unwrap();
+        let (code, _, err) = facebake(&["inspect", s(&f)]);
+        assert_eq!(code, 1, "{name}: {err}");
+        assert!(err.contains(want), "{name}: {err}");
+        let recipe = demo_recipe(&d, &[(demo_mesh().as_str(), s(&f))]);
+        for cmd in ["check", "bake"] {
+            let (code, _, err) = facebake(&[cmd, s(&recipe)]);
+            assert_ne!(code, 101, "{name}: {cmd} panicked: {err}");
+            assert_ne!(code, 0, "{name}: {cmd}: {err}");
+            assert!(err.contains(want), "{name}: {cmd}: {err}");
+        }
+    }
+    // The same file with unsigned-int indices and float positions loads.
+    let f = d.join("ok.gltf");
+    std::fs::write(&f, gltf_typed(5125, 5126)).unwrap();
+    let (code, out, err) = facebake(&["inspect", s(&f)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("3 vertices, 1 triangles"), "{out}");
+}

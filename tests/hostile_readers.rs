@@ -230,3 +230,48 @@ fn a_recipe_nested_too_deep_is_refused_where_it_gets_too_deep() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("unknown field `x`"), "{err}");
 }
+
+#[test]
+fn many_repeats_of_one_marker_name_are_made_unique_in_linear_time() {
+    // 20k markers all named `A`: `A`, `A_2` … `A_20000` (was quadratic: each repeat tried
+    // every suffix from 2 up).
+    let n = 20_000;
+    let d = temp_dir("hostile-csv-repeats");
+    let f = d.join("repeats.csv");
+    let hdr = "A_x,A_y,A_z,".repeat(n);
+    let row = "1,2,3,".repeat(n);
+    std::fs::write(
+        &f,
+        format!(
+            "Time,{}\n0,{}\n0.01,{}\n",
+            hdr.trim_end_matches(','),
+            row.trim_end_matches(','),
+            row.trim_end_matches(',')
+        ),
+    )
+    .unwrap();
+    let (code, out, err) = facebake(&["inspect", s(&f)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("20000 markers, 2 frames"), "{out}");
+    assert!(
+        out.contains("19999 repeated names made unique: `A` → `A_2`, `A` → `A_3`"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_c3d_group_id_of_minus_128_is_ignored_with_a_warning() {
+    // Found by the c3d fuzz target: `-gid` overflowed for the group id -128.
+    let mut bytes = c3d_with_groups(1, 0);
+    assert_eq!(bytes[512 + 5], (-1i8) as u8, "the group record's id byte");
+    bytes[512 + 5] = 0x80;
+    let d = temp_dir("hostile-c3d-gid");
+    let f = d.join("gid.c3d");
+    std::fs::write(&f, bytes).unwrap();
+    let (code, out, err) = facebake(&["inspect", s(&f)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("group `G` has id -128, which no parameter can belong to; ignored"),
+        "{out}"
+    );
+}

@@ -141,17 +141,27 @@ pub fn inspect_with(path: &Path, opts: &mocap::LoadOptions) -> Result<Summary> {
 }
 
 fn inspect_gltf(path: &Path) -> Result<GltfSummary> {
+    if path.is_dir() {
+        return Err(Error::Mesh {
+            path: path.to_path_buf(),
+            line: None,
+            message: "is a directory, not a glTF file".into(),
+        });
+    }
+    let file = crate::io::mesh::gltf_load::read_mesh_file(path)?;
+    inspect_gltf_bytes(path, &file)
+}
+
+/// The summary of a glTF file whose bytes are read (its external buffers are read from
+/// beside `path`).
+pub fn inspect_gltf_bytes(path: &Path, file: &[u8]) -> Result<GltfSummary> {
     let err = |message: String| Error::Mesh {
         path: path.to_path_buf(),
         line: None,
         message,
     };
-    if path.is_dir() {
-        return Err(err("is a directory, not a glTF file".into()));
-    }
-    let file = crate::io::mesh::gltf_load::read_mesh_file(path)?;
     let bytes = file.len() as u64;
-    let g = crate::io::mesh::gltf_load::parse_allowing_quantization(&file)
+    let g = crate::io::mesh::gltf_load::parse_allowing_quantization(file)
         .map_err(|e| err(format!("cannot read: {e}")))?;
     let buffers = crate::io::mesh::gltf_buffers::import(&g.document, path.parent(), g.blob)
         .map_err(|e| err(format!("cannot read its buffers: {e}")))?;

@@ -8,6 +8,8 @@ pub mod bench;
 pub mod eval;
 pub mod fixtures;
 pub mod fixtures_rig;
+#[doc(hidden)]
+pub mod fuzz;
 pub mod init;
 pub mod inspect;
 pub mod markers;

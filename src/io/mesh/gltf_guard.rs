@@ -9,7 +9,10 @@
 //! - an animation channel's `target` (its node and its `path`) is not validated at all,
 //!   so an unknown `path` reaches `Target::property()`, which unwraps it;
 //! - nothing checks that an accessor's elements fit its buffer view, or a buffer view
-//!   its buffer: such an accessor reads as absent (or reports a count it cannot hold).
+//!   its buffer: such an accessor reads as absent (or reports a count it cannot hold);
+//! - nothing checks an accessor's type against what uses it: the crate's readers hit
+//!   `unreachable!()` on float indices or `UNSIGNED_INT` weights and rotations, and read a
+//!   byte POSITION as if it were float.
 //!
 //! [`check`] answers each of these with the JSON place
 //! (`meshes[0].primitives[0].attributes.POSITION: index 0 out of range …`), and
@@ -30,6 +33,10 @@ pub fn check(root: &Root) -> Result<(), String> {
     check_primitives(root, &mut faults);
     check_animations(root, &mut faults);
     check_ranges(root, &mut faults);
+    if faults.is_empty() {
+        // Types are checked once every index is known to be in range.
+        check_types(root, &mut faults);
+    }
     if faults.is_empty() {
         return Ok(());
     }
@@ -110,6 +117,118 @@ fn check_animations(root: &Root, faults: &mut Vec<String>) {
                     anim.samplers.len(),
                 ));
             }
+        }
+    }
+}
+
+/// Accessor types fit what uses them: indices are unsigned SCALARs; POSITION and NORMAL
+/// are VEC3, TANGENT VEC4 (VEC3 in morph targets), all float unless the file uses
+/// KHR_mesh_quantization; animation inputs are float SCALARs, outputs of the property's
+/// shape with a component the crate reads (no `UNSIGNED_INT`).
+fn check_types(root: &Root, faults: &mut Vec<String>) {
+    use gltf::json::accessor::GenericComponentType;
+    use gltf::json::animation::Property;
+    use gltf::json::mesh::Semantic;
+    let quantized = root
+        .extensions_used
+        .iter()
+        .any(|e| e == "KHR_mesh_quantization");
+    let kind = |index: usize| -> Option<(ComponentType, Type)> {
+        let acc = root.accessors.get(index)?;
+        match (&acc.component_type, &acc.type_) {
+            (Checked::Valid(GenericComponentType(c)), Checked::Valid(t)) => Some((*c, *t)),
+            _ => None,
+        }
+    };
+    let mut want = |place: String, index: usize, types: &[Type], components: &[ComponentType]| {
+        if let Some((c, t)) = kind(index)
+            && !(types.contains(&t) && components.contains(&c))
+        {
+            let list = |v: Vec<String>| v.join(" or ");
+            faults.push(format!(
+                "{place}: accessor {index} is {t:?} of {c:?}; it must be {} of {}",
+                list(types.iter().map(|t| format!("{t:?}")).collect()),
+                list(components.iter().map(|c| format!("{c:?}")).collect()),
+            ));
+        }
+    };
+    use ComponentType as C;
+    let float: &[C] = if quantized {
+        &[C::F32, C::I8, C::U8, C::I16, C::U16]
+    } else {
+        &[C::F32]
+    };
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let place = format!("meshes[{m}].primitives[{p}]");
+            if let Some(i) = &prim.indices {
+                want(
+                    format!("{place}.indices"),
+                    i.value(),
+                    &[Type::Scalar],
+                    &[C::U8, C::U16, C::U32],
+                );
+            }
+            for (semantic, index) in &prim.attributes {
+                let (name, ty) = match semantic {
+                    Checked::Valid(Semantic::Positions) => ("POSITION", Type::Vec3),
+                    Checked::Valid(Semantic::Normals) => ("NORMAL", Type::Vec3),
+                    Checked::Valid(Semantic::Tangents) => ("TANGENT", Type::Vec4),
+                    _ => continue,
+                };
+                want(
+                    format!("{place}.attributes.{name}"),
+                    index.value(),
+                    &[ty],
+                    float,
+                );
+            }
+            for (t, target) in prim.targets.iter().flatten().enumerate() {
+                for (name, index) in [
+                    ("POSITION", &target.positions),
+                    ("NORMAL", &target.normals),
+                    ("TANGENT", &target.tangents),
+                ] {
+                    if let Some(i) = index {
+                        want(
+                            format!("{place}.targets[{t}].{name}"),
+                            i.value(),
+                            &[Type::Vec3],
+                            float,
+                        );
+                    }
+                }
+            }
+        }
+    }
+    let any = [C::F32, C::I8, C::U8, C::I16, C::U16];
+    for (a, anim) in root.animations.iter().enumerate() {
+        for (s, sampler) in anim.samplers.iter().enumerate() {
+            want(
+                format!("animations[{a}].samplers[{s}].input"),
+                sampler.input.value(),
+                &[Type::Scalar],
+                &[C::F32],
+            );
+        }
+        for (c, ch) in anim.channels.iter().enumerate() {
+            let Some(sampler) = anim.samplers.get(ch.sampler.value()) else {
+                continue;
+            };
+            let (ty, components): (Type, &[C]) = match ch.target.path {
+                Checked::Valid(Property::Translation) | Checked::Valid(Property::Scale) => {
+                    (Type::Vec3, float)
+                }
+                Checked::Valid(Property::Rotation) => (Type::Vec4, &any),
+                Checked::Valid(Property::MorphTargetWeights) => (Type::Scalar, &any),
+                Checked::Invalid => continue,
+            };
+            want(
+                format!("animations[{a}].channels[{c}] (its sampler's output)"),
+                sampler.output.value(),
+                &[ty],
+                components,
+            );
         }
     }
 }

@@ -170,6 +170,17 @@ pub fn load(path: &Path, select: &MeshSelect, units_to_m: f64) -> Result<TargetA
         });
     }
     let bytes = read_mesh_file(path)?;
+    load_bytes(path, bytes, select, units_to_m)
+}
+
+/// [`load`] on the bytes of `path` already read (the format by its extension; a .gltf's
+/// external buffers are read from beside `path`).
+pub fn load_bytes(
+    path: &Path,
+    bytes: Vec<u8>,
+    select: &MeshSelect,
+    units_to_m: f64,
+) -> Result<TargetAsset> {
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let ext = path
         .extension()

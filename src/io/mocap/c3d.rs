@@ -1053,7 +1053,13 @@ fn parse_params<'a>(rd: &Rd<'a>, pstart: u64, blocks: u64, warnings: &mut Warnin
             Some(off_pos + next)
         };
         if gid < 0 {
-            groups.push((-gid, name));
+            // Group -128 would be id 128, which no parameter (ids 1 to 127) can name.
+            match gid.checked_neg() {
+                Some(g) => groups.push((g, name)),
+                None => warn(format!(
+                    "parameter section (byte {pos}): group `{name}` has id -128, which no parameter can belong to; ignored"
+                )),
+            }
         } else {
             // Parameter: type, dims, data. `Err((true, _))` skips this record, `Err((false,
             // _))` ends the section (the record is cut off).

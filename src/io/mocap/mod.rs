@@ -13,7 +13,7 @@ pub mod c3d;
 pub mod csv;
 pub mod trc;
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use crate::core::error::{Error, Result};
@@ -191,6 +191,9 @@ pub(crate) fn unique_names(
     let mut out = Vec::with_capacity(raw.len());
     let mut empties = Vec::new();
     let mut dups: Vec<(String, String)> = Vec::new();
+    // The next suffix to try for each repeated name, so that n repeats of one name take
+    // n tries, not n²/2.
+    let mut next_suffix: HashMap<String, usize> = HashMap::new();
     for (k, name) in raw.into_iter().enumerate() {
         if !name.is_empty() && !used.contains(&name) {
             used.insert(name.clone());
@@ -209,12 +212,13 @@ pub(crate) fn unique_names(
             empties.push(cand.clone());
             cand
         } else {
-            let mut i = 2;
+            let mut i = next_suffix.get(&name).copied().unwrap_or(2);
             let mut cand = format!("{name}_{i}");
             while taken(&cand) {
                 i += 1;
                 cand = format!("{name}_{i}");
             }
+            next_suffix.insert(name.clone(), i + 1);
             dups.push((name, cand.clone()));
             cand
         };

@@ -367,17 +367,20 @@ pub fn run(
     })
 }
 
-/// Reads and parses a capture recipe and checks what the schema cannot: methods listed
-/// once each, the sheet's scale and cell size.
+/// Reads and parses a capture recipe ([`parse_recipe`]).
 fn read_recipe(recipe_path: &Path) -> Result<CaptureRecipe> {
     let text = crate::core::read::read_string(recipe_path, crate::core::read::TEXT)
         .map_err(|e| Error::io(recipe_path, e))?;
-    let r: CaptureRecipe = recipe::parse_versioned(
-        &text,
-        recipe_path,
-        "capture recipe ",
-        |r: &CaptureRecipe| r.version,
-    )?;
+    parse_recipe(&text, recipe_path)
+}
+
+/// Parses a capture recipe (once) and checks what the schema cannot: methods listed once
+/// each, the sheet's scale and cell size. `recipe_path` is for messages.
+pub fn parse_recipe(text: &str, recipe_path: &Path) -> Result<CaptureRecipe> {
+    let r: CaptureRecipe =
+        recipe::parse_versioned(text, recipe_path, "capture recipe ", |r: &CaptureRecipe| {
+            r.version
+        })?;
     if r.methods.is_empty() {
         return Err(key_err(recipe_path, "methods", "no methods".into()));
     }

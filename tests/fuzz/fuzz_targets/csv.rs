@@ -1,14 +1,8 @@
-//! Any text into the CSV reader, with a rate so that files without a time column load.
+//! Any bytes into the CSV reader; the first byte picks the options (separator, rate, unit,
+//! label column) so that every header shape reaches the data rows: a value or an error,
+//! never a panic, a hang or a huge allocation (facebake::tools::fuzz::csv,
+//! docs/fuzzing.md).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        let opts = facebake::io::mocap::csv::CsvOptions {
-            rate_hz: Some(60.0),
-            label_column: Some("label".into()),
-            ..Default::default()
-        };
-        let _ = facebake::io::mocap::csv::parse(text, &opts);
-    }
-});
+fuzz_target!(|data: &[u8]| facebake::tools::fuzz::csv(data));

@@ -1,11 +1,7 @@
-//! Any bytes into the TRC reader: it must return a clip or an error, never panic or hang.
+//! Any bytes into the TRC reader (as facebake reads them: lossy UTF-8): a value or an
+//! error, never a panic, a hang or a huge allocation (facebake::tools::fuzz::trc,
+//! docs/fuzzing.md).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        if let Ok(clip) = facebake::io::mocap::trc::parse(text) {
-            assert_eq!(clip.positions.len(), clip.present.len());
-        }
-    }
-});
+fuzz_target!(|data: &[u8]| facebake::tools::fuzz::trc(data));
