@@ -186,6 +186,14 @@ pub(crate) fn unique_names(
     empty: &str,
     mut warn: impl FnMut(String),
 ) -> Vec<String> {
+    // Most files: every name given and unique, kept as they are (no copies of a million
+    // names in sets).
+    {
+        let mut seen: HashSet<&str> = HashSet::with_capacity(raw.len());
+        if raw.iter().all(|n| !n.is_empty() && seen.insert(n.as_str())) {
+            return raw;
+        }
+    }
     let originals: HashSet<String> = raw.iter().filter(|s| !s.is_empty()).cloned().collect();
     let mut used: HashSet<String> = HashSet::new();
     let mut out = Vec::with_capacity(raw.len());
