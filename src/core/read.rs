@@ -157,7 +157,7 @@ fn check_len(len: u64, limit: Limit) -> std::io::Result<()> {
 /// `2 GiB`, `64 MiB`, `3.5 GiB`, `900 bytes`.
 fn size(bytes: u64) -> String {
     let unit = |u: u64, name: &str| {
-        if bytes % u == 0 {
+        if bytes.is_multiple_of(u) {
             format!("{} {name}", bytes / u)
         } else {
             format!("{:.1} {name}", bytes as f64 / u as f64)

@@ -131,8 +131,11 @@ pub fn eval_recipe(data: &[u8]) {
     }
 }
 
+/// A fuzz entry: any bytes in, nothing out (a bug panics, hangs or allocates).
+pub type Entry = fn(&[u8]);
+
 /// Each entry by the name of its fuzz target.
-pub const TARGETS: [(&str, fn(&[u8])); 8] = [
+pub const TARGETS: [(&str, Entry); 8] = [
     ("trc", trc),
     ("c3d", c3d),
     ("csv", csv),
