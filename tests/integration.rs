@@ -38,6 +38,7 @@ mod compress;
 mod schema;
 // Hostile glTF: invalid indices and enums are errors naming the file and place, not panics.
 mod hostile;
+mod hostile_files;
 // The source layout: no file imports from a layer above it, no import cycles.
 mod layers;
 // Hostile files: short rows, many names, columns and groups, deep nesting (issue 28).

@@ -281,18 +281,64 @@ impl<'a> Params<'a> {
     }
 }
 
+/// Most warnings a C3D file gets one by one about its parameter section, and about the
+/// rest (labels, scale, rate, samples); the rest of each are counted in one summary (a
+/// parameter section of 140,000 bad records is not 140,000 lines).
+pub const MAX_WARNINGS: usize = 100;
+
+/// The warnings about one part of a file: the first [`MAX_WARNINGS`], and how many more
+/// there were.
+struct Warnings {
+    about: &'static str,
+    listed: Vec<ReadWarning>,
+    more: usize,
+}
+
+impl Warnings {
+    fn new(about: &'static str) -> Self {
+        Warnings {
+            about,
+            listed: Vec::new(),
+            more: 0,
+        }
+    }
+
+    fn push(&mut self, message: String) {
+        if self.listed.len() < MAX_WARNINGS {
+            self.listed.push(ReadWarning {
+                line: None,
+                message,
+            });
+        } else {
+            self.more += 1;
+        }
+    }
+
+    /// The listed warnings, then one that counts the rest.
+    fn into_list(mut self) -> Vec<ReadWarning> {
+        if self.more > 0 {
+            self.listed.push(ReadWarning {
+                line: None,
+                message: format!(
+                    "{} about {} (warned about one by one: the first {MAX_WARNINGS})",
+                    crate::core::text::count(self.more, "more warning"),
+                    self.about
+                ),
+            });
+        }
+        self.listed
+    }
+}
+
 struct Ctx<'a> {
     rd: Rd<'a>,
     params: Params<'a>,
-    warnings: Vec<ReadWarning>,
+    warnings: Warnings,
 }
 
 impl Ctx<'_> {
     fn warn(&mut self, message: impl Into<String>) {
-        self.warnings.push(ReadWarning {
-            line: None,
-            message: message.into(),
-        });
+        self.warnings.push(message.into());
     }
 
     /// Numbers of a numeric parameter (int16 as signed), or None with a warning when the
@@ -379,12 +425,12 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
     let (proc, param_block, pstart) = preamble(bytes)?;
     let param_blocks = bytes[pstart as usize + 2] as u64;
     let rd = Rd { b: bytes, proc };
-    let mut warnings = Vec::new();
-    let params = parse_params(&rd, pstart, param_blocks, &mut warnings);
+    let mut param_warnings = Warnings::new("the parameter section");
+    let params = parse_params(&rd, pstart, param_blocks, &mut param_warnings);
     let mut cx = Ctx {
         rd,
         params,
-        warnings,
+        warnings: Warnings::new("the points"),
     };
     let h = Header::read(&cx.rd);
     let points = cx.point_count(&h)?;
@@ -451,10 +497,23 @@ pub fn parse_full(bytes: &[u8]) -> Result<C3dRead, C3dError> {
             units,
             positions,
             present,
-            warnings: cx.warnings,
+            warnings: [param_warnings.into_list(), cx.warnings.into_list()].concat(),
         },
         info,
     })
+}
+
+/// Checks what the first bytes of a file say (the key at byte 1), so that a file that is
+/// not C3D is refused before the rest of it is read. `head` is the file's start, at
+/// least 2 bytes of it; the same check [`parse_full`] makes first.
+pub fn check_head(head: &[u8]) -> Result<(), C3dError> {
+    match head.get(1) {
+        Some(&k) if k != 0x50 => Err(C3dError::at(
+            1,
+            format!("not a C3D file: byte 1 is 0x{k:02x}, expected the key 0x50"),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Checks the size, key and parameter-section pointer, and reads the processor type:
@@ -467,15 +526,7 @@ fn preamble(bytes: &[u8]) -> Result<(Processor, u64, u64), C3dError> {
             format!("too short for a C3D file ({len} bytes; the header alone has 512)"),
         ));
     }
-    if bytes[1] != 0x50 {
-        return Err(C3dError::at(
-            1,
-            format!(
-                "not a C3D file: byte 1 is 0x{:02x}, expected the key 0x50",
-                bytes[1]
-            ),
-        ));
-    }
+    check_head(bytes)?;
     let param_block = bytes[0] as u64;
     if param_block < 2 {
         return Err(C3dError::at(
@@ -961,12 +1012,7 @@ fn storage_name(s: Storage) -> &'static str {
 /// Reads the group and parameter records. Navigation follows each record's pointer to
 /// the next, which must move forward, so the walk ends; a record cut by the end of the
 /// section or file ends it with a warning.
-fn parse_params<'a>(
-    rd: &Rd<'a>,
-    pstart: u64,
-    blocks: u64,
-    warnings: &mut Vec<ReadWarning>,
-) -> Params<'a> {
+fn parse_params<'a>(rd: &Rd<'a>, pstart: u64, blocks: u64, warnings: &mut Warnings) -> Params<'a> {
     let len = rd.b.len() as u64;
     let end = if blocks > 0 {
         (pstart + 512 * blocks).min(len)
@@ -976,12 +1022,7 @@ fn parse_params<'a>(
     let mut groups: Vec<(i8, String)> = Vec::new();
     let mut raw: Vec<(i8, Param<'a>)> = Vec::new();
     let mut pos = pstart + 4;
-    let mut warn = |m: String| {
-        warnings.push(ReadWarning {
-            line: None,
-            message: m,
-        })
-    };
+    let mut warn = |m: String| warnings.push(m);
     loop {
         if pos + 2 > end {
             break;
@@ -1012,7 +1053,13 @@ fn parse_params<'a>(
             Some(off_pos + next)
         };
         if gid < 0 {
-            groups.push((-gid, name));
+            // Group -128 would be id 128, which no parameter (ids 1 to 127) can name.
+            match gid.checked_neg() {
+                Some(g) => groups.push((g, name)),
+                None => warn(format!(
+                    "parameter section (byte {pos}): group `{name}` has id -128, which no parameter can belong to; ignored"
+                )),
+            }
         } else {
             // Parameter: type, dims, data. `Err((true, _))` skips this record, `Err((false,
             // _))` ends the section (the record is cut off).

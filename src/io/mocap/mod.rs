@@ -13,11 +13,12 @@ pub mod c3d;
 pub mod csv;
 pub mod trc;
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use crate::core::error::{Error, Result};
 use crate::core::geom::V3;
+use crate::core::read;
 
 /// Length unit of a mocap file.
 #[derive(
@@ -185,11 +186,22 @@ pub(crate) fn unique_names(
     empty: &str,
     mut warn: impl FnMut(String),
 ) -> Vec<String> {
+    // Most files: every name given and unique, kept as they are (no copies of a million
+    // names in sets).
+    {
+        let mut seen: HashSet<&str> = HashSet::with_capacity(raw.len());
+        if raw.iter().all(|n| !n.is_empty() && seen.insert(n.as_str())) {
+            return raw;
+        }
+    }
     let originals: HashSet<String> = raw.iter().filter(|s| !s.is_empty()).cloned().collect();
     let mut used: HashSet<String> = HashSet::new();
     let mut out = Vec::with_capacity(raw.len());
     let mut empties = Vec::new();
     let mut dups: Vec<(String, String)> = Vec::new();
+    // The next suffix to try for each repeated name, so that n repeats of one name take
+    // n tries, not n²/2.
+    let mut next_suffix: HashMap<String, usize> = HashMap::new();
     for (k, name) in raw.into_iter().enumerate() {
         if !name.is_empty() && !used.contains(&name) {
             used.insert(name.clone());
@@ -208,12 +220,13 @@ pub(crate) fn unique_names(
             empties.push(cand.clone());
             cand
         } else {
-            let mut i = 2;
+            let mut i = next_suffix.get(&name).copied().unwrap_or(2);
             let mut cand = format!("{name}_{i}");
             while taken(&cand) {
                 i += 1;
                 cand = format!("{name}_{i}");
             }
+            next_suffix.insert(name.clone(), i + 1);
             dups.push((name, cand.clone()));
             cand
         };
@@ -342,9 +355,37 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded> {
             },
         });
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_checked(path, &ext)?;
     let (sha256, loaded) = hashed_beside(&bytes, || parse_bytes(path, &ext, &bytes, opts));
     Ok(Loaded { sha256, ..loaded? })
+}
+
+/// Bytes of a file's start its header is checked by before the rest is read.
+const HEAD: usize = 4096;
+
+/// The bytes of `path`, a regular file within [`read::MOCAP`]; a file longer than its
+/// head whose head already tells it is not a TRC or C3D file is refused before the rest is
+/// read (a 2 GB file named `.c3d` is not read whole to say "not a C3D file"). A shorter
+/// file is left to the reader, whose message is the same.
+fn read_checked(path: &Path, ext: &str) -> Result<Vec<u8>> {
+    let io = |e| Error::io(path, e);
+    let mut input = read::open(path, read::MOCAP).map_err(io)?;
+    let long = input.len() > HEAD as u64;
+    let head = input.head(HEAD).map_err(io)?;
+    let fault = match ext {
+        "c3d" if long => c3d::check_head(head).err().map(|e| e.to_string()),
+        "trc" if long => trc::check_head(head).err().map(|e| e.message),
+        _ => None,
+    };
+    if let Some(message) = fault {
+        return Err(Error::Mocap {
+            path: path.to_path_buf(),
+            line: (ext == "trc").then_some(1),
+            column: None,
+            message,
+        });
+    }
+    input.read_all().map_err(io)
 }
 
 /// Files from this size on are hashed on a thread of their own while they are parsed.
