@@ -94,6 +94,29 @@ fn many_trc_names_are_read_and_a_late_duplicate_is_found() {
 }
 
 #[test]
+fn more_markers_than_a_capture_may_have_are_refused_by_the_header() {
+    let d = temp_dir("hostile-too-many-markers");
+    let n = facebake::io::mocap::MAX_MARKERS + 1;
+    let f = d.join("many.trc");
+    std::fs::write(&f, trc(n, "1\t0\n")).unwrap();
+    let (code, _, err) = facebake(&["inspect", s(&f)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("many.trc:4: 65536 marker names, more than the 65535"),
+        "{err}"
+    );
+    let f = d.join("many.csv");
+    let cols: Vec<String> = (0..n).map(|k| format!("M{k}_x,M{k}_y,M{k}_z")).collect();
+    std::fs::write(&f, format!("Time,{}\n0\n", cols.join(","))).unwrap();
+    let (code, _, err) = facebake(&["inspect", s(&f)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("many.csv:1: 65536 markers, more than the 65535"),
+        "{err}"
+    );
+}
+
+#[test]
 fn many_csv_axis_columns_are_grouped() {
     let d = temp_dir("hostile-csv-columns");
     let n = 20_000;

@@ -235,6 +235,16 @@ pub fn parse(text: &str, opts: &CsvOptions) -> Result<CsvClip, CsvError> {
         ..
     } = layout;
     let m = raw_names.len();
+    if m > super::MAX_MARKERS {
+        return Err(err(
+            hdr + 1,
+            None,
+            format!(
+                "{m} markers, more than the {} a capture may have",
+                super::MAX_MARKERS
+            ),
+        ));
+    }
     let names = unique_names(raw_names, "marker", |msg| {
         warnings.push(ReadWarning {
             line: Some(hdr + 1),

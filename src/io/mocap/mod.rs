@@ -95,6 +95,11 @@ pub(crate) fn text_error(
 /// out in a file of any size: past [`short_row_budget`], reading stops with an error.
 pub(crate) const SHORT_ROW_SAMPLES: usize = 1 << 20;
 
+/// The most markers a TRC or CSV capture may name (C3D's `POINT:USED` holds no more):
+/// far beyond any facial or body capture, and a bound on what a header alone can make
+/// the readers hold.
+pub const MAX_MARKERS: usize = 65_535;
+
 /// Samples that the short rows of a text file of `bytes` bytes may leave out: one per 3
 /// bytes (what the empty cells of a missing sample take), at least [`SHORT_ROW_SAMPLES`].
 /// A missing sample costs as much memory as a present one, so this keeps memory in step

@@ -125,6 +125,17 @@ pub fn parse(text: &str) -> Result<MarkerClip, TrcError> {
     if names.is_empty() {
         return Err(err(4, None, "no marker names"));
     }
+    if names.len() > super::MAX_MARKERS {
+        return Err(err(
+            4,
+            None,
+            format!(
+                "{} marker names, more than the {} a capture may have",
+                names.len(),
+                super::MAX_MARKERS
+            ),
+        ));
+    }
     let mut seen = HashSet::with_capacity(names.len());
     for n in &names {
         if !seen.insert(n.as_str()) {

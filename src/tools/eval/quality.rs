@@ -350,38 +350,26 @@ mod tests {
             .collect();
         let q = m.measure(&p, &bend);
         assert_eq!((q.creases, q.deep_creases, q.flipped), (0, 0, 0));
-        // A fold: everything right of x = 0.2 lifted at 40°, hinged on one column of
+        // A fold: everything right of x = 0.2 lifted at `deg`, hinged on one column of
         // edges.
-        let fold_at = 0.2;
-        let (s, c) = 40f64.to_radians().sin_cos();
-        let fold: Vec<V3> = p
-            .iter()
-            .map(|q| {
-                let x = q[0] - fold_at;
-                if x <= 1e-12 {
-                    [0.0; 3]
-                } else {
-                    [x * c - x, 0.0, x * s]
-                }
-            })
-            .collect();
-        let q = m.measure(&p, &fold);
+        let fold = |deg: f64| -> Vec<V3> {
+            let (s, c) = deg.to_radians().sin_cos();
+            p.iter()
+                .map(|q| {
+                    let x = q[0] - 0.2;
+                    if x <= 1e-12 {
+                        [0.0; 3]
+                    } else {
+                        [x * c - x, 0.0, x * s]
+                    }
+                })
+                .collect()
+        };
         // The hinge: n edges along the column, each folded by 40°.
+        let q = m.measure(&p, &fold(40.0));
         assert_eq!((q.creases, q.deep_creases), (n, n));
         // The same fold at 20°: a crease, not a deep one.
-        let (s, c) = 20f64.to_radians().sin_cos();
-        let mild: Vec<V3> = p
-            .iter()
-            .map(|q| {
-                let x = q[0] - fold_at;
-                if x <= 1e-12 {
-                    [0.0; 3]
-                } else {
-                    [x * c - x, 0.0, x * s]
-                }
-            })
-            .collect();
-        let q = m.measure(&p, &mild);
+        let q = m.measure(&p, &fold(20.0));
         assert_eq!((q.creases, q.deep_creases), (n, 0));
     }
 
