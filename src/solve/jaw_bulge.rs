@@ -48,6 +48,10 @@ pub const FADE_SPACINGS: f64 = 3.0;
 /// [`solved_field`]): fitted with the gain on the ICT eval's single shapes.
 pub const FIELD_FIT: f64 = 0.5;
 
+/// How far around its region the bulge's field is solved, marker spacings (it fades
+/// within about 1.4).
+pub const BAND_SPACINGS: f64 = 3.0;
+
 /// Radius of the normals' smoothing, marker spacings. Under the chin the surface turns
 /// into the neck: the vertex normals there converge, and moved out along them by several
 /// mm (a wide-open jaw) the crease folds over (ICT jawOpen: 18 more flipped triangles).
@@ -125,36 +129,57 @@ fn solved_field(
     use crate::solve::{Constraint, Deformer, UnconstrainedPolicy};
     let h = crate::solve::deform::mean_edge_length(positions, triangles);
     let c = FIELD_FIT * (h / spacing).powi(2);
+    // The field fades within about 1.4 spacings of its region (`1 / √FIELD_FIT`): it is
+    // solved on the region and BAND_SPACINGS of mesh around it, held at 0 at the band's
+    // edge, not on the whole mesh.
+    let rings = if h > 0.0 {
+        (BAND_SPACINGS * spacing / h).ceil() as usize
+    } else {
+        0
+    };
+    let (sub, edge) = band(positions.len(), triangles, weight, rings);
+    let mut local = vec![u32::MAX; positions.len()];
+    for (k, &v) in sub.iter().enumerate() {
+        local[v as usize] = k as u32;
+    }
+    let sub_positions: Vec<V3> = sub.iter().map(|&v| positions[v as usize]).collect();
+    let sub_triangles: Vec<[u32; 3]> = triangles
+        .iter()
+        .filter(|t| t.iter().all(|&v| local[v as usize] != u32::MAX))
+        .map(|t| t.map(|v| local[v as usize]))
+        .collect();
     let nearest_vertex = |p: V3| -> u32 {
         (0..positions.len())
             .min_by(|&a, &b| geom::dist(positions[a], p).total_cmp(&geom::dist(positions[b], p)))
             .unwrap_or(0) as u32
     };
-    let mut constraints: Vec<Constraint> = markers
-        .iter()
-        .map(|&p| Constraint {
-            stencil: vec![(nearest_vertex(p), 1.0)],
-            weight: 5.0,
-        })
-        .collect();
-    let mut goals: Vec<V3> = vec![[0.0; 3]; markers.len()];
-    for (i, _) in weight.iter().enumerate() {
+    let mut constraints: Vec<Constraint> = Vec::new();
+    let mut goals: Vec<V3> = Vec::new();
+    for &p in markers {
+        let v = local[nearest_vertex(p) as usize];
+        if v != u32::MAX {
+            constraints.push(Constraint {
+                stencil: vec![(v, 1.0)],
+                weight: 5.0,
+            });
+            goals.push([0.0; 3]);
+        }
+    }
+    for (k, &v) in sub.iter().enumerate() {
         constraints.push(Constraint {
-            stencil: vec![(i as u32, 1.0)],
+            stencil: vec![(k as u32, 1.0)],
             weight: c,
         });
-        goals.push(field[i]);
+        goals.push(field[v as usize]);
     }
-    let nearest = retarget::nearest_distances(positions, markers);
-    let anchors: Vec<(u32, f64)> = nearest
-        .iter()
-        .enumerate()
-        .filter(|&(_, &r)| r > (FADE_SPACINGS + 1.0) * spacing)
-        .map(|(v, _)| (v as u32, 1.0))
+    let nearest = retarget::nearest_distances(&sub_positions, markers);
+    let anchors: Vec<(u32, f64)> = (0..sub.len())
+        .filter(|&k| edge[k] || nearest[k] > (FADE_SPACINGS + 1.0) * spacing)
+        .map(|k| (k as u32, 1.0))
         .collect();
     let d = Deformer::with_anchors(
-        positions,
-        triangles,
+        &sub_positions,
+        &sub_triangles,
         crate::solve::laplacian::WeightScheme::Uniform,
         &constraints,
         &anchors,
@@ -162,7 +187,52 @@ fn solved_field(
         UnconstrainedPolicy::Rest,
     )
     .map_err(|e| format!("the jaw bulge's field: {e}"))?;
-    Ok(d.solve_frame(&goals))
+    let solved = d.solve_frame(&goals);
+    let mut out = vec![[0.0; 3]; positions.len()];
+    for (k, &v) in sub.iter().enumerate() {
+        out[v as usize] = solved[k];
+    }
+    Ok(out)
+}
+
+/// The vertices with `weight > 0` and those up to `rings` edges from them, ascending, and
+/// per such vertex whether it is on the last ring (the band's edge).
+fn band(n: usize, triangles: &[[u32; 3]], weight: &[f64], rings: usize) -> (Vec<u32>, Vec<bool>) {
+    let mut adjacency: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            adjacency[a as usize].push(b);
+            adjacency[b as usize].push(a);
+        }
+    }
+    let mut ring = vec![usize::MAX; n];
+    let mut front: Vec<u32> = (0..n as u32)
+        .filter(|&v| weight[v as usize] > 0.0)
+        .collect();
+    for &v in &front {
+        ring[v as usize] = 0;
+    }
+    for r in 1..=rings {
+        let mut next = Vec::new();
+        for &v in &front {
+            for &w in &adjacency[v as usize] {
+                if ring[w as usize] == usize::MAX {
+                    ring[w as usize] = r;
+                    next.push(w);
+                }
+            }
+        }
+        front = next;
+    }
+    let sub: Vec<u32> = (0..n as u32)
+        .filter(|&v| ring[v as usize] != usize::MAX)
+        .collect();
+    let edge = sub
+        .iter()
+        .map(|&v| rings > 0 && ring[v as usize] == rings)
+        .collect();
+    (sub, edge)
 }
 
 /// The bulge of one target: a field per unit of chin opening and the markers that drive it.
