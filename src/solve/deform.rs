@@ -133,9 +133,8 @@ pub const LIP_PRIOR_FREE_SPACINGS: f64 = 1.0;
 /// (`lip[k]`: upper lip, lower lip, mouth corner) and nearer than
 /// [`LIP_PRIOR_FREE_SPACINGS`] marker spacings. The RBF field is a function of space, not
 /// of the surface: between an upper-lip and a lower-lip marker it blends both, so pulled
-/// toward it a jaw opening closes the mouth (on the ICT eval the mouth of surprise opened
-/// 7.9 mm less than the truth). The lips keep the Laplacian's connectivity, which holds
-/// them apart.
+/// toward it a jaw opening closes the mouth (docs/eval.md, the mouth opening). The lips
+/// keep the Laplacian's connectivity, which holds them apart.
 pub fn lips_outside_prior(
     positions: &[V3],
     points: &[V3],
@@ -297,4 +296,38 @@ pub fn build(
         far_pull_weight,
         far_pull_radius,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_prior_leaves_out_what_is_nearest_a_lip_marker_within_a_spacing() {
+        // Markers 1 apart on a line: two lip markers (1, 2), two others (0, 3).
+        let points = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [3.0, 0.0, 0.0],
+        ];
+        let lip = [false, true, true, false];
+        let vertices = [
+            [1.2, 0.3, 0.0], // nearest marker 1, a lip: left out
+            [2.0, 0.9, 0.0], // nearest marker 2, within one spacing: left out
+            [2.0, 1.5, 0.0], // nearest marker 2, farther than a spacing: held
+            [0.2, 0.0, 0.0], // nearest marker 0: held
+            [2.6, 0.0, 0.0], // nearest marker 3: held
+        ];
+        assert_eq!(
+            lips_outside_prior(&vertices, &points, &lip, 1.0),
+            [true, true, false, false, false]
+        );
+        // No lip marker (other names): nothing is left out.
+        assert!(
+            lips_outside_prior(&vertices, &points, &[false; 4], 1.0)
+                .iter()
+                .all(|&f| !f)
+        );
+    }
 }
