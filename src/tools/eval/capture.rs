@@ -940,7 +940,7 @@ fn measure(sheet: &CaptureSheet) -> Vec<CaptureRow> {
             match &row.result {
                 Ok(fields) => {
                     let u = &fields[k];
-                    let (max, rms, _) = motion_stats(&sheet.rest, &sheet.triangles, u);
+                    let (max, rms) = motion_norms(u);
                     let q = m.quality.measure(&sheet.rest, u);
                     let opening = m.opening(&sheet.rest, u);
                     cell.max_mm = Some(c.mm(max));
@@ -964,19 +964,25 @@ fn measure(sheet: &CaptureSheet) -> Vec<CaptureRow> {
     out
 }
 
-/// Largest and RMS length of `u`, and the count of [`flipped_triangles`].
-pub fn motion_stats(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> (f64, f64, usize) {
+/// Largest and RMS length of `u`.
+fn motion_norms(u: &[V3]) -> (f64, f64) {
     let (mut max, mut s2) = (0.0f64, 0.0);
     for &d in u {
         let n = geom::norm(d);
         max = max.max(n);
         s2 += n * n;
     }
+    (max, (s2 / u.len().max(1) as f64).sqrt())
+}
+
+/// Largest and RMS length of `u`, and the count of [`flipped_triangles`].
+pub fn motion_stats(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> (f64, f64, usize) {
+    let (max, rms) = motion_norms(u);
     let flipped = geom::flipped_triangles(rest, triangles, u)
         .iter()
         .filter(|&&f| f)
         .count();
-    (max, (s2 / u.len().max(1) as f64).sqrt(), flipped)
+    (max, rms, flipped)
 }
 
 #[cfg(test)]
