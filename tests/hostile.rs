@@ -152,3 +152,20 @@ fn a_mesh_path_that_is_a_directory_is_told_so() {
         assert!(err.contains("characters[0].mesh"), "{cmd}: {err}");
     }
 }
+
+/// The fuzzer's find: a GLB header whose length field is shorter than the header, which
+/// the `gltf` crate subtracts unchecked (a panic in a debug build).
+#[test]
+fn glb_length_under_its_header_is_an_error_not_a_panic() {
+    let dir = temp_dir("hostile-glb-length");
+    let mut glb = std::fs::read(fixtures().join("demo_head.glb")).unwrap();
+    glb[8..12].copy_from_slice(&3u32.to_le_bytes());
+    let mesh = dir.join("short_length.glb");
+    std::fs::write(&mesh, &glb).unwrap();
+    assert_rejected_everywhere(
+        "hostile-glb-length-all",
+        &mesh,
+        &mesh,
+        "GLB header: length 3 is less than the 12-byte header itself",
+    );
+}

@@ -49,6 +49,30 @@ pub fn check(root: &Root) -> Result<(), String> {
     Err(message)
 }
 
+/// Size of the GLB header (magic, version, length).
+const GLB_HEADER: usize = 12;
+
+/// Splits a glTF or GLB file without the crate's validation, once the GLB header's
+/// length is known to cover the header: `gltf` 1.4.1 subtracts the header's size from
+/// that length unchecked, which overflows (a panic in a debug build) on a length under 12.
+pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, String> {
+    if bytes.starts_with(b"glTF") {
+        let Some(length) = bytes.get(8..GLB_HEADER) else {
+            return Err(format!(
+                "GLB header: the file ends at byte {} of its 12-byte header",
+                bytes.len()
+            ));
+        };
+        let length = u32::from_le_bytes(length.try_into().expect("4 bytes"));
+        if (length as usize) < GLB_HEADER {
+            return Err(format!(
+                "GLB header: length {length} is less than the 12-byte header itself"
+            ));
+        }
+    }
+    gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())
+}
+
 /// [`check`], then the crate's validation: a document safe to read with the crate.
 pub fn document(root: Root) -> Result<gltf::Document, String> {
     check(&root)?;
@@ -345,6 +369,24 @@ mod tests {
 
     fn root(text: &str) -> Root {
         serde_json::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn glb_length_shorter_than_its_header_is_an_error() {
+        for length in [0u32, 11] {
+            let mut glb = b"glTF".to_vec();
+            glb.extend_from_slice(&2u32.to_le_bytes());
+            glb.extend_from_slice(&length.to_le_bytes());
+            glb.extend_from_slice(&[0; 20]);
+            let e = parse(&glb).err().expect("refused");
+            assert!(e.contains(&format!("length {length} is less than")), "{e}");
+        }
+        assert!(
+            parse(b"glTF\x02\0")
+                .err()
+                .unwrap()
+                .contains("ends at byte 6")
+        );
     }
 
     #[test]

@@ -212,7 +212,7 @@ pub fn load_bytes(
         "gltf" | "glb" => {
             // Parsed without the crate's validation, which is not safe on untrusted
             // input (see gltf_guard): our checks first, then the crate's.
-            let raw = gltf::Gltf::from_slice_without_validation(&bytes)
+            let raw = gltf_guard::parse(&bytes)
                 .map_err(|e| mesh_err(format!("not a valid glTF 2.0 file: {e}")))?;
             gltf_guard::check(raw.document.as_json())
                 .map_err(|e| mesh_err(format!("not a valid glTF 2.0 file: {e}")))?;
@@ -829,7 +829,7 @@ fn obj_to_gltf(
 /// KHR_mesh_quantization (which the gltf crate does not know): for reading a file's
 /// structure (`facebake inspect` on a quantized bake), not its vertex data.
 pub fn parse_allowing_quantization(bytes: &[u8]) -> Result<gltf::Gltf, String> {
-    let g = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+    let g = gltf_guard::parse(bytes)?;
     // The crate's validation is not safe on untrusted input: ours first (gltf_guard).
     gltf_guard::check(g.document.as_json())?;
     let only_quantization = g
