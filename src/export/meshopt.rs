@@ -900,7 +900,8 @@ fn keys_of(json: &Value, out: usize) -> usize {
 
 /// A weights output of `count` values of `size` bytes, `keys` keys: one codec element per
 /// key where its weights make a legal element (the codec predicts each key from the one
-/// before), else per 4 bytes (the view padded to whole elements).
+/// before), else per whole keys making a multiple of 4 bytes (7 shorts: two keys, 28
+/// bytes), else per 4 bytes; the view padded to whole elements.
 fn weights_stored(
     bytes: Vec<u8>,
     component: u64,
@@ -910,12 +911,13 @@ fn weights_stored(
     filter: Option<&'static str>,
 ) -> Stored {
     let per_key = (count / keys.max(1)) * size;
-    let stride = if count.is_multiple_of(keys.max(1))
-        && per_key.is_multiple_of(4)
-        && (4..=256).contains(&per_key)
-        && (filter.is_none() || per_key <= 256)
-    {
+    let whole_keys = per_key * 4 / gcd(per_key.max(1), 4);
+    let stride = if !count.is_multiple_of(keys.max(1)) || per_key == 0 {
+        4
+    } else if per_key.is_multiple_of(4) && per_key <= 256 {
         per_key
+    } else if filter.is_none() && whole_keys <= 256 {
+        whole_keys
     } else {
         4
     };
@@ -932,6 +934,10 @@ fn weights_stored(
         target: None,
         min_max: None,
     }
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
 }
 
 /// Records the weights' worst error per target and what it moves a vertex.
@@ -1158,6 +1164,28 @@ fn decode(s: &Stored, e: &[u8]) -> Result<Vec<u8>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn weights_are_coded_in_whole_keys() {
+        // 10 keys of 7 shorts: 14 bytes a key, two keys to a 28-byte element.
+        let s = weights_stored(vec![1; 140], SHORT as u64, 2, 70, 10, None);
+        assert_eq!(s.stride, 28);
+        assert_eq!(s.bytes.len(), 140);
+        let back = decode(&s, &encode(&s).unwrap()).unwrap();
+        assert!(same_data(&s, &back));
+        // 6 shorts: one key, 12 bytes; 9 keys of 7 shorts: padded to whole elements.
+        assert_eq!(
+            weights_stored(vec![0; 120], SHORT as u64, 2, 60, 10, None).stride,
+            12
+        );
+        let odd = weights_stored(vec![0; 126], SHORT as u64, 2, 63, 9, None);
+        assert_eq!((odd.stride, odd.bytes.len()), (28, 140));
+        // 200 shorts a key (400 bytes) is past the codec's 256: per 4 bytes.
+        assert_eq!(
+            weights_stored(vec![0; 800], SHORT as u64, 2, 400, 2, None).stride,
+            4
+        );
+    }
 
     #[test]
     fn the_exponential_filter_is_within_its_mantissa() {
