@@ -30,6 +30,26 @@ enum Command {
         /// Verify only shard K of N.
         #[arg(long, value_parser = parse_shard)]
         shard: Option<(usize, usize)>,
+        /// Verify only this character (repeat for more).
+        #[arg(long = "character", value_name = "NAME")]
+        characters: Vec<String>,
+    },
+    /// List, without baking, every file each character's bake reads and writes (one
+    /// build action per character for Bazel, Buck2, Ninja or Make: docs/ci.md).
+    Inputs {
+        recipe: PathBuf,
+        /// Output folder (default: the recipe's `output.dir`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Only this character (repeat for more).
+        #[arg(long = "character", value_name = "NAME")]
+        characters: Vec<String>,
+        /// Only the characters of shard K of N.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Print JSON (docs/ci.md has its shape).
+        #[arg(long)]
+        json: bool,
     },
     /// Write a commented starter recipe for one target mesh and one capture, with the
     /// neutral frame, stable markers and clips suggested from the capture.
@@ -198,6 +218,9 @@ struct BakeArgs {
     /// Write a Make/Ninja depfile listing every file each output was made from.
     #[arg(long)]
     depfile: Option<PathBuf>,
+    /// Bake only this character (repeat for more): one build action per character.
+    #[arg(long = "character", value_name = "NAME")]
+    characters: Vec<String>,
 }
 
 /// Which mesh primitive, as in a recipe's character.
@@ -527,10 +550,15 @@ fn run(cli: Cli) -> facebake::Result<()> {
     faer::set_global_parallelism(faer::Par::Seq);
     match cli.command {
         Command::Bake(args) => bake(args),
-        Command::Verify { recipe, out, shard } => {
+        Command::Verify {
+            recipe,
+            out,
+            shard,
+            characters,
+        } => {
             let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
             let mut stale = 0;
-            for ch in facebake::pipeline::bake::shard_characters(&plan, shard) {
+            for ch in facebake::pipeline::bake::select_characters(&plan, shard, &characters)? {
                 match facebake::pipeline::manifest::check(&plan, ch)? {
                     None => println!("ok {}", ch.name),
                     Some(why) => {
@@ -549,6 +577,26 @@ fn run(cli: Cli) -> facebake::Result<()> {
                     }
                 );
                 return Err(facebake::Error::Stale(stale));
+            }
+            Ok(())
+        }
+        Command::Inputs {
+            recipe,
+            out,
+            characters,
+            shard,
+            json,
+        } => {
+            let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
+            let mine = facebake::pipeline::bake::select_characters(&plan, shard, &characters)?;
+            let graph = facebake::pipeline::manifest::build_graph(&plan, &mine);
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&graph).expect("the list serializes")
+                );
+            } else {
+                print!("{}", graph.text());
             }
             Ok(())
         }
@@ -607,19 +655,21 @@ fn bake(args: BakeArgs) -> facebake::Result<()> {
         force,
         shard,
         depfile,
+        characters,
     } = args;
     set_threads(jobs);
     let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
     let bars = Bars::new(!quiet && !json);
-    let rep = facebake::pipeline::bake::bake_with_progress(
-        &plan,
-        &facebake::pipeline::bake::BakeOptions { force, shard },
-        &bars,
-    );
+    let opts = facebake::pipeline::bake::BakeOptions {
+        force,
+        shard,
+        characters,
+    };
+    let rep = facebake::pipeline::bake::bake_each(&plan, &opts, &bars);
     bars.done();
-    let rep = rep?;
+    let (rep, failures) = rep?;
     if let Some(path) = depfile {
-        let mine = facebake::pipeline::bake::shard_characters(&plan, shard);
+        let mine = facebake::pipeline::bake::select_characters(&plan, shard, &opts.characters)?;
         let text = facebake::pipeline::manifest::depfile(&plan, &mine);
         facebake::export::write::write_atomic(&path, text.as_bytes())
             .map_err(|e| facebake::Error::io(&path, e))?;
@@ -634,7 +684,27 @@ fn bake(args: BakeArgs) -> facebake::Result<()> {
     } else if !quiet {
         print!("{}", rep.summary());
     }
-    Ok(())
+    if failures.is_empty() {
+        return Ok(());
+    }
+    let n = failures.len();
+    if n == rep.characters.len() {
+        // Nothing else was baked: the error (and its exit code) as it is.
+        return Err(facebake::Error::from_many(
+            failures.into_iter().map(|f| f.error).collect(),
+        ));
+    }
+    let names: Vec<String> = failures.iter().map(|f| f.character.clone()).collect();
+    for f in failures {
+        eprintln!("error: {}", f.error);
+    }
+    eprintln!(
+        "error: {} of {} failed ({}); the others are written, and a rerun bakes only what is not up to date",
+        n,
+        facebake::core::text::count(rep.characters.len(), "character"),
+        names.join(", ")
+    );
+    Err(facebake::Error::Stale(n))
 }
 
 fn init(args: InitArgs) -> facebake::Result<()> {

@@ -254,3 +254,79 @@ pub fn depfile(plan: &Plan, characters: &[&CharacterPlan]) -> String {
         .map(|(out, deps)| format!("{out}: {}\n", deps.join(" ")))
         .collect()
 }
+
+/// The files of one character's bake, as `facebake inputs` lists them for a build system.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct BuildFiles {
+    /// The character's name (`bake --character NAME`).
+    pub name: String,
+    /// Every file its bake reads: the recipe, then the target (a `.gltf`'s buffers and
+    /// images), its marker file and its captures.
+    pub inputs: Vec<String>,
+    /// Every file its bake writes: its glTF (a `.gltf` with its `.bin`; with
+    /// `output.combined` the one combined file), its viewer page, then its lock.
+    pub outputs: Vec<String>,
+}
+
+/// What `facebake inputs --json` prints: the build actions of a recipe, one per
+/// character.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct BuildGraph {
+    /// Version of facebake (a lock from another version is stale).
+    pub facebake: String,
+    /// The recipe, as given.
+    pub recipe: String,
+    /// The output folder (`--out`, or the recipe's `output.dir` against its folder).
+    pub out: String,
+    /// `output.combined`: the stem of the one file every character is written into (then
+    /// the recipe is one action: bake it without `--character`).
+    pub combined: Option<String>,
+    /// The characters asked for, in recipe order.
+    pub characters: Vec<BuildFiles>,
+}
+
+/// The inputs and outputs of each of `characters`. Paths are the recipe's (and `--out`'s)
+/// as given, joined and with `.` and `name/..` removed: relative to the working folder
+/// when those are relative, absolute when they are.
+pub fn build_graph(plan: &Plan, characters: &[&CharacterPlan]) -> BuildGraph {
+    let show = |p: &Path| crate::core::paths::normalize(p).display().to_string();
+    BuildGraph {
+        facebake: env!("CARGO_PKG_VERSION").into(),
+        recipe: show(&plan.recipe_path),
+        out: show(&plan.output.dir),
+        combined: plan.output.combined.clone(),
+        characters: characters
+            .iter()
+            .map(|ch| BuildFiles {
+                name: ch.name.clone(),
+                inputs: std::iter::once(plan.recipe_path.clone())
+                    .chain(character_inputs(plan, ch))
+                    .map(|p| show(&p))
+                    .collect(),
+                outputs: character_outputs(plan, ch)
+                    .into_iter()
+                    .chain([lock_path(plan, ch)])
+                    .map(|p| show(&p))
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
+impl BuildGraph {
+    /// One path a line, grouped by character: `NAME:`, then `  input PATH` and
+    /// `  output PATH` lines.
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        for c in &self.characters {
+            s += &format!("{}:\n", c.name);
+            for p in &c.inputs {
+                s += &format!("  input {p}\n");
+            }
+            for p in &c.outputs {
+                s += &format!("  output {p}\n");
+            }
+        }
+        s
+    }
+}

@@ -50,8 +50,12 @@ pub struct CombinedReport {
 pub struct CharacterReport {
     /// Character name (the recipe's `name`).
     pub name: String,
-    /// `baked`, or `up to date` (skipped: its lock matched the inputs and outputs).
+    /// `baked`, `up to date` (skipped: its lock matched the inputs and outputs), or
+    /// `failed` (`error` says why; its old outputs and lock, if any, are as they were).
     pub status: String,
+    /// Why the character failed (`status: failed`); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
     /// Target mesh file, as resolved from the recipe.
     pub mesh: String,
     /// Its file (`<out>/<name>.glb` or `.gltf`), or the combined file with `output.combined`.
@@ -257,6 +261,10 @@ impl BakeReport {
                 s += &format!("{}: up to date ({})\n", c.name, c.output);
                 continue;
             }
+            if let Some(e) = &c.error {
+                s += &format!("{}: failed: {e}\n", c.name);
+                continue;
+            }
             s += &format!(
                 "{}: {} -> {} ({} KiB)\n  {} vertices ({} welded), {} triangles, {} constraints, {} {}\n  {} targets; load {:.3} s, factor {:.3} s, basis {:.3} s, frames {:.3} s, write {:.3} s; max constraint residual {:.3} mm\n",
                 c.name,
@@ -342,15 +350,21 @@ impl BakeReport {
                 c.characters.join(", ")
             );
         }
-        let baked = self
-            .characters
-            .iter()
-            .filter(|c| c.status == "baked")
-            .count();
+        let with = |status: &str| {
+            self.characters
+                .iter()
+                .filter(|c| c.status == status)
+                .count()
+        };
         let warnings: usize = self.characters.iter().map(|c| c.warnings.len()).sum();
         s += &format!(
-            "{baked} baked, {} up to date, {}; ",
-            self.characters.len() - baked,
+            "{} baked, {} up to date, {}{}; ",
+            with("baked"),
+            with("up to date"),
+            match with("failed") {
+                0 => String::new(),
+                n => format!("{n} failed, "),
+            },
             count(warnings, "warning")
         );
         s += &format!(

@@ -1,7 +1,9 @@
 //! The bake: plan → (load, clean, map, solve, build) per character → files.
 //!
-//! Reading happens first and writing last: every character's document is built in memory
-//! before any file is written, so a failing character leaves every output as it was.
+//! Characters are baked one after the other, and each one's files and lock are written as
+//! soon as it is done: a character that fails leaves its own old outputs as they were and
+//! the others written. With `output.combined` every document is built before the one file
+//! is written.
 
 mod commit;
 mod finish;
@@ -23,7 +25,7 @@ use crate::pipeline::report::{BakeReport, CharacterReport, CombinedReport};
 use commit::commit;
 use finish::finish;
 use prepare::{CleanedClip, Target, clean_clips, load_target, place_clips, prepare};
-use read::{ClipFiles, ReadHashes, beside, display, file_key, read_clip_files};
+use read::{ClipFiles, ReadHashes, ReadProblem, beside, display, file_key, read_clip_files};
 use solver::{Solver, build_solver};
 
 /// A baked character, ready to write.
@@ -75,6 +77,17 @@ pub struct BakeOptions {
     pub force: bool,
     /// `(k, n)`: bake only characters `i` with `i % n == k - 1` (1-based `k`).
     pub shard: Option<(usize, usize)>,
+    /// Bake only the characters of these names (`--character`); empty: every character.
+    pub characters: Vec<String>,
+}
+
+/// A character whose bake failed; the others were baked and written.
+#[derive(Debug)]
+pub struct Failure {
+    /// The character's name.
+    pub character: String,
+    /// Why.
+    pub error: Error,
 }
 
 /// The characters a shard owns, in recipe order.
@@ -87,13 +100,37 @@ pub fn shard_characters(plan: &Plan, shard: Option<(usize, usize)>) -> Vec<&Char
         .collect()
 }
 
+/// The characters of a shard that `names` selects (every one when `names` is empty), in
+/// recipe order; a name the recipe does not have is an error listing those it has.
+pub fn select_characters<'a>(
+    plan: &'a Plan,
+    shard: Option<(usize, usize)>,
+    names: &[String],
+) -> Result<Vec<&'a CharacterPlan>> {
+    let all: Vec<String> = plan.characters.iter().map(|c| c.name.clone()).collect();
+    for name in names {
+        if !all.contains(name) {
+            return Err(Error::Usage(format!(
+                "--character {name}: {} has no character `{name}`{}; its characters: {}",
+                plan.recipe_path.display(),
+                crate::core::text::did_you_mean(name, &all),
+                all.join(", ")
+            )));
+        }
+    }
+    Ok(shard_characters(plan, shard)
+        .into_iter()
+        .filter(|c| names.is_empty() || names.contains(&c.name))
+        .collect())
+}
+
 /// Runs the whole recipe and writes its outputs (and their locks).
 pub fn bake(plan: &Plan) -> Result<BakeReport> {
     bake_with(
         plan,
         &BakeOptions {
             force: true,
-            shard: None,
+            ..Default::default()
         },
     )
 }
@@ -104,17 +141,45 @@ pub fn bake_with(plan: &Plan, opts: &BakeOptions) -> Result<BakeReport> {
     bake_with_progress(plan, opts, &Silent)
 }
 
-/// [`bake_with`], reporting each stage of each character to `progress`.
+/// [`bake_with`], reporting each stage of each character to `progress`. A character that
+/// fails makes this an error (all of them, as [`Error::Many`]), but the characters that
+/// were baked are written: [`bake_each`] returns their report too.
 pub fn bake_with_progress(
     plan: &Plan,
     opts: &BakeOptions,
     progress: &dyn Progress,
 ) -> Result<BakeReport> {
+    let (report, failures) = bake_each(plan, opts, progress)?;
+    if failures.is_empty() {
+        Ok(report)
+    } else {
+        Err(Error::from_many(
+            failures.into_iter().map(|f| f.error).collect(),
+        ))
+    }
+}
+
+/// Bakes the selected characters one after the other and writes each one's files and
+/// lock as soon as it is done, so a character that fails (listed in the failures, and in
+/// the report with `status: failed`) leaves the others written, and a rerun finds them up
+/// to date. With `output.combined` every character goes into one file: the first failure
+/// stops the bake and nothing is written. The error is for what stops the whole bake (a
+/// usage error, a combined file that fails).
+pub fn bake_each(
+    plan: &Plan,
+    opts: &BakeOptions,
+    progress: &dyn Progress,
+) -> Result<(BakeReport, Vec<Failure>)> {
     let t0 = Instant::now();
     let combined = plan.output.combined.as_deref();
     if combined.is_some() && opts.shard.is_some() {
         return Err(Error::Usage(
             "output.combined writes one file from every character, so a shard cannot bake a part of it; bake without --shard".into(),
+        ));
+    }
+    if combined.is_some() && !opts.characters.is_empty() {
+        return Err(Error::Usage(
+            "output.combined writes one file from every character, so --character cannot bake a part of it; bake without --character".into(),
         ));
     }
     let dir = &plan.output.dir;
@@ -125,7 +190,7 @@ pub fn bake_with_progress(
             dir.display()
         )));
     }
-    let mine = shard_characters(plan, opts.shard);
+    let mine = select_characters(plan, opts.shard, &opts.characters)?;
     let mut report = BakeReport {
         facebake: env!("CARGO_PKG_VERSION").into(),
         recipe: plan.recipe_path.display().to_string(),
@@ -144,96 +209,169 @@ pub fn bake_with_progress(
             todo.push(*ch);
         } else {
             report.characters.push(CharacterReport {
-                name: ch.name.clone(),
-                mesh: display(&ch.mesh_path),
-                output: manifest::output_files(
-                    plan,
-                    plan.output.combined.as_deref().unwrap_or(&ch.name),
-                )
-                .last()
-                .map(|p| display(p))
-                .unwrap_or_default(),
                 status: "up to date".into(),
-                ..Default::default()
+                ..unbaked(plan, ch)
             });
         }
     }
-    // Inputs are hashed before they are read, the captures as they are parsed (below), and
-    // again before anything is written.
-    let before = todo
-        .iter()
-        .map(|ch| manifest::hash_inputs(plan, ch))
-        .collect::<Result<Vec<_>>>()?;
-    let (baked, read) = bake_characters(plan, &todo, progress, false)?;
-    // The captures' hashes are of the bytes the bake parsed.
-    let before = before
-        .into_iter()
-        .map(|b| b.with_read(&read))
-        .collect::<Result<Vec<_>>>()?;
-    if !todo.is_empty() {
-        std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
-            path: plan.output.dir.clone(),
-            source: e,
-        })?;
-    }
-    match combined {
+    let failures = match combined {
         Some(stem) if !todo.is_empty() => {
-            let t = Instant::now();
-            let parts: Vec<(&str, &export::Document)> = todo
-                .iter()
-                .zip(&baked)
-                .map(|(ch, b)| (ch.name.as_str(), &b.document))
-                .collect();
-            let doc =
-                export::combine::combine(stem, &parts).map_err(|message| Error::RecipeKey {
-                    path: plan.recipe_path.clone(),
-                    key: "output.combined".into(),
-                    message,
-                })?;
-            let outputs = manifest::output_files(plan, stem);
-            let path = outputs.last().expect("a format writes a file");
-            let files = write::document_files(path, &doc, plan.output.format);
-            let locks: Vec<_> = todo.iter().copied().zip(&before).collect();
-            commit(plan, stem, &files, &locks, progress)?;
-            report.combined = Some(CombinedReport {
-                output: display(path),
-                output_bytes: files.iter().map(|(_, bytes)| bytes.len()).sum(),
-                characters: todo.iter().map(|ch| ch.name.clone()).collect(),
-                write_s: t.elapsed().as_secs_f64(),
-            });
-            for mut b in baked {
-                b.report.output = display(path);
-                b.report.status = "baked".into();
-                report.characters.push(b.report);
-            }
+            bake_combined(plan, stem, &todo, progress, &mut report)?;
+            Vec::new()
         }
-        _ => {
-            for ((mut b, ch), before) in baked.into_iter().zip(&todo).zip(&before) {
-                let t = Instant::now();
-                let mut files = write::document_files(&b.path, &b.document, plan.output.format);
-                // What lands on disk (the .gltf and its .bin together), not only the buffer.
-                b.report.output_bytes = files.iter().map(|(_, bytes)| bytes.len()).sum();
-                if let Some(page) = manifest::viewer_file(plan, ch) {
-                    // The page embeds the document as a .glb, whatever the format on disk
-                    // (a .gltf's external .bin is inside it too).
-                    let html = viewer_page(&b);
-                    b.report.viewer = Some(display(&page));
-                    files.push((page, html.into_bytes().into()));
-                }
-                commit(plan, &ch.name, &files, &[(ch, before)], progress)?;
-                b.report.export_s += t.elapsed().as_secs_f64();
-                b.report.status = "baked".into();
-                report.characters.push(b.report);
-            }
-        }
-    }
+        _ => bake_apart(plan, &todo, progress, &mut report),
+    };
     // Recipe order, whichever were skipped.
     report
         .characters
         .sort_by_key(|c| plan.characters.iter().position(|p| p.name == c.name));
     report.total_s = t0.elapsed().as_secs_f64();
     report.peak_memory_mib = crate::core::memory::peak_memory_mib();
-    Ok(report)
+    Ok((report, failures))
+}
+
+/// The report of a character that is not baked now: its name, mesh and output.
+fn unbaked(plan: &Plan, ch: &CharacterPlan) -> CharacterReport {
+    CharacterReport {
+        name: ch.name.clone(),
+        mesh: display(&ch.mesh_path),
+        output: manifest::output_files(plan, plan.output.combined.as_deref().unwrap_or(&ch.name))
+            .last()
+            .map(|p| display(p))
+            .unwrap_or_default(),
+        ..Default::default()
+    }
+}
+
+/// Each character baked and written in turn; the failures, in recipe order.
+fn bake_apart(
+    plan: &Plan,
+    todo: &[&CharacterPlan],
+    progress: &dyn Progress,
+    report: &mut BakeReport,
+) -> Vec<Failure> {
+    // Inputs are hashed before they are read, the captures as they are parsed (below), and
+    // again before anything is written.
+    let mut before: Vec<Option<Result<manifest::InputHashes>>> = todo
+        .iter()
+        .map(|ch| Some(manifest::hash_inputs(plan, ch)))
+        .collect();
+    let mut failures = Vec::new();
+    let mut each = |ch: &CharacterPlan, baked: Result<BakedCharacter>, read: &ReadHashes| {
+        let i = todo
+            .iter()
+            .position(|c| c.name == ch.name)
+            .expect("a character of the list");
+        let before = before[i].take().expect("each character is baked once");
+        // The captures' hashes are of the bytes the bake parsed.
+        let written = before
+            .and_then(|b| b.with_read(read))
+            .and_then(|before| write_character(plan, ch, baked?, &before, progress));
+        match written {
+            Ok(r) => report.characters.push(r),
+            Err(error) => {
+                report.characters.push(CharacterReport {
+                    status: "failed".into(),
+                    error: Some(error.to_string()),
+                    ..unbaked(plan, ch)
+                });
+                failures.push(Failure {
+                    character: ch.name.clone(),
+                    error,
+                });
+            }
+        }
+        Ok(())
+    };
+    bake_characters(plan, todo, progress, false, &mut each)
+        .expect("the callback keeps every failure");
+    failures
+}
+
+/// One character's files (its document, its viewer page) and lock, committed.
+fn write_character(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    mut b: BakedCharacter,
+    before: &manifest::InputHashes,
+    progress: &dyn Progress,
+) -> Result<CharacterReport> {
+    create_out_dir(plan)?;
+    let t = Instant::now();
+    let mut files = write::document_files(&b.path, &b.document, plan.output.format);
+    // What lands on disk (the .gltf and its .bin together), not only the buffer.
+    b.report.output_bytes = files.iter().map(|(_, bytes)| bytes.len()).sum();
+    if let Some(page) = manifest::viewer_file(plan, ch) {
+        // The page embeds the document as a .glb, whatever the format on disk
+        // (a .gltf's external .bin is inside it too).
+        let html = viewer_page(&b);
+        b.report.viewer = Some(display(&page));
+        files.push((page, html.into_bytes().into()));
+    }
+    commit(plan, &ch.name, &files, &[(ch, before)], progress)?;
+    b.report.export_s += t.elapsed().as_secs_f64();
+    b.report.status = "baked".into();
+    Ok(b.report)
+}
+
+fn create_out_dir(plan: &Plan) -> Result<()> {
+    std::fs::create_dir_all(&plan.output.dir).map_err(|e| Error::Write {
+        path: plan.output.dir.clone(),
+        source: e,
+    })
+}
+
+/// Every character of `todo` baked, then the one combined file written; the first
+/// failure stops it.
+fn bake_combined(
+    plan: &Plan,
+    stem: &str,
+    todo: &[&CharacterPlan],
+    progress: &dyn Progress,
+    report: &mut BakeReport,
+) -> Result<()> {
+    let before = todo
+        .iter()
+        .map(|ch| manifest::hash_inputs(plan, ch))
+        .collect::<Result<Vec<_>>>()?;
+    let mut baked = Vec::new();
+    let read = bake_characters(plan, todo, progress, false, &mut |_, b, _| {
+        baked.push(b?);
+        Ok(())
+    })?;
+    let before = before
+        .into_iter()
+        .map(|b| b.with_read(&read))
+        .collect::<Result<Vec<_>>>()?;
+    create_out_dir(plan)?;
+    let t = Instant::now();
+    let parts: Vec<(&str, &export::Document)> = todo
+        .iter()
+        .zip(&baked)
+        .map(|(ch, b)| (ch.name.as_str(), &b.document))
+        .collect();
+    let doc = export::combine::combine(stem, &parts).map_err(|message| Error::RecipeKey {
+        path: plan.recipe_path.clone(),
+        key: "output.combined".into(),
+        message,
+    })?;
+    let outputs = manifest::output_files(plan, stem);
+    let path = outputs.last().expect("a format writes a file");
+    let files = write::document_files(path, &doc, plan.output.format);
+    let locks: Vec<_> = todo.iter().copied().zip(&before).collect();
+    commit(plan, stem, &files, &locks, progress)?;
+    report.combined = Some(CombinedReport {
+        output: display(path),
+        output_bytes: files.iter().map(|(_, bytes)| bytes.len()).sum(),
+        characters: todo.iter().map(|ch| ch.name.clone()).collect(),
+        write_s: t.elapsed().as_secs_f64(),
+    });
+    for mut b in baked {
+        b.report.output = display(path);
+        b.report.status = "baked".into();
+        report.characters.push(b.report);
+    }
+    Ok(())
 }
 
 /// The viewer page of a baked character: its document as a .glb, and the key numbers.
@@ -292,24 +430,39 @@ fn viewer_page(b: &BakedCharacter) -> String {
 
 /// Everything but writing: one document per character.
 pub fn bake_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
-    let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
-    bake_characters(plan, &all, &Silent, false).map(|(baked, _)| baked)
+    in_memory(plan, false)
 }
 
 /// [`bake_in_memory`], keeping each character's [`Solved`] targets beside its document.
 pub fn solve_in_memory(plan: &Plan) -> Result<Vec<BakedCharacter>> {
-    let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
-    bake_characters(plan, &all, &Silent, true).map(|(baked, _)| baked)
+    in_memory(plan, true)
 }
 
+fn in_memory(plan: &Plan, keep: bool) -> Result<Vec<BakedCharacter>> {
+    let all: Vec<&CharacterPlan> = plan.characters.iter().collect();
+    let mut baked = Vec::new();
+    bake_characters(plan, &all, &Silent, keep, &mut |_, b, _| {
+        baked.push(b?);
+        Ok(())
+    })?;
+    Ok(baked)
+}
+
+/// What is done with each baked character (or why it failed), given the captures' hashes
+/// as read; an error stops the bake.
+type Each<'a> = dyn FnMut(&CharacterPlan, Result<BakedCharacter>, &ReadHashes) -> Result<()> + 'a;
+
+/// Bakes `characters` one after the other, handing each to `each` as soon as it is done
+/// (so only one character's document is held at a time). Returns the captures' hashes.
 fn bake_characters(
     plan: &Plan,
     characters: &[&CharacterPlan],
     progress: &dyn Progress,
     keep: bool,
-) -> Result<(Vec<BakedCharacter>, ReadHashes)> {
+    each: &mut Each,
+) -> Result<ReadHashes> {
     let Some((&first, rest)) = characters.split_first() else {
-        return Ok((Vec::new(), ReadHashes::new()));
+        return Ok(ReadHashes::new());
     };
     let clips: Vec<usize> = characters
         .iter()
@@ -320,40 +473,75 @@ fn bake_characters(
     // system factored. Errors keep the order of one step after the other: the files',
     // then the target's, the clips', the solver's.
     progress.start(&first.name, Stage::Prepare, first.clips.len() as u64);
-    let ((files, read, problems, cleaned), built) = beside(
+    let ((files, read, mut problems, cleaned), built) = beside(
         || {
             let (files, read, problems) = read_clip_files(plan, &clips);
-            let cleaned = problems
-                .is_empty()
-                .then(|| clean_clips(plan, first, &files));
+            let cleaned = clips_read(plan, first, &files).then(|| clean_clips(plan, first, &files));
             (files, read, problems, cleaned)
         },
         || target_and_solver(plan, first),
     );
-    let Some(cleaned) = cleaned else {
-        return Err(Error::from_many(problems));
+    let baked = match cleaned {
+        Some(cleaned) => bake_character(plan, first, &files, cleaned, built, progress, keep),
+        None => Err(files_error(plan, first, &mut problems)),
     };
-    let mut baked = vec![bake_character(
-        plan, first, &files, cleaned, built, progress, keep,
-    )?];
+    each(first, baked, &read)?;
     for &ch in rest {
         progress.start(&ch.name, Stage::Prepare, ch.clips.len() as u64);
-        let (cleaned, built) = beside(
-            || clean_clips(plan, ch, &files),
-            || target_and_solver(plan, ch),
-        );
-        baked.push(bake_character(
-            plan, ch, &files, cleaned, built, progress, keep,
-        )?);
+        let baked = if clips_read(plan, ch, &files) {
+            let (cleaned, built) = beside(
+                || clean_clips(plan, ch, &files),
+                || target_and_solver(plan, ch),
+            );
+            bake_character(plan, ch, &files, cleaned, built, progress, keep)
+        } else {
+            Err(files_error(plan, ch, &mut problems))
+        };
+        each(ch, baked, &read)?;
     }
-    Ok((baked, read))
+    Ok(read)
+}
+
+/// Whether every capture of `ch` was read.
+fn clips_read(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> bool {
+    ch.clips
+        .iter()
+        .all(|&ci| files.contains_key(&file_key(&plan.clips[ci])))
+}
+
+/// Why the captures of `ch` could not be read: each of its files' problems once. A file
+/// another character reported already is read again for its error (errors are not
+/// copied).
+fn files_error(plan: &Plan, ch: &CharacterPlan, problems: &mut [ReadProblem]) -> Error {
+    let mut mine = Vec::new();
+    let mut seen = Vec::new();
+    for &ci in &ch.clips {
+        let c = &plan.clips[ci];
+        let key = file_key(c);
+        if seen.contains(&key) {
+            continue;
+        }
+        if let Some((_, e)) = problems.iter_mut().find(|(k, _)| *k == key) {
+            mine.push(e.take().unwrap_or_else(|| {
+                crate::io::mocap::load_with(&c.file, &c.load)
+                    .err()
+                    .unwrap_or_else(|| Error::InputChanged {
+                        path: c.file.clone(),
+                        character: ch.name.clone(),
+                    })
+            }));
+        }
+        seen.push(key);
+    }
+    Error::from_many(mine)
 }
 
 /// Checks a plan without solving: loads every mesh and clip, maps every marker, cleans
 /// every clip. Returns a summary, or the first problem of each character joined.
 pub fn check(plan: &Plan) -> Result<String> {
     let all: Vec<usize> = (0..plan.clips.len()).collect();
-    let (clips_by_file, _, mut problems) = read_clip_files(plan, &all);
+    let (clips_by_file, _, problems) = read_clip_files(plan, &all);
+    let mut problems: Vec<Error> = problems.into_iter().filter_map(|(_, e)| e).collect();
     let mut out = String::new();
     for ch in &plan.characters {
         if ch

@@ -48,9 +48,16 @@ pub(super) type ClipFiles = BTreeMap<(PathBuf, String), MarkerClip>;
 /// anything is written stops the bake).
 pub(super) type ReadHashes = BTreeMap<PathBuf, String>;
 
+/// A mocap file (path, read options) that could not be read, and why (taken by the first
+/// character that reports it).
+pub(super) type ReadProblem = ((PathBuf, String), Option<Error>);
+
 /// Reads the mocap file of each clip once; the files that fail are returned as problems,
 /// each once however many clips it holds.
-pub(super) fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, ReadHashes, Vec<Error>) {
+pub(super) fn read_clip_files(
+    plan: &Plan,
+    clips: &[usize],
+) -> (ClipFiles, ReadHashes, Vec<ReadProblem>) {
     let mut files = ClipFiles::new();
     let mut read = ReadHashes::new();
     let mut failed = BTreeSet::new();
@@ -67,7 +74,7 @@ pub(super) fn read_clip_files(plan: &Plan, clips: &[usize]) -> (ClipFiles, ReadH
                 files.insert(key, l.clip);
             }
             Err(e) => {
-                problems.push(e);
+                problems.push((key.clone(), Some(e)));
                 failed.insert(key);
             }
         }
