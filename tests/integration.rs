@@ -32,6 +32,9 @@ mod init;
 mod meshes;
 // output.combined: every character in one file.
 mod combined;
+// One build action per character: bake --character, facebake inputs, Ninja; finished
+// characters kept when another fails.
+mod build_actions;
 // output.compress (EXT_meshopt_compression) and output.viewer (the page beside a bake).
 mod compress;
 // The recipe's JSON Schema: generated, checked in, in agreement with the parser.

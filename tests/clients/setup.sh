@@ -2,11 +2,12 @@
 # Installs the third-party glTF clients used by facebake's tests into a cache
 # outside the repo. Idempotent; concurrent runs are serialised with flock.
 #
-#   bash tests/clients/setup.sh           # all three
+#   bash tests/clients/setup.sh           # all of them
 #   bash tests/clients/setup.sh node      # npm: gltf-validator, three (package.json here)
 #   bash tests/clients/setup.sh blender   # PyPI: bpy==5.0.1 in a CPython 3.11 venv
 #   bash tests/clients/setup.sh web       # npm: gltfpack, playwright-core (web/package.json);
 #                                         # Debian: chromium (headless, for the viewer page)
+#   bash tests/clients/setup.sh ninja     # Debian: ninja-build (the per-character build example)
 #
 # Cache: ${FACEBAKE_CLIENTS_CACHE:-$HOME/.cache/facebake-clients}
 #   node/           npm install of package.json (redone only when it changes)
@@ -79,6 +80,20 @@ install_web() {
   log "web clients ready."
 }
 
+ninja_ready() { command -v ninja >/dev/null; }
+
+install_ninja() {
+  ninja_ready && return 0
+  [[ "$(id -u)" == 0 ]] || die "ninja is not installed and apt-get needs root"
+  export DEBIAN_FRONTEND=noninteractive
+  log "apt-get install ninja-build ..."
+  if ! apt-get install -y --no-install-recommends ninja-build 1>&2; then
+    apt-get update 1>&2 || die "apt-get update failed"
+    apt-get install -y --no-install-recommends ninja-build 1>&2 || die "apt-get install ninja-build failed"
+  fi
+  log "ninja ready."
+}
+
 bpy_ready() { [[ -f "$VENV/.ready" ]]; }
 
 find_python311() {
@@ -124,13 +139,14 @@ install_bpy() {
 
 what="${1:-all}"
 case "$what" in
-  all|node|blender|web) ;;
-  -h|--help) sed -n '2,12p' "$0" >&2; exit 0 ;;
-  *) echo "usage: setup.sh [node|blender|web]" >&2; exit 2 ;;
+  all|node|blender|web|ninja) ;;
+  -h|--help) sed -n '2,13p' "$0" >&2; exit 0 ;;
+  *) echo "usage: setup.sh [node|blender|web|ninja]" >&2; exit 2 ;;
 esac
 mkdir -p "$CACHE" || die "cannot create $CACHE"
 # (not "ready || install": set -e is off on the left of || and inside its callee)
 if [[ "$what" == all || "$what" == node ]] && ! node_ready; then locked node install_node; fi
 if [[ "$what" == all || "$what" == blender ]] && ! bpy_ready; then locked bpy install_bpy; fi
 if [[ "$what" == all || "$what" == web ]] && ! web_ready; then locked web install_web; fi
+if [[ "$what" == all || "$what" == ninja ]] && ! ninja_ready; then locked ninja install_ninja; fi
 log "ok ($what) in $CACHE"
