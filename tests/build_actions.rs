@@ -446,3 +446,63 @@ fn ninja_from_inputs_rebakes_only_the_character_whose_input_changed() {
     assert_eq!(mtime(&head), head_t);
     assert_eq!(ninja(&dir), Vec::<String>::new());
 }
+
+#[test]
+fn a_gltf_targets_percent_escaped_buffer_is_listed_as_the_file_it_names_and_bakes() {
+    // The lock and `inputs` resolve a .gltf's buffer URIs as its reader does: before, the
+    // escaped name was taken as the file name, so hashing it failed and the bake stopped.
+    let dir = temp_dir("inputs-escaped");
+    two_characters(&dir);
+    let mesh = dir.join("head/demo head.gltf");
+    let doc = facebake::tools::fixtures::head_document(
+        facebake::tools::fixtures::HEAD_NU,
+        facebake::tools::fixtures::HEAD_NV,
+    );
+    facebake::export::write::write_gltf(&mesh, &doc).unwrap();
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    assert!(text.contains("\"demo head.bin\""), "{text}");
+    std::fs::write(
+        &mesh,
+        text.replace("\"demo head.bin\"", "\"demo%20head.bin\""),
+    )
+    .unwrap();
+    let recipe = dir.join("recipes/two.yaml");
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    std::fs::write(
+        &recipe,
+        text.replace(
+            "mesh: ../head/demo_head.glb",
+            "mesh: ../head/demo head.gltf",
+        ),
+    )
+    .unwrap();
+    let (code, out, err) = run_in(
+        &dir,
+        &[
+            "inputs",
+            "recipes/two.yaml",
+            "--character",
+            "demo_head",
+            "--json",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        strings(&j["characters"][0]["inputs"])[1..3],
+        ["head/demo head.gltf", "head/demo head.bin"]
+    );
+    let (code, _, err) = run_in(
+        &dir,
+        &["bake", "recipes/two.yaml", "--character", "demo_head", "-q"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        run_in(
+            &dir,
+            &["verify", "recipes/two.yaml", "--character", "demo_head"]
+        )
+        .0,
+        0
+    );
+}

@@ -53,7 +53,7 @@ pub fn import(
 /// The file a non-`data:` URI names, as the gltf crate resolves it: `file://p` and
 /// `file:p` are `p`, another scheme is unsupported, and a relative reference is
 /// percent-decoded and joined to `base`.
-fn file_of(uri: &str, base: Option<&Path>) -> Result<PathBuf, String> {
+pub fn file_of(uri: &str, base: Option<&Path>) -> Result<PathBuf, String> {
     let Some(base) = base else {
         return Err("an external file, which is not read here".into());
     };

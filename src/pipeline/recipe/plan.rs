@@ -788,8 +788,12 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
         let dir = ch.mesh_path.parent().unwrap_or(Path::new(""));
         for key in ["buffers", "images"] {
             for item in json[key].as_array().into_iter().flatten() {
-                if let Some(uri) = item["uri"].as_str().filter(|u| !u.starts_with("data:")) {
-                    files.push(normalize(&dir.join(uri)));
+                // Resolved as the reader resolves it (`%20` is a space); a URI it refuses
+                // is the mesh's error, not a file read.
+                if let Some(uri) = item["uri"].as_str().filter(|u| !u.starts_with("data:"))
+                    && let Ok(file) = crate::io::mesh::gltf_buffers::file_of(uri, Some(dir))
+                {
+                    files.push(normalize(&file));
                 }
             }
         }
