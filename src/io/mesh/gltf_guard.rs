@@ -378,7 +378,9 @@ mod tests {
             glb.extend_from_slice(&2u32.to_le_bytes());
             glb.extend_from_slice(&length.to_le_bytes());
             glb.extend_from_slice(&[0; 20]);
-            let e = parse(&glb).err().expect("refused");
+            let Err(e) = parse(&glb) else {
+                panic!("length {length}: not refused")
+            };
             assert!(e.contains(&format!("length {length} is less than")), "{e}");
         }
         assert!(
