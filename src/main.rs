@@ -590,14 +590,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
             let plan = facebake::pipeline::recipe::plan::load(&recipe, out.as_deref())?;
             let mine = facebake::pipeline::bake::select_characters(&plan, shard, &characters)?;
             let graph = facebake::pipeline::manifest::build_graph(&plan, &mine);
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&graph).expect("the list serializes")
-                );
-            } else {
-                print!("{}", graph.text());
-            }
+            print_json_or_text(json, &graph, || graph.text());
             Ok(())
         }
         Command::Init(args) => init(args),
@@ -622,14 +615,7 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 &file,
                 &facebake::io::mocap::LoadOptions::with_rate(rate),
             )?;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&summary).expect("summary serializes")
-                );
-            } else {
-                print!("{}", summary.text());
-            }
+            print_json_or_text(json, &summary, || summary.text());
             Ok(())
         }
         Command::Eval(args) => eval(args),
@@ -641,6 +627,18 @@ fn run(cli: Cli) -> facebake::Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// `value` as pretty JSON with `json`, else `text()`, on stdout.
+fn print_json_or_text(json: bool, value: &impl serde::Serialize, text: impl FnOnce() -> String) {
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(value).expect("the result serializes")
+        );
+    } else {
+        print!("{}", text());
     }
 }
 

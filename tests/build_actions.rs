@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::util::{STABLE, fixtures, note, rig_character, temp_dir};
+use crate::util::{STABLE, facebake_in, fixtures, note, rig_character, temp_dir, write_rig};
 
 /// Two characters with no input in common, every path relative to the recipe:
 /// `dir/recipes/two.yaml`, the demo head in `dir/head/`, the rig in `dir/rig/`.
@@ -20,7 +20,7 @@ fn two_characters(dir: &Path) -> PathBuf {
         dir.join("capture/demo_expressions.trc"),
     )
     .unwrap();
-    write_rig(dir);
+    write_rig(&dir.join("rig"));
     let recipe = dir.join("recipes/two.yaml");
     std::fs::write(
         &recipe,
@@ -53,33 +53,6 @@ output:
     recipe
 }
 
-fn write_rig(dir: &Path) {
-    facebake::export::write::write_glb(
-        &dir.join("rig/rig.glb"),
-        &facebake::tools::fixtures_rig::rig_document(true),
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("rig/rig.markers.yaml"),
-        facebake::tools::fixtures_rig::rig_marker_map_yaml(),
-    )
-    .unwrap();
-}
-
-/// facebake with `args`, run in `cwd`: (exit code, stdout, stderr).
-fn run_in(cwd: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_facebake"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 fn strings(v: &serde_json::Value) -> Vec<String> {
     v.as_array()
         .unwrap()
@@ -92,7 +65,7 @@ fn strings(v: &serde_json::Value) -> Vec<String> {
 fn inputs_lists_every_file_of_each_character_relative_to_the_working_folder() {
     let dir = temp_dir("inputs-list");
     two_characters(&dir);
-    let (code, out, err) = run_in(&dir, &["inputs", "recipes/two.yaml", "--json"]);
+    let (code, out, err) = facebake_in(&dir, &["inputs", "recipes/two.yaml", "--json"]);
     assert_eq!(code, 0, "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(j["recipe"], "recipes/two.yaml");
@@ -133,7 +106,7 @@ fn inputs_lists_every_file_of_each_character_relative_to_the_working_folder() {
     assert!(!dir.join("out").exists());
 
     // One character, as text; a .gltf output with the viewer page lists all its files.
-    let (code, out, err) = run_in(
+    let (code, out, err) = facebake_in(
         &dir,
         &[
             "inputs",
@@ -158,7 +131,7 @@ fn inputs_lists_every_file_of_each_character_relative_to_the_working_folder() {
         ),
     )
     .unwrap();
-    let (code, out, err) = run_in(
+    let (code, out, err) = facebake_in(
         &dir.join("recipes"),
         &["inputs", "gltf.yaml", "--character", "demo_head", "--json"],
     );
@@ -181,7 +154,7 @@ fn inputs_lists_every_file_of_each_character_relative_to_the_working_folder() {
     // An unknown name is refused, with the recipe's characters listed (bake and verify
     // alike).
     for cmd in ["inputs", "bake", "verify"] {
-        let (code, _, err) = run_in(&dir, &[cmd, "recipes/two.yaml", "--character", "rigg"]);
+        let (code, _, err) = facebake_in(&dir, &[cmd, "recipes/two.yaml", "--character", "rigg"]);
         assert_eq!(code, 2, "{cmd}: {err}");
         assert!(
             err.contains(
@@ -197,12 +170,12 @@ fn inputs_lists_every_file_of_each_character_relative_to_the_working_folder() {
 fn a_character_baked_alone_from_any_folder_has_the_bytes_of_the_whole_bake() {
     let dir = temp_dir("character-alone");
     let recipe = two_characters(&dir);
-    let (code, out, err) = run_in(&dir, &["bake", "recipes/two.yaml"]);
+    let (code, out, err) = facebake_in(&dir, &["bake", "recipes/two.yaml"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("2 baked, 0 up to date"), "{out}");
     // Each character on its own, into another folder, from two other working folders
     // (one with relative paths, one with absolute ones).
-    let (code, out, err) = run_in(
+    let (code, out, err) = facebake_in(
         &dir.join("recipes"),
         &[
             "bake",
@@ -220,7 +193,7 @@ fn a_character_baked_alone_from_any_folder_has_the_bytes_of_the_whole_bake() {
         "only rig is baked"
     );
     let apart = dir.join("apart");
-    let (code, _, err) = run_in(
+    let (code, _, err) = facebake_in(
         Path::new("/"),
         &[
             "bake",
@@ -238,7 +211,7 @@ fn a_character_baked_alone_from_any_folder_has_the_bytes_of_the_whole_bake() {
         assert!(whole == alone, "{f}: baked alone, its bytes differ");
     }
     // Both together by name, up to date now.
-    let (code, out, _) = run_in(
+    let (code, out, _) = facebake_in(
         &dir,
         &[
             "bake",
@@ -253,7 +226,7 @@ fn a_character_baked_alone_from_any_folder_has_the_bytes_of_the_whole_bake() {
     );
     assert_eq!(code, 0);
     assert!(out.contains("0 baked, 2 up to date"), "{out}");
-    let (code, out, _) = run_in(
+    let (code, out, _) = facebake_in(
         &dir,
         &[
             "verify",
@@ -273,7 +246,7 @@ fn a_failing_character_leaves_the_others_written_and_a_rerun_bakes_only_it() {
     two_characters(&dir);
     let good_rig = std::fs::read(dir.join("rig/rig.glb")).unwrap();
     std::fs::write(dir.join("rig/rig.glb"), b"glTF broken").unwrap();
-    let (code, out, err) = run_in(
+    let (code, out, err) = facebake_in(
         &dir,
         &["bake", "recipes/two.yaml", "--report", "report.json"],
     );
@@ -299,7 +272,7 @@ fn a_failing_character_leaves_the_others_written_and_a_rerun_bakes_only_it() {
             .starts_with("rig/rig.glb"),
         "{rep}"
     );
-    let (code, out, _) = run_in(&dir, &["verify", "recipes/two.yaml"]);
+    let (code, out, _) = facebake_in(&dir, &["verify", "recipes/two.yaml"]);
     assert_eq!(code, 1);
     assert!(
         out.starts_with("ok demo_head\nstale rig: not baked (no lock file"),
@@ -309,7 +282,7 @@ fn a_failing_character_leaves_the_others_written_and_a_rerun_bakes_only_it() {
 
     // Fixed, the rerun bakes only the rig.
     std::fs::write(dir.join("rig/rig.glb"), &good_rig).unwrap();
-    let (code, out, err) = run_in(&dir, &["bake", "recipes/two.yaml", "--json"]);
+    let (code, out, err) = facebake_in(&dir, &["bake", "recipes/two.yaml", "--json"]);
     assert_eq!(code, 0, "{err}");
     let rep: serde_json::Value = serde_json::from_str(&out).unwrap();
     let status: Vec<(&str, &str)> = rep["characters"]
@@ -320,7 +293,7 @@ fn a_failing_character_leaves_the_others_written_and_a_rerun_bakes_only_it() {
         .collect();
     assert_eq!(status, [("demo_head", "up to date"), ("rig", "baked")]);
     assert_eq!(std::fs::read(dir.join("out/demo_head.glb")).unwrap(), head);
-    assert_eq!(run_in(&dir, &["verify", "recipes/two.yaml"]).0, 0);
+    assert_eq!(facebake_in(&dir, &["verify", "recipes/two.yaml"]).0, 0);
 
     // Both broken: nothing else was baked, so the error is the bake's, as for one
     // character (the capture is read for both; each names it once).
@@ -329,7 +302,7 @@ fn a_failing_character_leaves_the_others_written_and_a_rerun_bakes_only_it() {
         "PathFileType\t4\nnonsense\n",
     )
     .unwrap();
-    let (code, out, err) = run_in(&dir, &["bake", "recipes/two.yaml"]);
+    let (code, out, err) = facebake_in(&dir, &["bake", "recipes/two.yaml"]);
     assert_eq!(code, 1, "{err}");
     assert_eq!(
         out.matches(": failed: capture/demo_expressions.trc")
@@ -409,7 +382,7 @@ fn ninja_from_inputs_rebakes_only_the_character_whose_input_changed() {
     }
     let dir = temp_dir("ninja");
     two_characters(&dir);
-    let (code, json, err) = run_in(&dir, &["inputs", "recipes/two.yaml", "--json"]);
+    let (code, json, err) = facebake_in(&dir, &["inputs", "recipes/two.yaml", "--json"]);
     assert_eq!(code, 0, "{err}");
     std::fs::write(dir.join("build.ninja"), ninja_file(&json)).unwrap();
     assert_eq!(ninja(&dir), ["demo_head", "rig"]);
@@ -476,7 +449,7 @@ fn a_gltf_targets_percent_escaped_buffer_is_listed_as_the_file_it_names_and_bake
         ),
     )
     .unwrap();
-    let (code, out, err) = run_in(
+    let (code, out, err) = facebake_in(
         &dir,
         &[
             "inputs",
@@ -492,13 +465,13 @@ fn a_gltf_targets_percent_escaped_buffer_is_listed_as_the_file_it_names_and_bake
         strings(&j["characters"][0]["inputs"])[1..3],
         ["head/demo head.gltf", "head/demo head.bin"]
     );
-    let (code, _, err) = run_in(
+    let (code, _, err) = facebake_in(
         &dir,
         &["bake", "recipes/two.yaml", "--character", "demo_head", "-q"],
     );
     assert_eq!(code, 0, "{err}");
     assert_eq!(
-        run_in(
+        facebake_in(
             &dir,
             &["verify", "recipes/two.yaml", "--character", "demo_head"]
         )

@@ -503,8 +503,14 @@ pub fn tangent_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
 }
 
 pub fn facebake(args: &[&str]) -> (i32, String, String) {
+    facebake_in(&std::env::current_dir().unwrap(), args)
+}
+
+/// [`facebake`] run in the working folder `cwd`.
+pub fn facebake_in(cwd: &Path, args: &[&str]) -> (i32, String, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_facebake"))
         .args(args)
+        .current_dir(cwd)
         .output()
         .unwrap();
     (
@@ -547,16 +553,7 @@ pub fn bake_real(name: &str, out: &Path) -> facebake::pipeline::report::BakeRepo
 /// Writes the rig into `dir` and a three-character recipe with `output` lines; `combined`
 /// adds `combined: cast`.
 pub fn cast_recipe(dir: &Path, output: &str, combined: bool) -> PathBuf {
-    facebake::export::write::write_glb(
-        &dir.join("rig.glb"),
-        &facebake::tools::fixtures_rig::rig_document(true),
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("rig.markers.yaml"),
-        facebake::tools::fixtures_rig::rig_marker_map_yaml(),
-    )
-    .unwrap();
+    write_rig(dir);
     let fix = fixtures();
     let fix = fix.display();
     let set = |name: &str, clips: &str| {
@@ -600,6 +597,20 @@ characters:
     let p = dir.join(if combined { "cast.yaml" } else { "apart.yaml" });
     std::fs::write(&p, text).unwrap();
     p
+}
+
+/// Writes the rig (`rig.glb`) and its marker map (`rig.markers.yaml`) into `dir`.
+pub fn write_rig(dir: &Path) {
+    facebake::export::write::write_glb(
+        &dir.join("rig.glb"),
+        &facebake::tools::fixtures_rig::rig_document(true),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("rig.markers.yaml"),
+        facebake::tools::fixtures_rig::rig_marker_map_yaml(),
+    )
+    .unwrap();
 }
 
 /// The variants every test runs: plain GLB; `.gltf` with quantized deltas and head motion.
