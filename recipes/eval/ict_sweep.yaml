@@ -77,11 +77,16 @@ methods:
   - { method: convex, tension: 0.2, rbf_prior: 0, rotations: 1, far_pull: 0.4, label: convex_t0.2_p0_rot1_far0.4 }
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: uniform_t0.2_p0.2_rot1_far0.4 }
   - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: cotangent_t0.2_p0.2_rot1_far0.4 }
-  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0, label: default_bulge0 }
-  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.2, label: default_bulge0.2 }
-  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_bulge0.3 }
-  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.4, label: default_bulge0.4 }
-  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.5, label: default_bulge0.5 }
+  # the whole default with its tension changed (fitted: the single shapes' mouth opening), then its jaw bulge
+  - { method: convex, anchor_beyond: 3, tension: 0.05, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.05 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.1 }
+  - { method: convex, anchor_beyond: 3, tension: 0.15, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.15 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.2 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0, label: default_bulge0 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.2, label: default_bulge0.2 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_bulge0.3 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.4, label: default_bulge0.4 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.5, label: default_bulge0.5 }
   - { method: rbf, kernel: multiquadric, label: rbf_multiquadric }
   - { method: rbf, kernel: thin_plate, label: rbf_thin_plate }
   - { method: rbf, kernel: cubic, label: rbf_cubic }
@@ -96,6 +101,8 @@ expressions:
   - { name: happiness, facs: 6+12, shapes: { cheekSquint_L: 1.0, cheekSquint_R: 1.0, mouthSmile_L: 1.0, mouthSmile_R: 1.0 } }
   - { name: sadness, facs: 1+4+15, shapes: { browInnerUp_L: 1.0, browInnerUp_R: 1.0, browDown_L: 0.4, browDown_R: 0.4, mouthFrown_L: 0.8, mouthFrown_R: 0.8 } }
   - { name: surprise, facs: 1+2+5B+26, shapes: { browInnerUp_L: 1.0, browInnerUp_R: 1.0, browOuterUp_L: 1.0, browOuterUp_R: 1.0, eyeWide_L: 0.5, eyeWide_R: 0.5, jawOpen: 0.6 } }
+
+single_shapes: all                                  # the tension and jaw bulge are fitted on these
 
 outputs:
   markdown: ../../docs/eval_sweep.md    # its block (ict_sweep), between the markers

@@ -352,7 +352,7 @@ pub struct SolveSpec {
     pub incompressible: Option<f64>,
     /// g of the jaw bulge (Laplacian only; see src/solve/jaw_bulge.rs): below every marker and
     /// at the jaw's angles, the tissue moves out of the surface, a smooth field solved once
-    /// per character, by g times the chin markers' down-and-back motion. 0 off. Not set: 0.5
+    /// per character, by g times the chin markers' down-and-back motion. 0 off. Not set: 0.3
     /// in `keyshapes` and `frames`, off in `basis` (where it cannot apply).
     #[serde(default)]
     pub jaw_bulge: Option<f64>,
@@ -382,16 +382,20 @@ impl SolveSpec {
     }
 }
 
-/// Default g of the jaw bulge: 0.5, the best on the ICT eval's 53 single shapes (far RMS;
-/// docs/eval.md, where the six expressions and the real captures report it).
-pub const DEFAULT_JAW_BULGE: f64 = 0.5;
+/// Default g of the jaw bulge: 0.3, the largest gain that adds no crease to
+/// lee_perry_smith's jaw_open capture (docs/eval.md, where the ICT eval and the other
+/// captures report it).
+pub const DEFAULT_JAW_BULGE: f64 = 0.3;
 
 /// Default β of the RBF prior: 0.2, with the default tension the best of 0.1 … 0.3 on the
 /// ICT eval (docs/eval.md; without tension 0.3 was best).
 pub const DEFAULT_RBF_PRIOR: f64 = 0.2;
 
-/// Default γ of the tension: 0.2, the best of 0.05 … 1 on the ICT eval (docs/eval.md).
-pub const DEFAULT_TENSION: f64 = 0.2;
+/// Default γ of the tension: 0.1, of 0.05 … 0.2 the one whose mouth opens most like the
+/// truth on the ICT eval's 53 single shapes (docs/eval.md, where the six expressions and
+/// the real captures report it); more tension holds the free lip edges back and closes
+/// open mouths.
+pub const DEFAULT_TENSION: f64 = 0.1;
 
 fn default_tension() -> f64 {
     DEFAULT_TENSION
