@@ -1076,9 +1076,9 @@ fn the_jaw_bulge_is_on_for_keyshapes_and_frames_and_told_where_it_cannot_apply()
         );
         let (on, _) = bake_with(
             &format!("{mode}-on"),
-            &[edit, ("  constraint_weight:", &set("0.5"))],
+            &[edit, ("  constraint_weight:", &set("0.3"))],
         );
-        assert!(default == on && default != off, "{mode}: default is 0.5");
+        assert!(default == on && default != off, "{mode}: default is 0.3");
         let moved = rep
             .jaw_bulge_vertices
             .expect("the bulge's vertices are reported");
