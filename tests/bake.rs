@@ -451,6 +451,39 @@ fn gltf_output_writes_json_and_bin() {
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
+/// A character whose name has a space: the .gltf names its buffer as a URI
+/// (`demo%20head.bin`), which the gltf crate, `inspect` and `verify` all read back.
+#[test]
+fn gltf_output_of_a_name_with_a_space_escapes_its_buffer_uri() {
+    let dir = temp_dir("gltf-space");
+    let recipe = demo_recipe(
+        &dir,
+        &[
+            ("format: glb", "format: gltf"),
+            ("name: demo_head", "name: demo head"),
+        ],
+    );
+    let out = dir.join("out");
+    let plan = plan::load(&recipe, Some(&out)).unwrap();
+    bake::bake(&plan).unwrap();
+    let gltf_path = out.join("demo head.gltf");
+    assert!(out.join("demo head.bin").is_file());
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&gltf_path).unwrap()).unwrap();
+    assert_eq!(json["buffers"][0]["uri"], "demo%20head.bin");
+    let (doc, _, _) = gltf::import(&gltf_path).unwrap();
+    assert_eq!(doc.animations().count(), 6);
+    let (code, _, err) = crate::util::facebake(&["inspect", crate::util::s(&gltf_path)]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = crate::util::facebake(&[
+        "verify",
+        crate::util::s(&recipe),
+        "--out",
+        crate::util::s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
 #[test]
 fn filled_gaps_stay_close_to_the_truth() {
     // Delete random runs of samples (1 to 45 frames, about 6% of the samples) from the

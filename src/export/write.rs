@@ -115,7 +115,7 @@ pub fn document_files<'a>(
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("asset");
             let bin_name = format!("{stem}.bin");
             let mut json = doc.json.clone();
-            json["buffers"][0]["uri"] = serde_json::json!(bin_name);
+            json["buffers"][0]["uri"] = serde_json::json!(uri_escape(&bin_name));
             let mut text = serde_json::to_vec_pretty(&json).expect("JSON values always serialize");
             text.push(b'\n');
             vec![
@@ -124,6 +124,21 @@ pub fn document_files<'a>(
             ]
         }
     }
+}
+
+/// A file name as a relative URI reference: every byte but the unreserved ones
+/// (RFC 3986: letters, digits, `-._~`) percent-encoded, so that `my head.bin` is
+/// `my%20head.bin`, which readers decode back to the file's name.
+fn uri_escape(name: &str) -> String {
+    let mut out = String::with_capacity(name.len());
+    for b in name.bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
 }
 
 /// Writes `doc` as `path` (.gltf JSON) plus `<stem>.bin` beside it.
@@ -323,6 +338,13 @@ pub fn base64_decode(s: &str) -> Option<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn buffer_uris_are_escaped() {
+        assert_eq!(uri_escape("demo_head.bin"), "demo_head.bin");
+        assert_eq!(uri_escape("my head#1.bin"), "my%20head%231.bin");
+        assert_eq!(uri_escape("tête.bin"), "t%C3%AAte.bin");
+    }
 
     #[test]
     fn a_glb_written_from_pieces_is_its_chunks_in_order() {
