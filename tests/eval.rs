@@ -235,6 +235,22 @@ fn analytic_fixture_meets_the_derived_bounds() {
                 assert_eq!(r.flipped, 0);
                 // The demo head's mouth is closed: there is no opening to measure.
                 assert_eq!(r.mouth_opening_err_mm, None, "{t} {m} {e}");
+                // A rigid shift folds nothing.
+                assert_eq!((r.creases, r.deep_creases), (0, 0), "{t} {m} {e}");
+            }
+            // The means' creases are the sums of their rows'.
+            for s in rep
+                .summary
+                .iter()
+                .filter(|s| s.target == t && s.method == m)
+            {
+                let sum: usize = rep
+                    .results
+                    .iter()
+                    .filter(|r| r.target == t && r.method == m && r.kind == s.set)
+                    .map(|r| r.creases)
+                    .sum();
+                assert_eq!(s.creases, sum, "{t} {m}");
             }
             // Linearity: twice the field, twice the error, the same rel.
             let (a, b) = (row(rep, t, m, "linear"), row(rep, t, m, "linear2"));
@@ -500,6 +516,15 @@ fn ict_facekit_eval_has_every_row() {
     let rest = rep.targets[0].rest_mouth_opening_mm.unwrap();
     let opened = info("surprise").mouth_opening_mm.unwrap() - rest;
     assert!(opened > 15.0, "surprise opens the mouth by {opened} mm");
+    // The ICT face has a mouth opening: its lip band's crossings are counted, for the
+    // clones and for the true shapes themselves.
+    assert!(rep.summary.iter().all(|s| s.lip_crossings.is_some()));
+    assert!(
+        rep.targets[0]
+            .truth_quality
+            .iter()
+            .all(|q| q.lip_crossings.is_some() && q.creases > 0)
+    );
     let default = rep.methods.iter().find(|m| m.label == "default").unwrap();
     assert!(default.is_default);
     let table = rep.table();

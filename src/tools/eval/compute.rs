@@ -8,6 +8,7 @@ use super::regions;
 use super::remesh;
 use super::report::{
     EvalReport, ExpressionInfo, MethodInfo, Note, ResultRow, SourceInfo, SummaryRow, TargetInfo,
+    TruthQuality,
 };
 use crate::core::geom::{self, V3};
 use crate::io::mesh::TargetMesh;
@@ -85,6 +86,8 @@ struct Target {
     far_below: Option<Vec<bool>>,
     /// The lip and eyelid bands (see `regions`).
     regions: regions::Regions,
+    /// Creases and crossings, as the capture eval counts them.
+    quality: super::quality::QualityMesh,
 }
 
 fn describe(kind: TargetKind) -> &'static str {
@@ -179,6 +182,13 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
     let regions = regions::regions(&positions, &triangles, &named);
     let far_below = below_every_marker(&positions, &named)
         .map(|below| below.into_iter().zip(&far).map(|(b, &f)| b && f).collect());
+    let quality = super::quality::QualityMesh::new(
+        &positions,
+        &triangles,
+        &regions.lips,
+        &regions.eyelids,
+        &marker_pos,
+    );
     Ok(Target {
         kind,
         positions,
@@ -190,6 +200,7 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         far_tri,
         far_below,
         regions,
+        quality,
     })
 }
 
@@ -351,6 +362,14 @@ fn basis(m: &MethodPlan, t: &Target, markers: &[FeaturePoint]) -> Result<MethodS
     })
 }
 
+/// The sum of the values that are there (None when none is).
+fn sum_some(v: impl Iterator<Item = Option<usize>>) -> Option<usize> {
+    v.fold(None, |acc, x| match (acc, x) {
+        (a, None) => a,
+        (a, Some(x)) => Some(a.unwrap_or(0) + x),
+    })
+}
+
 fn mm(x: f64) -> f64 {
     x * 1e3
 }
@@ -440,6 +459,7 @@ fn measure(
         .map(|(s, &dk)| geom::dist(sample(s, solved), dk))
         .fold(0.0, f64::max);
     let opening = mouth_opening(t, solved);
+    let q = t.quality.measure(&t.positions, solved);
     ResultRow {
         target: t.kind.as_str().into(),
         method: method.into(),
@@ -464,6 +484,10 @@ fn measure(
         mouth_opening_err_mm: opening
             .zip(mouth_opening(t, truth))
             .map(|(c, tr)| mm(c - tr)),
+        creases: q.creases,
+        deep_creases: q.deep_creases,
+        lip_crossings: q.lip_crossings,
+        lid_crossings: q.lid_crossings,
     }
 }
 
@@ -488,9 +512,10 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
     let mut kept = None;
     let mut expressions_info: Vec<ExpressionInfo> = Vec::new();
 
+    let kinds: Vec<ExpressionKind> = input.expressions.iter().map(|e| e.kind).collect();
     for &kind in input.targets {
         let t = build_target(kind, input)?;
-        targets_info.push(target_info(kind, &t));
+        targets_info.push(target_info(kind, &t, &kinds));
         if kind == TargetKind::Same || expressions_info.is_empty() {
             expressions_info = expression_infos(input, &t);
         }
@@ -608,8 +633,24 @@ fn solve_method(
 }
 
 /// The report's line on one target: sizes, far region and bands.
-fn target_info(kind: TargetKind, t: &Target) -> TargetInfo {
+fn target_info(kind: TargetKind, t: &Target, kinds: &[ExpressionKind]) -> TargetInfo {
+    let truth_quality = [ExpressionKind::Basic, ExpressionKind::Shape]
+        .into_iter()
+        .filter_map(|set| {
+            let q: Vec<_> = (0..t.truth.len())
+                .filter(|&e| kinds.get(e) == Some(&set))
+                .map(|e| t.quality.measure(&t.positions, &t.truth[e]))
+                .collect();
+            (!q.is_empty()).then(|| TruthQuality {
+                set,
+                creases: q.iter().map(|q| q.creases).sum(),
+                lip_crossings: sum_some(q.iter().map(|q| q.lip_crossings)),
+                lid_crossings: sum_some(q.iter().map(|q| q.lid_crossings)),
+            })
+        })
+        .collect();
     TargetInfo {
+        truth_quality,
         name: kind.as_str().into(),
         description: describe(kind).into(),
         vertices: t.positions.len(),
@@ -740,6 +781,9 @@ fn summarize(input: &EvalInput, results: &[ResultRow]) -> Vec<SummaryRow> {
                         rows.iter()
                             .filter_map(|r| r.mouth_opening_err_mm.map(f64::abs)),
                     ),
+                    creases: rows.iter().map(|r| r.creases).sum(),
+                    lip_crossings: sum_some(rows.iter().map(|r| r.lip_crossings)),
+                    lid_crossings: sum_some(rows.iter().map(|r| r.lid_crossings)),
                 });
             }
         }

@@ -51,6 +51,17 @@ pub struct TargetInfo {
     pub eyelid_vertices: usize,
     /// The mouth's opening at rest (see `definitions`: mouth_opening).
     pub rest_mouth_opening_mm: Option<f64>,
+    /// The true shapes' own creases and crossings, per expression set.
+    pub truth_quality: Vec<TruthQuality>,
+}
+
+/// Creases and crossings of the true shapes over one expression set (sums).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TruthQuality {
+    pub set: ExpressionKind,
+    pub creases: usize,
+    pub lip_crossings: Option<usize>,
+    pub lid_crossings: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -186,6 +197,12 @@ pub struct ResultRow {
     /// little). None without a measured opening.
     pub mouth_opening_mm: Option<f64>,
     pub mouth_opening_err_mm: Option<f64>,
+    /// Edges whose fold angle changed by more than 15° / 30° from rest, and crossing
+    /// triangles in the lip band and in the eyelid bands (see `definitions`).
+    pub creases: usize,
+    pub deep_creases: usize,
+    pub lip_crossings: Option<usize>,
+    pub lid_crossings: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -207,6 +224,10 @@ pub struct SummaryRow {
     pub eyelids_mean_rms_mm: Option<f64>,
     /// Mean over the set of |mouth_opening_err_mm|.
     pub mouth_opening_mean_abs_err_mm: Option<f64>,
+    /// Sums over the set.
+    pub creases: usize,
+    pub lip_crossings: Option<usize>,
+    pub lid_crossings: Option<usize>,
 }
 
 /// The definitions written into every report.
@@ -229,9 +250,15 @@ pub fn definitions(far_mm: f64) -> BTreeMap<&'static str, String> {
     d.insert("far_below", "the far vertices lower than every marker point along the markers' face frame's up axis (markers::regions::face_frame; under the chin), and far_border the rest of the far region (temples, forehead, the jaw line and the cut edges above the lowest marker); far_below_rms_mm and far_border_rms_mm are the RMS errors over them; none when the markers give no face frame".to_string());
     d.insert("lips", format!("vertices within {} mm (straight line, rest mesh) of the mouth opening: the boundary loop whose centroid is within {} mm of the `Mouth*` markers' centroid and nearer to it than to either eye's; lips_rms_mm is the RMS error over them (none when the mesh has no mouth opening)", super::regions::LIP_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("eyelids", format!("vertices within {} mm of an eye opening (the boundary loop nearest the `Leye*` or `Reye*` markers' centroid, within {} mm of it); eyelids_rms_mm is the RMS error over them", super::regions::EYELID_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
+    d.insert("creases", "edges of the position-welded mesh whose signed fold (dihedral) angle changes by more than 15 degrees (creases) or 30 (deep_creases) from rest; summary rows: the sum over the set. The true shapes fold too: compare against the truth's row".to_string());
+    d.insert("crossings", "lip_crossings / lid_crossings: triangles of the lip band (within 8 mm of the mouth opening) and of the eyelid bands that pass through another triangle of the same band sharing no vertex with it and did not at rest; None without such a band; summary rows: the sum over the set".to_string());
     d.insert("mouth_opening", "distance between the mouth-opening rim vertex nearest the `Mouth_Up` marker and the one nearest `Mouth_Down` (rest mesh), in the deformed mesh, mm; mouth_opening_err_mm = the clone's minus the truth's (negative: the mouth opens too little); summary rows: the mean of its absolute value".to_string());
     d.insert("mean", "summary rows: rms and max are arithmetic means over the expressions of the set (basic: the composed expressions; shape: every single shape); flipped counts are sums; rel and far_rel are pooled over the set, sqrt(sum_e sum_i e_i^2 / sum_e sum_i |U_true_i|^2), so an expression that hardly moves cannot blow them up".to_string());
     d
+}
+
+fn count(x: Option<usize>) -> String {
+    x.map_or_else(|| "-".into(), |v| v.to_string())
 }
 
 fn opt(x: Option<f64>, prec: usize) -> String {
@@ -512,11 +539,11 @@ impl EvalReport {
                 continue;
             }
             let _ = writeln!(s, "\n**{title}** ({} expressions)\n", rows[0].expressions);
-            *s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | far below RMS | far border RMS | lips RMS | eyelids RMS | mouth opening \\|err\\| |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+            *s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | far below RMS | far border RMS | lips RMS | eyelids RMS | mouth opening \\|err\\| | creases >15° | lip / lid crossings |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -530,8 +557,23 @@ impl EvalReport {
                     opt(r.far_border_mean_rms_mm, 3),
                     opt(r.lips_mean_rms_mm, 3),
                     opt(r.eyelids_mean_rms_mm, 3),
-                    opt(r.mouth_opening_mean_abs_err_mm, 2)
+                    opt(r.mouth_opening_mean_abs_err_mm, 2),
+                    r.creases,
+                    count(r.lip_crossings),
+                    count(r.lid_crossings)
                 );
+            }
+            for t in &self.targets {
+                if let Some(q) = t.truth_quality.iter().find(|q| q.set == set) {
+                    let _ = writeln!(
+                        s,
+                        "\nThe true shapes themselves on `{}`: {} creases >15°, lip / lid crossings {} / {}.",
+                        t.name,
+                        q.creases,
+                        count(q.lip_crossings),
+                        count(q.lid_crossings)
+                    );
+                }
             }
         }
     }
