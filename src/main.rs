@@ -525,6 +525,8 @@ fn run(cli: Cli) -> facebake::Result<()> {
     // Outer parallelism is over frames and characters: faer runs sequentially inside,
     // so results are bit-identical for any thread count.
     faer::set_global_parallelism(faer::Par::Seq);
+    // A bad or unavailable FACEBAKE_SIMD is an error before any work.
+    facebake::solve::simd::init().map_err(facebake::Error::Usage)?;
     match cli.command {
         Command::Bake(args) => bake(args),
         Command::Verify { recipe, out, shard } => {

@@ -41,5 +41,7 @@ mod hostile;
 mod hostile_files;
 // The source layout: no file imports from a layer above it, no import cycles.
 mod layers;
+// The same bytes with every SIMD kernel family (FACEBAKE_SIMD).
+mod simd;
 // Hostile files: short rows, many names, columns and groups, deep nesting (issue 28).
 mod hostile_readers;

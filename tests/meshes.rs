@@ -16,7 +16,7 @@ use crate::util::{self, STABLE, fixtures as fixture_dir, rig_character, temp_dir
 
 /// Writes the rig (and its marker map) into `dir` and a recipe using `character` (the
 /// character's selection keys) and `output` extra keys; returns the recipe path.
-fn rig_recipe(dir: &Path, transformed: bool, character: &str, output: &str) -> PathBuf {
+pub(crate) fn rig_recipe(dir: &Path, transformed: bool, character: &str, output: &str) -> PathBuf {
     let glb = dir.join("rig.glb");
     write::write_glb(&glb, &fixtures_rig::rig_document(transformed)).unwrap();
     std::fs::write(

@@ -26,14 +26,13 @@
 //! k is scaled by the range of its weights, and the part below zero goes into one extra
 //! `offset` target held at weight 1 throughout the animation.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, Par};
+use faer::Mat;
 use rayon::prelude::*;
 
 use crate::core::geom::{self, V3};
 use crate::morph::deltas::Deltas;
 use crate::solve::basis::{FRAMES_PER_CHUNK, ResponseBasis};
+use crate::solve::{dense, jacobi};
 
 /// Why a compact basis cannot be made within the recipe's tolerance.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -214,14 +213,7 @@ fn tail_blocks<T: Send>(
             let i0 = b * VERTICES_PER_BLOCK;
             let q = basis.times(i0..n.min(i0 + VERTICES_PER_BLOCK), from_coords);
             let mut t = Mat::<f64>::zeros(q.nrows(), w.ncols());
-            matmul(
-                t.as_mut(),
-                Accum::Replace,
-                q.as_ref(),
-                w.as_ref(),
-                1.0,
-                Par::Seq,
-            );
+            dense::matmul(t.as_mut(), q.as_ref(), w.as_ref());
             per_block(&t)
         })
         .collect()
@@ -232,14 +224,7 @@ fn coords(to_coords: &Mat<f64>, chunk: &[&[V3]]) -> Mat<f64> {
     let (r, m, nf) = (to_coords.nrows(), to_coords.ncols(), chunk.len());
     let d = Mat::<f64>::from_fn(m, 3 * nf, |j, col| chunk[col / 3][j][col % 3]);
     let mut e = Mat::<f64>::zeros(r, 3 * nf);
-    matmul(
-        e.as_mut(),
-        Accum::Replace,
-        to_coords.as_ref(),
-        d.as_ref(),
-        1.0,
-        Par::Seq,
-    );
+    dense::matmul(e.as_mut(), to_coords.as_ref(), d.as_ref());
     Mat::from_fn(3 * r, nf, |row, f| e[(row % r, 3 * f + row / r)])
 }
 
@@ -255,32 +240,10 @@ fn stream<T: Send>(frames: &[&[V3]], per_chunk: impl Fn(&[&[V3]]) -> T + Sync) -
     out
 }
 
-/// Eigen-decomposition of a symmetric matrix, eigenvalues decreasing (sequential, so
-/// deterministic).
+/// Eigen-decomposition of a symmetric matrix, eigenvalues decreasing: cyclic Jacobi, the
+/// same bits on every CPU.
 fn eigen_desc(a: &Mat<f64>) -> (Vec<f64>, Mat<f64>) {
-    use faer::linalg::evd;
-    let n = a.nrows();
-    let sym = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
-    let mut s = faer::diag::Diag::<f64>::zeros(n);
-    let mut u = Mat::<f64>::zeros(n, n);
-    let mut mem = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(
-        n,
-        evd::ComputeEigenvectors::Yes,
-        Par::Seq,
-        Default::default(),
-    ));
-    evd::self_adjoint_evd(
-        sym.as_ref(),
-        s.as_mut(),
-        Some(u.as_mut()),
-        Par::Seq,
-        MemStack::new(&mut mem),
-        Default::default(),
-    )
-    .expect("the eigen-decomposition of a symmetric matrix converges");
-    let vals: Vec<f64> = (0..n).rev().map(|i| s[i]).collect();
-    let vecs = Mat::from_fn(n, n, |i, j| u[(i, n - 1 - j)]);
-    (vals, vecs)
+    jacobi::eigen_desc(a)
 }
 
 impl Analysis {
@@ -295,14 +258,7 @@ impl Analysis {
         let parts = stream(frames, |chunk| {
             let e = coords(&self.to_coords, chunk);
             let mut p = Mat::<f64>::zeros(dim, chunk.len());
-            matmul(
-                p.as_mut(),
-                Accum::Replace,
-                self.components.transpose(),
-                e.as_ref(),
-                1.0,
-                Par::Seq,
-            );
+            dense::matmul(p.as_mut(), self.components.transpose(), e.as_ref());
             let mut w = Vec::with_capacity(chunk.len() * k);
             let mut rho = Vec::with_capacity(chunk.len());
             for f in 0..chunk.len() {
@@ -354,14 +310,7 @@ pub fn analyse(basis: &ResponseBasis, frames: &[&[V3]]) -> Analysis {
     let parts = stream(frames, |chunk| {
         let e = coords(&to_coords, chunk);
         let mut c = Mat::<f64>::zeros(dim, dim);
-        matmul(
-            c.as_mut(),
-            Accum::Replace,
-            e.as_ref(),
-            e.transpose(),
-            1.0,
-            Par::Seq,
-        );
+        dense::matmul(c.as_mut(), e.as_ref(), e.transpose());
         c
     });
     let mut cov = Mat::<f64>::zeros(dim, dim);
@@ -384,14 +333,7 @@ pub fn analyse(basis: &ResponseBasis, frames: &[&[V3]]) -> Analysis {
     let tails = stream(frames, |chunk| {
         let e = coords(&a.to_coords, chunk);
         let mut p = Mat::<f64>::zeros(dim, chunk.len());
-        matmul(
-            p.as_mut(),
-            Accum::Replace,
-            a.components.transpose(),
-            e.as_ref(),
-            1.0,
-            Par::Seq,
-        );
+        dense::matmul(p.as_mut(), a.components.transpose(), e.as_ref());
         let mut worst = vec![0.0f64; dim + 1];
         for f in 0..chunk.len() {
             let mut tail = 0.0;
@@ -766,14 +708,7 @@ pub fn max_error(
         let mut e = coords(&a.to_coords, &ds);
         let ws: Vec<Vec<f64>> = chunk.iter().map(|&f| played(f)).collect();
         let w = Mat::<f64>::from_fn(nt, chunk.len(), |t, j| ws[j][t]);
-        matmul(
-            e.as_mut(),
-            Accum::Add,
-            tc.as_ref(),
-            w.as_ref(),
-            -1.0,
-            Par::Seq,
-        );
+        e -= dense::product(tc.as_ref(), w.as_ref());
         e
     };
     // The largest residual length of frames `e` at the vertices whose rows of Q are `qs`.
@@ -782,14 +717,7 @@ pub fn max_error(
         let mut len2 = vec![0.0f64; qs.nrows() * nc];
         for axis in 0..3 {
             let mut y = Mat::<f64>::zeros(qs.nrows(), nc);
-            matmul(
-                y.as_mut(),
-                Accum::Replace,
-                qs.as_ref(),
-                e.subrows(axis * r, r),
-                1.0,
-                Par::Seq,
-            );
+            dense::matmul(y.as_mut(), qs.as_ref(), e.subrows(axis * r, r));
             for j in 0..nc {
                 for i in 0..qs.nrows() {
                     len2[j * qs.nrows() + i] += y[(i, j)] * y[(i, j)];

@@ -7,9 +7,13 @@ use faer::{Accum, Mat, Par};
 use rayon::prelude::*;
 
 use crate::core::geom::V3;
+use crate::solve::dense;
+use crate::solve::simd::{Family, family};
 
 #[cfg(target_arch = "x86_64")]
 mod avx512;
+mod fixed;
+mod panels;
 
 /// Frames per dense product. Fixed, so that the floating-point work per frame (and so the
 /// output bytes) do not depend on the number of threads.
@@ -24,9 +28,8 @@ pub const GEMM_ROWS: usize = 2048;
 #[derive(Debug, Clone)]
 pub struct ResponseBasis {
     mat: Mat<f64>,
-    /// B repacked for the AVX-512 kernel, built on first use where the CPU has AVX-512F.
-    #[cfg(target_arch = "x86_64")]
-    panels: std::sync::OnceLock<Option<avx512::Panels>>,
+    /// B repacked for the per-frame kernels, built on first use.
+    panels: std::sync::OnceLock<panels::Panels>,
 }
 
 impl ResponseBasis {
@@ -39,7 +42,6 @@ impl ResponseBasis {
     pub(crate) fn from_mat(mat: Mat<f64>) -> Self {
         Self {
             mat,
-            #[cfg(target_arch = "x86_64")]
             panels: std::sync::OnceLock::new(),
         }
     }
@@ -95,10 +97,11 @@ impl ResponseBasis {
     /// `frames` is frame-major (#F × #M), `out` is #F × #V × 3 (C order: the layout of a
     /// glTF VEC3 array and of a NumPy (F, n, 3) array), `base` is #V or none (zero).
     ///
-    /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. Where the CPU has AVX-512F
-    /// the product, the interleave and `base` are one fused kernel (`basis/avx512.rs`);
-    /// elsewhere it is [`Self::apply_frames_into_faer`]. Either gives bytes that do not
-    /// depend on the thread count; the two differ by rounding (~1e-16 relative).
+    /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. The product, the interleave
+    /// and `base` are one fused kernel of the family in force (`basis/avx512.rs`,
+    /// `basis/fixed.rs`), each output value summed in marker order with fused
+    /// multiply-adds: the bytes depend neither on the thread count nor on the CPU.
+    /// [`Self::apply_frames_into_faer`] differs from it by rounding (~1e-16 relative).
     pub fn apply_frames_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
         if self.frame_count(frames, base, out) == 0 {
             return;
@@ -122,26 +125,38 @@ impl ResponseBasis {
     }
 
     /// `out[f] = base + B d_f` into one n × 3 slice per frame (shapes checked by the
-    /// callers): the fused kernel where the CPU has it and `faer` is false, else faer.
+    /// callers): the fixed-order kernel, or faer's matmul when `faer` is true.
     fn product(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [&mut [f64]], faer: bool) {
+        self.product_with(frames, base, out, (!faer).then(family));
+    }
+
+    /// [`Self::product`] with the given kernel family (`None`: faer).
+    fn product_with(
+        &self,
+        frames: &[V3],
+        base: Option<&[V3]>,
+        out: &mut [&mut [f64]],
+        fam: Option<Family>,
+    ) {
         let m = self.constraints();
-        if !faer {
-            #[cfg(target_arch = "x86_64")]
-            if let Some(panels) = self
-                .panels
-                .get_or_init(|| avx512::available().then(|| avx512::Panels::new(self.mat.as_ref())))
-            {
-                let base = panels.padded_base(base);
-                out.par_chunks_mut(FRAMES_PER_CHUNK)
-                    .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
-                    // SAFETY: the panels exist only where the CPU has AVX-512F.
-                    .for_each(|(o, d)| unsafe { panels.apply_task(d, &base, o) });
-                return;
-            }
-        }
+        let Some(fam) = fam else {
+            out.par_chunks_mut(FRAMES_PER_CHUNK)
+                .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
+                .for_each(|(o, d)| self.apply_chunk_into(d, base, o));
+            return;
+        };
+        let panels = self
+            .panels
+            .get_or_init(|| panels::Panels::new(self.mat.as_ref()));
+        let base = panels.padded_base(base);
         out.par_chunks_mut(FRAMES_PER_CHUNK)
             .zip(frames.par_chunks(FRAMES_PER_CHUNK * m))
-            .for_each(|(o, d)| self.apply_chunk_into(d, base, o));
+            .for_each(|(o, d)| match fam {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the family is in force only where the CPU has AVX-512F.
+                Family::Avx512 => unsafe { panels.apply_task(d, &base, o) },
+                _ => fixed::apply_task(panels, d, &base, o),
+            });
     }
 
     /// Checks the shapes of an `apply_frames_into` call; the frames to compute (0 when
@@ -160,13 +175,19 @@ impl ResponseBasis {
         if n == 0 { 0 } else { count }
     }
 
-    /// Which product [`Self::apply_frames_into`] runs on this CPU, in words.
+    /// Which product [`Self::apply_frames_into`] runs, in words.
     pub fn kernel(&self) -> &'static str {
-        #[cfg(target_arch = "x86_64")]
-        if avx512::available() {
-            return "fused AVX-512 kernel: B in 32-row panels, 32 vertices × 2 frames × 3 coordinates per register tile, V0 added and the result interleaved and streamed straight into the buffer";
+        match family() {
+            Family::Avx512 => {
+                "fused AVX-512 kernel: B in 32-row panels, 32 vertices × 2 frames × 3 coordinates per register tile, V0 added and the result interleaved and streamed straight into the buffer"
+            }
+            Family::Avx2 => {
+                "fused AVX2 kernel (the fixed-order body for AVX2 + FMA): B in 32-row panels, 8 vertices × 2 frames × 3 coordinates per register tile, V0 added and interleaved into the buffer"
+            }
+            Family::Scalar => {
+                "fused scalar kernel (the fixed-order body without SIMD): B in 32-row panels, V0 added and interleaved into the buffer"
+            }
         }
-        "faer matmul on row blocks of B into a reused scratch, then V0 + U interleaved into the buffer"
     }
 
     fn apply_chunk_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [&mut [f64]]) {
@@ -217,31 +238,17 @@ impl ResponseBasis {
 
     /// Rows `rows` of `B M` for a small #M × c matrix: rows.len() × c.
     pub(crate) fn times(&self, rows: std::ops::Range<usize>, rhs: &Mat<f64>) -> Mat<f64> {
-        let mut out = Mat::<f64>::zeros(rows.len(), rhs.ncols());
-        matmul(
-            out.as_mut(),
-            Accum::Replace,
+        dense::product(
             self.mat.as_ref().subrows(rows.start, rows.len()),
             rhs.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        out
+        )
     }
 
     /// Gram matrix `Bᵀ B` (#M × #M, row-major): inner products of vertex-space responses,
     /// so `|U|² = Σ_c d_cᵀ G d_c` needs no dense frame.
     pub fn gram(&self) -> Vec<f64> {
         let m = self.constraints();
-        let mut g = Mat::<f64>::zeros(m, m);
-        matmul(
-            g.as_mut(),
-            Accum::Replace,
-            self.mat.transpose(),
-            self.mat.as_ref(),
-            1.0,
-            Par::Seq,
-        );
+        let g = dense::product(self.mat.transpose(), self.mat.as_ref());
         (0..m * m).map(|k| g[(k / m, k % m)]).collect()
     }
 }
@@ -339,5 +346,53 @@ mod tests {
             out.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()
         };
         assert_eq!(run(1), run(2));
+    }
+
+    /// Every family this CPU has gives the bits of the element-wise definition
+    /// `base + fma(B[i,m-1], d, ... fma(B[i,0], d, 0))`, on odd sizes, with and without a
+    /// base, on one thread and two.
+    #[test]
+    fn every_kernel_family_gives_the_same_bits() {
+        for (n, m, frames) in [(1, 1, 1), (3, 7, 3), (9, 17, 5), (33, 3, 9), (71, 41, 67)] {
+            let vals: Vec<f64> = (0..n * m).map(|i| ((i as f64) * 0.618).sin()).collect();
+            let b = ResponseBasis::from_col_major(n, m, &vals);
+            let d: Vec<V3> = (0..frames * m)
+                .map(|i| [(i as f64 * 0.1).sin(), -0.0, (i as f64 * 0.3).cos()])
+                .collect();
+            let base: Vec<V3> = (0..n).map(|i| [(i as f64).cos(), 1.0, -0.0]).collect();
+            for base in [None, Some(&base[..])] {
+                let mut want = vec![0.0; frames * n * 3];
+                for f in 0..frames {
+                    for i in 0..n {
+                        for c in 0..3 {
+                            let mut acc = 0.0f64;
+                            for k in 0..m {
+                                acc = vals[k * n + i].mul_add(d[f * m + k][c], acc);
+                            }
+                            let b0 = base.map_or(0.0, |b| b[i][c]);
+                            want[(f * n + i) * 3 + c] = acc + b0;
+                        }
+                    }
+                }
+                for fam in Family::supported() {
+                    for threads in [1, 2] {
+                        let pool = rayon::ThreadPoolBuilder::new()
+                            .num_threads(threads)
+                            .build()
+                            .unwrap();
+                        let mut out = vec![f64::NAN; frames * n * 3];
+                        let mut views: Vec<&mut [f64]> = out.chunks_exact_mut(n * 3).collect();
+                        pool.install(|| b.product_with(&d, base, &mut views, Some(fam)));
+                        assert!(
+                            out.iter()
+                                .zip(&want)
+                                .all(|(x, y)| x.to_bits() == y.to_bits()),
+                            "{fam:?} n {n} m {m} frames {frames} base {} threads {threads}",
+                            base.is_some()
+                        );
+                    }
+                }
+            }
+        }
     }
 }

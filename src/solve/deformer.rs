@@ -16,10 +16,9 @@
 
 use std::time::Instant;
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
+use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, MatMut, Par};
+use faer::{Mat, MatMut};
 
 use rayon::prelude::*;
 
@@ -29,7 +28,7 @@ use crate::solve::basis::ResponseBasis;
 use crate::solve::incompressible;
 use crate::solve::laplacian::{self, Laplacian, WeightScheme, WeightStats};
 use crate::solve::ordering::{self, Ordering};
-use crate::solve::tree_llt;
+use crate::solve::{tree_llt, tree_solve};
 
 const IDENTITY: geom::M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -799,17 +798,11 @@ struct Pcg {
     done: bool,
 }
 
-/// From this many rows the numeric factorization runs subtrees side by side
-/// ([`tree_llt`]); below, faer's (one thread). The choice depends on the matrix only, so
-/// the bytes do not depend on the thread count.
-const TREE_PARALLEL_FROM: usize = 16_384;
-
 /// The normal matrix's sparse Cholesky factor `P A Pᵀ = L Lᵀ`, `P` the cheaper of two
-/// fill-reducing orderings ([`crate::solve::ordering`]). From [`TREE_PARALLEL_FROM`] rows the
-/// numeric factorization runs independent subtrees side by side ([`tree_llt`]); below,
-/// faer's, on one thread (faer's own parallel supernodal factorization was slower on
-/// these matrices: 1.97 → 2.26 s at 200k vertices). The solves run on one thread each,
-/// side by side in [`Deformer::response_basis`].
+/// fill-reducing orderings ([`crate::solve::ordering`]), always supernodal: the numeric
+/// factorization runs independent subtrees side by side ([`tree_llt`]) and the solves are
+/// [`tree_solve`]'s, both in one summation order on every CPU and any thread count. The
+/// solves run on one thread each, side by side in [`Deformer::response_basis`].
 struct Factor {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
@@ -822,20 +815,17 @@ impl Factor {
         let (symbolic, ordering) =
             ordering::symbolic_cholesky(a.symbolic(), positions).map_err(|e| failed(&e))?;
         let mut values = vec![0.0; symbolic.len_val()];
-        let by_tree = match (symbolic.raw(), symbolic.perm()) {
-            (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm))
-                if symbolic.nrows() >= TREE_PARALLEL_FROM =>
-            {
-                let permuted = tree_llt::permuted_lower(a.as_ref(), perm);
-                tree_llt::factorize(supernodal, permuted.as_ref(), &mut values)
-            }
-            _ => None,
+        let (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm)) =
+            (symbolic.raw(), symbolic.perm())
+        else {
+            return Err(failed(
+                &"the symbolic factor is not supernodal with an ordering",
+            ));
         };
-        match by_tree {
-            Some(result) => result.map_err(|e| failed(&e))?,
-            None => tree_llt::faer_factorize(&symbolic, a.as_ref(), &mut values)
-                .map_err(|e| failed(&e))?,
-        }
+        let permuted = tree_llt::permuted_lower(a.as_ref(), perm);
+        tree_llt::factorize(supernodal, permuted.as_ref(), &mut values)
+            .ok_or_else(|| failed(&"a supernode's parent comes before it"))?
+            .map_err(|e| failed(&e))?;
         Ok(Self {
             symbolic,
             values,
@@ -845,16 +835,12 @@ impl Factor {
 
     /// Overwrites `rhs` with `A⁻¹ rhs`.
     fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
-        let mut scratch = MemBuffer::new(
-            self.symbolic
-                .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq),
-        );
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            rhs,
-            Par::Seq,
-            MemStack::new(&mut scratch),
-        );
+        let (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm)) =
+            (self.symbolic.raw(), self.symbolic.perm())
+        else {
+            unreachable!("checked in Factor::new");
+        };
+        tree_solve::solve_in_place(supernodal, perm.arrays().0, &self.values, rhs);
     }
 }
 

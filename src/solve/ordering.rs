@@ -53,8 +53,15 @@ pub fn symbolic_cholesky(
     lower: SymbolicSparseColMatRef<'_, usize>,
     positions: &[V3],
 ) -> Result<(SymbolicCholesky<usize>, Ordering), FaerError> {
+    // Always supernodal: the numeric factorization and the solves are `tree_llt`'s and
+    // `tree_solve`'s, whose summation order is the same on every CPU.
+    let params = faer::sparse::linalg::cholesky::CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold:
+            faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    };
     let analyse = |ordering: SymmetricOrdering<'_, usize>| {
-        factorize_symbolic_cholesky(lower, faer::Side::Lower, ordering, Default::default())
+        factorize_symbolic_cholesky(lower, faer::Side::Lower, ordering, params)
     };
     if lower.ncols() < NESTED_DISSECTION_FROM {
         return Ok((analyse(SymmetricOrdering::Amd)?, Ordering::MinimumDegree));

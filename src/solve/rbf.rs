@@ -10,12 +10,12 @@
 //! Like the Laplacian solve this is linear in the displacements: `U = R d` with
 //! `R = E M^-1[:, :m]` precomputed, so frames cost the same dense product.
 
-use faer::linalg::solvers::Solve;
-use faer::{Mat, Par};
+use faer::Mat;
 use rayon::prelude::*;
 
 use crate::core::geom::{V3, dist};
 use crate::solve::basis::ResponseBasis;
+use crate::solve::{dense, lu};
 
 /// Radial kernel.
 #[derive(
@@ -98,10 +98,9 @@ pub fn response_basis(
     for k in 0..m {
         rhs[(k, k)] = 1.0;
     }
-    let lu = sys.partial_piv_lu();
-    let coef = lu.solve(&rhs);
+    let coef = lu::solve(&sys, &rhs);
     // A singular system shows up as non-finite coefficients or a poor residual.
-    let resid = &sys * &coef - &rhs;
+    let resid = dense::product(sys.as_ref(), coef.as_ref()) - &rhs;
     let worst = (0..size)
         .flat_map(|i| (0..m).map(move |j| (i, j)))
         .map(|(i, j)| resid[(i, j)].abs())
@@ -131,14 +130,7 @@ pub fn response_basis(
                     v[j - m - 1]
                 }
             });
-            faer::linalg::matmul::matmul(
-                out,
-                faer::Accum::Replace,
-                e.as_ref(),
-                coef.as_ref(),
-                1.0,
-                Par::Seq,
-            );
+            dense::matmul(out, e.as_ref(), coef.as_ref());
         });
     Ok(ResponseBasis::from_mat(r))
 }

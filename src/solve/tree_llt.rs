@@ -11,30 +11,24 @@
 //! left-looking steps per supernode, on the subtrees of the tree in parallel (rayon),
 //! each subtree's supernodes in order, a parent after its children.
 //!
-//! A supernode's arithmetic is the same whichever thread runs it and whenever: its
-//! descendants' updates are applied in ascending order, and the few dense steps large
-//! enough for faer's parallel kernels (the top separators) gave the same bits as its
-//! sequential ones in every test (unit test below; the 200k bake case with `--jobs` 1
-//! and 2). So the factor's bits do not depend on the number of threads. They are not
-//! faer's bits: an update is formed as a dense product and then subtracted, where faer
-//! subtracts as it multiplies (its gathering product is private), so the two factors
-//! agree to rounding.
+//! A supernode's arithmetic is the same whichever thread runs it and whenever, and on
+//! every CPU: its descendants' updates are applied in ascending order, and the dense
+//! steps are [`crate::solve::dense`]'s fixed-order kernels (the few large enough to split,
+//! the top separators, split by output columns). So the factor's bits depend neither on
+//! the number of threads nor on the SIMD width. They are not faer's bits (faer's dense
+//! kernels sum in an order that depends on the CPU); the two factors agree to rounding.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltError;
-use faer::linalg::cholesky::llt::factor::{
-    LltParams, cholesky_in_place, cholesky_in_place_scratch,
-};
-use faer::linalg::matmul::matmul;
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::{Par, Side};
 use std::sync::Mutex;
 
-use faer::reborrow::*;
-use faer::{Accum, MatMut, MatRef, Par, Side, Spec};
+use crate::solve::dense::{self, Cols};
+use crate::solve::simd::{self, Family};
 
 const NONE: usize = usize::MAX;
 
@@ -182,23 +176,22 @@ pub struct Split {
     /// A subtree with less work than this (multiply-adds, roughly) is one task.
     pub task_work: f64,
     /// A dense step (an update, or a supernode's own factorization) with at least this
-    /// many multiply-adds runs on all threads (faer's `Par::rayon`); its bits are the
-    /// sequential ones (tested).
+    /// many multiply-adds runs on all threads, split by output columns; its bits are the
+    /// sequential ones.
     pub dense_parallel_from: usize,
+    /// The kernel family (`None`: the one in force, [`crate::solve::simd::family`]).
+    pub family: Option<Family>,
 }
 
 impl Split {
     pub const DEFAULT: Self = Self {
         task_work: 2e7,
         dense_parallel_from: 1 << 27,
+        family: None,
     };
 
-    fn par(&self, work: usize) -> Par {
-        if work >= self.dense_parallel_from {
-            Par::rayon(0)
-        } else {
-            Par::Seq
-        }
+    fn parallel(&self, work: usize) -> bool {
+        work >= self.dense_parallel_from
     }
 }
 
@@ -293,11 +286,10 @@ struct Job<'a> {
     split: Split,
 }
 
-/// A task's scratch: faer's `global_to_local`, the dense update, faer's stack.
+/// A task's scratch: faer's `global_to_local` and the dense update.
 struct Scratch {
     local: Vec<usize>,
     update: Vec<f64>,
-    stack: MemBuffer,
 }
 
 impl Job<'_> {
@@ -339,16 +331,9 @@ impl Job<'_> {
     }
 
     fn scratch(&self) -> Scratch {
-        let begin = &self.tree.begin;
-        let widest = (0..self.symbolic.n_supernodes())
-            .map(|s| begin[s + 1] - begin[s])
-            .max()
-            .unwrap_or(0);
-        let req = cholesky_in_place_scratch::<f64>(widest, Par::Seq, Default::default());
         Scratch {
             local: vec![NONE; self.symbolic.nrows()],
             update: Vec::new(),
-            stack: MemBuffer::new(req),
         }
     }
 
@@ -356,6 +341,7 @@ impl Job<'_> {
     /// step (`factorize_supernodal_numeric_llt`).
     fn supernode(&self, s: usize, scratch: &mut Scratch) -> Result<(), NotPositiveDefinite> {
         let sym = self.symbolic;
+        let fam = self.split.family.unwrap_or_else(simd::family);
         let begin = &self.tree.begin;
         let col_ptr_val = sym.col_ptr_for_val();
         let (s_start, s_end) = (begin[s], begin[s + 1]);
@@ -378,7 +364,6 @@ impl Job<'_> {
         };
         debug_assert!(col_ptr_val[s + 1] <= self.values.1);
         ls_slice.fill(0.0);
-        let mut ls = MatMut::from_column_major_slice_mut(ls_slice, s_nrows, s_ncols);
         for j in s_start..s_end {
             let rows = self.a.row_idx_of_col_raw(j);
             for (&i, &v) in rows.iter().zip(self.a.val_of_col(j)) {
@@ -386,7 +371,7 @@ impl Job<'_> {
                     continue;
                 }
                 let ix = if i >= s_end { local[i] } else { i - s_start };
-                ls[(ix, j - s_start)] += v;
+                ls_slice[ix + (j - s_start) * s_nrows] += v;
             }
         }
         for &d in self.tree.updates(s) {
@@ -402,50 +387,44 @@ impl Job<'_> {
                     col_ptr_val[d + 1] - col_ptr_val[d],
                 )
             };
-            let ld = MatRef::from_column_major_slice(ld_slice, d_nrows, d_ncols);
             let start = d_pattern.partition_point(|&r| r < s_start);
             let mid = d_pattern[start..].partition_point(|&r| r < s_end);
             let rows = &d_pattern[start..];
-            let below = ld.subrows(d_ncols + start, rows.len());
-            let across = below.subrows(0, mid);
-            // The update `below · acrossᵀ`, then subtracted from s's lower triangle and
-            // the rows under it.
+            // below = rows d_ncols + start.. of d's panel, across = its first `mid`.
+            let below = Cols {
+                data: &ld_slice[d_ncols + start..],
+                ld: d_nrows,
+            };
+            // The update `−below · acrossᵀ` (lower part), then added to s's lower
+            // triangle and the rows under it.
             scratch.update.clear();
             scratch.update.resize(rows.len() * mid, 0.0);
-            let mut upd = MatMut::from_column_major_slice_mut(&mut scratch.update, rows.len(), mid);
-            let par = self.split.par(rows.len() * mid * d_ncols);
-            matmul(
-                upd.rb_mut(),
-                Accum::Replace,
+            let parallel = self.split.parallel(rows.len() * mid * d_ncols);
+            dense::gemm_nt_minus_with(
+                fam,
+                &mut scratch.update,
+                rows.len(),
                 below,
-                across.transpose(),
-                1.0,
-                par,
+                below,
+                (rows.len(), mid, d_ncols),
+                Some(0),
+                parallel,
             );
+            let upd = &scratch.update;
             for j in 0..mid {
                 let col = rows[j] - s_start;
                 for (i, &r) in rows.iter().enumerate().skip(j) {
                     let row = if i < mid { r - s_start } else { local[r] };
-                    ls[(row, col)] -= upd[(i, j)];
+                    ls_slice[row + col * s_nrows] += upd[i + j * rows.len()];
                 }
             }
         }
-        let (mut top, mut bottom) = ls.split_at_row_mut(s_ncols);
-        let params: Spec<LltParams, f64> = Default::default();
-        let par = self.split.par(s_ncols * s_ncols * s_nrows);
-        cholesky_in_place(
-            top.rb_mut(),
-            Default::default(),
-            par,
-            MemStack::new(&mut scratch.stack),
-            params,
-        )
-        .map_err(|e| match e {
-            LltError::NonPositivePivot { index } => NotPositiveDefinite {
-                column: index + s_start,
-            },
+        let parallel = self.split.parallel(s_ncols * s_ncols * s_nrows);
+        dense::cholesky_panel_with(fam, ls_slice, s_nrows, s_ncols, parallel).map_err(|e| {
+            NotPositiveDefinite {
+                column: e.0 + s_start,
+            }
         })?;
-        solve_lower_triangular_in_place(top.rb(), bottom.rb_mut().transpose_mut(), par);
         for &row in s_pattern {
             local[row] = NONE;
         }
@@ -540,6 +519,19 @@ mod tests {
         );
         let mut want = vec![0.0; symbolic.len_val()];
         faer_factorize(&symbolic, a.as_ref(), &mut want).unwrap();
+        // faer leaves values in the unused strict upper triangle of a supernode's
+        // diagonal block; ours leaves zeros there. Compare the factor itself.
+        let begin = supernodal.supernode_begin();
+        let col_ptr_val = supernodal.col_ptr_for_val();
+        for s in 0..supernodal.n_supernodes() {
+            let ncols = begin.get(s + 1).copied().unwrap_or(supernodal.nrows()) - begin[s];
+            let nrows = (col_ptr_val[s + 1] - col_ptr_val[s]) / ncols;
+            for j in 0..ncols {
+                for i in 0..j {
+                    want[col_ptr_val[s] + i + j * nrows] = 0.0;
+                }
+            }
+        }
         let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         // Every supernode a task of its own and every dense step on the pool; one task
         // for the whole tree; the defaults.
@@ -547,13 +539,24 @@ mod tests {
             Split {
                 task_work: 0.0,
                 dense_parallel_from: 0,
+                family: Some(Family::Scalar),
             },
             Split {
                 task_work: f64::INFINITY,
                 dense_parallel_from: usize::MAX,
+                family: None,
             },
             Split::DEFAULT,
         ];
+        // And every kernel family this CPU has, on the finest split.
+        let splits: Vec<Split> = splits
+            .into_iter()
+            .chain(Family::supported().into_iter().map(|f| Split {
+                task_work: 0.0,
+                dense_parallel_from: 0,
+                family: Some(f),
+            }))
+            .collect();
         let first = ours(&symbolic, &a, splits[0], 1).unwrap();
         let diff = first
             .iter()
@@ -563,7 +566,7 @@ mod tests {
             diff <= 1e-13 * scale,
             "differs from faer by {diff} (scale {scale})"
         );
-        for split in splits {
+        for &split in &splits {
             for threads in [1, 2] {
                 let got = ours(&symbolic, &a, split, threads).unwrap();
                 let same = got
@@ -592,6 +595,29 @@ mod tests {
         );
         let err = (&x - &x_true).norm_max();
         assert!(err < 1e-9, "solve error {err}");
+        // The fixed-order solve: the same bits with every family, and the same solution.
+        let b = &full * &x_true;
+        let perm = symbolic.perm().unwrap();
+        let solved: Vec<Mat<f64>> = Family::supported()
+            .into_iter()
+            .map(|f| {
+                let mut y = b.clone();
+                crate::solve::tree_solve::solve_in_place_with(
+                    f,
+                    supernodal,
+                    perm.arrays().0,
+                    &first,
+                    y.as_mut(),
+                );
+                y
+            })
+            .collect();
+        assert!((&solved[0] - &x).norm_max() < 1e-9);
+        for y in &solved {
+            assert!(
+                (0..n).all(|i| (0..2).all(|k| y[(i, k)].to_bits() == solved[0][(i, k)].to_bits()))
+            );
+        }
     }
 
     #[test]
@@ -605,6 +631,7 @@ mod tests {
                 Split {
                     task_work: 0.0,
                     dense_parallel_from: 0,
+                    family: None,
                 },
                 threads,
             );

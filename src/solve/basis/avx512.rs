@@ -20,64 +20,21 @@ use std::arch::x86_64::{
     _mm512_set1_pd, _mm512_setr_epi64, _mm512_setzero_pd, _mm512_storeu_pd, _mm512_stream_pd,
 };
 
-use faer::MatRef;
-
+use super::panels::{PANEL, Panels};
 use crate::core::geom::V3;
 
-/// Rows of B per panel: four AVX-512 registers of doubles.
-pub(super) const PANEL: usize = 32;
 /// Frames per register tile.
 const FRAMES: usize = 2;
 
-/// Whether this CPU can run the kernel.
-pub(super) fn available() -> bool {
-    std::arch::is_x86_feature_detected!("avx512f")
-}
-
-/// B (n × m) in panels of [`PANEL`] rows: panel p holds column k's rows
-/// `p·PANEL .. p·PANEL + PANEL` at `(p·m + k)·PANEL`, zero padded past n.
-#[derive(Debug, Clone)]
-pub(super) struct Panels {
-    n: usize,
-    m: usize,
-    data: Vec<f64>,
-}
-
 impl Panels {
-    pub(super) fn new(b: MatRef<'_, f64>) -> Self {
-        let (n, m) = (b.nrows(), b.ncols());
-        let count = n.div_ceil(PANEL);
-        let mut data = vec![0.0; count * m * PANEL];
-        for (p, panel) in data.chunks_exact_mut(m * PANEL).enumerate() {
-            for (k, col) in panel.chunks_exact_mut(PANEL).enumerate() {
-                for (r, v) in col.iter_mut().enumerate() {
-                    let i = p * PANEL + r;
-                    if i < n {
-                        *v = b[(i, k)];
-                    }
-                }
-            }
-        }
-        Self { n, m, data }
-    }
-
-    /// `base` padded to whole panels, interleaved (`x y z` per vertex); zeros for none.
-    pub(super) fn padded_base(&self, base: Option<&[V3]>) -> Vec<f64> {
-        let mut out = vec![0.0; self.n.div_ceil(PANEL) * PANEL * 3];
-        if let Some(b) = base {
-            out[..self.n * 3].copy_from_slice(b.as_flattened());
-        }
-        out
-    }
-
     /// One task: `out[f] = base + B d_f` for the `frames.len() / m` frames of `frames`
     /// (frame-major, #F × m), `out[f]` being n × 3, `base` from [`Self::padded_base`].
     ///
     /// # Safety
-    /// The CPU must support AVX-512F ([`available`]).
+    /// The CPU must support AVX-512F.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn apply_task(&self, frames: &[V3], base: &[f64], out: &mut [&mut [f64]]) {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.n(), self.m());
         let count = frames.len() / m;
         assert_eq!(frames.len(), count * m);
         assert_eq!(out.len(), count);
@@ -85,7 +42,7 @@ impl Panels {
         assert_eq!(base.len(), n.div_ceil(PANEL) * PANEL * 3);
         let d = frames.as_flattened();
         for p in 0..n.div_ceil(PANEL) {
-            let panel = &self.data[p * m * PANEL..(p + 1) * m * PANEL];
+            let panel = self.panel(p);
             let base = &base[p * PANEL * 3..(p + 1) * PANEL * 3];
             let mut f = 0;
             while f + FRAMES <= count {
@@ -115,7 +72,7 @@ impl Panels {
         f0: usize,
         p: usize,
     ) {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.n(), self.m());
         debug_assert!(panel.len() == m * PANEL && d.len() >= F * m * 3);
         debug_assert!(base.len() == PANEL * 3 && out.len() >= f0 + F);
         // acc[3 f + c][g]: coordinate c of frame f for rows 8 g .. 8 g + 8 of the panel.

@@ -204,6 +204,9 @@ pub struct BenchResult {
     pub peak_memory_mib: f64,
     /// rayon threads.
     pub threads: usize,
+    /// The dense kernel family that ran (`scalar`, `avx2`, `avx512`: `FACEBAKE_SIMD`,
+    /// src/solve/simd.rs).
+    pub kernel: &'static str,
     pub machine: Machine,
     pub out: Option<String>,
     /// The Python peer on the same case, when `--peer` was given.
@@ -389,6 +392,7 @@ impl BenchResult {
             format!("{:.1} MiB", self.peak_memory_mib),
         );
         o.line("threads", self.threads.to_string());
+        o.line("kernel family", self.kernel.to_string());
         o.line(
             "machine",
             format!(
@@ -692,6 +696,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
         whole_run,
         peak_memory_mib,
         threads: rayon::current_num_threads(),
+        kernel: crate::solve::simd::family().name(),
         machine: machine(),
         out: opts.out.as_ref().map(|p| p.display().to_string()),
         peer,
