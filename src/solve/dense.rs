@@ -36,14 +36,14 @@ macro_rules! dispatch {
                 #[target_feature(enable = "avx512f,avx2,fma")]
                 fn run<F: FnOnce() -> R, R>(f: F) -> R { f() }
                 // SAFETY: the family is in force only where the CPU has it.
-                unsafe { run(|| $body::<16, 8>($($arg),*)) }
+                unsafe { run(#[inline(always)] || $body::<16, 8>($($arg),*)) }
             }
             #[cfg(target_arch = "x86_64")]
             $crate::solve::simd::Family::Avx2 => {
                 #[target_feature(enable = "avx2,fma")]
                 fn run<F: FnOnce() -> R, R>(f: F) -> R { f() }
                 // SAFETY: as above.
-                unsafe { run(|| $body::<8, 6>($($arg),*)) }
+                unsafe { run(#[inline(always)] || $body::<8, 6>($($arg),*)) }
             }
             _ => $body::<4, 4>($($arg),*),
         }
@@ -129,6 +129,34 @@ fn gemm_body<const MR: usize, const NR: usize>(
     ldc: usize,
     a: Cols<'_>,
     b: Cols<'_>,
+    dims: (usize, usize, usize),
+    lower: Option<isize>,
+) {
+    gemm_order::<MR, NR, false, false>(c, ldc, a, b, dims, lower);
+}
+
+/// Element (j, p) of the right operand: at `j + p·ld`, or at `p + j·ld` with `BT`.
+#[inline(always)]
+fn right<const BT: bool>(b: Cols<'_>, j: usize, p: usize) -> f64 {
+    if BT {
+        b.data[p + j * b.ld]
+    } else {
+        b.data[j + p * b.ld]
+    }
+}
+
+/// `C[i, j] -= Σ_p A[i, p] · B[j, p]` on one thread, B's element (j, p) at `j + p·ld`
+/// (or at `p + j·ld` with `BT`), p ascending (descending with `REV`), `lower` as in
+/// [`gemm_body`]. Each element is `fma(A[i,p], −B[j,p], acc)` from its old value in that
+/// order of p, whichever path (register tile, partial tile, element by element) takes
+/// it: the tile shape `MR × NR` changes no bit. For the supernodal solves
+/// ([`crate::solve::tree_solve`]), which call it inside their own family's dispatch.
+#[inline(always)]
+pub(crate) fn gemm_order<const MR: usize, const NR: usize, const BT: bool, const REV: bool>(
+    c: &mut [f64],
+    ldc: usize,
+    a: Cols<'_>,
+    b: Cols<'_>,
     (m, n, k): (usize, usize, usize),
     lower: Option<isize>,
 ) {
@@ -142,15 +170,32 @@ fn gemm_body<const MR: usize, const NR: usize>(
             let all = keep(i0, j0 + nr - 1);
             let none = !keep(i0 + mr - 1, j0);
             if none {
-            } else if all && mr == MR && nr == NR {
-                tile::<MR, NR>(c, ldc, a, b, i0, j0, k);
+            } else if all && nr == NR {
+                tile::<MR, NR, BT, REV>(c, ldc, a, b, i0, j0, k, mr);
+            } else if all {
+                // A narrower tile, not one column at a time: its columns are independent
+                // chains of fused multiply-adds, which is what hides their latency.
+                macro_rules! narrow {
+                    ($($w:literal)*) => {
+                        match nr {
+                            $($w => tile::<MR, $w, BT, REV>(c, ldc, a, b, i0, j0, k, mr),)*
+                            _ => {
+                                for j in j0..j0 + nr {
+                                    tile::<MR, 1, BT, REV>(c, ldc, a, b, i0, j, k, mr);
+                                }
+                            }
+                        }
+                    };
+                }
+                narrow!(1 2 3 4 5 6 7);
             } else {
                 for j in j0..j0 + nr {
                     for i in i0..i0 + mr {
                         if keep(i, j) {
                             let mut acc = c[i + j * ldc];
-                            for p in 0..k {
-                                acc = a.data[i + p * a.ld].mul_add(-b.data[j + p * b.ld], acc);
+                            for q in 0..k {
+                                let p = if REV { k - 1 - q } else { q };
+                                acc = a.data[i + p * a.ld].mul_add(-right::<BT>(b, j, p), acc);
                             }
                             c[i + j * ldc] = acc;
                         }
@@ -163,10 +208,12 @@ fn gemm_body<const MR: usize, const NR: usize>(
     }
 }
 
-/// One MR × NR register tile of [`gemm_body`]: the same operations per element as its
+/// One register tile of [`gemm_order`], its first `mr <= MR` rows kept (the other lanes
+/// compute on zeros and are dropped): the same operations per element as the
 /// element-wise path, the rows of a column in SIMD lanes.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn tile<const MR: usize, const NR: usize>(
+fn tile<const MR: usize, const NR: usize, const BT: bool, const REV: bool>(
     c: &mut [f64],
     ldc: usize,
     a: Cols<'_>,
@@ -174,14 +221,37 @@ fn tile<const MR: usize, const NR: usize>(
     i0: usize,
     j0: usize,
     k: usize,
+    mr: usize,
 ) {
     let mut acc = [[0.0f64; MR]; NR];
     for (j, col) in acc.iter_mut().enumerate() {
-        col.copy_from_slice(&c[i0 + (j0 + j) * ldc..][..MR]);
+        let src = &c[i0 + (j0 + j) * ldc..];
+        if mr == MR {
+            col.copy_from_slice(&src[..MR]);
+        } else {
+            for (v, &x) in col.iter_mut().zip(&src[..mr]) {
+                *v = x;
+            }
+        }
     }
-    for p in 0..k {
-        let ap: &[f64; MR] = a.data[i0 + p * a.ld..][..MR].try_into().unwrap();
-        let bp: &[f64; NR] = b.data[j0 + p * b.ld..][..NR].try_into().unwrap();
+    for q in 0..k {
+        let p = if REV { k - 1 - q } else { q };
+        let mut ap = [0.0f64; MR];
+        if mr == MR {
+            ap.copy_from_slice(&a.data[i0 + p * a.ld..][..MR]);
+        } else {
+            for (r, v) in ap.iter_mut().enumerate().take(mr) {
+                *v = a.data[i0 + r + p * a.ld];
+            }
+        }
+        let mut bp = [0.0f64; NR];
+        if BT {
+            for (j, v) in bp.iter_mut().enumerate() {
+                *v = b.data[p + (j0 + j) * b.ld];
+            }
+        } else {
+            bp.copy_from_slice(&b.data[j0 + p * b.ld..][..NR]);
+        }
         for j in 0..NR {
             let nb = -bp[j];
             for r in 0..MR {
@@ -190,7 +260,14 @@ fn tile<const MR: usize, const NR: usize>(
         }
     }
     for (j, col) in acc.iter().enumerate() {
-        c[i0 + (j0 + j) * ldc..][..MR].copy_from_slice(col);
+        let dst = &mut c[i0 + (j0 + j) * ldc..];
+        if mr == MR {
+            dst[..MR].copy_from_slice(col);
+        } else {
+            for (v, &x) in dst[..mr].iter_mut().zip(col) {
+                *v = x;
+            }
+        }
     }
 }
 

@@ -621,6 +621,42 @@ mod tests {
     }
 
     #[test]
+    fn the_blocked_solves_give_the_bits_of_the_element_wise_order() {
+        let a = grid(57, 43, 0.5);
+        let symbolic = analyse(&a);
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+            unreachable!()
+        };
+        let begin = supernodal.supernode_begin();
+        let widest = (0..supernodal.n_supernodes())
+            .map(|s| begin.get(s + 1).copied().unwrap_or(supernodal.nrows()) - begin[s])
+            .max()
+            .unwrap();
+        assert!(widest > 2 * 32, "a supernode of several chunks: {widest}");
+        let values = ours(&symbolic, &a, Split::DEFAULT, 1).unwrap();
+        let perm = symbolic.perm().unwrap().arrays().0;
+        let n = a.nrows();
+        for k in [1, 3, 5, 9, 21] {
+            let b = Mat::<f64>::from_fn(n, k, |i, c| ((i * 31 + c * 7) as f64 * 0.37).sin());
+            let mut want = b.clone();
+            crate::solve::tree_solve::reference(supernodal, perm, &values, want.as_mut());
+            for f in Family::supported() {
+                let mut got = b.clone();
+                crate::solve::tree_solve::solve_in_place_with(
+                    f,
+                    supernodal,
+                    perm,
+                    &values,
+                    got.as_mut(),
+                );
+                let same =
+                    (0..n).all(|i| (0..k).all(|c| got[(i, c)].to_bits() == want[(i, c)].to_bits()));
+                assert!(same, "{f:?} with {k} right-hand sides");
+            }
+        }
+    }
+
+    #[test]
     fn a_matrix_that_is_not_positive_definite_is_an_error() {
         let a = grid(30, 20, -40.0);
         let symbolic = analyse(&a);
