@@ -33,6 +33,7 @@ fn setup(rbf_prior: f64) -> LaplacianSetup {
         far_pull: 0.0,
         far_pull_beyond: 1.0,
         incompressible: 0.0,
+        fast_math: false,
     }
 }
 

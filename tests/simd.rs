@@ -99,3 +99,34 @@ fn a_family_the_cpu_lacks_or_an_unknown_one_is_an_error() {
         assert!(err.contains("FACEBAKE_SIMD"), "{ask}: {err}");
     }
 }
+
+/// `solve.fast_math: true` bakes (on faer's kernels) and says so in the lock; a default
+/// bake's lock does not mention it.
+#[test]
+fn fast_math_is_written_in_the_lock_and_off_by_default() {
+    let dir = temp_dir("simd-fast-math");
+    let lock_of = |out: &Path| -> String {
+        let files = std::fs::read_dir(out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.to_string_lossy().ends_with(".lock"))
+            .collect::<Vec<_>>();
+        assert_eq!(files.len(), 1, "{files:?}");
+        std::fs::read_to_string(&files[0]).unwrap()
+    };
+    let fixed = dir.join("fixed");
+    std::fs::create_dir_all(&fixed).unwrap();
+    bake_as(&demo_recipe(&fixed, &[]), &fixed.join("out"), "native");
+    assert!(!lock_of(&fixed.join("out")).contains("fast_math"));
+    let fast = dir.join("fast");
+    std::fs::create_dir_all(&fast).unwrap();
+    let recipe = demo_recipe(
+        &fast,
+        &[(
+            "  method: laplacian",
+            "  fast_math: true\n  method: laplacian",
+        )],
+    );
+    bake_as(&recipe, &fast.join("out"), "native");
+    assert!(lock_of(&fast.join("out")).contains("\"fast_math\": true"));
+}

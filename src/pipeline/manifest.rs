@@ -41,6 +41,10 @@ pub struct Lock {
     pub inputs: Vec<FileHash>,
     /// The files written (the .gltf's .bin included), relative to the lock's folder.
     pub outputs: Vec<FileHash>,
+    /// `solve.fast_math`: the outputs came from faer's kernels and their bytes depend on
+    /// the CPU (not written when false: the bytes are the same on every CPU).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub fast_math: bool,
 }
 
 /// Why a character is not up to date.
@@ -172,6 +176,7 @@ pub fn lock_for(plan: &Plan, before: &InputHashes, outputs: &[(&Path, String)]) 
                 sha256: sha256.clone(),
             })
             .collect(),
+        fast_math: plan.solve.fast_math,
     }
 }
 

@@ -30,6 +30,8 @@ pub struct ResponseBasis {
     mat: Mat<f64>,
     /// B repacked for the per-frame kernels, built on first use.
     panels: std::sync::OnceLock<panels::Panels>,
+    /// faer's product (`solve.fast_math`), whose order depends on the CPU.
+    fast_math: bool,
 }
 
 impl ResponseBasis {
@@ -43,7 +45,14 @@ impl ResponseBasis {
         Self {
             mat,
             panels: std::sync::OnceLock::new(),
+            fast_math: false,
         }
+    }
+
+    /// faer's product for every call from now on (`solve.fast_math`: the bytes then
+    /// depend on the CPU), or the fixed-order kernels (the default).
+    pub fn set_fast_math(&mut self, on: bool) {
+        self.fast_math = on;
     }
 
     /// Number of vertices (#V).
@@ -127,7 +136,7 @@ impl ResponseBasis {
     /// `out[f] = base + B d_f` into one n × 3 slice per frame (shapes checked by the
     /// callers): the fixed-order kernel, or faer's matmul when `faer` is true.
     fn product(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [&mut [f64]], faer: bool) {
-        self.product_with(frames, base, out, (!faer).then(family));
+        self.product_with(frames, base, out, (!faer && !self.fast_math).then(family));
     }
 
     /// [`Self::product`] with the given kernel family (`None`: faer).
@@ -330,6 +339,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn fast_math_runs_faers_product() {
+        let (n, frames) = (32 * 2 + 5, FRAMES_PER_CHUNK + 3);
+        let (mut b, d, base) = case(n, frames);
+        let mut want = vec![0.0; frames * n * 3];
+        b.apply_frames_into_faer(&d, Some(&base), &mut want);
+        b.set_fast_math(true);
+        let mut got = vec![0.0; frames * n * 3];
+        b.apply_frames_into(&d, Some(&base), &mut got);
+        assert!(
+            got.iter()
+                .zip(&want)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        );
     }
 
     #[test]

@@ -56,6 +56,9 @@ pub struct LaplacianSetup {
     /// ν of the incompressible skin where no marker reaches (0: none), see
     /// [`crate::solve::incompressible`]; applied by `Deformer::refine_incompressible`.
     pub incompressible: f64,
+    /// faer's kernels for the solves and the per-frame product (`solve.fast_math`): the
+    /// bytes then depend on the CPU.
+    pub fast_math: bool,
 }
 
 /// A factored deformer and its response basis.
@@ -280,11 +283,13 @@ pub fn build(
             setup.incompressible * scale,
         ));
     }
-    let basis = deformer.response_basis_with_prior(prior.map(|field| Prior {
+    deformer.set_fast_math(setup.fast_math);
+    let mut basis = deformer.response_basis_with_prior(prior.map(|field| Prior {
         field,
         lambda,
         held: &held,
     }));
+    basis.set_fast_math(setup.fast_math);
     Ok(Built {
         deformer,
         basis,

@@ -270,6 +270,12 @@ impl Deformer {
         out
     }
 
+    /// faer's kernels for every solve from now on (`solve.fast_math`: faster, but the
+    /// bytes depend on the CPU), or facebake's fixed-order ones (the default).
+    pub fn set_fast_math(&mut self, on: bool) {
+        self.llt.fast_math = on;
+    }
+
     /// One frame by forward/backward substitution: `d[k]` is constraint k's displacement.
     /// Returns the displacement of every welded vertex (zero where held at rest).
     pub fn solve_frame(&self, d: &[V3]) -> Vec<V3> {
@@ -807,6 +813,8 @@ struct Factor {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     ordering: Ordering,
+    /// Solve with faer's kernels (`solve.fast_math`), whose order depends on the CPU.
+    fast_math: bool,
 }
 
 impl Factor {
@@ -830,11 +838,28 @@ impl Factor {
             symbolic,
             values,
             ordering,
+            fast_math: false,
         })
     }
 
     /// Overwrites `rhs` with `A⁻¹ rhs`.
     fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        if self.fast_math {
+            use faer::dyn_stack::{MemBuffer, MemStack};
+            let k = rhs.ncols();
+            let mut stack = MemBuffer::new(
+                self.symbolic
+                    .solve_in_place_scratch::<f64>(k, faer::Par::Seq),
+            );
+            faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values)
+                .solve_in_place_with_conj(
+                    faer::Conj::No,
+                    rhs,
+                    faer::Par::Seq,
+                    MemStack::new(&mut stack),
+                );
+            return;
+        }
         let (SymbolicCholeskyRaw::Supernodal(supernodal), Some(perm)) =
             (self.symbolic.raw(), self.symbolic.perm())
         else {

@@ -56,6 +56,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                 far_pull: plan.solve.far_pull,
                 far_pull_beyond: plan.solve.far_pull_beyond,
                 incompressible: plan.solve.incompressible,
+                fast_math: plan.solve.fast_math,
             };
             let stencils: Vec<Vec<(u32, f64)>> =
                 features.iter().map(|f| f.stencil.clone()).collect();

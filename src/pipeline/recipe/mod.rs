@@ -356,6 +356,12 @@ pub struct SolveSpec {
     /// in `keyshapes` and `frames`, off in `basis` (where it cannot apply).
     #[serde(default)]
     pub jaw_bulge: Option<f64>,
+    /// faer's dense kernels for the Laplacian solve's triangular solves and the per-frame
+    /// product instead of facebake's fixed-order ones: faster where the fixed order costs
+    /// more than 10% (docs/performance.md), but the bytes depend on the CPU. Never the
+    /// default; written in the lock.
+    #[serde(default)]
+    pub fast_math: bool,
 }
 
 /// Default ν of the incompressible skin in `targets: keyshapes`: 0.01, from the ICT eval's
@@ -473,6 +479,7 @@ impl Default for SolveSpec {
             far_pull_beyond: default_far_pull_beyond(),
             incompressible: None,
             jaw_bulge: None,
+            fast_math: false,
         }
     }
 }

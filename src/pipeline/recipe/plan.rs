@@ -136,6 +136,9 @@ pub struct SolvePlan {
     pub jaw_bulge: f64,
     /// Whether `solve.jaw_bulge` is set in the recipe (else the output mode's default).
     pub jaw_bulge_set: bool,
+    /// faer's CPU-dependent kernels for the solves and the per-frame product
+    /// (`solve.fast_math`).
+    pub fast_math: bool,
 }
 
 /// The `output:` settings, resolved: lengths in metres (the recipe gives them in mm).
@@ -272,6 +275,7 @@ fn solve_plan(s: &SolveSpec, targets: TargetsMode) -> SolvePlan {
         incompressible_set: s.incompressible.is_some(),
         jaw_bulge: s.jaw_bulge_for(targets),
         jaw_bulge_set: s.jaw_bulge.is_some(),
+        fast_math: s.fast_math,
     }
 }
 

@@ -247,6 +247,7 @@ fn basis(m: &MethodPlan, t: &Target, markers: &[FeaturePoint]) -> Result<MethodS
         far_pull: m.far_pull,
         far_pull_beyond: m.far_pull_beyond,
         incompressible: m.incompressible,
+        fast_math: false,
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
     let lip: Vec<bool> = markers
