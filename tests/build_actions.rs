@@ -432,13 +432,9 @@ fn a_gltf_targets_percent_escaped_buffer_is_listed_as_the_file_it_names_and_bake
         facebake::tools::fixtures::HEAD_NV,
     );
     facebake::export::write::write_gltf(&mesh, &doc).unwrap();
+    // The writer escapes the buffer's name as a URI.
     let text = std::fs::read_to_string(&mesh).unwrap();
-    assert!(text.contains("\"demo head.bin\""), "{text}");
-    std::fs::write(
-        &mesh,
-        text.replace("\"demo head.bin\"", "\"demo%20head.bin\""),
-    )
-    .unwrap();
+    assert!(text.contains("\"demo%20head.bin\""), "{text}");
     let recipe = dir.join("recipes/two.yaml");
     let text = std::fs::read_to_string(&recipe).unwrap();
     std::fs::write(
