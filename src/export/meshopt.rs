@@ -911,12 +911,13 @@ fn weights_stored(
     filter: Option<&'static str>,
 ) -> Stored {
     let per_key = (count / keys.max(1)) * size;
+    // The fewest whole keys making a multiple of 4 bytes; a filter works per key.
     let whole_keys = per_key * 4 / gcd(per_key.max(1), 4);
-    let stride = if !count.is_multiple_of(keys.max(1)) || per_key == 0 {
-        4
-    } else if per_key.is_multiple_of(4) && per_key <= 256 {
-        per_key
-    } else if filter.is_none() && whole_keys <= 256 {
+    let stride = if count.is_multiple_of(keys.max(1))
+        && per_key > 0
+        && whole_keys <= 256
+        && (filter.is_none() || whole_keys == per_key)
+    {
         whole_keys
     } else {
         4
