@@ -207,13 +207,20 @@ fn keyshapes(
         .collect();
     let mut tracks = Vec::new();
     if plan.output.animations {
+        // A template's shape is a target, not a performance: it has no animation.
+        let animated = |c: &PreparedClip| plan.clips[c.index].template.is_none();
         // Clips are independent (each fit runs sequentially over its own frames,
         // warm-started): in parallel, in clip order, the same bytes.
         let fitted: Vec<(Vec<f64>, Vec<f64>)> = clips
             .par_iter()
+            .filter(|c| animated(c))
             .map(|c| morph::fit_weights(gram, &keys, &c.disp, vertex_count))
             .collect();
-        for (c, (w, rms)) in clips.iter_mut().zip(fitted) {
+        for (c, (w, rms)) in clips
+            .iter_mut()
+            .filter(|c| animated(c))
+            .zip(fitted)
+        {
             c.report.fit_rms_mm_max = Some(rms.iter().copied().fold(0.0, f64::max) * 1e3);
             let scale: Vec<f64> = targets
                 .iter()

@@ -10,6 +10,7 @@ mod finish;
 mod prepare;
 mod read;
 mod solver;
+mod template;
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -144,6 +144,20 @@ pub(super) fn load_target(plan: &Plan, ch: &CharacterPlan) -> Result<Target> {
         ..Default::default()
     };
 
+    let mut sets_told = BTreeSet::new();
+    for &ci in &ch.clips {
+        let cp = &plan.clips[ci];
+        if let Some(tc) = &cp.template
+            && sets_told.insert(&cp.set)
+        {
+            for w in &tc.template.warnings {
+                report
+                    .warnings
+                    .push(format!("expression set `{}`: {w}", cp.set));
+            }
+        }
+    }
+
     // Marker map on the target, in solve space (scene points brought into it).
     let scene_to_solve = asset
         .solve_to_scene
@@ -235,6 +249,17 @@ pub(super) fn clean_clips(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) ->
             let cp = &plan.clips[ci];
             let key = file_key(cp);
             let source = &files[&key];
+            if let Some(tc) = &cp.template {
+                // Told once per set, with its first target.
+                let first = ch
+                    .clips
+                    .iter()
+                    .find(|&&cj| plan.clips[cj].set_key == cp.set_key)
+                    == Some(&ci);
+                if let Some(e) = template_points_differ(ch, tc, &source.names) {
+                    return Err(if first { vec![e] } else { Vec::new() });
+                }
+            }
             let mapped: Vec<&String> = ch
                 .markers
                 .iter()
@@ -280,6 +305,45 @@ pub(super) fn clean_clips(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) ->
             clean::clean(source, &opts).map_err(|e| vec![clean_error(cp, e)])
         })
         .collect()
+}
+
+/// The error when the points of a template and a character's map are not the same names:
+/// a template point the character lacks would drop that part of every shape's motion.
+fn template_points_differ(
+    ch: &CharacterPlan,
+    tc: &crate::pipeline::recipe::template::TemplateClip,
+    template_points: &[String],
+) -> Option<Error> {
+    let mapped: BTreeSet<&str> = ch.markers.iter().map(|(n, _)| n.as_str()).collect();
+    let points: BTreeSet<&str> = template_points.iter().map(String::as_str).collect();
+    let lacks: Vec<&str> = points.difference(&mapped).copied().collect();
+    let extra: Vec<&str> = mapped.difference(&points).copied().collect();
+    if lacks.is_empty() && extra.is_empty() {
+        return None;
+    }
+    let mut parts = Vec::new();
+    if !lacks.is_empty() {
+        parts.push(format!(
+            "the map {} lacks the template's {}",
+            ch.markers_from.display(),
+            lacks.join(", ")
+        ));
+    }
+    if !extra.is_empty() {
+        parts.push(format!(
+            "the template's map {} lacks {}",
+            tc.template.markers_from.display(),
+            extra.join(", ")
+        ));
+    }
+    Some(Error::Marker {
+        character: ch.name.clone(),
+        marker: lacks.first().or(extra.first()).unwrap_or(&"").to_string(),
+        message: format!(
+            "a template set needs the same points on the template and the character: {}",
+            parts.join("; ")
+        ),
+    })
 }
 
 /// The errors for `mapped` and `stable` markers that the file of clip `cp` (whose markers

@@ -62,10 +62,44 @@ pub(super) fn read_clip_files(
     let mut read = ReadHashes::new();
     let mut failed = BTreeSet::new();
     let mut problems = Vec::new();
+    let mut templates = super::template::Templates::new();
+    let mut failed_templates = BTreeSet::new();
     for &ci in clips {
         let c = &plan.clips[ci];
         let key = file_key(c);
         if files.contains_key(&key) || failed.contains(&key) {
+            continue;
+        }
+        if let Some(tc) = &c.template {
+            let neutral = &tc.template.neutral;
+            if failed_templates.contains(neutral) {
+                // Its neutral's problem is told once, with the first of its targets.
+                problems.push((key.clone(), None));
+                failed.insert(key);
+                continue;
+            }
+            if !templates.contains_key(neutral) {
+                match super::template::load(&tc.template, &mut read) {
+                    Ok(l) => {
+                        templates.insert(neutral.clone(), l);
+                    }
+                    Err(e) => {
+                        problems.push((key.clone(), Some(e)));
+                        failed.insert(key);
+                        failed_templates.insert(neutral.clone());
+                        continue;
+                    }
+                }
+            }
+            match super::template::sample(tc, &templates[neutral], &mut read) {
+                Ok(clip) => {
+                    files.insert(key, clip);
+                }
+                Err(e) => {
+                    problems.push((key.clone(), Some(e)));
+                    failed.insert(key);
+                }
+            }
             continue;
         }
         match mocap::load_with(&c.file, &c.load) {
@@ -83,7 +117,11 @@ pub(super) fn read_clip_files(
 }
 
 pub(super) fn file_key(c: &crate::pipeline::recipe::plan::ClipPlan) -> (PathBuf, String) {
-    (c.file.clone(), format!("{:?}", c.load))
+    match &c.template {
+        // One clip per target: the same file can be a half of two targets' sums.
+        Some(t) => (c.file.clone(), format!("template {:?}", t.shapes)),
+        None => (c.file.clone(), format!("{:?}", c.load)),
+    }
 }
 
 pub(super) fn display(p: &Path) -> String {

@@ -7,6 +7,7 @@
 pub mod plan;
 pub mod points;
 pub mod schema;
+pub mod template;
 
 pub use crate::clean::UpAxis;
 pub use crate::export::{Compress, Format};
@@ -198,6 +199,69 @@ pub struct ExpressionSetSpec {
     /// this clip (by name), instead of `neutral_frame`.
     #[serde(default)]
     pub neutral_clip: Option<String>,
+    /// A template face instead of a capture: each of its shapes becomes a clip (one morph
+    /// target), its motion sampled at the template's points. Not with `file` or `clips`.
+    #[serde(default)]
+    pub template: Option<TemplateSpec>,
+}
+
+/// A template face: a neutral mesh, its shapes on the same topology, and its point map.
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TemplateSpec {
+    /// The neutral mesh (.obj), relative to the recipe.
+    pub neutral: PathBuf,
+    /// Folder of `<shape>.obj` files on the neutral's topology (same `v` lines), relative to
+    /// the recipe; every OBJ in it but the neutral is a shape. Default: the neutral's folder.
+    #[serde(default)]
+    pub shapes: Option<PathBuf>,
+    /// Units of the template's coordinates (default m): `mm`, `cm`, `m`, or metres per unit.
+    #[serde(default)]
+    pub units: Option<MeshUnits>,
+    /// The template's marker/point map inline (the same names as the characters' maps).
+    #[serde(default)]
+    pub markers: Option<BTreeMap<String, MarkerSpec>>,
+    /// The template's map in its own YAML file (`markers:` mapping), relative to the recipe.
+    #[serde(default)]
+    pub marker_file: Option<PathBuf>,
+    /// The shapes to take (names as the template has them, or in any ARKit convention);
+    /// default all.
+    #[serde(default)]
+    pub include: Option<Vec<String>>,
+    /// How the targets are named: as the template names them (default), or in an ARKit
+    /// convention.
+    #[serde(default)]
+    pub naming: Option<Naming>,
+    /// Write an empty target for every ARKit shape the template lacks (needs an ARKit
+    /// `naming`); default false (each is a warning).
+    #[serde(default)]
+    pub complete: bool,
+}
+
+/// Target naming of a template set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Naming {
+    /// As the template's files are named.
+    Template,
+    /// ARKit's: `eyeBlinkLeft`.
+    Arkit,
+    /// Live Link Face's: `EyeBlinkLeft`.
+    Livelink,
+    /// Side suffixes: `eyeBlink_L`.
+    Suffix,
+}
+
+impl Naming {
+    pub fn convention(self) -> crate::core::arkit::Convention {
+        use crate::core::arkit::Convention;
+        match self {
+            Naming::Template => Convention::Template,
+            Naming::Arkit => Convention::Arkit,
+            Naming::Livelink => Convention::LiveLink,
+            Naming::Suffix => Convention::Suffix,
+        }
+    }
 }
 
 /// One named clip (one expression).

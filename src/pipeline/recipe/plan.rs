@@ -94,6 +94,9 @@ pub struct ClipPlan {
     pub key: String,
     /// Recipe key of its expression set, e.g. `expressions[0]`.
     pub set_key: String,
+    /// For a template set's target: the template and its shapes (then `file` is the first
+    /// shape, or the neutral for an empty target).
+    pub template: Option<super::template::TemplateClip>,
 }
 
 /// The `solve:` settings, defaults applied (each term is described on `SolveSpec`).
@@ -208,10 +211,10 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
     }
     let s = &recipe.solve;
     r.check_solve(s)?;
-    let (clips, set_clips) = r.clips(&recipe)?;
+    let mut read_hashes = BTreeMap::new();
+    let (clips, set_clips) = r.clips(&recipe, &mut read_hashes)?;
     let mut characters = Vec::new();
     let mut seen_names = Vec::new();
-    let mut read_hashes = BTreeMap::new();
     for (i, c) in recipe.characters.iter().enumerate() {
         characters.push(r.character(
             i,
@@ -361,7 +364,11 @@ impl Resolver<'_> {
     }
 
     /// Every clip, set by set, and the indices of each set's clips by set name.
-    fn clips(&self, recipe: &Recipe) -> Result<(Vec<ClipPlan>, SetClips)> {
+    fn clips(
+        &self,
+        recipe: &Recipe,
+        read_hashes: &mut BTreeMap<PathBuf, String>,
+    ) -> Result<(Vec<ClipPlan>, SetClips)> {
         let mut clips = Vec::new();
         let mut set_clips: SetClips = BTreeMap::new();
         for (si, set) in recipe.expressions.iter().enumerate() {
@@ -372,10 +379,70 @@ impl Resolver<'_> {
                     format!("expression set `{}` is defined twice", set.name),
                 ));
             }
-            let ids = self.set_clips(&skey, set, recipe.output.head_motion, &mut clips)?;
+            let ids = match &set.template {
+                Some(t) => self.template_clips(&skey, set, t, recipe, read_hashes, &mut clips)?,
+                None => self.set_clips(&skey, set, recipe.output.head_motion, &mut clips)?,
+            };
             set_clips.insert(set.name.clone(), ids);
         }
         Ok((clips, set_clips))
+    }
+
+    /// Resolves a template set (recipe key `skey`): one clip per target, of two frames
+    /// (the neutral and the shape, in metres), its apex the shape.
+    fn template_clips(
+        &self,
+        skey: &str,
+        set: &ExpressionSetSpec,
+        t: &super::TemplateSpec,
+        recipe: &Recipe,
+        read_hashes: &mut BTreeMap<PathBuf, String>,
+        clips: &mut Vec<ClipPlan>,
+    ) -> Result<Vec<usize>> {
+        if recipe.output.targets != TargetsMode::Keyshapes {
+            return Err(self.key_err(
+                "output.targets".into(),
+                format!(
+                    "`{}` needs captures; a template set ({skey}) gives one keyshape per shape: use `targets: keyshapes`",
+                    recipe.output.targets.as_str()
+                ),
+            ));
+        }
+        if recipe.output.head_motion {
+            return Err(self.key_err(
+                "output.head_motion".into(),
+                format!("a template set ({skey}) has no head motion to write"),
+            ));
+        }
+        let targets =
+            super::template::resolve(self.recipe_path, &self.dir, skey, set, t, read_hashes)?;
+        let mut ids = Vec::new();
+        for target in targets {
+            ids.push(clips.len());
+            clips.push(ClipPlan {
+                set: set.name.clone(),
+                name: target.name,
+                file: target
+                    .clip
+                    .shapes
+                    .first()
+                    .unwrap_or(&target.clip.template.neutral)
+                    .clone(),
+                frames: None,
+                neutral: NeutralSpec::Frame(0),
+                apex: ApexSpec::Frame(1),
+                gaps: GapOptions::default(),
+                smoothing: None,
+                load: LoadOptions::default(),
+                stable_markers: Vec::new(),
+                units: Some(Units::M),
+                up_axis: UpAxis::Y,
+                key: format!("{skey}.template"),
+                set_key: skey.to_string(),
+                template: Some(target.clip),
+            });
+        }
+        Ok(ids)
     }
 
     /// Resolves the clips of one expression set (recipe key `skey`) onto `clips`, and
@@ -462,6 +529,7 @@ impl Resolver<'_> {
                 up_axis: set.up_axis.unwrap_or(UpAxis::Y),
                 key: ckey,
                 set_key: skey.to_string(),
+                template: None,
             });
         }
         Ok(ids)
@@ -806,9 +874,19 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
         files.push(ch.markers_from.clone());
     }
     for &ci in &ch.clips {
-        let f = &plan.clips[ci].file;
-        if !files.contains(f) {
-            files.push(f.clone());
+        let c = &plan.clips[ci];
+        let mut read = vec![c.file.clone()];
+        if let Some(t) = &c.template {
+            read.push(t.template.neutral.clone());
+            read.extend(t.shapes.iter().cloned());
+            if t.template.markers_from != plan.recipe_path {
+                read.push(t.template.markers_from.clone());
+            }
+        }
+        for f in read {
+            if !files.contains(&f) {
+                files.push(f);
+            }
         }
     }
     files

@@ -1,0 +1,129 @@
+//! A template set's shapes sampled at the template's points: each target becomes a
+//! two-frame marker clip (the neutral, then the shape; metres, the template's axes), so it
+//! is aligned, retargeted and solved as a capture's clip is.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::core::error::{Error, Result};
+use crate::core::geom::{self, V3};
+use crate::core::read;
+use crate::io::mesh::{gltf_load, obj};
+use crate::io::mocap::{MarkerClip, Units};
+use crate::pipeline::recipe::template::{TemplateClip, TemplatePlan};
+use crate::retarget::{self, FeaturePoint};
+
+/// A template's neutral, loaded once for all its shapes.
+pub(super) struct Loaded {
+    /// The neutral's welded vertex of each `v` line.
+    vertex_to_weld: Vec<u32>,
+    welded: usize,
+    points: Vec<FeaturePoint>,
+}
+
+/// Templates loaded, by neutral file.
+pub(super) type Templates = BTreeMap<PathBuf, Loaded>;
+
+/// Loads the neutral of `t` and places its points on it; `hashes` gets the files read.
+pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> Result<Loaded> {
+    let asset = gltf_load::load(&t.neutral, &gltf_load::MeshSelect::default(), t.units_to_m)?;
+    hashes
+        .entry(t.neutral.clone())
+        .or_insert_with(|| hash_file(&t.neutral));
+    let points = retarget::resolve_markers(&asset.mesh, &t.markers).map_err(|bad| {
+        Error::from_many(
+            bad.into_iter()
+                .map(|(marker, message)| Error::Mesh {
+                    path: t.neutral.clone(),
+                    line: None,
+                    message: format!(
+                        "template point `{marker}`: {message} (map in {})",
+                        t.markers_from.display()
+                    ),
+                })
+                .collect(),
+        )
+    })?;
+    Ok(Loaded {
+        vertex_to_weld: asset.mesh.vertex_to_weld.clone(),
+        welded: asset.mesh.vertex_count(),
+        points,
+    })
+}
+
+fn hash_file(path: &Path) -> String {
+    read::read(path, read::MESH)
+        .map(|b| crate::core::hash::hash_bytes(&b))
+        .unwrap_or_default()
+}
+
+/// The clip of one target: its points at rest and with every shape's motion added.
+pub(super) fn sample(
+    clip: &TemplateClip,
+    loaded: &Loaded,
+    hashes: &mut BTreeMap<PathBuf, String>,
+) -> Result<MarkerClip> {
+    let t = &clip.template;
+    let rest: Vec<V3> = loaded.points.iter().map(|p| p.position).collect();
+    let mut moved = rest.clone();
+    for path in &clip.shapes {
+        let welded = shape_positions(path, t, loaded, hashes)?;
+        for (m, p) in moved.iter_mut().zip(&loaded.points) {
+            let at: V3 = p.stencil.iter().fold([0.0; 3], |acc, &(v, c)| {
+                geom::add(acc, geom::scale(welded[v as usize], c))
+            });
+            *m = geom::add(*m, geom::sub(at, p.position));
+        }
+    }
+    let mut positions = rest;
+    positions.extend(moved);
+    Ok(MarkerClip {
+        names: loaded.points.iter().map(|p| p.marker.clone()).collect(),
+        rate_hz: 1.0,
+        units: Some(Units::M),
+        present: vec![true; positions.len()],
+        positions,
+        warnings: Vec::new(),
+    })
+}
+
+/// A shape's positions per welded vertex of the neutral, metres.
+fn shape_positions(
+    path: &Path,
+    t: &TemplatePlan,
+    loaded: &Loaded,
+    hashes: &mut BTreeMap<PathBuf, String>,
+) -> Result<Vec<V3>> {
+    let bytes = read::read(path, read::MESH).map_err(|e| Error::io(path, e))?;
+    hashes
+        .entry(path.to_path_buf())
+        .or_insert_with(|| crate::core::hash::hash_bytes(&bytes));
+    let data = obj::parse(&String::from_utf8_lossy(&bytes)).map_err(|e| Error::Mesh {
+        path: path.to_path_buf(),
+        line: Some(e.line),
+        message: e.message,
+    })?;
+    if data.positions.len() != loaded.vertex_to_weld.len() {
+        return Err(Error::Mesh {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!(
+                "the shape has {} vertices and the template's neutral {} has {}: a shape must be on the neutral's topology (the same `v` lines)",
+                data.positions.len(),
+                t.neutral.display(),
+                loaded.vertex_to_weld.len()
+            ),
+        });
+    }
+    let mut welded = vec![[0.0; 3]; loaded.welded];
+    // Copies welded at rest take the first copy's motion (a template's copies move as one).
+    let mut seen = vec![false; loaded.welded];
+    for (p, &w) in data.positions.iter().zip(&loaded.vertex_to_weld) {
+        let w = w as usize;
+        if !seen[w] {
+            seen[w] = true;
+            welded[w] = geom::scale(*p, t.units_to_m);
+        }
+    }
+    Ok(welded)
+}
