@@ -46,5 +46,7 @@ mod hostile_files;
 mod layers;
 // The same bytes with every SIMD kernel family (FACEBAKE_SIMD).
 mod simd;
+// Template expression sets: a template face's shapes cloned onto a character.
+mod template;
 // Hostile files: short rows, many names, columns and groups, deep nesting (issue 28).
 mod hostile_readers;

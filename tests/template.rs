@@ -1,0 +1,312 @@
+//! Template expression sets: a template face's shapes cloned onto a character, one
+//! morph target per shape, named as the template or in an ARKit convention.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::util::{self, V3, facebake, fixtures, glb_parts, read_morphs, s, temp_dir};
+
+/// The demo head's welded surface and its marker points (mesh space, metres): `point:`
+/// markers as the map gives them, `vertex:` markers at their vertex.
+fn demo_face() -> (Vec<V3>, Vec<[u32; 3]>, BTreeMap<String, V3>) {
+    let select = facebake::io::mesh::gltf_load::MeshSelect {
+        node: Some("Head".into()),
+        ..Default::default()
+    };
+    let asset =
+        facebake::io::mesh::gltf_load::load(&fixtures().join("demo_head.glb"), &select, 1.0)
+            .unwrap();
+    let mesh = asset.mesh;
+    let text = std::fs::read_to_string(fixtures().join("demo_head.markers.yaml")).unwrap();
+    let mut points = BTreeMap::new();
+    for line in text.lines() {
+        let Some((name, rest)) = line.trim().split_once(": { ") else {
+            continue;
+        };
+        let p = if let Some(v) = rest.strip_prefix("vertex: ") {
+            let v: usize = v.trim_end_matches(" }").parse().unwrap();
+            mesh.positions[mesh.vertex_to_weld[v] as usize]
+        } else {
+            let nums: Vec<f64> = rest
+                .trim_start_matches("point: [")
+                .split(']')
+                .next()
+                .unwrap()
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect();
+            [nums[0], nums[1], nums[2]]
+        };
+        points.insert(name.to_string(), p);
+    }
+    assert_eq!(points.len(), 41, "the demo map has 41 markers");
+    (mesh.positions, mesh.triangles, points)
+}
+
+fn demo_points() -> BTreeMap<String, V3> {
+    demo_face().2
+}
+
+/// A smooth bump: `amount` (m) at `centre`, Gaussian of width `sigma` (m).
+struct Bump {
+    centre: V3,
+    amount: V3,
+    sigma: f64,
+}
+
+impl Bump {
+    fn at(&self, p: V3) -> V3 {
+        let d2: f64 = (0..3).map(|i| (p[i] - self.centre[i]).powi(2)).sum();
+        let g = (-d2 / (2.0 * self.sigma * self.sigma)).exp();
+        self.amount.map(|a| a * g)
+    }
+}
+
+/// The template's shapes: name → bumps (metres).
+fn shapes(points: &BTreeMap<String, V3>) -> Vec<(&'static str, Vec<Bump>)> {
+    let b = |m: &str, amount: V3, sigma: f64| Bump {
+        centre: points[m],
+        amount,
+        sigma,
+    };
+    vec![
+        ("jawOpen", vec![b("Chin", [0.0, -0.008, 0.001], 0.025)]),
+        ("mouthSmile_L", vec![b("Mouth_Lend", [0.003, 0.003, 0.0], 0.012)]),
+        ("browInnerUp_L", vec![b("Leyebrow_Inside", [0.0, 0.004, 0.0], 0.012)]),
+        ("browInnerUp_R", vec![b("Reyebrow_Inside", [0.0, 0.004, 0.0], 0.012)]),
+        ("puff", vec![b("Lcheek_Down", [0.0, 0.0, 0.003], 0.015)]),
+    ]
+}
+
+fn obj(positions: &[V3], triangles: &[[u32; 3]]) -> String {
+    let mut t = String::new();
+    for p in positions {
+        t += &format!("v {:.9} {:.9} {:.9}\n", p[0], p[1], p[2]);
+    }
+    for f in triangles {
+        t += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
+    }
+    t
+}
+
+/// The demo head written as a template face in `dir/template/`: its welded surface as
+/// neutral.obj, the shapes of [`shapes`] beside it, its markers as the point map.
+fn write_template(dir: &Path) {
+    let (pos, tri, points) = demo_face();
+    let t = dir.join("template");
+    std::fs::create_dir_all(&t).unwrap();
+    std::fs::write(t.join("neutral.obj"), obj(&pos, &tri)).unwrap();
+    for (name, bumps) in shapes(&points) {
+        let moved: Vec<V3> = pos
+            .iter()
+            .map(|&p| {
+                bumps.iter().fold(p, |q, b| {
+                    let d = b.at(p);
+                    [q[0] + d[0], q[1] + d[1], q[2] + d[2]]
+                })
+            })
+            .collect();
+        std::fs::write(t.join(format!("{name}.obj")), obj(&moved, &tri)).unwrap();
+    }
+    let mut map = String::from("markers:\n");
+    for (name, p) in &points {
+        map += &format!("  {name}: {{ point: [{:.9}, {:.9}, {:.9}] }}\n", p[0], p[1], p[2]);
+    }
+    std::fs::write(t.join("points.yaml"), map).unwrap();
+}
+
+/// A recipe baking the template in `dir/template` onto the demo head, with `template`
+/// lines added to its `template:` block.
+fn template_recipe(dir: &Path, template: &str) -> PathBuf {
+    let text = format!(
+        "version: 1
+characters:
+  - name: head
+    mesh: {fx}/demo_head.glb
+    node: Head
+    marker_file: {fx}/demo_head.markers.yaml
+expressions:
+  - name: library
+    template:
+      neutral: template/neutral.obj
+      marker_file: template/points.yaml
+{template}",
+        fx = fixtures().display()
+    );
+    let p = dir.join("recipe.yaml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn target_names(json: &serde_json::Value) -> Vec<String> {
+    json["meshes"][0]["extras"]["targetNames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect()
+}
+
+/// The render vertex nearest `p`.
+fn nearest(base: &[[f32; 3]], p: V3) -> usize {
+    let d = |q: &[f32; 3]| (0..3).map(|i| (q[i] as f64 - p[i]).powi(2)).sum::<f64>();
+    (0..base.len())
+        .min_by(|&a, &b| d(&base[a]).total_cmp(&d(&base[b])))
+        .unwrap()
+}
+
+#[test]
+fn a_template_cloned_onto_its_own_face_gives_its_shapes_named_in_arkit_order() {
+    let dir = temp_dir("template-self");
+    write_template(&dir);
+    let recipe = template_recipe(&dir, "      naming: arkit\n");
+    let out = dir.join("out");
+    let (code, stdout, stderr) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    // `puff` is no ARKit shape; the ARKit shapes the template lacks are named.
+    assert!(stdout.contains("not ARKit shapes, kept as the template names them: puff"), "{stdout}");
+    assert!(stdout.contains("the template has no eyeBlinkLeft,"), "{stdout}");
+    let bytes = std::fs::read(out.join("head.glb")).unwrap();
+    let (json, _) = glb_parts(&bytes);
+    // ARKit's order; the two halves of browInnerUp are one target; others last.
+    assert_eq!(
+        target_names(&json),
+        ["jawOpen", "mouthSmileLeft", "browInnerUp", "puff"]
+    );
+    assert!(
+        json["animations"].as_array().is_none_or(Vec::is_empty),
+        "a template's shapes are targets, not performances"
+    );
+    let m = read_morphs(&bytes);
+    let points = demo_points();
+    let sh = shapes(&points);
+    let expected = |names: &[&str], p: V3| -> V3 {
+        sh.iter()
+            .filter(|(n, _)| names.contains(n))
+            .flat_map(|(_, b)| b.iter())
+            .fold([0.0; 3], |acc, b| {
+                let d = b.at(p);
+                [acc[0] + d[0], acc[1] + d[1], acc[2] + d[2]]
+            })
+    };
+    let cases: [(usize, &[&str], &str); 4] = [
+        (0, &["jawOpen"], "Chin"),
+        (1, &["mouthSmile_L"], "Mouth_Lend"),
+        (2, &["browInnerUp_L", "browInnerUp_R"], "Leyebrow_Inside"),
+        (2, &["browInnerUp_L", "browInnerUp_R"], "Reyebrow_Inside"),
+    ];
+    for (target, names, marker) in cases {
+        let p = points[marker];
+        let v = nearest(&m.base, p);
+        let got = m.targets[target][v];
+        let want = expected(names, m.base[v].map(f64::from));
+        let err = (0..3)
+            .map(|i| (got[i] as f64 - want[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let size = want.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(size > 2e-3, "{marker}: the shape moves it ({size})");
+        assert!(
+            err < 0.25e-3,
+            "target {target} at {marker}: {got:?} against the template's {want:?} ({:.3} mm)",
+            err * 1e3
+        );
+    }
+    // Far from every bump the clone stays still, as the template does.
+    let back = nearest(&m.base, [0.0, 0.05, -0.09]);
+    for t in &m.targets {
+        let d = t[back];
+        assert!(d.iter().all(|x| x.abs() < 1e-4), "the back of the head moved: {d:?}");
+    }
+}
+
+#[test]
+fn naming_conventions_include_and_complete_sets() {
+    let dir = temp_dir("template-naming");
+    write_template(&dir);
+    let bake = |template: &str| -> (i32, String, Vec<String>) {
+        let recipe = template_recipe(&dir, template);
+        let out = dir.join("out");
+        let _ = std::fs::remove_dir_all(&out);
+        let (code, stdout, stderr) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
+        let names = std::fs::read(out.join("head.glb"))
+            .map(|b| target_names(&glb_parts(&b).0))
+            .unwrap_or_default();
+        (code, format!("{stdout}{stderr}"), names)
+    };
+    let (code, log, names) = bake("");
+    assert_eq!(code, 0, "{log}");
+    assert_eq!(
+        names,
+        ["browInnerUp_L", "browInnerUp_R", "jawOpen", "mouthSmile_L", "puff"],
+        "as the template names them, in file-name order"
+    );
+    let (_, _, names) = bake("      naming: livelink\n      include: [JawOpen, mouthSmileLeft, browInnerUp]\n");
+    assert_eq!(names, ["JawOpen", "MouthSmileLeft", "BrowInnerUp"]);
+    let (_, _, names) = bake("      naming: suffix\n      include: [mouthSmile_L, jawOpen]\n");
+    assert_eq!(names, ["jawOpen", "mouthSmile_L"]);
+    let (code, log, names) = bake("      naming: arkit\n      complete: true\n");
+    assert_eq!(code, 0, "{log}");
+    assert_eq!(names.len(), 53, "the 52 ARKit shapes and `puff`: {names:?}");
+    let arkit: Vec<&str> = facebake::core::arkit::NAMES.to_vec();
+    assert_eq!(&names[..52], &arkit[..]);
+    assert!(log.contains("written as empty targets"), "{log}");
+    let m = read_morphs(&std::fs::read(dir.join("out/head.glb")).unwrap());
+    let blink = names.iter().position(|n| n == "eyeBlinkLeft").unwrap();
+    assert!(m.targets[blink].iter().all(|d| d == &[0.0; 3]), "an empty target");
+}
+
+#[test]
+fn bad_templates_are_errors_naming_the_file_and_the_item() {
+    let dir = temp_dir("template-bad");
+    write_template(&dir);
+    let run = |template: &str| -> (i32, String) {
+        let recipe = template_recipe(&dir, template);
+        let out = dir.join("out");
+        let (code, stdout, stderr) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
+        (code, format!("{stdout}{stderr}"))
+    };
+    let (code, log) = run("      include: [jawOpn]\n");
+    assert_ne!(code, 0);
+    assert!(log.contains("expressions[0].template.include[0]"), "{log}");
+    assert!(log.contains("did you mean `jawOpen`?"), "{log}");
+
+    let (code, log) = run("      complete: true\n");
+    assert_ne!(code, 0);
+    assert!(log.contains("expressions[0].template.complete"), "{log}");
+
+    let recipe = template_recipe(&dir, "    clips: [{ name: x }]\n");
+    let (code, _, err) = facebake(&["check", s(&recipe)]);
+    assert_ne!(code, 0);
+    assert!(err.contains("expressions[0].clips") && err.contains("for captures"), "{err}");
+
+    let recipe = template_recipe(&dir, "output:\n  targets: frames\n");
+    let (code, _, err) = facebake(&["check", s(&recipe)]);
+    assert_ne!(code, 0);
+    assert!(err.contains("output.targets"), "{err}");
+
+    // A shape on another topology names its file.
+    let t = dir.join("template");
+    let neutral = std::fs::read_to_string(t.join("neutral.obj")).unwrap();
+    std::fs::write(t.join("broken.obj"), format!("{neutral}v 0 0 0\n")).unwrap();
+    let (code, log) = run("");
+    assert_ne!(code, 0);
+    assert!(log.contains("broken.obj") && log.contains("the neutral's topology"), "{log}");
+    std::fs::remove_file(t.join("broken.obj")).unwrap();
+
+    // The template's map lacks a point the character has: named, with both maps.
+    let map = std::fs::read_to_string(t.join("points.yaml")).unwrap();
+    let fewer: String = map
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("Chin:"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(t.join("points.yaml"), fewer).unwrap();
+    let (code, log) = run("");
+    assert_ne!(code, 0);
+    assert!(
+        log.contains("`Chin`") && log.contains("points.yaml lacks Chin"),
+        "{log}"
+    );
+    assert!(!dir.join("out/head.glb").exists(), "nothing written");
+}
