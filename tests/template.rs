@@ -71,9 +71,18 @@ fn shapes(points: &BTreeMap<String, V3>) -> Vec<(&'static str, Vec<Bump>)> {
     };
     vec![
         ("jawOpen", vec![b("Chin", [0.0, -0.008, 0.001], 0.025)]),
-        ("mouthSmile_L", vec![b("Mouth_Lend", [0.003, 0.003, 0.0], 0.012)]),
-        ("browInnerUp_L", vec![b("Leyebrow_Inside", [0.0, 0.004, 0.0], 0.012)]),
-        ("browInnerUp_R", vec![b("Reyebrow_Inside", [0.0, 0.004, 0.0], 0.012)]),
+        (
+            "mouthSmile_L",
+            vec![b("Mouth_Lend", [0.003, 0.003, 0.0], 0.012)],
+        ),
+        (
+            "browInnerUp_L",
+            vec![b("Leyebrow_Inside", [0.0, 0.004, 0.0], 0.012)],
+        ),
+        (
+            "browInnerUp_R",
+            vec![b("Reyebrow_Inside", [0.0, 0.004, 0.0], 0.012)],
+        ),
         ("puff", vec![b("Lcheek_Down", [0.0, 0.0, 0.003], 0.015)]),
     ]
 }
@@ -110,7 +119,10 @@ fn write_template(dir: &Path) {
     }
     let mut map = String::from("markers:\n");
     for (name, p) in &points {
-        map += &format!("  {name}: {{ point: [{:.9}, {:.9}, {:.9}] }}\n", p[0], p[1], p[2]);
+        map += &format!(
+            "  {name}: {{ point: [{:.9}, {:.9}, {:.9}] }}\n",
+            p[0], p[1], p[2]
+        );
     }
     std::fs::write(t.join("points.yaml"), map).unwrap();
 }
@@ -164,8 +176,14 @@ fn a_template_cloned_onto_its_own_face_gives_its_shapes_named_in_arkit_order() {
     let (code, stdout, stderr) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
     assert_eq!(code, 0, "{stdout}\n{stderr}");
     // `puff` is no ARKit shape; the ARKit shapes the template lacks are named.
-    assert!(stdout.contains("not ARKit shapes, kept as the template names them: puff"), "{stdout}");
-    assert!(stdout.contains("the template has no eyeBlinkLeft,"), "{stdout}");
+    assert!(
+        stdout.contains("not ARKit shapes, kept as the template names them: puff"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("the template has no eyeBlinkLeft,"),
+        "{stdout}"
+    );
     let bytes = std::fs::read(out.join("head.glb")).unwrap();
     let (json, _) = glb_parts(&bytes);
     // ARKit's order; the two halves of browInnerUp are one target; others last.
@@ -216,7 +234,10 @@ fn a_template_cloned_onto_its_own_face_gives_its_shapes_named_in_arkit_order() {
     let back = nearest(&m.base, [0.0, 0.05, -0.09]);
     for t in &m.targets {
         let d = t[back];
-        assert!(d.iter().all(|x| x.abs() < 1e-4), "the back of the head moved: {d:?}");
+        assert!(
+            d.iter().all(|x| x.abs() < 1e-4),
+            "the back of the head moved: {d:?}"
+        );
     }
 }
 
@@ -238,10 +259,17 @@ fn naming_conventions_include_and_complete_sets() {
     assert_eq!(code, 0, "{log}");
     assert_eq!(
         names,
-        ["browInnerUp_L", "browInnerUp_R", "jawOpen", "mouthSmile_L", "puff"],
+        [
+            "browInnerUp_L",
+            "browInnerUp_R",
+            "jawOpen",
+            "mouthSmile_L",
+            "puff"
+        ],
         "as the template names them, in file-name order"
     );
-    let (_, _, names) = bake("      naming: livelink\n      include: [JawOpen, mouthSmileLeft, browInnerUp]\n");
+    let (_, _, names) =
+        bake("      naming: livelink\n      include: [JawOpen, mouthSmileLeft, browInnerUp]\n");
     assert_eq!(names, ["JawOpen", "MouthSmileLeft", "BrowInnerUp"]);
     let (_, _, names) = bake("      naming: suffix\n      include: [mouthSmile_L, jawOpen]\n");
     assert_eq!(names, ["jawOpen", "mouthSmile_L"]);
@@ -253,7 +281,10 @@ fn naming_conventions_include_and_complete_sets() {
     assert!(log.contains("written as empty targets"), "{log}");
     let m = read_morphs(&std::fs::read(dir.join("out/head.glb")).unwrap());
     let blink = names.iter().position(|n| n == "eyeBlinkLeft").unwrap();
-    assert!(m.targets[blink].iter().all(|d| d == &[0.0; 3]), "an empty target");
+    assert!(
+        m.targets[blink].iter().all(|d| d == &[0.0; 3]),
+        "an empty target"
+    );
 }
 
 #[test]
@@ -278,7 +309,10 @@ fn bad_templates_are_errors_naming_the_file_and_the_item() {
     let recipe = template_recipe(&dir, "    clips: [{ name: x }]\n");
     let (code, _, err) = facebake(&["check", s(&recipe)]);
     assert_ne!(code, 0);
-    assert!(err.contains("expressions[0].clips") && err.contains("for captures"), "{err}");
+    assert!(
+        err.contains("expressions[0].clips") && err.contains("for captures"),
+        "{err}"
+    );
 
     let recipe = template_recipe(&dir, "output:\n  targets: frames\n");
     let (code, _, err) = facebake(&["check", s(&recipe)]);
@@ -291,7 +325,10 @@ fn bad_templates_are_errors_naming_the_file_and_the_item() {
     std::fs::write(t.join("broken.obj"), format!("{neutral}v 0 0 0\n")).unwrap();
     let (code, log) = run("");
     assert_ne!(code, 0);
-    assert!(log.contains("broken.obj") && log.contains("the neutral's topology"), "{log}");
+    assert!(
+        log.contains("broken.obj") && log.contains("the neutral's topology"),
+        "{log}"
+    );
     std::fs::remove_file(t.join("broken.obj")).unwrap();
 
     // The template's map lacks a point the character has: named, with both maps.
@@ -309,4 +346,111 @@ fn bad_templates_are_errors_naming_the_file_and_the_item() {
         "{log}"
     );
     assert!(!dir.join("out/head.glb").exists(), "nothing written");
+}
+
+#[test]
+fn ict_arkit_shapes_on_three_real_targets_read_the_same_in_every_client() {
+    let Some(data) = util::shared_data("ict_arkit_shapes_on_three_real_targets") else {
+        return;
+    };
+    let dir = temp_dir("template-ict");
+    let root = util::root();
+    let text = std::fs::read_to_string(root.join("recipes/real/arkit_lee_perry_smith.yaml"))
+        .unwrap()
+        .replace("../../../shared/data", s(&data))
+        .replace("../maps/", &format!("{}/recipes/maps/", root.display()))
+        .replace("../eval/", &format!("{}/recipes/eval/", root.display()))
+        .replace(
+            "\nexpressions:",
+            &format!(
+                "  - name: mediapipe
+    mesh: {data}/mediapipe_canonical/canonical_face_model.obj
+    units: cm
+    marker_file: {root}/recipes/maps/mediapipe_canonical.fitted.markers.yaml
+  - name: demo_head
+    mesh: {fx}/demo_head.glb
+    node: Head
+    marker_file: {fx}/demo_head.markers.yaml
+
+expressions:",
+                data = data.display(),
+                root = root.display(),
+                fx = fixtures().display()
+            ),
+        );
+    let recipe = dir.join("arkit.yaml");
+    std::fs::write(&recipe, text).unwrap();
+    let out = dir.join("out");
+    let (code, stdout, stderr) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(stdout.contains("the template has no tongueOut"), "{stdout}");
+    let arkit: Vec<String> = facebake::core::arkit::NAMES
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    let files: Vec<PathBuf> = ["arkit_lee_perry_smith", "mediapipe", "demo_head"]
+        .iter()
+        .map(|n| out.join(format!("{n}.glb")))
+        .collect();
+    for f in &files {
+        let bytes = std::fs::read(f).unwrap();
+        let (json, _) = glb_parts(&bytes);
+        assert_eq!(target_names(&json), arkit, "{}", f.display());
+        let m = read_morphs(&bytes);
+        let size = |t: &Vec<[f32; 3]>| {
+            t.iter()
+                .map(|d| d.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt())
+                .fold(0.0, f64::max)
+        };
+        // Every shape ICT has moves the face; tongueOut (which it lacks) is empty.
+        for (name, t) in arkit.iter().zip(&m.targets) {
+            if name == "tongueOut" {
+                assert_eq!(size(t), 0.0);
+            } else {
+                assert!(size(t) > 1e-4, "{}: {name} does not move", f.display());
+            }
+        }
+        // The jaw opens downward.
+        let jaw = &m.targets[arkit.iter().position(|n| n == "jawOpen").unwrap()];
+        let lowest = jaw.iter().map(|d| d[1]).fold(0.0f32, f32::min);
+        assert!(
+            lowest < -0.005,
+            "{}: jawOpen lowers by {lowest} m",
+            f.display()
+        );
+    }
+    if let Some(c) = util::clients("ict_arkit_shapes_on_three_real_targets clients") {
+        for (f, v) in files.iter().zip(c.validate(&files)) {
+            assert_eq!(
+                (v["numErrors"].as_u64(), v["numWarnings"].as_u64()),
+                (Some(0), Some(0)),
+                "{}: {v}",
+                f.display()
+            );
+            let j = c.three(f, &[]);
+            assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+            let dict = j["meshes"][0]["morphTargetDictionary"].as_object().unwrap();
+            for (i, n) in arkit.iter().enumerate() {
+                assert_eq!(dict[n], i, "three.js {}: {n}", f.display());
+            }
+            let b = c.blender(f, &[]);
+            let obj = b["objects"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|o| o["type"] == "MESH")
+                .unwrap();
+            let keys: Vec<&str> = obj["shape_keys"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|k| k.as_str().unwrap())
+                .collect();
+            assert_eq!(keys[0], "Basis");
+            assert_eq!(
+                &keys[1..],
+                &arkit.iter().map(String::as_str).collect::<Vec<_>>()[..]
+            );
+        }
+    }
 }

@@ -75,7 +75,9 @@ pub fn resolve(
         if given {
             return Err(err(
                 format!("{skey}.{key}"),
-                format!("`{key}` is for captures; a set with `template` takes its shapes from the template (give the template's `units` inside `template:`)"),
+                format!(
+                    "`{key}` is for captures; a set with `template` takes its shapes from the template (give the template's `units` inside `template:`)"
+                ),
             ));
         }
     }
@@ -132,7 +134,9 @@ pub fn resolve(
     let shapes = list_shapes(&folder, &neutral).map_err(|m| err(format!("{tkey}.shapes"), m))?;
     let shapes = match &t.include {
         None => shapes,
-        Some(wanted) => include(&shapes, wanted).map_err(|(i, m)| err(format!("{tkey}.include[{i}]"), m))?,
+        Some(wanted) => {
+            include(&shapes, wanted).map_err(|(i, m)| err(format!("{tkey}.include[{i}]"), m))?
+        }
     };
     let naming = t.naming.unwrap_or(Naming::Template);
     let convention = naming.convention();
@@ -219,7 +223,10 @@ fn existing(dir: &Path, rel: &Path) -> std::result::Result<PathBuf, String> {
 }
 
 /// Every OBJ in `folder` but the neutral, as (file stem, path), sorted by name.
-fn list_shapes(folder: &Path, neutral: &Path) -> std::result::Result<Vec<(String, PathBuf)>, String> {
+fn list_shapes(
+    folder: &Path,
+    neutral: &Path,
+) -> std::result::Result<Vec<(String, PathBuf)>, String> {
     let entries = std::fs::read_dir(folder)
         .map_err(|e| format!("cannot list the shapes folder {}: {e}", folder.display()))?;
     let mut shapes = Vec::new();
