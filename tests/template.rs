@@ -454,3 +454,74 @@ expressions:",
         }
     }
 }
+
+#[test]
+fn a_gltf_files_morph_targets_are_a_template_too() {
+    // The demo bake's six keyshapes, as a template cloned back onto the demo head.
+    let dir = temp_dir("template-gltf");
+    let demo = util::demo_recipe(&dir, &[]);
+    let first = dir.join("first");
+    let (code, out, err) = facebake(&["bake", s(&demo), "--out", s(&first)]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let template = first.join("demo_head.glb");
+    let recipe = dir.join("again.yaml");
+    std::fs::write(
+        &recipe,
+        format!(
+            "version: 1
+characters:
+  - name: again
+    mesh: {fx}/demo_head.glb
+    node: Head
+    marker_file: {fx}/demo_head.markers.yaml
+expressions:
+  - name: from_gltf
+    template:
+      neutral: {t}
+      node: Head
+      marker_file: {fx}/demo_head.markers.yaml
+      include: [happiness, surprise]
+",
+            fx = fixtures().display(),
+            t = template.display()
+        ),
+    )
+    .unwrap();
+    let again = dir.join("again");
+    let (code, out, err) = facebake(&["bake", s(&recipe), "--out", s(&again)]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let src = read_morphs(&std::fs::read(&template).unwrap());
+    let bytes = std::fs::read(again.join("again.glb")).unwrap();
+    assert_eq!(
+        target_names(&glb_parts(&bytes).0),
+        ["happiness", "surprise"]
+    );
+    let m = read_morphs(&bytes);
+    // At every marker the clone moves as the template's target does.
+    for (k, t) in [(3, 0), (5, 1)] {
+        let mut worst: f64 = 0.0;
+        for p in demo_points().values() {
+            let v = nearest(&m.base, *p);
+            let d: f64 = (0..3)
+                .map(|c| (m.targets[t][v][c] as f64 - src.targets[k][v][c] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            worst = worst.max(d);
+        }
+        assert!(
+            worst < 0.3e-3,
+            "target {t}: {:.3} mm from the template's at a marker",
+            worst * 1e3
+        );
+    }
+    // `shapes` is for OBJ templates.
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    std::fs::write(
+        &recipe,
+        text.replace("      node: Head\n", "      shapes: .\n"),
+    )
+    .unwrap();
+    let (code, _, err) = facebake(&["check", s(&recipe)]);
+    assert_ne!(code, 0);
+    assert!(err.contains("expressions[0].template.shapes"), "{err}");
+}

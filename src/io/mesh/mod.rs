@@ -10,6 +10,7 @@ pub mod check;
 pub mod gltf_buffers;
 pub mod gltf_guard;
 pub mod gltf_load;
+pub mod morphs;
 pub mod normals;
 pub mod obj;
 pub mod transform;

@@ -8,17 +8,20 @@ use std::path::{Path, PathBuf};
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
 use crate::core::read;
-use crate::io::mesh::{gltf_load, obj};
+use crate::io::mesh::{gltf_load, morphs, obj};
 use crate::io::mocap::{MarkerClip, Units};
-use crate::pipeline::recipe::template::{TemplateClip, TemplatePlan};
+use crate::pipeline::recipe::template::{ShapeRef, TemplateClip, TemplatePlan};
 use crate::retarget::{self, FeaturePoint};
 
 /// A template's neutral, loaded once for all its shapes.
 pub(super) struct Loaded {
     /// The neutral's welded vertex of each `v` line.
     vertex_to_weld: Vec<u32>,
-    welded: usize,
+    /// Welded rest positions, metres.
+    rest: Vec<V3>,
     points: Vec<FeaturePoint>,
+    /// A glTF neutral's morph targets: deltas per welded vertex, metres.
+    targets: Vec<Vec<V3>>,
 }
 
 /// Templates loaded, by neutral file.
@@ -26,7 +29,22 @@ pub(super) type Templates = BTreeMap<PathBuf, Loaded>;
 
 /// Loads the neutral of `t` and places its points on it; `hashes` gets the files read.
 pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> Result<Loaded> {
-    let asset = gltf_load::load(&t.neutral, &gltf_load::MeshSelect::default(), t.units_to_m)?;
+    let select = gltf_load::MeshSelect {
+        node: t.node.clone(),
+        ..Default::default()
+    };
+    let asset = gltf_load::load(&t.neutral, &select, t.units_to_m)?;
+    let targets = if crate::io::mesh::is_obj(&t.neutral) {
+        Vec::new()
+    } else {
+        morphs::existing_targets(&asset)
+            .map_err(|message| Error::Mesh {
+                path: t.neutral.clone(),
+                line: None,
+                message,
+            })?
+            .1
+    };
     hashes
         .entry(t.neutral.clone())
         .or_insert_with(|| hash_file(&t.neutral));
@@ -46,8 +64,9 @@ pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> 
     })?;
     Ok(Loaded {
         vertex_to_weld: asset.mesh.vertex_to_weld.clone(),
-        welded: asset.mesh.vertex_count(),
+        rest: asset.mesh.positions.clone(),
         points,
+        targets,
     })
 }
 
@@ -66,13 +85,16 @@ pub(super) fn sample(
     let t = &clip.template;
     let rest: Vec<V3> = loaded.points.iter().map(|p| p.position).collect();
     let mut moved = rest.clone();
-    for path in &clip.shapes {
-        let welded = shape_positions(path, t, loaded, hashes)?;
+    for shape in &clip.shapes {
+        let motion = match shape {
+            ShapeRef::File(path) => &shape_motion(path, t, loaded, hashes)?,
+            ShapeRef::Target(i) => &loaded.targets[*i],
+        };
         for (m, p) in moved.iter_mut().zip(&loaded.points) {
             let at: V3 = p.stencil.iter().fold([0.0; 3], |acc, &(v, c)| {
-                geom::add(acc, geom::scale(welded[v as usize], c))
+                geom::add(acc, geom::scale(motion[v as usize], c))
             });
-            *m = geom::add(*m, geom::sub(at, p.position));
+            *m = geom::add(*m, at);
         }
     }
     let mut positions = rest;
@@ -87,8 +109,8 @@ pub(super) fn sample(
     })
 }
 
-/// A shape's positions per welded vertex of the neutral, metres.
-fn shape_positions(
+/// A shape's motion from the neutral per welded vertex, metres.
+fn shape_motion(
     path: &Path,
     t: &TemplatePlan,
     loaded: &Loaded,
@@ -115,15 +137,16 @@ fn shape_positions(
             ),
         });
     }
-    let mut welded = vec![[0.0; 3]; loaded.welded];
+    let n = loaded.rest.len();
+    let mut motion = vec![[0.0; 3]; n];
     // Copies welded at rest take the first copy's motion (a template's copies move as one).
-    let mut seen = vec![false; loaded.welded];
+    let mut seen = vec![false; n];
     for (p, &w) in data.positions.iter().zip(&loaded.vertex_to_weld) {
         let w = w as usize;
         if !seen[w] {
             seen[w] = true;
-            welded[w] = geom::scale(*p, t.units_to_m);
+            motion[w] = geom::sub(geom::scale(*p, t.units_to_m), loaded.rest[w]);
         }
     }
-    Ok(welded)
+    Ok(motion)
 }

@@ -209,12 +209,18 @@ pub struct ExpressionSetSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TemplateSpec {
-    /// The neutral mesh (.obj), relative to the recipe.
+    /// The neutral mesh, relative to the recipe: an OBJ with its shapes as OBJ files, or a
+    /// glTF file whose morph targets are the shapes.
     pub neutral: PathBuf,
-    /// Folder of `<shape>.obj` files on the neutral's topology (same `v` lines), relative to
-    /// the recipe; every OBJ in it but the neutral is a shape. Default: the neutral's folder.
+    /// OBJ neutral: folder of `<shape>.obj` files on the neutral's topology (same `v`
+    /// lines), relative to the recipe; every OBJ in it but the neutral is a shape. Default:
+    /// the neutral's folder.
     #[serde(default)]
     pub shapes: Option<PathBuf>,
+    /// glTF neutral: the node whose mesh holds the shapes (default: the one mesh with morph
+    /// targets).
+    #[serde(default)]
+    pub node: Option<String>,
     /// Units of the template's coordinates (default m): `mm`, `cm`, `m`, or metres per unit.
     #[serde(default)]
     pub units: Option<MeshUnits>,

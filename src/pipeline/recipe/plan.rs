@@ -418,16 +418,17 @@ impl Resolver<'_> {
             super::template::resolve(self.recipe_path, &self.dir, skey, set, t, read_hashes)?;
         let mut ids = Vec::new();
         for target in targets {
+            let file = target
+                .clip
+                .files()
+                .next()
+                .unwrap_or(&target.clip.template.neutral)
+                .clone();
             ids.push(clips.len());
             clips.push(ClipPlan {
                 set: set.name.clone(),
                 name: target.name,
-                file: target
-                    .clip
-                    .shapes
-                    .first()
-                    .unwrap_or(&target.clip.template.neutral)
-                    .clone(),
+                file,
                 frames: None,
                 neutral: NeutralSpec::Frame(0),
                 apex: ApexSpec::Frame(1),
@@ -878,7 +879,7 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
         let mut read = vec![c.file.clone()];
         if let Some(t) = &c.template {
             read.push(t.template.neutral.clone());
-            read.extend(t.shapes.iter().cloned());
+            read.extend(t.files().cloned());
             if t.template.markers_from != plan.recipe_path {
                 read.push(t.template.markers_from.clone());
             }

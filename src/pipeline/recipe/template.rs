@@ -16,6 +16,8 @@ use crate::core::read;
 pub struct TemplatePlan {
     /// The neutral mesh; checked to exist.
     pub neutral: PathBuf,
+    /// glTF neutral: the node whose mesh holds the shapes.
+    pub node: Option<String>,
     /// Metres per unit of the template's coordinates.
     pub units_to_m: f64,
     /// The template's point map, sorted by name; `point:` places in metres.
@@ -31,9 +33,28 @@ pub struct TemplatePlan {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TemplateClip {
     pub template: Arc<TemplatePlan>,
-    /// The shape files whose motions add up to this target: one; both halves of an ARKit
-    /// shape the template has per side; none for an empty target of a `complete` set.
-    pub shapes: Vec<PathBuf>,
+    /// The shapes whose motions add up to this target: one; both halves of an ARKit shape
+    /// the template has per side; none for an empty target of a `complete` set.
+    pub shapes: Vec<ShapeRef>,
+}
+
+/// Where a template's shape is.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ShapeRef {
+    /// An OBJ on the neutral's topology.
+    File(PathBuf),
+    /// A morph target of the glTF neutral, by index.
+    Target(usize),
+}
+
+impl TemplateClip {
+    /// The shape files this target reads (none for glTF targets).
+    pub fn files(&self) -> impl Iterator<Item = &PathBuf> {
+        self.shapes.iter().filter_map(|s| match s {
+            ShapeRef::File(p) => Some(p),
+            ShapeRef::Target(_) => None,
+        })
+    }
 }
 
 /// A target of the set: its name and what it is made of.
@@ -82,13 +103,23 @@ pub fn resolve(
         }
     }
     let neutral = existing(dir, &t.neutral).map_err(|m| err(format!("{tkey}.neutral"), m))?;
-    if !crate::io::mesh::is_obj(&neutral) {
+    let obj = crate::io::mesh::is_obj(&neutral);
+    if !obj {
+        for (given, key) in [(t.shapes.is_some(), "shapes"), (t.units.is_some(), "units")] {
+            if given {
+                return Err(err(
+                    format!("{tkey}.{key}"),
+                    format!(
+                        "{}: a glTF template's shapes are its morph targets, in metres; `{key}` is for an OBJ neutral",
+                        neutral.display()
+                    ),
+                ));
+            }
+        }
+    } else if t.node.is_some() {
         return Err(err(
-            format!("{tkey}.neutral"),
-            format!(
-                "{}: a template neutral is an OBJ, with its shapes as OBJ files beside it",
-                neutral.display()
-            ),
+            format!("{tkey}.node"),
+            "`node` picks the mesh of a glTF template; an OBJ has none".into(),
         ));
     }
     let units_to_m = t.units.map_or(1.0, |u| u.to_m());
@@ -127,11 +158,25 @@ pub fn resolve(
         })
         .collect();
 
-    let folder = match &t.shapes {
-        Some(s) => normalize(&dir.join(s)),
-        None => neutral.parent().map(Path::to_path_buf).unwrap_or_default(),
+    let shapes = if obj {
+        let folder = match &t.shapes {
+            Some(s) => normalize(&dir.join(s)),
+            None => neutral.parent().map(Path::to_path_buf).unwrap_or_default(),
+        };
+        list_shapes(&folder, &neutral).map_err(|m| err(format!("{tkey}.shapes"), m))?
+    } else {
+        crate::io::mesh::morphs::target_names(&neutral, t.node.as_deref())
+            .map_err(|m| {
+                err(
+                    format!("{tkey}.neutral"),
+                    format!("{}: {m}", neutral.display()),
+                )
+            })?
+            .into_iter()
+            .enumerate()
+            .map(|(i, n)| (n, ShapeRef::Target(i)))
+            .collect()
     };
-    let shapes = list_shapes(&folder, &neutral).map_err(|m| err(format!("{tkey}.shapes"), m))?;
     let shapes = match &t.include {
         None => shapes,
         Some(wanted) => {
@@ -155,9 +200,9 @@ pub fn resolve(
             return Err(err(
                 format!("{tkey}.naming"),
                 format!(
-                    "{} and {} are both named `{name}` as {}",
-                    other[0].display(),
-                    files[0].display(),
+                    "shapes {} and {} are both named `{name}` as {}",
+                    shown(&other[0]),
+                    shown(&files[0]),
                     convention.as_str()
                 ),
             ));
@@ -194,6 +239,7 @@ pub fn resolve(
     }
     let template = Arc::new(TemplatePlan {
         neutral,
+        node: t.node.clone(),
         units_to_m,
         markers,
         markers_from,
@@ -211,6 +257,13 @@ pub fn resolve(
         .collect())
 }
 
+fn shown(s: &ShapeRef) -> String {
+    match s {
+        ShapeRef::File(p) => p.display().to_string(),
+        ShapeRef::Target(i) => format!("morph target {i}"),
+    }
+}
+
 fn existing(dir: &Path, rel: &Path) -> std::result::Result<PathBuf, String> {
     let p = normalize(&dir.join(rel));
     if p.is_file() {
@@ -226,7 +279,7 @@ fn existing(dir: &Path, rel: &Path) -> std::result::Result<PathBuf, String> {
 fn list_shapes(
     folder: &Path,
     neutral: &Path,
-) -> std::result::Result<Vec<(String, PathBuf)>, String> {
+) -> std::result::Result<Vec<(String, ShapeRef)>, String> {
     let entries = std::fs::read_dir(folder)
         .map_err(|e| format!("cannot list the shapes folder {}: {e}", folder.display()))?;
     let mut shapes = Vec::new();
@@ -238,7 +291,7 @@ fn list_shapes(
         let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
             continue;
         };
-        shapes.push((stem.to_string(), path));
+        shapes.push((stem.to_string(), ShapeRef::File(path)));
     }
     shapes.sort();
     if shapes.is_empty() {
@@ -253,9 +306,9 @@ fn list_shapes(
 /// The shapes `wanted` names (a template name, or an ARKit name in any convention, which
 /// takes both halves of a shape the template has per side), in the template's order.
 fn include(
-    shapes: &[(String, PathBuf)],
+    shapes: &[(String, ShapeRef)],
     wanted: &[String],
-) -> std::result::Result<Vec<(String, PathBuf)>, (usize, String)> {
+) -> std::result::Result<Vec<(String, ShapeRef)>, (usize, String)> {
     let mut keep = vec![false; shapes.len()];
     for (i, w) in wanted.iter().enumerate() {
         let want = arkit::identify(w);
@@ -302,18 +355,18 @@ fn order(name: &str) -> (usize, String) {
 /// Target names and files: as the template names them, or in an ARKit convention (where
 /// both halves of a shape ARKit has as one become that shape, their motions added).
 fn name_targets(
-    shapes: &[(String, PathBuf)],
+    shapes: &[(String, ShapeRef)],
     convention: Convention,
     warnings: &mut Vec<String>,
-) -> Vec<(String, Vec<PathBuf>)> {
+) -> Vec<(String, Vec<ShapeRef>)> {
     if convention == Convention::Template {
         return shapes
             .iter()
             .map(|(s, p)| (s.clone(), vec![p.clone()]))
             .collect();
     }
-    let mut out: Vec<(String, Vec<PathBuf>)> = Vec::new();
-    let mut halves: BTreeMap<&str, Vec<(arkit::Side, &PathBuf)>> = BTreeMap::new();
+    let mut out: Vec<(String, Vec<ShapeRef>)> = Vec::new();
+    let mut halves: BTreeMap<&str, Vec<(arkit::Side, &ShapeRef)>> = BTreeMap::new();
     let mut other = Vec::new();
     for (stem, path) in shapes {
         match arkit::identify(stem) {
