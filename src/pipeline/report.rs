@@ -245,6 +245,9 @@ pub struct ClipReport {
     pub keys: usize,
     /// Largest marker displacement in the clip (target space), mm.
     pub max_marker_motion_mm: f64,
+    /// A template set's shape (its neutral and the shape: two frames, no animation).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub template_shape: bool,
 }
 
 /// Clip lines and warning lines shown per character, so the summary of a bake fits a
@@ -314,6 +317,13 @@ impl BakeReport {
                 s += &format!("  viewer: {v}\n");
             }
             for clip in c.clips.iter().take(SUMMARY_CLIPS) {
+                if clip.template_shape {
+                    s += &format!(
+                        "  shape {:<19} from the template, largest point motion {:.1} mm, residual {:.3} mm\n",
+                        clip.name, clip.max_marker_motion_mm, clip.max_constraint_residual_mm
+                    );
+                    continue;
+                }
                 s += &format!(
                     "  clip {:<14} {:>5} frames @ {:.0} Hz, apex {:>5}, residual {:.3} mm{}\n",
                     clip.name,

@@ -216,6 +216,12 @@ fn keyshapes(
             .filter(|c| animated(c))
             .map(|c| morph::fit_weights(gram, &keys, &c.disp, vertex_count))
             .collect();
+        let still: usize = clips
+            .iter()
+            .filter(|c| !animated(c))
+            .map(|c| c.disp.len())
+            .sum();
+        progress.advance(still as u64);
         for (c, (w, rms)) in clips.iter_mut().filter(|c| animated(c)).zip(fitted) {
             c.report.fit_rms_mm_max = Some(rms.iter().copied().fold(0.0, f64::max) * 1e3);
             let scale: Vec<f64> = targets

@@ -516,6 +516,7 @@ pub(super) fn place_clips(
                 align: Some(align),
                 fapu: fapu.map(|r| r.report),
                 max_marker_motion_mm: max_motion * 1e3,
+                template_shape: cp.template.is_some(),
                 ..Default::default()
             },
         });
