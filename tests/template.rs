@@ -185,6 +185,13 @@ fn a_template_cloned_onto_its_own_face_gives_its_shapes_named_in_arkit_order() {
         "{stdout}"
     );
     let bytes = std::fs::read(out.join("head.glb")).unwrap();
+    let one = dir.join("one");
+    let (code, _, stderr) = facebake(&["bake", s(&recipe), "--out", s(&one), "--jobs", "1"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        std::fs::read(one.join("head.glb")).unwrap() == bytes,
+        "the same bytes with 1 thread and 2"
+    );
     let (json, _) = glb_parts(&bytes);
     // ARKit's order; the two halves of browInnerUp are one target; others last.
     assert_eq!(
