@@ -18,6 +18,8 @@ mod eval;
 mod capture_sheet;
 // facebake markers: fitted maps, maps from glTF nodes, region checks, previews.
 mod markers;
+// retarget::correspond: dense correspondence from a few landmarks.
+mod correspond;
 // Real captures and meshes from ../shared/data (skipped, with a note, when absent).
 mod real_data;
 // Real glTF clients: Khronos validator, three.js, Blender (skipped when not installed,

@@ -24,8 +24,14 @@ placement:                                          # how --place-markers builds
   landmarks: ../../../shared/data/ict_facekit/landmarks.json  # Multi-PIE 68 vertex ids
   sigma_mm: 25
 
+correspondence:                                     # retarget::correspond from landmarks (docs/eval.md)
+  landmark_file: ../../../shared/data/ict_facekit/landmarks.json
+  landmarks: [36, 39, 42, 45, 30, 48, 54, 8]        # iBUG 0-based: eye corners, nose tip, mouth corners, chin
+  points: [41, 150, 500, 2000]                      # the curve: single shapes through N found points
+  methods: [convex, default]
+
 methods: [convex, cotangent, uniform, rbf, default]   # plain methods (Laplacian at w = 5, no anchors) and the bake default
-targets: [same, subdivided]
+targets: [same, subdivided, warped]                # warped: a different face, its map found from landmarks
 far_from_markers_mm: 30                             # 1.5 marker spacings: the far region is the border, not the gaps
 
 expressions:

@@ -7,5 +7,6 @@ pub mod geom;
 pub mod hash;
 pub mod memory;
 pub mod paths;
+pub mod raster;
 pub mod read;
 pub mod text;

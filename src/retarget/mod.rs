@@ -2,9 +2,12 @@
 //! surface, aligning the source's neutral marker cloud to the feature points, and mapping
 //! per-frame marker displacements into the target's space and proportions.
 
+pub mod correspond;
 mod error;
+pub mod fit;
 pub mod head;
 pub mod normalize;
+pub mod outer;
 pub mod regions;
 
 pub use error::{AlignError, FapuError};
@@ -93,20 +96,8 @@ fn resolve_one(mesh: &TargetMesh, spec: &MarkerSpec) -> Result<FeaturePoint, Str
     if !(weight.is_finite() && weight > 0.0) {
         return Err(format!("weight {weight} must be a positive number"));
     }
-    let tri_stencil = |t: usize, b: [f64; 3]| -> (Vec<(u32, f64)>, V3) {
-        let tri = mesh.triangles[t];
-        let pos = surface_point(mesh, t, b);
-        // Merge repeated welded vertices (a triangle of a degenerate fan) for a clean stencil.
-        let mut st: Vec<(u32, f64)> = Vec::new();
-        for k in 0..3 {
-            match st.iter_mut().find(|e| e.0 == tri[k]) {
-                Some(e) => e.1 += b[k],
-                None => st.push((tri[k], b[k])),
-            }
-        }
-        st.retain(|e| e.1 != 0.0);
-        (st, pos)
-    };
+    let tri_stencil =
+        |t: usize, b: [f64; 3]| (surface_stencil(mesh, t, b), surface_point(mesh, t, b));
     let given = [
         spec.vertex.is_some(),
         spec.triangle.is_some() || spec.bary.is_some(),
@@ -208,6 +199,21 @@ pub fn nearest_distances(positions: &[V3], features: &[V3]) -> Vec<f64> {
                 .fold(f64::INFINITY, f64::min)
         })
         .collect()
+}
+
+/// The stencil of triangle `t` at barycentric `b`: repeated welded vertices (a triangle of
+/// a degenerate fan) merged, zero coefficients dropped.
+pub fn surface_stencil(mesh: &TargetMesh, t: usize, b: [f64; 3]) -> Vec<(u32, f64)> {
+    let tri = mesh.triangles[t];
+    let mut st: Vec<(u32, f64)> = Vec::new();
+    for k in 0..3 {
+        match st.iter_mut().find(|e| e.0 == tri[k]) {
+            Some(e) => e.1 += b[k],
+            None => st.push((tri[k], b[k])),
+        }
+    }
+    st.retain(|e| e.1 != 0.0);
+    st
 }
 
 /// The point of triangle `t` at barycentric `b`, mesh space.

@@ -177,6 +177,129 @@ pub fn build(
     setup: &LaplacianSetup,
     policy: UnconstrainedPolicy,
 ) -> Result<Built, DeformError> {
+    let p = prepare(
+        positions,
+        triangles,
+        stencils,
+        marker_weight,
+        points,
+        lip,
+        setup,
+        policy,
+    )?;
+    let prior = if p.lambda > 0.0 {
+        Some(rbf::response_basis(positions, points, setup.rbf_kernel)?)
+    } else {
+        None
+    };
+    let mut basis = p
+        .deformer
+        .response_basis_with_prior(prior.map(|field| Prior {
+            field,
+            lambda: p.lambda,
+            held: &p.held,
+        }));
+    basis.set_fast_math(setup.fast_math);
+    Ok(Built {
+        deformer: p.deformer,
+        basis,
+        anchored: p.anchored,
+        anchor_radius: p.anchor_radius,
+        prior_lambda: (p.lambda > 0.0).then_some(p.lambda),
+        lip_prior_free: p.lip_prior_free,
+        far_pulled: p.far_pulled,
+        far_pull_weight: p.far_pull_weight,
+        far_pull_radius: p.far_pull_radius,
+    })
+}
+
+/// The same clone as [`build`] without the response basis, for thousands of feature
+/// points (the basis is #V × #M): the factored deformer, and each batch of frames solved
+/// from it ([`PerShape::solve`]).
+pub struct PerShape {
+    pub deformer: Deformer,
+    /// λ of the RBF prior (0: none) and the vertices it holds.
+    pub lambda: f64,
+    held: Vec<bool>,
+    kernel: RbfKernel,
+}
+
+/// [`build`]'s setup, solved per frame instead of through a basis.
+#[allow(clippy::too_many_arguments)]
+pub fn build_per_shape(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    stencils: &[Vec<(u32, f64)>],
+    marker_weight: &[f64],
+    points: &[V3],
+    lip: &[bool],
+    setup: &LaplacianSetup,
+    policy: UnconstrainedPolicy,
+) -> Result<PerShape, DeformError> {
+    let p = prepare(
+        positions,
+        triangles,
+        stencils,
+        marker_weight,
+        points,
+        lip,
+        setup,
+        policy,
+    )?;
+    Ok(PerShape {
+        deformer: p.deformer,
+        lambda: p.lambda,
+        held: p.held,
+        kernel: setup.rbf_kernel,
+    })
+}
+
+impl PerShape {
+    /// Every frame's displacement of every welded vertex (`positions` and `points` as
+    /// given to [`build_per_shape`]).
+    pub fn solve(
+        &self,
+        positions: &[V3],
+        points: &[V3],
+        frames: &[Vec<V3>],
+    ) -> Result<Vec<Vec<V3>>, DeformError> {
+        if self.lambda > 0.0 {
+            let fields = rbf::interpolate_frames(positions, points, self.kernel, frames)?;
+            Ok(self
+                .deformer
+                .solve_frames(frames, Some((&fields, self.lambda, &self.held))))
+        } else {
+            Ok(self.deformer.solve_frames(frames, None))
+        }
+    }
+}
+
+/// What [`build`] and [`build_per_shape`] share: the factored deformer with every anchor,
+/// far-pull and prior diagonal term, and the prior's λ and held vertices.
+struct Prepared {
+    deformer: Deformer,
+    lambda: f64,
+    held: Vec<bool>,
+    anchored: usize,
+    anchor_radius: f64,
+    lip_prior_free: usize,
+    far_pulled: usize,
+    far_pull_weight: f64,
+    far_pull_radius: f64,
+}
+
+/// The setup of [`build`] up to the factorization.
+#[allow(clippy::too_many_arguments)]
+fn prepare(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    stencils: &[Vec<(u32, f64)>],
+    marker_weight: &[f64],
+    points: &[V3],
+    lip: &[bool],
+    setup: &LaplacianSetup,
+    policy: UnconstrainedPolicy,
+) -> Result<Prepared, DeformError> {
     let constraints: Vec<Constraint> = stencils
         .iter()
         .zip(marker_weight)
@@ -252,16 +375,13 @@ pub fn build(
             lip_free += 1;
         }
     }
-    let prior = if lambda > 0.0 {
+    if lambda > 0.0 {
         anchors.extend(
             (0..positions.len() as u32)
                 .filter(|&v| held[v as usize])
                 .map(|v| (v, lambda)),
         );
-        Some(rbf::response_basis(positions, points, setup.rbf_kernel)?)
-    } else {
-        None
-    };
+    }
     let mut deformer = Deformer::with_anchors(
         positions,
         triangles,
@@ -284,18 +404,12 @@ pub fn build(
         ));
     }
     deformer.set_fast_math(setup.fast_math);
-    let mut basis = deformer.response_basis_with_prior(prior.map(|field| Prior {
-        field,
-        lambda,
-        held: &held,
-    }));
-    basis.set_fast_math(setup.fast_math);
-    Ok(Built {
+    Ok(Prepared {
         deformer,
-        basis,
+        lambda,
+        held,
         anchored,
         anchor_radius,
-        prior_lambda: (lambda > 0.0).then_some(lambda),
         lip_prior_free: lip_free,
         far_pulled,
         far_pull_weight,

@@ -294,6 +294,55 @@ impl Deformer {
         (0..self.n).map(|i| [ux[i], uy[i], uz[i]]).collect()
     }
 
+    /// Frames by substitution without a response basis, for many constraints: one solve
+    /// with three right-hand sides per frame (`frames[f][k]` constraint k's displacement).
+    /// With a prior `(fields, λ, held)`, `fields[f]` the prior's clone of frame f at every
+    /// welded vertex, the right-hand side gains `λ² fields[f]` at the held vertices, as
+    /// [`Self::response_basis_with_prior`] (same energy, so the same shapes up to
+    /// rounding). Returns every welded vertex's displacement per frame.
+    pub fn solve_frames(
+        &self,
+        frames: &[Vec<V3>],
+        prior: Option<(&[Vec<V3>], f64, &[bool])>,
+    ) -> Vec<Vec<V3>> {
+        for d in frames {
+            assert_eq!(
+                d.len(),
+                self.constraints.len(),
+                "one displacement per constraint"
+            );
+        }
+        let cols = 3 * frames.len();
+        let mut x = self.rhs(cols, |k, col| frames[col / 3][k][col % 3]);
+        if let Some((fields, lambda, held)) = prior {
+            assert_eq!(fields.len(), frames.len(), "prior: one field per frame");
+            assert_eq!(held.len(), self.n, "prior: one flag per welded vertex");
+            let l2 = lambda * lambda;
+            for (r, &v) in self.active.iter().enumerate() {
+                if held[v as usize] {
+                    for col in 0..cols {
+                        x[(r, col)] += l2 * fields[col / 3][v as usize][col % 3];
+                    }
+                }
+            }
+        }
+        // Columns are independent solves: two halves side by side, same bytes.
+        let (left, right) = x.as_mut().split_at_col_mut(cols / 2);
+        rayon::join(
+            || self.llt.solve_in_place(left),
+            || self.llt.solve_in_place(right),
+        );
+        (0..frames.len())
+            .map(|f| {
+                let mut u = vec![[0.0; 3]; self.n];
+                for (r, &v) in self.active.iter().enumerate() {
+                    u[v as usize] = [x[(r, 3 * f)], x[(r, 3 * f + 1)], x[(r, 3 * f + 2)]];
+                }
+                u
+            })
+            .collect()
+    }
+
     /// Rotation-aware refinement of a solved shape (Sorkine et al. 2004, *Laplacian surface
     /// editing*, with the local rotations of as-rigid-as-possible iterations).
     ///

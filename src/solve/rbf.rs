@@ -66,6 +66,54 @@ pub fn response_basis(
     kernel: RbfKernel,
 ) -> Result<ResponseBasis, RbfError> {
     let m = centres.len();
+    let (sys, width) = system(centres, kernel)?;
+    let mut rhs = Mat::<f64>::zeros(m + 4, m);
+    for k in 0..m {
+        rhs[(k, k)] = 1.0;
+    }
+    let coef = solve_checked(&sys, &rhs, 1.0)?;
+    Ok(ResponseBasis::from_mat(evaluate(
+        vertices, centres, &width, kernel, &coef,
+    )))
+}
+
+/// The RBF clone of each frame (`frames[f][j]` centre j's displacement) at every vertex,
+/// without the #V × #M basis: one solve with three right-hand sides per frame. What
+/// [`response_basis`] gives times each frame, up to rounding.
+pub fn interpolate_frames(
+    vertices: &[V3],
+    centres: &[V3],
+    kernel: RbfKernel,
+    frames: &[Vec<V3>],
+) -> Result<Vec<Vec<V3>>, RbfError> {
+    let m = centres.len();
+    let (sys, width) = system(centres, kernel)?;
+    let mut rhs = Mat::<f64>::zeros(m + 4, 3 * frames.len());
+    let mut largest = 0.0f64;
+    for (f, d) in frames.iter().enumerate() {
+        assert_eq!(d.len(), m, "one displacement per centre");
+        for (k, dk) in d.iter().enumerate() {
+            for c in 0..3 {
+                rhs[(k, 3 * f + c)] = dk[c];
+                largest = largest.max(dk[c].abs());
+            }
+        }
+    }
+    let coef = solve_checked(&sys, &rhs, largest)?;
+    let u = evaluate(vertices, centres, &width, kernel, &coef);
+    Ok((0..frames.len())
+        .map(|f| {
+            (0..vertices.len())
+                .map(|i| [u[(i, 3 * f)], u[(i, 3 * f + 1)], u[(i, 3 * f + 2)]])
+                .collect()
+        })
+        .collect())
+}
+
+/// The interpolation system (m + 4 square: kernel block and affine terms) and each
+/// centre's width (its nearest other centre).
+fn system(centres: &[V3], kernel: RbfKernel) -> Result<(Mat<f64>, Vec<f64>), RbfError> {
+    let m = centres.len();
     if m < 4 {
         return Err(RbfError::TooFewCentres(m));
     }
@@ -94,27 +142,41 @@ pub fn response_basis(
             sys[(m + c, i)] = x;
         }
     }
-    let mut rhs = Mat::<f64>::zeros(size, m);
-    for k in 0..m {
-        rhs[(k, k)] = 1.0;
-    }
-    let coef = lu::solve(&sys, &rhs);
+    Ok((sys, width))
+}
+
+/// `sys⁻¹ rhs`, refused when singular: non-finite, or a residual above 1e-6 of `scale`
+/// (the right-hand side's largest entry).
+fn solve_checked(sys: &Mat<f64>, rhs: &Mat<f64>, scale: f64) -> Result<Mat<f64>, RbfError> {
+    let coef = lu::solve(sys, rhs);
     // A singular system shows up as non-finite coefficients or a poor residual.
-    let resid = dense::product(sys.as_ref(), coef.as_ref()) - &rhs;
-    let worst = (0..size)
-        .flat_map(|i| (0..m).map(move |j| (i, j)))
+    let resid = dense::product(sys.as_ref(), coef.as_ref()) - rhs;
+    let worst = (0..rhs.nrows())
+        .flat_map(|i| (0..rhs.ncols()).map(move |j| (i, j)))
         .map(|(i, j)| resid[(i, j)].abs())
         .fold(0.0, f64::max);
-    if !worst.is_finite() || worst > 1e-6 {
+    if !worst.is_finite() || worst > 1e-6 * scale {
         return Err(RbfError::Singular);
     }
-    // R = E M⁻¹[:, :m], E (#V × (m + 4)) the kernel and affine terms at each vertex:
-    // formed and multiplied in blocks of rows, side by side (E is never whole: 72 MB at
-    // 200k vertices). Each row's arithmetic is the same in any block, so the bytes do not
-    // depend on the thread count.
+    Ok(coef)
+}
+
+/// `E coef`, E (#V × (m + 4)) the kernel and affine terms at each vertex: formed and
+/// multiplied in blocks of rows, side by side (E is never whole: 72 MB at 200k vertices).
+/// Each row's arithmetic is the same in any block, so the bytes do not depend on the
+/// thread count.
+fn evaluate(
+    vertices: &[V3],
+    centres: &[V3],
+    width: &[f64],
+    kernel: RbfKernel,
+    coef: &Mat<f64>,
+) -> Mat<f64> {
     const ROWS: usize = 4096;
+    let m = centres.len();
+    let size = m + 4;
     let n = vertices.len();
-    let mut r = Mat::<f64>::zeros(n, m);
+    let mut r = Mat::<f64>::zeros(n, coef.ncols());
     r.as_mut()
         .par_row_chunks_mut(ROWS)
         .enumerate()
@@ -132,5 +194,5 @@ pub fn response_basis(
             });
             dense::matmul(out, e.as_ref(), coef.as_ref());
         });
-    Ok(ResponseBasis::from_mat(r))
+    r
 }

@@ -3,13 +3,14 @@
 
 use rayon::prelude::*;
 
-use super::recipe::{ExpressionKind, Method, MethodPlan, TargetKind};
+use super::recipe::{CorrespondencePlan, ExpressionKind, Method, MethodPlan, TargetKind};
 use super::regions;
 use super::remesh;
 use super::report::{
     EvalReport, ExpressionInfo, MethodInfo, Note, ResultRow, SourceInfo, SummaryRow, TargetInfo,
     TruthQuality,
 };
+use super::warp::Warp;
 use crate::core::geom::{self, V3};
 use crate::io::mesh::TargetMesh;
 use crate::retarget::{self, FeaturePoint};
@@ -45,6 +46,10 @@ pub struct EvalInput<'a> {
     pub far_mm: f64,
     /// Keep the solved fields of these expressions (indices) on this target, for pictures.
     pub keep: Option<(TargetKind, &'a [usize])>,
+    /// The 68 Multi-PIE landmarks on the source and the correspondence section (needed by
+    /// the `warped` target and the curve).
+    pub multipie: Option<&'a [V3]>,
+    pub correspondence: Option<&'a CorrespondencePlan>,
 }
 
 /// Solved fields kept for the contact sheet.
@@ -88,6 +93,62 @@ struct Target {
     regions: regions::Regions,
     /// Creases and crossings, as the capture eval counts them.
     quality: super::quality::QualityMesh,
+    /// The warp, the landmarks on this target and how well its marker map was found
+    /// (`warped` only; the landmarks are the source's on the others).
+    warp: Option<Warp>,
+    landmarks: Vec<(String, V3)>,
+    found: Option<Found>,
+}
+
+/// A marker map found from landmarks against the exact one: distances, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Found {
+    pub mean: f64,
+    pub max: f64,
+    /// Mean and max distance from the surface before the projection.
+    pub off_mean: f64,
+    pub off_max: f64,
+}
+
+/// The correspondence landmarks on the source, named `mp<i>` (i in iBUG order).
+fn source_landmarks(input: &EvalInput) -> Vec<(String, V3)> {
+    match (input.multipie, input.correspondence) {
+        (Some(mp), Some(c)) => c
+            .landmarks
+            .iter()
+            .map(|&i| (format!("mp{i}"), mp[i]))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+fn correspond_options(input: &EvalInput, points: usize) -> retarget::correspond::CorrespondOptions {
+    let d = retarget::correspond::CorrespondOptions::default();
+    retarget::correspond::CorrespondOptions {
+        points,
+        refine: input.correspondence.map_or(d.refine, |c| c.refine),
+        ..d
+    }
+}
+
+/// Found points against their exact places.
+pub fn found(points: &[FeaturePoint], exact: &[V3]) -> Found {
+    let d: Vec<f64> = points
+        .iter()
+        .zip(exact)
+        .map(|(f, &e)| geom::dist(f.position, e))
+        .collect();
+    let off: Vec<f64> = points
+        .iter()
+        .map(|f| f.projected_from.unwrap_or(0.0))
+        .collect();
+    let n = d.len().max(1) as f64;
+    Found {
+        mean: d.iter().sum::<f64>() / n,
+        max: d.iter().copied().fold(0.0, f64::max),
+        off_mean: off.iter().sum::<f64>() / n,
+        off_max: off.iter().copied().fold(0.0, f64::max),
+    }
 }
 
 fn describe(kind: TargetKind) -> &'static str {
@@ -97,6 +158,9 @@ fn describe(kind: TargetKind) -> &'static str {
             "1-to-4 midpoint subdivision, one inner edge per original triangle flipped to a median"
         }
         TargetKind::SubdividedRegular => "1-to-4 midpoint subdivision (regular split)",
+        TargetKind::Warped => {
+            "the source and its shapes through a smooth warp (wider jaw, longer nose, closer eyes); markers found from landmarks"
+        }
     }
 }
 
@@ -123,7 +187,9 @@ fn sample(stencil: &[(u32, f64)], field: &[V3]) -> V3 {
 
 fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
     let mesh = input.mesh;
-    let marker_pos: Vec<V3> = input.markers.iter().map(|m| m.position).collect();
+    let mut marker_pos: Vec<V3> = input.markers.iter().map(|m| m.position).collect();
+    let mut landmarks = source_landmarks(input);
+    let (mut warp, mut found_map) = (None, None);
     let (positions, triangles, stencils, truth) = match kind {
         TargetKind::Same => (
             mesh.positions.clone(),
@@ -163,6 +229,52 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
                 .collect();
             (r.positions, r.triangles, stencils, truth)
         }
+        TargetKind::Warped => {
+            let mp = input
+                .multipie
+                .ok_or("the warped target needs the correspondence landmarks")?;
+            let w = Warp::from_landmarks(mp)?;
+            let positions = w.positions(&mesh.positions);
+            let warped = TargetMesh {
+                name: format!("{}_warped", mesh.name),
+                positions: positions.clone(),
+                triangles: mesh.triangles.clone(),
+                vertex_to_weld: mesh.vertex_to_weld.clone(),
+                render_to_weld: mesh.render_to_weld.clone(),
+            };
+            let on_target: Vec<(String, V3)> = landmarks
+                .iter()
+                .map(|(n, p)| (n.clone(), w.apply(*p)))
+                .collect();
+            let named: Vec<(String, V3)> = input
+                .markers
+                .iter()
+                .map(|m| (m.marker.clone(), m.position))
+                .collect();
+            let (placed, _) = retarget::correspond::carry(
+                &named,
+                &landmarks,
+                &warped,
+                &on_target,
+                &correspond_options(input, named.len()),
+            )?;
+            let exact: Vec<V3> = marker_pos.iter().map(|&p| w.apply(p)).collect();
+            found_map = Some(found(&placed, &exact));
+            marker_pos = placed.iter().map(|f| f.position).collect();
+            let truth = input
+                .expressions
+                .par_iter()
+                .map(|e| w.displacement(&mesh.positions, &positions, &e.displacement))
+                .collect();
+            landmarks = on_target;
+            warp = Some(w);
+            (
+                positions,
+                mesh.triangles.clone(),
+                placed.into_iter().map(|f| f.stencil).collect(),
+                truth,
+            )
+        }
     };
     let far_m = input.far_mm * 1e-3;
     let far: Vec<bool> = retarget::nearest_distances(&positions, &marker_pos)
@@ -201,6 +313,9 @@ fn build_target(kind: TargetKind, input: &EvalInput) -> Result<Target, String> {
         far_below,
         regions,
         quality,
+        warp,
+        landmarks,
+        found: found_map,
     })
 }
 
@@ -512,6 +627,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
     let mut notes: Vec<Note> = Vec::new();
     let mut kept = None;
     let mut expressions_info: Vec<ExpressionInfo> = Vec::new();
+    let mut curve = Vec::new();
 
     let kinds: Vec<ExpressionKind> = input.expressions.iter().map(|e| e.kind).collect();
     for &kind in input.targets {
@@ -551,6 +667,28 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 }
             }
         }
+        if let Some(c) = input.correspondence
+            && !c.points.is_empty()
+        {
+            let methods: Vec<&MethodPlan> = c.methods.iter().map(|&i| &input.methods[i]).collect();
+            let ct = super::curve::CurveTarget {
+                kind,
+                positions: &t.positions,
+                triangles: &t.triangles,
+                truth: &t.truth,
+                landmarks: &t.landmarks,
+                warp: t.warp.as_ref(),
+            };
+            curve.extend(super::curve::run(
+                input.mesh,
+                &source_landmarks(input),
+                input.expressions,
+                &ct,
+                &c.points,
+                &methods,
+                c.refine,
+            )?);
+        }
         if let Some(idx) = keep_here {
             kept = Some(Kept {
                 target: kind,
@@ -582,6 +720,7 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
         notes,
         results,
         summary,
+        curve,
     };
     Ok(Evaluation { report, kept })
 }
@@ -665,6 +804,9 @@ fn target_info(kind: TargetKind, t: &Target, kinds: &[ExpressionKind]) -> Target
         lip_vertices: t.regions.lips.iter().filter(|&&f| f).count(),
         eyelid_vertices: t.regions.eyelids.iter().filter(|&&f| f).count(),
         rest_mouth_opening_mm: mouth_opening(t, &vec![[0.0; 3]; t.positions.len()]).map(mm),
+        found_markers_mm: t
+            .found
+            .map(|f| [f.mean, f.max, f.off_mean, f.off_max].map(mm)),
     }
 }
 

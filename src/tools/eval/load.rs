@@ -21,6 +21,57 @@ pub struct Source {
     pub obj_vertices: usize,
     pub markers: Vec<FeaturePoint>,
     pub expressions: Vec<Expression>,
+    /// The 68 Multi-PIE landmarks on the neutral (metres), when the recipe has a
+    /// `correspondence` section.
+    pub multipie: Option<Vec<V3>>,
+}
+
+/// The `multipie68_landmarks` of a landmarks.json: 0-based vertex ids.
+pub fn multipie_ids(path: &Path) -> Result<Vec<u32>> {
+    let text = crate::core::read::read_string(path, crate::core::read::TEXT)
+        .map_err(|e| Error::io(path, e))?;
+    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::RecipeKey {
+        path: path.into(),
+        key: "(file)".into(),
+        message: format!("not JSON: {e}"),
+    })?;
+    json["multipie68_landmarks"]
+        .as_array()
+        .and_then(|a| a.iter().map(|v| v.as_u64().map(|x| x as u32)).collect())
+        .ok_or_else(|| Error::RecipeKey {
+            path: path.into(),
+            key: "multipie68_landmarks".into(),
+            message: "expected a list of 68 vertex indices".into(),
+        })
+}
+
+/// The 68 landmark vertices' welded positions.
+fn multipie_positions(path: &Path, mesh: &TargetMesh) -> Result<Vec<V3>> {
+    let ids = multipie_ids(path)?;
+    if ids.len() != 68 {
+        return Err(Error::RecipeKey {
+            path: path.into(),
+            key: "multipie68_landmarks".into(),
+            message: format!("expected 68 vertex indices, got {}", ids.len()),
+        });
+    }
+    ids.iter()
+        .enumerate()
+        .map(|(k, &v)| {
+            mesh.vertex_to_weld
+                .get(v as usize)
+                .filter(|&&w| w != u32::MAX)
+                .map(|&w| mesh.positions[w as usize])
+                .ok_or_else(|| Error::RecipeKey {
+                    path: path.into(),
+                    key: format!("multipie68_landmarks[{k}]"),
+                    message: format!(
+                        "vertex {v} is not a vertex of the neutral ({} vertices)",
+                        mesh.vertex_to_weld.len()
+                    ),
+                })
+        })
+        .collect()
 }
 
 fn read_obj(path: &Path) -> Result<obj::ObjData> {
@@ -137,11 +188,16 @@ pub fn load(plan: &EvalPlan) -> Result<Source> {
         .collect();
 
     let markers = markers(plan, &mesh)?;
+    let multipie = match &plan.correspondence {
+        Some(c) => Some(multipie_positions(&c.landmark_file, &mesh)?),
+        None => None,
+    };
     Ok(Source {
         mesh,
         obj_vertices: nv,
         markers,
         expressions,
+        multipie,
     })
 }
 

@@ -18,6 +18,7 @@ pub mod capture;
 pub mod capture_renders;
 pub mod capture_sheet;
 pub mod compute;
+pub mod curve;
 pub mod load;
 pub mod place;
 pub mod quality;
@@ -26,6 +27,7 @@ pub mod regions;
 pub mod remesh;
 pub mod report;
 pub mod sheet;
+pub mod warp;
 
 use std::path::{Path, PathBuf};
 
@@ -133,6 +135,8 @@ pub fn run(recipe_path: &Path, opts: &RunOptions) -> Result<RunOutput> {
         targets: &plan.targets,
         far_mm: plan.far_mm,
         keep,
+        multipie: source.multipie.as_deref(),
+        correspondence: plan.correspondence.as_ref(),
     };
     let ev = evaluate(&input).map_err(|message| Error::solve(&plan.name, message))?;
     let mut written = Vec::new();
@@ -246,20 +250,7 @@ pub fn place_markers(recipe_path: &Path, out_dir: Option<&Path>) -> Result<(Path
     let mesh = load::obj_mesh(&plan.neutral, to_m)?;
 
     // Landmarks.
-    let text = std::fs::read_to_string(&pl.landmarks).map_err(|e| Error::io(&pl.landmarks, e))?;
-    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::RecipeKey {
-        path: pl.landmarks.clone(),
-        key: "(file)".into(),
-        message: format!("not JSON: {e}"),
-    })?;
-    let landmarks: Vec<u32> = json["multipie68_landmarks"]
-        .as_array()
-        .and_then(|a| a.iter().map(|v| v.as_u64().map(|x| x as u32)).collect())
-        .ok_or_else(|| Error::RecipeKey {
-            path: pl.landmarks.clone(),
-            key: "multipie68_landmarks".into(),
-            message: "expected a list of 68 vertex indices".into(),
-        })?;
+    let landmarks = load::multipie_ids(&pl.landmarks)?;
 
     // The capture's neutral frame, in metres, for the 41 markers of the layout.
     let clip = crate::io::mocap::load(&pl.capture)?;

@@ -44,8 +44,31 @@ pub struct EvalRecipe {
     /// How `facebake eval --place-markers` builds the marker map.
     #[serde(default)]
     pub placement: Option<PlacementSpec>,
+    /// Correspondence found from landmarks (`retarget::correspond`): the `warped`
+    /// target's marker map, and the curve against the number of points.
+    #[serde(default)]
+    pub correspondence: Option<CorrespondenceSpec>,
     #[serde(default)]
     pub outputs: OutputsSpec,
+}
+
+/// Landmarks on the source (and, warped, on the `warped` target) and the curve's sizes.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CorrespondenceSpec {
+    /// landmarks.json with `multipie68_landmarks` (0-based vertex ids of the neutral).
+    pub landmark_file: PathBuf,
+    /// Which of the 68 (0-based iBUG order) are the landmarks, 4 to 68 of them.
+    pub landmarks: Vec<usize>,
+    /// Numbers of correspondence points of the curve (empty: no curve).
+    #[serde(default)]
+    pub points: Vec<usize>,
+    /// Methods of the curve, by label (default: convex and default, those listed).
+    #[serde(default)]
+    pub methods: Option<Vec<String>>,
+    /// Refinement passes of the correspondence (`CorrespondOptions::refine`, default 3).
+    #[serde(default = "default_refine")]
+    pub refine: usize,
 }
 
 /// The ground-truth face: a neutral mesh and a folder of shapes on its topology.
@@ -244,6 +267,9 @@ pub enum TargetKind {
     Subdivided,
     /// Plain 1-to-4 midpoint subdivision.
     SubdividedRegular,
+    /// The source and its shapes through one smooth warp of space (a different face;
+    /// `warp.rs`), its marker map found from the `correspondence` landmarks.
+    Warped,
 }
 
 impl TargetKind {
@@ -252,6 +278,7 @@ impl TargetKind {
             TargetKind::Same => "same",
             TargetKind::Subdivided => "subdivided",
             TargetKind::SubdividedRegular => "subdivided_regular",
+            TargetKind::Warped => "warped",
         }
     }
 }
@@ -338,6 +365,10 @@ pub struct PlacementSpec {
     /// mm on the target (default 25).
     #[serde(default = "default_sigma")]
     pub sigma_mm: f64,
+}
+
+fn default_refine() -> usize {
+    3
 }
 
 fn default_sigma() -> f64 {
@@ -529,6 +560,16 @@ pub struct PlacementPlan {
 }
 
 #[derive(Debug, Clone, PartialEq)]
+pub struct CorrespondencePlan {
+    pub landmark_file: PathBuf,
+    pub landmarks: Vec<usize>,
+    pub points: Vec<usize>,
+    /// Indices into `EvalPlan::methods`.
+    pub methods: Vec<usize>,
+    pub refine: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
 pub struct SheetPlan {
     pub path: PathBuf,
     pub target: TargetKind,
@@ -560,6 +601,7 @@ pub struct EvalPlan {
     /// Every shape some expression uses → its file.
     pub shape_files: BTreeMap<String, PathBuf>,
     pub placement: Option<PlacementPlan>,
+    pub correspondence: Option<CorrespondencePlan>,
     pub report: Option<PathBuf>,
     pub markdown: Option<PathBuf>,
     pub sheet: Option<SheetPlan>,
@@ -598,6 +640,19 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
         None => None,
         Some(p) => Some(cx.placement(p)?),
     };
+    let correspondence = match &r.correspondence {
+        None => None,
+        Some(c) => Some(cx.correspondence(c, &methods)?),
+    };
+    if correspondence.is_none()
+        && let Some(k) = r.targets.iter().position(|&t| t == TargetKind::Warped)
+    {
+        return Err(cx.err(
+            format!("targets[{k}]"),
+            "`warped` needs a `correspondence` section: the landmarks its marker map is found from"
+                .into(),
+        ));
+    }
     let sheet = match &r.outputs.contact_sheet {
         None => None,
         Some(s) => Some(cx.sheet(s, &r.targets, &expressions, &methods)?),
@@ -615,6 +670,7 @@ pub fn resolve(r: EvalRecipe, recipe_path: &Path) -> Result<EvalPlan> {
         expressions,
         shape_files,
         placement,
+        correspondence,
         report: r.outputs.report.as_deref().map(|p| cx.path_of(p)),
         markdown: r.outputs.markdown.as_deref().map(|p| cx.path_of(p)),
         sheet,
@@ -964,6 +1020,69 @@ impl Cx<'_> {
             frame: p.frame,
             landmarks: self.existing("placement.landmarks", &p.landmarks)?,
             sigma_mm: p.sigma_mm,
+        })
+    }
+
+    /// The correspondence section: its file, 4 to 68 distinct landmarks below 68, point
+    /// counts of at least 4, and the curve's methods among `methods`.
+    fn correspondence(
+        &self,
+        c: &CorrespondenceSpec,
+        methods: &[MethodPlan],
+    ) -> Result<CorrespondencePlan> {
+        let key = "correspondence";
+        if !(4..=68).contains(&c.landmarks.len()) {
+            return Err(self.err(
+                format!("{key}.landmarks"),
+                format!("give 4 to 68 landmarks, got {}", c.landmarks.len()),
+            ));
+        }
+        for (k, &l) in c.landmarks.iter().enumerate() {
+            if l >= 68 {
+                return Err(self.err(
+                    format!("{key}.landmarks[{k}]"),
+                    format!("{l} is not a Multi-PIE landmark (0 to 67)"),
+                ));
+            }
+            if c.landmarks[..k].contains(&l) {
+                return Err(self.err(
+                    format!("{key}.landmarks[{k}]"),
+                    format!("{l} is listed twice"),
+                ));
+            }
+        }
+        for (k, &n) in c.points.iter().enumerate() {
+            if n < 4 {
+                return Err(self.err(
+                    format!("{key}.points[{k}]"),
+                    format!("{n} points: the solve needs at least 4"),
+                ));
+            }
+        }
+        let labels: Vec<String> = match &c.methods {
+            Some(m) => m.clone(),
+            None => ["convex", "default"]
+                .iter()
+                .filter(|l| methods.iter().any(|m| m.label == **l))
+                .map(|l| l.to_string())
+                .collect(),
+        };
+        let mut idx = Vec::new();
+        for (k, l) in labels.iter().enumerate() {
+            let i = methods.iter().position(|m| &m.label == l).ok_or_else(|| {
+                self.err(
+                    format!("{key}.methods[{k}]"),
+                    format!("`{l}` is not one of the recipe's methods"),
+                )
+            })?;
+            idx.push(i);
+        }
+        Ok(CorrespondencePlan {
+            landmark_file: self.existing(&format!("{key}.landmark_file"), &c.landmark_file)?,
+            landmarks: c.landmarks.clone(),
+            points: c.points.clone(),
+            methods: idx,
+            refine: c.refine,
         })
     }
 

@@ -25,6 +25,31 @@ pub struct EvalReport {
     pub results: Vec<ResultRow>,
     /// Means per target × method × expression set.
     pub summary: Vec<SummaryRow>,
+    /// The correspondence curve (`correspondence.points`; empty without it).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub curve: Vec<CurveRow>,
+}
+
+/// One point of the correspondence curve: the single shapes cloned through N points.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CurveRow {
+    pub target: String,
+    pub points: usize,
+    pub method: String,
+    /// `found` (from the landmarks) or `exact` (the warped template points, `warped` only).
+    pub correspondence: String,
+    pub shapes: usize,
+    pub mean_rms_mm: f64,
+    pub mean_max_mm: f64,
+    /// Distance of the found points from the exact ones (`warped` only).
+    pub found_mean_mm: Option<f64>,
+    pub found_max_mm: Option<f64>,
+    /// Distance of the carried points from the surface before the projection.
+    pub off_surface_mean_mm: f64,
+    /// Wall times (not in the tables): finding the correspondence, and the factorization
+    /// with every shape's solve.
+    pub correspond_s: f64,
+    pub solve_s: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -51,6 +76,10 @@ pub struct TargetInfo {
     pub eyelid_vertices: usize,
     /// The mouth's opening at rest (see `definitions`: mouth_opening).
     pub rest_mouth_opening_mm: Option<f64>,
+    /// `warped`: how far the found markers are from the exact (warped) ones, and from
+    /// the surface before the projection: mean and max, mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub found_markers_mm: Option<[f64; 4]>,
     /// The true shapes' own creases and crossings, per expression set.
     pub truth_quality: Vec<TruthQuality>,
 }
@@ -493,8 +522,80 @@ impl EvalReport {
             }
         }
         self.md_worst_shapes(&mut s);
+        self.md_curve(&mut s);
         self.md_notes(&mut s);
         s
+    }
+
+    /// The correspondence curve: mean RMS over the single shapes per target, N and
+    /// method; on `warped` also through the exact correspondence and the found points'
+    /// distance from the exact ones.
+    fn md_curve(&self, s: &mut String) {
+        if self.curve.is_empty() {
+            return;
+        }
+        let mut ns: Vec<usize> = self.curve.iter().map(|r| r.points).collect();
+        ns.sort_unstable();
+        ns.dedup();
+        let _ = writeln!(
+            s,
+            "\n### Correspondence curve: mean RMS error over the {} single shapes, mm, against the number of points found from the landmarks\n",
+            self.curve[0].shapes
+        );
+        *s += "| target | method | correspondence |";
+        for n in &ns {
+            let _ = write!(s, " N = {n} |");
+        }
+        *s += "\n|---|---|---|";
+        for _ in &ns {
+            *s += "---:|";
+        }
+        *s += "\n";
+        let mut keys: Vec<(&str, &str, &str)> = Vec::new();
+        for r in &self.curve {
+            let k = (
+                r.target.as_str(),
+                r.method.as_str(),
+                r.correspondence.as_str(),
+            );
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+        for (t, m, c) in &keys {
+            let _ = write!(s, "| {t} | {m} | {c} |");
+            for n in &ns {
+                match self.curve.iter().find(|r| {
+                    r.target == *t && r.method == *m && r.correspondence == *c && r.points == *n
+                }) {
+                    Some(r) => {
+                        let _ = write!(s, " {:.3} |", r.mean_rms_mm);
+                    }
+                    None => *s += " — |",
+                }
+            }
+            *s += "\n";
+        }
+        let found: Vec<&CurveRow> = self
+            .curve
+            .iter()
+            .filter(|r| r.found_mean_mm.is_some())
+            .collect();
+        if !found.is_empty() {
+            *s += "\nFound points against the exact ones on `warped`, mean / max mm:";
+            for n in &ns {
+                if let Some(r) = found.iter().find(|r| r.points == *n) {
+                    let _ = write!(
+                        s,
+                        " N = {n}: {:.2} / {:.2};",
+                        r.found_mean_mm.unwrap_or(0.0),
+                        r.found_max_mm.unwrap_or(0.0)
+                    );
+                }
+            }
+            s.pop();
+            *s += ".\n";
+        }
     }
 
     /// The preamble and the tables of the targets and of the methods' settings.

@@ -9,9 +9,10 @@
 //! This file holds the commands' edges: loading the target, the source and the landmarks,
 //! writing the map (atomically). Everything between is plain data.
 
-pub mod fit;
 pub mod nodes;
-pub mod outer;
+
+// The fit is plain data the bake may call too: it lives in `retarget`.
+pub use crate::retarget::{fit, outer};
 
 use std::path::{Path, PathBuf};
 

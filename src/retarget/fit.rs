@@ -204,7 +204,7 @@ fn landmark_indices(
 
 /// The landmark warp's width: the given one, or twice the RMS distance of the target
 /// landmarks `to` from their centroid.
-fn warp_sigma(given: Option<f64>, to: &[V3]) -> Result<f64, String> {
+pub(crate) fn warp_sigma(given: Option<f64>, to: &[V3]) -> Result<f64, String> {
     let sigma = match given {
         Some(s) if s > 0.0 => s,
         Some(s) => return Err(format!("sigma {s} must be positive")),
@@ -354,7 +354,12 @@ impl Fitting<'_> {
 
 /// Weights of a Gaussian radial-basis field through `values` at `centres`, with a ridge
 /// `reg[i]` on each centre's diagonal: `(K + diag(reg)) w = values`.
-fn gaussian_fit(centres: &[V3], values: &[V3], reg: &[f64], sigma: f64) -> Result<Vec<V3>, String> {
+pub(crate) fn gaussian_fit(
+    centres: &[V3],
+    values: &[V3],
+    reg: &[f64],
+    sigma: f64,
+) -> Result<Vec<V3>, String> {
     let n = centres.len();
     let mut k = vec![0.0; n * n];
     for i in 0..n {
@@ -367,7 +372,7 @@ fn gaussian_fit(centres: &[V3], values: &[V3], reg: &[f64], sigma: f64) -> Resul
         .ok_or_else(|| "the warp's system is singular (two markers at the same place?)".to_string())
 }
 
-fn gaussian_eval(centres: &[V3], w: &[V3], sigma: f64, x: V3) -> V3 {
+pub(crate) fn gaussian_eval(centres: &[V3], w: &[V3], sigma: f64, x: V3) -> V3 {
     centres.iter().zip(w).fold([0.0; 3], |acc, (&c, &wi)| {
         geom::add(acc, geom::scale(wi, kernel(geom::dist(x, c), sigma)))
     })
@@ -381,7 +386,7 @@ fn kernel(r: f64, sigma: f64) -> f64 {
 /// Solves `A x = b` for a symmetric positive definite `A` (n × n, row-major, overwritten
 /// by its Cholesky factor) and three right-hand sides; `None` when `A` is not positive
 /// definite.
-fn cholesky_solve(a: &mut [f64], n: usize, b: &[V3]) -> Option<Vec<V3>> {
+pub(crate) fn cholesky_solve(a: &mut [f64], n: usize, b: &[V3]) -> Option<Vec<V3>> {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {

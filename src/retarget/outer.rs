@@ -10,8 +10,8 @@
 //! visible triangles.
 
 use crate::core::geom::{self, V3};
+use crate::core::raster::{self, Ortho};
 use crate::io::mesh::TargetMesh;
-use crate::tools::preview::{self, View};
 
 /// Directions of the views: forward, and rings at 20°, 40° and 60° around it.
 fn directions(forward: V3, up: V3) -> Vec<V3> {
@@ -46,10 +46,15 @@ pub fn outer_triangles(mesh: &TargetMesh, forward: V3, up: V3, pixels: u32) -> V
         };
         let x = geom::normalize(geom::cross(helper, d));
         let y = geom::cross(d, x);
-        let mut view = View::new(pixels, pixels);
-        view.rotation = [x, y, d];
-        let view = view.fit(&mesh.positions, 2.0);
-        let (_, owner) = preview::nearest_surface(&mesh.positions, &mesh.triangles, &view);
+        let mut view = Ortho {
+            width: pixels.max(1),
+            height: pixels.max(1),
+            rotation: [x, y, d],
+            center: [0.0; 3],
+            pixels_per_unit: pixels.max(1) as f64 / 2.0,
+        };
+        view.fit(&mesh.positions, 2.0);
+        let (_, owner) = raster::nearest_surface(&mesh.positions, &mesh.triangles, &view);
         for t in owner {
             if t != u32::MAX {
                 seen[t as usize] = true;
