@@ -411,6 +411,29 @@ fn bad_recipes_name_the_problem() {
         ),
         &["methods[0]", "default"],
     );
+    // The warped target needs landmarks to find its map from.
+    expect_usage_error(
+        "eval-warped-without-landmarks",
+        &RECIPE.replace("targets: [same,", "targets: [warped, same,"),
+        &["targets[0]", "warped", "correspondence"],
+    );
+    // A landmark that is not one of the 68, and a curve method the recipe does not list.
+    let with_corr = |body: &str| {
+        RECIPE.replace(
+            "far_from_markers_mm: 30\n",
+            &format!("far_from_markers_mm: 30\ncorrespondence: {{ landmark_file: data/lm.json, {body} }}\n"),
+        )
+    };
+    expect_usage_error(
+        "eval-landmark-out-of-range",
+        &with_corr("landmarks: [36, 39, 42, 70]"),
+        &["correspondence.landmarks[3]", "70"],
+    );
+    expect_usage_error(
+        "eval-curve-method",
+        &with_corr("landmarks: [36, 39, 42, 45], methods: [default]"),
+        &["correspondence.methods[0]", "default"],
+    );
     // A sheet column that is not an expression.
     expect_usage_error(
         "eval-sheet-column",
@@ -458,7 +481,17 @@ fn ict_facekit_eval_has_every_row() {
         out_dir: Some(out_dir.clone()),
         no_sheet: true,
     };
-    let rep = eval::run(&recipe, &opts).unwrap().report;
+    // The committed recipe with a shorter curve (N = 2000 takes minutes in a debug build).
+    let text = std::fs::read_to_string(&recipe).unwrap();
+    let short = out_dir.join("ict_short.yaml");
+    let dir = recipe.parent().unwrap().display().to_string();
+    let text = text
+        .replace("../../../shared/", &format!("{dir}/../../../shared/"))
+        .replace("markers: ict_facekit", &format!("markers: {dir}/ict_facekit"))
+        .replace("points: [41, 150, 500, 2000]", "points: [150, 500]");
+    assert!(text.contains("points: [150, 500]"), "the recipe's curve changed");
+    std::fs::write(&short, text).unwrap();
+    let rep = eval::run(&short, &opts).unwrap().report;
     let basic = [
         "anger",
         "disgust",
@@ -475,7 +508,32 @@ fn ict_facekit_eval_has_every_row() {
     assert_eq!(shapes, 53);
     assert_eq!(rep.source.vertices, 6706);
     assert_eq!(rep.source.markers, 41);
-    assert_eq!(rep.results.len(), 2 * 5 * (6 + 53), "{:?}", rep.notes);
+    assert_eq!(rep.results.len(), 3 * 5 * (6 + 53), "{:?}", rep.notes);
+    // The warped target: its 41 markers found from 8 landmarks within a few mm of their
+    // exact (warped) places (measured 1.5 mm mean, 4.3 max).
+    let warped = rep.targets.iter().find(|t| t.name == "warped").unwrap();
+    let [mean, max, _, _] = warped.found_markers_mm.unwrap();
+    assert!(mean < 2.5 && max < 8.0, "found markers {mean} / {max} mm");
+    // The curve: N = 150 and 500 on every target, convex and default; on `warped` also
+    // through the exact correspondence and with the true motion. Measured mean RMS at
+    // N = 500, convex: same 0.28, subdivided 0.27, warped 0.34 (exact 0.33).
+    let curve = |t: &str, n: usize, m: &str, c: &str| {
+        rep.curve
+            .iter()
+            .find(|r| r.target == t && r.points == n && r.method == m && r.correspondence == c)
+            .unwrap_or_else(|| panic!("no curve row {t} {n} {m} {c}"))
+            .mean_rms_mm
+    };
+    assert_eq!(rep.curve.len(), 2 * 2 * (1 + 1 + 3));
+    for t in ["same", "subdivided", "warped"] {
+        assert!(curve(t, 500, "convex", "found") < curve(t, 150, "convex", "found"));
+        assert!(curve(t, 500, "convex", "found") < 0.4, "{t}");
+    }
+    let (found, exact) = (
+        curve("warped", 500, "convex", "found"),
+        curve("warped", 500, "convex", "exact"),
+    );
+    assert!(found - exact < 0.05, "correspondence share {found} - {exact}");
     for t in &rep.targets {
         // Both eyes' rims and the lip line, a few hundred vertices each on 6.7k (more on
         // the subdivided copy), never the outer border.

@@ -421,3 +421,54 @@ fn shapes_refined_together_are_refined_as_one_by_one() {
         .collect();
     refined_together_as_one_by_one(&b, &squeezes, "squeezed sheet");
 }
+
+#[test]
+fn shapes_solved_per_frame_without_a_basis_match_the_basis() {
+    // The same clone, with and without the RBF prior and the far pull: `U = B d` from the
+    // response basis against `build_per_shape`'s batched solves (and the RBF clone against
+    // its per-frame interpolation), to rounding.
+    let (p, t, m) = cap();
+    let stencils: Vec<Vec<(u32, f64)>> = m.iter().map(|&v| vec![(v, 1.0)]).collect();
+    let points: Vec<V3> = m.iter().map(|&v| p[v as usize]).collect();
+    let frames: Vec<Vec<V3>> = (0..3)
+        .map(|f| {
+            points
+                .iter()
+                .map(|q| [0.01 * (f as f64 + 1.0) * q[1], 0.003 * q[0], -0.002 * f as f64])
+                .collect()
+        })
+        .collect();
+    for (prior, far_pull) in [(0.0, 0.0), (0.2, 0.4)] {
+        let s = LaplacianSetup {
+            far_pull,
+            ..setup(prior)
+        };
+        let b = build_on(&p, &t, &m, &s);
+        let per = deform::build_per_shape(
+            &p,
+            &t,
+            &stencils,
+            &vec![1.0; m.len()],
+            &points,
+            &[],
+            &s,
+            UnconstrainedPolicy::Fail,
+        )
+        .unwrap();
+        let solved = per.solve(&p, &points, &frames).unwrap();
+        for (f, d) in frames.iter().enumerate() {
+            let u = b.basis.apply(d);
+            let scale = u.iter().map(|x| geom::norm(*x)).fold(0.0, f64::max);
+            assert!(
+                rms(&u, &solved[f]) < 1e-9 * scale,
+                "prior {prior}, frame {f}: {}",
+                rms(&u, &solved[f])
+            );
+        }
+    }
+    let r = rbf::response_basis(&p, &points, RbfKernel::Multiquadric).unwrap();
+    let per = rbf::interpolate_frames(&p, &points, RbfKernel::Multiquadric, &frames).unwrap();
+    for (f, d) in frames.iter().enumerate() {
+        assert!(rms(&r.apply(d), &per[f]) < 1e-12, "rbf frame {f}");
+    }
+}
