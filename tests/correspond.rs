@@ -145,7 +145,10 @@ fn correspondence_on_a_known_warp_recovers_the_points_and_is_deterministic() {
     // eye sockets tell the surface where to slide (the ICT face in docs/eval.md: 2.0 →
     // 0.9 mm).
     let ((m0, x0), (m3, x3)) = (means[0], means[1]);
-    assert!(m3 < 0.8 * m0 && x3 < x0, "refined {m3} / {x3} against {m0} / {x0}");
+    assert!(
+        m3 < 0.8 * m0 && x3 < x0,
+        "refined {m3} / {x3} against {m0} / {x0}"
+    );
     assert!(m3 < 3.5e-3 && x3 < 7e-3, "refined mean {m3}, max {x3}");
 }
 

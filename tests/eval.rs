@@ -487,9 +487,15 @@ fn ict_facekit_eval_has_every_row() {
     let dir = recipe.parent().unwrap().display().to_string();
     let text = text
         .replace("../../../shared/", &format!("{dir}/../../../shared/"))
-        .replace("markers: ict_facekit", &format!("markers: {dir}/ict_facekit"))
+        .replace(
+            "markers: ict_facekit",
+            &format!("markers: {dir}/ict_facekit"),
+        )
         .replace("points: [41, 150, 500, 2000]", "points: [150, 500]");
-    assert!(text.contains("points: [150, 500]"), "the recipe's curve changed");
+    assert!(
+        text.contains("points: [150, 500]"),
+        "the recipe's curve changed"
+    );
     std::fs::write(&short, text).unwrap();
     let rep = eval::run(&short, &opts).unwrap().report;
     let basic = [
@@ -533,7 +539,10 @@ fn ict_facekit_eval_has_every_row() {
         curve("warped", 500, "convex", "found"),
         curve("warped", 500, "convex", "exact"),
     );
-    assert!(found - exact < 0.05, "correspondence share {found} - {exact}");
+    assert!(
+        found - exact < 0.05,
+        "correspondence share {found} - {exact}"
+    );
     for t in &rep.targets {
         // Both eyes' rims and the lip line, a few hundred vertices each on 6.7k (more on
         // the subdivided copy), never the outer border.

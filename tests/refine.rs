@@ -434,7 +434,13 @@ fn shapes_solved_per_frame_without_a_basis_match_the_basis() {
         .map(|f| {
             points
                 .iter()
-                .map(|q| [0.01 * (f as f64 + 1.0) * q[1], 0.003 * q[0], -0.002 * f as f64])
+                .map(|q| {
+                    [
+                        0.01 * (f as f64 + 1.0) * q[1],
+                        0.003 * q[0],
+                        -0.002 * f as f64,
+                    ]
+                })
                 .collect()
         })
         .collect();

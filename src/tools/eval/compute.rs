@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use super::curve::{Found, found};
 use super::recipe::{CorrespondencePlan, ExpressionKind, Method, MethodPlan, TargetKind};
 use super::regions;
 use super::remesh;
@@ -100,16 +101,6 @@ struct Target {
     found: Option<Found>,
 }
 
-/// A marker map found from landmarks against the exact one: distances, metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Found {
-    pub mean: f64,
-    pub max: f64,
-    /// Mean and max distance from the surface before the projection.
-    pub off_mean: f64,
-    pub off_max: f64,
-}
-
 /// The correspondence landmarks on the source, named `mp<i>` (i in iBUG order).
 fn source_landmarks(input: &EvalInput) -> Vec<(String, V3)> {
     match (input.multipie, input.correspondence) {
@@ -128,26 +119,6 @@ fn correspond_options(input: &EvalInput, points: usize) -> retarget::correspond:
         points,
         refine: input.correspondence.map_or(d.refine, |c| c.refine),
         ..d
-    }
-}
-
-/// Found points against their exact places.
-pub fn found(points: &[FeaturePoint], exact: &[V3]) -> Found {
-    let d: Vec<f64> = points
-        .iter()
-        .zip(exact)
-        .map(|(f, &e)| geom::dist(f.position, e))
-        .collect();
-    let off: Vec<f64> = points
-        .iter()
-        .map(|f| f.projected_from.unwrap_or(0.0))
-        .collect();
-    let n = d.len().max(1) as f64;
-    Found {
-        mean: d.iter().sum::<f64>() / n,
-        max: d.iter().copied().fold(0.0, f64::max),
-        off_mean: off.iter().sum::<f64>() / n,
-        off_max: off.iter().copied().fold(0.0, f64::max),
     }
 }
 
@@ -679,10 +650,17 @@ pub fn evaluate(input: &EvalInput) -> Result<Evaluation, String> {
                 landmarks: &t.landmarks,
                 warp: t.warp.as_ref(),
             };
+            let shapes: Vec<(usize, &[V3])> = input
+                .expressions
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.kind == ExpressionKind::Shape)
+                .map(|(i, e)| (i, e.displacement.as_slice()))
+                .collect();
             curve.extend(super::curve::run(
                 input.mesh,
                 &source_landmarks(input),
-                input.expressions,
+                &shapes,
                 &ct,
                 &c.points,
                 &methods,

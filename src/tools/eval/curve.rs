@@ -9,8 +9,7 @@
 
 use std::time::Instant;
 
-use super::compute::{Expression, Found};
-use super::recipe::{ExpressionKind, Method, MethodPlan, TargetKind};
+use super::recipe::{Method, MethodPlan, TargetKind};
 use super::report::CurveRow;
 use super::warp::Warp;
 use crate::core::geom::{self, V3};
@@ -36,20 +35,17 @@ pub struct CurveTarget<'a> {
 }
 
 /// The curve's rows for one target: every N, every method, found (and on `warped`
-/// exact) correspondence.
+/// exact) correspondence. `shapes`: (expression index, its displacement on the source).
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     source: &TargetMesh,
     source_landmarks: &[(String, V3)],
-    expressions: &[Expression],
+    shapes: &[(usize, &[V3])],
     t: &CurveTarget,
     points: &[usize],
     methods: &[&MethodPlan],
     refine: usize,
 ) -> Result<Vec<CurveRow>, String> {
-    let shapes: Vec<usize> = (0..expressions.len())
-        .filter(|&e| expressions[e].kind == ExpressionKind::Shape)
-        .collect();
     if shapes.is_empty() {
         return Ok(Vec::new());
     }
@@ -80,10 +76,10 @@ pub fn run(
         // Template motion at the template points: the same for both correspondences.
         let motion: Vec<Vec<V3>> = shapes
             .iter()
-            .map(|&e| {
+            .map(|&(_, u)| {
                 c.template
                     .iter()
-                    .map(|f| expressions[e].displacement[f.stencil[0].0 as usize])
+                    .map(|f| u[f.stencil[0].0 as usize])
                     .collect()
             })
             .collect();
@@ -142,7 +138,7 @@ pub fn run(
                 let solved = solve_shapes(m, t, &pts, motion)?;
                 let solve_s = start.elapsed().as_secs_f64();
                 let (mut sum_rms, mut sum_max) = (0.0, 0.0);
-                for (k, &e) in shapes.iter().enumerate() {
+                for (k, &(e, _)) in shapes.iter().enumerate() {
                     let truth = &t.truth[e];
                     let (mut e2, mut mx) = (0.0, 0.0f64);
                     for (a, b) in solved[k].iter().zip(truth) {
@@ -174,8 +170,34 @@ pub fn run(
     Ok(rows)
 }
 
-fn found(points: &[FeaturePoint], exact: &[V3]) -> Found {
-    super::compute::found(points, exact)
+/// A marker map found from landmarks against the exact one: distances, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Found {
+    pub mean: f64,
+    pub max: f64,
+    /// Mean and max distance from the surface before the projection.
+    pub off_mean: f64,
+    pub off_max: f64,
+}
+
+/// Found points against their exact places.
+pub fn found(points: &[FeaturePoint], exact: &[V3]) -> Found {
+    let d: Vec<f64> = points
+        .iter()
+        .zip(exact)
+        .map(|(f, &e)| geom::dist(f.position, e))
+        .collect();
+    let off: Vec<f64> = points
+        .iter()
+        .map(|f| f.projected_from.unwrap_or(0.0))
+        .collect();
+    let n = d.len().max(1) as f64;
+    Found {
+        mean: d.iter().sum::<f64>() / n,
+        max: d.iter().copied().fold(0.0, f64::max),
+        off_mean: off.iter().sum::<f64>() / n,
+        off_max: off.iter().copied().fold(0.0, f64::max),
+    }
 }
 
 /// Every shape cloned by method `m` through `points` on target `t`, per shape from one
