@@ -41,6 +41,10 @@ pub struct Prior<'a> {
     pub held: &'a [bool],
 }
 
+/// The prior of [`Deformer::solve_frames`]: per frame the prior's clone at every welded
+/// vertex, λ, and the vertices it holds.
+pub type FramePrior<'a> = (&'a [Vec<V3>], f64, &'a [bool]);
+
 /// One soft constraint: `Σ_(v, b) b · u_v` should equal the feature point's displacement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Constraint {
@@ -303,7 +307,7 @@ impl Deformer {
     pub fn solve_frames(
         &self,
         frames: &[Vec<V3>],
-        prior: Option<(&[Vec<V3>], f64, &[bool])>,
+        prior: Option<FramePrior<'_>>,
     ) -> Vec<Vec<V3>> {
         for d in frames {
             assert_eq!(
