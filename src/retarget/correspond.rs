@@ -36,12 +36,12 @@ const OUTER_PIXELS: u32 = 768;
 pub struct CorrespondOptions {
     /// Correspondence points to place.
     pub points: usize,
-    /// Width of the landmark warp, template units after the similarity (default: twice
-    /// the RMS distance of the character's landmarks from their centroid, as `markers fit`).
+    /// Width of the landmark warp, character units (default: twice the RMS distance of
+    /// the character's landmarks from their centroid, as `markers fit`).
     pub sigma: Option<f64>,
-    /// Passes of the non-rigid refinement (default 3; 0: similarity + landmark warp only): a smooth
-    /// correction field fitted so the points lie on the character's surface along its
-    /// normals (point-to-plane ICP, landmarks held; see `refine` in the source).
+    /// Passes of the non-rigid refinement (default 3; 0: similarity and landmark warp
+    /// only): a smooth correction field fitted so the points lie on the character's
+    /// surface along its normals (point-to-plane ICP, landmarks held).
     pub refine: usize,
     /// Ridge of the refinement's least squares, relative to its mean diagonal.
     pub stiffness: f64,
@@ -81,7 +81,8 @@ pub struct CorrespondReport {
     pub refined: usize,
 }
 
-/// Both sides of the correspondence, point `k` of one matching point `k` of the other.
+/// Both sides of the correspondence, point `k` of one matching point `k` of the other,
+/// both named `cp0000`, `cp0001`, … in sampling order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Correspondence {
     /// On the template: vertices (stencil of one vertex).
