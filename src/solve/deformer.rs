@@ -304,11 +304,7 @@ impl Deformer {
     /// welded vertex, the right-hand side gains `λ² fields[f]` at the held vertices, as
     /// [`Self::response_basis_with_prior`] (same energy, so the same shapes up to
     /// rounding). Returns every welded vertex's displacement per frame.
-    pub fn solve_frames(
-        &self,
-        frames: &[Vec<V3>],
-        prior: Option<FramePrior<'_>>,
-    ) -> Vec<Vec<V3>> {
+    pub fn solve_frames(&self, frames: &[Vec<V3>], prior: Option<FramePrior<'_>>) -> Vec<Vec<V3>> {
         for d in frames {
             assert_eq!(
                 d.len(),
