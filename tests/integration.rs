@@ -8,6 +8,8 @@ mod solve;
 mod refine;
 // Mocap readers (TRC, C3D, CSV) on real and generated files, and their failure modes.
 mod mocap;
+// Weight takes (Live Link Face CSV) read and played on ARKit-named targets.
+mod takes;
 // Recipe → glTF on the project's own demo fixtures: outputs, determinism, errors.
 mod bake;
 // The command line: exit codes and messages.

@@ -1236,7 +1236,8 @@ fn mocap_csv_errors_and_warnings_are_located() {
         e.message.contains("no marker columns")
             && e.message.contains("ARKit blendshape weights")
             && e.message
-                .contains("(`EyeBlinkLeft`, `JawOpen`, `MouthSmileLeft`, …)"),
+                .contains("(`EyeBlinkLeft`, `JawOpen`, `MouthSmileLeft`, …)")
+            && e.message.contains("`takes:`"),
         "{e:?}"
     );
     let lo = CsvOptions {

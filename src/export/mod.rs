@@ -74,7 +74,8 @@ pub struct Bake<'a> {
     pub positions: &'a (dyn Fn(usize, usize) -> Vec<[f32; 3]> + Sync),
     pub animations: &'a [WeightTrack],
     /// Head motion per animation (same order), written as rotation/translation channels
-    /// of every node that instances the mesh; empty for none.
+    /// of every node that instances the mesh; empty for none (a track without keys: none
+    /// for that animation).
     pub head_motion: &'a [crate::retarget::head::HeadTrack],
     /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
     pub quantize: bool,
@@ -174,7 +175,11 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
             .collect();
         // Head motion: on the nodes of the deformed (solve-space) mesh; the poses are in its
         // mesh space. Other meshes follow it when their nodes are its descendants.
-        if let Some(head) = bake.head_motion.get(anims.len()) {
+        if let Some(head) = bake
+            .head_motion
+            .get(anims.len())
+            .filter(|h| !h.times.is_empty())
+        {
             let input = w.push_scalars(&head.times);
             for &node in &asset.meshes[asset.solve_mesh()].nodes {
                 let own = crate::retarget::head::node_transform(&w.json["nodes"][node])

@@ -7,5 +7,6 @@ pub mod compact;
 pub mod deltas;
 pub mod keys;
 pub mod scatter;
+pub mod take;
 
 pub use keys::*;

@@ -113,8 +113,36 @@ pub struct CharacterReport {
     pub viewer: Option<String>,
     /// One per clip baked onto the character, in recipe order.
     pub clips: Vec<ClipReport>,
+    /// One per take played on the character (`takes:`), in recipe order.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub takes: Vec<TakeReport>,
     /// Problems that did not stop the bake (mesh, markers, files, clips, engine limits).
     pub warnings: Vec<String>,
+}
+
+/// One weight take played on a character: its frames and which targets it drives.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct TakeReport {
+    /// The take's `name`: its animation's name.
+    pub name: String,
+    /// Its file, as resolved from the recipe.
+    pub file: String,
+    /// Rows read: the animation's keys.
+    pub frames: usize,
+    /// Seconds from the first row to the last.
+    pub duration_s: f64,
+    /// Frames per second the file states (or its timecode's rate).
+    pub rate_hz: f64,
+    /// Frames missing between rows (time gaps of more than one frame), kept as gaps.
+    pub dropped_frames: usize,
+    /// `(column, target)`: each target the take drives, and the column driving it.
+    pub driven: Vec<(String, String)>,
+    /// Columns that drive no target of the character.
+    pub unmatched_columns: Vec<String>,
+    /// Targets with an ARKit name that no column drives.
+    pub unmatched_targets: Vec<String>,
+    /// Whether the head angles were written as node rotation.
+    pub head_motion: bool,
 }
 
 /// One primitive that got targets.
@@ -324,6 +352,17 @@ impl BakeReport {
                     clip.fit_rms_mm_max
                         .map(|f| format!(", fit rms {f:.3} mm"))
                         .unwrap_or_default()
+                );
+            }
+            for t in c.takes.iter().take(SUMMARY_CLIPS) {
+                s += &format!(
+                    "  take {:<14} {:>5} frames @ {:.0} Hz, {} dropped, drives {}{}\n",
+                    t.name,
+                    t.frames,
+                    t.rate_hz,
+                    t.dropped_frames,
+                    count(t.driven.len(), "target"),
+                    if t.head_motion { ", head motion" } else { "" }
                 );
             }
             if c.clips.len() > SUMMARY_CLIPS {

@@ -98,6 +98,30 @@ pub fn node_keys(node: &Similarity, poses: &[Similarity]) -> (Vec<[f32; 3]>, Vec
     (translations, rotations)
 }
 
+/// A weight take's head (or eye) angles as rigid poses of mesh space: yaw, pitch and roll
+/// in radians, the face looking along +Z with +Y up (glTF's convention). Positive yaw
+/// turns the face to its right (about −Y), positive pitch down (about +X), positive
+/// roll tilts its top to its left (about −Z); applied roll first, then pitch, then yaw,
+/// as an FRotator is (docs/mocap.md says how these signs were found).
+pub fn poses_from_angles(angles: &[[f64; 3]]) -> Vec<Similarity> {
+    let axis = |a: usize, angle: f64| {
+        let mut q = [0.0, 0.0, 0.0, (angle / 2.0).cos()];
+        q[a] = (angle / 2.0).sin();
+        geom::quaternion_matrix(q)
+    };
+    angles
+        .iter()
+        .map(|&[yaw, pitch, roll]| Similarity {
+            rotation: geom::mat_mul(
+                &axis(1, -yaw),
+                &geom::mat_mul(&axis(0, pitch), &axis(2, -roll)),
+            ),
+            scale: 1.0,
+            translation: [0.0; 3],
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

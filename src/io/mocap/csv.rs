@@ -1078,7 +1078,8 @@ fn blendshape_hint(header: &[String]) -> Option<String> {
     (found.len() >= 3).then(|| {
         format!(
             ". Its columns ({}, …) are ARKit blendshape weights (a Live Link Face or similar \
-             export), not marker positions: facebake clones the motion of markers on a face",
+             export), not marker positions: give it as a recipe's `takes:` entry, which plays \
+             its weights on a character's targets of the same ARKit names (docs/recipe.md)",
             found[..3]
                 .iter()
                 .map(|h| format!("`{h}`"))

@@ -25,6 +25,7 @@ use crate::solve::basis::ResponseBasis;
 use crate::solve::jaw_bulge::JawBulge;
 
 use super::prepare::{PreparedClip, Target};
+use super::takes::{self, LoadedTake};
 use super::read::display;
 use super::solver::{Solver, refine};
 use super::{BakedCharacter, Solved, SolvedTarget};
@@ -43,6 +44,7 @@ pub(super) fn finish(
     target: Target,
     solver: Solver,
     clips: &mut [PreparedClip],
+    takes: &[LoadedTake],
     progress: &dyn Progress,
     keep: bool,
 ) -> Result<BakedCharacter> {
@@ -96,7 +98,7 @@ pub(super) fn finish(
     report.solve_s = ts.elapsed().as_secs_f64();
     check_targets(ch, &formed.targets)?;
     document(
-        plan, ch, asset, &features, formed, clips, report, progress, keep,
+        plan, ch, asset, &features, formed, clips, takes, report, progress, keep,
     )
 }
 
@@ -339,6 +341,7 @@ fn document(
     features: &[retarget::FeaturePoint],
     formed: Formed,
     clips: &[PreparedClip],
+    takes: &[LoadedTake],
     mut report: CharacterReport,
     progress: &dyn Progress,
     keep: bool,
@@ -346,7 +349,7 @@ fn document(
     let Formed {
         mut targets,
         target_disp,
-        tracks,
+        mut tracks,
     } = formed;
     let mesh = &asset.mesh;
     // POSITION, NORMAL, TANGENT (written where the primitive has NORMAL and TANGENT).
@@ -378,6 +381,8 @@ fn document(
         Vec::new()
     };
     let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+    let mut head_motion = head_motion;
+    play_takes(ch, takes, &names, &mut tracks, &mut head_motion, &mut report)?;
     let displacements: Vec<Deltas> = std::mem::take(&mut targets)
         .into_iter()
         .map(|t| t.displacement)
@@ -514,6 +519,38 @@ fn document(
         solved,
         markers,
     })
+}
+
+/// The character's takes as animations after its clips' (head motion beside each, empty
+/// where a clip or take writes none), their reports and warnings.
+fn play_takes(
+    ch: &CharacterPlan,
+    takes: &[LoadedTake],
+    names: &[String],
+    tracks: &mut Vec<WeightTrack>,
+    head_motion: &mut Vec<head::HeadTrack>,
+    report: &mut CharacterReport,
+) -> Result<()> {
+    if takes.is_empty() {
+        return Ok(());
+    }
+    if head_motion.len() != tracks.len() {
+        *head_motion = vec![
+            head::HeadTrack {
+                times: Vec::new(),
+                poses: Vec::new(),
+            };
+            tracks.len()
+        ];
+    }
+    for t in takes {
+        let played = takes::play(t.plan, &t.take, &ch.name, names)?;
+        tracks.push(played.track);
+        head_motion.push(played.head);
+        report.takes.push(played.report);
+        report.warnings.extend(played.warning);
+    }
+    Ok(())
 }
 
 /// What `targets: basis` adds: targets, one track per clip, the report, and each target's

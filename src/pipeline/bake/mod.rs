@@ -10,6 +10,7 @@ mod finish;
 mod prepare;
 mod read;
 mod solver;
+pub mod takes;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -570,6 +571,25 @@ pub fn check(plan: &Plan) -> Result<String> {
             Err(e) => problems.push(e),
         }
     }
+    for t in &plan.takes {
+        match crate::io::take::load(&t.file, &t.options) {
+            Ok(l) => {
+                out += &format!(
+                    "take {}: {} frames @ {} Hz, {} weight columns{}, on {}\n",
+                    t.name,
+                    l.take.frame_count(),
+                    l.take.rate_hz,
+                    l.take.names.len(),
+                    if l.take.head.is_some() { ", head angles" } else { "" },
+                    t.characters.join(", ")
+                );
+                for w in &l.take.warnings {
+                    out += &format!("  warning: {}\n", w.message);
+                }
+            }
+            Err(e) => problems.push(e),
+        }
+    }
     if !problems.is_empty() {
         return Err(Error::Many(problems));
     }
@@ -596,9 +616,10 @@ fn bake_character(
     keep: bool,
 ) -> Result<BakedCharacter> {
     let (mut target, solver) = built?;
+    let takes = takes::load(plan, ch)?;
     let mut clips = place_clips(plan, ch, files, &mut target, cleaned)?;
     progress.advance(ch.clips.len() as u64);
     progress.start(&ch.name, Stage::Factor, 1);
     let solver = solver?;
-    finish(plan, ch, target, solver, &mut clips, progress, keep)
+    finish(plan, ch, target, solver, &mut clips, &takes, progress, keep)
 }

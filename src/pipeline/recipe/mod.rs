@@ -41,6 +41,9 @@ pub struct Recipe {
     pub solve: SolveSpec,
     #[serde(default)]
     pub output: OutputSpec,
+    /// Weight takes (Live Link Face CSV) played on the characters' ARKit-named targets.
+    #[serde(default)]
+    pub takes: Vec<TakeSpec>,
 }
 
 /// One target character.
@@ -630,6 +633,31 @@ impl Default for OutputSpec {
             combined: None,
         }
     }
+}
+
+// ---- takes: weight takes played on targets the character has ----
+
+/// One weight take: a Live Link Face CSV whose weights drive the characters' morph targets
+/// of the same ARKit names (any spelling), as one animation per character.
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TakeSpec {
+    /// Animation name: unique among the takes and the clips of every character it plays on.
+    pub name: String,
+    /// The take's CSV file, relative to the recipe.
+    pub file: PathBuf,
+    /// Characters it plays on (default: every character).
+    #[serde(default)]
+    pub characters: Option<Vec<String>>,
+    /// Frames per second of the `ff` field of the app's `Timecode` (default: the smallest
+    /// of 24, 25, 30, 48, 50, 60, 100, 120 above the largest `ff` in the file).
+    #[serde(default)]
+    #[schemars(range(min = 1))]
+    pub timecode_rate: Option<f64>,
+    /// Write the file's head angles as the rotation of the mesh's node(s), composed with
+    /// the node's own (default true; a file without head angles writes none).
+    #[serde(default = "default_true")]
+    pub head_motion: bool,
 }
 
 /// The length unit of an OBJ target: a named one or metres per unit.

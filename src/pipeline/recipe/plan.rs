@@ -17,6 +17,7 @@ use crate::io::mesh::gltf_load::{MeshSelect, PartRule, Role};
 use crate::io::mocap::LoadOptions;
 use crate::io::mocap::Units;
 use crate::io::mocap::csv::CsvOptions;
+use crate::io::take::TakeOptions;
 use crate::solve::UnconstrainedPolicy;
 use crate::solve::laplacian::WeightScheme;
 use crate::solve::rbf::RbfKernel;
@@ -37,6 +38,8 @@ pub struct Plan {
     pub solve: SolvePlan,
     /// The `output:` settings, lengths in metres.
     pub output: OutputPlan,
+    /// The `takes:`, in recipe order.
+    pub takes: Vec<TakePlan>,
 }
 
 /// One character, resolved: its mesh, primitive selection, marker map and clips.
@@ -224,6 +227,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
     }
     let out = &recipe.output;
     r.check_output(out)?;
+    let takes = r.takes(&recipe, &characters, &clips)?;
     let plan = Plan {
         recipe_path: recipe_path.to_path_buf(),
         read_hashes,
@@ -249,6 +253,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             viewer: out.viewer,
             combined: out.combined.clone(),
         },
+        takes,
     };
     check_outputs(&plan)?;
     Ok(plan)
@@ -811,6 +816,11 @@ pub fn character_inputs(plan: &Plan, ch: &CharacterPlan) -> Vec<PathBuf> {
             files.push(f.clone());
         }
     }
+    for t in plan.takes_of(ch) {
+        if !files.contains(&t.file) {
+            files.push(t.file.clone());
+        }
+    }
     files
 }
 
@@ -992,4 +1002,116 @@ fn mesh_select(
         primitive: 0,
         parts,
     })
+}
+
+// ---- takes ----
+
+/// One take of `takes:`, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TakePlan {
+    /// Animation name.
+    pub name: String,
+    /// The take's file, against the recipe's folder; checked to exist.
+    pub file: PathBuf,
+    pub options: TakeOptions,
+    /// Write the file's head angles as node rotation.
+    pub head_motion: bool,
+    /// Names of the characters it plays on, in recipe order.
+    pub characters: Vec<String>,
+    /// Its recipe key (`takes[2]`), for messages.
+    pub key: String,
+}
+
+impl Plan {
+    /// The takes played on `ch`, in recipe order.
+    pub fn takes_of<'a>(
+        &'a self,
+        ch: &CharacterPlan,
+    ) -> impl Iterator<Item = &'a TakePlan> + use<'a> {
+        let name = ch.name.clone();
+        self.takes
+            .iter()
+            .filter(move |t| t.characters.contains(&name))
+    }
+}
+
+impl Resolver<'_> {
+    /// Every take: names unique among the takes and the clips of its characters, the
+    /// characters it names defined, its file there.
+    fn takes(
+        &self,
+        recipe: &Recipe,
+        characters: &[CharacterPlan],
+        clips: &[ClipPlan],
+    ) -> Result<Vec<TakePlan>> {
+        let mut takes: Vec<TakePlan> = Vec::new();
+        for (i, t) in recipe.takes.iter().enumerate() {
+            let key = format!("takes[{i}]");
+            if t.name.is_empty() {
+                return Err(self.key_err(format!("{key}.name"), "empty name".into()));
+            }
+            if let Some(other) = takes.iter().find(|o| o.name == t.name) {
+                return Err(self.key_err(
+                    format!("{key}.name"),
+                    format!("take `{}` is also {}", t.name, other.key),
+                ));
+            }
+            if !recipe.output.animations {
+                return Err(self.key_err(
+                    key,
+                    "a take is written as an animation, and `output.animations` is false".into(),
+                ));
+            }
+            if let Some(r) = t.timecode_rate
+                && !(r.is_finite() && r >= 1.0)
+            {
+                return Err(self.key_err(
+                    format!("{key}.timecode_rate"),
+                    format!("{r} must be a number of frames per second, at least 1"),
+                ));
+            }
+            let names: Vec<String> = match &t.characters {
+                None => characters.iter().map(|c| c.name.clone()).collect(),
+                Some(list) => {
+                    for (j, n) in list.iter().enumerate() {
+                        if !characters.iter().any(|c| &c.name == n) {
+                            return Err(self.key_err(
+                                format!("{key}.characters[{j}]"),
+                                format!("no character named `{n}`"),
+                            ));
+                        }
+                    }
+                    characters
+                        .iter()
+                        .filter(|c| list.contains(&c.name))
+                        .map(|c| c.name.clone())
+                        .collect()
+                }
+            };
+            // Animation names are unique per character.
+            for ch in characters.iter().filter(|c| names.contains(&c.name)) {
+                if let Some(&ci) = ch.clips.iter().find(|&&ci| clips[ci].name == t.name) {
+                    return Err(self.key_err(
+                        format!("{key}.name"),
+                        format!(
+                            "take name `{}` is also the clip {} baked onto `{}`",
+                            t.name, clips[ci].key, ch.name
+                        ),
+                    ));
+                }
+            }
+            let file = self.existing(format!("{key}.file"), &t.file)?;
+            takes.push(TakePlan {
+                name: t.name.clone(),
+                file,
+                options: TakeOptions {
+                    timecode_rate: t.timecode_rate,
+                },
+                head_motion: t.head_motion,
+                characters: names,
+                key,
+            });
+        }
+        Ok(takes)
+    }
 }
