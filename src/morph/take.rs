@@ -1,10 +1,11 @@
 //! A weight take on a character's targets: each column drives the targets of the same
 //! name, ARKit names matched in any spelling (`eyeBlinkLeft`, `EyeBlinkLeft`,
-//! `eyeBlink_L`), other names exactly. Targets no column drives stay at 0 in the take's
-//! animation.
+//! `eyeBlink_L`), other names exactly; a column of a shape a template splits in halves
+//! (ICT-FaceKit's `browInnerUp_L`, `browInnerUp_R`) drives both halves. Targets no column
+//! drives stay at 0 in the take's animation.
 
+use crate::core::arkit::{Match, identify};
 use crate::io::take::Take;
-use crate::io::take::arkit_local::canonical;
 
 use super::WeightTrack;
 
@@ -19,9 +20,13 @@ pub struct TakeMatch {
     pub unmatched_targets: Vec<String>,
 }
 
-/// What names are compared by: the ARKit name when `name` spells one, else `name`.
+/// What names are compared by: the ARKit shape `name` spells (or is a half of), else
+/// `name`.
 fn key(name: &str) -> &str {
-    canonical(name).unwrap_or(name)
+    match identify(name) {
+        Some(Match::Whole(a) | Match::Half(a, _)) => a,
+        None => name,
+    }
 }
 
 /// The column driving each target (`None`: held at 0), and the match as reported. A
@@ -38,7 +43,7 @@ pub fn match_columns(columns: &[String], targets: &[String]) -> (Vec<Option<usiz
                     used[c] = true;
                     m.pairs.push((columns[c].clone(), t.clone()));
                 }
-                None if canonical(t).is_some() => m.unmatched_targets.push(t.clone()),
+                None if identify(t).is_some() => m.unmatched_targets.push(t.clone()),
                 None => {}
             }
             c
@@ -99,6 +104,10 @@ mod tests {
         assert_eq!(driven, [Some(1), None, Some(0), Some(2), None]);
         assert_eq!(m.unmatched_columns, ["MouthSmileLeft"]);
         assert_eq!(m.unmatched_targets, ["browInnerUp"]);
+        // Both halves of a shape the template splits follow its column.
+        let columns = s(&["BrowInnerUp", "CheekPuff"]);
+        let targets = s(&["browInnerUp_L", "browInnerUp_R", "cheekPuff"]);
+        assert_eq!(match_columns(&columns, &targets).0, [Some(0), Some(0), Some(1)]);
         assert_eq!(m.pairs[0], ("JawOpen".to_string(), "jawOpen".to_string()));
     }
 }

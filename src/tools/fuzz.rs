@@ -131,11 +131,32 @@ pub fn eval_recipe(data: &[u8]) {
     }
 }
 
+/// The Live Link Face take reader (text as `facebake` reads it, lossy UTF-8). The first
+/// byte's low bit gives a timecode rate, so both the inferred and the given rate are
+/// reached.
+pub fn livelink(data: &[u8]) {
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let opts = crate::io::take::TakeOptions {
+        timecode_rate: (pick & 1 != 0).then_some(60.0),
+    };
+    if let Ok(t) = crate::io::take::livelink::parse(&String::from_utf8_lossy(rest), &opts) {
+        let (n, k) = (t.times.len(), t.names.len());
+        assert!(n > 0 && t.weights.len() == n * k);
+        assert!(t.times.windows(2).all(|w| w[0] < w[1]) && t.times[0] == 0.0);
+        for a in [&t.head, &t.left_eye, &t.right_eye].into_iter().flatten() {
+            assert_eq!(a.len(), n);
+        }
+        assert!(t.rate_hz > 0.0);
+    }
+}
+
 /// A fuzz entry: any bytes in, nothing out (a bug panics, hangs or allocates).
 pub type Entry = fn(&[u8]);
 
 /// Each entry by the name of its fuzz target.
-pub const TARGETS: [(&str, Entry); 8] = [
+pub const TARGETS: [(&str, Entry); 9] = [
     ("trc", trc),
     ("c3d", c3d),
     ("csv", csv),
@@ -144,6 +165,7 @@ pub const TARGETS: [(&str, Entry); 8] = [
     ("recipe", recipe),
     ("marker_map", marker_map),
     ("eval_recipe", eval_recipe),
+    ("livelink", livelink),
 ];
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ cd "$here/../.."
 secs="${1:-30}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(trc c3d csv gltf obj recipe marker_map eval_recipe)
+[ ${#targets[@]} -gt 0 ] || targets=(trc c3d csv gltf obj recipe marker_map eval_recipe livelink)
 export RUSTC_BOOTSTRAP=1
 # Release code with overflow checks and debug assertions on; no sanitizer (safe Rust: a
 # bug shows as a panic, an abort, a timeout or memory, which libFuzzer catches).
@@ -25,7 +25,7 @@ cargo fuzz build "${flags[@]}"
 mkdir -p tests/fuzz/logs
  # Inputs per target in the fixed mode: about 30 s of each on a 2-core AMD EPYC.
 declare -A fixed_runs=([trc]=200000 [c3d]=300000 [csv]=100000 [gltf]=15000 [obj]=50000
-  [recipe]=500000 [marker_map]=200000 [eval_recipe]=100000)
+  [recipe]=500000 [marker_map]=200000 [eval_recipe]=100000 [livelink]=100000)
 run_one() {
   local t="$1"
   local extra=()

@@ -3,7 +3,7 @@
 # own files (fixtures/, recipes/, tests/fuzz/seeds/) and, when present, the real files in
 # ../shared/data (never copied into the project). Large files are cut to their first
 # 64 KiB (their headers and first rows are what the readers branch on); the CSV target's
-# inputs get a first byte that picks the reader's options (src/tools/fuzz.rs).
+# and Live Link take inputs get a first byte that picks the reader's options (src/tools/fuzz.rs).
 # Usage: bash tests/fuzz/seed.sh [DATA_DIR]   (default ../shared/data beside the project)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -15,7 +15,7 @@ python3 - "$root" "$data" "$out" "$here/seeds" <<'PY'
 import base64, hashlib, json, os, sys
 root, data, out, seeds = sys.argv[1:5]
 CUT = 64 << 10
-targets = "trc c3d csv gltf obj recipe marker_map eval_recipe".split()
+targets = "trc c3d csv gltf obj recipe marker_map eval_recipe livelink".split()
 for t in targets:
     os.makedirs(os.path.join(out, t), exist_ok=True)
 count = dict.fromkeys(targets, 0)
@@ -71,6 +71,10 @@ for p in files(os.path.join(root, "fixtures"), os.path.join(root, "recipes"), se
     elif ext in (".csv", ".tsv"):
         for pick in (0x00, 0x08, 0x0c, 0x01 if b"," in blob[:200] else 0x02, 0x03):
             put("csv", bytes([pick]) + blob[:CUT])
+        # Live Link Face takes (an ARKit weight header) seed the take reader too.
+        if b"EyeBlinkLeft" in blob[:4096]:
+            for pick in (0x00, 0x01):
+                put("livelink", bytes([pick]) + blob[:CUT])
     elif ext == ".obj":
         # The ICT FaceKit shapes share one topology: two of them are enough.
         if "ict_facekit" in low and not low.endswith(("neutral.obj", "jawopen.obj")):

@@ -12,7 +12,7 @@
 //! as weights of those names. Times are the rows' own: a dropped frame is a gap, never
 //! filled.
 
-use super::arkit_local::{ARKIT_NAMES, canonical};
+use crate::core::arkit::{self, Convention, NAMES as ARKIT_NAMES, canonical};
 use super::{Angles, Take, TakeFormat, TakeOptions};
 use crate::io::mocap::{ReadWarning, TextError, text_error as err};
 
@@ -421,12 +421,8 @@ fn timecode(cell: &str) -> Result<(f64, f64), String> {
 }
 
 /// Live Link's spelling of an ARKit name: `eyeBlinkLeft` → `EyeBlinkLeft`.
-pub fn live_link_name(arkit: &str) -> String {
-    let mut c = arkit.chars();
-    match c.next() {
-        Some(f) => f.to_ascii_uppercase().to_string() + c.as_str(),
-        None => String::new(),
-    }
+fn live_link_name(arkit: &str) -> String {
+    arkit::spell(arkit, Convention::LiveLink)
 }
 
 #[cfg(test)]

@@ -6,7 +6,6 @@
 //! Unlike a [`crate::io::mocap::MarkerClip`] a take is not solved: its weights drive
 //! morph targets that the character already has (`takes:` in a recipe).
 
-pub(crate) mod arkit_local;
 pub mod livelink;
 
 use std::path::Path;
