@@ -230,6 +230,9 @@ fn the_schema_and_the_parser_agree_on_good_and_broken_recipes() {
         ("a one-character separator", "    up_axis: y", true),
         ("a two-character separator", "    up_axis: y", false),
         ("no characters", "characters:\n", false),
+        ("a take", "solve:\n", true),
+        ("a take with an unknown key", "solve:\n", false),
+        ("a take without a file", "solve:\n", false),
     ];
     let replacement = |name: &str| -> &str {
         match name {
@@ -251,6 +254,13 @@ fn the_schema_and_the_parser_agree_on_good_and_broken_recipes() {
             "a one-character separator" => "    up_axis: y\n    csv: { separator: \";\" }",
             "a two-character separator" => "    up_axis: y\n    csv: { separator: \";;\" }",
             "no characters" => "characters_:\n",
+            "a take" => {
+                "takes:\n  - { name: talk, file: ../fixtures/livelink_take.csv, characters: [demo_head], timecode_rate: 60, head_motion: false }\nsolve:\n"
+            }
+            "a take with an unknown key" => {
+                "takes:\n  - { name: talk, file: ../fixtures/livelink_take.csv, rate: 60 }\nsolve:\n"
+            }
+            "a take without a file" => "takes:\n  - { name: talk }\nsolve:\n",
             _ => "",
         }
     };

@@ -30,7 +30,9 @@ fn column(rows: &[Vec<String>], name: &str) -> Vec<f64> {
 
 #[test]
 fn the_app_layout_is_read_at_its_timecode() {
-    let t = take::load(&fixture(), &TakeOptions::default()).unwrap().take;
+    let t = take::load(&fixture(), &TakeOptions::default())
+        .unwrap()
+        .take;
     assert_eq!(t.format, TakeFormat::LiveLinkTimecode);
     assert_eq!(t.frame_count(), 8);
     assert_eq!(t.names.len(), 52);
@@ -39,7 +41,10 @@ fn the_app_layout_is_read_at_its_timecode() {
     // 14:23:05:55.500 … 14:23:06:03.570: frame 06:00 was dropped and stays a gap.
     let frames = [55.5, 56.51, 57.52, 58.53, 59.54, 61.55, 62.56, 63.57];
     for (got, f) in t.times.iter().zip(frames) {
-        assert!((got - (f - 55.5) / 60.0).abs() < 1e-12, "{got} vs frame {f}");
+        assert!(
+            (got - (f - 55.5) / 60.0).abs() < 1e-12,
+            "{got} vs frame {f}"
+        );
     }
     assert!((t.start_s - (14.0 * 3600.0 + 23.0 * 60.0 + 5.0 + 55.5 / 60.0)).abs() < 1e-9);
     let rows = cells(&fixture());
@@ -55,7 +60,8 @@ fn the_app_layout_is_read_at_its_timecode() {
 
 #[test]
 fn the_decoded_stream_keeps_its_dropped_frames_at_their_times() {
-    let Some(data) = util::shared_data("the_decoded_stream_keeps_its_dropped_frames_at_their_times")
+    let Some(data) =
+        util::shared_data("the_decoded_stream_keeps_its_dropped_frames_at_their_times")
     else {
         return;
     };
@@ -101,7 +107,11 @@ fn edited(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
 #[test]
 fn bad_takes_are_errors_naming_the_file_line_and_column() {
     let dir = temp_dir("take_errors");
-    let err = |p: &Path| take::load(p, &TakeOptions::default()).unwrap_err().to_string();
+    let err = |p: &Path| {
+        take::load(p, &TakeOptions::default())
+            .unwrap_err()
+            .to_string()
+    };
     // A missing weight column: the header's line and the column's name.
     let p = edited(&dir, "missing.csv", |t| {
         let mut rows: Vec<Vec<&str>> = t.lines().map(|l| l.split(',').collect()).collect();
@@ -109,7 +119,10 @@ fn bad_takes_are_errors_naming_the_file_line_and_column() {
         for r in &mut rows {
             r.remove(c);
         }
-        rows.iter().map(|r| r.join(",")).collect::<Vec<_>>().join("\n")
+        rows.iter()
+            .map(|r| r.join(","))
+            .collect::<Vec<_>>()
+            .join("\n")
     });
     let e = err(&p);
     assert!(
@@ -135,7 +148,9 @@ fn bad_takes_are_errors_naming_the_file_line_and_column() {
         "{e}"
     );
     // A head group without its roll.
-    let p = edited(&dir, "roll.csv", |t| t.replacen(",HeadRoll,", ",HeadTilt,", 1));
+    let p = edited(&dir, "roll.csv", |t| {
+        t.replacen(",HeadRoll,", ",HeadTilt,", 1)
+    });
     let e = err(&p);
     assert!(e.contains("no `HeadRoll` column beside `HeadYaw`"), "{e}");
     // A short row names the first column it lacks.
@@ -146,13 +161,18 @@ fn bad_takes_are_errors_naming_the_file_line_and_column() {
         lines.join("\n")
     });
     let e = err(&p);
-    assert!(e.contains("short.csv:4:") && e.contains("RightEyeRoll"), "{e}");
+    assert!(
+        e.contains("short.csv:4:") && e.contains("RightEyeRoll"),
+        "{e}"
+    );
     // Not a take at all.
     let p = dir.join("markers.csv");
     std::fs::write(&p, "Frame,A_x,A_y,A_z\n0,1,2,3\n").unwrap();
     assert!(err(&p).contains("no `Timecode` column"), "{}", err(&p));
     // The marker reader, given a take, points at `takes:`.
-    let e = facebake::io::mocap::load(&fixture()).unwrap_err().to_string();
+    let e = facebake::io::mocap::load(&fixture())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`takes:`"), "{e}");
 }
 
@@ -240,7 +260,9 @@ fn a_take_plays_on_the_targets_of_its_arkit_names() {
         ]
     );
     let (_, times, weights) = &m.animations[6];
-    let t = take::load(&fixture(), &TakeOptions::default()).unwrap().take;
+    let t = take::load(&fixture(), &TakeOptions::default())
+        .unwrap()
+        .take;
     assert_eq!(times.len(), 8);
     for (a, b) in times.iter().zip(&t.times) {
         assert_eq!(*a, *b as f32);
@@ -254,13 +276,20 @@ fn a_take_plays_on_the_targets_of_its_arkit_names() {
     for f in 0..8 {
         for (k, w) in want.iter().enumerate() {
             let got = weights[f * 6 + k] as f64;
-            assert!((got - w[f]).abs() < 1e-6, "frame {f} target {k}: {got} vs {}", w[f]);
+            assert!(
+                (got - w[f]).abs() < 1e-6,
+                "frame {f} target {k}: {got} vs {}",
+                w[f]
+            );
         }
         // Targets of no ARKit name stay at rest in the take.
         assert_eq!(&weights[f * 6 + 3..f * 6 + 6], &[0.0; 3]);
     }
     let r = &b.report.takes[0];
-    assert_eq!((r.name.as_str(), r.frames, r.dropped_frames), ("talk", 8, 1));
+    assert_eq!(
+        (r.name.as_str(), r.frames, r.dropped_frames),
+        ("talk", 8, 1)
+    );
     assert_eq!(
         r.driven,
         [
@@ -280,7 +309,11 @@ fn a_take_plays_on_the_targets_of_its_arkit_names() {
         .filter(|w| w.contains("take `talk`"))
         .collect();
     assert_eq!(warned.len(), 1, "{:?}", b.report.warnings);
-    assert!(warned[0].contains("49 of its 52 columns drive no target"), "{}", warned[0]);
+    assert!(
+        warned[0].contains("49 of its 52 columns drive no target"),
+        "{}",
+        warned[0]
+    );
 }
 
 /// `[x, y, z, w]` product `a b`.
@@ -333,7 +366,11 @@ fn head_angles_turn_the_node_composed_with_its_own_rotation() {
             .iter()
             .map(|c| c["target"]["path"].as_str().unwrap())
             .collect();
-        assert_eq!(paths.contains(&"rotation"), a["name"] == "talk", "{paths:?}");
+        assert_eq!(
+            paths.contains(&"rotation"),
+            a["name"] == "talk",
+            "{paths:?}"
+        );
     }
     let bytes = facebake::export::write::glb_bytes(&b.document);
     let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
@@ -347,11 +384,19 @@ fn head_angles_turn_the_node_composed_with_its_own_rotation() {
         panic!()
     };
     let got: Vec<[f32; 4]> = q.into_f32().collect();
-    let t = take::load(&fixture(), &TakeOptions::default()).unwrap().take;
+    let t = take::load(&fixture(), &TakeOptions::default())
+        .unwrap()
+        .take;
     for (f, &[yaw, pitch, roll]) in t.head.as_ref().unwrap().iter().enumerate() {
         let pose = qmul(axis(1, -yaw), qmul(axis(0, pitch), axis(2, -roll)));
         let want = qmul(own, pose);
-        let sign = if want.iter().zip(&got[f]).map(|(a, b)| a * *b as f64).sum::<f64>() < 0.0 {
+        let sign = if want
+            .iter()
+            .zip(&got[f])
+            .map(|(a, b)| a * *b as f64)
+            .sum::<f64>()
+            < 0.0
+        {
             -1.0
         } else {
             1.0
@@ -408,9 +453,15 @@ fn take_keys_in_a_recipe_are_checked() {
         plan::load(&recipe, Some(&dir)).unwrap_err().to_string()
     };
     let e = load_err("    characters: [nobody]", &fixture());
-    assert!(e.contains("takes[0].characters[0]") && e.contains("`nobody`"), "{e}");
+    assert!(
+        e.contains("takes[0].characters[0]") && e.contains("`nobody`"),
+        "{e}"
+    );
     let e = load_err("", &dir.join("absent.csv"));
-    assert!(e.contains("takes[0].file") && e.contains("not found"), "{e}");
+    assert!(
+        e.contains("takes[0].file") && e.contains("not found"),
+        "{e}"
+    );
     let e = load_err("    timecode_rate: 0", &fixture());
     assert!(e.contains("takes[0].timecode_rate"), "{e}");
     let e = load_err("    frames: [0, 3]", &fixture());
@@ -441,13 +492,8 @@ fn the_real_take_plays_in_three_js_as_its_csv() {
     let dir = temp_dir("take_three");
     let file = data.join("arkit_livelink/dao_blendshapes.csv");
     let recipe = arkit_recipe(&dir, &file, "");
-    let (code, out, err) = util::facebake(&[
-        "bake",
-        util::s(&recipe),
-        "--out",
-        util::s(&dir),
-        "--quiet",
-    ]);
+    let (code, out, err) =
+        util::facebake(&["bake", util::s(&recipe), "--out", util::s(&dir), "--quiet"]);
     assert_eq!(code, 0, "{out}\n{err}");
     let glb = dir.join("demo_head.glb");
     let v = c.validate(std::slice::from_ref(&glb));

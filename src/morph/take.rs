@@ -61,7 +61,11 @@ pub fn match_columns(columns: &[String], targets: &[String]) -> (Vec<Option<usiz
 /// The take as a weights track over `driven.len()` targets: a key at every row's time,
 /// each driven weight the f32 nearest the file's value, the others 0. Fails when two rows
 /// are closer in time than f32 seconds tell apart (glTF keys must increase).
-pub fn weight_track(name: &str, take: &Take, driven: &[Option<usize>]) -> Result<WeightTrack, String> {
+pub fn weight_track(
+    name: &str,
+    take: &Take,
+    driven: &[Option<usize>],
+) -> Result<WeightTrack, String> {
     let times: Vec<f32> = take.times.iter().map(|&t| t as f32).collect();
     if let Some(i) = times.windows(2).position(|w| !(w[1] > w[0])) {
         return Err(format!(
@@ -74,7 +78,11 @@ pub fn weight_track(name: &str, take: &Take, driven: &[Option<usize>]) -> Result
     }
     let k = driven.len();
     let mut weights = vec![0.0f32; times.len() * k];
-    for (t, row) in weights.chunks_exact_mut(k.max(1)).enumerate().take(times.len()) {
+    for (t, row) in weights
+        .chunks_exact_mut(k.max(1))
+        .enumerate()
+        .take(times.len())
+    {
         for (j, c) in driven.iter().enumerate() {
             if let Some(c) = *c {
                 row[j] = take.weight(t, c) as f32;
@@ -107,7 +115,10 @@ mod tests {
         // Both halves of a shape the template splits follow its column.
         let columns = s(&["BrowInnerUp", "CheekPuff"]);
         let targets = s(&["browInnerUp_L", "browInnerUp_R", "cheekPuff"]);
-        assert_eq!(match_columns(&columns, &targets).0, [Some(0), Some(0), Some(1)]);
+        assert_eq!(
+            match_columns(&columns, &targets).0,
+            [Some(0), Some(0), Some(1)]
+        );
         assert_eq!(m.pairs[0], ("JawOpen".to_string(), "jawOpen".to_string()));
     }
 }

@@ -12,8 +12,8 @@
 //! as weights of those names. Times are the rows' own: a dropped frame is a gap, never
 //! filled.
 
-use crate::core::arkit::{self, Convention, NAMES as ARKIT_NAMES, canonical};
 use super::{Angles, Take, TakeFormat, TakeOptions};
+use crate::core::arkit::{self, Convention, NAMES as ARKIT_NAMES, canonical};
 use crate::io::mocap::{ReadWarning, TextError, text_error as err};
 
 /// The angle columns, three per group: (group, yaw, pitch, roll).
@@ -77,7 +77,10 @@ fn cells(line: &str) -> impl Iterator<Item = &str> {
 /// Parses a whole Live Link Face CSV.
 pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let Some((hdr, header_line)) = lines.next() else {
         return Err(err(1, None, "empty file: no header row"));
     };
@@ -90,13 +93,21 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
         let mut seen: std::collections::HashMap<String, usize> = Default::default();
         for (c, h) in header.iter().enumerate() {
             if h.is_empty() {
-                return Err(err(hline, Some(c + 1), format!("column {} has no name", c + 1)));
+                return Err(err(
+                    hline,
+                    Some(c + 1),
+                    format!("column {} has no name", c + 1),
+                ));
             }
             if let Some(first) = seen.insert(h.to_ascii_lowercase(), c) {
                 return Err(err(
                     hline,
                     Some(c + 1),
-                    format!("column `{h}` appears twice (columns {} and {})", first + 1, c + 1),
+                    format!(
+                        "column `{h}` appears twice (columns {} and {})",
+                        first + 1,
+                        c + 1
+                    ),
                 ));
             }
         }
@@ -126,7 +137,9 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
                 return Err(err(
                     hline,
                     None,
-                    format!("no `{name}` column: a `frame_number` take needs `fps_num` and `fps_den` to give its frames times"),
+                    format!(
+                        "no `{name}` column: a `frame_number` take needs `fps_num` and `fps_den` to give its frames times"
+                    ),
                 ));
             }
         }
@@ -174,7 +187,10 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
                 return Err(err(
                     hline,
                     None,
-                    format!("no `{}` column beside `{present}`: yaw, pitch and roll come together", group[a]),
+                    format!(
+                        "no `{}` column beside `{present}`: yaw, pitch and roll come together",
+                        group[a]
+                    ),
                 ));
             }
             groups[g] = true;
@@ -212,11 +228,14 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
             };
             let at = |message: String| err(line_no, Some(c + 1), message);
             match col {
-                Col::Timecode => tc = Some(timecode(cell).map_err(|m| at(m))?),
+                Col::Timecode => tc = Some(timecode(cell).map_err(&at)?),
                 Col::Count => {}
                 _ => {
                     let v = number(cell).ok_or_else(|| {
-                        at(format!("`{cell}` in column `{}` is not a number", header[c]))
+                        at(format!(
+                            "`{cell}` in column `{}` is not a number",
+                            header[c]
+                        ))
                     })?;
                     match col {
                         Col::Frame => frame = v,
@@ -267,7 +286,9 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
                         return Err(err(
                             line_no,
                             Some(fc),
-                            format!("frame rate {fps} fps, but {r} fps on line {first}: a take has one rate"),
+                            format!(
+                                "frame rate {fps} fps, but {r} fps on line {first}: a take has one rate"
+                            ),
                         ));
                     }
                     Some(_) => {}
@@ -301,7 +322,9 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
                         return Err(err(
                             line,
                             time_col(Col::Timecode),
-                            format!("timecode frame {largest_ff} is not below the timecode rate {r}"),
+                            format!(
+                                "timecode frame {largest_ff} is not below the timecode rate {r}"
+                            ),
                         ));
                     }
                     r
@@ -311,7 +334,9 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
                         return Err(err(
                             hline,
                             time_col(Col::Timecode),
-                            format!("timecode frame {largest_ff} is beyond every common rate: give the take's `timecode_rate`"),
+                            format!(
+                                "timecode frame {largest_ff} is beyond every common rate: give the take's `timecode_rate`"
+                            ),
                         ));
                     };
                     if !seconds_crossed {
@@ -451,7 +476,14 @@ mod tests {
     fn timecodes_are_seconds_and_frames() {
         assert_eq!(timecode("01:02:03:04.500").unwrap(), (3723.0, 4.5));
         assert_eq!(timecode("00:00:00:59").unwrap(), (0.0, 59.0));
-        for bad in ["", "1:2:3", "00:00:60:00", "00:00:00:0a", "00:00:00:01:02", "24:00:00:00"] {
+        for bad in [
+            "",
+            "1:2:3",
+            "00:00:60:00",
+            "00:00:00:0a",
+            "00:00:00:01:02",
+            "24:00:00:00",
+        ] {
             assert!(timecode(bad).is_err(), "{bad}");
         }
     }
@@ -486,7 +518,13 @@ mod tests {
             row("00:00:00:00.000,61", 0.0, false),
         ]
         .join("\n");
-        let t = parse(&text, &TakeOptions { timecode_rate: Some(60.0) }).unwrap();
+        let t = parse(
+            &text,
+            &TakeOptions {
+                timecode_rate: Some(60.0),
+            },
+        )
+        .unwrap();
         assert!((t.times[1] - 1.0 / 60.0).abs() < 1e-9, "{:?}", t.times);
     }
 

@@ -25,9 +25,9 @@ use crate::solve::basis::ResponseBasis;
 use crate::solve::jaw_bulge::JawBulge;
 
 use super::prepare::{PreparedClip, Target};
-use super::takes::{self, LoadedTake};
 use super::read::display;
 use super::solver::{Solver, refine};
+use super::takes::{self, LoadedTake};
 use super::{BakedCharacter, Solved, SolvedTarget};
 
 /// The targets, tracks and each target's marker displacements (for the rigid parts) that
@@ -38,6 +38,7 @@ struct Formed {
     tracks: Vec<WeightTrack>,
 }
 
+#[allow(clippy::too_many_arguments)]
 pub(super) fn finish(
     plan: &Plan,
     ch: &CharacterPlan,
@@ -382,7 +383,14 @@ fn document(
     };
     let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
     let mut head_motion = head_motion;
-    play_takes(ch, takes, &names, &mut tracks, &mut head_motion, &mut report)?;
+    play_takes(
+        ch,
+        takes,
+        &names,
+        &mut tracks,
+        &mut head_motion,
+        &mut report,
+    )?;
     let displacements: Vec<Deltas> = std::mem::take(&mut targets)
         .into_iter()
         .map(|t| t.displacement)

@@ -580,7 +580,11 @@ pub fn check(plan: &Plan) -> Result<String> {
                     l.take.frame_count(),
                     l.take.rate_hz,
                     l.take.names.len(),
-                    if l.take.head.is_some() { ", head angles" } else { "" },
+                    if l.take.head.is_some() {
+                        ", head angles"
+                    } else {
+                        ""
+                    },
                     t.characters.join(", ")
                 );
                 for w in &l.take.warnings {
