@@ -533,3 +533,124 @@ fn the_real_take_plays_in_three_js_as_its_csv() {
         assert_eq!(&w[3..], &[0.0; 3]);
     }
 }
+
+/// `[x, y, z, w]` rotation of `v`.
+fn qrot(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let p = qmul(
+        qmul(q, [v[0], v[1], v[2], 0.0]),
+        [-q[0], -q[1], -q[2], q[3]],
+    );
+    [p[0], p[1], p[2]]
+}
+
+#[test]
+fn eye_angles_turn_the_eye_node_about_its_centre() {
+    let dir = temp_dir("take_eyes");
+    let character = format!("{}    eyes: {{ left: Eyes }}\n", util::rig_character());
+    let takes = format!(
+        "takes:\n  - {{ name: look, file: {} }}\n",
+        fixture().display()
+    );
+    let recipe = crate::meshes::rig_recipe(&dir, true, &character, &takes);
+    let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+    let b = bake::bake_in_memory(&plan).unwrap().remove(0);
+    assert_eq!(b.report.takes[0].eye_nodes, 1);
+    let json = &b.document.json;
+    let eyes = json["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|n| n["name"] == "Eyes")
+        .unwrap();
+    let node = &json["nodes"][eyes];
+    let get = |key: &str, default: &[f64]| -> Vec<f64> {
+        node[key]
+            .as_array()
+            .map(|a| a.iter().map(|x| x.as_f64().unwrap()).collect())
+            .unwrap_or_else(|| default.to_vec())
+    };
+    let (t0, r0, s0) = (
+        get("translation", &[0.0; 3]),
+        get("rotation", &[0.0, 0.0, 0.0, 1.0]),
+        get("scale", &[1.0; 3]),
+    );
+    let r0: [f64; 4] = std::array::from_fn(|i| r0[i]);
+    // The centre of the eyes' mesh bounds.
+    let mesh = node["mesh"].as_u64().unwrap() as usize;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in json["meshes"][mesh]["primitives"].as_array().unwrap() {
+        let acc = &json["accessors"][p["attributes"]["POSITION"].as_u64().unwrap() as usize];
+        for c in 0..3 {
+            lo[c] = lo[c].min(acc["min"][c].as_f64().unwrap());
+            hi[c] = hi[c].max(acc["max"][c].as_f64().unwrap());
+        }
+    }
+    let centre: [f64; 3] = std::array::from_fn(|c| (lo[c] + hi[c]) / 2.0 * s0[c]);
+    let at_rest = {
+        let r = qrot(r0, centre);
+        [r[0] + t0[0], r[1] + t0[1], r[2] + t0[2]]
+    };
+    let bytes = facebake::export::write::glb_bytes(&b.document);
+    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let a = doc.animations().find(|a| a.name() == Some("look")).unwrap();
+    let mut rot: Vec<[f32; 4]> = Vec::new();
+    let mut tra: Vec<[f32; 3]> = Vec::new();
+    for ch in a.channels().filter(|c| c.target().node().index() == eyes) {
+        let r = ch.reader(|b| Some(&buffers[b.index()]));
+        match r.read_outputs().unwrap() {
+            gltf::animation::util::ReadOutputs::Rotations(q) => rot = q.into_f32().collect(),
+            gltf::animation::util::ReadOutputs::Translations(t) => tra = t.collect(),
+            _ => {}
+        }
+    }
+    let t = take::load(&fixture(), &TakeOptions::default())
+        .unwrap()
+        .take;
+    let angles = t.left_eye.as_ref().unwrap();
+    assert_eq!((rot.len(), tra.len()), (8, 8));
+    for f in 0..8 {
+        let [yaw, pitch, roll] = angles[f];
+        let want = qmul(
+            r0,
+            qmul(axis(1, -yaw), qmul(axis(0, pitch), axis(2, -roll))),
+        );
+        let q: [f64; 4] = std::array::from_fn(|i| rot[f][i] as f64);
+        let dot: f64 = q.iter().zip(&want).map(|(a, b)| a * b).sum();
+        assert!(dot.abs() > 1.0 - 1e-6, "frame {f}: {q:?} vs {want:?}");
+        // The centre stays where it is: only the eye turns.
+        let moved = qrot(q, centre);
+        for c in 0..3 {
+            let p = moved[c] + tra[f][c] as f64;
+            assert!(
+                (p - at_rest[c]).abs() < 1e-6,
+                "frame {f}: centre moved to {p} from {}",
+                at_rest[c]
+            );
+        }
+    }
+    // The file with head and eye channels is valid glTF.
+    if let Some(c) = util::clients("eye_angles_turn_the_eye_node_about_its_centre") {
+        let glb = dir.join("eyes.glb");
+        std::fs::write(&glb, &bytes).unwrap();
+        let v = c.validate(std::slice::from_ref(&glb));
+        assert_eq!(
+            (v[0]["numErrors"].as_u64(), v[0]["numWarnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{}",
+            v[0]
+        );
+    }
+    // A node that is not there is a recipe error at the key.
+    let character = format!(
+        "{}    eyes: {{ right: Eyeball_R }}\n",
+        util::rig_character()
+    );
+    let recipe = crate::meshes::rig_recipe(&dir, true, &character, &takes);
+    let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+    let e = bake::bake_in_memory(&plan).err().unwrap().to_string();
+    assert!(
+        e.contains("characters[0].eyes.right") && e.contains("`Eyeball_R`"),
+        "{e}"
+    );
+}

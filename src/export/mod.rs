@@ -77,6 +77,10 @@ pub struct Bake<'a> {
     /// of every node that instances the mesh; empty for none (a track without keys: none
     /// for that animation).
     pub head_motion: &'a [crate::retarget::head::HeadTrack],
+    /// More node motion per animation (same order; shorter: none for the rest): `(node,
+    /// poses in the node's mesh space)`, written as its rotation/translation channels
+    /// composed with its own transform (a take's eye angles).
+    pub node_motion: &'a [Vec<(usize, crate::retarget::head::HeadTrack)>],
     /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
     pub quantize: bool,
     /// With `quantize`: the grid of the position deltas may be as coarse as this bound on
@@ -194,6 +198,22 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
                         json!({ "input": input, "output": output, "interpolation": "LINEAR" }),
                     );
                 }
+            }
+        }
+        for (node, track) in bake.node_motion.get(anims.len()).into_iter().flatten() {
+            let own = crate::retarget::head::node_transform(&w.json["nodes"][*node])
+                .map_err(|e| format!("node {node}: eye motion: {e}"))?;
+            let input = w.push_scalars(&track.times);
+            let (t, r) = crate::retarget::head::node_keys(&own, &track.poses);
+            for (path, output) in [
+                ("translation", w.push_output(&t)),
+                ("rotation", w.push_output(&r)),
+            ] {
+                channels.push(
+                    json!({ "sampler": samplers.len(), "target": { "node": node, "path": path } }),
+                );
+                samplers
+                    .push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
             }
         }
         anims.push(json!({

@@ -143,6 +143,8 @@ pub struct TakeReport {
     pub unmatched_targets: Vec<String>,
     /// Whether the head angles were written as node rotation.
     pub head_motion: bool,
+    /// Eye nodes (`characters[].eyes`) the eye angles turn: 0, 1 or 2.
+    pub eye_nodes: usize,
 }
 
 /// One primitive that got targets.

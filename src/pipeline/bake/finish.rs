@@ -383,14 +383,36 @@ fn document(
     };
     let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
     let mut head_motion = head_motion;
-    play_takes(
-        ch,
-        takes,
-        &names,
-        &mut tracks,
-        &mut head_motion,
-        &mut report,
-    )?;
+    let mut node_motion = Vec::new();
+    if !takes.is_empty() {
+        let eyes = takes::eye_nodes(&asset.json, &ch.eyes).map_err(|(side, message)| {
+            let i = plan
+                .characters
+                .iter()
+                .position(|c| c.name == ch.name)
+                .unwrap_or(0);
+            Error::RecipeKey {
+                path: plan.recipe_path.clone(),
+                key: format!("characters[{i}].eyes.{}", ["left", "right"][side]),
+                message,
+            }
+        })?;
+        // Head and eye motion beside each animation, empty where a clip or take has none.
+        let none = head::HeadTrack {
+            times: Vec::new(),
+            poses: Vec::new(),
+        };
+        head_motion.resize(tracks.len(), none);
+        node_motion = vec![Vec::new(); tracks.len()];
+        for t in takes {
+            let played = takes::play(t.plan, &t.take, &ch.name, &names, &eyes)?;
+            tracks.push(played.track);
+            head_motion.push(played.head);
+            node_motion.push(played.eyes);
+            report.takes.push(played.report);
+            report.warnings.extend(played.warning);
+        }
+    }
     let displacements: Vec<Deltas> = std::mem::take(&mut targets)
         .into_iter()
         .map(|t| t.displacement)
@@ -439,6 +461,7 @@ fn document(
         positions: &positions,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
+        node_motion: &node_motion,
         quantize: plan.output.quantize || meshopt,
         grid_tolerance: meshopt.then_some(plan.output.compress_tolerance),
     };
@@ -527,38 +550,6 @@ fn document(
         solved,
         markers,
     })
-}
-
-/// The character's takes as animations after its clips' (head motion beside each, empty
-/// where a clip or take writes none), their reports and warnings.
-fn play_takes(
-    ch: &CharacterPlan,
-    takes: &[LoadedTake],
-    names: &[String],
-    tracks: &mut Vec<WeightTrack>,
-    head_motion: &mut Vec<head::HeadTrack>,
-    report: &mut CharacterReport,
-) -> Result<()> {
-    if takes.is_empty() {
-        return Ok(());
-    }
-    if head_motion.len() != tracks.len() {
-        *head_motion = vec![
-            head::HeadTrack {
-                times: Vec::new(),
-                poses: Vec::new(),
-            };
-            tracks.len()
-        ];
-    }
-    for t in takes {
-        let played = takes::play(t.plan, &t.take, &ch.name, names)?;
-        tracks.push(played.track);
-        head_motion.push(played.head);
-        report.takes.push(played.report);
-        report.warnings.extend(played.warning);
-    }
-    Ok(())
 }
 
 /// What `targets: basis` adds: targets, one track per clip, the report, and each target's

@@ -2,7 +2,10 @@
 //! character's targets, its weights (and head angles) as one more animation. Takes do not
 //! change the solve: they play the targets it made.
 
+use serde_json::Value;
+
 use crate::core::error::{Error, Result};
+use crate::core::geom::{self, V3};
 use crate::io::take::{self, Take};
 use crate::morph::WeightTrack;
 use crate::morph::take::{match_columns, weight_track};
@@ -31,18 +34,93 @@ pub(super) fn load<'a>(plan: &'a Plan, ch: &CharacterPlan) -> Result<Vec<LoadedT
         .collect()
 }
 
+/// A node a take's eye angles turn, and the point it turns about (its mesh space).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EyeNode {
+    pub node: usize,
+    pub pivot: V3,
+}
+
+/// The character's eye nodes (`eyes:`, left then right) in its document: each by name,
+/// turning about the centre of its mesh's POSITION bounds, or its origin without a mesh.
+/// Errors are `(which, message)`, `which` 0 for left, 1 for right.
+pub fn eye_nodes(
+    json: &Value,
+    names: &[Option<String>; 2],
+) -> std::result::Result<[Option<EyeNode>; 2], (usize, String)> {
+    let mut out = [None, None];
+    for (side, name) in names.iter().enumerate() {
+        let Some(name) = name else { continue };
+        let nodes = json["nodes"].as_array().map(Vec::as_slice).unwrap_or(&[]);
+        let found: Vec<usize> = (0..nodes.len())
+            .filter(|&i| nodes[i]["name"].as_str() == Some(name.as_str()))
+            .collect();
+        let node = match found.as_slice() {
+            [n] => *n,
+            [] => return Err((side, format!("no node named `{name}` in the mesh file"))),
+            _ => {
+                return Err((side, format!("{} nodes are named `{name}`", found.len())));
+            }
+        };
+        if nodes[node].get("matrix").is_some() {
+            return Err((
+                side,
+                format!(
+                    "node `{name}` has a `matrix`, and glTF animates only nodes given by translation, rotation and scale"
+                ),
+            ));
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        if let Some(m) = nodes[node]["mesh"].as_u64() {
+            for p in json["meshes"][m as usize]["primitives"]
+                .as_array()
+                .into_iter()
+                .flatten()
+            {
+                let Some(a) = p["attributes"]["POSITION"].as_u64() else {
+                    continue;
+                };
+                let acc = &json["accessors"][a as usize];
+                for c in 0..3 {
+                    if let (Some(a), Some(b)) = (acc["min"][c].as_f64(), acc["max"][c].as_f64()) {
+                        lo[c] = lo[c].min(a);
+                        hi[c] = hi[c].max(b);
+                    }
+                }
+            }
+        }
+        let pivot = if lo.iter().zip(&hi).all(|(a, b)| a <= b) {
+            std::array::from_fn(|c| (lo[c] + hi[c]) / 2.0)
+        } else {
+            [0.0; 3]
+        };
+        out[side] = Some(EyeNode { node, pivot });
+    }
+    Ok(out)
+}
+
 /// One take on one character: its animation, its head motion (empty when it writes
-/// none), its report and the one warning about what it leaves unmatched.
+/// none), its eye nodes' motion, its report and the one warning about what it leaves
+/// unmatched.
 #[derive(Debug, Clone)]
 pub struct PlayedTake {
     pub track: WeightTrack,
     pub head: HeadTrack,
+    pub eyes: Vec<(usize, HeadTrack)>,
     pub report: TakeReport,
     pub warning: Option<String>,
 }
 
-/// Plays take `t` on a character whose targets are `targets` (in document order).
-pub fn play(t: &TakePlan, take: &Take, character: &str, targets: &[String]) -> Result<PlayedTake> {
+/// Plays take `t` on a character whose targets are `targets` (in document order) and whose
+/// eye nodes are `eyes` (left, right).
+pub fn play(
+    t: &TakePlan,
+    take: &Take,
+    character: &str,
+    targets: &[String],
+    eyes: &[Option<EyeNode>; 2],
+) -> Result<PlayedTake> {
     let (driven, m) = match_columns(&take.names, targets);
     let track = weight_track(&t.name, take, &driven).map_err(|message| Error::Mocap {
         path: t.file.clone(),
@@ -60,6 +138,26 @@ pub fn play(t: &TakePlan, take: &Take, character: &str, targets: &[String]) -> R
             poses: Vec::new(),
         },
     };
+    let mut eye_tracks = Vec::new();
+    for (eye, angles) in eyes.iter().zip([&take.left_eye, &take.right_eye]) {
+        if let (Some(e), Some(angles)) = (eye, angles) {
+            let poses = head::poses_from_angles(angles)
+                .into_iter()
+                .map(|mut p| {
+                    // About the pivot: c + R (x − c).
+                    p.translation = geom::sub(e.pivot, geom::mat_vec(&p.rotation, e.pivot));
+                    p
+                })
+                .collect();
+            eye_tracks.push((
+                e.node,
+                HeadTrack {
+                    times: track.times.clone(),
+                    poses,
+                },
+            ));
+        }
+    }
     let dropped: usize = take
         .times
         .windows(2)
@@ -114,10 +212,12 @@ pub fn play(t: &TakePlan, take: &Take, character: &str, targets: &[String]) -> R
         unmatched_columns: m.unmatched_columns,
         unmatched_targets: m.unmatched_targets,
         head_motion: !head.times.is_empty(),
+        eye_nodes: eye_tracks.len(),
     };
     Ok(PlayedTake {
         track,
         head,
+        eyes: eye_tracks,
         report,
         warning,
     })

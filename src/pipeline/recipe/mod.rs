@@ -83,6 +83,9 @@ pub struct CharacterSpec {
     /// Names of the expression sets baked onto this character (default: all).
     #[serde(default)]
     pub expressions: Option<Vec<String>>,
+    /// Nodes that a take's eye angles turn: `{ left: EyeL, right: EyeR }` (default none).
+    #[serde(default)]
+    pub eyes: Option<EyeNodes>,
 }
 
 /// What one rule of `primitives:` matches (every selector given must match) and what the
@@ -636,6 +639,19 @@ impl Default for OutputSpec {
 }
 
 // ---- takes: weight takes played on targets the character has ----
+
+/// The eye nodes of a character, for a take's eye angles: each turns about the centre of
+/// its mesh's bounds (its origin when it has no mesh), composed with its own transform.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EyeNodes {
+    /// The node of the face's left eye (`LeftEyeYaw`, `LeftEyePitch`, `LeftEyeRoll`).
+    #[serde(default)]
+    pub left: Option<String>,
+    /// The node of the face's right eye (`RightEyeYaw` …).
+    #[serde(default)]
+    pub right: Option<String>,
+}
 
 /// One weight take: a Live Link Face CSV whose weights drive the characters' morph targets
 /// of the same ARKit names (any spelling), as one animation per character.

@@ -61,6 +61,8 @@ pub struct CharacterPlan {
     pub markers_from: PathBuf,
     /// Indices into `Plan::clips`.
     pub clips: Vec<usize>,
+    /// Node names a take's left and right eye angles turn (`eyes:`).
+    pub eyes: [Option<String>; 2],
 }
 
 /// One clip of an expression set, resolved: its file, rows, neutral, apex and the set's
@@ -659,6 +661,7 @@ impl Resolver<'_> {
             markers: markers.into_iter().collect(),
             markers_from,
             clips: ids,
+            eyes: c.eyes.clone().map_or([None, None], |e| [e.left, e.right]),
         })
     }
 
