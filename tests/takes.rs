@@ -104,16 +104,39 @@ fn edited(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
     p
 }
 
+/// The one character `recipe` bakes, in memory (`out` its output folder).
+fn baked(recipe: &Path, out: &Path) -> bake::BakedCharacter {
+    let plan = plan::load(recipe, Some(out)).unwrap();
+    bake::bake_in_memory(&plan).unwrap().remove(0)
+}
+
+/// The Khronos validator finds no error and no warning in `glb`.
+fn assert_valid(c: &util::Clients, glb: &Path) {
+    let v = c.validate(&[glb.to_path_buf()]);
+    assert_eq!(
+        (v[0]["numErrors"].as_u64(), v[0]["numWarnings"].as_u64()),
+        (Some(0), Some(0)),
+        "{}",
+        v[0]
+    );
+}
+
+/// The fixture edited by `edit` fails to load with a message holding every one of `wants`.
+fn refused(dir: &Path, name: &str, edit: impl Fn(&str) -> String, wants: &[&str]) {
+    let p = edited(dir, name, edit);
+    let e = take::load(&p, &TakeOptions::default())
+        .unwrap_err()
+        .to_string();
+    for w in wants {
+        assert!(e.contains(w), "{name}: `{w}` not in: {e}");
+    }
+}
+
 #[test]
 fn bad_takes_are_errors_naming_the_file_line_and_column() {
     let dir = temp_dir("take_errors");
-    let err = |p: &Path| {
-        take::load(p, &TakeOptions::default())
-            .unwrap_err()
-            .to_string()
-    };
     // A missing weight column: the header's line and the column's name.
-    let p = edited(&dir, "missing.csv", |t| {
+    let without_tongue = |t: &str| {
         let mut rows: Vec<Vec<&str>> = t.lines().map(|l| l.split(',').collect()).collect();
         let c = rows[0].iter().position(|h| *h == "TongueOut").unwrap();
         for r in &mut rows {
@@ -123,52 +146,49 @@ fn bad_takes_are_errors_naming_the_file_line_and_column() {
             .map(|r| r.join(","))
             .collect::<Vec<_>>()
             .join("\n")
-    });
-    let e = err(&p);
-    assert!(
-        e.contains("missing.csv:1:") && e.contains("no `TongueOut` column"),
-        "{e}"
+    };
+    refused(
+        &dir,
+        "missing.csv",
+        without_tongue,
+        &["missing.csv:1:", "no `TongueOut` column"],
     );
     // A cell that is not a number: its line and column.
-    let p = edited(&dir, "text.csv", |t| {
-        t.replacen("61,0,0.15,", "61,0,zero,", 3)
-    });
-    let e = err(&p);
-    assert!(
-        e.contains("text.csv:2:4:") && e.contains("`zero`") && e.contains("EyeLookDownLeft"),
-        "{e}"
+    refused(
+        &dir,
+        "text.csv",
+        |t| t.replacen("61,0,0.15,", "61,0,zero,", 3),
+        &["text.csv:2:4:", "`zero`", "EyeLookDownLeft"],
     );
     // A timecode that goes back: the row's line, the Timecode column.
-    let p = edited(&dir, "back.csv", |t| {
-        t.replace("14:23:05:58.530", "14:23:05:56.000")
-    });
-    let e = err(&p);
-    assert!(
-        e.contains("back.csv:5:1:") && e.contains("does not increase"),
-        "{e}"
+    refused(
+        &dir,
+        "back.csv",
+        |t| t.replace("14:23:05:58.530", "14:23:05:56.000"),
+        &["back.csv:5:1:", "does not increase"],
     );
     // A head group without its roll.
-    let p = edited(&dir, "roll.csv", |t| {
-        t.replacen(",HeadRoll,", ",HeadTilt,", 1)
-    });
-    let e = err(&p);
-    assert!(e.contains("no `HeadRoll` column beside `HeadYaw`"), "{e}");
+    refused(
+        &dir,
+        "roll.csv",
+        |t| t.replacen(",HeadRoll,", ",HeadTilt,", 1),
+        &["no `HeadRoll` column beside `HeadYaw`"],
+    );
     // A short row names the first column it lacks.
-    let p = edited(&dir, "short.csv", |t| {
+    let short = |t: &str| {
         let mut lines: Vec<String> = t.lines().map(str::to_string).collect();
         let cut = lines[3].rfind(',').unwrap();
         lines[3].truncate(cut);
         lines.join("\n")
-    });
-    let e = err(&p);
-    assert!(
-        e.contains("short.csv:4:") && e.contains("RightEyeRoll"),
-        "{e}"
-    );
+    };
+    refused(&dir, "short.csv", short, &["short.csv:4:", "RightEyeRoll"]);
     // Not a take at all.
-    let p = dir.join("markers.csv");
-    std::fs::write(&p, "Frame,A_x,A_y,A_z\n0,1,2,3\n").unwrap();
-    assert!(err(&p).contains("no `Timecode` column"), "{}", err(&p));
+    refused(
+        &dir,
+        "markers.csv",
+        |_| "Frame,A_x,A_y,A_z\n0,1,2,3\n".into(),
+        &["no `Timecode` column"],
+    );
     // The marker reader, given a take, points at `takes:`.
     let e = facebake::io::mocap::load(&fixture())
         .unwrap_err()
@@ -241,8 +261,7 @@ const NAMES: [&str; 6] = [
 fn a_take_plays_on_the_targets_of_its_arkit_names() {
     let dir = temp_dir("take_bake");
     let recipe = arkit_recipe(&dir, &fixture(), "");
-    let plan = plan::load(&recipe, Some(&dir)).unwrap();
-    let b = bake::bake_in_memory(&plan).unwrap().remove(0);
+    let b = baked(&recipe, &dir);
     assert_eq!(b.report.target_names, NAMES);
     let bytes = facebake::export::write::glb_bytes(&b.document);
     let m = util::read_morphs(&bytes);
@@ -338,8 +357,7 @@ fn axis(a: usize, angle: f64) -> [f64; 4] {
 fn head_angles_turn_the_node_composed_with_its_own_rotation() {
     let dir = temp_dir("take_head");
     let recipe = arkit_recipe(&dir, &fixture(), "");
-    let plan = plan::load(&recipe, Some(&dir)).unwrap();
-    let b = bake::bake_in_memory(&plan).unwrap().remove(0);
+    let b = baked(&recipe, &dir);
     let json = &b.document.json;
     let anim = json["animations"]
         .as_array()
@@ -420,8 +438,7 @@ fn head_angles_turn_the_node_composed_with_its_own_rotation() {
 
     // `head_motion: false` writes none.
     let recipe = arkit_recipe(&dir, &fixture(), "    head_motion: false");
-    let plan = plan::load(&recipe, Some(&dir)).unwrap();
-    let b = bake::bake_in_memory(&plan).unwrap().remove(0);
+    let b = baked(&recipe, &dir);
     assert!(!b.report.takes[0].head_motion);
     let text = b.document.json["animations"].to_string();
     assert!(!text.contains("\"rotation\""), "{text}");
@@ -437,8 +454,7 @@ fn takes_bake_the_same_bytes_on_any_thread_count() {
             .build()
             .unwrap()
             .install(|| {
-                let plan = plan::load(&recipe, Some(&dir)).unwrap();
-                let b = bake::bake_in_memory(&plan).unwrap().remove(0);
+                let b = baked(&recipe, &dir);
                 facebake::export::write::glb_bytes(&b.document)
             })
     };
@@ -496,13 +512,7 @@ fn the_real_take_plays_in_three_js_as_its_csv() {
         util::facebake(&["bake", util::s(&recipe), "--out", util::s(&dir), "--quiet"]);
     assert_eq!(code, 0, "{out}\n{err}");
     let glb = dir.join("demo_head.glb");
-    let v = c.validate(std::slice::from_ref(&glb));
-    assert_eq!(
-        (v[0]["numErrors"].as_u64(), v[0]["numWarnings"].as_u64()),
-        (Some(0), Some(0)),
-        "{}",
-        v[0]
-    );
+    assert_valid(&c, &glb);
     let t = take::load(&file, &TakeOptions::default()).unwrap().take;
     let rows = cells(&file);
     let want = [
@@ -552,8 +562,7 @@ fn eye_angles_turn_the_eye_node_about_its_centre() {
         fixture().display()
     );
     let recipe = crate::meshes::rig_recipe(&dir, true, &character, &takes);
-    let plan = plan::load(&recipe, Some(&dir.join("out"))).unwrap();
-    let b = bake::bake_in_memory(&plan).unwrap().remove(0);
+    let b = baked(&recipe, &dir.join("out"));
     assert_eq!(b.report.takes[0].eye_nodes, 1);
     let json = &b.document.json;
     let eyes = json["nodes"]
@@ -633,13 +642,7 @@ fn eye_angles_turn_the_eye_node_about_its_centre() {
     if let Some(c) = util::clients("eye_angles_turn_the_eye_node_about_its_centre") {
         let glb = dir.join("eyes.glb");
         std::fs::write(&glb, &bytes).unwrap();
-        let v = c.validate(std::slice::from_ref(&glb));
-        assert_eq!(
-            (v[0]["numErrors"].as_u64(), v[0]["numWarnings"].as_u64()),
-            (Some(0), Some(0)),
-            "{}",
-            v[0]
-        );
+        assert_valid(&c, &glb);
     }
     // A node that is not there is a recipe error at the key.
     let character = format!(
