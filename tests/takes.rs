@@ -657,3 +657,42 @@ fn eye_angles_turn_the_eye_node_about_its_centre() {
         "{e}"
     );
 }
+
+#[test]
+fn an_edited_take_makes_its_character_stale() {
+    let dir = temp_dir("take_lock");
+    let take_file = dir.join("talk.csv");
+    std::fs::copy(fixture(), &take_file).unwrap();
+    let recipe = arkit_recipe(&dir, &take_file, "");
+    let out = dir.join("out");
+    let run = |args: &[&str]| {
+        let mut all = args.to_vec();
+        all.extend(["--out", util::s(&out)]);
+        util::facebake(&all)
+    };
+    let (code, stdout, err) = run(&["bake", util::s(&recipe)]);
+    assert_eq!(code, 0, "{stdout}\n{err}");
+    assert!(stdout.contains("take talk"), "{stdout}");
+    let (code, stdout, _) = run(&["inputs", util::s(&recipe)]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("talk.csv"), "{stdout}");
+    let (code, _, err) = run(&["verify", util::s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&take_file)
+        .unwrap()
+        .replace("14:23:06:03.570,61,0,", "14:23:06:03.570,61,0.5,");
+    std::fs::write(&take_file, text).unwrap();
+    let (code, stdout, err) = run(&["verify", util::s(&recipe)]);
+    assert_eq!(code, 1, "{stdout}\n{err}");
+    assert!(
+        format!("{stdout}{err}").contains("talk.csv"),
+        "{stdout}\n{err}"
+    );
+    // `check` reads the take too.
+    let (code, stdout, err) = util::facebake(&["check", util::s(&recipe)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("take talk: 8 frames @ 60 Hz, 52 weight columns, head angles"),
+        "{stdout}"
+    );
+}
