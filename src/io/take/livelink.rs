@@ -84,7 +84,11 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
     let Some((hdr, header_line)) = lines.next() else {
         return Err(err(1, None, "empty file: no header row"));
     };
-    let header: Vec<&str> = cells(header_line).collect();
+    let mut header: Vec<&str> = cells(header_line).collect();
+    // A trailing separator names no column.
+    while header.len() > 1 && header.last() == Some(&"") {
+        header.pop();
+    }
     let mut k = 0usize;
     let cols: Vec<Col> = header.iter().map(|h| classify(h, &mut k)).collect();
     let hline = hdr + 1;
@@ -151,10 +155,12 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
         .filter(|(_, c)| matches!(c, Col::Weight(_)))
         .map(|(h, _)| *h)
         .collect();
+    let found: std::collections::HashSet<&str> =
+        weight_names.iter().filter_map(|w| canonical(w)).collect();
     let missing: Vec<&str> = ARKIT_NAMES
         .iter()
         .copied()
-        .filter(|a| !weight_names.iter().any(|w| canonical(w) == Some(*a)))
+        .filter(|a| !found.contains(a))
         .collect();
     if !missing.is_empty() {
         let shown: Vec<String> = missing
@@ -198,6 +204,7 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
     }
 
     let ncols = header.len();
+    let fps_col = col_of(Col::FpsNum).map_or(1, |c| c + 1);
     let mut rows = 0usize;
     let mut weights: Vec<f64> = Vec::new();
     let mut angles: [Vec<Angles>; 3] = [Vec::new(), Vec::new(), Vec::new()];
@@ -271,7 +278,7 @@ pub fn parse(text: &str, opts: &TakeOptions) -> Result<Take, TextError> {
                 timecodes.push((secs, ff, line_no));
             }
             TakeFormat::LiveLinkFrames => {
-                let fc = col_of(Col::FpsNum).expect("checked") + 1;
+                let fc = fps_col;
                 if !(num > 0.0 && den > 0.0) {
                     return Err(err(
                         line_no,
@@ -508,6 +515,18 @@ mod tests {
         assert_eq!(t.weight(1, 3), 0.25);
         assert_eq!(t.head.as_ref().unwrap()[2], [0.25; 3]);
         assert!(t.warnings.is_empty());
+    }
+
+    #[test]
+    fn trailing_separators_name_no_column() {
+        let text = [
+            header("frame_number,fps_num,fps_den", false) + ",",
+            row("7,60,1", 0.5, false) + ",",
+            row("9,60,1", 0.5, false),
+        ]
+        .join("\r\n");
+        let t = parse(&text, &TakeOptions::default()).unwrap();
+        assert_eq!((t.names.len(), t.times[1]), (52, 2.0 / 60.0));
     }
 
     #[test]
