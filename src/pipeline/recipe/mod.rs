@@ -1058,7 +1058,7 @@ mod tests {
         assert!(msg.contains("wieghts"), "{msg}");
         // The place is given once, in front; no key of a character is near `wieghts`.
         assert!(!msg.contains(" at line "), "{msg}");
-        assert!(msg.ends_with("`expressions`"), "{msg}");
+        assert!(msg.ends_with('`') && !msg.contains("did you mean"), "{msg}");
         // A key near one of the expected is suggested.
         let bad = MINIMAL.replace(
             "    mesh: a.obj",
