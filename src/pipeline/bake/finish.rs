@@ -27,6 +27,7 @@ use crate::solve::jaw_bulge::JawBulge;
 use super::prepare::{PreparedClip, Target};
 use super::read::display;
 use super::solver::{Solver, refine};
+use super::takes::{self, LoadedTake};
 use super::{BakedCharacter, Solved, SolvedTarget};
 
 /// The targets, tracks and each target's marker displacements (for the rigid parts) that
@@ -37,12 +38,14 @@ struct Formed {
     tracks: Vec<WeightTrack>,
 }
 
+#[allow(clippy::too_many_arguments)]
 pub(super) fn finish(
     plan: &Plan,
     ch: &CharacterPlan,
     target: Target,
     solver: Solver,
     clips: &mut [PreparedClip],
+    takes: &[LoadedTake],
     progress: &dyn Progress,
     keep: bool,
 ) -> Result<BakedCharacter> {
@@ -96,7 +99,7 @@ pub(super) fn finish(
     report.solve_s = ts.elapsed().as_secs_f64();
     check_targets(ch, &formed.targets)?;
     document(
-        plan, ch, asset, &features, formed, clips, report, progress, keep,
+        plan, ch, asset, &features, formed, clips, takes, report, progress, keep,
     )
 }
 
@@ -348,6 +351,7 @@ fn document(
     features: &[retarget::FeaturePoint],
     formed: Formed,
     clips: &[PreparedClip],
+    takes: &[LoadedTake],
     mut report: CharacterReport,
     progress: &dyn Progress,
     keep: bool,
@@ -355,7 +359,7 @@ fn document(
     let Formed {
         mut targets,
         target_disp,
-        tracks,
+        mut tracks,
     } = formed;
     let mesh = &asset.mesh;
     // POSITION, NORMAL, TANGENT (written where the primitive has NORMAL and TANGENT).
@@ -387,6 +391,37 @@ fn document(
         Vec::new()
     };
     let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+    let mut head_motion = head_motion;
+    let mut node_motion = Vec::new();
+    if !takes.is_empty() {
+        let eyes = takes::eye_nodes(&asset.json, &ch.eyes).map_err(|(side, message)| {
+            let i = plan
+                .characters
+                .iter()
+                .position(|c| c.name == ch.name)
+                .unwrap_or(0);
+            Error::RecipeKey {
+                path: plan.recipe_path.clone(),
+                key: format!("characters[{i}].eyes.{}", ["left", "right"][side]),
+                message,
+            }
+        })?;
+        // Head and eye motion beside each animation, empty where a clip or take has none.
+        let none = head::HeadTrack {
+            times: Vec::new(),
+            poses: Vec::new(),
+        };
+        head_motion.resize(tracks.len(), none);
+        node_motion = vec![Vec::new(); tracks.len()];
+        for t in takes {
+            let played = takes::play(t.plan, &t.take, &ch.name, &names, &eyes)?;
+            tracks.push(played.track);
+            head_motion.push(played.head);
+            node_motion.push(played.eyes);
+            report.takes.push(played.report);
+            report.warnings.extend(played.warning);
+        }
+    }
     let displacements: Vec<Deltas> = std::mem::take(&mut targets)
         .into_iter()
         .map(|t| t.displacement)
@@ -435,6 +470,7 @@ fn document(
         positions: &positions,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
+        node_motion: &node_motion,
         quantize: plan.output.quantize || meshopt,
         grid_tolerance: meshopt.then_some(plan.output.compress_tolerance),
     };

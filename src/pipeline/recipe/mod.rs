@@ -42,6 +42,9 @@ pub struct Recipe {
     pub solve: SolveSpec,
     #[serde(default)]
     pub output: OutputSpec,
+    /// Weight takes (Live Link Face CSV) played on the characters' ARKit-named targets.
+    #[serde(default)]
+    pub takes: Vec<TakeSpec>,
 }
 
 /// One target character.
@@ -81,6 +84,9 @@ pub struct CharacterSpec {
     /// Names of the expression sets baked onto this character (default: all).
     #[serde(default)]
     pub expressions: Option<Vec<String>>,
+    /// Nodes that a take's eye angles turn: `{ left: EyeL, right: EyeR }` (default none).
+    #[serde(default)]
+    pub eyes: Option<EyeNodes>,
 }
 
 /// What one rule of `primitives:` matches (every selector given must match) and what the
@@ -702,6 +708,44 @@ impl Default for OutputSpec {
     }
 }
 
+// ---- takes: weight takes played on targets the character has ----
+
+/// The eye nodes of a character, for a take's eye angles: each turns about the centre of
+/// its mesh's bounds (its origin when it has no mesh), composed with its own transform.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EyeNodes {
+    /// The node of the face's left eye (`LeftEyeYaw`, `LeftEyePitch`, `LeftEyeRoll`).
+    #[serde(default)]
+    pub left: Option<String>,
+    /// The node of the face's right eye (`RightEyeYaw` …).
+    #[serde(default)]
+    pub right: Option<String>,
+}
+
+/// One weight take: a Live Link Face CSV whose weights drive the characters' morph targets
+/// of the same ARKit names (any spelling), as one animation per character.
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TakeSpec {
+    /// Animation name: unique among the takes and the clips of every character it plays on.
+    pub name: String,
+    /// The take's CSV file, relative to the recipe.
+    pub file: PathBuf,
+    /// Characters it plays on (default: every character).
+    #[serde(default)]
+    pub characters: Option<Vec<String>>,
+    /// Frames per second of the `ff` field of the app's `Timecode` (default: the smallest
+    /// of 24, 25, 30, 48, 50, 60, 100, 120 above the largest `ff` in the file).
+    #[serde(default)]
+    #[schemars(range(min = 1))]
+    pub timecode_rate: Option<f64>,
+    /// Write the file's head angles as the rotation of the mesh's node(s), composed with
+    /// the node's own (default true; a file without head angles writes none).
+    #[serde(default = "default_true")]
+    pub head_motion: bool,
+}
+
 /// The length unit of an OBJ target: a named one or metres per unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum MeshUnits {
@@ -1084,7 +1128,7 @@ mod tests {
         assert!(msg.contains("wieghts"), "{msg}");
         // The place is given once, in front; no key of a character is near `wieghts`.
         assert!(!msg.contains(" at line "), "{msg}");
-        assert!(msg.ends_with("`expressions`"), "{msg}");
+        assert!(msg.ends_with('`') && !msg.contains("did you mean"), "{msg}");
         // A key near one of the expected is suggested.
         let bad = MINIMAL.replace(
             "    mesh: a.obj",
