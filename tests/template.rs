@@ -391,6 +391,10 @@ expressions:",
     let (code, stdout, stderr) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
     assert_eq!(code, 0, "{stdout}\n{stderr}");
     assert!(stdout.contains("the template has no tongueOut"), "{stdout}");
+    assert!(
+        stdout.contains("take dao") && stdout.contains("drives 52 targets"),
+        "{stdout}"
+    );
     let arkit: Vec<String> = facebake::core::arkit::NAMES
         .iter()
         .map(|n| n.to_string())
@@ -439,6 +443,42 @@ expressions:",
             let dict = j["meshes"][0]["morphTargetDictionary"].as_object().unwrap();
             for (i, n) in arkit.iter().enumerate() {
                 assert_eq!(dict[n], i, "three.js {}: {n}", f.display());
+            }
+            // The Live Link Face take plays on the character's ARKit targets: at its keys
+            // (before and after the 8-frame drop, the last) three.js shows the CSV's weights.
+            if f.ends_with("arkit_lee_perry_smith.glb") {
+                let bytes = std::fs::read(f).unwrap();
+                let m = read_morphs(&bytes);
+                let (_, times, _) = m
+                    .animations
+                    .iter()
+                    .find(|(n, _, _)| n == "dao")
+                    .expect("the take's animation");
+                assert_eq!(times.len(), 180, "one key per row");
+                let (columns, rows) = dao_csv(&data);
+                for row in [0usize, 5, 6, 90, 179] {
+                    let j = c.three(f, &["--time", &format!("{}", times[row]), "--clip", "dao"]);
+                    let w = j["meshes"][0]["sample"]["weights"]
+                        .as_array()
+                        .unwrap()
+                        .clone();
+                    for (k, col) in columns.iter().enumerate() {
+                        let target = facebake::core::arkit::canonical(col).unwrap();
+                        let i = dict[target].as_u64().unwrap() as usize;
+                        let got = w[i].as_f64().unwrap();
+                        assert!(
+                            (got - rows[row][k]).abs() < 1e-6,
+                            "row {row} {col}: three.js {got}, the CSV {}",
+                            rows[row][k]
+                        );
+                    }
+                }
+                // The drop is a gap in time, not filled: 8 frame periods between rows 5 and 6.
+                let gap = (times[6] - times[5]) as f64 * 60.0;
+                assert!(
+                    (gap - 8.0).abs() < 0.01,
+                    "rows 5 and 6 are {gap} frames apart"
+                );
             }
             let b = c.blender(f, &[]);
             let obj = b["objects"]
@@ -531,4 +571,23 @@ expressions:
     let (code, _, err) = facebake(&["check", s(&recipe)]);
     assert_ne!(code, 0);
     assert!(err.contains("expressions[0].template.shapes"), "{err}");
+}
+
+/// The 52 weight columns of the Live Link Face take (names, rows of values).
+fn dao_csv(data: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(data.join("arkit_livelink/dao_blendshapes.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let cols: Vec<usize> = (0..header.len())
+        .filter(|&i| facebake::core::arkit::canonical(header[i]).is_some())
+        .collect();
+    assert_eq!(cols.len(), 52);
+    let rows = lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            cols.iter().map(|&i| cells[i].parse().unwrap()).collect()
+        })
+        .collect();
+    (cols.iter().map(|&i| header[i].to_string()).collect(), rows)
 }

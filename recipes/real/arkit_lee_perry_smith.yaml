@@ -21,3 +21,7 @@ expressions:
 
 output:
   targets: keyshapes
+
+takes:                          # a Live Link Face take (60 fps, 180 rows, 8 frames dropped) played on the 52 targets
+  - name: dao
+    file: ../../../shared/data/arkit_livelink/dao_blendshapes.csv

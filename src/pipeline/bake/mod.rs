@@ -10,8 +10,8 @@ mod finish;
 mod prepare;
 mod read;
 mod solver;
-mod template;
 pub mod takes;
+mod template;
 
 use std::path::PathBuf;
 use std::time::Instant;
