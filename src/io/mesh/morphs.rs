@@ -98,16 +98,7 @@ pub fn existing_targets(asset: &TargetAsset) -> Result<(Vec<String>, Vec<Vec<V3>
                 .collect()
         })
         .unwrap_or_default();
-    let names = (0..count)
-        .map(|t| {
-            given
-                .get(t)
-                .filter(|n| !n.is_empty())
-                .cloned()
-                .unwrap_or_else(|| format!("target_{t}"))
-        })
-        .collect();
-    Ok((names, deltas))
+    Ok((named(&given, count), deltas))
 }
 
 /// The names of the morph targets of a glTF file's mesh, read from its JSON alone: the
@@ -173,7 +164,12 @@ pub fn target_names(path: &std::path::Path, node: Option<&str>) -> Result<Vec<St
             })
         })
         .unwrap_or_default();
-    Ok((0..count)
+    Ok(named(&given, count))
+}
+
+/// `count` target names: the given ones, `target_<i>` where none (or an empty one) is given.
+fn named(given: &[String], count: usize) -> Vec<String> {
+    (0..count)
         .map(|t| {
             given
                 .get(t)
@@ -181,5 +177,5 @@ pub fn target_names(path: &std::path::Path, node: Option<&str>) -> Result<Vec<St
                 .cloned()
                 .unwrap_or_else(|| format!("target_{t}"))
         })
-        .collect())
+        .collect()
 }

@@ -421,8 +421,13 @@ impl Resolver<'_> {
                 format!("a template set ({skey}) has no head motion to write"),
             ));
         }
-        let targets =
-            super::template::resolve(self.recipe_path, &self.dir, skey, set, t, read_hashes)?;
+        let map = self.marker_map(
+            &format!("{skey}.template"),
+            &t.markers,
+            &t.marker_file,
+            read_hashes,
+        )?;
+        let targets = super::template::resolve(self.recipe_path, &self.dir, skey, set, t, map)?;
         let mut ids = Vec::new();
         for target in targets {
             let file = target
@@ -698,7 +703,8 @@ impl Resolver<'_> {
         }
         seen_names.push(c.name.clone());
         let mesh_path = self.existing(format!("{key}.mesh"), &c.mesh)?;
-        let (markers, markers_from) = self.marker_map(&key, c, read_hashes)?;
+        let (markers, markers_from) =
+            self.marker_map(&key, &c.markers, &c.marker_file, read_hashes)?;
         let ext = mesh_path
             .extension()
             .and_then(|e| e.to_str())
@@ -736,13 +742,15 @@ impl Resolver<'_> {
 
     /// A character's marker map (inline, or read from its marker file) and where it came
     /// from; fails when there is none, both, or it is empty.
+    /// (A template's point map too: `key` is then its `template` key.)
     fn marker_map(
         &self,
         key: &str,
-        c: &CharacterSpec,
+        inline: &Option<BTreeMap<String, MarkerSpec>>,
+        file: &Option<PathBuf>,
         read_hashes: &mut BTreeMap<PathBuf, String>,
     ) -> Result<(BTreeMap<String, MarkerSpec>, PathBuf)> {
-        let (markers, markers_from) = match (&c.markers, &c.marker_file) {
+        let (markers, markers_from) = match (inline, file) {
             (Some(_), Some(_)) => {
                 return Err(self.key_err(
                     format!("{key}.markers"),

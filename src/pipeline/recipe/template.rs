@@ -9,7 +9,6 @@ use super::{ExpressionSetSpec, MarkerSpec, Naming, TemplateSpec};
 use crate::core::arkit::{self, Convention, Match};
 use crate::core::error::{Error, Result};
 use crate::core::paths::normalize;
-use crate::core::read;
 
 /// A template face, resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,15 +62,15 @@ pub struct TemplateTarget {
     pub clip: TemplateClip,
 }
 
-/// Resolves the template of set `set` (recipe key `skey`); `dir` is the recipe's folder.
-/// The marker file's hash goes to `read_hashes`.
+/// Resolves the template of set `set` (recipe key `skey`), whose point map (read as a
+/// character's) and its file are `map`; `dir` is the recipe's folder.
 pub fn resolve(
     recipe_path: &Path,
     dir: &Path,
     skey: &str,
     set: &ExpressionSetSpec,
     t: &TemplateSpec,
-    read_hashes: &mut BTreeMap<PathBuf, String>,
+    map: (BTreeMap<String, MarkerSpec>, PathBuf),
 ) -> Result<Vec<TemplateTarget>> {
     let tkey = format!("{skey}.template");
     let err = |key: String, message: String| Error::RecipeKey {
@@ -123,33 +122,7 @@ pub fn resolve(
         ));
     }
     let units_to_m = t.units.map_or(1.0, |u| u.to_m());
-    let (markers, markers_from) = match (&t.markers, &t.marker_file) {
-        (Some(_), Some(_)) => {
-            return Err(err(
-                format!("{tkey}.markers"),
-                "give `markers` or `marker_file`, not both".into(),
-            ));
-        }
-        (None, None) => {
-            return Err(err(
-                format!("{tkey}.markers"),
-                "no point map on the template (`markers` or `marker_file`)".into(),
-            ));
-        }
-        (Some(m), None) => (m.clone(), recipe_path.to_path_buf()),
-        (None, Some(f)) => {
-            let p = existing(dir, f).map_err(|m| err(format!("{tkey}.marker_file"), m))?;
-            let text = read::read_string(&p, read::TEXT).map_err(|e| Error::io(&p, e))?;
-            read_hashes.insert(p.clone(), crate::core::hash::hash_bytes(text.as_bytes()));
-            (super::parse_marker_map(&text, &p)?, p)
-        }
-    };
-    if markers.is_empty() {
-        return Err(err(
-            format!("{tkey}.markers"),
-            "the template's point map is empty".into(),
-        ));
-    }
+    let (markers, markers_from) = map;
     let markers: Vec<(String, MarkerSpec)> = markers
         .into_iter()
         .map(|(k, mut v)| {
