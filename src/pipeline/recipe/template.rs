@@ -96,7 +96,12 @@ pub fn resolve(
             return Err(err(
                 format!("{skey}.{key}"),
                 format!(
-                    "`{key}` is for captures; a set with `template` takes its shapes from the template (give the template's `units` inside `template:`)"
+                    "`{key}` is for captures; a set with `template` takes its shapes from the template{}",
+                    if key == "units" {
+                        " (give the template's `units` inside `template:`)"
+                    } else {
+                        ""
+                    }
                 ),
             ));
         }
