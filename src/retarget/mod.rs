@@ -66,6 +66,14 @@ pub fn named_positions(features: &[FeaturePoint]) -> Vec<(String, V3)> {
         .collect()
 }
 
+/// Whether each feature point is a lip or mouth-corner marker (by its name).
+pub fn lip_flags(features: &[FeaturePoint]) -> Vec<bool> {
+    features
+        .iter()
+        .map(|f| regions::is_lip(&f.marker))
+        .collect()
+}
+
 /// Resolves every marker spec; on failure, every bad marker with its message.
 pub fn resolve_markers(
     mesh: &TargetMesh,

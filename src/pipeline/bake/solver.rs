@@ -62,10 +62,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                 features.iter().map(|f| f.stencil.clone()).collect();
             let weights: Vec<f64> = features.iter().map(|f| f.weight).collect();
             let tb = Instant::now();
-            let lip: Vec<bool> = features
-                .iter()
-                .map(|f| crate::retarget::regions::is_lip(&f.marker))
-                .collect();
+            let lip = retarget::lip_flags(features);
             let built = deform::build(
                 &mesh.positions,
                 &mesh.triangles,

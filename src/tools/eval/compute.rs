@@ -16,9 +16,8 @@ use crate::core::geom::{self, V3};
 use crate::io::mesh::TargetMesh;
 use crate::retarget::{self, FeaturePoint};
 use crate::solve::basis::ResponseBasis;
-use crate::solve::deform::{self, LaplacianSetup};
+use crate::solve::deform;
 use crate::solve::jaw_bulge::JawBulge;
-use crate::solve::laplacian::WeightScheme;
 use crate::solve::rbf;
 use crate::solve::{Deformer, UnconstrainedPolicy};
 
@@ -138,16 +137,7 @@ fn describe(kind: TargetKind) -> &'static str {
 /// Stencil of the surface point closest to `p`.
 fn surface_stencil(mesh: &TargetMesh, p: V3) -> Option<Vec<(u32, f64)>> {
     let (t, b, _) = retarget::closest_point(mesh, p)?;
-    let tri = mesh.triangles[t];
-    let mut st: Vec<(u32, f64)> = Vec::new();
-    for k in 0..3 {
-        match st.iter_mut().find(|e| e.0 == tri[k]) {
-            Some(e) => e.1 += b[k],
-            None => st.push((tri[k], b[k])),
-        }
-    }
-    st.retain(|e| e.1 != 0.0);
-    Some(st)
+    Some(retarget::surface_stencil(mesh, t, b))
 }
 
 fn sample(stencil: &[(u32, f64)], field: &[V3]) -> V3 {
@@ -317,40 +307,18 @@ struct MethodSolver {
 }
 
 fn basis(m: &MethodPlan, t: &Target, markers: &[FeaturePoint]) -> Result<MethodSolver, String> {
-    let scheme = match m.method {
-        Method::Convex => WeightScheme::Convex,
-        Method::Cotangent => WeightScheme::Cotangent,
-        Method::Uniform => WeightScheme::Uniform,
-        Method::Default => unreachable!("`default` is resolved when the recipe is read"),
-        Method::Rbf => {
-            let b = rbf::response_basis(&t.positions, &t.marker_pos, m.kernel)
-                .map_err(|e| e.to_string())?;
-            return Ok(MethodSolver {
-                basis: b,
-                refiner: None,
-                bulge: None,
-                notes: Vec::new(),
-            });
-        }
-    };
-    let setup = LaplacianSetup {
-        weights: scheme,
-        constraint_weight: m.constraint_weight,
-        anchor_beyond: m.anchor_beyond,
-        anchor_weight: m.anchor_weight,
-        rbf_prior: m.rbf_prior,
-        rbf_kernel: m.kernel,
-        tension: m.tension,
-        far_pull: m.far_pull,
-        far_pull_beyond: m.far_pull_beyond,
-        incompressible: m.incompressible,
-        fast_math: false,
+    let Some(setup) = m.laplacian_setup() else {
+        let b = rbf::response_basis(&t.positions, &t.marker_pos, m.kernel)
+            .map_err(|e| e.to_string())?;
+        return Ok(MethodSolver {
+            basis: b,
+            refiner: None,
+            bulge: None,
+            notes: Vec::new(),
+        });
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
-    let lip: Vec<bool> = markers
-        .iter()
-        .map(|f| crate::retarget::regions::is_lip(&f.marker))
-        .collect();
+    let lip = retarget::lip_flags(markers);
     let built = deform::build(
         &t.positions,
         &t.triangles,

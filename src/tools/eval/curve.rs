@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use super::recipe::{Method, MethodPlan, TargetKind};
+use super::recipe::{MethodPlan, TargetKind};
 use super::report::CurveRow;
 use super::warp::Warp;
 use crate::core::geom::{self, V3};
@@ -17,9 +17,8 @@ use crate::io::mesh::TargetMesh;
 use crate::retarget::correspond::{self, CorrespondOptions};
 use crate::retarget::{self, FeaturePoint};
 use crate::solve::UnconstrainedPolicy;
-use crate::solve::deform::{self, LaplacianSetup};
+use crate::solve::deform;
 use crate::solve::jaw_bulge::JawBulge;
-use crate::solve::laplacian::WeightScheme;
 use crate::solve::rbf;
 
 /// One target as the curve sees it.
@@ -210,35 +209,13 @@ fn solve_shapes(
     motion: &[Vec<V3>],
 ) -> Result<Vec<Vec<V3>>, String> {
     let pos: Vec<V3> = points.iter().map(|f| f.position).collect();
-    let scheme = match m.method {
-        Method::Convex => WeightScheme::Convex,
-        Method::Cotangent => WeightScheme::Cotangent,
-        Method::Uniform => WeightScheme::Uniform,
-        Method::Default => unreachable!("`default` is resolved when the recipe is read"),
-        Method::Rbf => {
-            return rbf::interpolate_frames(t.positions, &pos, m.kernel, motion)
-                .map_err(|e| e.to_string());
-        }
-    };
-    let setup = LaplacianSetup {
-        weights: scheme,
-        constraint_weight: m.constraint_weight,
-        anchor_beyond: m.anchor_beyond,
-        anchor_weight: m.anchor_weight,
-        rbf_prior: m.rbf_prior,
-        rbf_kernel: m.kernel,
-        tension: m.tension,
-        far_pull: m.far_pull,
-        far_pull_beyond: m.far_pull_beyond,
-        incompressible: m.incompressible,
-        fast_math: false,
+    let Some(setup) = m.laplacian_setup() else {
+        return rbf::interpolate_frames(t.positions, &pos, m.kernel, motion)
+            .map_err(|e| e.to_string());
     };
     let stencils: Vec<Vec<(u32, f64)>> = points.iter().map(|f| f.stencil.clone()).collect();
     let weights: Vec<f64> = points.iter().map(|f| f.weight).collect();
-    let lip: Vec<bool> = points
-        .iter()
-        .map(|f| retarget::regions::is_lip(&f.marker))
-        .collect();
+    let lip = retarget::lip_flags(points);
     let solver = deform::build_per_shape(
         t.positions,
         t.triangles,

@@ -470,6 +470,33 @@ pub struct MethodPlan {
     pub is_default: bool,
 }
 
+impl MethodPlan {
+    /// The Laplacian setup of this method; `None` for the RBF method.
+    pub fn laplacian_setup(&self) -> Option<crate::solve::deform::LaplacianSetup> {
+        use crate::solve::laplacian::WeightScheme;
+        let weights = match self.method {
+            Method::Convex => WeightScheme::Convex,
+            Method::Cotangent => WeightScheme::Cotangent,
+            Method::Uniform => WeightScheme::Uniform,
+            Method::Default => unreachable!("`default` is resolved when the recipe is read"),
+            Method::Rbf => return None,
+        };
+        Some(crate::solve::deform::LaplacianSetup {
+            weights,
+            constraint_weight: self.constraint_weight,
+            anchor_beyond: self.anchor_beyond,
+            anchor_weight: self.anchor_weight,
+            rbf_prior: self.rbf_prior,
+            rbf_kernel: self.kernel,
+            tension: self.tension,
+            far_pull: self.far_pull,
+            far_pull_beyond: self.far_pull_beyond,
+            incompressible: self.incompressible,
+            fast_math: false,
+        })
+    }
+}
+
 /// What `default` stands for: the bake's solve settings when a recipe sets none.
 pub fn default_method_plan(label: &str) -> MethodPlan {
     let d = crate::pipeline::recipe::SolveSpec::default();
