@@ -33,7 +33,11 @@ pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> 
         node: t.node.clone(),
         ..Default::default()
     };
-    let asset = gltf_load::load(&t.neutral, &select, t.units_to_m)?;
+    let bytes = gltf_load::read_mesh_file(&t.neutral)?;
+    hashes
+        .entry(t.neutral.clone())
+        .or_insert_with(|| crate::core::hash::hash_bytes(&bytes));
+    let asset = gltf_load::load_bytes(&t.neutral, bytes, &select, t.units_to_m)?;
     let targets = if crate::io::mesh::is_obj(&t.neutral) {
         Vec::new()
     } else {
@@ -45,9 +49,6 @@ pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> 
             })?
             .1
     };
-    hashes
-        .entry(t.neutral.clone())
-        .or_insert_with(|| hash_file(&t.neutral));
     let points = retarget::resolve_markers(&asset.mesh, &t.markers).map_err(|bad| {
         Error::from_many(
             bad.into_iter()
@@ -68,12 +69,6 @@ pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> 
         points,
         targets,
     })
-}
-
-fn hash_file(path: &Path) -> String {
-    read::read(path, read::MESH)
-        .map(|b| crate::core::hash::hash_bytes(&b))
-        .unwrap_or_default()
 }
 
 /// The clip of one target: its points at rest and with every shape's motion added.

@@ -427,7 +427,15 @@ impl Resolver<'_> {
             &t.marker_file,
             read_hashes,
         )?;
-        let targets = super::template::resolve(self.recipe_path, &self.dir, skey, set, t, map)?;
+        let targets = super::template::resolve(
+            self.recipe_path,
+            &self.dir,
+            &|key, rel| self.existing(key, rel),
+            skey,
+            set,
+            t,
+            map,
+        )?;
         let mut ids = Vec::new();
         for target in targets {
             let file = target

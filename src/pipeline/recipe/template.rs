@@ -63,10 +63,12 @@ pub struct TemplateTarget {
 }
 
 /// Resolves the template of set `set` (recipe key `skey`), whose point map (read as a
-/// character's) and its file are `map`; `dir` is the recipe's folder.
+/// character's) and its file are `map`; `dir` is the recipe's folder and `existing` the
+/// recipe's check of a path at a key (against `dir`, a regular file).
 pub fn resolve(
     recipe_path: &Path,
     dir: &Path,
+    existing: &dyn Fn(String, &Path) -> Result<PathBuf>,
     skey: &str,
     set: &ExpressionSetSpec,
     t: &TemplateSpec,
@@ -106,7 +108,7 @@ pub fn resolve(
             ));
         }
     }
-    let neutral = existing(dir, &t.neutral).map_err(|m| err(format!("{tkey}.neutral"), m))?;
+    let neutral = existing(format!("{tkey}.neutral"), &t.neutral)?;
     let obj = crate::io::mesh::is_obj(&neutral);
     if !obj {
         for (given, key) in [(t.shapes.is_some(), "shapes"), (t.units.is_some(), "units")] {
@@ -239,17 +241,6 @@ fn shown(s: &ShapeRef) -> String {
     match s {
         ShapeRef::File(p) => p.display().to_string(),
         ShapeRef::Target(i) => format!("morph target {i}"),
-    }
-}
-
-fn existing(dir: &Path, rel: &Path) -> std::result::Result<PathBuf, String> {
-    let p = normalize(&dir.join(rel));
-    if p.is_file() {
-        Ok(p)
-    } else if p.is_dir() {
-        Err(format!("{} is a directory, not a file", p.display()))
-    } else {
-        Err(format!("file not found: {}", p.display()))
     }
 }
 
