@@ -310,6 +310,15 @@ fn check_ranges(root: &Root, faults: &mut Vec<String>) {
         }
     };
     for (i, acc) in root.accessors.iter().enumerate() {
+        // The crate computes `count - 1` for every read: a count of 0 overflows there.
+        if acc.count.0 == 0 {
+            faults.push(format!("accessors[{i}].count: 0 (glTF needs at least 1)"));
+        }
+        if acc.sparse.as_ref().is_some_and(|s| s.count.0 == 0) {
+            faults.push(format!(
+                "accessors[{i}].sparse.count: 0 (glTF needs at least 1)"
+            ));
+        }
         let (Checked::Valid(component), Checked::Valid(ty)) = (&acc.component_type, &acc.type_)
         else {
             continue;
@@ -417,6 +426,17 @@ mod tests {
             e.contains("animations[0].channels[0].target.path: not a known property"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn accessor_with_no_elements_is_named() {
+        // The fuzzer's find: a count of 0 reached the crate's `count - 1`.
+        let r = root(
+            r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12}],"bufferViews":[{"buffer":0,"byteLength":12}],"accessors":[{"bufferView":0,"componentType":5126,"count":0,"type":"VEC3"},{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3","sparse":{"count":0,"indices":{"bufferView":0,"componentType":5125},"values":{"bufferView":0}}}]}"#,
+        );
+        let e = check(&r).unwrap_err();
+        assert!(e.contains("accessors[0].count: 0"), "{e}");
+        assert!(e.contains("accessors[1].sparse.count: 0"), "{e}");
     }
 
     #[test]
