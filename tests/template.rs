@@ -249,6 +249,115 @@ fn a_template_cloned_onto_its_own_face_gives_its_shapes_named_in_arkit_order() {
 }
 
 #[test]
+fn correspondence_points_bring_a_template_closer_than_its_map_alone() {
+    let dir = temp_dir("template-points");
+    write_template(&dir);
+    let points = demo_points();
+    let sh = shapes(&points);
+    // RMS over every vertex and target of the clone against the template's shapes, mm.
+    let bake = |template: &str, out: &str| -> (Vec<u8>, f64, serde_json::Value, String) {
+        let recipe = template_recipe(&dir, &format!("      naming: arkit\n{template}"));
+        let out = dir.join(out);
+        let report = dir.join(format!("{}.json", out.display()));
+        let (code, stdout, stderr) =
+            facebake(&["bake", s(&recipe), "--out", s(&out), "--report", s(&report)]);
+        assert_eq!(code, 0, "{stdout}\n{stderr}");
+        let bytes = std::fs::read(out.join("head.glb")).unwrap();
+        let m = read_morphs(&bytes);
+        let names: [&[&str]; 4] = [
+            &["jawOpen"],
+            &["mouthSmile_L"],
+            &["browInnerUp_L", "browInnerUp_R"],
+            &["puff"],
+        ];
+        let (mut e2, mut n) = (0.0, 0usize);
+        for (t, names) in names.iter().enumerate() {
+            for (v, p) in m.base.iter().enumerate() {
+                let want = sh
+                    .iter()
+                    .filter(|(name, _)| names.contains(name))
+                    .flat_map(|(_, b)| b.iter())
+                    .fold([0.0; 3], |acc, b| {
+                        let d = b.at(p.map(f64::from));
+                        [acc[0] + d[0], acc[1] + d[1], acc[2] + d[2]]
+                    });
+                e2 += (0..3)
+                    .map(|i| (m.targets[t][v][i] as f64 - want[i]).powi(2))
+                    .sum::<f64>();
+                n += 1;
+            }
+        }
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+        (bytes, 1e3 * (e2 / n as f64).sqrt(), report, stdout)
+    };
+    let (_, map_only, _, _) = bake("", "map");
+    let (bytes, dense, report, stdout) = bake("      points: 300\n", "dense");
+    let c = &report["characters"][0];
+    assert_eq!(c["correspondence"]["points"], 300, "{c}");
+    assert_eq!(
+        c["correspondence"]["across_seams"], 0,
+        "on its own face no point crosses the mouth or a lid"
+    );
+    assert_eq!(c["constraints"], 341, "the map's 41 and 300 more");
+    assert!(
+        c["max_constraint_residual_mm"].as_f64().unwrap() < 1.0,
+        "the found points agree on the template's own face: {c}"
+    );
+    assert!(
+        !stdout.contains("miss their correspondence points"),
+        "{stdout}"
+    );
+    eprintln!("300 points: {dense:.4} mm RMS, the map alone {map_only:.4} mm");
+    assert!(
+        dense < 0.5 * map_only,
+        "300 points: {dense:.4} mm RMS against the map alone's {map_only:.4} mm"
+    );
+    // (recipe.yaml is the 300-point one just baked.)
+    let (code, _, stderr) = facebake(&[
+        "bake",
+        s(&dir.join("recipe.yaml")),
+        "--out",
+        s(&dir.join("one1")),
+        "--jobs",
+        "1",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        std::fs::read(dir.join("one1/head.glb")).unwrap() == bytes,
+        "the same bytes with 1 thread and 2"
+    );
+
+    // Bad uses, each naming its key.
+    for (template, key) in [
+        ("      points: 0\n", "expressions[0].template.points"),
+        (
+            "      points: 10\nsolve:\n  method: rbf\n",
+            "expressions[0].template.points",
+        ),
+    ] {
+        let recipe = template_recipe(&dir, template);
+        let (code, _, err) = facebake(&["check", s(&recipe)]);
+        assert_ne!(code, 0, "{template}");
+        assert!(err.contains(key), "{template}: {err}");
+    }
+    // A capture set beside it on the same character: no goal for its points.
+    let recipe = template_recipe(
+        &dir,
+        &format!(
+            "      points: 10\n  - name: takes\n    file: {}/demo_expressions.trc\n",
+            fixtures().display()
+        ),
+    );
+    let (code, _, err) = facebake(&["check", s(&recipe)]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("characters[0].expressions") && err.contains("two characters"),
+        "{err}"
+    );
+}
+
+#[test]
 fn naming_conventions_include_and_complete_sets() {
     let dir = temp_dir("template-naming");
     write_template(&dir);
@@ -355,6 +464,17 @@ fn bad_templates_are_errors_naming_the_file_and_the_item() {
     assert!(!dir.join("out/head.glb").exists(), "nothing written");
 }
 
+/// recipes/real/arkit_lee_perry_smith.yaml with its paths made absolute (`data`: the
+/// shared data folder), to be written elsewhere.
+fn arkit_recipe(data: &Path) -> String {
+    let root = util::root();
+    std::fs::read_to_string(root.join("recipes/real/arkit_lee_perry_smith.yaml"))
+        .unwrap()
+        .replace("../../../shared/data", s(data))
+        .replace("../maps/", &format!("{}/recipes/maps/", root.display()))
+        .replace("../eval/", &format!("{}/recipes/eval/", root.display()))
+}
+
 #[test]
 fn ict_arkit_shapes_on_three_real_targets_read_the_same_in_every_client() {
     let Some(data) = util::shared_data("ict_arkit_shapes_on_three_real_targets") else {
@@ -362,15 +482,10 @@ fn ict_arkit_shapes_on_three_real_targets_read_the_same_in_every_client() {
     };
     let dir = temp_dir("template-ict");
     let root = util::root();
-    let text = std::fs::read_to_string(root.join("recipes/real/arkit_lee_perry_smith.yaml"))
-        .unwrap()
-        .replace("../../../shared/data", s(&data))
-        .replace("../maps/", &format!("{}/recipes/maps/", root.display()))
-        .replace("../eval/", &format!("{}/recipes/eval/", root.display()))
-        .replace(
-            "\nexpressions:",
-            &format!(
-                "  - name: mediapipe
+    let text = arkit_recipe(&data).replace(
+        "\nexpressions:",
+        &format!(
+            "  - name: mediapipe
     mesh: {data}/mediapipe_canonical/canonical_face_model.obj
     units: cm
     marker_file: {root}/recipes/maps/mediapipe_canonical.fitted.markers.yaml
@@ -380,11 +495,11 @@ fn ict_arkit_shapes_on_three_real_targets_read_the_same_in_every_client() {
     marker_file: {fx}/demo_head.markers.yaml
 
 expressions:",
-                data = data.display(),
-                root = root.display(),
-                fx = fixtures().display()
-            ),
-        );
+            data = data.display(),
+            root = root.display(),
+            fx = fixtures().display()
+        ),
+    );
     let recipe = dir.join("arkit.yaml");
     std::fs::write(&recipe, text).unwrap();
     let out = dir.join("out");
@@ -500,6 +615,54 @@ expressions:",
             );
         }
     }
+}
+
+#[test]
+fn ict_points_onto_a_closed_mouth_leave_out_the_ones_found_across_it() {
+    let Some(data) = util::shared_data("ict_points_onto_a_closed_mouth") else {
+        return;
+    };
+    let dir = temp_dir("template-ict-points");
+    // lee_perry_smith's mouth and eyes are closed, ICT's open: points on one lip of ICT
+    // are found on the other lip of the scan as often as not.
+    let text = arkit_recipe(&data)
+        .replace(
+            "      complete: true",
+            "      complete: true\n      points: 500\n      include: [jawOpen, mouthPucker, eyeBlinkLeft]",
+        );
+    let recipe = dir.join("arkit.yaml");
+    std::fs::write(&recipe, text).unwrap();
+    let report = dir.join("report.json");
+    let (code, stdout, stderr) = facebake(&[
+        "bake",
+        s(&recipe),
+        "--out",
+        s(&dir.join("out")),
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    let c = &r["characters"][0];
+    let k = &c["correspondence"];
+    let (kept, across) = (
+        k["points"].as_u64().unwrap(),
+        k["across_seams"].as_u64().unwrap(),
+    );
+    assert_eq!(kept + across, 500, "{k}");
+    assert!(
+        across > 50,
+        "the points across the closed mouth and lids: {k}"
+    );
+    assert_eq!(c["constraints"].as_u64().unwrap(), 41 + kept);
+    // Kept, the points across pull jawOpen's lips through each other by 25-28 mm.
+    let residual = c["max_constraint_residual_mm"].as_f64().unwrap();
+    assert!(residual < 15.0, "{residual} mm");
+    assert!(
+        stdout.contains("left out, found across the mouth or a lid"),
+        "{stdout}"
+    );
 }
 
 #[test]

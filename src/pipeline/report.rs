@@ -111,6 +111,9 @@ pub struct CharacterReport {
     pub compression: Option<CompressionReport>,
     /// `output.viewer`: the page written beside the output.
     pub viewer: Option<String>,
+    /// A template set's `points`: how its correspondence points were found on the target.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub correspondence: Option<CorrespondenceReport>,
     /// One per clip baked onto the character, in recipe order.
     pub clips: Vec<ClipReport>,
     /// One per take played on the character (`takes:`), in recipe order.
@@ -191,6 +194,30 @@ pub struct CompressionReport {
     pub weight_bound_mm: f64,
     /// Who can load the file: the extension is required (no uncompressed fallback).
     pub note: String,
+}
+
+/// A template set's correspondence points on one character (`template.points`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CorrespondenceReport {
+    /// Points found on the target and kept, beside the map's.
+    pub points: usize,
+    /// Points left out: found across the mouth or a lid from their template point (on
+    /// the other lip or lid, by the seam through the map's corner and middle points).
+    pub across_seams: usize,
+    /// The map's points they were carried by (the landmarks).
+    pub landmarks: usize,
+    /// Scale of the similarity from the template to the target, and its RMS residual at
+    /// the landmarks, mm.
+    pub scale: f64,
+    pub landmark_rms_mm: f64,
+    /// How far the carried points were from the target's outer surface before they were
+    /// projected onto it, mm: mean and max.
+    pub off_surface_mean_mm: f64,
+    pub off_surface_max_mm: f64,
+    /// Points the non-rigid refinement moved.
+    pub refined: usize,
+    /// Seconds to find them.
+    pub seconds: f64,
 }
 
 /// `output.quantize: true` (KHR_mesh_quantization), worst over the meshes.
@@ -318,6 +345,24 @@ impl BakeReport {
                 c.export_s,
                 c.max_constraint_residual_mm
             );
+            if let Some(k) = &c.correspondence {
+                s += &format!(
+                    "  correspondence: {} points found from {} map points in {:.2} s (landmark RMS {:.1} mm, {:.1} mm from the surface on average){}\n",
+                    k.points,
+                    k.landmarks,
+                    k.seconds,
+                    k.landmark_rms_mm,
+                    k.off_surface_mean_mm,
+                    if k.across_seams > 0 {
+                        format!(
+                            "; {} left out, found across the mouth or a lid",
+                            k.across_seams
+                        )
+                    } else {
+                        String::new()
+                    }
+                );
+            }
             if let Some(b) = &c.basis {
                 s += &format!(
                     "  basis: {} components{} for {} frames, max error {:.4} mm (tolerance {:.3} mm, bound {:.4} mm, {:.1}% of vertex-frames evaluated)\n",

@@ -105,7 +105,37 @@ pub fn correspond(
     region: Option<&[bool]>,
     opts: &CorrespondOptions,
 ) -> Result<Correspondence, String> {
-    if opts.points == 0 {
+    let (template_points, candidates) =
+        template_points(template, template_landmarks, region, opts.points)?;
+    let named: Vec<(String, V3)> = template_points
+        .iter()
+        .map(|f| (f.marker.clone(), f.position))
+        .collect();
+    let (character_points, mut report) = carry(
+        &named,
+        template_landmarks,
+        character,
+        character_landmarks,
+        opts,
+    )?;
+    report.candidates = candidates;
+    Ok(Correspondence {
+        template: template_points,
+        character: character_points,
+        report,
+    })
+}
+
+/// Step 1 alone: `points` template vertices (stencils of one vertex, named `cp0000`, …)
+/// sampled on the template's outer surface as seen from the landmarks' face frame, and
+/// how many candidate vertices there were. Needs only the template.
+pub fn template_points(
+    template: &TargetMesh,
+    template_landmarks: &[(String, V3)],
+    region: Option<&[bool]>,
+    points: usize,
+) -> Result<(Vec<FeaturePoint>, usize), String> {
+    if points == 0 {
         return Err("asks for 0 correspondence points".into());
     }
     if let Some(r) = region
@@ -117,8 +147,11 @@ pub fn correspond(
             template.positions.len()
         ));
     }
-    let map = LandmarkMap::new(template_landmarks, character_landmarks, opts.sigma)?;
-    let (forward, up) = landmark_frame(&map.from)?;
+    if template_landmarks.len() < MIN_LANDMARKS {
+        return Err(too_few_landmarks(template_landmarks.len()));
+    }
+    let from: Vec<V3> = template_landmarks.iter().map(|(_, p)| *p).collect();
+    let (forward, up) = landmark_frame(&from)?;
     let t_outer = outer::outer_triangles(template, forward, up, OUTER_PIXELS);
     let mut candidate = vec![false; template.positions.len()];
     for (t, tri) in template.triangles.iter().enumerate() {
@@ -131,13 +164,12 @@ pub fn correspond(
     let picked = farthest_points(
         &template.positions,
         &candidate,
-        geom::centroid(&map.from),
-        opts.points,
+        geom::centroid(&from),
+        points,
     );
-    if picked.len() < opts.points {
+    if picked.len() < points {
         return Err(format!(
-            "asks for {} points, the template's outer surface{} has {} vertices",
-            opts.points,
+            "asks for {points} points, the template's outer surface{} has {} vertices",
             if region.is_some() {
                 " in the region"
             } else {
@@ -146,29 +178,38 @@ pub fn correspond(
             picked.len()
         ));
     }
-    let name = |k: usize| format!("cp{k:04}");
-    let template_points: Vec<FeaturePoint> = picked
+    let out = picked
         .iter()
         .enumerate()
         .map(|(k, &v)| FeaturePoint {
-            marker: name(k),
+            marker: point_name(k),
             stencil: vec![(v, 1.0)],
             position: template.positions[v as usize],
             weight: 1.0,
             projected_from: None,
         })
         .collect();
-    let named: Vec<(String, V3)> = template_points
-        .iter()
-        .map(|f| (f.marker.clone(), f.position))
-        .collect();
-    let (character_points, mut report) = carry_with(&map, forward, up, &named, character, opts)?;
-    report.candidates = candidate.iter().filter(|&&c| c).count();
-    Ok(Correspondence {
-        template: template_points,
-        character: character_points,
-        report,
-    })
+    Ok((out, candidate.iter().filter(|&&c| c).count()))
+}
+
+/// Fewest landmarks a correspondence is found from.
+const MIN_LANDMARKS: usize = 4;
+
+fn too_few_landmarks(n: usize) -> String {
+    format!(
+        "needs at least {MIN_LANDMARKS} landmarks (eye corners, nose tip, mouth corners, chin), got {n}"
+    )
+}
+
+/// The name of correspondence point `k`.
+pub fn point_name(k: usize) -> String {
+    format!("cp{k:04}")
+}
+
+/// Whether `name` is one [`point_name`] gives (`cp` and four or more digits).
+pub fn is_point_name(name: &str) -> bool {
+    name.strip_prefix("cp")
+        .is_some_and(|d| d.len() >= 4 && d.bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// Carries given template points (name, position) onto the character's outer surface
@@ -209,11 +250,8 @@ impl LandmarkMap {
         character_landmarks: &[(String, V3)],
         sigma: Option<f64>,
     ) -> Result<Self, String> {
-        if template_landmarks.len() < 4 {
-            return Err(format!(
-                "needs at least 4 landmarks (eye corners, nose tip, mouth corners, chin), got {}",
-                template_landmarks.len()
-            ));
+        if template_landmarks.len() < MIN_LANDMARKS {
+            return Err(too_few_landmarks(template_landmarks.len()));
         }
         let mut from = Vec::with_capacity(template_landmarks.len());
         let mut to = Vec::with_capacity(template_landmarks.len());

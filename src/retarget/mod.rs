@@ -9,6 +9,7 @@ pub mod head;
 pub mod normalize;
 pub mod outer;
 pub mod regions;
+pub mod seams;
 
 pub use error::{AlignError, FapuError};
 

@@ -24,9 +24,10 @@ use crate::solve::Deformer;
 use crate::solve::basis::ResponseBasis;
 use crate::solve::jaw_bulge::JawBulge;
 
+use super::dense;
 use super::prepare::{PreparedClip, Target};
 use super::read::display;
-use super::solver::{Solver, refine};
+use super::solver::{Response, Solver, refine};
 use super::takes::{self, LoadedTake};
 use super::{BakedCharacter, Solved, SolvedTarget};
 
@@ -60,7 +61,27 @@ pub(super) fn finish(
     report.solver = solver.stats;
     report.warnings.extend(solver.warnings);
     report.jaw_bulge_vertices = solver.bulge.as_ref().map(|b| b.vertices);
-    let (basis, refiner, bulge) = (solver.basis, solver.refiner, solver.bulge);
+    let (basis, refiner, bulge) = match solver.response {
+        Response::Basis(b) => (b, solver.refiner, solver.bulge),
+        Response::PerShape(ps) => {
+            progress.advance(1);
+            let ts = Instant::now();
+            let frames: usize = clips.iter().map(|c| c.disp.len()).sum();
+            progress.start(&ch.name, Stage::Solve, frames as u64);
+            let formed = per_shape(plan, ch, &ps, &asset.mesh.positions, &features, clips)?;
+            report.max_constraint_residual_mm = clips
+                .iter()
+                .map(|c| c.report.max_constraint_residual_mm)
+                .fold(0.0, f64::max);
+            report.warnings.extend(dense::disagreement(clips));
+            progress.advance(frames as u64);
+            report.solve_s = ts.elapsed().as_secs_f64();
+            check_targets(ch, &formed.targets)?;
+            return document(
+                plan, ch, asset, &features, formed, clips, takes, report, progress, keep,
+            );
+        }
+    };
     progress.advance(1);
     let gram = basis.gram();
 
@@ -139,23 +160,8 @@ fn place_apexes(
             .fold(0.0, f64::max)
     };
     for clip in clips.iter_mut() {
-        let apex_local = match plan.clips[clip.index].apex {
-            ApexSpec::Auto => morph::apex_frame(gram, &clip.disp),
-            ApexSpec::Frame(f) => {
-                let Some(i) = clip.rows.iter().position(|&r| r == f) else {
-                    return Err(Error::RecipeKey {
-                        path: plan.recipe_path.clone(),
-                        key: format!("{}.apex", plan.clips[clip.index].key),
-                        message: format!(
-                            "apex frame {f} is outside the clip's frames (or was dropped)"
-                        ),
-                    });
-                };
-                i
-            }
-        };
-        clip.apex = apex_local;
-        clip.report.apex_frame = clip.rows[apex_local];
+        clip.apex = apex_index(plan, clip, Some(gram))?;
+        clip.report.apex_frame = clip.rows[clip.apex];
         clip.report.max_constraint_residual_mm = clip
             .disp
             .par_iter()
@@ -167,6 +173,56 @@ fn place_apexes(
             .max(clip.report.max_constraint_residual_mm);
     }
     Ok(())
+}
+
+/// The targets of a character with correspondence points: each clip's apex solved on its
+/// own (no animation: its clips are a template's shapes).
+fn per_shape(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    solver: &crate::solve::deform::PerShape,
+    positions: &[V3],
+    features: &[retarget::FeaturePoint],
+    clips: &mut [PreparedClip],
+) -> Result<Formed> {
+    for clip in clips.iter_mut() {
+        clip.apex = apex_index(plan, clip, None)?;
+        clip.report.apex_frame = clip.rows[clip.apex];
+    }
+    let shapes = dense::shapes(ch, solver, positions, features, clips)?;
+    Ok(Formed {
+        targets: clips
+            .iter()
+            .zip(shapes)
+            .map(|(c, u)| MorphTarget {
+                name: c.report.name.clone(),
+                displacement: Deltas::Dense(u),
+            })
+            .collect(),
+        target_disp: clips.iter().map(|c| c.disp[c.apex].clone()).collect(),
+        tracks: Vec::new(),
+    })
+}
+
+/// Where in `clip` its apex is: the recipe's frame, or found through the Gram matrix
+/// (`gram`; a clip without one has its frame given).
+fn apex_index(plan: &Plan, clip: &PreparedClip, gram: Option<&[f64]>) -> Result<usize> {
+    match (plan.clips[clip.index].apex, gram) {
+        (ApexSpec::Auto, Some(gram)) => Ok(morph::apex_frame(gram, &clip.disp)),
+        (ApexSpec::Auto, None) => unreachable!("an apex found needs the Gram matrix"),
+        (ApexSpec::Frame(f), _) => {
+            clip.rows
+                .iter()
+                .position(|&r| r == f)
+                .ok_or_else(|| Error::RecipeKey {
+                    path: plan.recipe_path.clone(),
+                    key: format!("{}.apex", plan.clips[clip.index].key),
+                    message: format!(
+                        "apex frame {f} is outside the clip's frames (or was dropped)"
+                    ),
+                })
+        }
+    }
 }
 
 /// What turns marker displacements into shapes: `U = B d`, then the refinements.

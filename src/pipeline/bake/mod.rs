@@ -6,6 +6,7 @@
 //! is written.
 
 mod commit;
+mod dense;
 mod finish;
 mod prepare;
 mod read;
@@ -475,14 +476,25 @@ fn bake_characters(
     // system factored. Errors keep the order of one step after the other: the files',
     // then the target's, the clips', the solver's.
     progress.start(&first.name, Stage::Prepare, first.clips.len() as u64);
-    let ((files, read, mut problems, cleaned), built) = beside(
-        || {
-            let (files, read, problems) = read_clip_files(plan, &clips);
-            let cleaned = clips_read(plan, first, &files).then(|| clean_clips(plan, first, &files));
-            (files, read, problems, cleaned)
-        },
-        || target_and_solver(plan, first),
-    );
+    let ((files, read, mut problems, cleaned), built) = if dense::is_dense(plan, first) {
+        // Its correspondence points are found from the template's clip: read first.
+        let (files, read, problems) = read_clip_files(plan, &clips);
+        let (cleaned, built) = beside(
+            || clips_read(plan, first, &files).then(|| clean_clips(plan, first, &files)),
+            || target_and_solver(plan, first, Some(&files)),
+        );
+        ((files, read, problems, cleaned), built)
+    } else {
+        beside(
+            || {
+                let (files, read, problems) = read_clip_files(plan, &clips);
+                let cleaned =
+                    clips_read(plan, first, &files).then(|| clean_clips(plan, first, &files));
+                (files, read, problems, cleaned)
+            },
+            || target_and_solver(plan, first, None),
+        )
+    };
     let baked = match cleaned {
         Some(cleaned) => bake_character(plan, first, &files, cleaned, built, progress, keep),
         None => Err(files_error(plan, first, &mut problems)),
@@ -493,7 +505,7 @@ fn bake_characters(
         let baked = if clips_read(plan, ch, &files) {
             let (cleaned, built) = beside(
                 || clean_clips(plan, ch, &files),
-                || target_and_solver(plan, ch),
+                || target_and_solver(plan, ch, Some(&files)),
             );
             bake_character(plan, ch, &files, cleaned, built, progress, keep)
         } else {
@@ -605,8 +617,11 @@ pub fn check(plan: &Plan) -> Result<String> {
 /// The target, and its solver or why it could not be built.
 type Built = Result<(Target, Result<Solver>)>;
 
-fn target_and_solver(plan: &Plan, ch: &CharacterPlan) -> Built {
-    let target = load_target(plan, ch)?;
+fn target_and_solver(plan: &Plan, ch: &CharacterPlan, files: Option<&ClipFiles>) -> Built {
+    let mut target = load_target(plan, ch)?;
+    if let Some(files) = files {
+        dense::add_points(plan, ch, files, &mut target)?;
+    }
     let solver = build_solver(plan, ch, &target);
     Ok((target, solver))
 }

@@ -1,7 +1,7 @@
 //! A character's inputs made ready for the solve: the target loaded and its markers
 //! mapped, the clips cleaned, aligned and brought into target space.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
 use crate::clean::{self, CleanOptions};
@@ -11,6 +11,7 @@ use crate::io::mesh::gltf_load;
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 use crate::pipeline::recipe::{MarkerSpace, MarkerSpec, MeshUnits, Method, Normalize};
 use crate::pipeline::report::{CharacterReport, ClipReport, PartReport};
+use crate::retarget::correspond;
 use crate::retarget::head;
 use crate::retarget::normalize;
 use crate::retarget::{self, AlignReport};
@@ -104,6 +105,7 @@ pub(super) fn scene_size_warning(
 
 pub(super) fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {
     let mut target = load_target(plan, ch)?;
+    super::dense::add_points(plan, ch, files, &mut target)?;
     let cleaned = clean_clips(plan, ch, files);
     let clips = place_clips(plan, ch, files, &mut target, cleaned)?;
     Ok(Prepared {
@@ -291,7 +293,21 @@ pub(super) fn clean_clips(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) ->
                     &stable,
                 ));
             }
-            let wanted = wanted_markers(ch, &cp.stable_markers);
+            let mut wanted = wanted_markers(ch, &cp.stable_markers);
+            if cp
+                .template
+                .as_ref()
+                .is_some_and(|t| t.template.points.is_some())
+            {
+                // The correspondence points, in sampling order, as the target has them.
+                wanted.extend(
+                    source
+                        .names
+                        .iter()
+                        .filter(|n| correspond::is_point_name(n))
+                        .cloned(),
+                );
+            }
             let opts = CleanOptions {
                 markers: &wanted,
                 stable_markers: &cp.stable_markers,
@@ -315,7 +331,12 @@ fn template_points_differ(
     template_points: &[String],
 ) -> Option<Error> {
     let mapped: BTreeSet<&str> = ch.markers.iter().map(|(n, _)| n.as_str()).collect();
-    let points: BTreeSet<&str> = template_points.iter().map(String::as_str).collect();
+    let dense = tc.template.points.is_some();
+    let points: BTreeSet<&str> = template_points
+        .iter()
+        .map(String::as_str)
+        .filter(|n| !(dense && correspond::is_point_name(n)))
+        .collect();
     let lacks: Vec<&str> = points.difference(&mapped).copied().collect();
     let extra: Vec<&str> = mapped.difference(&points).copied().collect();
     if lacks.is_empty() && extra.is_empty() {
@@ -426,7 +447,15 @@ pub(super) fn place_clips(
                 continue;
             }
         };
-        let order: Vec<usize> = (0..feature_names.len()).collect();
+        // Each feature point's marker in the clip (the same order, but for a template's
+        // correspondence points, of which the target may keep fewer).
+        let index: BTreeMap<&str, usize> = cleaned
+            .names
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.as_str(), k))
+            .collect();
+        let order: Vec<usize> = feature_names.iter().map(|n| index[n.as_str()]).collect();
         let neutral: Vec<V3> = order.iter().map(|&k| cleaned.neutral[k]).collect();
         let (xf, align) = match retarget::align(&neutral, target_points, plan.solve.align) {
             Ok(a) => a,

@@ -91,7 +91,14 @@ pub(super) fn read_clip_files(
                     }
                 }
             }
-            match super::template::sample(tc, &templates[neutral], &mut read) {
+            let loaded = templates.get_mut(neutral).expect("loaded above");
+            if let Err(e) = super::template::densify(&tc.template, loaded) {
+                problems.push((key.clone(), Some(e)));
+                failed.insert(key);
+                failed_templates.insert(neutral.clone());
+                continue;
+            }
+            match super::template::sample(tc, loaded, &mut read) {
                 Ok(clip) => {
                     files.insert(key, clip);
                 }

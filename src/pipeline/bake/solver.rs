@@ -11,7 +11,7 @@ use crate::pipeline::recipe::{Method, TargetsMode};
 use crate::retarget;
 use crate::solve::Deformer;
 use crate::solve::basis::ResponseBasis;
-use crate::solve::deform::{self, LaplacianSetup};
+use crate::solve::deform::{self, LaplacianSetup, PerShape};
 use crate::solve::jaw_bulge::JawBulge;
 use crate::solve::rbf;
 
@@ -20,7 +20,7 @@ use super::prepare::Target;
 /// The solver of one character: its response basis `U = B d`, and the factored system
 /// when shapes are refined by rotations.
 pub(super) struct Solver {
-    pub(super) basis: ResponseBasis,
+    pub(super) response: Response,
     pub(super) refiner: Option<Deformer>,
     /// Added to every refined shape (keyshapes, frames).
     pub(super) bulge: Option<JawBulge>,
@@ -32,7 +32,30 @@ pub(super) struct Solver {
     pub(super) warnings: Vec<String>,
 }
 
+/// How marker displacements become shapes.
+pub(super) enum Response {
+    /// Through the response basis `U = B d` (then refined).
+    Basis(ResponseBasis),
+    /// One solve per shape from the factorization (a template set with `points`).
+    PerShape(Box<PerShape>),
+}
+
 pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<Solver> {
+    if super::dense::is_dense(plan, ch) {
+        let t = Instant::now();
+        let per_shape = super::dense::build(plan, ch, target)?;
+        let mut warnings = Vec::new();
+        held_warning(&per_shape.deformer.stats, &mut warnings);
+        return Ok(Solver {
+            stats: Some(per_shape.deformer.stats.clone()),
+            response: Response::PerShape(Box::new(per_shape)),
+            refiner: None,
+            bulge: None,
+            factor_s: t.elapsed().as_secs_f64(),
+            basis_s: 0.0,
+            warnings,
+        });
+    }
     let mesh = &target.asset.mesh;
     let features = &target.features;
     let mut warnings = Vec::new();
@@ -77,25 +100,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
             let deformer = built.deformer;
             let st = &deformer.stats;
             factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
-            if st.held_vertices > 0 {
-                warnings.push(format!(
-                    "{} of the mesh with no marker ({} vertices): held at rest",
-                    crate::core::text::count(st.held_pieces, "piece"),
-                    st.held_vertices
-                ));
-            }
-            if st.weights.degenerate_triangles > 0 {
-                warnings.push(format!(
-                    "{} degenerate triangles were left out of the Laplacian",
-                    st.weights.degenerate_triangles
-                ));
-            }
-            if st.weights.negative_edge_weights > 0 {
-                warnings.push(format!(
-                    "cotangent weights: {} edges have negative weights (min {:.3}) from obtuse triangles; the solve may be unstable (the paper's point: try `weights: convex`)",
-                    st.weights.negative_edge_weights, st.weights.min_weight
-                ));
-            }
+            held_warning(st, &mut warnings);
             basis_s = tb.elapsed().as_secs_f64() - factor_s;
             stats = Some(deformer.stats.clone());
             if plan.solve.rotations > 0 || deformer.incompressible_rows() > 0 {
@@ -153,7 +158,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
         }
     };
     Ok(Solver {
-        basis,
+        response: Response::Basis(basis),
         refiner,
         bulge,
         stats,
@@ -161,6 +166,30 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
         basis_s,
         warnings,
     })
+}
+
+/// What the Laplacian's setup tells the user: pieces held at rest, triangles left out,
+/// negative cotangent weights.
+fn held_warning(st: &crate::solve::DeformerStats, warnings: &mut Vec<String>) {
+    if st.held_vertices > 0 {
+        warnings.push(format!(
+            "{} of the mesh with no marker ({} vertices): held at rest",
+            crate::core::text::count(st.held_pieces, "piece"),
+            st.held_vertices
+        ));
+    }
+    if st.weights.degenerate_triangles > 0 {
+        warnings.push(format!(
+            "{} degenerate triangles were left out of the Laplacian",
+            st.weights.degenerate_triangles
+        ));
+    }
+    if st.weights.negative_edge_weights > 0 {
+        warnings.push(format!(
+            "cotangent weights: {} edges have negative weights (min {:.3}) from obtuse triangles; the solve may be unstable (the paper's point: try `weights: convex`)",
+            st.weights.negative_edge_weights, st.weights.min_weight
+        ));
+    }
 }
 
 /// The incompressible skin (`solve.incompressible`), then the rotation-aware step

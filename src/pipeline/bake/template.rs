@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
 use crate::core::read;
-use crate::io::mesh::{gltf_load, morphs, obj};
+use crate::io::mesh::{TargetMesh, gltf_load, morphs, obj};
 use crate::io::mocap::{MarkerClip, Units};
 use crate::pipeline::recipe::template::{ShapeRef, TemplateClip, TemplatePlan};
-use crate::retarget::{self, FeaturePoint};
+use crate::retarget::{self, FeaturePoint, correspond};
 
 /// A template's neutral, loaded once for all its shapes.
 pub(super) struct Loaded {
@@ -22,6 +22,10 @@ pub(super) struct Loaded {
     points: Vec<FeaturePoint>,
     /// A glTF neutral's morph targets: deltas per welded vertex, metres.
     targets: Vec<Vec<V3>>,
+    /// The neutral, welded (for the correspondence points).
+    mesh: TargetMesh,
+    /// Correspondence points sampled so far, by count (`template.points`).
+    dense: BTreeMap<usize, Vec<FeaturePoint>>,
 }
 
 /// Templates loaded, by neutral file.
@@ -68,7 +72,31 @@ pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> 
         rest: asset.mesh.positions.clone(),
         points,
         targets,
+        mesh: asset.mesh,
+        dense: BTreeMap::new(),
     })
+}
+
+/// Samples the template's `template.points` correspondence points once (on its outer
+/// surface as the map's points frame the face); nothing without `points`.
+pub(super) fn densify(t: &TemplatePlan, loaded: &mut Loaded) -> Result<()> {
+    let Some(n) = t.points else {
+        return Ok(());
+    };
+    if loaded.dense.contains_key(&n) {
+        return Ok(());
+    }
+    let landmarks = retarget::named_positions(&loaded.points);
+    let (points, _) =
+        correspond::template_points(&loaded.mesh, &landmarks, None, n).map_err(|message| {
+            Error::Mesh {
+                path: t.neutral.clone(),
+                line: None,
+                message: format!("template.points: {message}"),
+            }
+        })?;
+    loaded.dense.insert(n, points);
+    Ok(())
 }
 
 /// The clip of one target: its points at rest and with every shape's motion added.
@@ -78,14 +106,16 @@ pub(super) fn sample(
     hashes: &mut BTreeMap<PathBuf, String>,
 ) -> Result<MarkerClip> {
     let t = &clip.template;
-    let rest: Vec<V3> = loaded.points.iter().map(|p| p.position).collect();
+    let dense = t.points.map_or(&[][..], |n| &loaded.dense[&n][..]);
+    let points: Vec<&FeaturePoint> = loaded.points.iter().chain(dense).collect();
+    let rest: Vec<V3> = points.iter().map(|p| p.position).collect();
     let mut moved = rest.clone();
     for shape in &clip.shapes {
         let motion = match shape {
             ShapeRef::File(path) => &shape_motion(path, t, loaded, hashes)?,
             ShapeRef::Target(i) => &loaded.targets[*i],
         };
-        for (m, p) in moved.iter_mut().zip(&loaded.points) {
+        for (m, p) in moved.iter_mut().zip(&points) {
             let at: V3 = p.stencil.iter().fold([0.0; 3], |acc, &(v, c)| {
                 geom::add(acc, geom::scale(motion[v as usize], c))
             });
@@ -95,7 +125,7 @@ pub(super) fn sample(
     let mut positions = rest;
     positions.extend(moved);
     Ok(MarkerClip {
-        names: loaded.points.iter().map(|p| p.marker.clone()).collect(),
+        names: points.iter().map(|p| p.marker.clone()).collect(),
         rate_hz: 1.0,
         units: Some(Units::M),
         present: vec![true; positions.len()],

@@ -248,6 +248,13 @@ pub struct TemplateSpec {
     /// `naming`); default false (each is a warning).
     #[serde(default)]
     pub complete: bool,
+    /// Dense correspondence: this many points (1 to 20000) sampled on the template's outer
+    /// surface and found on each character from the map's points, constraining the solve
+    /// beside them, shape by shape, without the solve's refinements; points found across
+    /// the mouth or a lid are left out. Default: the map's points only.
+    #[serde(default)]
+    #[schemars(range(min = 1, max = 20000))]
+    pub points: Option<usize>,
 }
 
 /// Target naming of a template set.

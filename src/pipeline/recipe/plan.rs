@@ -421,6 +421,12 @@ impl Resolver<'_> {
                 format!("a template set ({skey}) has no head motion to write"),
             ));
         }
+        if t.points.is_some() && recipe.solve.method != super::Method::Laplacian {
+            return Err(self.key_err(
+                format!("{skey}.template.points"),
+                "correspondence points are constraints of the Laplacian solve: they need `solve.method: laplacian`".into(),
+            ));
+        }
         let map = self.marker_map(
             &format!("{skey}.template"),
             &t.markers,
@@ -725,6 +731,7 @@ impl Resolver<'_> {
             ));
         }
         let ids = self.character_clips(&key, c, clips, set_clips)?;
+        self.dense_alone(&key, c, clips, &ids, &markers)?;
         let select = mesh_select(c, &key, &markers).map_err(|(k, m)| self.key_err(k, m))?;
         // `point:` markers are in the file's units; the mesh is loaded in metres.
         let units_to_m = c.units.map_or(1.0, |u| u.to_m());
@@ -746,6 +753,49 @@ impl Resolver<'_> {
             clips: ids,
             eyes: c.eyes.clone().map_or([None, None], |e| [e.left, e.right]),
         })
+    }
+
+    /// A template set with `points` constrains the solve at its correspondence points,
+    /// which no other set moves: a character that bakes one bakes no other set.
+    fn dense_alone(
+        &self,
+        key: &str,
+        c: &CharacterSpec,
+        clips: &[ClipPlan],
+        ids: &[usize],
+        markers: &BTreeMap<String, MarkerSpec>,
+    ) -> Result<()> {
+        let dense = |i: &usize| {
+            clips[*i]
+                .template
+                .as_ref()
+                .filter(|t| t.template.points.is_some())
+        };
+        let Some(first) = ids.iter().find(|i| dense(i).is_some()) else {
+            return Ok(());
+        };
+        if let Some(other) = ids.iter().find(|i| clips[**i].set != clips[*first].set) {
+            return Err(self.key_err(
+                format!("{key}.expressions"),
+                format!(
+                    "set `{}` has `template.points`, so its correspondence points constrain `{}`'s solve, and set `{}` has none of them: bake the sets as two characters (the same mesh under two names)",
+                    clips[*first].set, c.name, clips[*other].set
+                ),
+            ));
+        }
+        if let Some(name) = markers
+            .keys()
+            .find(|n| crate::retarget::correspond::is_point_name(n))
+        {
+            return Err(self.key_err(
+                format!("{key}.markers"),
+                format!(
+                    "marker `{name}` has the form of a correspondence point's name (cp0000, …), which set `{}`'s `template.points` gives; rename it",
+                    clips[*first].set
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// A character's marker map (inline, or read from its marker file) and where it came

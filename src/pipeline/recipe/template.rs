@@ -9,6 +9,10 @@ use super::{ExpressionSetSpec, MarkerSpec, Naming, TemplateSpec};
 use crate::core::arkit::{self, Convention, Match};
 use crate::core::error::{Error, Result};
 use crate::core::paths::normalize;
+use crate::retarget::correspond::is_point_name;
+
+/// Most dense correspondence points a template set may ask for.
+pub const MAX_POINTS: usize = 20_000;
 
 /// A template face, resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,6 +27,8 @@ pub struct TemplatePlan {
     pub markers: Vec<(String, MarkerSpec)>,
     /// Where the map came from (recipe or marker file), for messages.
     pub markers_from: PathBuf,
+    /// Dense correspondence points beside the map's (`points`), if any.
+    pub points: Option<usize>,
     /// What resolving noticed (a shape that is not an ARKit one, an ARKit shape missing),
     /// for the report of every character the set is baked onto.
     pub warnings: Vec<String>,
@@ -128,8 +134,29 @@ pub fn resolve(
             "`node` picks the mesh of a glTF template; an OBJ has none".into(),
         ));
     }
+    if let Some(n) = t.points
+        && !(1..=MAX_POINTS).contains(&n)
+    {
+        return Err(err(
+            format!("{tkey}.points"),
+            format!(
+                "{n} points: give 1 to {MAX_POINTS} (or leave `points` out for the map's points only)"
+            ),
+        ));
+    }
     let units_to_m = t.units.map_or(1.0, |u| u.to_m());
     let (markers, markers_from) = map;
+    if t.points.is_some()
+        && let Some(name) = markers.keys().find(|n| is_point_name(n))
+    {
+        return Err(err(
+            format!("{tkey}.points"),
+            format!(
+                "the map's point `{name}` has the form of a correspondence point's name (cp0000, …); rename it in {}",
+                markers_from.display()
+            ),
+        ));
+    }
     let markers: Vec<(String, MarkerSpec)> = markers
         .into_iter()
         .map(|(k, mut v)| {
@@ -223,6 +250,7 @@ pub fn resolve(
         units_to_m,
         markers,
         markers_from,
+        points: t.points,
         warnings,
     });
     Ok(targets
