@@ -565,7 +565,11 @@ pub fn check(plan: &Plan) -> Result<String> {
         {
             continue; // its mocap file is already listed as a problem
         }
-        match prepare(plan, ch, &clips_by_file) {
+        let prepared = load_target(plan, ch).and_then(|mut target| {
+            dense::add_points(plan, ch, &clips_by_file, &mut target)?;
+            prepare(plan, ch, &clips_by_file, target)
+        });
+        match prepared {
             Ok(p) => {
                 out += &format!(
                     "{}: {} vertices ({} welded), {} markers mapped, {} clips ({} frames)\n",

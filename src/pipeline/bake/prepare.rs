@@ -103,9 +103,13 @@ pub(super) fn scene_size_warning(
     ))
 }
 
-pub(super) fn prepare(plan: &Plan, ch: &CharacterPlan, files: &ClipFiles) -> Result<Prepared> {
-    let mut target = load_target(plan, ch)?;
-    super::dense::add_points(plan, ch, files, &mut target)?;
+/// `ch`'s clips cleaned and placed on its loaded `target`.
+pub(super) fn prepare(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    files: &ClipFiles,
+    mut target: Target,
+) -> Result<Prepared> {
     let cleaned = clean_clips(plan, ch, files);
     let clips = place_clips(plan, ch, files, &mut target, cleaned)?;
     Ok(Prepared {
