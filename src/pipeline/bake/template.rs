@@ -15,15 +15,11 @@ use crate::retarget::{self, FeaturePoint, correspond};
 
 /// A template's neutral, loaded once for all its shapes.
 pub(super) struct Loaded {
-    /// The neutral's welded vertex of each `v` line.
-    vertex_to_weld: Vec<u32>,
-    /// Welded rest positions, metres.
-    rest: Vec<V3>,
+    /// The neutral, welded, metres (`vertex_to_weld`: the welded vertex of each `v` line).
+    mesh: TargetMesh,
     points: Vec<FeaturePoint>,
     /// A glTF neutral's morph targets: deltas per welded vertex, metres.
     targets: Vec<Vec<V3>>,
-    /// The neutral, welded (for the correspondence points).
-    mesh: TargetMesh,
     /// Correspondence points sampled so far, by count (`template.points`).
     dense: BTreeMap<usize, Vec<FeaturePoint>>,
 }
@@ -68,8 +64,6 @@ pub(super) fn load(t: &TemplatePlan, hashes: &mut BTreeMap<PathBuf, String>) -> 
         )
     })?;
     Ok(Loaded {
-        vertex_to_weld: asset.mesh.vertex_to_weld.clone(),
-        rest: asset.mesh.positions.clone(),
         points,
         targets,
         mesh: asset.mesh,
@@ -150,7 +144,7 @@ fn shape_motion(
         line: Some(e.line),
         message: e.message,
     })?;
-    if data.positions.len() != loaded.vertex_to_weld.len() {
+    if data.positions.len() != loaded.mesh.vertex_to_weld.len() {
         return Err(Error::Mesh {
             path: path.to_path_buf(),
             line: None,
@@ -158,19 +152,19 @@ fn shape_motion(
                 "the shape has {} vertices and the template's neutral {} has {}: a shape must be on the neutral's topology (the same `v` lines)",
                 data.positions.len(),
                 t.neutral.display(),
-                loaded.vertex_to_weld.len()
+                loaded.mesh.vertex_to_weld.len()
             ),
         });
     }
-    let n = loaded.rest.len();
+    let n = loaded.mesh.positions.len();
     let mut motion = vec![[0.0; 3]; n];
     // Copies welded at rest take the first copy's motion (a template's copies move as one).
     let mut seen = vec![false; n];
-    for (p, &w) in data.positions.iter().zip(&loaded.vertex_to_weld) {
+    for (p, &w) in data.positions.iter().zip(&loaded.mesh.vertex_to_weld) {
         let w = w as usize;
         if !seen[w] {
             seen[w] = true;
-            motion[w] = geom::sub(geom::scale(*p, t.units_to_m), loaded.rest[w]);
+            motion[w] = geom::sub(geom::scale(*p, t.units_to_m), loaded.mesh.positions[w]);
         }
     }
     Ok(motion)
