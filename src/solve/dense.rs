@@ -122,37 +122,11 @@ pub fn gemm_nt_minus_with(
 }
 
 /// [`gemm_nt_minus`] on one thread, `lower` the offset `off` with `i + off >= j` kept
-/// (negative when the block starts right of the diagonal).
+/// (negative when the block starts right of the diagonal). Each element is `fma(A[i,p], −B[j,p], acc)` from its old value in ascending p,
+/// whichever path (register tile, partial tile, element by element) takes it: the tile
+/// shape `MR × NR` changes no bit.
 #[inline(always)]
 fn gemm_body<const MR: usize, const NR: usize>(
-    c: &mut [f64],
-    ldc: usize,
-    a: Cols<'_>,
-    b: Cols<'_>,
-    dims: (usize, usize, usize),
-    lower: Option<isize>,
-) {
-    gemm_order::<MR, NR, false, false>(c, ldc, a, b, dims, lower);
-}
-
-/// Element (j, p) of the right operand: at `j + p·ld`, or at `p + j·ld` with `BT`.
-#[inline(always)]
-fn right<const BT: bool>(b: Cols<'_>, j: usize, p: usize) -> f64 {
-    if BT {
-        b.data[p + j * b.ld]
-    } else {
-        b.data[j + p * b.ld]
-    }
-}
-
-/// `C[i, j] -= Σ_p A[i, p] · B[j, p]` on one thread, B's element (j, p) at `j + p·ld`
-/// (or at `p + j·ld` with `BT`), p ascending (descending with `REV`), `lower` as in
-/// [`gemm_body`]. Each element is `fma(A[i,p], −B[j,p], acc)` from its old value in that
-/// order of p, whichever path (register tile, partial tile, element by element) takes
-/// it: the tile shape `MR × NR` changes no bit. For the supernodal solves
-/// ([`crate::solve::tree_solve`]), which call it inside their own family's dispatch.
-#[inline(always)]
-pub(crate) fn gemm_order<const MR: usize, const NR: usize, const BT: bool, const REV: bool>(
     c: &mut [f64],
     ldc: usize,
     a: Cols<'_>,
@@ -171,17 +145,17 @@ pub(crate) fn gemm_order<const MR: usize, const NR: usize, const BT: bool, const
             let none = !keep(i0 + mr - 1, j0);
             if none {
             } else if all && nr == NR {
-                tile::<MR, NR, BT, REV>(c, ldc, a, b, i0, j0, k, mr);
+                tile::<MR, NR>(c, ldc, a, b, i0, j0, k, mr);
             } else if all {
                 // A narrower tile, not one column at a time: its columns are independent
                 // chains of fused multiply-adds, which is what hides their latency.
                 macro_rules! narrow {
                     ($($w:literal)*) => {
                         match nr {
-                            $($w => tile::<MR, $w, BT, REV>(c, ldc, a, b, i0, j0, k, mr),)*
+                            $($w => tile::<MR, $w>(c, ldc, a, b, i0, j0, k, mr),)*
                             _ => {
                                 for j in j0..j0 + nr {
-                                    tile::<MR, 1, BT, REV>(c, ldc, a, b, i0, j, k, mr);
+                                    tile::<MR, 1>(c, ldc, a, b, i0, j, k, mr);
                                 }
                             }
                         }
@@ -193,9 +167,8 @@ pub(crate) fn gemm_order<const MR: usize, const NR: usize, const BT: bool, const
                     for i in i0..i0 + mr {
                         if keep(i, j) {
                             let mut acc = c[i + j * ldc];
-                            for q in 0..k {
-                                let p = if REV { k - 1 - q } else { q };
-                                acc = a.data[i + p * a.ld].mul_add(-right::<BT>(b, j, p), acc);
+                            for p in 0..k {
+                                acc = a.data[i + p * a.ld].mul_add(-b.data[j + p * b.ld], acc);
                             }
                             c[i + j * ldc] = acc;
                         }
@@ -208,12 +181,12 @@ pub(crate) fn gemm_order<const MR: usize, const NR: usize, const BT: bool, const
     }
 }
 
-/// One register tile of [`gemm_order`], its first `mr <= MR` rows kept (the other lanes
+/// One register tile of [`gemm_body`], its first `mr <= MR` rows kept (the other lanes
 /// compute on zeros and are dropped): the same operations per element as the
 /// element-wise path, the rows of a column in SIMD lanes.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn tile<const MR: usize, const NR: usize, const BT: bool, const REV: bool>(
+fn tile<const MR: usize, const NR: usize>(
     c: &mut [f64],
     ldc: usize,
     a: Cols<'_>,
@@ -234,8 +207,7 @@ fn tile<const MR: usize, const NR: usize, const BT: bool, const REV: bool>(
             }
         }
     }
-    for q in 0..k {
-        let p = if REV { k - 1 - q } else { q };
+    for p in 0..k {
         let mut ap = [0.0f64; MR];
         if mr == MR {
             ap.copy_from_slice(&a.data[i0 + p * a.ld..][..MR]);
@@ -245,13 +217,7 @@ fn tile<const MR: usize, const NR: usize, const BT: bool, const REV: bool>(
             }
         }
         let mut bp = [0.0f64; NR];
-        if BT {
-            for (j, v) in bp.iter_mut().enumerate() {
-                *v = b.data[p + (j0 + j) * b.ld];
-            }
-        } else {
-            bp.copy_from_slice(&b.data[j0 + p * b.ld..][..NR]);
-        }
+        bp.copy_from_slice(&b.data[j0 + p * b.ld..][..NR]);
         for j in 0..NR {
             let nb = -bp[j];
             for r in 0..MR {

@@ -632,11 +632,12 @@ mod tests {
             .map(|s| begin.get(s + 1).copied().unwrap_or(supernodal.nrows()) - begin[s])
             .max()
             .unwrap();
-        assert!(widest > 2 * 32, "a supernode of several chunks: {widest}");
+        assert!(widest > 64, "a supernode of many tiles: {widest}");
         let values = ours(&symbolic, &a, Split::DEFAULT, 1).unwrap();
         let perm = symbolic.perm().unwrap().arrays().0;
         let n = a.nrows();
-        for k in [1, 3, 5, 9, 21] {
+        // Up to a frame's 3, one tile, and past one, two or three tiles of every family.
+        for k in [1, 3, 4, 5, 8, 9, 16, 17, 21, 40] {
             let b = Mat::<f64>::from_fn(n, k, |i, c| ((i * 31 + c * 7) as f64 * 0.37).sin());
             let mut want = b.clone();
             crate::solve::tree_solve::reference(supernodal, perm, &values, want.as_mut());

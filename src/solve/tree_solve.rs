@@ -2,21 +2,23 @@
 //! right-hand sides, in one summation order on every CPU.
 //!
 //! The right-hand sides are held row-major (one row per unknown, its columns side by
-//! side), so SIMD lanes run across the columns, which are independent. Forward: supernode
-//! by supernode ascending; row i's value is its right-hand side less `l_ij x_j` for
-//! every j < i in ascending j (fused, `mul_add`), then divided by the pivot. Backward:
-//! supernodes descending; row j's value less `l_ij x_i` for every i > j in descending i,
-//! then divided by the pivot. Blocked: a supernode's columns in chunks of [`CHUNK`], the
-//! triangle inside a chunk column by column, the rows below a chunk (and the supernode's
-//! off-diagonal rows) by the register-tiled kernel of [`crate::solve::dense`], which keeps
-//! each output's order; compiled per kernel family ([`crate::solve::simd`]) from one
-//! body, so neither the family nor the blocking changes a bit.
+//! side, padded with zero columns to a whole number of SIMD tiles), so SIMD lanes run
+//! across the columns, which are independent. Forward: supernode by supernode ascending;
+//! row i's value is its right-hand side less `l_ij x_j` for every j < i in ascending j
+//! (fused, `mul_add`), then divided by the pivot. Backward: supernodes descending; row j's
+//! value less `l_ij x_i` for every i > j in descending i, then divided by the pivot.
+//! Blocked by rows: a register tile holds a few rows of a supernode (its own, or of its
+//! pattern, addressed in place) across a tile of columns, takes every term of those rows
+//! from the supernode, and for its own rows then the triangle inside the tile, so each
+//! row's value is loaded and stored once per supernode; compiled per kernel family
+//! ([`crate::solve::simd`]) from one body, so neither the family, the tile nor the padding
+//! changes a bit.
 
 use faer::MatMut;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
-use crate::solve::dense::{Cols, dispatch, gemm_order};
+use crate::solve::dense::dispatch;
 use crate::solve::simd::{Family, family};
 
 /// Overwrites `rhs` (n × k) with `A⁻¹ rhs`, `values` the factor of `symbolic` under the
@@ -36,7 +38,7 @@ pub fn solve_in_place_with(
     symbolic: &SymbolicSupernodalCholesky<usize>,
     forward: &[usize],
     values: &[f64],
-    mut rhs: MatMut<'_, f64>,
+    rhs: MatMut<'_, f64>,
 ) {
     let (n, k) = (rhs.nrows(), rhs.ncols());
     assert_eq!(n, symbolic.nrows());
@@ -44,183 +46,379 @@ pub fn solve_in_place_with(
     if n == 0 || k == 0 {
         return;
     }
-    let mut w = vec![0.0; n * k];
-    for c in 0..k {
-        let col = rhs.rb().col(c);
-        for (i, &f) in forward.iter().enumerate() {
-            w[i * k + c] = col[f];
-        }
-    }
-    dispatch!((fam) solve_body(symbolic, values, &mut w, k));
-    for c in 0..k {
-        let mut col = rhs.rb_mut().col_mut(c);
-        for (i, &f) in forward.iter().enumerate() {
-            col[f] = w[i * k + c];
-        }
-    }
+    dispatch!((fam) solve_body(symbolic, forward, values, rhs));
 }
 
-/// Columns of a supernode per chunk of the blocked solves.
-const CHUNK: usize = 32;
+/// Rows per block of the copies in and out: every column's stretch read (written) in
+/// order, every row of the permuted copy written (read) whole.
+const COPY_ROWS: usize = 64;
 
 #[inline(always)]
 fn solve_body<const MR: usize, const NR: usize>(
     symbolic: &SymbolicSupernodalCholesky<usize>,
+    forward: &[usize],
     values: &[f64],
-    w: &mut [f64],
-    k: usize,
+    mut rhs: MatMut<'_, f64>,
 ) {
-    // A few right-hand sides (a frame's 3) fill a narrower register better.
-    if k <= 4 {
-        blocked::<4, 8>(symbolic, values, w, k);
+    let (n, k) = (rhs.nrows(), rhs.ncols());
+    // A few right-hand sides (a frame's 3) fill a narrower tile better.
+    let lanes = if k <= 4 { 4 } else { MR };
+    let kp = k.div_ceil(lanes) * lanes;
+    let mut inverse = vec![0usize; n];
+    for (i, &f) in forward.iter().enumerate() {
+        inverse[f] = i;
+    }
+    let mut w = vec![0.0; n * kp];
+    for r0 in (0..n).step_by(COPY_ROWS) {
+        let rows = r0..(r0 + COPY_ROWS).min(n);
+        for c in 0..k {
+            let col = rhs.rb().col(c);
+            for r in rows.clone() {
+                w[inverse[r] * kp + c] = col[r];
+            }
+        }
+    }
+    if lanes == 4 {
+        blocked::<4, 8>(symbolic, values, &mut w, kp);
     } else {
-        blocked::<MR, NR>(symbolic, values, w, k);
+        blocked::<MR, NR>(symbolic, values, &mut w, kp);
+    }
+    for r0 in (0..n).step_by(COPY_ROWS) {
+        let rows = r0..(r0 + COPY_ROWS).min(n);
+        for c in 0..k {
+            let mut col = rhs.rb_mut().col_mut(c);
+            for r in rows.clone() {
+                col[r] = w[inverse[r] * kp + c];
+            }
+        }
     }
 }
 
+/// One supernode: its factor columns (`nr` rows each, column-major: its own `nc` rows,
+/// then the pattern's), its first row and its pattern (the rows below, ascending).
+struct Supernode<'a> {
+    l: &'a [f64],
+    start: usize,
+    nc: usize,
+    nr: usize,
+    pattern: &'a [usize],
+}
+
+/// The solves on `w` (n × kp, row-major, permuted), tiles of `W` columns × up to `NR` rows.
 #[inline(always)]
-fn blocked<const MR: usize, const NR: usize>(
+fn blocked<const W: usize, const NR: usize>(
     symbolic: &SymbolicSupernodalCholesky<usize>,
     values: &[f64],
     w: &mut [f64],
-    k: usize,
+    kp: usize,
 ) {
-    let ns = symbolic.n_supernodes();
+    assert!(kp.is_multiple_of(W) && w.len() == symbolic.nrows() * kp);
+    let n = symbolic.nrows();
     let begin = symbolic.supernode_begin();
-    let end = |s: usize| begin.get(s + 1).copied().unwrap_or(symbolic.nrows());
     let col_ptr_val = symbolic.col_ptr_for_val();
-    let pattern = |s: usize| {
+    let supernode = |s: usize| {
         let start = symbolic.col_ptr_for_row_idx()[s];
-        &symbolic.row_idx()[start..start + symbolic.nnz_per_super()[s]]
+        let pattern = &symbolic.row_idx()[start..start + symbolic.nnz_per_super()[s]];
+        let nc = begin.get(s + 1).copied().unwrap_or(n) - begin[s];
+        let l = &values[col_ptr_val[s]..col_ptr_val[s + 1]];
+        assert_eq!(l.len(), nc * (nc + pattern.len()));
+        // The tiles read and write the pattern's rows unchecked.
+        assert!(pattern.iter().all(|&r| r >= begin[s] + nc && r < n));
+        Supernode {
+            l,
+            start: begin[s],
+            nc,
+            nr: nc + pattern.len(),
+            pattern,
+        }
     };
-    let widest = symbolic.nnz_per_super().iter().copied().max().unwrap_or(0);
-    // The off-diagonal rows of one supernode, gathered (row-major, k wide).
-    let mut g = vec![0.0; widest * k];
-    for s in 0..ns {
-        let (s_start, s_ncols, pat) = (begin[s], end(s) - begin[s], pattern(s));
-        let s_nrows = s_ncols + pat.len();
-        let l = &values[col_ptr_val[s]..col_ptr_val[s + 1]];
-        let diag = &mut w[s_start * k..(s_start + s_ncols) * k];
-        let mut j0 = 0;
-        while j0 < s_ncols {
-            let j1 = (j0 + CHUNK).min(s_ncols);
-            for j in j0..j1 {
-                let col = &l[j * s_nrows..(j + 1) * s_nrows];
-                let (head, below) = diag.split_at_mut((j + 1) * k);
-                let xj = &mut head[j * k..];
-                let d = col[j];
-                for v in xj.iter_mut() {
-                    *v /= d;
-                }
-                for i in j + 1..j1 {
-                    let nl = -col[i];
-                    for (t, &xv) in below[(i - j - 1) * k..(i - j) * k].iter_mut().zip(&*xj) {
-                        *t = xv.mul_add(nl, *t);
-                    }
-                }
+    for s in 0..symbolic.n_supernodes() {
+        forward::<W, NR>(&supernode(s), w, kp);
+    }
+    for s in (0..symbolic.n_supernodes()).rev() {
+        backward::<W, NR>(&supernode(s), w, kp);
+    }
+}
+
+/// `$f::<W, R>(args)` with the const `R` the runtime row count `$rows` (1 ..= NR, NR <= 8).
+macro_rules! with_rows {
+    ($rows:expr, $NR:ident, $f:ident::<$W:ident>($($arg:expr),*)) => {{
+        let rows = $rows;
+        if rows == $NR {
+            $f::<$W, $NR>($($arg),*)
+        } else {
+            match rows {
+                1 => $f::<$W, 1>($($arg),*),
+                2 => $f::<$W, 2>($($arg),*),
+                3 => $f::<$W, 3>($($arg),*),
+                4 => $f::<$W, 4>($($arg),*),
+                5 => $f::<$W, 5>($($arg),*),
+                6 => $f::<$W, 6>($($arg),*),
+                7 => $f::<$W, 7>($($arg),*),
+                _ => unreachable!("at most 8 rows a tile"),
             }
-            if j1 < s_ncols {
-                let (done, rest) = diag.split_at_mut(j1 * k);
-                gemm_order::<MR, NR, false, false>(
-                    rest,
-                    k,
-                    Cols {
-                        data: &done[j0 * k..],
-                        ld: k,
-                    },
-                    Cols {
-                        data: &l[j1 + j0 * s_nrows..],
-                        ld: s_nrows,
-                    },
-                    (k, s_ncols - j1, j1 - j0),
-                    None,
-                );
-            }
-            j0 = j1;
         }
-        if !pat.is_empty() {
-            let g = &mut g[..pat.len() * k];
-            for (t, &r) in g.chunks_exact_mut(k).zip(pat) {
-                t.copy_from_slice(&w[r * k..(r + 1) * k]);
-            }
-            gemm_order::<MR, NR, false, false>(
-                g,
-                k,
-                Cols {
-                    data: &w[s_start * k..(s_start + s_ncols) * k],
-                    ld: k,
-                },
-                Cols {
-                    data: &l[s_ncols..],
-                    ld: s_nrows,
-                },
-                (k, pat.len(), s_ncols),
-                None,
-            );
-            for (t, &r) in g.chunks_exact(k).zip(pat) {
-                w[r * k..(r + 1) * k].copy_from_slice(t);
+    }};
+}
+
+/// A tile: `R` rows × `W` columns.
+type Tile<const W: usize, const R: usize> = [[f64; W]; R];
+
+/// `t[j] = fma(x, −l[j], t[j])`, lane by lane: one step of each row's sum, the columns in
+/// SIMD lanes.
+#[inline(always)]
+fn step<const W: usize, const R: usize>(t: &mut Tile<W, R>, x: [f64; W], l: [f64; R]) {
+    for j in 0..R {
+        let nl = -l[j];
+        for c in 0..W {
+            t[j][c] = x[c].mul_add(nl, t[j][c]);
+        }
+    }
+}
+
+/// `N` values from `p` on.
+///
+/// # Safety
+/// `p .. p + N` lies in one slice.
+#[inline(always)]
+unsafe fn read<const N: usize>(p: *const f64) -> [f64; N] {
+    // SAFETY: the caller's.
+    unsafe { std::ptr::read_unaligned(p.cast::<[f64; N]>()) }
+}
+
+#[inline(always)]
+fn load<const W: usize, const R: usize>(w: &[f64], at: [usize; R]) -> Tile<W, R> {
+    std::array::from_fn(|j| w[at[j]..at[j] + W].try_into().expect("W values"))
+}
+
+#[inline(always)]
+fn store<const W: usize, const R: usize>(w: &mut [f64], at: [usize; R], t: &Tile<W, R>) {
+    for (j, row) in t.iter().enumerate() {
+        w[at[j]..at[j] + W].copy_from_slice(row);
+    }
+}
+
+/// Forward, supernode `s`: its own rows `R` at a time (the terms of the columns before
+/// the tile, then the tile's triangle), then its pattern's rows.
+#[inline(always)]
+fn forward<const W: usize, const NR: usize>(s: &Supernode<'_>, w: &mut [f64], kp: usize) {
+    let (head, below) = w.split_at_mut((s.start + s.nc) * kp);
+    let own = &mut head[s.start * kp..];
+    let mut t0 = 0;
+    while t0 < s.nc {
+        let rows = NR.min(s.nc - t0);
+        let (done, rest) = own.split_at_mut(t0 * kp);
+        for c0 in (0..kp).step_by(W) {
+            with_rows!(rows, NR, forward_own::<W>(s, done, rest, kp, t0, c0));
+        }
+        t0 += rows;
+    }
+    let own = &*own;
+    let mut r0 = 0;
+    while r0 < s.pattern.len() {
+        let rows = NR.min(s.pattern.len() - r0);
+        for c0 in (0..kp).step_by(W) {
+            with_rows!(rows, NR, forward_pattern::<W>(s, own, below, kp, r0, c0));
+        }
+        r0 += rows;
+    }
+}
+
+/// Own rows `t0 .. t0 + R` (the first `R` rows of `rest`), columns `c0 .. c0 + W`; `done`
+/// the supernode's solved rows before them.
+#[inline(always)]
+fn forward_own<const W: usize, const R: usize>(
+    s: &Supernode<'_>,
+    done: &[f64],
+    rest: &mut [f64],
+    kp: usize,
+    t0: usize,
+    c0: usize,
+) {
+    let at: [usize; R] = std::array::from_fn(|j| j * kp + c0);
+    let mut t = terms::<W, R>(load(rest, at), s.l, t0, s.nr, done, kp, c0, t0);
+    let l = |i: usize, j: usize| s.l[i + j * s.nr];
+    for j in 0..R {
+        let d = l(t0 + j, t0 + j);
+        for v in &mut t[j] {
+            *v /= d;
+        }
+        for i in j + 1..R {
+            let nl = -l(t0 + i, t0 + j);
+            for c in 0..W {
+                t[i][c] = t[j][c].mul_add(nl, t[i][c]);
             }
         }
     }
-    for s in (0..ns).rev() {
-        let (s_start, s_ncols, pat) = (begin[s], end(s) - begin[s], pattern(s));
-        let s_nrows = s_ncols + pat.len();
-        let l = &values[col_ptr_val[s]..col_ptr_val[s + 1]];
-        if !pat.is_empty() {
-            let g = &mut g[..pat.len() * k];
-            for (t, &r) in g.chunks_exact_mut(k).zip(pat) {
-                t.copy_from_slice(&w[r * k..(r + 1) * k]);
-            }
-            gemm_order::<MR, NR, true, true>(
-                &mut w[s_start * k..(s_start + s_ncols) * k],
-                k,
-                Cols { data: g, ld: k },
-                Cols {
-                    data: &l[s_ncols..],
-                    ld: s_nrows,
-                },
-                (k, s_ncols, pat.len()),
-                None,
+    store(rest, at, &t);
+}
+
+/// `t` less the terms of the supernode's first `count` columns, ascending: row `j` of the
+/// tile is storage row `row + j` of `l` (`ld` rows a column), column `p`'s value is row
+/// `p` of `x` (`kp` wide, from `c0`). By value: the tile stays in registers.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn terms<const W: usize, const R: usize>(
+    mut t: Tile<W, R>,
+    l: &[f64],
+    row: usize,
+    ld: usize,
+    x: &[f64],
+    kp: usize,
+    c0: usize,
+    count: usize,
+) -> Tile<W, R> {
+    if count == 0 {
+        return t;
+    }
+    assert!(row + R <= ld && (count - 1) * ld + row + R <= l.len());
+    assert!(c0 + W <= kp && (count - 1) * kp + c0 + W <= x.len());
+    let (xp, lp) = (x.as_ptr(), l.as_ptr());
+    for p in 0..count {
+        if c0 == 0 {
+            prefetch(lp.wrapping_add(row + p * ld + AHEAD));
+        }
+        // SAFETY: p < count, in bounds by the asserts.
+        unsafe {
+            step(
+                &mut t,
+                read::<W>(xp.add(p * kp + c0)),
+                read::<R>(lp.add(row + p * ld)),
+            )
+        };
+    }
+    t
+}
+
+/// How far down a factor column [`terms`] asks for the values of the tiles to come. A
+/// tile reads a few rows of each of a supernode's columns, as many streams as columns,
+/// more than the hardware prefetcher follows (measured: a fifth of the forward solve).
+const AHEAD: usize = 24;
+
+/// A hint to bring the cache line at `p` in (any address; no value depends on it).
+#[inline(always)]
+fn prefetch(p: *const f64) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing the program sees and cannot fault.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>(p.cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// Pattern rows `r0 .. r0 + R`, columns `c0 .. c0 + W`, in place in `below` (the rows
+/// after the supernode's own); `own` its solved rows.
+#[inline(always)]
+fn forward_pattern<const W: usize, const R: usize>(
+    s: &Supernode<'_>,
+    own: &[f64],
+    below: &mut [f64],
+    kp: usize,
+    r0: usize,
+    c0: usize,
+) {
+    let first = s.start + s.nc;
+    let at: [usize; R] = std::array::from_fn(|j| (s.pattern[r0 + j] - first) * kp + c0);
+    let t = terms::<W, R>(load(below, at), s.l, s.nc + r0, s.nr, own, kp, c0, s.nc);
+    store(below, at, &t);
+}
+
+/// Backward, supernode `s`: its own rows `NR` at a time from the last.
+#[inline(always)]
+fn backward<const W: usize, const NR: usize>(s: &Supernode<'_>, w: &mut [f64], kp: usize) {
+    let (head, below) = w.split_at_mut((s.start + s.nc) * kp);
+    let own = &mut head[s.start * kp..];
+    let below = &*below;
+    let mut t1 = s.nc;
+    while t1 > 0 {
+        let rows = if t1.is_multiple_of(NR) { NR } else { t1 % NR };
+        let t0 = t1 - rows;
+        let (todo, solved) = own.split_at_mut(t1 * kp);
+        let tile = &mut todo[t0 * kp..];
+        for c0 in (0..kp).step_by(W) {
+            with_rows!(
+                rows,
+                NR,
+                backward_own::<W>(s, tile, solved, below, kp, t0, c0)
             );
         }
-        let diag = &mut w[s_start * k..(s_start + s_ncols) * k];
-        for chunk in (0..s_ncols.div_ceil(CHUNK)).rev() {
-            let j0 = chunk * CHUNK;
-            let j1 = (j0 + CHUNK).min(s_ncols);
-            if j1 < s_ncols {
-                let (head, solved) = diag.split_at_mut(j1 * k);
-                gemm_order::<MR, NR, true, true>(
-                    &mut head[j0 * k..],
-                    k,
-                    Cols {
-                        data: solved,
-                        ld: k,
-                    },
-                    Cols {
-                        data: &l[j1 + j0 * s_nrows..],
-                        ld: s_nrows,
-                    },
-                    (k, j1 - j0, s_ncols - j1),
-                    None,
-                );
-            }
-            for j in (j0..j1).rev() {
-                let col = &l[j * s_nrows..(j + 1) * s_nrows];
-                let (head, below) = diag.split_at_mut((j + 1) * k);
-                let xj = &mut head[j * k..];
-                for i in (j + 1..j1).rev() {
-                    let nl = -col[i];
-                    for (a, &t) in xj.iter_mut().zip(&below[(i - j - 1) * k..(i - j) * k]) {
-                        *a = t.mul_add(nl, *a);
-                    }
-                }
-                let d = col[j];
-                for v in xj.iter_mut() {
-                    *v /= d;
-                }
+        t1 = t0;
+    }
+}
+
+/// Own rows `t0 .. t0 + R` (`tile`), columns `c0 .. c0 + W`: the terms of the pattern's
+/// rows, descending, then of the solved own rows after the tile, descending, then the
+/// tile's triangle.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn backward_own<const W: usize, const R: usize>(
+    s: &Supernode<'_>,
+    tile: &mut [f64],
+    solved: &[f64],
+    below: &[f64],
+    kp: usize,
+    t0: usize,
+    c0: usize,
+) {
+    let at: [usize; R] = std::array::from_fn(|j| j * kp + c0);
+    let mut t = backward_terms::<W, R>(load(tile, at), s, solved, below, kp, t0, c0);
+    let l = |i: usize, j: usize| s.l[i + j * s.nr];
+    for j in (0..R).rev() {
+        let d = l(t0 + j, t0 + j);
+        for v in &mut t[j] {
+            *v /= d;
+        }
+        for i in 0..j {
+            let nl = -l(t0 + j, t0 + i);
+            for c in 0..W {
+                t[i][c] = t[j][c].mul_add(nl, t[i][c]);
             }
         }
     }
+    store(tile, at, &t);
+}
+
+/// The terms of [`backward_own`] before its triangle, by value (the tile stays in
+/// registers): row `j` of the tile is column `t0 + j` of the supernode, and row `i`'s
+/// term is `l_(i, t0+j) x_i`.
+#[inline(always)]
+fn backward_terms<const W: usize, const R: usize>(
+    mut t: Tile<W, R>,
+    s: &Supernode<'_>,
+    solved: &[f64],
+    below: &[f64],
+    kp: usize,
+    t0: usize,
+    c0: usize,
+) -> Tile<W, R> {
+    let (ld, first) = (s.nr, s.start + s.nc);
+    assert!((t0 + R) * ld <= s.l.len() && c0 + W <= kp);
+    let lp = s.l.as_ptr();
+    // SAFETY: i < ld and columns t0 .. t0 + R are in l (asserted).
+    let l =
+        |i: usize| -> [f64; R] { std::array::from_fn(|j| unsafe { *lp.add(i + (t0 + j) * ld) }) };
+    let bp = below.as_ptr();
+    for (q, &r) in s.pattern.iter().enumerate().rev() {
+        // SAFETY: first <= r < n (checked with the pattern), and below holds rows first .. n.
+        let x = unsafe { read::<W>(bp.add((r - first) * kp + c0)) };
+        step(&mut t, x, l(s.nc + q));
+    }
+    let t1 = t0 + R;
+    if t1 < s.nc {
+        assert!((s.nc - t1 - 1) * kp + c0 + W <= solved.len());
+        let sp = solved.as_ptr();
+        for i in (t1..s.nc).rev() {
+            // SAFETY: i - t1 < nc - t1 rows of solved (asserted).
+            step(
+                &mut t,
+                unsafe { read::<W>(sp.add((i - t1) * kp + c0)) },
+                l(i),
+            );
+        }
+    }
+    t
 }
 
 /// The order of [`solve_in_place`] written out element by element, unblocked, in
