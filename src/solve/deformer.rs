@@ -379,7 +379,10 @@ impl Deformer {
         let m = self.active.len();
         let k = shapes.len();
         let RefineScratch {
-            current, lt_r, b, ..
+            current,
+            lt_r,
+            rows,
+            ..
         } = scratch;
         current.resize_with(k, Vec::new);
         lt_r.resize_with(k, Vec::new);
@@ -412,13 +415,13 @@ impl Deformer {
                         }
                     }
                 });
-            let rhs: Vec<&[V3]> = lt_r[..k].iter().map(|x| x.as_slice()).collect();
-            self.solve_shapes(&rhs, b);
+            let mut rhs: Vec<&mut [V3]> = lt_r[..k].iter_mut().map(|x| x.as_mut_slice()).collect();
+            self.solve_shapes(&mut rhs, rows);
             // The new solution is the plain one plus the correction.
-            for (s, (cur, u)) in current.iter_mut().zip(shapes.iter()).enumerate() {
-                for (r, (x, &v)) in cur.iter_mut().zip(&self.active).enumerate() {
+            for ((cur, u), d) in current.iter_mut().zip(shapes.iter()).zip(lt_r.iter()) {
+                for ((x, &v), d) in cur.iter_mut().zip(&self.active).zip(d) {
                     let plain = u[v as usize];
-                    *x = std::array::from_fn(|c| plain[c] + b[(r, 3 * s + c)]);
+                    *x = std::array::from_fn(|c| plain[c] + d[c]);
                 }
             }
         }
@@ -429,25 +432,38 @@ impl Deformer {
         }
     }
 
-    /// `b = A⁻¹ [x_0 x_1 …]`, 3 columns a shape (`b` is resized to fit): the two halves
-    /// of the shapes side by side, each column's arithmetic the same whichever half it is in.
-    fn solve_shapes(&self, xs: &[&[V3]], b: &mut Mat<f64>) {
-        let (m, k) = (self.active.len(), xs.len());
-        if b.nrows() != m || b.ncols() != 3 * k {
-            *b = Mat::<f64>::zeros(m, 3 * k);
+    /// `x = A⁻¹ x` for every shape's `x`, 3 columns a shape: the two halves of the shapes
+    /// side by side, each in its own `rows` (the solves' layout, filled and read here),
+    /// each column's arithmetic the same whichever half it is in.
+    fn solve_shapes(&self, xs: &mut [&mut [V3]], rows: &mut [tree_solve::Rows; 2]) {
+        let (first, second) = xs.split_at_mut(xs.len().div_ceil(2));
+        let [r0, r1] = rows;
+        rayon::join(
+            || self.solve_shapes_on(first, r0),
+            || self.solve_shapes_on(second, r1),
+        );
+    }
+
+    fn solve_shapes_on(&self, xs: &mut [&mut [V3]], rows: &mut tree_solve::Rows) {
+        if xs.is_empty() {
+            return;
         }
-        for (s, x) in xs.iter().enumerate() {
-            for (i, xi) in x.iter().enumerate() {
-                for c in 0..3 {
-                    b[(i, 3 * s + c)] = xi[c];
-                }
+        let m = self.active.len();
+        rows.reshape(m, 3 * xs.len());
+        let at = self.llt.position();
+        for (i, &r) in at.iter().enumerate() {
+            let row = rows.row_mut(r);
+            for (s, x) in xs.iter().enumerate() {
+                row[3 * s..3 * s + 3].copy_from_slice(&x[i]);
             }
         }
-        let (left, right) = b.as_mut().split_at_col_mut(3 * k.div_ceil(2));
-        rayon::join(
-            || self.llt.solve_in_place(left),
-            || self.llt.solve_in_place(right),
-        );
+        self.llt.solve_rows(rows);
+        for (i, &r) in at.iter().enumerate() {
+            let row = rows.row(r);
+            for (s, x) in xs.iter_mut().enumerate() {
+                x[i] = [row[3 * s], row[3 * s + 1], row[3 * s + 2]];
+            }
+        }
     }
 
     /// Shapes per batch in [`Self::refine_all`]: 32, fewer on a mesh so large that their
@@ -530,7 +546,7 @@ impl Deformer {
         }
         let m = self.active.len();
         let k = shapes.len();
-        let RefineScratch { pcg, b, .. } = scratch;
+        let RefineScratch { pcg, rows, .. } = scratch;
         pcg.resize_with(k, Pcg::default);
         let q = |u: &[V3], out: &mut Vec<V3>| {
             out.clear();
@@ -544,13 +560,15 @@ impl Deformer {
             }
         };
         // z = A⁻¹ r for every shape still iterating.
-        let precondition = |pcg: &mut [Pcg], b: &mut Mat<f64>| {
-            let rs: Vec<&[V3]> = pcg.iter().map(|s| s.r.as_slice()).collect();
-            self.solve_shapes(&rs, b);
-            for (s, st) in pcg.iter_mut().enumerate() {
-                st.z.clear();
-                st.z.extend((0..m).map(|i| std::array::from_fn(|c| b[(i, 3 * s + c)])));
-            }
+        let precondition = |pcg: &mut [Pcg], rows: &mut [tree_solve::Rows; 2]| {
+            let mut zs: Vec<&mut [V3]> = pcg
+                .iter_mut()
+                .map(|st| {
+                    st.z.clone_from(&st.r);
+                    st.z.as_mut_slice()
+                })
+                .collect();
+            self.solve_shapes(&mut zs, rows);
         };
         pcg[..k]
             .par_iter_mut()
@@ -567,7 +585,7 @@ impl Deformer {
                 st.x.resize(m, [0.0; 3]);
                 st.done = false;
             });
-        precondition(&mut pcg[..k], b);
+        precondition(&mut pcg[..k], rows);
         pcg[..k].par_iter_mut().for_each(|st| {
             st.p.clone_from(&st.z);
             st.ap.clone_from(&st.r);
@@ -591,7 +609,7 @@ impl Deformer {
             if last {
                 break; // the next direction would not be used: one solve fewer
             }
-            precondition(&mut pcg[..k], b);
+            precondition(&mut pcg[..k], rows);
             pcg[..k].par_iter_mut().for_each(|st| {
                 if st.done {
                     return;
@@ -815,6 +833,7 @@ impl Pieces {
 
 /// Buffers of the batched refinements, kept from one batch to the next (fresh buffers of
 /// this size are pages the kernel must zero: a fifth of a 50k-vertex frames bake).
+#[derive(Default)]
 struct RefineScratch {
     /// Each shape's current solution, reduced rows (the rotation step).
     current: Vec<Vec<V3>>,
@@ -822,19 +841,9 @@ struct RefineScratch {
     lt_r: Vec<Vec<V3>>,
     /// Each shape's conjugate-gradient state (the incompressible skin).
     pcg: Vec<Pcg>,
-    /// The right-hand sides, 3 columns a shape, solved in place.
-    b: Mat<f64>,
-}
-
-impl Default for RefineScratch {
-    fn default() -> Self {
-        Self {
-            current: Vec::new(),
-            lt_r: Vec::new(),
-            pcg: Vec::new(),
-            b: Mat::zeros(0, 0),
-        }
-    }
+    /// The right-hand sides of the two halves of the shapes, 3 columns a shape, solved in
+    /// place.
+    rows: [tree_solve::Rows; 2],
 }
 
 /// One shape's preconditioned conjugate gradients in [`Deformer::refine_incompressible`]:
@@ -915,6 +924,34 @@ impl Factor {
             unreachable!("checked in Factor::new");
         };
         tree_solve::solve_in_place(supernodal, perm.arrays().0, &self.values, rhs);
+    }
+
+    /// Where row `i` of `A` is in the factor's order (the row of [`tree_solve::Rows`]).
+    fn position(&self) -> &[usize] {
+        self.symbolic
+            .perm()
+            .expect("checked in Factor::new")
+            .arrays()
+            .1
+    }
+
+    /// Overwrites `rows` (in the factor's order) with `A⁻¹ rows`.
+    fn solve_rows(&self, rows: &mut tree_solve::Rows) {
+        if self.fast_math {
+            let at = self.position();
+            let mut x = Mat::<f64>::from_fn(rows.nrows(), rows.ncols(), |i, c| rows.row(at[i])[c]);
+            self.solve_in_place(x.as_mut());
+            for (i, &r) in at.iter().enumerate() {
+                for (c, v) in rows.row_mut(r).iter_mut().enumerate() {
+                    *v = x[(i, c)];
+                }
+            }
+            return;
+        }
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = self.symbolic.raw() else {
+            unreachable!("checked in Factor::new");
+        };
+        tree_solve::solve_rows(supernodal, &self.values, rows);
     }
 }
 

@@ -51,6 +51,15 @@ macro_rules! dispatch {
 }
 pub(crate) use dispatch;
 
+/// The output rows of the family's register tile (the `MR` of [`dispatch`]).
+pub fn tile_rows(fam: Family) -> usize {
+    #[inline(always)]
+    fn rows<const MR: usize, const NR: usize>() -> usize {
+        MR
+    }
+    dispatch!((fam) rows())
+}
+
 /// `C[i, j] -= Σ_p A[i, p] · B[j, p]` for i < m, j < n, p < k (A m × k, B n × k, C m × n),
 /// p ascending. With `lower = Some(off)`, only the elements with `i + off >= j` (the rest
 /// are not touched).

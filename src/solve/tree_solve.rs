@@ -18,8 +18,89 @@ use faer::MatMut;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
-use crate::solve::dense::dispatch;
+use crate::solve::dense::{dispatch, tile_rows};
 use crate::solve::simd::{Family, family};
+
+/// Right-hand sides in the solves' own layout, for callers that fill and read them
+/// directly: row-major in the factor's order (row `i` is the permuted system's row `i`),
+/// each row padded with zero columns to whole register tiles of the family. The padding
+/// stays zero (±0) through the solves.
+#[derive(Default)]
+pub struct Rows {
+    data: Vec<f64>,
+    n: usize,
+    cols: usize,
+    stride: usize,
+}
+
+impl Rows {
+    /// `n` rows of `cols` zeros, tiled for the family in force.
+    pub fn new(n: usize, cols: usize) -> Self {
+        Self::with_family(family(), n, cols)
+    }
+
+    /// [`Rows::new`] tiled for `fam`.
+    pub fn with_family(fam: Family, n: usize, cols: usize) -> Self {
+        let mut rows = Rows::default();
+        rows.reshape_with(fam, n, cols);
+        rows
+    }
+
+    /// `n` rows of `cols`: the values as they were if that is the shape already, else
+    /// zeros (the buffer is kept).
+    pub fn reshape(&mut self, n: usize, cols: usize) {
+        self.reshape_with(family(), n, cols);
+    }
+
+    fn reshape_with(&mut self, fam: Family, n: usize, cols: usize) {
+        // A few right-hand sides (a frame's 3) fill a narrower tile better.
+        let lanes = if cols <= 4 { 4 } else { tile_rows(fam) };
+        let stride = cols.div_ceil(lanes) * lanes;
+        if (n, cols, stride) != (self.n, self.cols, self.stride) {
+            self.data.clear();
+            self.data.resize(n * stride, 0.0);
+            (self.n, self.cols, self.stride) = (n, cols, stride);
+        }
+    }
+
+    pub fn nrows(&self) -> usize {
+        self.n
+    }
+
+    pub fn ncols(&self) -> usize {
+        self.cols
+    }
+
+    /// Row `i` (of the permuted system).
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.data[i * self.stride..i * self.stride + self.cols]
+    }
+
+    /// Row `i` (of the permuted system), to fill.
+    pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
+        &mut self.data[i * self.stride..i * self.stride + self.cols]
+    }
+}
+
+/// Overwrites `rows` with `A⁻¹ rows`, `values` the factor of `symbolic`, the rows in its
+/// order.
+pub fn solve_rows(symbolic: &SymbolicSupernodalCholesky<usize>, values: &[f64], rows: &mut Rows) {
+    solve_rows_with(family(), symbolic, values, rows);
+}
+
+/// [`solve_rows`] with the given family.
+pub fn solve_rows_with(
+    fam: Family,
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    values: &[f64],
+    rows: &mut Rows,
+) {
+    assert_eq!(rows.n, symbolic.nrows());
+    if rows.n == 0 || rows.cols == 0 {
+        return;
+    }
+    dispatch!((fam) solve_body(symbolic, values, rows));
+}
 
 /// Overwrites `rhs` (n × k) with `A⁻¹ rhs`, `values` the factor of `symbolic` under the
 /// ordering `forward` (`(P x)[i] = x[forward[i]]`).
@@ -32,13 +113,17 @@ pub fn solve_in_place(
     solve_in_place_with(family(), symbolic, forward, values, rhs);
 }
 
+/// Rows per block of the copies in and out: every column's stretch read (written) in
+/// order, every row of the permuted copy written (read) whole.
+const COPY_ROWS: usize = 64;
+
 /// [`solve_in_place`] with the given family.
 pub fn solve_in_place_with(
     fam: Family,
     symbolic: &SymbolicSupernodalCholesky<usize>,
     forward: &[usize],
     values: &[f64],
-    rhs: MatMut<'_, f64>,
+    mut rhs: MatMut<'_, f64>,
 ) {
     let (n, k) = (rhs.nrows(), rhs.ncols());
     assert_eq!(n, symbolic.nrows());
@@ -46,51 +131,43 @@ pub fn solve_in_place_with(
     if n == 0 || k == 0 {
         return;
     }
-    dispatch!((fam) solve_body(symbolic, forward, values, rhs));
-}
-
-/// Rows per block of the copies in and out: every column's stretch read (written) in
-/// order, every row of the permuted copy written (read) whole.
-const COPY_ROWS: usize = 64;
-
-#[inline(always)]
-fn solve_body<const MR: usize, const NR: usize>(
-    symbolic: &SymbolicSupernodalCholesky<usize>,
-    forward: &[usize],
-    values: &[f64],
-    mut rhs: MatMut<'_, f64>,
-) {
-    let (n, k) = (rhs.nrows(), rhs.ncols());
-    // A few right-hand sides (a frame's 3) fill a narrower tile better.
-    let lanes = if k <= 4 { 4 } else { MR };
-    let kp = k.div_ceil(lanes) * lanes;
     let mut inverse = vec![0usize; n];
     for (i, &f) in forward.iter().enumerate() {
         inverse[f] = i;
     }
-    let mut w = vec![0.0; n * kp];
+    let mut rows = Rows::with_family(fam, n, k);
+    let stride = rows.stride;
     for r0 in (0..n).step_by(COPY_ROWS) {
-        let rows = r0..(r0 + COPY_ROWS).min(n);
+        let block = r0..(r0 + COPY_ROWS).min(n);
         for c in 0..k {
             let col = rhs.rb().col(c);
-            for r in rows.clone() {
-                w[inverse[r] * kp + c] = col[r];
+            for r in block.clone() {
+                rows.data[inverse[r] * stride + c] = col[r];
             }
         }
     }
-    if lanes == 4 {
-        blocked::<4, 8>(symbolic, values, &mut w, kp);
-    } else {
-        blocked::<MR, NR>(symbolic, values, &mut w, kp);
-    }
+    solve_rows_with(fam, symbolic, values, &mut rows);
     for r0 in (0..n).step_by(COPY_ROWS) {
-        let rows = r0..(r0 + COPY_ROWS).min(n);
+        let block = r0..(r0 + COPY_ROWS).min(n);
         for c in 0..k {
             let mut col = rhs.rb_mut().col_mut(c);
-            for r in rows.clone() {
-                col[r] = w[inverse[r] * kp + c];
+            for r in block.clone() {
+                col[r] = rows.data[inverse[r] * stride + c];
             }
         }
+    }
+}
+
+#[inline(always)]
+fn solve_body<const MR: usize, const NR: usize>(
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    values: &[f64],
+    rows: &mut Rows,
+) {
+    if rows.cols > 4 && rows.stride.is_multiple_of(MR) {
+        blocked::<MR, NR>(symbolic, values, &mut rows.data, rows.stride);
+    } else {
+        blocked::<4, 8>(symbolic, values, &mut rows.data, rows.stride);
     }
 }
 
