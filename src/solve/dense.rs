@@ -147,55 +147,57 @@ fn gemm_body<const MR: usize, const NR: usize>(
     let mut j0 = 0;
     while j0 < n {
         let nr = NR.min(n - j0);
-        let mut i0 = 0;
-        while i0 < m {
-            let mr = MR.min(m - i0);
-            let all = keep(i0, j0 + nr - 1);
-            let none = !keep(i0 + mr - 1, j0);
-            if none {
-            } else if all && nr == NR {
-                tile::<MR, NR>(c, ldc, a, b, i0, j0, k, mr);
-            } else if all {
-                // A narrower tile, not one column at a time: its columns are independent
-                // chains of fused multiply-adds, which is what hides their latency.
-                macro_rules! narrow {
-                    ($($w:literal)*) => {
+        let mut i = 0;
+        while i < m {
+            // Whole tiles, then the last rows in tiles of 8, 4 and 1: each a register tile.
+            let left = m - i;
+            let mr = if left >= MR {
+                MR
+            } else if left >= 8 {
+                8
+            } else if left >= 4 {
+                4
+            } else {
+                1
+            };
+            if keep(i + mr - 1, j0) {
+                // Narrower tiles too, not one column at a time: its columns are
+                // independent chains of fused multiply-adds, which is what hides their
+                // latency.
+                macro_rules! cols {
+                    ($h:expr) => {
                         match nr {
-                            $($w => tile::<MR, $w>(c, ldc, a, b, i0, j0, k, mr),)*
-                            _ => {
-                                for j in j0..j0 + nr {
-                                    tile::<MR, 1>(c, ldc, a, b, i0, j, k, mr);
-                                }
-                            }
+                            w if w == NR => block::<{ $h }, NR>(c, ldc, a, b, i, j0, k, &keep),
+                            1 => block::<{ $h }, 1>(c, ldc, a, b, i, j0, k, &keep),
+                            2 => block::<{ $h }, 2>(c, ldc, a, b, i, j0, k, &keep),
+                            3 => block::<{ $h }, 3>(c, ldc, a, b, i, j0, k, &keep),
+                            4 => block::<{ $h }, 4>(c, ldc, a, b, i, j0, k, &keep),
+                            5 => block::<{ $h }, 5>(c, ldc, a, b, i, j0, k, &keep),
+                            6 => block::<{ $h }, 6>(c, ldc, a, b, i, j0, k, &keep),
+                            7 => block::<{ $h }, 7>(c, ldc, a, b, i, j0, k, &keep),
+                            _ => unreachable!("at most 8 columns a tile"),
                         }
                     };
                 }
-                narrow!(1 2 3 4 5 6 7);
-            } else {
-                for j in j0..j0 + nr {
-                    for i in i0..i0 + mr {
-                        if keep(i, j) {
-                            let mut acc = c[i + j * ldc];
-                            for p in 0..k {
-                                acc = a.data[i + p * a.ld].mul_add(-b.data[j + p * b.ld], acc);
-                            }
-                            c[i + j * ldc] = acc;
-                        }
-                    }
+                match mr {
+                    h if h == MR => cols!(MR),
+                    8 => cols!(8),
+                    4 => cols!(4),
+                    _ => cols!(1),
                 }
             }
-            i0 += MR;
+            i += mr;
         }
         j0 += NR;
     }
 }
 
-/// One register tile of [`gemm_body`], its first `mr <= MR` rows kept (the other lanes
-/// compute on zeros and are dropped): the same operations per element as the
-/// element-wise path, the rows of a column in SIMD lanes.
+/// The `H × W` block of `C` at `(i0, j0)`, its elements kept by `keep`: the register
+/// tile of [`products`] from the block's old values, written back where kept (the others
+/// are computed and dropped).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn tile<const MR: usize, const NR: usize>(
+fn block<const H: usize, const W: usize>(
     c: &mut [f64],
     ldc: usize,
     a: Cols<'_>,
@@ -203,47 +205,79 @@ fn tile<const MR: usize, const NR: usize>(
     i0: usize,
     j0: usize,
     k: usize,
-    mr: usize,
+    keep: &impl Fn(usize, usize) -> bool,
 ) {
-    let mut acc = [[0.0f64; MR]; NR];
-    for (j, col) in acc.iter_mut().enumerate() {
-        let src = &c[i0 + (j0 + j) * ldc..];
-        if mr == MR {
-            col.copy_from_slice(&src[..MR]);
+    let at = |j: usize| i0 + (j0 + j) * ldc;
+    let t: [[f64; H]; W] = std::array::from_fn(|j| c[at(j)..at(j) + H].try_into().expect("H rows"));
+    let t = products(t, a, b, i0, j0, k);
+    let all = keep(i0, j0 + W - 1);
+    for (j, col) in t.iter().enumerate() {
+        let dst = &mut c[at(j)..at(j) + H];
+        if all {
+            dst.copy_from_slice(col);
         } else {
-            for (v, &x) in col.iter_mut().zip(&src[..mr]) {
-                *v = x;
+            for (r, (d, &v)) in dst.iter_mut().zip(col).enumerate() {
+                if keep(i0 + r, j0 + j) {
+                    *d = v;
+                }
             }
         }
     }
+}
+
+/// `t[j][r] −= Σ_p A[i0 + r, p] · B[j0 + j, p]`, p ascending, by value (the tile stays in
+/// registers).
+#[inline(always)]
+fn products<const H: usize, const W: usize>(
+    mut t: [[f64; H]; W],
+    a: Cols<'_>,
+    b: Cols<'_>,
+    i0: usize,
+    j0: usize,
+    k: usize,
+) -> [[f64; H]; W] {
+    if k == 0 {
+        return t;
+    }
+    assert!((k - 1) * a.ld + i0 + H <= a.data.len() && (k - 1) * b.ld + j0 + W <= b.data.len());
+    let (ap, bp) = (a.data.as_ptr(), b.data.as_ptr());
     for p in 0..k {
-        let mut ap = [0.0f64; MR];
-        if mr == MR {
-            ap.copy_from_slice(&a.data[i0 + p * a.ld..][..MR]);
-        } else {
-            for (r, v) in ap.iter_mut().enumerate().take(mr) {
-                *v = a.data[i0 + r + p * a.ld];
-            }
-        }
-        let mut bp = [0.0f64; NR];
-        bp.copy_from_slice(&b.data[j0 + p * b.ld..][..NR]);
-        for j in 0..NR {
-            let nb = -bp[j];
-            for r in 0..MR {
-                acc[j][r] = ap[r].mul_add(nb, acc[j][r]);
-            }
+        // SAFETY: p < k, in bounds by the assert.
+        let (x, y) = unsafe {
+            (
+                read::<H>(ap.add(i0 + p * a.ld)),
+                read::<W>(bp.add(j0 + p * b.ld)),
+            )
+        };
+        step(&mut t, x, y);
+    }
+    t
+}
+
+/// `t[j][r] = fma(x[r], −y[j], t[j][r])`: one term of every element of the tile, the
+/// tile's rows in SIMD lanes.
+#[inline(always)]
+pub(crate) fn step<const H: usize, const W: usize>(
+    t: &mut [[f64; H]; W],
+    x: [f64; H],
+    y: [f64; W],
+) {
+    for j in 0..W {
+        let ny = -y[j];
+        for r in 0..H {
+            t[j][r] = x[r].mul_add(ny, t[j][r]);
         }
     }
-    for (j, col) in acc.iter().enumerate() {
-        let dst = &mut c[i0 + (j0 + j) * ldc..];
-        if mr == MR {
-            dst[..MR].copy_from_slice(col);
-        } else {
-            for (v, &x) in dst[..mr].iter_mut().zip(col) {
-                *v = x;
-            }
-        }
-    }
+}
+
+/// `N` values from `p` on.
+///
+/// # Safety
+/// `p .. p + N` lies in one slice.
+#[inline(always)]
+pub(crate) unsafe fn read<const N: usize>(p: *const f64) -> [f64; N] {
+    // SAFETY: the caller's.
+    unsafe { std::ptr::read_unaligned(p.cast::<[f64; N]>()) }
 }
 
 /// The pivot at this column (of the panel) was not positive.

@@ -18,7 +18,7 @@ use faer::MatMut;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
-use crate::solve::dense::{dispatch, tile_rows};
+use crate::solve::dense::{dispatch, read, step, tile_rows};
 use crate::solve::simd::{Family, family};
 
 /// Right-hand sides in the solves' own layout, for callers that fill and read them
@@ -240,28 +240,6 @@ macro_rules! with_rows {
 
 /// A tile: `R` rows × `W` columns.
 type Tile<const W: usize, const R: usize> = [[f64; W]; R];
-
-/// `t[j] = fma(x, −l[j], t[j])`, lane by lane: one step of each row's sum, the columns in
-/// SIMD lanes.
-#[inline(always)]
-fn step<const W: usize, const R: usize>(t: &mut Tile<W, R>, x: [f64; W], l: [f64; R]) {
-    for j in 0..R {
-        let nl = -l[j];
-        for c in 0..W {
-            t[j][c] = x[c].mul_add(nl, t[j][c]);
-        }
-    }
-}
-
-/// `N` values from `p` on.
-///
-/// # Safety
-/// `p .. p + N` lies in one slice.
-#[inline(always)]
-unsafe fn read<const N: usize>(p: *const f64) -> [f64; N] {
-    // SAFETY: the caller's.
-    unsafe { std::ptr::read_unaligned(p.cast::<[f64; N]>()) }
-}
 
 #[inline(always)]
 fn load<const W: usize, const R: usize>(w: &[f64], at: [usize; R]) -> Tile<W, R> {
