@@ -116,17 +116,11 @@ pub(super) fn build(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<
     let mesh = &target.asset.mesh;
     let f = &target.features;
     let setup = LaplacianSetup {
-        weights: plan.solve.weights,
-        constraint_weight: plan.solve.constraint_weight,
-        anchor_beyond: plan.solve.anchor_beyond,
-        anchor_weight: plan.solve.anchor_weight,
         rbf_prior: 0.0,
-        rbf_kernel: plan.solve.rbf_kernel,
         tension: 0.0,
         far_pull: 0.0,
-        far_pull_beyond: plan.solve.far_pull_beyond,
         incompressible: 0.0,
-        fast_math: plan.solve.fast_math,
+        ..plan.solve.laplacian_setup()
     };
     let stencils: Vec<Vec<(u32, f64)>> = f.iter().map(|p| p.stencil.clone()).collect();
     let weights: Vec<f64> = f.iter().map(|p| p.weight).collect();

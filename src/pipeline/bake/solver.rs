@@ -11,7 +11,7 @@ use crate::pipeline::recipe::{Method, TargetsMode};
 use crate::retarget;
 use crate::solve::Deformer;
 use crate::solve::basis::ResponseBasis;
-use crate::solve::deform::{self, LaplacianSetup, PerShape};
+use crate::solve::deform::{self, PerShape};
 use crate::solve::jaw_bulge::JawBulge;
 use crate::solve::rbf;
 
@@ -68,19 +68,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
     let mut bulge: Option<JawBulge> = None;
     let basis: ResponseBasis = match plan.solve.method {
         Method::Laplacian => {
-            let setup = LaplacianSetup {
-                weights: plan.solve.weights,
-                constraint_weight: plan.solve.constraint_weight,
-                anchor_beyond: plan.solve.anchor_beyond,
-                anchor_weight: plan.solve.anchor_weight,
-                rbf_prior: plan.solve.rbf_prior,
-                rbf_kernel: plan.solve.rbf_kernel,
-                tension: plan.solve.tension,
-                far_pull: plan.solve.far_pull,
-                far_pull_beyond: plan.solve.far_pull_beyond,
-                incompressible: plan.solve.incompressible,
-                fast_math: plan.solve.fast_math,
-            };
+            let setup = plan.solve.laplacian_setup();
             let stencils: Vec<Vec<(u32, f64)>> =
                 features.iter().map(|f| f.stencil.clone()).collect();
             let weights: Vec<f64> = features.iter().map(|f| f.weight).collect();

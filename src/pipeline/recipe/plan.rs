@@ -149,6 +149,25 @@ pub struct SolvePlan {
     pub fast_math: bool,
 }
 
+impl SolvePlan {
+    /// The Laplacian's setup as the recipe gives it.
+    pub fn laplacian_setup(&self) -> crate::solve::deform::LaplacianSetup {
+        crate::solve::deform::LaplacianSetup {
+            weights: self.weights,
+            constraint_weight: self.constraint_weight,
+            anchor_beyond: self.anchor_beyond,
+            anchor_weight: self.anchor_weight,
+            rbf_prior: self.rbf_prior,
+            rbf_kernel: self.rbf_kernel,
+            tension: self.tension,
+            far_pull: self.far_pull,
+            far_pull_beyond: self.far_pull_beyond,
+            incompressible: self.incompressible,
+            fast_math: self.fast_math,
+        }
+    }
+}
+
 /// The `output:` settings, resolved: lengths in metres (the recipe gives them in mm).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputPlan {
