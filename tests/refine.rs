@@ -478,3 +478,37 @@ fn shapes_solved_per_frame_without_a_basis_match_the_basis() {
         assert!(rms(&r.apply(d), &per[f]) < 1e-12, "rbf frame {f}");
     }
 }
+
+#[test]
+fn fast_math_refines_to_the_fixed_order_shapes_within_rounding() {
+    // `solve.fast_math`: the refinements' solves on faer's kernels, the right-hand sides
+    // already in the factor's order (faer's own permutation left out): the same shapes to
+    // rounding, for a batch of several shapes.
+    let make = |fast_math| {
+        sheet_with(LaplacianSetup {
+            tension: 0.2,
+            incompressible: 0.05,
+            fast_math,
+            ..setup(0.0)
+        })
+    };
+    let ((fixed, p, m), (fast, _, _)) = (make(false), make(true));
+    let centre = [0.1, 0.1, 0.0];
+    let shapes: Vec<Vec<V3>> = (1..8)
+        .map(|k| {
+            let squeeze = 0.01 * k as f64 * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let d: Vec<V3> = m
+                .iter()
+                .map(|&v| geom::scale(geom::sub(p[v as usize], centre), -squeeze))
+                .collect();
+            fixed.basis.apply(&d)
+        })
+        .collect();
+    let want = fixed.deformer.refine_all(shapes.clone(), 1);
+    let got = fast.deformer.refine_all(shapes.clone(), 1);
+    for ((w, g), u) in want.iter().zip(&got).zip(&shapes) {
+        let moved = rms(w, u);
+        assert!(moved > 0.0);
+        assert!(rms(w, g) < 1e-10 * moved, "{:e} of {moved:e}", rms(w, g));
+    }
+}

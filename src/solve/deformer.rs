@@ -937,20 +937,27 @@ impl Factor {
 
     /// Overwrites `rows` (in the factor's order) with `A⁻¹ rows`.
     fn solve_rows(&self, rows: &mut tree_solve::Rows) {
-        if self.fast_math {
-            let at = self.position();
-            let mut x = Mat::<f64>::from_fn(rows.nrows(), rows.ncols(), |i, c| rows.row(at[i])[c]);
-            self.solve_in_place(x.as_mut());
-            for (i, &r) in at.iter().enumerate() {
-                for (c, v) in rows.row_mut(r).iter_mut().enumerate() {
-                    *v = x[(i, c)];
-                }
-            }
-            return;
-        }
         let SymbolicCholeskyRaw::Supernodal(supernodal) = self.symbolic.raw() else {
             unreachable!("checked in Factor::new");
         };
+        if self.fast_math {
+            use faer::dyn_stack::{MemBuffer, MemStack};
+            use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
+            // faer's supernodal solve, which leaves the ordering to its caller: the rows are
+            // in the factor's order.
+            let mut x = rows.to_mat();
+            let mut stack = MemBuffer::new(
+                supernodal.solve_in_place_scratch::<f64>(rows.ncols(), faer::Par::Seq),
+            );
+            SupernodalLltRef::new(supernodal, &self.values).solve_in_place_with_conj(
+                faer::Conj::No,
+                x.as_mut(),
+                faer::Par::Seq,
+                MemStack::new(&mut stack),
+            );
+            rows.copy_from(x.as_ref());
+            return;
+        }
         tree_solve::solve_rows(supernodal, &self.values, rows);
     }
 }

@@ -14,9 +14,9 @@
 //! ([`crate::solve::simd`]) from one body, so neither the family, the tile nor the padding
 //! changes a bit.
 
-use faer::MatMut;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::{Mat, MatMut, MatRef};
 
 use crate::solve::dense::{dispatch, read, step, tile_rows};
 use crate::solve::simd::{Family, family};
@@ -79,6 +79,33 @@ impl Rows {
     /// Row `i` (of the permuted system), to fill.
     pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
         &mut self.data[i * self.stride..i * self.stride + self.cols]
+    }
+
+    /// The values as a column-major matrix, in the same row order.
+    pub fn to_mat(&self) -> Mat<f64> {
+        let mut x = Mat::<f64>::zeros(self.n, self.cols);
+        for r0 in (0..self.n).step_by(COPY_ROWS) {
+            for c in 0..self.cols {
+                let mut col = x.as_mut().col_mut(c);
+                for r in r0..(r0 + COPY_ROWS).min(self.n) {
+                    col[r] = self.data[r * self.stride + c];
+                }
+            }
+        }
+        x
+    }
+
+    /// Takes the values of `x` (n × cols, the same row order).
+    pub fn copy_from(&mut self, x: MatRef<'_, f64>) {
+        assert!(x.nrows() == self.n && x.ncols() == self.cols);
+        for r0 in (0..self.n).step_by(COPY_ROWS) {
+            for c in 0..self.cols {
+                let col = x.col(c);
+                for r in r0..(r0 + COPY_ROWS).min(self.n) {
+                    self.data[r * self.stride + c] = col[r];
+                }
+            }
+        }
     }
 }
 
