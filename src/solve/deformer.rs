@@ -365,8 +365,9 @@ impl Deformer {
 
     /// [`Self::refine_rotations`] of several shapes at once, in place: the rotations are
     /// fitted shape by shape, the corrections `A⁻¹ Lᵀ r` solved together (3 columns a
-    /// shape, the factor read once for all of them). The batches are cut by the mesh's size
-    /// alone ([`Self::refine_batch`]), so the bytes do not depend on the thread count.
+    /// shape, the factor read once for all of them). Each column's arithmetic is its own,
+    /// so neither the cut into batches ([`Self::refine_batch`]) nor the thread count
+    /// changes a byte.
     fn refine_rotations_batch(
         &self,
         shapes: &mut [Vec<V3>],
@@ -466,14 +467,22 @@ impl Deformer {
         }
     }
 
-    /// Shapes per batch in [`Self::refine_all`]: 32, fewer on a mesh so large that their
-    /// buffers would pass 128 MB (per shape: 3 columns of right-hand side and 2 vectors for
-    /// the rotation step, 7 more for the incompressible skin's conjugate gradients).
-    /// Depends on the mesh alone.
+    /// Shapes per batch in [`Self::refine_all`]: at most 32, fewer on a mesh so large that
+    /// their buffers would pass 128 MB (per shape: its 3 columns of right-hand side, padded
+    /// to whole tiles, at most 2 vectors' worth; 2 vectors for the rotation step, 7 more for
+    /// the incompressible skin's conjugate gradients); of the counts from half that up, the
+    /// one whose two halves of right-hand sides fill the solves' tiles best (most shapes a
+    /// padded column: at 50k vertices with the skin 10, halves of 15 columns in 16).
+    /// Depends on the mesh and the kernel family, not on the thread count; no output does.
     fn refine_batch(&self) -> usize {
         const BUDGET_BYTES: usize = 128 << 20;
-        let vectors = 5 + if self.incompressible.is_empty() { 0 } else { 7 };
-        (BUDGET_BYTES / (24 * vectors * self.active.len().max(1))).clamp(1, 32)
+        let vectors = 4 + if self.incompressible.is_empty() { 0 } else { 7 };
+        let most = (BUDGET_BYTES / (24 * vectors * self.active.len().max(1))).clamp(1, 32);
+        let padded = |shapes: usize| tree_solve::padded_cols(3 * shapes.div_ceil(2));
+        // Ties go to the larger batch (fewer batches).
+        (most.div_ceil(2)..=most)
+            .max_by(|&a, &b| (a * padded(b)).cmp(&(b * padded(a))))
+            .unwrap_or(most)
     }
 
     /// Every refinement of one solved shape, in order: the incompressible skin (when the

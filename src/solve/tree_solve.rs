@@ -53,9 +53,7 @@ impl Rows {
     }
 
     fn reshape_with(&mut self, fam: Family, n: usize, cols: usize) {
-        // A few right-hand sides (a frame's 3) fill a narrower tile better.
-        let lanes = if cols <= 4 { 4 } else { tile_rows(fam) };
-        let stride = cols.div_ceil(lanes) * lanes;
+        let stride = padded_cols_with(fam, cols);
         if (n, cols, stride) != (self.n, self.cols, self.stride) {
             self.data.clear();
             self.data.resize(n * stride, 0.0);
@@ -107,6 +105,18 @@ impl Rows {
             }
         }
     }
+}
+
+/// The width of a row of [`Rows`] of `cols` values, for the family in force: what a solve
+/// computes on.
+pub fn padded_cols(cols: usize) -> usize {
+    padded_cols_with(family(), cols)
+}
+
+fn padded_cols_with(fam: Family, cols: usize) -> usize {
+    // A few right-hand sides (a frame's 3) fill a narrower tile better.
+    let lanes = if cols <= 4 { 4 } else { tile_rows(fam) };
+    cols.div_ceil(lanes) * lanes
 }
 
 /// Overwrites `rows` with `A⁻¹ rows`, `values` the factor of `symbolic`, the rows in its
