@@ -387,11 +387,14 @@ impl Deformer {
         } = scratch;
         current.resize_with(k, Vec::new);
         lt_r.resize_with(k, Vec::new);
-        for (cur, u) in current.iter_mut().zip(shapes.iter()) {
-            assert_eq!(u.len(), self.n, "one displacement per welded vertex");
-            cur.clear();
-            cur.extend(self.active.iter().map(|&v| u[v as usize]));
-        }
+        current[..k]
+            .par_iter_mut()
+            .zip(shapes.par_iter())
+            .for_each(|(cur, u)| {
+                assert_eq!(u.len(), self.n, "one displacement per welded vertex");
+                cur.clear();
+                cur.extend(self.active.iter().map(|&v| u[v as usize]));
+            });
         for _ in 0..iterations {
             // Lᵀ r per shape, r_i = (R_i − I) δ_i.
             current[..k]
@@ -419,18 +422,25 @@ impl Deformer {
             let mut rhs: Vec<&mut [V3]> = lt_r[..k].iter_mut().map(|x| x.as_mut_slice()).collect();
             self.solve_shapes(&mut rhs, rows);
             // The new solution is the plain one plus the correction.
-            for ((cur, u), d) in current.iter_mut().zip(shapes.iter()).zip(lt_r.iter()) {
-                for ((x, &v), d) in cur.iter_mut().zip(&self.active).zip(d) {
-                    let plain = u[v as usize];
-                    *x = std::array::from_fn(|c| plain[c] + d[c]);
+            current[..k]
+                .par_iter_mut()
+                .zip(shapes.par_iter())
+                .zip(lt_r[..k].par_iter())
+                .for_each(|((cur, u), d)| {
+                    for ((x, &v), d) in cur.iter_mut().zip(&self.active).zip(d) {
+                        let plain = u[v as usize];
+                        *x = std::array::from_fn(|c| plain[c] + d[c]);
+                    }
+                });
+        }
+        current[..k]
+            .par_iter()
+            .zip(shapes.par_iter_mut())
+            .for_each(|(cur, u)| {
+                for (&x, &v) in cur.iter().zip(&self.active) {
+                    u[v as usize] = x;
                 }
-            }
-        }
-        for (cur, u) in current.iter().zip(shapes.iter_mut()) {
-            for (&x, &v) in cur.iter().zip(&self.active) {
-                u[v as usize] = x;
-            }
-        }
+            });
     }
 
     /// `x = A⁻¹ x` for every shape's `x`, 3 columns a shape: the two halves of the shapes
@@ -570,13 +580,8 @@ impl Deformer {
         };
         // z = A⁻¹ r for every shape still iterating.
         let precondition = |pcg: &mut [Pcg], rows: &mut [tree_solve::Rows; 2]| {
-            let mut zs: Vec<&mut [V3]> = pcg
-                .iter_mut()
-                .map(|st| {
-                    st.z.clone_from(&st.r);
-                    st.z.as_mut_slice()
-                })
-                .collect();
+            pcg.par_iter_mut().for_each(|st| st.z.clone_from(&st.r));
+            let mut zs: Vec<&mut [V3]> = pcg.iter_mut().map(|st| st.z.as_mut_slice()).collect();
             self.solve_shapes(&mut zs, rows);
         };
         pcg[..k]
@@ -632,11 +637,14 @@ impl Deformer {
                 }
             });
         }
-        for (st, u) in pcg.iter().zip(shapes.iter_mut()) {
-            for (i, &v) in self.active.iter().enumerate() {
-                u[v as usize] = geom::add(st.base[i], st.x[i]);
-            }
-        }
+        pcg[..k]
+            .par_iter()
+            .zip(shapes.par_iter_mut())
+            .for_each(|(st, u)| {
+                for (i, &v) in self.active.iter().enumerate() {
+                    u[v as usize] = geom::add(st.base[i], st.x[i]);
+                }
+            });
     }
 
     /// The rotation that best maps reduced vertex `i`'s rest one-ring edges onto those of
