@@ -246,11 +246,13 @@ fn blocked<const W: usize, const NR: usize>(
             pattern,
         }
     };
-    for s in 0..symbolic.n_supernodes() {
-        forward::<W, NR>(&supernode(s), w, kp);
+    // Checked once for both directions.
+    let supernodes: Vec<Supernode<'_>> = (0..symbolic.n_supernodes()).map(supernode).collect();
+    for s in &supernodes {
+        forward::<W, NR>(s, w, kp);
     }
-    for s in (0..symbolic.n_supernodes()).rev() {
-        backward::<W, NR>(&supernode(s), w, kp);
+    for s in supernodes.iter().rev() {
+        backward::<W, NR>(s, w, kp);
     }
 }
 
