@@ -365,8 +365,9 @@ impl Deformer {
 
     /// [`Self::refine_rotations`] of several shapes at once, in place: the rotations are
     /// fitted shape by shape, the corrections `A⁻¹ Lᵀ r` solved together (3 columns a
-    /// shape, the factor read once for all of them). The batches are cut by the mesh's size
-    /// alone ([`Self::refine_batch`]), so the bytes do not depend on the thread count.
+    /// shape, the factor read once for all of them). Each column's arithmetic is its own,
+    /// so neither the cut into batches ([`Self::refine_batch`]) nor the thread count
+    /// changes a byte.
     fn refine_rotations_batch(
         &self,
         shapes: &mut [Vec<V3>],
@@ -386,11 +387,14 @@ impl Deformer {
         } = scratch;
         current.resize_with(k, Vec::new);
         lt_r.resize_with(k, Vec::new);
-        for (cur, u) in current.iter_mut().zip(shapes.iter()) {
-            assert_eq!(u.len(), self.n, "one displacement per welded vertex");
-            cur.clear();
-            cur.extend(self.active.iter().map(|&v| u[v as usize]));
-        }
+        current[..k]
+            .par_iter_mut()
+            .zip(shapes.par_iter())
+            .for_each(|(cur, u)| {
+                assert_eq!(u.len(), self.n, "one displacement per welded vertex");
+                cur.clear();
+                cur.extend(self.active.iter().map(|&v| u[v as usize]));
+            });
         for _ in 0..iterations {
             // Lᵀ r per shape, r_i = (R_i − I) δ_i.
             current[..k]
@@ -418,18 +422,25 @@ impl Deformer {
             let mut rhs: Vec<&mut [V3]> = lt_r[..k].iter_mut().map(|x| x.as_mut_slice()).collect();
             self.solve_shapes(&mut rhs, rows);
             // The new solution is the plain one plus the correction.
-            for ((cur, u), d) in current.iter_mut().zip(shapes.iter()).zip(lt_r.iter()) {
-                for ((x, &v), d) in cur.iter_mut().zip(&self.active).zip(d) {
-                    let plain = u[v as usize];
-                    *x = std::array::from_fn(|c| plain[c] + d[c]);
+            current[..k]
+                .par_iter_mut()
+                .zip(shapes.par_iter())
+                .zip(lt_r[..k].par_iter())
+                .for_each(|((cur, u), d)| {
+                    for ((x, &v), d) in cur.iter_mut().zip(&self.active).zip(d) {
+                        let plain = u[v as usize];
+                        *x = std::array::from_fn(|c| plain[c] + d[c]);
+                    }
+                });
+        }
+        current[..k]
+            .par_iter()
+            .zip(shapes.par_iter_mut())
+            .for_each(|(cur, u)| {
+                for (&x, &v) in cur.iter().zip(&self.active) {
+                    u[v as usize] = x;
                 }
-            }
-        }
-        for (cur, u) in current.iter().zip(shapes.iter_mut()) {
-            for (&x, &v) in cur.iter().zip(&self.active) {
-                u[v as usize] = x;
-            }
-        }
+            });
     }
 
     /// `x = A⁻¹ x` for every shape's `x`, 3 columns a shape: the two halves of the shapes
@@ -466,14 +477,22 @@ impl Deformer {
         }
     }
 
-    /// Shapes per batch in [`Self::refine_all`]: 32, fewer on a mesh so large that their
-    /// buffers would pass 128 MB (per shape: 3 columns of right-hand side and 2 vectors for
-    /// the rotation step, 7 more for the incompressible skin's conjugate gradients).
-    /// Depends on the mesh alone.
+    /// Shapes per batch in [`Self::refine_all`]: at most 32, fewer on a mesh so large that
+    /// their buffers would pass 128 MB (per shape: its 3 columns of right-hand side, padded
+    /// to whole tiles, at most 2 vectors' worth; 2 vectors for the rotation step, 7 more for
+    /// the incompressible skin's conjugate gradients); of the counts from half that up, the
+    /// one whose two halves of right-hand sides fill the solves' tiles best (most shapes a
+    /// padded column: at 50k vertices with the skin 10, halves of 15 columns in 16).
+    /// Depends on the mesh and the kernel family, not on the thread count; no output does.
     fn refine_batch(&self) -> usize {
         const BUDGET_BYTES: usize = 128 << 20;
-        let vectors = 5 + if self.incompressible.is_empty() { 0 } else { 7 };
-        (BUDGET_BYTES / (24 * vectors * self.active.len().max(1))).clamp(1, 32)
+        let vectors = 4 + if self.incompressible.is_empty() { 0 } else { 7 };
+        let most = (BUDGET_BYTES / (24 * vectors * self.active.len().max(1))).clamp(1, 32);
+        let padded = |shapes: usize| tree_solve::padded_cols(3 * shapes.div_ceil(2));
+        // Ties go to the larger batch (fewer batches).
+        (most.div_ceil(2)..=most)
+            .max_by(|&a, &b| (a * padded(b)).cmp(&(b * padded(a))))
+            .unwrap_or(most)
     }
 
     /// Every refinement of one solved shape, in order: the incompressible skin (when the
@@ -561,13 +580,8 @@ impl Deformer {
         };
         // z = A⁻¹ r for every shape still iterating.
         let precondition = |pcg: &mut [Pcg], rows: &mut [tree_solve::Rows; 2]| {
-            let mut zs: Vec<&mut [V3]> = pcg
-                .iter_mut()
-                .map(|st| {
-                    st.z.clone_from(&st.r);
-                    st.z.as_mut_slice()
-                })
-                .collect();
+            pcg.par_iter_mut().for_each(|st| st.z.clone_from(&st.r));
+            let mut zs: Vec<&mut [V3]> = pcg.iter_mut().map(|st| st.z.as_mut_slice()).collect();
             self.solve_shapes(&mut zs, rows);
         };
         pcg[..k]
@@ -623,11 +637,14 @@ impl Deformer {
                 }
             });
         }
-        for (st, u) in pcg.iter().zip(shapes.iter_mut()) {
-            for (i, &v) in self.active.iter().enumerate() {
-                u[v as usize] = geom::add(st.base[i], st.x[i]);
-            }
-        }
+        pcg[..k]
+            .par_iter()
+            .zip(shapes.par_iter_mut())
+            .for_each(|(st, u)| {
+                for (i, &v) in self.active.iter().enumerate() {
+                    u[v as usize] = geom::add(st.base[i], st.x[i]);
+                }
+            });
     }
 
     /// The rotation that best maps reduced vertex `i`'s rest one-ring edges onto those of
@@ -937,20 +954,27 @@ impl Factor {
 
     /// Overwrites `rows` (in the factor's order) with `A⁻¹ rows`.
     fn solve_rows(&self, rows: &mut tree_solve::Rows) {
-        if self.fast_math {
-            let at = self.position();
-            let mut x = Mat::<f64>::from_fn(rows.nrows(), rows.ncols(), |i, c| rows.row(at[i])[c]);
-            self.solve_in_place(x.as_mut());
-            for (i, &r) in at.iter().enumerate() {
-                for (c, v) in rows.row_mut(r).iter_mut().enumerate() {
-                    *v = x[(i, c)];
-                }
-            }
-            return;
-        }
         let SymbolicCholeskyRaw::Supernodal(supernodal) = self.symbolic.raw() else {
             unreachable!("checked in Factor::new");
         };
+        if self.fast_math {
+            use faer::dyn_stack::{MemBuffer, MemStack};
+            use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
+            // faer's supernodal solve, which leaves the ordering to its caller: the rows are
+            // in the factor's order.
+            let mut x = rows.to_mat();
+            let mut stack = MemBuffer::new(
+                supernodal.solve_in_place_scratch::<f64>(rows.ncols(), faer::Par::Seq),
+            );
+            SupernodalLltRef::new(supernodal, &self.values).solve_in_place_with_conj(
+                faer::Conj::No,
+                x.as_mut(),
+                faer::Par::Seq,
+                MemStack::new(&mut stack),
+            );
+            rows.copy_from(x.as_ref());
+            return;
+        }
         tree_solve::solve_rows(supernodal, &self.values, rows);
     }
 }

@@ -14,9 +14,9 @@
 //! ([`crate::solve::simd`]) from one body, so neither the family, the tile nor the padding
 //! changes a bit.
 
-use faer::MatMut;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::{Mat, MatMut, MatRef};
 
 use crate::solve::dense::{dispatch, read, step, tile_rows};
 use crate::solve::simd::{Family, family};
@@ -53,9 +53,7 @@ impl Rows {
     }
 
     fn reshape_with(&mut self, fam: Family, n: usize, cols: usize) {
-        // A few right-hand sides (a frame's 3) fill a narrower tile better.
-        let lanes = if cols <= 4 { 4 } else { tile_rows(fam) };
-        let stride = cols.div_ceil(lanes) * lanes;
+        let stride = padded_cols_with(fam, cols);
         if (n, cols, stride) != (self.n, self.cols, self.stride) {
             self.data.clear();
             self.data.resize(n * stride, 0.0);
@@ -80,6 +78,45 @@ impl Rows {
     pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
         &mut self.data[i * self.stride..i * self.stride + self.cols]
     }
+
+    /// The values as a column-major matrix, in the same row order.
+    pub fn to_mat(&self) -> Mat<f64> {
+        let mut x = Mat::<f64>::zeros(self.n, self.cols);
+        for r0 in (0..self.n).step_by(COPY_ROWS) {
+            for c in 0..self.cols {
+                let mut col = x.as_mut().col_mut(c);
+                for r in r0..(r0 + COPY_ROWS).min(self.n) {
+                    col[r] = self.data[r * self.stride + c];
+                }
+            }
+        }
+        x
+    }
+
+    /// Takes the values of `x` (n × cols, the same row order).
+    pub fn copy_from(&mut self, x: MatRef<'_, f64>) {
+        assert!(x.nrows() == self.n && x.ncols() == self.cols);
+        for r0 in (0..self.n).step_by(COPY_ROWS) {
+            for c in 0..self.cols {
+                let col = x.col(c);
+                for r in r0..(r0 + COPY_ROWS).min(self.n) {
+                    self.data[r * self.stride + c] = col[r];
+                }
+            }
+        }
+    }
+}
+
+/// The width of a row of [`Rows`] of `cols` values, for the family in force: what a solve
+/// computes on.
+pub fn padded_cols(cols: usize) -> usize {
+    padded_cols_with(family(), cols)
+}
+
+fn padded_cols_with(fam: Family, cols: usize) -> usize {
+    // A few right-hand sides (a frame's 3) fill a narrower tile better.
+    let lanes = if cols <= 4 { 4 } else { tile_rows(fam) };
+    cols.div_ceil(lanes) * lanes
 }
 
 /// Overwrites `rows` with `A⁻¹ rows`, `values` the factor of `symbolic`, the rows in its
@@ -209,11 +246,13 @@ fn blocked<const W: usize, const NR: usize>(
             pattern,
         }
     };
-    for s in 0..symbolic.n_supernodes() {
-        forward::<W, NR>(&supernode(s), w, kp);
+    // Checked once for both directions.
+    let supernodes: Vec<Supernode<'_>> = (0..symbolic.n_supernodes()).map(supernode).collect();
+    for s in &supernodes {
+        forward::<W, NR>(s, w, kp);
     }
-    for s in (0..symbolic.n_supernodes()).rev() {
-        backward::<W, NR>(&supernode(s), w, kp);
+    for s in supernodes.iter().rev() {
+        backward::<W, NR>(s, w, kp);
     }
 }
 
