@@ -10,6 +10,8 @@ mod refine;
 mod mocap;
 // Weight takes (Live Link Face CSV) read and played on ARKit-named targets.
 mod takes;
+// Eyes: the eyeLook targets turn eyeball nodes; a take's eye angles do not turn them twice.
+mod eyes;
 // Recipe → glTF on the project's own demo fixtures: outputs, determinism, errors.
 mod bake;
 // The command line: exit codes and messages.

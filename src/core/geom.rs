@@ -179,6 +179,19 @@ pub fn centroid(points: &[V3]) -> V3 {
     scale(s, 1.0 / points.len() as f64)
 }
 
+/// Per-axis minimum and maximum of a set of points (infinities for an empty set).
+pub fn bounds(points: &[V3]) -> (V3, V3) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    (lo, hi)
+}
+
 /// A similarity transform `x -> s R x + t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Similarity {

@@ -81,6 +81,10 @@ pub struct Bake<'a> {
     /// poses in the node's mesh space)`, written as its rotation/translation channels
     /// composed with its own transform (a take's eye angles).
     pub node_motion: &'a [Vec<(usize, crate::retarget::head::HeadTrack)>],
+    /// Per animation (same order; shorter: none for the rest): `(node, targets)` whose
+    /// weights that animation holds at 0 on that node (an eye its `node_motion` turns,
+    /// in the look targets that would turn it again).
+    pub node_held: &'a [Vec<(usize, Vec<usize>)>],
     /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
     pub quantize: bool,
     /// With `quantize`: the grid of the position deltas may be as coarse as this bound on
@@ -132,13 +136,14 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     let holding = |n: usize| holder.iter().find(|h| h.0 == n).map_or(n, |h| h.1);
 
     // Animations: one sampler per distinct count of existing targets (usually one).
-    let nodes: Vec<(usize, usize)> = asset
+    // (node holding the mesh, its existing targets, the node as in the input).
+    let nodes: Vec<(usize, usize, usize)> = asset
         .meshes
         .iter()
         .flat_map(|m| {
             m.nodes
                 .iter()
-                .map(move |&n| (holding(n), m.existing_targets))
+                .map(move |&n| (holding(n), m.existing_targets, n))
         })
         .collect();
     if !bake.animations.is_empty() && nodes.is_empty() {
@@ -170,13 +175,32 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
             let output = w.push_scalars(&out);
             samplers.push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
         }
-        let mut channels: Vec<Value> = nodes
-            .iter()
-            .map(|&(node, old_k)| {
-                let s = old_ks.iter().position(|&k| k == old_k).expect("listed");
-                json!({ "sampler": s, "target": { "node": node, "path": "weights" } })
-            })
-            .collect();
+        let held = bake
+            .node_held
+            .get(anims.len())
+            .map_or(&[][..], Vec::as_slice);
+        let mut channels = Vec::new();
+        for &(node, old_k, input_node) in &nodes {
+            let s = match held.iter().find(|h| h.0 == input_node) {
+                Some((_, zero)) => {
+                    let mut out = Vec::with_capacity(keys * (old_k + new_k));
+                    for t in 0..keys {
+                        let row = &track.weights[t * new_k..(t + 1) * new_k];
+                        out.extend(std::iter::repeat_n(0.0f32, old_k));
+                        out.extend(
+                            (0..new_k).map(|k| if zero.contains(&k) { 0.0 } else { row[k] }),
+                        );
+                    }
+                    let output = w.push_scalars(&out);
+                    samplers.push(
+                        json!({ "input": input, "output": output, "interpolation": "LINEAR" }),
+                    );
+                    samplers.len() - 1
+                }
+                None => old_ks.iter().position(|&k| k == old_k).expect("listed"),
+            };
+            channels.push(json!({ "sampler": s, "target": { "node": node, "path": "weights" } }));
+        }
         // Head motion: on the nodes of the deformed (solve-space) mesh; the poses are in its
         // mesh space. Other meshes follow it when their nodes are its descendants.
         if let Some(head) = bake

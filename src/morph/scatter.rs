@@ -3,10 +3,11 @@
 //! The solve moves the welded deform mesh in solve space. A deform primitive takes the
 //! motion of its welded vertices (every split copy the same), brought into its own mesh
 //! space; a rigid primitive takes, per target, the best rigid motion (Kabsch, in the
-//! scene, where "rigid" means what it says) of its markers from rest to their goals.
+//! scene, where "rigid" means what it says) of its markers from rest to their goals,
+//! after a turn of its own in the targets that have one ([`Turn`]: an eyeball looking).
 //! Deltas are zeroed when shorter than the threshold measured in the scene (metres).
 
-use crate::core::geom::{self, Similarity, V3};
+use crate::core::geom::{self, M3, Similarity, V3};
 use crate::io::mesh::gltf_load::{Part, Role, TargetAsset};
 use crate::io::mesh::normals;
 use crate::io::mesh::transform::Affine;
@@ -48,6 +49,17 @@ pub struct RigidMotion {
     pub marker_rms: Vec<f64>,
 }
 
+/// A rigid part that also turns about a point of its own in some targets (an eyeball in
+/// the look targets): in those, each vertex is first turned by `rotations[t]` about
+/// `pivot` (both in the part's mesh space), then moved by the part's rigid motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Turn {
+    pub part: usize,
+    pub pivot: V3,
+    /// Per target: the turn, or `None` for none.
+    pub rotations: Vec<Option<M3>>,
+}
+
 /// The welded deform mesh (solve space), for NORMAL deltas formed target by target
 /// ([`normals::normal_deltas`]) instead of all held at once (523 MB at 200k vertices and
 /// 109 targets).
@@ -71,6 +83,8 @@ pub struct Scatter<'a> {
     pub rigid: Vec<RigidMotion>,
     /// Part → index in `rigid`.
     rigid_of: Vec<Option<usize>>,
+    /// Part → its turns ([`Scatter::with_turns`]).
+    turns: Vec<Option<Turn>>,
 }
 
 impl<'a> Scatter<'a> {
@@ -133,7 +147,31 @@ impl<'a> Scatter<'a> {
             zero_below,
             rigid,
             rigid_of,
+            turns: vec![None; asset.parts.len()],
         })
+    }
+
+    /// Rigid parts that also turn in some targets. A turn of a part that is not rigid is
+    /// an error naming it.
+    pub fn with_turns(mut self, turns: Vec<Turn>) -> Result<Self, String> {
+        for t in turns {
+            let part = self.asset.parts.get(t.part).ok_or("no such part")?;
+            if self.rigid_of[t.part].is_none() {
+                return Err(format!(
+                    "{} is not a rigid part, so it cannot turn",
+                    part.label
+                ));
+            }
+            let p = t.part;
+            self.turns[p] = Some(t);
+        }
+        Ok(self)
+    }
+
+    /// Part `p`'s own turn in target `t`, if any.
+    fn turn(&self, p: usize, t: usize) -> Option<(V3, &M3)> {
+        let turn = self.turns[p].as_ref()?;
+        Some((turn.pivot, turn.rotations.get(t)?.as_ref()?))
     }
 
     /// Deltas of part `p` in target `t`, f64, in the part's mesh space (`None` for NORMAL
@@ -169,12 +207,20 @@ impl<'a> Scatter<'a> {
             (Role::Rigid(_), Some(r)) => {
                 let m = &self.rigid[r].motions[t];
                 let back = part.to_scene.inverse().unwrap_or(Affine::IDENTITY);
+                let turn = self.turn(p, t);
+                // About the pivot: c + R (x − c).
+                let turned = |x: V3| {
+                    turn.map_or(x, |(c, rot)| {
+                        geom::add(c, geom::mat_vec(rot, geom::sub(x, c)))
+                    })
+                };
                 let pos = part
                     .positions
                     .iter()
                     .map(|&x| {
                         let w = part.to_scene.apply(x);
-                        keep(back.apply_vector(geom::sub(m.apply(w), w)))
+                        let moved = m.apply(part.to_scene.apply(turned(x)));
+                        keep(back.apply_vector(geom::sub(moved, w)))
                     })
                     .collect();
                 let nrm = (normals && part.has_normals).then(|| {
@@ -184,7 +230,8 @@ impl<'a> Scatter<'a> {
                         .iter()
                         .flatten()
                         .map(|&n| {
-                            let w = geom::normalize(geom::mat_vec(&to_world, n));
+                            let own = turn.map_or(n, |(_, rot)| geom::mat_vec(rot, n));
+                            let w = geom::normalize(geom::mat_vec(&to_world, own));
                             let moved = geom::mat_vec(&m.rotation, w);
                             let back = geom::normalize(geom::mat_vec(&from_world, moved));
                             small_to_zero(geom::sub(back, n))
@@ -274,10 +321,12 @@ impl<'a> Scatter<'a> {
                 let rot = &self.rigid[r].motions[t].rotation;
                 let to_world = part.to_scene.m;
                 let from_world = crate::io::mesh::transform::invert3(&to_world)?;
+                let turn = self.turn(p, t);
                 tangents
                     .iter()
                     .map(|q| {
-                        let w = geom::mat_vec(rot, geom::mat_vec(&to_world, xyz(q)));
+                        let own = turn.map_or(xyz(q), |(_, r)| geom::mat_vec(r, xyz(q)));
+                        let w = geom::mat_vec(rot, geom::mat_vec(&to_world, own));
                         let back = geom::normalize(geom::mat_vec(&from_world, w));
                         small_to_zero(geom::sub(back, xyz(q)))
                     })

@@ -119,6 +119,10 @@ pub struct CharacterReport {
     /// One per take played on the character (`takes:`), in recipe order.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub takes: Vec<TakeReport>,
+    /// (eye, eyeLook target) pairs in which an eyeball turns (`characters[].eyes`): 8 with
+    /// two eyes and the four looks of each; absent when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub eye_look_targets: usize,
     /// Problems that did not stop the bake (mesh, markers, files, clips, engine limits).
     pub warnings: Vec<String>,
 }
@@ -412,14 +416,24 @@ impl BakeReport {
                 );
             }
             for t in c.takes.iter().take(SUMMARY_CLIPS) {
+                let eyes = match t.eye_nodes {
+                    0 => String::new(),
+                    n => format!(", eye angles turn {}", count(n, "eye node")),
+                };
                 s += &format!(
-                    "  take {:<14} {:>5} frames @ {:.0} Hz, {} dropped, drives {}{}\n",
+                    "  take {:<14} {:>5} frames @ {:.0} Hz, {} dropped, drives {}{}{eyes}\n",
                     t.name,
                     t.frames,
                     t.rate_hz,
                     t.dropped_frames,
                     count(t.driven.len(), "target"),
                     if t.head_motion { ", head motion" } else { "" }
+                );
+            }
+            if c.eye_look_targets > 0 {
+                s += &format!(
+                    "  eyes: {} turn their eyeball\n",
+                    count(c.eye_look_targets, "eyeLook target")
                 );
             }
             if c.clips.len() > SUMMARY_CLIPS {
@@ -471,6 +485,10 @@ impl BakeReport {
         );
         s
     }
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 #[cfg(test)]

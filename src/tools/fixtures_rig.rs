@@ -33,6 +33,8 @@ pub const HEAD_MATERIALS: [&str; 6] = [
     "lashes",
 ];
 pub const EYE_MATERIAL: &str = "eye";
+/// The iris of [`rig_document_with_eyes`]'s eyes.
+pub const IRIS_MATERIAL: &str = "iris";
 
 /// Defects built into the `skin` and `scalp` primitives (what the mesh check must find).
 pub const UNREFERENCED_VERTICES: usize = 1;
@@ -300,14 +302,64 @@ fn push_prim(w: &mut BufferWriter, p: &Prim, to_local: &Affine, material: usize)
 
 /// The rig as a glTF document.
 pub fn rig_document(transformed: bool) -> export::Document {
+    rig(transformed, false)
+}
+
+/// The rig with an eye node each (`EyeL`, the face's left, and `EyeR`, children of
+/// `Head`, placed as `Eyes` is), whose meshes `EyeL` and `EyeR` hold a finer eyeball
+/// (material `eye`) and a dark iris on its front (+Z, material `iris`): an eye's turn
+/// shows in a picture.
+pub fn rig_document_with_eyes(transformed: bool) -> export::Document {
+    rig(transformed, true)
+}
+
+/// One eye: the eyeball and its iris, in scene space.
+fn eye_prims(side: f64) -> [Prim; 2] {
+    let c = fixtures::surface(side * 0.30, 0.15, 0.9);
+    let r = 0.011;
+    let mut ball = Prim::new();
+    ball.sphere(c, r, 16);
+    // A cap just above the ball's front, so the mesh's bounds stay centred on the ball.
+    let mut iris = Prim::new();
+    let rows: Vec<Vec<V3>> = (0..=4)
+        .map(|j| {
+            let a = 25f64.to_radians() * j as f64 / 4.0;
+            (0..=16)
+                .map(|i| {
+                    let ph = 2.0 * PI * i as f64 / 16.0;
+                    let q = 1.002 * r;
+                    [
+                        c[0] + q * a.sin() * ph.cos(),
+                        c[1] + q * a.sin() * ph.sin(),
+                        c[2] + q * a.cos(),
+                    ]
+                })
+                .collect()
+        })
+        .collect();
+    iris.band(&rows);
+    [ball, iris]
+}
+
+fn rig(transformed: bool, split_eyes: bool) -> export::Document {
     let (head_prims, eyes) = scene_prims();
     let trs = node_trs(transformed);
-    let mut nodes = vec![
-        json!({ "name": "Rig", "children": [1] }),
-        json!({ "name": "Head", "mesh": 0, "children": [2] }),
-        json!({ "name": "Eyes", "mesh": 1 }),
-    ];
-    for (n, t) in nodes.iter_mut().zip(&trs) {
+    let mut nodes = if split_eyes {
+        vec![
+            json!({ "name": "Rig", "children": [1] }),
+            json!({ "name": "Head", "mesh": 0, "children": [2, 3] }),
+            json!({ "name": "EyeL", "mesh": 1 }),
+            json!({ "name": "EyeR", "mesh": 2 }),
+        ]
+    } else {
+        vec![
+            json!({ "name": "Rig", "children": [1] }),
+            json!({ "name": "Head", "mesh": 0, "children": [2] }),
+            json!({ "name": "Eyes", "mesh": 1 }),
+        ]
+    };
+    let trs: Vec<&Value> = trs.iter().chain(split_eyes.then_some(&trs[2])).collect();
+    for (n, t) in nodes.iter_mut().zip(trs) {
         for (k, v) in t.as_object().expect("object") {
             n[k] = v.clone();
         }
@@ -322,11 +374,19 @@ pub fn rig_document(transformed: bool) -> export::Document {
     let world =
         transform::world_transforms(&json).expect("the rig's node transforms are well formed");
     let inv = |n: usize| world[n].inverse().expect("invertible node transforms");
-    let materials: Vec<Value> = HEAD_MATERIALS
+    let mut materials: Vec<Value> = HEAD_MATERIALS
         .iter()
         .chain([&EYE_MATERIAL])
         .map(|m| json!({ "name": m }))
         .collect();
+    if split_eyes {
+        materials[HEAD_MATERIALS.len()]["pbrMetallicRoughness"] =
+            json!({ "baseColorFactor": [0.95, 0.93, 0.9, 1.0], "metallicFactor": 0.0 });
+        materials.push(json!({
+            "name": IRIS_MATERIAL,
+            "pbrMetallicRoughness": { "baseColorFactor": [0.12, 0.22, 0.35, 1.0], "metallicFactor": 0.0 },
+        }));
+    }
     json["materials"] = json!(materials);
     let mut bin = Vec::new();
     let mut w = BufferWriter {
@@ -339,11 +399,24 @@ pub fn rig_document(transformed: bool) -> export::Document {
         .enumerate()
         .map(|(k, p)| push_prim(&mut w, p, &head_inv, k))
         .collect();
-    let eye = push_prim(&mut w, &eyes, &inv(2), HEAD_MATERIALS.len());
-    json["meshes"] = json!([
-        { "name": "Head", "primitives": prims },
-        { "name": "Eyes", "primitives": [eye] },
-    ]);
+    if split_eyes {
+        let mut meshes = vec![json!({ "name": "Head", "primitives": prims })];
+        for (k, (name, side)) in [("EyeL", 1.0), ("EyeR", -1.0)].into_iter().enumerate() {
+            let eye: Vec<Value> = eye_prims(side)
+                .iter()
+                .enumerate()
+                .map(|(m, p)| push_prim(&mut w, p, &inv(2 + k), HEAD_MATERIALS.len() + m))
+                .collect();
+            meshes.push(json!({ "name": name, "primitives": eye }));
+        }
+        json["meshes"] = json!(meshes);
+    } else {
+        let eye = push_prim(&mut w, &eyes, &inv(2), HEAD_MATERIALS.len());
+        json["meshes"] = json!([
+            { "name": "Head", "primitives": prims },
+            { "name": "Eyes", "primitives": [eye] },
+        ]);
+    }
     json["buffers"][0]["byteLength"] = json!(bin.len());
     export::Document {
         json,

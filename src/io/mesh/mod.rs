@@ -60,14 +60,7 @@ pub fn bbox_diagonal(points: &[V3]) -> f64 {
     if points.is_empty() {
         return 0.0;
     }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for c in 0..3 {
-            lo[c] = lo[c].min(p[c]);
-            hi[c] = hi[c].max(p[c]);
-        }
-    }
+    let (lo, hi) = geom::bounds(points);
     geom::dist(lo, hi)
 }
 

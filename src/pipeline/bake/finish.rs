@@ -25,6 +25,7 @@ use crate::solve::basis::ResponseBasis;
 use crate::solve::jaw_bulge::JawBulge;
 
 use super::dense;
+use super::eyes;
 use super::prepare::{PreparedClip, Target};
 use super::read::display;
 use super::solver::{Response, Solver, refine};
@@ -449,8 +450,14 @@ fn document(
     let names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
     let mut head_motion = head_motion;
     let mut node_motion = Vec::new();
-    if !takes.is_empty() {
-        let eyes = takes::eye_nodes(&asset.json, &ch.eyes).map_err(|(side, message)| {
+    let mut node_held = Vec::new();
+    let looks = names
+        .iter()
+        .any(|n| eyes::look_angles(n, ch.eye_look).is_some());
+    let mut eye_nodes = [None, None];
+    let mut turns = Vec::new();
+    if !takes.is_empty() || (looks && ch.eyes.iter().any(Option::is_some)) {
+        eye_nodes = eyes::eye_nodes(&asset.json, &ch.eyes).map_err(|(side, message)| {
             let i = plan
                 .characters
                 .iter()
@@ -462,6 +469,12 @@ fn document(
                 message,
             }
         })?;
+        let (t, warnings) = eyes::turns(&asset, &mut eye_nodes, &names, ch.eye_look);
+        turns = t;
+        report.warnings.extend(warnings);
+        report.eye_look_targets = eye_nodes.iter().flatten().map(|e| e.looks.len()).sum();
+    }
+    if !takes.is_empty() {
         // Head and eye motion beside each animation, empty where a clip or take has none.
         let none = head::HeadTrack {
             times: Vec::new(),
@@ -469,11 +482,13 @@ fn document(
         };
         head_motion.resize(tracks.len(), none);
         node_motion = vec![Vec::new(); tracks.len()];
+        node_held = vec![Vec::new(); tracks.len()];
         for t in takes {
-            let played = takes::play(t.plan, &t.take, &ch.name, &names, &eyes)?;
+            let played = takes::play(t.plan, &t.take, &ch.name, &names, &eye_nodes)?;
             tracks.push(played.track);
             head_motion.push(played.head);
             node_motion.push(played.eyes);
+            node_held.push(played.held);
             report.takes.push(played.report);
             report.warnings.extend(played.warning);
         }
@@ -500,6 +515,8 @@ fn document(
             plan.output.zero_below
         },
     )
+    .map_err(|m| Error::solve(&ch.name, m))?
+    .with_turns(turns)
     .map_err(|m| Error::solve(&ch.name, m))?;
     for r in &scatter.rigid {
         let worst = r.marker_rms.iter().copied().fold(0.0, f64::max) * 1e3;
@@ -527,6 +544,7 @@ fn document(
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
         node_motion: &node_motion,
+        node_held: &node_held,
         quantize: plan.output.quantize || meshopt,
         grid_tolerance: meshopt.then_some(plan.output.compress_tolerance),
     };

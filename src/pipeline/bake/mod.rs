@@ -7,6 +7,7 @@
 
 mod commit;
 mod dense;
+pub mod eyes;
 mod finish;
 mod prepare;
 mod read;

@@ -2,10 +2,8 @@
 //! character's targets, its weights (and head angles) as one more animation. Takes do not
 //! change the solve: they play the targets it made.
 
-use serde_json::Value;
-
 use crate::core::error::{Error, Result};
-use crate::core::geom::{self, V3};
+use crate::core::geom;
 use crate::io::take::{self, Take};
 use crate::morph::WeightTrack;
 use crate::morph::take::{match_columns, weight_track};
@@ -13,6 +11,7 @@ use crate::pipeline::recipe::plan::{CharacterPlan, Plan, TakePlan};
 use crate::pipeline::report::TakeReport;
 use crate::retarget::head::{self, HeadTrack};
 
+use super::eyes::EyeNode;
 use super::read::display;
 
 /// A take of the character, read.
@@ -34,72 +33,6 @@ pub(super) fn load<'a>(plan: &'a Plan, ch: &CharacterPlan) -> Result<Vec<LoadedT
         .collect()
 }
 
-/// A node a take's eye angles turn, and the point it turns about (its mesh space).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EyeNode {
-    pub node: usize,
-    pub pivot: V3,
-}
-
-/// The character's eye nodes (`eyes:`, left then right) in its document: each by name,
-/// turning about the centre of its mesh's POSITION bounds, or its origin without a mesh.
-/// Errors are `(which, message)`, `which` 0 for left, 1 for right.
-pub fn eye_nodes(
-    json: &Value,
-    names: &[Option<String>; 2],
-) -> std::result::Result<[Option<EyeNode>; 2], (usize, String)> {
-    let mut out = [None, None];
-    for (side, name) in names.iter().enumerate() {
-        let Some(name) = name else { continue };
-        let nodes = json["nodes"].as_array().map(Vec::as_slice).unwrap_or(&[]);
-        let found: Vec<usize> = (0..nodes.len())
-            .filter(|&i| nodes[i]["name"].as_str() == Some(name.as_str()))
-            .collect();
-        let node = match found.as_slice() {
-            [n] => *n,
-            [] => return Err((side, format!("no node named `{name}` in the mesh file"))),
-            _ => {
-                return Err((side, format!("{} nodes are named `{name}`", found.len())));
-            }
-        };
-        if nodes[node].get("matrix").is_some() {
-            return Err((
-                side,
-                format!(
-                    "node `{name}` has a `matrix`, and glTF animates only nodes given by translation, rotation and scale"
-                ),
-            ));
-        }
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        if let Some(m) = nodes[node]["mesh"].as_u64() {
-            for p in json["meshes"][m as usize]["primitives"]
-                .as_array()
-                .into_iter()
-                .flatten()
-            {
-                let Some(a) = p["attributes"]["POSITION"].as_u64() else {
-                    continue;
-                };
-                let acc = &json["accessors"][a as usize];
-                for c in 0..3 {
-                    if let (Some(a), Some(b)) = (acc["min"][c].as_f64(), acc["max"][c].as_f64()) {
-                        lo[c] = lo[c].min(a);
-                        hi[c] = hi[c].max(b);
-                    }
-                }
-            }
-        }
-        let pivot = if lo.iter().zip(&hi).all(|(a, b)| a <= b) {
-            std::array::from_fn(|c| (lo[c] + hi[c]) / 2.0)
-        } else {
-            [0.0; 3]
-        };
-        out[side] = Some(EyeNode { node, pivot });
-    }
-    Ok(out)
-}
-
 /// One take on one character: its animation, its head motion (empty when it writes
 /// none), its eye nodes' motion, its report and the one warning about what it leaves
 /// unmatched.
@@ -108,6 +41,9 @@ pub struct PlayedTake {
     pub track: WeightTrack,
     pub head: HeadTrack,
     pub eyes: Vec<(usize, HeadTrack)>,
+    /// Nodes whose look targets the take holds at 0 (`(node, targets)`): the eyes its
+    /// angles turn, which would turn twice by those targets' weights too.
+    pub held: Vec<(usize, Vec<usize>)>,
     pub report: TakeReport,
     pub warning: Option<String>,
 }
@@ -139,8 +75,12 @@ pub fn play(
         },
     };
     let mut eye_tracks = Vec::new();
+    let mut held = Vec::new();
     for (eye, angles) in eyes.iter().zip([&take.left_eye, &take.right_eye]) {
         if let (Some(e), Some(angles)) = (eye, angles) {
+            if !e.looks.is_empty() {
+                held.push((e.node, e.looks.clone()));
+            }
             let poses = head::poses_from_angles(angles)
                 .into_iter()
                 .map(|mut p| {
@@ -218,6 +158,7 @@ pub fn play(
         track,
         head,
         eyes: eye_tracks,
+        held,
         report,
         warning,
     })

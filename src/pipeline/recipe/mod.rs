@@ -717,9 +717,10 @@ impl Default for OutputSpec {
 
 // ---- takes: weight takes played on targets the character has ----
 
-/// The eye nodes of a character, for a take's eye angles: each turns about the centre of
-/// its mesh's bounds (its origin when it has no mesh), composed with its own transform.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, schemars::JsonSchema)]
+/// The eye nodes of a character, for a take's eye angles and the eyeLook targets: each
+/// turns about the centre of its mesh's bounds (its origin when it has no mesh), composed
+/// with its own transform.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EyeNodes {
     /// The node of the face's left eye (`LeftEyeYaw`, `LeftEyePitch`, `LeftEyeRoll`).
@@ -728,6 +729,11 @@ pub struct EyeNodes {
     /// The node of the face's right eye (`RightEyeYaw` …).
     #[serde(default)]
     pub right: Option<String>,
+    /// How far an eye turns in its eyeLook target at weight 1 (degrees, 0–90; default 35,
+    /// Live Link Face's angle per unit weight); 0 leaves the eyeballs out of those targets.
+    #[serde(default)]
+    #[schemars(range(min = 0, max = 90))]
+    pub look_degrees: Option<f64>,
 }
 
 /// One weight take: a Live Link Face CSV whose weights drive the characters' morph targets

@@ -22,6 +22,11 @@ use crate::solve::UnconstrainedPolicy;
 use crate::solve::laplacian::WeightScheme;
 use crate::solve::rbf::RbfKernel;
 
+/// An eye's turn in its eyeLook target at weight 1 when `eyes.look_degrees` is not given:
+/// Live Link Face's eye angles are this many degrees per unit of the look weights
+/// (docs/recipe.md, "Eyes").
+pub const DEFAULT_EYE_LOOK_DEGREES: f64 = 35.0;
+
 /// Everything a bake needs, resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -61,8 +66,11 @@ pub struct CharacterPlan {
     pub markers_from: PathBuf,
     /// Indices into `Plan::clips`.
     pub clips: Vec<usize>,
-    /// Node names a take's left and right eye angles turn (`eyes:`).
+    /// Node names a take's left and right eye angles turn (`eyes:`), and the eyeLook
+    /// targets.
     pub eyes: [Option<String>; 2],
+    /// An eye's turn in its eyeLook target at weight 1, radians (`eyes.look_degrees`).
+    pub eye_look: f64,
 }
 
 /// One clip of an expression set, resolved: its file, rows, neutral, apex and the set's
@@ -751,6 +759,17 @@ impl Resolver<'_> {
         }
         let ids = self.character_clips(&key, c, clips, set_clips)?;
         self.dense_alone(&key, c, clips, &ids, &markers)?;
+        let look = c.eyes.as_ref().and_then(|e| e.look_degrees);
+        let eye_look = match look {
+            None => DEFAULT_EYE_LOOK_DEGREES.to_radians(),
+            Some(d) if (0.0..=90.0).contains(&d) => d.to_radians(),
+            Some(d) => {
+                return Err(self.key_err(
+                    format!("{key}.eyes.look_degrees"),
+                    format!("{d} is outside 0–90 degrees"),
+                ));
+            }
+        };
         let select = mesh_select(c, &key, &markers).map_err(|(k, m)| self.key_err(k, m))?;
         // `point:` markers are in the file's units; the mesh is loaded in metres.
         let units_to_m = c.units.map_or(1.0, |u| u.to_m());
@@ -771,6 +790,7 @@ impl Resolver<'_> {
             markers_from,
             clips: ids,
             eyes: c.eyes.clone().map_or([None, None], |e| [e.left, e.right]),
+            eye_look,
         })
     }
 
