@@ -338,6 +338,13 @@ fn eye_prims(side: f64) -> [Prim; 2] {
         })
         .collect();
     iris.band(&rows);
+    // `band` winds these spheres inward; a renderer that culls back faces shows their
+    // outside only when wound the other way.
+    for p in [&mut ball, &mut iris] {
+        for t in &mut p.triangles {
+            t.swap(1, 2);
+        }
+    }
     [ball, iris]
 }
 
