@@ -276,6 +276,24 @@ fn eyes_that_cannot_turn_are_named() {
         "{:?}",
         b.report.warnings
     );
+    // A node that is not there is an error at its key, from `check` as from `bake`.
+    let recipe = eyes_recipe(&dir, "", EYE_RULES, "");
+    let text = std::fs::read_to_string(&recipe)
+        .unwrap()
+        .replace("left: EyeL,", "left: Eye_L,");
+    std::fs::write(&recipe, text).unwrap();
+    let out = dir.join("out");
+    for args in [vec!["check"], vec!["bake", "--out", util::s(&out)]] {
+        let command = args[0];
+        let mut all = args.clone();
+        all.insert(1, util::s(&recipe));
+        let (code, _, err) = util::facebake(&all);
+        assert_ne!(code, 0, "{command}");
+        assert!(
+            err.contains("characters[0].eyes.left") && err.contains("`Eye_L`"),
+            "{command}: {err}"
+        );
+    }
     // An angle outside 0–90° is an error at its key.
     let recipe = eyes_recipe(&dir, ", look_degrees: 120", EYE_RULES, "");
     let e = plan::load(&recipe, None).err().unwrap().to_string();

@@ -7,9 +7,11 @@
 use serde_json::Value;
 
 use crate::core::arkit;
+use crate::core::error::{Error, Result};
 use crate::core::geom::{M3, V3};
 use crate::io::mesh::gltf_load::{Role, TargetAsset};
 use crate::morph::scatter::Turn;
+use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 use crate::retarget::head;
 
 /// A node a take's eye angles turn, and the point it turns about (its mesh space).
@@ -83,6 +85,23 @@ pub fn eye_nodes(
         });
     }
     Ok(out)
+}
+
+/// [`eye_nodes`] of character `ch`, its errors at the recipe's key
+/// (`characters[i].eyes.left`).
+pub fn resolve(plan: &Plan, ch: &CharacterPlan, json: &Value) -> Result<[Option<EyeNode>; 2]> {
+    eye_nodes(json, &ch.eyes).map_err(|(side, message)| {
+        let i = plan
+            .characters
+            .iter()
+            .position(|c| c.name == ch.name)
+            .unwrap_or(0);
+        Error::RecipeKey {
+            path: plan.recipe_path.clone(),
+            key: format!("characters[{i}].eyes.{}", ["left", "right"][side]),
+            message,
+        }
+    })
 }
 
 /// The eye (0 left, 1 right) an ARKit eyeLook target turns (its name in any spelling) and

@@ -457,18 +457,7 @@ fn document(
     let mut eye_nodes = [None, None];
     let mut turns = Vec::new();
     if !takes.is_empty() || (looks && ch.eyes.iter().any(Option::is_some)) {
-        eye_nodes = eyes::eye_nodes(&asset.json, &ch.eyes).map_err(|(side, message)| {
-            let i = plan
-                .characters
-                .iter()
-                .position(|c| c.name == ch.name)
-                .unwrap_or(0);
-            Error::RecipeKey {
-                path: plan.recipe_path.clone(),
-                key: format!("characters[{i}].eyes.{}", ["left", "right"][side]),
-                message,
-            }
-        })?;
+        eye_nodes = eyes::resolve(plan, ch, &asset.json)?;
         let (t, warnings) = eyes::turns(&asset, &mut eye_nodes, &names, ch.eye_look);
         turns = t;
         report.warnings.extend(warnings);
