@@ -359,6 +359,23 @@ fn fapu_normalization_undoes_a_performers_wider_mouth() {
 }
 
 #[test]
+fn frames_written_as_solved_are_the_bytes_of_frames_held_until_export() {
+    // NORMAL and TANGENT deltas formed from each f64 frame when it is solved, then the
+    // frame dropped: the file is the one formed from every frame held in f64 (float and
+    // quantized deltas).
+    let frames = ("targets: keyshapes", "targets: frames");
+    for (name, edits) in [
+        ("frames-written", vec![frames]),
+        ("frames-written-q", vec![frames, QUANTIZE[0]]),
+    ] {
+        let dir = temp_dir(name);
+        let (written, held) = util::frames_written_and_held(&tangent_recipe(&dir, &edits), &dir);
+        assert!(written.len() > 1 << 20, "{name}: {} bytes", written.len());
+        assert!(written == held, "{name}: the written frames differ");
+    }
+}
+
+#[test]
 fn frames_mode_writes_one_target_per_frame_with_switching_weights() {
     let dir = temp_dir("frames");
     let recipe = demo_recipe(

@@ -340,6 +340,16 @@ fn rigid_primitive_follows_a_rigid_motion_of_its_markers_within_1e9() {
 }
 
 #[test]
+fn rig_frames_written_as_solved_are_the_bytes_of_frames_held_until_export() {
+    // Deformed, rigid and excluded primitives, node transforms: only the parts that are
+    // not rigid are written as solved; the file is the one formed from the f64 frames.
+    let dir = temp_dir("rig-frames-written");
+    let recipe = rig_recipe(&dir, true, &rig_character(), "  targets: frames\n");
+    let (written, held) = util::frames_written_and_held(&recipe, &dir.join("out"));
+    assert!(written == held, "the written frames differ");
+}
+
+#[test]
 fn node_transformed_bake_equals_the_untransformed_one_in_the_scene() {
     // The transformed rig stands where the plain one does; its bake, mapped through the
     // node transforms, is the plain bake (up to the f32 rounding of the stored vertices).

@@ -660,3 +660,23 @@ pub fn clean_options<'a>(
         smoothing: None,
     }
 }
+
+/// The GLB of `recipe` (a `targets: frames` bake) as the bake writes it, each frame
+/// turned into its written deltas as soon as it is solved, and as formed from every
+/// frame's f64 displacement held until export (what `solve_in_memory` keeps).
+pub fn frames_written_and_held(recipe: &Path, out: &Path) -> (Vec<u8>, Vec<u8>) {
+    use facebake::pipeline::bake;
+    let plan = facebake::pipeline::recipe::plan::load(recipe, Some(out)).unwrap();
+    assert_eq!(
+        plan.output.targets,
+        facebake::pipeline::recipe::TargetsMode::Frames
+    );
+    let glb = |mut b: Vec<bake::BakedCharacter>| {
+        facebake::export::write::glb_bytes(&b.remove(0).document)
+    };
+    let written = bake::bake_in_memory(&plan).unwrap();
+    assert!(written[0].solved.is_none());
+    let held = bake::solve_in_memory(&plan).unwrap();
+    assert!(held[0].solved.is_some());
+    (glb(written), glb(held))
+}

@@ -3,7 +3,8 @@
 //!
 //! A compact-basis target moves a tenth of a face (the rest is zeroed within the error
 //! budget, [`crate::morph::compact`]); held densely, the 108 targets of the 200k-vertex bake case
-//! were 523 MB of f64, most of it zeros. Keyshapes and frames stay dense. Whoever needs
+//! were 523 MB of f64, most of it zeros. Keyshapes stay dense; a frames bake holds each frame
+//! as written instead ([`crate::morph::scatter::Written`]). Whoever needs
 //! every vertex (NORMAL deltas, the scatter to primitives) asks for [`Deltas::dense`] one
 //! target at a time.
 

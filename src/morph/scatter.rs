@@ -60,11 +60,15 @@ pub struct SurfaceNormals<'a> {
 }
 
 /// Everything needed to write any (part, target): computed once, evaluated lazily so that
-/// a frames bake never holds every primitive's deltas at once.
+/// no bake holds every primitive's dense deltas at once (a frames bake holds its frames
+/// [`Written`], their zeros left out).
 pub struct Scatter<'a> {
     asset: &'a TargetAsset,
     /// Per target, displacement of every welded vertex (solve space).
     displacements: &'a [Deltas],
+    /// Per target, per part: its deltas already formed ([`Written`]), for the parts that
+    /// are not rigid; empty when they are formed from `displacements`.
+    written: &'a [Vec<Option<Written>>],
     /// The welded surface whose NORMAL deltas are formed per target when it is written.
     normals: Option<SurfaceNormals<'a>>,
     zero_below: f64,
@@ -129,11 +133,57 @@ impl<'a> Scatter<'a> {
         Ok(Self {
             asset,
             displacements,
+            written: &[],
             normals,
             zero_below,
             rigid,
             rigid_of,
         })
+    }
+
+    /// A scatter of the parts that are not rigid only (no rigid fit: [`Self::part_target`]
+    /// of a rigid part is not theirs), to form [`Written`] targets from `displacements`.
+    pub fn deformed(
+        asset: &'a TargetAsset,
+        displacements: &'a [Deltas],
+        normals: Option<SurfaceNormals<'a>>,
+        zero_below: f64,
+    ) -> Self {
+        Self {
+            asset,
+            displacements,
+            written: &[],
+            normals,
+            zero_below,
+            rigid: Vec::new(),
+            rigid_of: vec![None; asset.parts.len()],
+        }
+    }
+
+    /// Target `t` of every part that is not rigid, as written (`None` for the rigid ones):
+    /// what [`Self::with_written`] takes back.
+    pub fn written(&self, t: usize) -> Vec<Option<Written>> {
+        self.asset
+            .parts
+            .iter()
+            .enumerate()
+            .map(|(p, part)| {
+                (!matches!(part.role, Role::Rigid(_))).then(|| Written::of(self.part_target(p, t)))
+            })
+            .collect()
+    }
+
+    /// This scatter, its parts that are not rigid written from `written[t][p]` (made by
+    /// [`Self::written`] with the same asset, surface and threshold) instead of formed from
+    /// the displacements, which may then be empty.
+    pub fn with_written(mut self, written: &'a [Vec<Option<Written>>]) -> Self {
+        self.written = written;
+        self
+    }
+
+    /// Target `t` of part `p` as [`Self::written`] held it, if it did.
+    fn held(&self, p: usize, t: usize) -> Option<&Written> {
+        self.written.get(t).and_then(|w| w[p].as_ref())
     }
 
     /// Deltas of part `p` in target `t`, f64, in the part's mesh space (`None` for NORMAL
@@ -145,6 +195,9 @@ impl<'a> Scatter<'a> {
     /// POSITION deltas of part `p` in target `t`, as written (f32): `part_target`'s,
     /// without forming the NORMAL and TANGENT deltas.
     pub fn part_positions(&self, p: usize, t: usize) -> Vec<[f32; 3]> {
+        if let Some(w) = self.held(p, t) {
+            return w.positions.unpack();
+        }
         self.deltas(p, t, false, to_f32).0
     }
 
@@ -246,6 +299,9 @@ impl<'a> Scatter<'a> {
 
     /// Deltas of part `p` in target `t`, as written (f32).
     pub fn part_target(&self, p: usize, t: usize) -> PrimitiveTarget {
+        if let Some(w) = self.held(p, t) {
+            return w.unpack();
+        }
         let (positions, nrm) = self.deltas(p, t, true, to_f32);
         let tan = nrm.as_ref().and_then(|n| self.tangent_deltas(p, t, n));
         let f = |v: Vec<V3>| v.into_iter().map(to_f32).collect();
@@ -301,6 +357,80 @@ impl<'a> Scatter<'a> {
     }
 }
 
+/// One target of one primitive as written ([`PrimitiveTarget`]), its non-zero vertices
+/// held only: what a frames bake keeps of each frame until it is written, instead of the
+/// frame's f64 displacement of every welded vertex.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Written {
+    positions: Held,
+    normals: Option<Held>,
+    tangents: Option<Held>,
+}
+
+impl Written {
+    pub fn of(d: PrimitiveTarget) -> Self {
+        Self {
+            positions: Held::of(d.positions),
+            normals: d.normals.map(Held::of),
+            tangents: d.tangents.map(Held::of),
+        }
+    }
+
+    pub fn unpack(&self) -> PrimitiveTarget {
+        PrimitiveTarget {
+            positions: self.positions.unpack(),
+            normals: self.normals.as_ref().map(Held::unpack),
+            tangents: self.tangents.as_ref().map(Held::unpack),
+        }
+    }
+}
+
+/// One vec3 per vertex: all of them, or the vertices whose bits are not all zero (a
+/// `-0.0` is kept, so that unpacking gives the same bytes).
+#[derive(Debug, Clone, PartialEq)]
+enum Held {
+    Dense(Vec<[f32; 3]>),
+    Sparse {
+        len: usize,
+        index: Vec<u32>,
+        value: Vec<[f32; 3]>,
+    },
+}
+
+impl Held {
+    fn of(v: Vec<[f32; 3]>) -> Self {
+        let bare = |x: &[f32; 3]| x.iter().all(|c| c.to_bits() == 0);
+        let kept = v.iter().filter(|x| !bare(x)).count();
+        if kept * 16 >= v.len() * 12 {
+            return Held::Dense(v);
+        }
+        let (index, value) = v
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| !bare(x))
+            .map(|(i, &x)| (i as u32, x))
+            .unzip();
+        Held::Sparse {
+            len: v.len(),
+            index,
+            value,
+        }
+    }
+
+    fn unpack(&self) -> Vec<[f32; 3]> {
+        match self {
+            Held::Dense(v) => v.clone(),
+            Held::Sparse { len, index, value } => {
+                let mut out = vec![[0.0; 3]; *len];
+                for (&i, &x) in index.iter().zip(value) {
+                    out[i as usize] = x;
+                }
+                out
+            }
+        }
+    }
+}
+
 /// `v` turned by the smallest rotation taking unit `a` to unit `b` (Rodrigues:
 /// `v + k×v + k×(k×v)/(1 + a·b)`, `k = a×b`); `v` unchanged when `b` is opposite `a`.
 fn rotate_between(a: V3, b: V3, v: V3) -> V3 {
@@ -336,4 +466,31 @@ fn solve_to_part(asset: &TargetAsset, part: &Part) -> Option<Affine> {
     part.to_scene
         .inverse()
         .map(|inv| asset.solve_to_scene.then(&inv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn written_targets_unpack_to_the_same_bits() {
+        let mut positions = vec![[0.0f32; 3]; 40];
+        positions[3] = [1.0, -2.0, 0.5];
+        positions[7] = [-0.0, 0.0, 0.0];
+        let dense: Vec<[f32; 3]> = (0..40).map(|i| [i as f32, 1.0, -0.0]).collect();
+        let d = PrimitiveTarget {
+            positions: positions.clone(),
+            normals: Some(dense.clone()),
+            tangents: None,
+        };
+        let w = Written::of(d.clone());
+        assert!(matches!(w.positions, Held::Sparse { ref index, .. } if index == &[3, 7]));
+        assert!(matches!(w.normals, Some(Held::Dense(_))));
+        let back = w.unpack();
+        let bits =
+            |v: &[[f32; 3]]| -> Vec<u32> { v.iter().flatten().map(|x| x.to_bits()).collect() };
+        assert_eq!(bits(&back.positions), bits(&positions));
+        assert_eq!(bits(back.normals.as_ref().unwrap()), bits(&dense));
+        assert_eq!(back.tangents, None);
+    }
 }

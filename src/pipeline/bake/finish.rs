@@ -11,7 +11,7 @@ use crate::export;
 use crate::io::mesh::{self, gltf_load};
 use crate::morph::compact;
 use crate::morph::deltas::Deltas;
-use crate::morph::scatter::{Scatter, SurfaceNormals};
+use crate::morph::scatter::{Scatter, SurfaceNormals, Written};
 use crate::morph::{self, MorphTarget, WeightTrack};
 use crate::pipeline::progress::{Progress, Stage};
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
@@ -21,7 +21,7 @@ use crate::pipeline::report::{BasisReport, CompressionReport, QuantizationReport
 use crate::retarget;
 use crate::retarget::head;
 use crate::solve::Deformer;
-use crate::solve::basis::ResponseBasis;
+use crate::solve::basis::{FRAMES_PER_CHUNK, ResponseBasis};
 use crate::solve::jaw_bulge::JawBulge;
 
 use super::dense;
@@ -37,6 +37,9 @@ struct Formed {
     targets: Vec<MorphTarget>,
     target_disp: Vec<Vec<V3>>,
     tracks: Vec<WeightTrack>,
+    /// `targets: frames`: per target, per part, its deltas as written ([`Written`]); the
+    /// targets' displacements are then empty. Empty otherwise.
+    written: Vec<Vec<Option<Written>>>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -105,7 +108,8 @@ pub(super) fn finish(
             asset.mesh.vertex_count(),
             progress,
         ),
-        TargetsMode::Frames => frames_as_targets(plan, &shape, clips, progress),
+        TargetsMode::Frames if keep => frames_as_targets(plan, &shape, clips, progress),
+        TargetsMode::Frames => frames_written(plan, ch, &shape, clips, &asset, progress)?,
         TargetsMode::Basis => {
             let (targets, tracks, basis_report, target_disp) =
                 bake_basis(plan, &basis, clips).map_err(|m| Error::solve(&ch.name, m))?;
@@ -114,6 +118,7 @@ pub(super) fn finish(
                 targets,
                 target_disp,
                 tracks,
+                written: Vec::new(),
             }
         }
     };
@@ -201,6 +206,7 @@ fn per_shape(
             .collect(),
         target_disp: clips.iter().map(|c| c.disp[c.apex].clone()).collect(),
         tracks: Vec::new(),
+        written: Vec::new(),
     })
 }
 
@@ -313,10 +319,13 @@ fn keyshapes(
         targets,
         target_disp: keys,
         tracks,
+        written: Vec::new(),
     }
 }
 
-/// `targets: frames`: one target per frame, each clip's track stepping through its own.
+/// `targets: frames`: one target per frame, each clip's track stepping through its own,
+/// every frame held in f64 (for a caller that keeps the solved targets; the bake writes
+/// them as solved, [`frames_written`]).
 fn frames_as_targets(
     plan: &Plan,
     shape: &Shapes,
@@ -328,6 +337,7 @@ fn frames_as_targets(
         targets: Vec::new(),
         target_disp: Vec::new(),
         tracks: Vec::new(),
+        written: Vec::new(),
     };
     let mut offset = 0;
     for c in clips.iter_mut() {
@@ -335,46 +345,162 @@ fn frames_as_targets(
         formed.target_disp.extend(c.disp.iter().cloned());
         for (f, u) in shapes.into_iter().enumerate() {
             formed.targets.push(MorphTarget {
-                name: format!("{}_{:04}", c.report.name, c.rows[f]),
+                name: frame_name(c, f),
                 displacement: Deltas::Dense(u),
             });
         }
-        if plan.output.animations {
-            let n = c.disp.len();
-            c.report.keys = n;
-            let mut w = vec![0.0f32; n * total];
-            for f in 0..n {
-                w[f * total + offset + f] = 1.0;
-            }
-            formed.tracks.push(WeightTrack {
-                name: c.report.name.clone(),
-                times: morph::row_times(&c.rows, c.first, c.rate),
-                weights: w,
-            });
-        }
+        frame_track(plan, c, offset, total, &mut formed.tracks);
         offset += c.disp.len();
         progress.advance(c.disp.len() as u64);
     }
     formed
 }
 
+/// Frame `f` of clip `c`'s target name.
+fn frame_name(c: &PreparedClip, f: usize) -> String {
+    format!("{}_{:04}", c.report.name, c.rows[f])
+}
+
+/// Clip `c`'s track in `targets: frames` (its frames are targets `offset..` of `total`):
+/// one key a frame, its own target at 1.
+fn frame_track(
+    plan: &Plan,
+    c: &mut PreparedClip,
+    offset: usize,
+    total: usize,
+    tracks: &mut Vec<WeightTrack>,
+) {
+    if plan.output.animations {
+        let n = c.disp.len();
+        c.report.keys = n;
+        let mut w = vec![0.0f32; n * total];
+        for f in 0..n {
+            w[f * total + offset + f] = 1.0;
+        }
+        tracks.push(WeightTrack {
+            name: c.report.name.clone(),
+            times: morph::row_times(&c.rows, c.first, c.rate),
+            weights: w,
+        });
+    }
+}
+
+/// Frames solved at a time in [`frames_written`]: about `FRAME_BATCH_VALUES` vertex
+/// displacements (96 MiB of f64), in whole chunks of the basis product (so that its
+/// chunks are those of one product of the clip), at least one chunk.
+fn frame_batch(vertices: usize) -> usize {
+    const FRAME_BATCH_VALUES: usize = 1 << 22;
+    (FRAME_BATCH_VALUES / vertices.max(1) / FRAMES_PER_CHUNK).max(1) * FRAMES_PER_CHUNK
+}
+
+/// [`frames_as_targets`], each batch of frames turned into every part's deltas as written
+/// right when solved (the NORMAL and TANGENT deltas formed from the f64 frame, as export
+/// would) and the f64 frames dropped: the bake holds its frames as the file will, not
+/// every welded vertex of every frame in f64. The same bytes: export takes the written
+/// deltas instead of forming them.
+fn frames_written(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    shape: &Shapes,
+    clips: &mut [PreparedClip],
+    asset: &gltf_load::TargetAsset,
+    progress: &dyn Progress,
+) -> Result<Formed> {
+    let surface = Surface::of(plan, asset);
+    let total: usize = clips.iter().map(|c| c.disp.len()).sum();
+    let mut formed = Formed {
+        targets: Vec::new(),
+        target_disp: Vec::new(),
+        tracks: Vec::new(),
+        written: Vec::with_capacity(total),
+    };
+    let batch = frame_batch(shape.basis.vertices());
+    let mut offset = 0;
+    for c in clips.iter_mut() {
+        for (b, disp) in c.disp.chunks(batch).enumerate() {
+            let solved: Vec<Deltas> = shape.of(disp).into_iter().map(Deltas::Dense).collect();
+            let named: Vec<MorphTarget> = (0..disp.len())
+                .map(|f| MorphTarget {
+                    name: frame_name(c, b * batch + f),
+                    displacement: Deltas::Dense(Vec::new()),
+                })
+                .collect();
+            // The first non-finite frame stops the bake, as `check_targets` would after
+            // the solve.
+            for (t, u) in named.iter().zip(&solved) {
+                check_target(ch, &t.name, u)?;
+            }
+            let s = Scatter::deformed(
+                asset,
+                &solved,
+                surface.normals(&asset.mesh),
+                zero_below(plan),
+            );
+            let written: Vec<Vec<Option<Written>>> = (0..disp.len())
+                .into_par_iter()
+                .map(|t| s.written(t))
+                .collect();
+            formed.written.extend(written);
+            formed.targets.extend(named);
+            progress.advance(disp.len() as u64);
+        }
+        formed.target_disp.extend(c.disp.iter().cloned());
+        frame_track(plan, c, offset, total, &mut formed.tracks);
+        offset += c.disp.len();
+    }
+    Ok(formed)
+}
+
 /// Never a NaN in a file: the solve is finite by construction, and this says so.
 fn check_targets(ch: &CharacterPlan, targets: &[MorphTarget]) -> Result<()> {
-    match targets.iter().find(|t| {
-        t.displacement
-            .stored()
-            .iter()
-            .flatten()
-            .any(|x| !x.is_finite())
-    }) {
-        Some(t) => Err(Error::solve(
-            &ch.name,
-            format!(
-                "target `{}` has a non-finite displacement (please report this with the mesh)",
-                t.name
-            ),
-        )),
-        None => Ok(()),
+    targets
+        .iter()
+        .try_for_each(|t| check_target(ch, &t.name, &t.displacement))
+}
+
+/// [`check_targets`] of one target.
+fn check_target(ch: &CharacterPlan, name: &str, d: &Deltas) -> Result<()> {
+    if d.stored().iter().flatten().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    Err(Error::solve(
+        &ch.name,
+        format!("target `{name}` has a non-finite displacement (please report this with the mesh)"),
+    ))
+}
+
+/// The welded deform surface whose NORMAL deltas are written (none when the output has
+/// no normals): its incidence and rest vertex normals.
+struct Surface(Option<(mesh::normals::Incidence, Vec<V3>)>);
+
+impl Surface {
+    fn of(plan: &Plan, asset: &gltf_load::TargetAsset) -> Self {
+        let mesh = &asset.mesh;
+        Surface((asset.has_normals() && plan.output.normals).then(|| {
+            (
+                mesh::normals::Incidence::new(mesh.vertex_count(), &mesh.triangles),
+                mesh::vertex_normals(&mesh.positions, &mesh.triangles),
+            )
+        }))
+    }
+
+    fn normals<'a>(&'a self, mesh: &'a mesh::TargetMesh) -> Option<SurfaceNormals<'a>> {
+        self.0.as_ref().map(|(incidence, rest)| SurfaceNormals {
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+            incidence,
+            rest,
+        })
+    }
+}
+
+/// Deltas shorter than this are written as zero (the compact basis zeroes small deltas
+/// itself, within its error budget).
+fn zero_below(plan: &Plan) -> f64 {
+    if plan.output.targets == TargetsMode::Basis {
+        0.0
+    } else {
+        plan.output.zero_below
     }
 }
 
@@ -416,6 +542,7 @@ fn document(
         mut targets,
         target_disp,
         mut tracks,
+        written,
     } = formed;
     let mesh = &asset.mesh;
     // POSITION, NORMAL, TANGENT (written where the primitive has NORMAL and TANGENT).
@@ -428,12 +555,7 @@ fn document(
 
     // NORMAL deltas from the deformed surface, formed target by target as written.
     let te = Instant::now();
-    let surface = with_normals.then(|| {
-        (
-            mesh::normals::Incidence::new(mesh.vertex_count(), &mesh.triangles),
-            mesh::vertex_normals(&mesh.positions, &mesh.triangles),
-        )
-    });
+    let surface = Surface::of(plan, &asset);
     progress.start(&ch.name, Stage::Build, targets.len() as u64);
     let head_motion: Vec<head::HeadTrack> = if plan.output.head_motion {
         clips
@@ -487,20 +609,11 @@ fn document(
         features,
         &target_disp,
         &displacements,
-        surface.as_ref().map(|(incidence, rest)| SurfaceNormals {
-            positions: &mesh.positions,
-            triangles: &mesh.triangles,
-            incidence,
-            rest,
-        }),
-        // The compact basis zeroes small deltas itself, within its error budget.
-        if plan.output.targets == TargetsMode::Basis {
-            0.0
-        } else {
-            plan.output.zero_below
-        },
+        surface.normals(mesh),
+        zero_below(plan),
     )
-    .map_err(|m| Error::solve(&ch.name, m))?;
+    .map_err(|m| Error::solve(&ch.name, m))?
+    .with_written(&written);
     for r in &scatter.rigid {
         let worst = r.marker_rms.iter().copied().fold(0.0, f64::max) * 1e3;
         if let Some(pr) = report
@@ -739,4 +852,21 @@ pub(super) fn bake_basis(
         evaluated_share: measured.pairs as f64 / (nframes as f64 * basis.vertices() as f64),
     };
     Ok((targets, tracks, report, cb.patterns))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_batches_are_whole_chunks_of_the_product() {
+        for n in [0, 1, 8_000, 50_000, 200_000, 10_000_000] {
+            let b = frame_batch(n);
+            assert!(
+                b >= FRAMES_PER_CHUNK && b.is_multiple_of(FRAMES_PER_CHUNK),
+                "{n}: {b}"
+            );
+            assert!(b == FRAMES_PER_CHUNK || b * n <= 1 << 22, "{n}: {b}");
+        }
+    }
 }
