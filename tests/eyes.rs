@@ -140,7 +140,16 @@ fn eyelook_targets_turn_their_eyeball_about_its_centre() {
         ("EyeR", "eyeLookInRight", [-look, 0.0, 0.0], (0, 1.0)),
     ] {
         let rest = a.rest(mesh);
-        let c = centre(rest);
+        // The eyeball's centre: EyeL is a whole ball, EyeR its front half, whose bounds'
+        // centre lies half a radius in front of it.
+        let (c, r) = geom::fit_sphere(rest).unwrap();
+        assert!((r - 0.011).abs() < 1e-4, "{mesh}: radius {r}");
+        let off = geom::dist(c, centre(rest));
+        if mesh == "EyeL" {
+            assert!(off < 1e-4, "{mesh}: {off}");
+        } else {
+            assert!(off > 0.004, "{mesh}: {off}");
+        }
         let rot = head::poses_from_angles(&[angles])[0].rotation;
         // The skull's motion of this eye in this target, from `still`.
         let skull: Vec<V3> = rest
@@ -158,6 +167,14 @@ fn eyelook_targets_turn_their_eyeball_about_its_centre() {
             worst = worst.max(geom::norm(geom::sub(want, got)));
         }
         assert!(worst < 2e-6, "{mesh} {t}: {worst} m from the turned eye");
+        // The eyeball stays in its socket: every vertex as far from the centre (moved
+        // with the skull) as at rest.
+        let moved_c = fit.apply(c);
+        for (i, &x) in rest.iter().enumerate() {
+            let got = geom::add(x, b.delta(mesh, t)[i]);
+            let (d0, d1) = (geom::dist(x, c), geom::dist(got, moved_c));
+            assert!((d0 - d1).abs() < 2e-6, "{mesh} {t}: vertex {i} {d0} → {d1}");
+        }
         // The iris (the vertices in front of the centre) moved the way the target says.
         let front: Vec<usize> = (0..rest.len())
             .filter(|&i| rest[i][2] - c[2] > 0.9 * 0.011)

@@ -192,6 +192,59 @@ pub fn bounds(points: &[V3]) -> (V3, V3) {
     (lo, hi)
 }
 
+/// The least-squares sphere through `points` (algebraic fit: `|p − c|² = r²` as a linear
+/// system in `c` and `r² − |c|²`, about the centroid): its centre and radius, or `None`
+/// when the points do not pin one down (fewer than 4, or all on a plane or a line) or
+/// lie off it by more than a tenth of the radius (RMS). Points on a part of a sphere (a
+/// front half, a ball with a bulge) give the sphere's centre, where the centre of their
+/// bounds does not.
+pub fn fit_sphere(points: &[V3]) -> Option<(V3, f64)> {
+    if points.len() < 4 {
+        return None;
+    }
+    let o = centroid(points);
+    // Normal equations of [2q 1] [c; d] = |q|², q = p − o.
+    let mut a = [[0.0; 4]; 4];
+    let mut b = [0.0; 4];
+    for &p in points {
+        let q = sub(p, o);
+        let row = [2.0 * q[0], 2.0 * q[1], 2.0 * q[2], 1.0];
+        let rhs = dot(q, q);
+        for i in 0..4 {
+            for j in 0..4 {
+                a[i][j] += row[i] * row[j];
+            }
+            b[i] += row[i] * rhs;
+        }
+    }
+    let d = det4(&a);
+    let scale: f64 = a.iter().map(|r| r[i_max(r)].abs()).product();
+    if !(d.abs() > 1e-12 * scale) {
+        return None;
+    }
+    // Cramer's rule: x_j = Σ_i adj(A)_(j,i) b_i / det A.
+    let x: [f64; 4] =
+        std::array::from_fn(|j| (0..4).map(|i| cofactor4(&a, i, j) * b[i]).sum::<f64>() / d);
+    let c = [x[0], x[1], x[2]];
+    let r2 = x[3] + dot(c, c);
+    if !(r2 > 0.0) || !r2.is_finite() {
+        return None;
+    }
+    let r = r2.sqrt();
+    let off: f64 = points
+        .iter()
+        .map(|&p| (norm(sub(sub(p, o), c)) - r).powi(2))
+        .sum::<f64>()
+        / points.len() as f64;
+    (off.sqrt() <= 0.1 * r).then(|| (add(o, c), r))
+}
+
+fn i_max(r: &[f64; 4]) -> usize {
+    (0..4)
+        .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()))
+        .unwrap_or(0)
+}
+
 /// A similarity transform `x -> s R x + t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Similarity {
@@ -494,6 +547,39 @@ pub fn flipped_triangles(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> Vec<b
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_sphere_is_found_from_a_part_of_it() {
+        use std::f64::consts::{FRAC_PI_4, FRAC_PI_6};
+        let (c, r) = ([0.03, 0.02, 0.08], 0.012);
+        // The front half only, and a bulge (a cornea) in front of it.
+        let mut p = Vec::new();
+        for i in 0..12 {
+            for j in 0..=6 {
+                let (ph, th) = (i as f64 * FRAC_PI_6, j as f64 * FRAC_PI_6 / 2.0);
+                p.push(add(
+                    c,
+                    scale([th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()], r),
+                ));
+            }
+        }
+        let (fc, fr) = fit_sphere(&p).unwrap();
+        assert!(dist(fc, c) < 1e-12 && (fr - r).abs() < 1e-12, "{fc:?} {fr}");
+        // The centre of their bounds is half the radius in front of it.
+        let (lo, hi) = bounds(&p);
+        assert!((((lo[2] + hi[2]) / 2.0) - c[2]).abs() > 0.4 * r);
+        p.extend((0..8).map(|k| {
+            let ph = k as f64 * FRAC_PI_4;
+            add(c, [0.003 * ph.cos(), 0.003 * ph.sin(), 1.08 * r])
+        }));
+        let (fc, _) = fit_sphere(&p).unwrap();
+        assert!(dist(fc, c) < 0.05 * r, "{fc:?}");
+        // A plane pins down no sphere.
+        let flat: Vec<V3> = (0..20)
+            .map(|k| [k as f64 * 0.01, (k % 4) as f64 * 0.01, 0.0])
+            .collect();
+        assert_eq!(fit_sphere(&flat), None);
+    }
+
     use super::*;
 
     #[test]

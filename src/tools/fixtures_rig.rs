@@ -307,8 +307,8 @@ pub fn rig_document(transformed: bool) -> export::Document {
 
 /// The rig with an eye node each (`EyeL`, the face's left, and `EyeR`, children of
 /// `Head`, placed as `Eyes` is), whose meshes `EyeL` and `EyeR` hold a finer eyeball
-/// (material `eye`) and a dark iris on its front (+Z, material `iris`): an eye's turn
-/// shows in a picture.
+/// (material `eye`; `EyeR`'s only its front half) and a dark iris on its front (+Z,
+/// material `iris`): an eye's turn shows in a picture.
 pub fn rig_document_with_eyes(transformed: bool) -> export::Document {
     rig(transformed, true)
 }
@@ -317,29 +317,40 @@ pub fn rig_document_with_eyes(transformed: bool) -> export::Document {
 fn eye_prims(side: f64) -> [Prim; 2] {
     let c = fixtures::surface(side * 0.30, 0.15, 0.9);
     let r = 0.011;
-    let mut ball = Prim::new();
-    ball.sphere(c, r, 16);
-    // A cap just above the ball's front, so the mesh's bounds stay centred on the ball.
-    let mut iris = Prim::new();
-    let rows: Vec<Vec<V3>> = (0..=4)
-        .map(|j| {
-            let a = 25f64.to_radians() * j as f64 / 4.0;
-            (0..=16)
-                .map(|i| {
-                    let ph = 2.0 * PI * i as f64 / 16.0;
-                    let q = 1.002 * r;
-                    [
-                        c[0] + q * a.sin() * ph.cos(),
-                        c[1] + q * a.sin() * ph.sin(),
-                        c[2] + q * a.cos(),
-                    ]
-                })
-                .collect()
-        })
-        .collect();
-    iris.band(&rows);
-    // `band` winds these spheres inward; a renderer that culls back faces shows their
-    // outside only when wound the other way.
+    // A cap of the sphere about +Z, out to `half` radians from its front.
+    let cap = |radius: f64, half: f64, rings: usize| {
+        let mut p = Prim::new();
+        let rows: Vec<Vec<V3>> = (0..=rings)
+            .map(|j| {
+                let a = half * j as f64 / rings as f64;
+                (0..=16)
+                    .map(|i| {
+                        let ph = 2.0 * PI * i as f64 / 16.0;
+                        [
+                            c[0] + radius * a.sin() * ph.cos(),
+                            c[1] + radius * a.sin() * ph.sin(),
+                            c[2] + radius * a.cos(),
+                        ]
+                    })
+                    .collect()
+            })
+            .collect();
+        p.band(&rows);
+        p
+    };
+    // The left eyeball whole, the right one its front half only (as many game eyes are:
+    // the centre of its bounds is not the eyeball's).
+    let mut ball = if side > 0.0 {
+        let mut b = Prim::new();
+        b.sphere(c, r, 16);
+        b
+    } else {
+        cap(r, PI / 2.0, 8)
+    };
+    // Just above the ball's front, so the left mesh's bounds stay centred on the ball.
+    let mut iris = cap(1.002 * r, 25f64.to_radians(), 4);
+    // `band` winds these inward; a renderer that culls back faces shows their outside
+    // only when wound the other way.
     for p in [&mut ball, &mut iris] {
         for t in &mut p.triangles {
             t.swap(1, 2);

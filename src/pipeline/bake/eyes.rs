@@ -8,7 +8,7 @@ use serde_json::Value;
 
 use crate::core::arkit;
 use crate::core::error::{Error, Result};
-use crate::core::geom::{M3, V3};
+use crate::core::geom::{self, M3, V3};
 use crate::io::mesh::gltf_load::{Role, TargetAsset};
 use crate::morph::scatter::Turn;
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
@@ -25,7 +25,8 @@ pub struct EyeNode {
 }
 
 /// The character's eye nodes (`eyes:`, left then right) in its document: each by name,
-/// turning about the centre of its mesh's POSITION bounds, or its origin without a mesh.
+/// turning about the centre of its mesh's POSITION bounds ([`fit_pivots`] moves it to
+/// the eyeball's centre where it can), or its origin without a mesh.
 /// Errors are `(which, message)`, `which` 0 for left, 1 for right.
 pub fn eye_nodes(
     json: &Value,
@@ -102,6 +103,24 @@ pub fn resolve(plan: &Plan, ch: &CharacterPlan, json: &Value) -> Result<[Option<
             message,
         }
     })
+}
+
+/// Moves each eye's pivot to the centre of the sphere fitted to the vertices of its
+/// node's `rigid` primitives, when they lie on one ([`geom::fit_sphere`]): an eyeball's
+/// centre even when its mesh is a front half or has a cornea. Otherwise the pivot stays
+/// the centre of the mesh's bounds.
+pub fn fit_pivots(asset: &TargetAsset, eyes: &mut [Option<EyeNode>; 2]) {
+    for eye in eyes.iter_mut().flatten() {
+        let points: Vec<V3> = asset
+            .parts
+            .iter()
+            .filter(|p| p.node == Some(eye.node) && matches!(p.role, Role::Rigid(_)))
+            .flat_map(|p| p.positions.iter().copied())
+            .collect();
+        if let Some((c, _)) = geom::fit_sphere(&points) {
+            eye.pivot = c;
+        }
+    }
 }
 
 /// The eye (0 left, 1 right) an ARKit eyeLook target turns (its name in any spelling) and
@@ -190,7 +209,6 @@ pub fn turns(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::geom;
 
     /// Where the eye's forward axis (+Z) points after the turn.
     fn gaze(name: &str) -> (usize, V3) {

@@ -580,6 +580,7 @@ fn document(
     let mut turns = Vec::new();
     if !takes.is_empty() || (looks && ch.eyes.iter().any(Option::is_some)) {
         eye_nodes = eyes::resolve(plan, ch, &asset.json)?;
+        eyes::fit_pivots(&asset, &mut eye_nodes);
         let (t, warnings) = eyes::turns(&asset, &mut eye_nodes, &names, ch.eye_look);
         turns = t;
         report.warnings.extend(warnings);

@@ -718,8 +718,8 @@ impl Default for OutputSpec {
 // ---- takes: weight takes played on targets the character has ----
 
 /// The eye nodes of a character, for a take's eye angles and the eyeLook targets: each
-/// turns about the centre of its mesh's bounds (its origin when it has no mesh), composed
-/// with its own transform.
+/// turns about the centre of the sphere its rigid primitives lie on, else of its mesh's
+/// bounds (its origin when it has no mesh), composed with its own transform.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EyeNodes {
