@@ -65,8 +65,7 @@ fn meshes(b: &bake::BakedCharacter) -> Meshes {
 
 fn meshes_of(bytes: &[u8]) -> Meshes {
     let (doc, buffers, _) = gltf::import_slice(bytes).unwrap();
-    let json: serde_json::Value =
-        serde_json::from_slice(doc.as_json().to_vec().unwrap().as_slice()).unwrap();
+    let (json, _) = util::glb_parts(bytes);
     let mut rest = Vec::new();
     let mut deltas = Vec::new();
     let names = |m: usize| -> Vec<String> {
@@ -324,26 +323,15 @@ fn eyes_that_cannot_turn_are_named() {
 fn ict_with_eyes(data: &Path) -> (Vec<u8>, [V3; 2]) {
     use facebake::io::mesh::buffer::{ARRAY_BUFFER, BufferWriter};
     use std::collections::BTreeMap;
+    // Vertices and fanned triangles in file order, as the marker map counts them.
     let text = std::fs::read_to_string(data.join("ict_facekit/neutral.obj")).unwrap();
-    let mut v: Vec<V3> = Vec::new();
-    let mut tri: Vec<[u32; 3]> = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => v.push(std::array::from_fn(|_| {
-                it.next().unwrap().parse::<f64>().unwrap() * 0.01
-            })),
-            Some("f") => {
-                let f: Vec<u32> = it
-                    .map(|t| t.split('/').next().unwrap().parse::<u32>().unwrap() - 1)
-                    .collect();
-                for k in 1..f.len() - 1 {
-                    tri.push([f[0], f[k], f[k + 1]]);
-                }
-            }
-            _ => {}
-        }
-    }
+    let obj = facebake::io::mesh::obj::parse(&text).unwrap();
+    let v: Vec<V3> = obj
+        .positions
+        .iter()
+        .map(|&p| geom::scale(p, 0.01))
+        .collect();
+    let tri: Vec<[u32; 3]> = obj.triangles.iter().map(|t| t.map(|c| c.v)).collect();
     // The eye holes: boundary loops left and right of the nose, at the eyes' height.
     let mut edges: BTreeMap<(u32, u32), usize> = BTreeMap::new();
     for t in &tri {

@@ -156,21 +156,18 @@ impl<'a> Scatter<'a> {
         })
     }
 
-    /// Rigid parts that also turn in some targets. A turn of a part that is not rigid is
-    /// an error naming it.
-    pub fn with_turns(mut self, turns: Vec<Turn>) -> Result<Self, String> {
+    /// Rigid parts that also turn in some targets (only a rigid part can).
+    pub fn with_turns(mut self, turns: Vec<Turn>) -> Self {
         for t in turns {
-            let part = self.asset.parts.get(t.part).ok_or("no such part")?;
-            if self.rigid_of[t.part].is_none() {
-                return Err(format!(
-                    "{} is not a rigid part, so it cannot turn",
-                    part.label
-                ));
-            }
+            assert!(
+                self.rigid_of[t.part].is_some(),
+                "{} is not a rigid part, so it cannot turn",
+                self.asset.parts[t.part].label
+            );
             let p = t.part;
             self.turns[p] = Some(t);
         }
-        Ok(self)
+        self
     }
 
     /// Part `p`'s own turn in target `t`, if any.

@@ -88,10 +88,14 @@ pub fn eye_nodes(
     Ok(out)
 }
 
-/// [`eye_nodes`] of character `ch`, its errors at the recipe's key
-/// (`characters[i].eyes.left`).
-pub fn resolve(plan: &Plan, ch: &CharacterPlan, json: &Value) -> Result<[Option<EyeNode>; 2]> {
-    eye_nodes(json, &ch.eyes).map_err(|(side, message)| {
+/// [`eye_nodes`] of character `ch` in its loaded target, their pivots fitted
+/// ([`fit_pivots`]); errors at the recipe's key (`characters[i].eyes.left`).
+pub fn resolve(
+    plan: &Plan,
+    ch: &CharacterPlan,
+    asset: &TargetAsset,
+) -> Result<[Option<EyeNode>; 2]> {
+    let mut eyes = eye_nodes(&asset.json, &ch.eyes).map_err(|(side, message)| {
         let i = plan
             .characters
             .iter()
@@ -102,6 +106,15 @@ pub fn resolve(plan: &Plan, ch: &CharacterPlan, json: &Value) -> Result<[Option<
             key: format!("characters[{i}].eyes.{}", ["left", "right"][side]),
             message,
         }
+    })?;
+    fit_pivots(asset, &mut eyes);
+    Ok(eyes)
+}
+
+/// The `rigid` parts placed by eye node `node`: what turns.
+fn eye_parts(asset: &TargetAsset, node: usize) -> impl Iterator<Item = usize> + '_ {
+    (0..asset.parts.len()).filter(move |&p| {
+        asset.parts[p].node == Some(node) && matches!(asset.parts[p].role, Role::Rigid(_))
     })
 }
 
@@ -109,13 +122,10 @@ pub fn resolve(plan: &Plan, ch: &CharacterPlan, json: &Value) -> Result<[Option<
 /// node's `rigid` primitives, when they lie on one ([`geom::fit_sphere`]): an eyeball's
 /// centre even when its mesh is a front half or has a cornea. Otherwise the pivot stays
 /// the centre of the mesh's bounds.
-pub fn fit_pivots(asset: &TargetAsset, eyes: &mut [Option<EyeNode>; 2]) {
+fn fit_pivots(asset: &TargetAsset, eyes: &mut [Option<EyeNode>; 2]) {
     for eye in eyes.iter_mut().flatten() {
-        let points: Vec<V3> = asset
-            .parts
-            .iter()
-            .filter(|p| p.node == Some(eye.node) && matches!(p.role, Role::Rigid(_)))
-            .flat_map(|p| p.positions.iter().copied())
+        let points: Vec<V3> = eye_parts(asset, eye.node)
+            .flat_map(|p| asset.parts[p].positions.iter().copied())
             .collect();
         if let Some((c, _)) = geom::fit_sphere(&points) {
             eye.pivot = c;
@@ -181,12 +191,7 @@ pub fn turns(
             .iter()
             .map(|l| l.filter(|l| l.0 == side).map(|l| l.1))
             .collect();
-        let parts: Vec<usize> = (0..asset.parts.len())
-            .filter(|&p| {
-                asset.parts[p].node == Some(eye.node)
-                    && matches!(asset.parts[p].role, Role::Rigid(_))
-            })
-            .collect();
+        let parts: Vec<usize> = eye_parts(asset, eye.node).collect();
         if parts.is_empty() {
             let name = asset.json["nodes"][eye.node]["name"]
                 .as_str()

@@ -579,8 +579,7 @@ fn document(
     let mut eye_nodes = [None, None];
     let mut turns = Vec::new();
     if !takes.is_empty() || (looks && ch.eyes.iter().any(Option::is_some)) {
-        eye_nodes = eyes::resolve(plan, ch, &asset.json)?;
-        eyes::fit_pivots(&asset, &mut eye_nodes);
+        eye_nodes = eyes::resolve(plan, ch, &asset)?;
         let (t, warnings) = eyes::turns(&asset, &mut eye_nodes, &names, ch.eye_look);
         turns = t;
         report.warnings.extend(warnings);
@@ -619,8 +618,7 @@ fn document(
     )
     .map_err(|m| Error::solve(&ch.name, m))?
     .with_written(&written)
-    .with_turns(turns)
-    .map_err(|m| Error::solve(&ch.name, m))?;
+    .with_turns(turns);
     for r in &scatter.rigid {
         let worst = r.marker_rms.iter().copied().fold(0.0, f64::max) * 1e3;
         if let Some(pr) = report

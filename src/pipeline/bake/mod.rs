@@ -567,7 +567,7 @@ pub fn check(plan: &Plan) -> Result<String> {
             continue; // its mocap file is already listed as a problem
         }
         let prepared = load_target(plan, ch).and_then(|mut target| {
-            eyes::resolve(plan, ch, &target.asset.json)?;
+            eyes::resolve(plan, ch, &target.asset)?;
             dense::add_points(plan, ch, &clips_by_file, &mut target)?;
             prepare(plan, ch, &clips_by_file, target)
         });
