@@ -14,8 +14,8 @@
 //!   normalized BYTE (a component beyond ±1, a normal turned by more than 90° at a fold,
 //!   is clamped: counted, measured and reported);
 //! - indices: UNSIGNED_SHORT where they fit, mode TRIANGLES (INDICES for other modes);
-//! - animation times and transforms: FLOAT; `weights` outputs: normalized SHORT where
-//!   every weight is within ±1, else FLOAT;
+//! - animation times and transforms: FLOAT; `weights` outputs: FLOAT with the
+//!   EXPONENTIAL filter, each target on the coarsest step the bound allows;
 //! - everything else keeps its format; images are copied uncompressed.
 //!
 //! Every view is encoded (vertex codec version 0, the one the extension defines), decoded
@@ -66,8 +66,8 @@ pub struct Stats {
     pub max_texcoord_error: f64,
     /// Largest error of an animated weight.
     pub max_weight_error: f64,
-    /// What that weight error moves a vertex at most: `max_weight_error` times the sum
-    /// of the targets' largest deltas, metres of scene.
+    /// What the weights' errors move a vertex at most: Σ over targets of the target's
+    /// worst weight error times its largest delta, metres of scene.
     pub weight_bound_m: f64,
 }
 
@@ -412,9 +412,9 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
         if width == 0 {
             return Err(format!("accessor {i}: unknown type `{ty}`"));
         }
+        let elem = component_size(component) * width;
         let raw = dense_bytes(&json, bin, a)?;
         let vals = || values(&raw, component, normalized);
-        let elem = component_size(component) * width;
         let keep = |mode: &'static str, target: Option<u32>| {
             // The format as it was, each element padded to a multiple of 4 bytes (the
             // codec's rule for attributes; integer matrices are refused below).
@@ -653,52 +653,25 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
                     .cloned()
                     .unwrap_or_default();
                 let d_at = |t: usize| d.get(t).copied().unwrap_or(0.0);
-                let sum: f64 = (0..k).map(d_at).sum();
-                if v.iter().all(|x| x.abs() <= 1.0) {
-                    // Normalized SHORT on a coarser grid of `q` codes where the bound allows:
-                    // each weight within q/2 codes moves a vertex by at most that times Σ|d|.
-                    let mut q = 1.0f64;
-                    while q < 256.0 && q / 32767.0 * sum <= tolerance {
-                        q *= 2.0;
+                // A key wider than the codec's 256-byte element is coded value by value,
+                // each against its neighbour target: one exponent for all keeps the
+                // exponent bytes equal, one per target the mantissas small. The smaller
+                // stream is kept.
+                let store = |shared: bool| {
+                    let (bytes, worst) = exp_weights(&v, k, &d_at, tolerance, shared);
+                    let st =
+                        weights_stored(bytes, FLOAT as u64, 4, count, keys, Some("EXPONENTIAL"));
+                    (st, worst)
+                };
+                let (mut st, mut worst) = store(false);
+                if 4 * k > 256 {
+                    let (other, w) = store(true);
+                    if encode(&other)?.len() <= encode(&st)?.len() {
+                        (st, worst) = (other, w);
                     }
-                    let mut bytes = Vec::with_capacity(v.len() * 2);
-                    let mut worst = vec![0.0f64; k];
-                    for (j, &x) in v.iter().enumerate() {
-                        let c = ((x * 32767.0 / q).round() * q).clamp(-32767.0, 32767.0);
-                        let e = (c / 32767.0 - x).abs();
-                        worst[j % k] = worst[j % k].max(e);
-                        bytes.extend_from_slice(&(c as i16).to_le_bytes());
-                    }
-                    note_weights(&mut stats, &worst, &d_at);
-                    weights_stored(bytes, SHORT as u64, 2, count, keys, None)
-                } else {
-                    // FLOAT with the exponential filter (one exponent per target over the
-                    // clip): the fewest mantissa bits within the bound.
-                    let f: Vec<f32> = v.iter().map(|&x| x as f32).collect();
-                    let width = if 4 * k <= 256 && count.is_multiple_of(k) {
-                        k
-                    } else {
-                        1
-                    };
-                    let mut chosen = None;
-                    for bits in 8..=24 {
-                        let (bytes, back) = exp_filter(&f, width, bits, 2);
-                        let mut worst = vec![0.0f64; k];
-                        for (j, (a, b)) in f.iter().zip(&back).enumerate() {
-                            let e = (*a as f64 - *b as f64).abs();
-                            worst[j % k] = worst[j % k].max(e);
-                        }
-                        let bound: f64 = worst.iter().enumerate().map(|(t, e)| e * d_at(t)).sum();
-                        let done = bound <= tolerance || bits == 24;
-                        chosen = Some((bytes, worst));
-                        if done {
-                            break;
-                        }
-                    }
-                    let (bytes, worst) = chosen.expect("bits 8..=24");
-                    note_weights(&mut stats, &worst, &d_at);
-                    weights_stored(bytes, FLOAT as u64, 4, count, keys, Some("EXPONENTIAL"))
                 }
+                note_weights(&mut stats, &worst, &d_at);
+                st
             }
             Role::Weights => {
                 let (bytes, c, k) = (raw.clone(), component, keys_of(&json, i));
@@ -950,29 +923,95 @@ fn note_weights(stats: &mut Stats, worst: &[f64], d_at: &dyn Fn(usize) -> f64) {
     stats.weight_bound_m = stats.weight_bound_m.max(bound);
 }
 
-/// The exponential filter over `v` in elements of `width` floats (`mode`: meshopt's
-/// exponent sharing): the encoded bytes and the values a decoder gets back.
-fn exp_filter(v: &[f32], width: usize, bits: i32, mode: u32) -> (Vec<u8>, Vec<f32>) {
-    let n = v.len() / width;
-    let mut enc = vec![0u32; n * width];
-    // SAFETY: `enc` and `v` hold `n` elements of `width` 4-byte components each.
-    unsafe {
-        meshopt::ffi::meshopt_encodeFilterExp(
-            enc.as_mut_ptr().cast(),
-            n,
-            width * 4,
-            bits,
-            v.as_ptr(),
-            mode as meshopt::ffi::meshopt_EncodeExpMode,
-        );
+/// `v` (keys of `k` weights) as the EXPONENTIAL filter's values: weight t of every key
+/// is `m · 2^e_t`, the steps `2^e_t` as coarse as the bound allows: Σ_t (worst error of
+/// target t) × (its largest delta) ≤ `tolerance`. Each target starts from an equal share
+/// of the bound, then steps are doubled while it still holds. With `shared`, one exponent
+/// serves every target. The encoded bytes and each target's worst error.
+fn exp_weights(
+    v: &[f64],
+    k: usize,
+    d_at: &dyn Fn(usize) -> f64,
+    tolerance: f64,
+    shared: bool,
+) -> (Vec<u8>, Vec<f64>) {
+    let k = k.max(1);
+    let column = |t: usize| v.iter().skip(t).step_by(k).copied();
+    let range: Vec<f64> = (0..k)
+        .map(|t| column(t).fold(0.0f64, |a, x| a.max(x.abs())))
+        .collect();
+    let moving = (0..k)
+        .filter(|&t| range[t] > 0.0 && d_at(t) > 0.0)
+        .count()
+        .max(1);
+    // Exponents an f32 decode holds exactly: |m| < 2^23 and 2^e a normal float.
+    let lowest = |t: usize| (range[t].max(f64::MIN_POSITIVE).log2().ceil() as i32 - 23).max(-126);
+    let worst_at = |t: usize, e: i32| -> f64 {
+        let step = 2f64.powi(e);
+        column(t)
+            .map(|x| ((x / step).round() * step - x).abs())
+            .fold(0.0, f64::max)
+    };
+    let total = |w: &[f64]| -> f64 { w.iter().enumerate().map(|(t, e)| e * d_at(t)).sum() };
+    // 2^e > 2·range: every code of that target is 0 already.
+    let saturated = |t: usize, e: i32| e >= 127 || 2f64.powi(e) > 2.0 * range[t];
+    let share = |t: usize| {
+        let s = tolerance / moving as f64 / d_at(t).max(f64::MIN_POSITIVE);
+        ((2.0 * s).log2().floor() as i32).clamp(lowest(t), 127)
+    };
+    let exps: Vec<i32> = if shared {
+        let floor = (0..k).map(lowest).max().unwrap_or(-126);
+        let mut e = (0..k).map(share).min().unwrap_or(0).max(floor);
+        let worst_all = |e: i32| (0..k).map(|t| worst_at(t, e)).collect::<Vec<_>>();
+        while e > floor && total(&worst_all(e)) > tolerance {
+            e -= 1;
+        }
+        while !(0..k).all(|t| saturated(t, e)) && total(&worst_all(e + 1)) <= tolerance {
+            e += 1;
+        }
+        vec![e; k]
+    } else {
+        let mut exps: Vec<i32> = (0..k).map(share).collect();
+        let mut worst: Vec<f64> = (0..k).map(|t| worst_at(t, exps[t])).collect();
+        // Equal shares hold the bound unless an exponent was clamped up.
+        while total(&worst) > tolerance {
+            let Some(t) = (0..k)
+                .filter(|&t| exps[t] > lowest(t))
+                .max_by(|&a, &b| (worst[a] * d_at(a)).total_cmp(&(worst[b] * d_at(b))))
+            else {
+                break;
+            };
+            exps[t] -= 1;
+            worst[t] = worst_at(t, exps[t]);
+        }
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for t in 0..k {
+                if saturated(t, exps[t]) {
+                    continue;
+                }
+                let old = std::mem::replace(&mut worst[t], worst_at(t, exps[t] + 1));
+                if total(&worst) <= tolerance {
+                    exps[t] += 1;
+                    changed = true;
+                } else {
+                    worst[t] = old;
+                }
+            }
+        }
+        exps
+    };
+    let worst: Vec<f64> = (0..k).map(|t| worst_at(t, exps[t])).collect();
+    let mut bytes = Vec::with_capacity(v.len() * 4);
+    for (j, &x) in v.iter().enumerate() {
+        let e = exps[j % k];
+        let m = (x / 2f64.powi(e)).round() as i32;
+        debug_assert!(m.unsigned_abs() < 1 << 23);
+        let code = ((e as u32) << 24) | (m as u32 & 0x00ff_ffff);
+        bytes.extend_from_slice(&code.to_le_bytes());
     }
-    let bytes: Vec<u8> = enc.iter().flat_map(|x| x.to_le_bytes()).collect();
-    let mut back = enc.clone();
-    // SAFETY: as above, in place.
-    unsafe {
-        meshopt::ffi::meshopt_decodeFilterExp(back.as_mut_ptr().cast(), n, width * 4);
-    }
-    (bytes, back.into_iter().map(f32::from_bits).collect())
+    (bytes, worst)
 }
 
 /// Per mesh, per target: the largest delta of any vertex of any instance, metres of scene.
@@ -1189,21 +1228,40 @@ mod tests {
     }
 
     #[test]
-    fn the_exponential_filter_is_within_its_mantissa() {
-        // Weights beyond ±1, one exponent per component over the stream (mode 2).
-        let v: Vec<f32> = (0..64).map(|i| (i as f32 * 0.37).sin() * 3.0).collect();
-        for bits in [8, 12, 16] {
-            let (bytes, back) = exp_filter(&v, 4, bits, 2);
-            assert_eq!(bytes.len(), v.len() * 4);
-            let worst = v
-                .iter()
-                .zip(&back)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0f32, f32::max);
-            // |x| < 4 = 2^2: a step of 2^(2 - (bits - 1)), half of it at most.
-            assert!(worst <= 2f32.powi(2 - (bits - 1)), "{bits}: {worst}");
-            assert!(worst > 0.0);
+    fn weights_get_the_coarsest_steps_within_the_bound() {
+        // 3 targets over 50 keys: two that move a vertex by 10 mm, one by 0.05 mm.
+        let k = 3;
+        let v: Vec<f64> = (0..50 * k)
+            .map(|j| ((j / k) as f64 * 0.13 + (j % k) as f64).sin() * 0.9)
+            .collect();
+        let d = [0.010, 0.010, 0.000_05];
+        let d_at = |t: usize| d[t];
+        let (bytes, worst) = exp_weights(&v, k, &d_at, 3e-5, false);
+        let bound: f64 = worst.iter().zip(&d).map(|(e, d)| e * d).sum();
+        assert!(bound <= 3e-5, "{bound}");
+        // The small target's step is coarser by far.
+        assert!(worst[2] > 20.0 * worst[0].max(worst[1]), "{worst:?}");
+        // meshoptimizer's decoder gives back m·2^e within each target's worst error.
+        let mut back: Vec<u32> = bytes
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        // SAFETY: `back` holds 50 elements of 3 four-byte components.
+        unsafe { meshopt::ffi::meshopt_decodeFilterExp(back.as_mut_ptr().cast(), 50, 12) };
+        for (j, (x, b)) in v.iter().zip(&back).enumerate() {
+            let got = f32::from_bits(*b) as f64;
+            assert!((got - x).abs() <= worst[j % k] + 1e-12, "{j}: {got} {x}");
         }
+        // Shared: one exponent byte for every value, still within the bound.
+        let (b1, w1) = exp_weights(&v, k, &d_at, 3e-5, true);
+        assert!(b1.chunks_exact(4).all(|c| c[3] == b1[3]));
+        assert!(w1.iter().zip(&d).map(|(e, d)| e * d).sum::<f64>() <= 3e-5);
+        assert!(b1 != bytes);
+        // All-zero and beyond-±1 targets are coded too.
+        let (b2, w2) = exp_weights(&[0.0, 3.5, 0.0, -2.25], 2, &|_| 0.01, 3e-5, false);
+        assert_eq!(b2.len(), 16);
+        assert_eq!(w2[0], 0.0);
+        assert!(w2[1] * 0.01 <= 3e-5);
     }
 
     #[test]
