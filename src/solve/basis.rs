@@ -11,6 +11,8 @@ use crate::solve::dense;
 use crate::solve::simd::{Family, family};
 
 #[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
 mod avx512;
 mod fixed;
 mod panels;
@@ -108,7 +110,7 @@ impl ResponseBasis {
     ///
     /// Chunks of [`FRAMES_PER_CHUNK`] frames run in parallel. The product, the interleave
     /// and `base` are one fused kernel of the family in force (`basis/avx512.rs`,
-    /// `basis/fixed.rs`), each output value summed in marker order with fused
+    /// `basis/avx2.rs`, `basis/fixed.rs`), each output value summed in marker order with fused
     /// multiply-adds: the bytes depend neither on the thread count nor on the CPU.
     /// [`Self::apply_frames_into_faer`] differs from it by rounding (~1e-16 relative).
     pub fn apply_frames_into(&self, frames: &[V3], base: Option<&[V3]>, out: &mut [f64]) {
@@ -164,6 +166,9 @@ impl ResponseBasis {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: the family is in force only where the CPU has AVX-512F.
                 Family::Avx512 => unsafe { panels.apply_task(d, &base, o) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the family is in force only where the CPU has AVX2 and FMA.
+                Family::Avx2 => unsafe { panels.apply_task_avx2(d, &base, o) },
                 _ => fixed::apply_task(panels, d, &base, o),
             });
     }

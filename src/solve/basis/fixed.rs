@@ -1,5 +1,5 @@
-//! The per-frame product `out[f] = base + B d_f` for the scalar and AVX2 kernel families,
-//! with the AVX-512 kernel's operations in its order: every output value is
+//! The per-frame product `out[f] = base + B d_f` for the scalar kernel family, with the
+//! SIMD kernels' operations in their order: every output value is
 //! `base[i][c] + fma(B[i,m-1], d[m-1][c], ... fma(B[i,0], d[0][c], 0))`. One body compiled
 //! per family ([`crate::solve::dense`]'s dispatch); a register tile is [`ROWS`] vertices ×
 //! [`FRAMES`] frames × 3 coordinates, the vertices in SIMD lanes.

@@ -24,6 +24,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 pub mod bake_case;
+pub mod bound;
 pub mod peer;
 
 use crate::core::error::{Error, Result};
@@ -196,6 +197,8 @@ pub struct BenchResult {
     pub timing: Timing,
     /// Prototypes of a faster `apply_frames` (see docs/performance.md).
     pub prototypes: Vec<Prototype>,
+    /// The machine's bound on the per-frame product and the bake's kernel against it.
+    pub bound: bound::Bound,
     pub direct: Direct,
     pub checks: Checks,
     /// The whole run (load to the last check): wall, CPU and other processes' load.
@@ -307,6 +310,17 @@ impl BenchResult {
                 ),
             );
         }
+        let b = &self.bound;
+        o.line(
+            "machine's bound per frame",
+            format!(
+                "{} (dgemm {:.0} GFLOP/s, write {:.1} GB/s on one thread): prototype A at {:.2}x",
+                ms(b.per_frame_s),
+                b.dgemm_gflops,
+                b.write_gbps,
+                b.ratio
+            ),
+        );
     }
 
     /// The private faer re-run, the end-to-end time and the write.
@@ -659,6 +673,11 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
 
     // The prototype, compared with V0 + apply_frames.
     let prototypes = run_prototypes(&setup.basis, &case, &disp, &positions);
+    let bound = bound::measure(
+        setup.basis.vertices(),
+        setup.basis.constraints(),
+        prototypes[0].per_frame_best_s,
+    );
 
     let peak_memory_mib = crate::core::memory::peak_memory_mib();
     let st = &setup.deformer.stats;
@@ -691,6 +710,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResult> {
             ..setup.timing(load_s)
         },
         prototypes,
+        bound,
         direct,
         checks,
         whole_run,
