@@ -310,6 +310,18 @@ fn eyes_that_cannot_turn_are_named() {
             "{command}: {err}"
         );
     }
+    // Also when no target is an eyeLook one and no take turns the eyes.
+    let text = std::fs::read_to_string(&recipe)
+        .unwrap()
+        .replace("{ name: eyeLookDownLeft,", "{ name: anger,")
+        .replace("{ name: eyeLookInRight,", "{ name: happiness,");
+    std::fs::write(&recipe, text).unwrap();
+    let (code, _, err) = util::facebake(&["bake", util::s(&recipe), "--out", util::s(&out)]);
+    assert_ne!(code, 0, "bake without look targets: {err}");
+    assert!(
+        err.contains("characters[0].eyes.left") && err.contains("`Eye_L`"),
+        "{err}"
+    );
     // An angle outside 0–90° is an error at its key.
     let recipe = eyes_recipe(&dir, ", look_degrees: 120", EYE_RULES, "");
     let e = plan::load(&recipe, None).err().unwrap().to_string();

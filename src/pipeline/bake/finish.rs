@@ -573,12 +573,10 @@ fn document(
     let mut head_motion = head_motion;
     let mut node_motion = Vec::new();
     let mut node_held = Vec::new();
-    let looks = names
-        .iter()
-        .any(|n| eyes::look_angles(n, ch.eye_look).is_some());
     let mut eye_nodes = [None, None];
     let mut turns = Vec::new();
-    if !takes.is_empty() || (looks && ch.eyes.iter().any(Option::is_some)) {
+    // Resolved whenever named, so that a wrong name is an error as in `check`.
+    if !takes.is_empty() || ch.eyes.iter().any(Option::is_some) {
         eye_nodes = eyes::resolve(plan, ch, &asset)?;
         let (t, warnings) = eyes::turns(&asset, &mut eye_nodes, &names, ch.eye_look);
         turns = t;
