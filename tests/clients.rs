@@ -134,12 +134,7 @@ fn numbers(v: &serde_json::Value) -> Vec<f64> {
 
 /// A Blender mesh object has Basis and the demo's expressions as shape keys, in order.
 fn assert_demo_shape_keys(obj: &serde_json::Value) {
-    let keys: Vec<&str> = obj["shape_keys"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|k| k.as_str().unwrap())
-        .collect();
+    let keys = util::strs(&obj["shape_keys"]);
     let mut want = vec!["Basis"];
     want.extend(fixtures::EXPRESSIONS);
     assert_eq!(keys, want);

@@ -642,12 +642,7 @@ takes:
             .iter()
             .find(|o| o["name"] == eye)
             .unwrap_or_else(|| panic!("Blender has no object {eye}: {}", b["objects"]));
-        let keys: Vec<&str> = obj["shape_keys"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|k| k.as_str().unwrap())
-            .collect();
+        let keys = util::strs(&obj["shape_keys"]);
         assert_eq!(keys.len(), 53, "{eye}: {keys:?}");
         assert!(keys.contains(&"eyeLookUpLeft") && keys.contains(&"eyeLookInRight"));
     }

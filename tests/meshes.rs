@@ -574,12 +574,7 @@ fn rig_outputs_pass_the_validator_and_import_with_every_primitives_morphs() {
             .collect();
         assert_eq!(objs.len(), 2, "Head and Eyes: {b}");
         for o in objs {
-            let keys: Vec<&str> = o["shape_keys"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|k| k.as_str().unwrap())
-                .collect();
+            let keys = util::strs(&o["shape_keys"]);
             assert_eq!(keys, ["Basis", "anger", "happiness", "surprise"], "{o}");
         }
         assert_eq!(b["actions"].as_array().unwrap().len(), 3, "{b}");

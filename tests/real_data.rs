@@ -142,12 +142,7 @@ fn khronos_morph_sample_keeps_its_targets_names_and_animation() {
     assert_eq!(prim.morph_targets().len(), 2 + 6);
     let extras: serde_json::Value =
         serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();
-    let names: Vec<&str> = extras["targetNames"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| n.as_str().unwrap())
-        .collect();
+    let names = util::strs(&extras["targetNames"]);
     assert_eq!(names.len(), 8);
     assert_eq!(&names[2..], facebake::tools::fixtures::EXPRESSIONS);
     // Their two targets are unchanged.

@@ -602,12 +602,7 @@ expressions:",
                 .iter()
                 .find(|o| o["type"] == "MESH")
                 .unwrap();
-            let keys: Vec<&str> = obj["shape_keys"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|k| k.as_str().unwrap())
-                .collect();
+            let keys = util::strs(&obj["shape_keys"]);
             assert_eq!(keys[0], "Basis");
             assert_eq!(
                 &keys[1..],

@@ -430,6 +430,14 @@ pub fn unpack_meshopt(bytes: &[u8]) -> Vec<u8> {
     glb
 }
 
+/// A JSON array of strings (a Blender object's `shape_keys`, a mesh's `targetNames`).
+pub fn strs(v: &serde_json::Value) -> Vec<&str> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|k| k.as_str().unwrap_or_else(|| panic!("not a string: {k}")))
+        .collect()
+}
 /// The JSON and BIN chunks of a .glb.
 pub fn glb_parts(bytes: &[u8]) -> (serde_json::Value, Vec<u8>) {
     let u = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;

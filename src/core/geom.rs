@@ -218,7 +218,11 @@ pub fn fit_sphere(points: &[V3]) -> Option<(V3, f64)> {
         }
     }
     let d = det4(&a);
-    let scale: f64 = a.iter().map(|r| r[i_max(r)].abs()).product();
+    // The product of each row's largest magnitude: what det A is small against.
+    let scale: f64 = a
+        .iter()
+        .map(|r| r.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+        .product();
     if !(d.abs() > 1e-12 * scale) {
         return None;
     }
@@ -237,12 +241,6 @@ pub fn fit_sphere(points: &[V3]) -> Option<(V3, f64)> {
         .sum::<f64>()
         / points.len() as f64;
     (off.sqrt() <= 0.1 * r).then(|| (add(o, c), r))
-}
-
-fn i_max(r: &[f64; 4]) -> usize {
-    (0..4)
-        .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()))
-        .unwrap_or(0)
 }
 
 /// A similarity transform `x -> s R x + t`.
