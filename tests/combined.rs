@@ -158,7 +158,7 @@ fn combined_file_holds_each_characters_bake_unchanged() {
         {
             let own = Read {
                 json: doc.json.clone(),
-                bin: doc.bin.clone(),
+                bin: doc.bin.to_vec(),
             };
             for m in 0..len(&own.json, "meshes") {
                 let (a, b) = (&own.json["meshes"][m], &j["meshes"][meshes + m]);

@@ -422,7 +422,7 @@ fn ict_with_eyes(data: &Path) -> (Vec<u8>, [V3; 2]) {
         ],
         "buffers": [{ "byteLength": 0 }],
     });
-    let mut bin = Vec::new();
+    let mut bin = facebake::io::mesh::buffer::Bin::new();
     let mut w = BufferWriter {
         json: &mut json,
         bin: &mut bin,

@@ -13,6 +13,7 @@
 use serde_json::{Map, Value, json};
 
 use super::{Document, quantize};
+use crate::io::mesh::buffer::Bin;
 
 /// Extensions whose indices [`combine`] moves, or that hold none. A document using any
 /// other is refused (its indices could not be trusted after the move).
@@ -226,7 +227,7 @@ fn unique(name: &str, seen: &mut std::collections::BTreeSet<String>) -> String {
 pub fn combine(name: &str, parts: &[(&str, &Document)]) -> Result<Document, String> {
     let mut c = Combined {
         asset: None,
-        bin: Vec::new(),
+        bin: Bin::new(),
         arrays: vec![Vec::new(); ARRAYS.len()],
         lights: Vec::new(),
         animations: Vec::new(),
@@ -269,7 +270,7 @@ fn check_movable(character: &str, json: &Value) -> Result<(), String> {
 struct Combined<'a> {
     /// The first character's `asset`.
     asset: Option<Value>,
-    bin: Vec<u8>,
+    bin: Bin,
     /// The concatenated [`ARRAYS`], in that order.
     arrays: Vec<Vec<Value>>,
     lights: Vec<Value>,
@@ -306,7 +307,7 @@ impl<'a> Combined<'a> {
             lights: self.lights.len(),
             bin: bin.len(),
         };
-        bin.extend_from_slice(&doc.bin);
+        bin.append(&doc.bin);
         let roots: Vec<usize> = scene_roots(&json)
             .into_iter()
             .map(|n| n + off.nodes)
@@ -458,7 +459,7 @@ mod tests {
     fn doc(json: Value, bin: &[u8]) -> Document {
         Document {
             json,
-            bin: bin.to_vec(),
+            bin: bin.into(),
             quantization: None,
         }
     }

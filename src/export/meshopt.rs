@@ -365,7 +365,8 @@ fn scene_norm(worlds: &[Affine], e: [f64; 3]) -> f64 {
 /// of scene) bounds what the animated weights' rounding may move a vertex.
 pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), String> {
     let mut json = doc.json.clone();
-    let bin = &doc.bin;
+    let bin = doc.bin.contiguous();
+    let bin = &bin[..];
     let mut stats = Stats {
         bytes_before: bin.len(),
         ..Default::default()
@@ -847,7 +848,7 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
     Ok((
         Document {
             json,
-            bin: new_bin,
+            bin: new_bin.into(),
             quantization: doc.quantization.clone(),
         },
         stats,

@@ -15,7 +15,7 @@ pub mod write;
 use rayon::prelude::*;
 use serde_json::{Value, json};
 
-use crate::io::mesh::buffer::{self, ARRAY_BUFFER, BufferWriter, FLOAT, array_mut};
+use crate::io::mesh::buffer::{self, ARRAY_BUFFER, Bin, BufferWriter, FLOAT, array_mut};
 use crate::io::mesh::gltf_load::{MeshTargets, TargetAsset};
 use crate::io::mesh::transform::Affine;
 use crate::morph::WeightTrack;
@@ -69,6 +69,10 @@ pub struct Bake<'a> {
     pub names: &'a [String],
     /// The deltas of part `p` (index in `TargetAsset::parts`) for target `t`.
     pub deltas: &'a (dyn Fn(usize, usize) -> PrimitiveTarget + Sync),
+    /// Target `t` of part `p` already encoded as a file stores it (float deltas), when the
+    /// bake holds it so: written as it is, its bytes shared with the file's buffer.
+    pub encoded:
+        &'a (dyn Fn(usize, usize) -> Option<Vec<(&'static str, buffer::EncodedDelta)>> + Sync),
     /// `deltas(p, t).positions` alone, without forming the NORMAL and TANGENT deltas (the
     /// quantization grid's pass reads only positions).
     pub positions: &'a (dyn Fn(usize, usize) -> Vec<[f32; 3]> + Sync),
@@ -96,7 +100,7 @@ pub struct Bake<'a> {
 /// A finished document: JSON plus the single binary buffer.
 pub struct Document {
     pub json: Value,
-    pub bin: Vec<u8>,
+    pub bin: Bin,
     /// What KHR_mesh_quantization did (`Bake::quantize`), else `None`.
     pub quantization: Option<quantize::Stats>,
 }
@@ -104,7 +108,7 @@ pub struct Document {
 /// Builds the output document.
 pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     let mut json = asset.json.clone();
-    let mut bin = Vec::new();
+    let mut bin = Bin::new();
     merge_buffers(&mut json, &asset.buffers, &mut bin);
     embed_images(&mut json, &asset.base_dir, &mut bin)?;
     let new_k = bake.names.len();
@@ -267,7 +271,7 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
 /// deltas are written as integers and the grid step (mesh units) is returned.
 fn add_mesh_targets(
     json: &mut Value,
-    bin: &mut Vec<u8>,
+    bin: &mut Bin,
     asset: &TargetAsset,
     mt: &MeshTargets,
     bake: &Bake,
@@ -355,6 +359,9 @@ fn part_targets(
         (t0..new_k.min(t0 + DELTA_BATCH))
             .into_par_iter()
             .map(|t| {
+                if float && let Some(enc) = (bake.encoded)(pi, t) {
+                    return Prepared::Float(enc);
+                }
                 let d = (bake.deltas)(pi, t);
                 if !float {
                     return Prepared::Raw(d);
@@ -375,7 +382,7 @@ fn part_targets(
             (Prepared::Float(enc), _, _) => {
                 let mut entry = json!({});
                 for (key, e) in enc {
-                    entry[key] = json!(w.push_encoded_delta(e));
+                    entry[key] = json!(w.push_encoded_delta(&e));
                 }
                 entry
             }
@@ -518,7 +525,7 @@ fn count_accessor(json: &Value, acc: usize, st: &mut quantize::Stats) {
 /// zeros. glTF allows such accessors without a bufferView, but common loaders (the Rust
 /// `gltf` crate, and engines built on it) reject them; the block costs 12 bytes per
 /// vertex of the largest such accessor, once per file.
-fn back_zero_accessors(json: &mut Value, bin: &mut Vec<u8>, first: usize) {
+fn back_zero_accessors(json: &mut Value, bin: &mut Bin, first: usize) {
     let Some(accessors) = json["accessors"].as_array() else {
         return;
     };
@@ -544,7 +551,7 @@ fn back_zero_accessors(json: &mut Value, bin: &mut Vec<u8>, first: usize) {
 }
 
 /// Concatenates every buffer into `bin` and points every buffer view at buffer 0.
-fn merge_buffers(json: &mut Value, buffers: &[Vec<u8>], bin: &mut Vec<u8>) {
+fn merge_buffers(json: &mut Value, buffers: &[Vec<u8>], bin: &mut Bin) {
     let mut offsets = Vec::with_capacity(buffers.len());
     for b in buffers {
         while !bin.len().is_multiple_of(4) {
@@ -565,11 +572,7 @@ fn merge_buffers(json: &mut Value, buffers: &[Vec<u8>], bin: &mut Vec<u8>) {
 }
 
 /// Images stored as files or data URIs become buffer views of buffer 0.
-fn embed_images(
-    json: &mut Value,
-    base_dir: &std::path::Path,
-    bin: &mut Vec<u8>,
-) -> Result<(), String> {
+fn embed_images(json: &mut Value, base_dir: &std::path::Path, bin: &mut Bin) -> Result<(), String> {
     let Some(images) = json["images"].as_array().cloned() else {
         return Ok(());
     };
@@ -644,7 +647,7 @@ fn percent_decode(s: &str) -> String {
 fn pad_existing_weight_animations(
     json: &mut Value,
     asset: &TargetAsset,
-    bin: &mut Vec<u8>,
+    bin: &mut Bin,
     new_k: usize,
 ) -> Result<(), String> {
     if new_k == 0 || json["animations"].as_array().is_none_or(Vec::is_empty) {

@@ -254,10 +254,13 @@ fn rewrite_in_place(w: &mut BufferWriter, acc: usize, data: &[[f32; 3]]) -> bool
     {
         return false;
     }
+    let Some(bytes) = w.bin.get_mut(start..start + stride * (data.len() - 1) + 12) else {
+        return false;
+    };
     for (i, d) in data.iter().enumerate() {
-        let at = start + i * stride;
+        let at = i * stride;
         for (c, x) in d.iter().enumerate() {
-            w.bin[at + 4 * c..at + 4 * c + 4].copy_from_slice(&x.to_le_bytes());
+            bytes[at + 4 * c..at + 4 * c + 4].copy_from_slice(&x.to_le_bytes());
         }
     }
     let (min, max) = crate::io::mesh::buffer::min_max(data.iter().map(|v| &v[..]), 3);

@@ -50,6 +50,15 @@ impl<'a> FileBytes<'a> {
     }
 }
 
+impl<'a> FileBytes<'a> {
+    /// The pieces of `bin`, borrowed.
+    pub fn of(bin: &'a crate::io::mesh::buffer::Bin) -> Self {
+        let mut file = Self::default();
+        bin.pieces().for_each(|p| file.push(p));
+        file
+    }
+}
+
 impl From<Vec<u8>> for FileBytes<'_> {
     fn from(bytes: Vec<u8>) -> Self {
         Self {
@@ -77,7 +86,7 @@ pub fn glb_file(doc: &Document) -> FileBytes<'_> {
     while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    let bin = doc.bin.as_slice();
+    let bin = &doc.bin;
     let pad = (4 - bin.len() % 4) % 4;
     let bin_len = bin.len() + pad;
     let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin_len };
@@ -95,7 +104,7 @@ pub fn glb_file(doc: &Document) -> FileBytes<'_> {
         chunk.extend_from_slice(&(bin_len as u32).to_le_bytes());
         chunk.extend_from_slice(b"BIN\0");
         file.push(chunk);
-        file.push(bin);
+        bin.pieces().for_each(|p| file.push(p));
         file.push(vec![0u8; pad]);
     }
     file
@@ -119,7 +128,7 @@ pub fn document_files<'a>(
             let mut text = serde_json::to_vec_pretty(&json).expect("JSON values always serialize");
             text.push(b'\n');
             vec![
-                (path.with_file_name(&bin_name), doc.bin.as_slice().into()),
+                (path.with_file_name(&bin_name), FileBytes::of(&doc.bin)),
                 (path.to_path_buf(), text.into()),
             ]
         }
@@ -350,10 +359,18 @@ mod tests {
     fn a_glb_written_from_pieces_is_its_chunks_in_order() {
         let dir = std::env::temp_dir().join(format!("facebake-pieces-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        for bin_len in [0usize, 5, 8] {
+        // The last buffer also shares a block (a frames bake's held frames).
+        let shared: std::sync::Arc<[u8]> = (0..5000).map(|i| (i % 253) as u8).collect();
+        for bin_len in [0usize, 5, 8, 5009] {
+            let mut bin =
+                crate::io::mesh::buffer::Bin::from((1..=bin_len.min(9) as u8).collect::<Vec<u8>>());
+            if bin_len > 9 {
+                bin.push_shared(&shared);
+            }
+            assert_eq!(bin.len(), bin_len);
             let doc = Document {
                 json: serde_json::json!({ "asset": { "version": "2.0" }, "n": bin_len }),
-                bin: (1..=bin_len as u8).collect(),
+                bin,
                 quantization: None,
             };
             let path = dir.join(format!("x{bin_len}.glb"));
@@ -377,7 +394,7 @@ mod tests {
                 (&rest[4..8], chunk, rest.len()),
                 (&b"BIN\0"[..], bin_len.next_multiple_of(4), 8 + chunk)
             );
-            assert_eq!(&rest[8..8 + bin_len], &doc.bin[..]);
+            assert_eq!(&rest[8..8 + bin_len], &doc.bin.to_vec()[..]);
             assert!(rest[8 + bin_len..].iter().all(|&b| b == 0), "zero padding");
             // What the lock records is the hash of the file on disk.
             assert_eq!(

@@ -8,6 +8,7 @@
 //! Deltas are zeroed when shorter than the threshold measured in the scene (metres).
 
 use crate::core::geom::{self, M3, Similarity, V3};
+use crate::io::mesh::buffer::{EncodedDelta, encode_delta_vec3};
 use crate::io::mesh::gltf_load::{Part, Role, TargetAsset};
 use crate::io::mesh::normals;
 use crate::io::mesh::transform::Affine;
@@ -232,7 +233,7 @@ impl<'a> Scatter<'a> {
     /// without forming the NORMAL and TANGENT deltas.
     pub fn part_positions(&self, p: usize, t: usize) -> Vec<[f32; 3]> {
         if let Some(w) = self.held(p, t) {
-            return w.positions.unpack();
+            return w.positions.decode();
         }
         self.deltas(p, t, false, to_f32).0
     }
@@ -342,6 +343,11 @@ impl<'a> Scatter<'a> {
         }
     }
 
+    /// Target `t` of part `p` in the file's encoding, when [`Self::with_written`] holds it.
+    pub fn part_encoded(&self, p: usize, t: usize) -> Option<Vec<(&'static str, EncodedDelta)>> {
+        self.held(p, t).map(Written::encoded)
+    }
+
     /// Deltas of part `p` in target `t`, as written (f32).
     pub fn part_target(&self, p: usize, t: usize) -> PrimitiveTarget {
         if let Some(w) = self.held(p, t) {
@@ -404,77 +410,46 @@ impl<'a> Scatter<'a> {
     }
 }
 
-/// One target of one primitive as written ([`PrimitiveTarget`]), its non-zero vertices
-/// held only: what a frames bake keeps of each frame until it is written, instead of the
-/// frame's f64 displacement of every welded vertex.
+/// One target of one primitive as written ([`PrimitiveTarget`]), already in the file's
+/// encoding ([`EncodedDelta`]: its zeros left out where sparse is smaller): what a frames
+/// bake keeps of each frame until it is written, instead of the frame's f64 displacement
+/// of every welded vertex. The file's buffer shares these bytes rather than copying them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Written {
-    positions: Held,
-    normals: Option<Held>,
-    tangents: Option<Held>,
+    positions: EncodedDelta,
+    normals: Option<EncodedDelta>,
+    tangents: Option<EncodedDelta>,
 }
 
 impl Written {
     pub fn of(d: PrimitiveTarget) -> Self {
+        let enc = |v: Vec<[f32; 3]>| encode_delta_vec3(&v);
         Self {
-            positions: Held::of(d.positions),
-            normals: d.normals.map(Held::of),
-            tangents: d.tangents.map(Held::of),
+            positions: enc(d.positions),
+            normals: d.normals.map(enc),
+            tangents: d.tangents.map(enc),
         }
     }
 
+    /// The deltas again, bit for bit but for a `-0.0` left out as zero
+    /// ([`EncodedDelta::decode`]).
     pub fn unpack(&self) -> PrimitiveTarget {
         PrimitiveTarget {
-            positions: self.positions.unpack(),
-            normals: self.normals.as_ref().map(Held::unpack),
-            tangents: self.tangents.as_ref().map(Held::unpack),
-        }
-    }
-}
-
-/// One vec3 per vertex: all of them, or the vertices whose bits are not all zero (a
-/// `-0.0` is kept, so that unpacking gives the same bytes).
-#[derive(Debug, Clone, PartialEq)]
-enum Held {
-    Dense(Vec<[f32; 3]>),
-    Sparse {
-        len: usize,
-        index: Vec<u32>,
-        value: Vec<[f32; 3]>,
-    },
-}
-
-impl Held {
-    fn of(v: Vec<[f32; 3]>) -> Self {
-        let bare = |x: &[f32; 3]| x.iter().all(|c| c.to_bits() == 0);
-        let kept = v.iter().filter(|x| !bare(x)).count();
-        if kept * 16 >= v.len() * 12 {
-            return Held::Dense(v);
-        }
-        let (index, value) = v
-            .iter()
-            .enumerate()
-            .filter(|(_, x)| !bare(x))
-            .map(|(i, &x)| (i as u32, x))
-            .unzip();
-        Held::Sparse {
-            len: v.len(),
-            index,
-            value,
+            positions: self.positions.decode(),
+            normals: self.normals.as_ref().map(EncodedDelta::decode),
+            tangents: self.tangents.as_ref().map(EncodedDelta::decode),
         }
     }
 
-    fn unpack(&self) -> Vec<[f32; 3]> {
-        match self {
-            Held::Dense(v) => v.clone(),
-            Held::Sparse { len, index, value } => {
-                let mut out = vec![[0.0; 3]; *len];
-                for (&i, &x) in index.iter().zip(value) {
-                    out[i as usize] = x;
-                }
-                out
+    /// Each attribute's accessor, in the order a target lists them.
+    pub fn encoded(&self) -> Vec<(&'static str, EncodedDelta)> {
+        let mut out = vec![("POSITION", self.positions.clone())];
+        for (key, e) in [("NORMAL", &self.normals), ("TANGENT", &self.tangents)] {
+            if let Some(e) = e {
+                out.push((key, e.clone()));
             }
         }
+        out
     }
 }
 
@@ -523,7 +498,7 @@ mod tests {
     fn written_targets_unpack_to_the_same_bits() {
         let mut positions = vec![[0.0f32; 3]; 40];
         positions[3] = [1.0, -2.0, 0.5];
-        positions[7] = [-0.0, 0.0, 0.0];
+        positions[7] = [-0.0, 0.5, 0.0];
         let dense: Vec<[f32; 3]> = (0..40).map(|i| [i as f32, 1.0, -0.0]).collect();
         let d = PrimitiveTarget {
             positions: positions.clone(),
@@ -531,13 +506,16 @@ mod tests {
             tangents: None,
         };
         let w = Written::of(d.clone());
-        assert!(matches!(w.positions, Held::Sparse { ref index, .. } if index == &[3, 7]));
-        assert!(matches!(w.normals, Some(Held::Dense(_))));
         let back = w.unpack();
         let bits =
             |v: &[[f32; 3]]| -> Vec<u32> { v.iter().flatten().map(|x| x.to_bits()).collect() };
         assert_eq!(bits(&back.positions), bits(&positions));
         assert_eq!(bits(back.normals.as_ref().unwrap()), bits(&dense));
         assert_eq!(back.tangents, None);
+        // What is held is what a file stores: the same accessors as encoding afresh.
+        let keys: Vec<&str> = w.encoded().iter().map(|e| e.0).collect();
+        assert_eq!(keys, ["POSITION", "NORMAL"]);
+        assert_eq!(w.encoded()[0].1, encode_delta_vec3(&positions));
+        assert_eq!(w.encoded()[1].1, encode_delta_vec3(&dense));
     }
 }

@@ -216,7 +216,7 @@ pub fn head_document(nu: usize, nv: usize) -> export::Document {
         "materials": [{ "name": "skin", "pbrMetallicRoughness": { "baseColorFactor": [0.8, 0.62, 0.53, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.6 } }],
         "buffers": [{ "byteLength": 0 }],
     });
-    let mut bin = Vec::new();
+    let mut bin = crate::io::mesh::buffer::Bin::new();
     let mut w = BufferWriter {
         json: &mut json,
         bin: &mut bin,
@@ -252,11 +252,12 @@ pub fn head_document_with_tangents(nu: usize, nv: usize) -> export::Document {
         let off = doc.json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize]["byteOffset"]
             .as_u64()
             .unwrap_or(0) as usize;
+        let bin = doc.bin.contiguous();
         (0..a["count"].as_u64().unwrap() as usize)
             .map(|i| {
                 [0, 1, 2].map(|c| {
                     let at = off + 12 * i + 4 * c;
-                    f32::from_le_bytes(doc.bin[at..at + 4].try_into().unwrap()) as f64
+                    f32::from_le_bytes(bin[at..at + 4].try_into().unwrap()) as f64
                 })
             })
             .collect()

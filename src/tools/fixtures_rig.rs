@@ -406,7 +406,7 @@ fn rig(transformed: bool, split_eyes: bool) -> export::Document {
         }));
     }
     json["materials"] = json!(materials);
-    let mut bin = Vec::new();
+    let mut bin = crate::io::mesh::buffer::Bin::new();
     let mut w = BufferWriter {
         json: &mut json,
         bin: &mut bin,

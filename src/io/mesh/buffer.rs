@@ -1,7 +1,11 @@
 //! Appending binary data to a glTF document held as JSON: buffer views and accessors,
 //! 4-byte aligned, with min/max where glTF wants them. f64 → f32 happens here only.
 
+use std::sync::Arc;
+
 use serde_json::{Value, json};
+
+pub use super::bin::Bin;
 
 /// glTF `bufferView.target` for vertex attributes.
 pub const ARRAY_BUFFER: u32 = 34962;
@@ -35,17 +39,40 @@ pub fn array_mut<'a>(json: &'a mut Value, key: &str) -> &'a mut Vec<Value> {
 /// Writes into one binary buffer (buffer 0 of the document) and its JSON.
 pub struct BufferWriter<'a> {
     pub json: &'a mut Value,
-    pub bin: &'a mut Vec<u8>,
+    pub bin: &'a mut Bin,
+}
+
+/// Bytes to place in the buffer: copied, or shared with their maker ([`Bin::push_shared`]).
+#[derive(Clone, Copy)]
+enum Block<'b> {
+    Copy(&'b [u8]),
+    Share(&'b Arc<[u8]>),
+}
+
+impl Block<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Block::Copy(b) => b.len(),
+            Block::Share(b) => b.len(),
+        }
+    }
 }
 
 impl BufferWriter<'_> {
     /// Appends `bytes` as a new buffer view of buffer 0; returns its index.
     pub fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        self.place(Block::Copy(bytes), target)
+    }
+
+    fn place(&mut self, bytes: Block, target: Option<u32>) -> usize {
         while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
+        match bytes {
+            Block::Copy(b) => self.bin.extend_from_slice(b),
+            Block::Share(b) => self.bin.push_shared(b),
+        }
         let mut view = json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() });
         if let Some(t) = target {
             view["target"] = json!(t);
@@ -79,42 +106,38 @@ impl BufferWriter<'_> {
     /// non-zero elements over an implicit zero base) when that is smaller than dense, and
     /// without any data when every element is zero. min/max are always written.
     pub fn push_delta_vec3(&mut self, data: &[[f32; 3]]) -> usize {
-        self.push_encoded_delta(encode_delta_vec3(data))
+        self.push_encoded_delta(&encode_delta_vec3(data))
     }
 
     /// Places a delta accessor encoded by [`encode_delta_vec3`] (which can run in
-    /// parallel, ahead of the writer); the same bytes as [`Self::push_delta_vec3`].
-    pub fn push_encoded_delta(&mut self, e: EncodedDelta) -> usize {
+    /// parallel, ahead of the writer), its bytes shared, not copied; the same bytes as
+    /// [`Self::push_delta_vec3`].
+    pub fn push_encoded_delta(&mut self, e: &EncodedDelta) -> usize {
         let mut accessor = json!({
             "componentType": FLOAT, "count": e.count, "type": "VEC3", "min": e.min, "max": e.max,
         });
         match &e.data {
             DeltaData::Zero => self.push_accessor(accessor),
             DeltaData::Dense(bytes) => {
-                accessor["bufferView"] = json!(self.push_view(bytes, Some(ARRAY_BUFFER)));
+                accessor["bufferView"] = json!(self.place(Block::Share(bytes), Some(ARRAY_BUFFER)));
                 self.push_accessor(accessor)
             }
-            DeltaData::Sparse { nonzero, values } => self.push_sparse(accessor, nonzero, values),
+            DeltaData::Sparse { indices, values } => {
+                self.push_sparse(accessor, Block::Share(indices), Block::Share(values))
+            }
         }
     }
 
-    /// `accessor` made sparse: the elements at `nonzero` (ascending) hold `values`
-    /// (packed), the others zero.
-    fn push_sparse(&mut self, mut accessor: Value, nonzero: &[u32], values: &[u8]) -> usize {
-        let short = accessor["count"].as_u64().unwrap_or(0) <= u16::MAX as u64 + 1;
-        let idx_bytes: Vec<u8> = if short {
-            nonzero
-                .iter()
-                .flat_map(|&i| (i as u16).to_le_bytes())
-                .collect()
-        } else {
-            nonzero.iter().flat_map(|&i| i.to_le_bytes()).collect()
-        };
+    /// `accessor` made sparse: the elements at `indices` ([`sparse_indices`] of the
+    /// accessor's count) hold `values` (packed), the others zero.
+    fn push_sparse(&mut self, mut accessor: Value, indices: Block, values: Block) -> usize {
+        let short = is_short(accessor["count"].as_u64().unwrap_or(0) as usize);
+        let n = indices.len() / if short { 2 } else { 4 };
         // Sparse views must not have a target.
-        let iv = self.push_view(&idx_bytes, None);
-        let vv = self.push_view(values, None);
+        let iv = self.place(indices, None);
+        let vv = self.place(values, None);
         accessor["sparse"] = json!({
-            "count": nonzero.len(),
+            "count": n,
             "indices": { "bufferView": iv, "componentType": if short { UNSIGNED_SHORT } else { UNSIGNED_INT } },
             "values": { "bufferView": vv },
         });
@@ -158,8 +181,7 @@ impl BufferWriter<'_> {
             // FLOAT without data, like every all-zero target (see `back_zero_accessors`).
             return self.push_delta_vec3(&vec![[0.0; 3]; codes.len()]);
         }
-        let short = codes.len() <= u16::MAX as usize + 1;
-        let index_size = if short { 2 } else { 4 };
+        let index_size = if is_short(codes.len()) { 2 } else { 4 };
         if nonzero.len() * (index_size + 3 * size) >= codes.len() * stride {
             let mut bytes = Vec::with_capacity(codes.len() * stride);
             for c in codes {
@@ -175,7 +197,8 @@ impl BufferWriter<'_> {
         for &i in &nonzero {
             put(&mut val_bytes, &codes[i as usize]);
         }
-        self.push_sparse(accessor, &nonzero, &val_bytes)
+        let indices = sparse_indices(&nonzero, codes.len());
+        self.push_sparse(accessor, Block::Copy(&indices), Block::Copy(&val_bytes))
     }
 
     /// A VEC2 FLOAT accessor (texture coordinates).
@@ -241,6 +264,9 @@ impl BufferWriter<'_> {
 /// (indices + values of the non-zero elements over an implicit zero base) when that is
 /// smaller than dense, and without any data when every element is zero. min/max are
 /// always written.
+/// Its bytes are shared: a frames bake holds each frame this way until it is written, and
+/// the file's buffer takes the same bytes ([`Bin::push_shared`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct EncodedDelta {
     count: usize,
     min: Vec<f32>,
@@ -248,11 +274,67 @@ pub struct EncodedDelta {
     data: DeltaData,
 }
 
-#[derive(Debug, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 enum DeltaData {
     Zero,
-    Dense(Vec<u8>),
-    Sparse { nonzero: Vec<u32>, values: Vec<u8> },
+    /// Little-endian f32 xyz per element.
+    Dense(Arc<[u8]>),
+    /// [`sparse_indices`] of the non-zero elements, and their values as `Dense`.
+    Sparse {
+        indices: Arc<[u8]>,
+        values: Arc<[u8]>,
+    },
+}
+
+impl EncodedDelta {
+    /// The deltas again, bit for bit, except that a `-0.0` element left out of a sparse
+    /// accessor comes back as `0.0`.
+    pub fn decode(&self) -> Vec<[f32; 3]> {
+        let vec3 = |b: &[u8]| {
+            let c = |k: usize| f32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap());
+            [c(0), c(1), c(2)]
+        };
+        match &self.data {
+            DeltaData::Zero => vec![[0.0; 3]; self.count],
+            DeltaData::Dense(b) => b.chunks_exact(12).map(vec3).collect(),
+            DeltaData::Sparse { indices, values } => {
+                let mut out = vec![[0.0; 3]; self.count];
+                let at: Vec<usize> = if is_short(self.count) {
+                    indices
+                        .chunks_exact(2)
+                        .map(|i| u16::from_le_bytes([i[0], i[1]]) as usize)
+                        .collect()
+                } else {
+                    indices
+                        .chunks_exact(4)
+                        .map(|i| u32::from_le_bytes(i.try_into().unwrap()) as usize)
+                        .collect()
+                };
+                for (i, v) in at.into_iter().zip(values.chunks_exact(12)) {
+                    out[i] = vec3(v);
+                }
+                out
+            }
+        }
+    }
+}
+
+/// Whether a sparse accessor of `count` elements stores its indices as UNSIGNED_SHORT.
+fn is_short(count: usize) -> bool {
+    count <= u16::MAX as usize + 1
+}
+
+/// The bytes of a sparse accessor's indices (`count` elements): UNSIGNED_SHORT when they
+/// fit, else UNSIGNED_INT.
+fn sparse_indices(nonzero: &[u32], count: usize) -> Vec<u8> {
+    if is_short(count) {
+        nonzero
+            .iter()
+            .flat_map(|&i| (i as u16).to_le_bytes())
+            .collect()
+    } else {
+        nonzero.iter().flat_map(|&i| i.to_le_bytes()).collect()
+    }
 }
 
 /// Encodes `data` for [`BufferWriter::push_encoded_delta`].
@@ -268,8 +350,7 @@ pub fn encode_delta_vec3(data: &[[f32; 3]]) -> EncodedDelta {
         min.iter_mut().for_each(|x| *x = x.min(0.0));
         max.iter_mut().for_each(|x| *x = x.max(0.0));
     }
-    let short = data.len() <= u16::MAX as usize + 1;
-    let index_size = if short { 2 } else { 4 };
+    let index_size = if is_short(data.len()) { 2 } else { 4 };
     let bytes = |items: &mut dyn ExactSizeIterator<Item = &[f32; 3]>| {
         let mut out = vec![0u8; items.len() * 12];
         for (o, v) in out.chunks_exact_mut(12).zip(items) {
@@ -282,10 +363,13 @@ pub fn encode_delta_vec3(data: &[[f32; 3]]) -> EncodedDelta {
     let data = if nonzero.is_empty() {
         DeltaData::Zero
     } else if nonzero.len() * (index_size + 12) >= data.len() * 12 {
-        DeltaData::Dense(bytes(&mut data.iter()))
+        DeltaData::Dense(bytes(&mut data.iter()).into())
     } else {
         let values = bytes(&mut nonzero.iter().map(|&i| &data[i as usize]));
-        DeltaData::Sparse { nonzero, values }
+        DeltaData::Sparse {
+            indices: sparse_indices(&nonzero, count).into(),
+            values: values.into(),
+        }
     };
     EncodedDelta {
         count,
@@ -341,7 +425,17 @@ mod tests {
                 .iter()
                 .flat_map(|&i| le(&data[i as usize]))
                 .collect();
-            DeltaData::Sparse { nonzero, values }
+            let indices = nonzero
+                .iter()
+                .flat_map(|&i| {
+                    if index_size == 2 {
+                        (i as u16).to_le_bytes().to_vec()
+                    } else {
+                        i.to_le_bytes().to_vec()
+                    }
+                })
+                .collect();
+            DeltaData::Sparse { indices, values }
         };
         (min, max, d)
     }
@@ -358,13 +452,31 @@ mod tests {
         let negative = vec![[-1.0f32, -2.0, -3.0]; 4];
         // Zeros beside positive deltas: the min is 0, not the smallest stored delta.
         let positive = [[0.0f32; 3], [1.0, 2.0, 3.0], [0.0; 3]];
-        let cases: [&[[f32; 3]]; 6] = [&[], &[[0.0; 3]; 7], &sparse, &dense, &negative, &positive];
+        // Past 65536 elements the sparse indices are UNSIGNED_INT.
+        let mut wide = vec![[0.0f32; 3]; 70_000];
+        wide[5] = [1.0, 2.0, 3.0];
+        wide[69_999] = [-4.0, 0.5, 0.0];
+        let cases: [&[[f32; 3]]; 7] = [
+            &[],
+            &[[0.0; 3]; 7],
+            &sparse,
+            &dense,
+            &negative,
+            &positive,
+            &wide,
+        ];
         for data in cases {
             let e = encode_delta_vec3(data);
             let (min, max, d) = plain(data);
             assert_eq!(e.count, data.len());
             assert_eq!((&e.min, &e.max), (&min, &max), "{data:?}");
             assert_eq!(e.data, d, "{data:?}");
+            let back = e.decode();
+            assert_eq!(back.len(), data.len());
+            for (b, x) in back.iter().zip(data) {
+                let bits = |v: &[f32; 3]| v.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+                assert_eq!(bits(b), bits(x), "{data:?}");
+            }
         }
         assert!(matches!(
             encode_delta_vec3(&sparse).data,
@@ -374,6 +486,9 @@ mod tests {
             encode_delta_vec3(&dense).data,
             DeltaData::Dense(_)
         ));
+        assert!(
+            matches!(encode_delta_vec3(&wide).data, DeltaData::Sparse { ref indices, .. } if indices.len() == 8)
+        );
         // All negative: the max is negative, not the 0 of an absent zero element.
         assert_eq!(encode_delta_vec3(&negative).max, vec![-1.0, -2.0, -3.0]);
         assert_eq!(encode_delta_vec3(&positive).min, vec![0.0, 0.0, 0.0]);

@@ -800,7 +800,7 @@ fn obj_to_gltf(
         "nodes": [{ "name": name, "mesh": 0 }],
         "buffers": [{ "byteLength": 0 }],
     });
-    let mut bin = Vec::new();
+    let mut bin = super::bin::Bin::new();
     let mut w = BufferWriter {
         json: &mut json,
         bin: &mut bin,
@@ -822,7 +822,7 @@ fn obj_to_gltf(
     let ind = w.push_indices(&indices, render.len());
     json["meshes"] = json!([{ "name": name, "primitives": [{ "attributes": attributes, "indices": ind, "mode": 4 }] }]);
     json["buffers"][0]["byteLength"] = json!(bin.len());
-    Ok((json, bin, render.iter().map(|c| c.v).collect()))
+    Ok((json, bin.to_vec(), render.iter().map(|c| c.v).collect()))
 }
 
 /// Parses a glTF/GLB, also when its only unsupported required extension is

@@ -5,6 +5,7 @@
 //! solver must see one vertex per surface point, so loaders weld vertices with equal
 //! positions and keep the map back to every split copy.
 
+pub mod bin;
 pub mod buffer;
 pub mod check;
 pub mod gltf_buffers;

@@ -634,11 +634,19 @@ fn document(
         }
         d
     };
+    let encoded = |p: usize, t: usize| {
+        let e = scatter.part_encoded(p, t);
+        if p == 0 && e.is_some() {
+            progress.advance(1);
+        }
+        e
+    };
     let positions = |p: usize, t: usize| scatter.part_positions(p, t);
     let meshopt = plan.output.compress == export::Compress::Meshopt;
     let bake = export::Bake {
         names: &names,
         deltas: &deltas,
+        encoded: &encoded,
         positions: &positions,
         animations: &tracks,
         head_motion: if tracks.is_empty() { &[] } else { &head_motion },
