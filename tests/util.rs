@@ -3,6 +3,10 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Blender runs so far in this process (each gets its own TMPDIR).
+static BPY_RUNS: AtomicUsize = AtomicUsize::new(0);
 
 pub type V3 = [f64; 3];
 
@@ -14,12 +18,39 @@ pub fn fixtures() -> PathBuf {
     root().join("fixtures")
 }
 
-/// A fresh, empty temporary folder for one test.
+/// A fresh, empty temporary folder for one test. The test binary has no teardown, so the
+/// first call removes the folders earlier runs left (those of processes no longer alive):
+/// at most one run's folders stay behind.
 pub fn temp_dir(name: &str) -> PathBuf {
+    static SWEEP: std::sync::Once = std::sync::Once::new();
+    SWEEP.call_once(remove_dead_runs);
     let d = std::env::temp_dir().join(format!("facebake-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// Removes `facebake-test-<pid>-*` folders whose process is gone (Linux: no `/proc/<pid>`;
+/// elsewhere nothing is removed).
+fn remove_dead_runs() {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix("facebake-test-")) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
 }
 
 /// A bumpy `nx × ny` grid patch in the xy plane (metres), alternating diagonals.
@@ -135,9 +166,15 @@ pub fn clients(test: &str) -> Option<Clients> {
 
 impl Clients {
     fn run(&self, program: &Path, args: &[&str]) -> (i32, String, String) {
+        self.run_in(program, args, &std::env::temp_dir())
+    }
+
+    /// [`Self::run`] with `tmp` as the program's TMPDIR.
+    fn run_in(&self, program: &Path, args: &[&str], tmp: &Path) -> (i32, String, String) {
         let out = std::process::Command::new(program)
             .args(args)
             .env("FACEBAKE_CLIENTS_CACHE", &self.cache)
+            .env("TMPDIR", tmp)
             .output()
             .unwrap_or_else(|e| panic!("cannot run {}: {e}", program.display()));
         (
@@ -179,7 +216,10 @@ impl Clients {
         let py = self.cache.join("bpy-5.0.1/bin/python");
         let mut argv = vec![script.to_str().unwrap(), file.to_str().unwrap()];
         argv.extend_from_slice(extra);
-        let (code, out, err) = self.run(&py, &argv);
+        // Blender leaves a `blender_*` folder in TMPDIR each time: keep it in ours.
+        let tmp = temp_dir(&format!("bpy-{}", BPY_RUNS.fetch_add(1, Ordering::Relaxed)));
+        let (code, out, err) = self.run_in(&py, &argv, &tmp);
+        let _ = std::fs::remove_dir_all(&tmp);
         assert_eq!(code, 0, "blender_inspect failed: {out}\n{err}");
         serde_json::from_str(&out).unwrap_or_else(|e| panic!("blender output: {e}\n{out}"))
     }
