@@ -785,3 +785,74 @@ fn the_viewer_page_loads_offline_and_renders_like_three() {
     );
     assert!(differing <= pixels * 1e-3, "{j}");
 }
+
+#[test]
+fn texcoords_used_leaves_out_the_unsampled_uvs_and_nothing_else() {
+    // The demo head's material has no texture: with `texcoords: used` its TEXCOORD_0 goes,
+    // its bytes with it; every client still sees the same mesh, targets and clips.
+    let Some(c) = clients("texcoords: used in validator/three/Blender") else {
+        return;
+    };
+    let (_, plain) = bake_demo("clients-texcoords-ref");
+    let bake = |name: &str, edits: &[(&str, &str)]| {
+        let dir = temp_dir(name);
+        let recipe = demo_recipe(&dir, edits);
+        let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
+        let rep = facebake::pipeline::bake::bake(&plan).unwrap();
+        PathBuf::from(&rep.characters[0].output)
+    };
+    const USED: (&str, &str) = ("animations: true ", "animations: true\n  texcoords: used ");
+    let used = bake("clients-texcoords", &[USED]);
+    let meshopt = bake(
+        "clients-texcoords-meshopt",
+        &[(
+            "animations: true ",
+            "animations: true\n  texcoords: used\n  compress: meshopt ",
+        )],
+    );
+    let meshopt_all = bake(
+        "clients-texcoords-meshopt-all",
+        &[(
+            "animations: true ",
+            "animations: true\n  compress: meshopt ",
+        )],
+    );
+    let attrs = |f: &PathBuf| {
+        let (j, _) = util::glb_parts(&std::fs::read(f).unwrap());
+        let a = j["meshes"][0]["primitives"][0]["attributes"].clone();
+        a.as_object().unwrap().keys().cloned().collect::<Vec<_>>()
+    };
+    assert!(attrs(&plain).contains(&"TEXCOORD_0".to_string()));
+    for f in [&used, &meshopt] {
+        assert_eq!(attrs(f), ["NORMAL", "POSITION"], "{}", f.display());
+    }
+    let size = |f: &PathBuf| std::fs::metadata(f).unwrap().len();
+    // 4940 vertices × 8 bytes of float UVs.
+    assert!(
+        size(&used) + 4940 * 8 <= size(&plain) + 8,
+        "{} {}",
+        size(&used),
+        size(&plain)
+    );
+    assert!(size(&meshopt) < size(&meshopt_all));
+    for r in c.validate(&[used.clone(), meshopt.clone()]) {
+        assert_eq!(r["numErrors"], 0, "{r}");
+        assert_eq!(r["numWarnings"], 0, "{r}");
+    }
+    // three.js: the same world positions, bit for bit, with the targets blended and in a clip.
+    for args in [
+        vec!["--time", "0", "--weights", "0.5,0.25,0,0.75,0,1", "--world"],
+        vec!["--time", "0.6", "--clip", "surprise", "--world"],
+    ] {
+        let (got, want) = (c.three(&used, &args), c.three(&plain, &args));
+        assert!(
+            got["messages"].as_array().unwrap().is_empty(),
+            "{}",
+            got["messages"]
+        );
+        assert_eq!(world_positions(&got), world_positions(&want), "{args:?}");
+    }
+    let j = c.blender(&used, &[]);
+    assert_demo_shape_keys(mesh_object(&j));
+    assert_eq!(j["actions"].as_array().unwrap().len(), 6, "{j}");
+}

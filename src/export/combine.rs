@@ -17,7 +17,7 @@ use crate::io::mesh::buffer::Bin;
 
 /// Extensions whose indices [`combine`] moves, or that hold none. A document using any
 /// other is refused (its indices could not be trusted after the move).
-const KNOWN_EXTENSIONS: &[&str] = &[
+pub(crate) const KNOWN_EXTENSIONS: &[&str] = &[
     crate::io::mesh::gltf_load::QUANTIZATION_EXTENSION,
     "KHR_lights_punctual",
     "KHR_texture_transform",

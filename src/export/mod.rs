@@ -9,6 +9,7 @@
 pub mod combine;
 pub mod meshopt;
 pub mod quantize;
+pub mod texcoords;
 pub mod viewer;
 pub mod write;
 
@@ -53,6 +54,26 @@ pub enum Compress {
     Meshopt,
 }
 
+/// `output.texcoords`: every texture coordinate set the mesh file has, or only those a
+/// material samples ([`texcoords`]).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Deserialize,
+    serde::Serialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Texcoords {
+    #[default]
+    All,
+    Used,
+}
+
 /// Targets whose deltas are formed in parallel at a time (a few MB each at 200k vertices).
 const DELTA_BATCH: usize = 16;
 
@@ -91,6 +112,8 @@ pub struct Bake<'a> {
     pub node_held: &'a [Vec<(usize, Vec<usize>)>],
     /// Store our POSITION/NORMAL deltas with KHR_mesh_quantization (see [`quantize`]).
     pub quantize: bool,
+    /// Which texture coordinate sets of the mesh file to keep ([`texcoords`]).
+    pub texcoords: Texcoords,
     /// With `quantize`: the grid of the position deltas may be as coarse as this bound on
     /// a delta's error (metres of scene space; a power-of-two step whose half-step corner
     /// error is within it). `None`: the finest grid that holds the largest delta.
@@ -111,6 +134,12 @@ pub fn build(asset: &TargetAsset, bake: &Bake) -> Result<Document, String> {
     let mut bin = Bin::new();
     merge_buffers(&mut json, &asset.buffers, &mut bin);
     embed_images(&mut json, &asset.base_dir, &mut bin)?;
+    if bake.texcoords != Texcoords::All {
+        let mut flat = bin.to_vec();
+        texcoords::drop_unused(&mut json, &mut flat, bake.texcoords)
+            .map_err(|e| format!("output.texcoords: {e}"))?;
+        bin = Bin::from(flat);
+    }
     let new_k = bake.names.len();
     let input_accessors = json["accessors"].as_array().map_or(0, Vec::len);
 

@@ -653,6 +653,7 @@ fn document(
         node_motion: &node_motion,
         node_held: &node_held,
         quantize: plan.output.quantize || meshopt,
+        texcoords: plan.output.texcoords,
         grid_tolerance: meshopt.then_some(plan.output.compress_tolerance),
     };
     let mut document = export::build(&asset, &bake).map_err(|message| Error::Mesh {

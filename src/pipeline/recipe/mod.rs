@@ -658,6 +658,11 @@ pub struct OutputSpec {
     /// Default false.
     #[serde(default)]
     pub viewer: bool,
+    /// `all`: every texture coordinate set of the mesh file is written; `used`: only the
+    /// sets a primitive's material samples (a primitive without a textured material keeps
+    /// none), their accessors and bytes left out. Default `all`.
+    #[serde(default)]
+    pub texcoords: crate::export::Texcoords,
     /// Write every character into one file, `<combined>.glb` (or `.gltf`), instead of one
     /// file per character: one scene with a root node per character (its nodes and meshes
     /// prefixed `<character>_`), one animation per clip name. Default: absent, one file
@@ -710,6 +715,7 @@ impl Default for OutputSpec {
             compress: Compress::None,
             compress_tolerance_mm: default_compress_tolerance_mm(),
             viewer: false,
+            texcoords: crate::export::Texcoords::All,
             combined: None,
         }
     }

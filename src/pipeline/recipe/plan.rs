@@ -205,6 +205,8 @@ pub struct OutputPlan {
     pub compress_tolerance: f64,
     /// Write `<character>.html` beside the output (`output.viewer`).
     pub viewer: bool,
+    /// Which texture coordinate sets to keep (`output.texcoords`).
+    pub texcoords: crate::export::Texcoords,
     /// File stem of the one file holding every character (`output.combined`); `None`:
     /// one file per character.
     pub combined: Option<String>,
@@ -283,6 +285,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             compress: out.compress,
             compress_tolerance: out.compress_tolerance_mm * 1e-3,
             viewer: out.viewer,
+            texcoords: out.texcoords,
             combined: out.combined.clone(),
         },
         takes,
