@@ -84,7 +84,7 @@ fn shift_value(x: &mut Value, by: usize) {
 }
 
 /// Every element of the array at `v[key]`, mutably (none when absent).
-fn items<'a>(v: &'a mut Value, key: &str) -> impl Iterator<Item = &'a mut Value> {
+pub(super) fn items<'a>(v: &'a mut Value, key: &str) -> impl Iterator<Item = &'a mut Value> {
     v.get_mut(key)
         .and_then(Value::as_array_mut)
         .into_iter()

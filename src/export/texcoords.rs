@@ -6,6 +6,7 @@
 use serde_json::{Value, json};
 
 use super::Texcoords;
+use super::combine::items;
 
 /// Extensions that hold no accessor or buffer view index (or that this pass moves), so a
 /// document using only these can have its accessors and views renumbered. Others refuse.
@@ -98,14 +99,6 @@ fn view_uses(json: &Value) -> Vec<usize> {
             count(&i["bufferView"]);
         }
     })
-}
-
-/// Every element of the array at `v[key]`, mutably (none when absent; nothing inserted).
-fn items<'a>(v: &'a mut Value, key: &str) -> impl Iterator<Item = &'a mut Value> {
-    v.get_mut(key)
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
 }
 
 /// Which entries to keep: those used now, and those no one used before (this pass

@@ -81,10 +81,7 @@ impl Bin {
         for p in &other.pieces {
             match p {
                 Piece::Own(v) => self.extend_from_slice(v),
-                Piece::Shared(s) => {
-                    self.len += s.len();
-                    self.pieces.push(Piece::Shared(Arc::clone(s)));
-                }
+                Piece::Shared(s) => self.push_shared(s),
             }
         }
     }
@@ -111,32 +108,6 @@ impl Bin {
         let mut out = Vec::with_capacity(self.len);
         self.pieces().for_each(|p| out.extend_from_slice(p));
         out
-    }
-
-    /// Bytes `range` of the buffer, or `None` past its end.
-    pub fn get(&self, range: Range<usize>) -> Option<Cow<'_, [u8]>> {
-        if range.start > range.end || range.end > self.len {
-            return None;
-        }
-        let mut at = 0;
-        let mut out: Option<Vec<u8>> = None;
-        for p in self.pieces() {
-            let (start, end) = (at, at + p.len());
-            at = end;
-            if end <= range.start {
-                continue;
-            }
-            if start >= range.end {
-                break;
-            }
-            let (a, b) = (range.start.max(start) - start, range.end.min(end) - start);
-            if start <= range.start && range.end <= end {
-                return Some(Cow::Borrowed(&p[a..b]));
-            }
-            out.get_or_insert_with(|| Vec::with_capacity(range.len()))
-                .extend_from_slice(&p[a..b]);
-        }
-        Some(Cow::Owned(out.unwrap_or_default()))
     }
 
     /// Bytes `range` to write into: `None` unless they lie within one piece written here
@@ -201,11 +172,6 @@ mod tests {
         assert_eq!(bin.contiguous().as_ref(), &flat[..]);
         // The two large blocks are shared, not copied: four pieces.
         assert_eq!(bin.pieces().count(), 4);
-        let n = flat.len();
-        for r in [0..0, 0..3, 2..10, 3..3 + SHARE_FROM, 100..n, 0..n, n..n] {
-            assert_eq!(bin.get(r.clone()).unwrap().as_ref(), &flat[r]);
-        }
-        assert!(bin.get(0..n + 1).is_none());
         let mut both = Bin::from(vec![7u8]);
         both.append(&bin);
         assert_eq!(both.to_vec()[1..], flat[..]);
@@ -215,7 +181,7 @@ mod tests {
     fn only_bytes_written_here_can_change() {
         let (mut bin, _) = sample();
         bin.get_mut(1..3).unwrap().copy_from_slice(&[8, 8]);
-        assert_eq!(bin.get(0..3).unwrap().as_ref(), &[1, 8, 8]);
+        assert_eq!(bin.to_vec()[..3], [1, 8, 8]);
         assert!(bin.get_mut(3..5).is_none(), "a shared block");
         assert!(bin.get_mut(2..4).is_none(), "across two pieces");
     }
