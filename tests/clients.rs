@@ -714,6 +714,48 @@ fn meshopt_bake_validates_and_plays_in_three_within_its_bound() {
 }
 
 #[test]
+fn optimized_vertex_order_validates_and_plays_in_three_as_the_input_order() {
+    // The same quantized data renumbered: three.js plays exactly the same vertices.
+    let Some(c) = clients("vertex_order: optimized in validator/three") else {
+        return;
+    };
+    let bake_with = |order: &str| {
+        let dir = temp_dir(&format!("clients-order-{order}"));
+        let r = util::basis_recipe(&dir, 0.1);
+        let text = std::fs::read_to_string(&r).unwrap().replace(
+            "animations: true ",
+            &format!("animations: true\n  compress: meshopt\n  vertex_order: {order} "),
+        );
+        std::fs::write(&r, text).unwrap();
+        let plan = facebake::pipeline::recipe::plan::load(&r, Some(&dir)).unwrap();
+        let rep = facebake::pipeline::bake::bake(&plan).unwrap();
+        PathBuf::from(&rep.characters[0].output)
+    };
+    let (input, optimized) = (bake_with("input"), bake_with("optimized"));
+    for r in c.validate(std::slice::from_ref(&optimized)) {
+        assert_eq!(r["numErrors"], 0, "{r}");
+        assert_eq!(r["numWarnings"], 0, "{r}");
+    }
+    for (clip, t) in [("surprise", "0.6"), ("anger", "1.0")] {
+        let args = ["--time", t, "--clip", clip, "--world"];
+        let sorted = |file: &std::path::Path| {
+            let got = c.three(file, &args);
+            assert!(
+                got["messages"].as_array().unwrap().is_empty(),
+                "{}",
+                got["messages"]
+            );
+            let mut p = world_positions(&got);
+            p.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            (p, world_positions(&got))
+        };
+        let ((a, a_order), (b, b_order)) = (sorted(&input), sorted(&optimized));
+        assert_ne!(a_order, b_order, "{clip} {t}: the vertices are renumbered");
+        assert_eq!(a, b, "{clip} {t}: three.js shows other vertices");
+    }
+}
+
+#[test]
 fn the_viewer_page_loads_offline_and_renders_like_three() {
     // Headless Chromium (the system's, driven by playwright-core): the page opens from
     // file:// with no console error and no request, lists the targets and clips, a slider

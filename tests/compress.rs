@@ -180,6 +180,78 @@ fn a_meshopt_basis_bake_decodes_within_its_stated_bounds() {
     assert!(z.weight_bound_mm <= 0.03 + 1e-12, "{}", z.weight_bound_mm);
 }
 
+/// Each vertex of mesh 0 as its rest position and every target's POSITION and NORMAL
+/// delta (decoded values), and the triangles as the rows of their corners (the lowest
+/// row first, winding kept); both sorted.
+fn vertex_rows_and_triangles(glb: &[u8]) -> (Vec<Vec<f64>>, Vec<[Vec<f64>; 3]>) {
+    let d = util::decode_morphs(glb);
+    let rows: Vec<Vec<f64>> = (0..d.base.len())
+        .map(|v| {
+            let mut r = d.base[v].to_vec();
+            for t in d.targets.iter().chain(&d.normals) {
+                r.extend_from_slice(&t[v]);
+            }
+            r
+        })
+        .collect();
+    let idx = &d.indices;
+    assert!(!idx.is_empty());
+    let cmp = |a: &Vec<f64>, b: &Vec<f64>| a.partial_cmp(b).unwrap();
+    let mut tris: Vec<[Vec<f64>; 3]> = idx
+        .chunks_exact(3)
+        .map(|t| {
+            let c = [0, 1, 2].map(|k| rows[t[k] as usize].clone());
+            let r = (0..3).min_by(|&a, &b| cmp(&c[a], &c[b])).unwrap();
+            [0, 1, 2].map(|k| c[(r + k) % 3].clone())
+        })
+        .collect();
+    tris.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let mut rows = rows;
+    rows.sort_by(cmp);
+    (rows, tris)
+}
+
+#[test]
+fn optimized_vertex_order_keeps_every_vertex_and_triangle_and_makes_the_file_smaller() {
+    // The basis bake: 110 targets, whose streams gain from meshoptimizer's order.
+    let bake_with = |sub: &str, order: &str| {
+        let dir = temp_dir(&format!("meshopt-order-{sub}"));
+        let r = basis_recipe(&dir, 0.1);
+        let text = std::fs::read_to_string(&r).unwrap().replace(
+            "animations: true ",
+            &format!("animations: true\n  compress: meshopt\n  vertex_order: {order} "),
+        );
+        std::fs::write(&r, text).unwrap();
+        bake_at(&dir, r).characters[0].clone()
+    };
+    let input = bake_with("input", "input");
+    let optimized = bake_with("optimized", "optimized");
+    let z = |c: &facebake::CharacterReport| c.compression.clone().unwrap();
+    assert_eq!(z(&input).reordered_primitives, 0);
+    assert_eq!(z(&optimized).reordered_primitives, 1);
+    let a = std::fs::read(&input.output).unwrap();
+    let b = std::fs::read(&optimized.output).unwrap();
+    assert!(b.len() < a.len(), "{} bytes against {}", b.len(), a.len());
+    let (ua, ub) = (util::unpack_meshopt(&a), util::unpack_meshopt(&b));
+    assert_ne!(
+        util::decode_morphs(&ua).base,
+        util::decode_morphs(&ub).base,
+        "the vertices are renumbered"
+    );
+    // The same vertices (positions and every delta, decoded) and the same triangles.
+    let (ra, ta) = vertex_rows_and_triangles(&ua);
+    let (rb, tb) = vertex_rows_and_triangles(&ub);
+    assert_eq!(ra, rb);
+    assert_eq!(ta.len(), tb.len());
+    assert!(ta == tb, "the triangles differ");
+    // The errors are those of the input order's file.
+    assert_eq!(z(&input).rest_max_error_mm, z(&optimized).rest_max_error_mm);
+    assert_eq!(
+        input.quantization.unwrap().max_error_mm,
+        optimized.quantization.unwrap().max_error_mm
+    );
+}
+
 #[test]
 fn the_default_bake_is_not_compressed() {
     let dir = temp_dir("meshopt-default");
@@ -254,7 +326,14 @@ fn the_viewer_page_embeds_the_file_and_fetches_nothing() {
 #[test]
 fn bad_compress_and_viewer_settings_name_their_key() {
     let dir = temp_dir("meshopt-bad");
-    let cases: [(&[(&str, &str)], &str); 4] = [
+    let cases: [(&[(&str, &str)], &str); 5] = [
+        (
+            &[(
+                "animations: true ",
+                "animations: true\n  vertex_order: optimized ",
+            )],
+            "output.vertex_order",
+        ),
         (
             &[("animations: true ", "animations: true\n  compress: zstd ")],
             "compress",

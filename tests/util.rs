@@ -298,6 +298,8 @@ pub struct Decoded {
     pub base: Vec<[f64; 3]>,
     pub targets: Vec<Vec<[f64; 3]>>,
     pub normals: Vec<Vec<[f64; 3]>>,
+    /// The primitive's indices (none when it has none).
+    pub indices: Vec<u32>,
     /// Component types of the target POSITION accessors.
     pub position_types: Vec<gltf::accessor::DataType>,
     /// The uniform scale of the node holding the mesh (1 when unquantized).
@@ -369,10 +371,16 @@ pub fn decode_morphs(bytes: &[u8]) -> Decoded {
             normals.push(read(n));
         }
     }
+    let indices = prim
+        .reader(|_| Some(blob.as_slice()))
+        .read_indices()
+        .map(|i| i.into_u32().collect())
+        .unwrap_or_default();
     Decoded {
         base,
         targets,
         normals,
+        indices,
         position_types,
         scale,
         offset,

@@ -69,6 +69,8 @@ pub struct Stats {
     /// What the weights' errors move a vertex at most: Σ over targets of the target's
     /// worst weight error times its largest delta, metres of scene.
     pub weight_bound_m: f64,
+    /// Triangle primitives renumbered (`output.vertex_order: optimized`).
+    pub reordered_primitives: usize,
 }
 
 /// How one accessor is used, which decides how it is stored.
@@ -363,7 +365,11 @@ fn scene_norm(worlds: &[Affine], e: [f64; 3]) -> f64 {
 
 /// Compresses `doc` (a quantized document): see the module comment. `tolerance` (metres
 /// of scene) bounds what the animated weights' rounding may move a vertex.
-pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), String> {
+pub fn compress(
+    doc: &Document,
+    tolerance: f64,
+    order: super::VertexOrder,
+) -> Result<(Document, Stats), String> {
     let mut json = doc.json.clone();
     let bin = doc.bin.contiguous();
     let bin = &bin[..];
@@ -690,6 +696,10 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
         stored.push(s);
     }
 
+    if order == super::VertexOrder::Optimized {
+        stats.reordered_primitives = reorder_primitives(&json, &mut stored)?;
+    }
+
     // Accessors stored alike share one buffer view (fewer views, and the codec runs over
     // the streams one after another): attributes by stride, filter and target; indices
     // one view each.
@@ -857,6 +867,101 @@ pub fn compress(doc: &Document, tolerance: f64) -> Result<(Document, Stats), Str
 
 fn a_component(a: &Value) -> u64 {
     a["componentType"].as_u64().unwrap_or(FLOAT as u64)
+}
+
+/// `output.vertex_order: optimized`: each triangle primitive whose accessors no other
+/// primitive shares is renumbered ([`super::reorder`]) where that makes its streams, each
+/// encoded alone, smaller. How many were.
+fn reorder_primitives(json: &Value, stored: &mut [Stored]) -> Result<usize, String> {
+    let primitives: Vec<&Value> = json["meshes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|m| m["primitives"].as_array().into_iter().flatten())
+        .collect();
+    let vertex_data = |p: &Value| -> Vec<usize> {
+        let targets = p["targets"].as_array().into_iter().flatten();
+        let maps = std::iter::once(&p["attributes"]).chain(targets);
+        maps.flat_map(|m| m.as_object().into_iter().flatten().map(|(_, a)| u(a)))
+            .collect()
+    };
+    let mut uses = vec![0usize; stored.len()];
+    for p in &primitives {
+        for a in vertex_data(p)
+            .into_iter()
+            .chain(p["indices"].as_u64().map(|i| i as usize))
+        {
+            if let Some(n) = uses.get_mut(a) {
+                *n += 1;
+            }
+        }
+    }
+    let mut reordered = 0;
+    for p in &primitives {
+        let Some(ix) = p["indices"].as_u64().map(|i| i as usize) else {
+            continue;
+        };
+        let attrs = vertex_data(p);
+        let Some(&first) = attrs.first() else {
+            continue;
+        };
+        let n = stored.get(first).map_or(0, |s| s.count);
+        let own = |a: usize| uses.get(a) == Some(&1);
+        if p["mode"].as_u64().unwrap_or(4) != 4
+            || stored.get(ix).is_none_or(|s| s.mode != "TRIANGLES")
+            || !own(ix)
+            || !attrs.iter().all(|&a| {
+                own(a)
+                    && stored[a].mode == "ATTRIBUTES"
+                    && stored[a].count == n
+                    && stored[a].bytes.len() == n * stored[a].stride
+            })
+        {
+            continue;
+        }
+        let indices = index_values(&stored[ix]);
+        if indices.iter().any(|&i| i as usize >= n) {
+            continue;
+        }
+        let (renumbered, remap) = super::reorder::plan(&indices, n);
+        let index_bytes: Vec<u8> = if stored[ix].stride == 2 {
+            renumbered
+                .iter()
+                .flat_map(|&i| (i as u16).to_le_bytes())
+                .collect()
+        } else {
+            renumbered.iter().flat_map(|&i| i.to_le_bytes()).collect()
+        };
+        let moved: Vec<Vec<u8>> = attrs
+            .iter()
+            .map(|&a| super::reorder::permute(&stored[a].bytes, stored[a].stride, &remap))
+            .collect();
+        let size = |s: &Stored, bytes: Option<&[u8]>| -> Result<usize, String> {
+            let Some(b) = bytes else {
+                return Ok(encode(s)?.len());
+            };
+            let trial = Stored {
+                bytes: b.to_vec(),
+                min_max: None,
+                ..*s
+            };
+            Ok(encode(&trial)?.len())
+        };
+        let mut before = size(&stored[ix], None)?;
+        let mut after = size(&stored[ix], Some(&index_bytes))?;
+        for (&a, b) in attrs.iter().zip(&moved) {
+            before += size(&stored[a], None)?;
+            after += size(&stored[a], Some(b))?;
+        }
+        if after < before {
+            stored[ix].bytes = index_bytes;
+            for (&a, b) in attrs.iter().zip(moved) {
+                stored[a].bytes = b;
+            }
+            reordered += 1;
+        }
+    }
+    Ok(reordered)
 }
 
 /// Keys of the sampler whose output is accessor `out`: weights per key is its count over

@@ -9,6 +9,7 @@
 pub mod combine;
 pub mod meshopt;
 pub mod quantize;
+pub mod reorder;
 pub mod texcoords;
 pub mod viewer;
 pub mod write;
@@ -72,6 +73,26 @@ pub enum Texcoords {
     #[default]
     All,
     Used,
+}
+
+/// `output.vertex_order`: the input mesh's vertex and triangle order, or meshoptimizer's
+/// ([`reorder`], with `compress: meshopt` only).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Deserialize,
+    serde::Serialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum VertexOrder {
+    #[default]
+    Input,
+    Optimized,
 }
 
 /// Targets whose deltas are formed in parallel at a time (a few MB each at 200k vertices).

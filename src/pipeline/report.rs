@@ -192,10 +192,14 @@ pub struct CompressionReport {
     pub clamped_normal_components: usize,
     /// Largest error of a TEXCOORD component (normalized 16-bit).
     pub max_texcoord_error: f64,
-    /// Largest error of an animated weight (normalized 16-bit where all are within ±1),
-    /// and the most it moves a vertex (times the sum of the targets' largest deltas), mm.
+    /// Largest error of an animated weight (each target on its own power-of-two step),
+    /// and the most it moves a vertex (Σ over targets of the error times the target's
+    /// largest delta), mm.
     pub max_weight_error: f64,
     pub weight_bound_mm: f64,
+    /// Triangle primitives written in meshoptimizer's vertex and triangle order
+    /// (`output.vertex_order: optimized`); the others keep the input's.
+    pub reordered_primitives: usize,
     /// Who can load the file: the extension is required (no uncompressed fallback).
     pub note: String,
 }

@@ -662,12 +662,16 @@ fn document(
         message,
     })?;
     if meshopt {
-        let (compressed, z) = export::meshopt::compress(&document, plan.output.compress_tolerance)
-            .map_err(|message| Error::RecipeKey {
-                path: plan.recipe_path.clone(),
-                key: "output.compress".into(),
-                message: format!("{}: {message}", ch.name),
-            })?;
+        let (compressed, z) = export::meshopt::compress(
+            &document,
+            plan.output.compress_tolerance,
+            plan.output.vertex_order,
+        )
+        .map_err(|message| Error::RecipeKey {
+            path: plan.recipe_path.clone(),
+            key: "output.compress".into(),
+            message: format!("{}: {message}", ch.name),
+        })?;
         document = compressed;
         report.compression = Some(CompressionReport {
             method: "meshopt".into(),
@@ -685,6 +689,7 @@ fn document(
             max_texcoord_error: z.max_texcoord_error,
             max_weight_error: z.max_weight_error,
             weight_bound_mm: z.weight_bound_m * 1e3,
+            reordered_primitives: z.reordered_primitives,
             note: export::meshopt::LOADERS.into(),
         });
         if z.clamped_normal_components > 0 {

@@ -663,6 +663,12 @@ pub struct OutputSpec {
     /// none), their accessors and bytes left out. Default `all`.
     #[serde(default)]
     pub texcoords: crate::export::Texcoords,
+    /// With `compress: meshopt`: `input` keeps the mesh file's vertex and triangle order
+    /// (a vertex keeps its index); `optimized` reorders each triangle primitive for the
+    /// GPU's vertex cache and numbers its vertices in first use (meshoptimizer), where that
+    /// makes the compressed file smaller. Default `input`.
+    #[serde(default)]
+    pub vertex_order: crate::export::VertexOrder,
     /// Write every character into one file, `<combined>.glb` (or `.gltf`), instead of one
     /// file per character: one scene with a root node per character (its nodes and meshes
     /// prefixed `<character>_`), one animation per clip name. Default: absent, one file
@@ -716,6 +722,7 @@ impl Default for OutputSpec {
             compress_tolerance_mm: default_compress_tolerance_mm(),
             viewer: false,
             texcoords: crate::export::Texcoords::All,
+            vertex_order: crate::export::VertexOrder::Input,
             combined: None,
         }
     }

@@ -207,6 +207,8 @@ pub struct OutputPlan {
     pub viewer: bool,
     /// Which texture coordinate sets to keep (`output.texcoords`).
     pub texcoords: crate::export::Texcoords,
+    /// Vertex and triangle order of compressed files (`output.vertex_order`).
+    pub vertex_order: crate::export::VertexOrder,
     /// File stem of the one file holding every character (`output.combined`); `None`:
     /// one file per character.
     pub combined: Option<String>,
@@ -286,6 +288,7 @@ pub fn resolve(recipe: Recipe, recipe_path: &Path, out_override: Option<&Path>) 
             compress_tolerance: out.compress_tolerance_mm * 1e-3,
             viewer: out.viewer,
             texcoords: out.texcoords,
+            vertex_order: out.vertex_order,
             combined: out.combined.clone(),
         },
         takes,
@@ -942,6 +945,14 @@ impl Resolver<'_> {
             return Err(self.key_err(
                 "output.compress".into(),
                 "`meshopt` cannot be used with output.combined (the combined file is merged from uncompressed documents); drop one of the two".into(),
+            ));
+        }
+        if out.vertex_order != crate::export::VertexOrder::Input
+            && out.compress != crate::export::Compress::Meshopt
+        {
+            return Err(self.key_err(
+                "output.vertex_order".into(),
+                "`optimized` reorders the vertices of compressed files; it needs output.compress: meshopt".into(),
             ));
         }
         if out.viewer && out.combined.is_some() {
