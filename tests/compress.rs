@@ -324,6 +324,33 @@ fn the_viewer_page_embeds_the_file_and_fetches_nothing() {
 }
 
 #[test]
+fn a_frames_bake_writes_its_viewer_page_and_says_its_size() {
+    // Every frame of the demo as a target: a 16 MB page, under the size that is warned
+    // about (64 MiB); the page holds the file.
+    let dir = temp_dir("viewer-frames");
+    let recipe = demo_recipe(
+        &dir,
+        &[
+            ("targets: keyshapes", "targets: frames"),
+            ("animations: true ", "animations: true\n  viewer: true "),
+        ],
+    );
+    let c = bake_at(&dir, recipe).characters[0].clone();
+    let page = std::fs::metadata(c.viewer.as_ref().unwrap()).unwrap().len() as usize;
+    assert!(
+        page > c.output_bytes * 4 / 3,
+        "{page} bytes for {}",
+        c.output_bytes
+    );
+    assert!(page < 64 << 20);
+    assert!(
+        c.warnings.iter().all(|w| !w.starts_with("output.viewer")),
+        "{:?}",
+        c.warnings
+    );
+}
+
+#[test]
 fn bad_compress_and_viewer_settings_name_their_key() {
     let dir = temp_dir("meshopt-bad");
     let cases: [(&[(&str, &str)], &str); 5] = [

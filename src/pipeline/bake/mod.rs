@@ -309,6 +309,7 @@ fn write_character(
         // The page embeds the document as a .glb, whatever the format on disk
         // (a .gltf's external .bin is inside it too).
         let html = viewer_page(&b);
+        b.report.warnings.extend(viewer_warning(html.len()));
         b.report.viewer = Some(display(&page));
         files.push((page, html.into_bytes().into()));
     }
@@ -376,6 +377,18 @@ fn bake_combined(
         report.characters.push(b.report);
     }
     Ok(())
+}
+
+/// A viewer page past this many bytes is warned about: the browser holds the base64
+/// text, the decoded file and three.js's copies of it at once.
+const VIEWER_WARN_BYTES: usize = 64 << 20;
+
+/// The warning for a page of `bytes`, if it is past [`VIEWER_WARN_BYTES`].
+fn viewer_warning(bytes: usize) -> Option<String> {
+    (bytes > VIEWER_WARN_BYTES).then(|| format!(
+        "output.viewer: the page is {:.0} MB (the file inside it in base64); a browser may take long to open it, or fail: view a keyshapes, basis or compress: meshopt bake instead",
+        bytes as f64 / 1e6
+    ))
 }
 
 /// The viewer page of a baked character: its document as a .glb, and the key numbers.
@@ -648,4 +661,16 @@ fn bake_character(
     progress.start(&ch.name, Stage::Factor, 1);
     let solver = solver?;
     finish(plan, ch, target, solver, &mut clips, &takes, progress, keep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_page_past_64_mib_is_warned_about() {
+        assert_eq!(viewer_warning(VIEWER_WARN_BYTES), None);
+        let w = viewer_warning(300_000_000).unwrap();
+        assert!(w.starts_with("output.viewer: the page is 300 MB"), "{w}");
+    }
 }
