@@ -127,6 +127,7 @@ fn compare(name: &str, edits: &[(&str, &str)], basis: bool) -> facebake::Charact
     assert!(q.bound_mm <= 0.03 + 1e-12, "the default tolerance holds");
     // The weights, key by key, within the reported weight error.
     let wf = util::read_morphs(&pbytes).animations;
+    let mut motion = 0.0f64;
     let (cjson, cbin) = util::glb_parts(&util::unpack_meshopt(&cbytes));
     for (a, (_, times, weights)) in cjson["animations"].as_array().unwrap().iter().zip(&wf) {
         let s = &a["samplers"][0];
@@ -157,7 +158,31 @@ fn compare(name: &str, edits: &[(&str, &str)], basis: bool) -> facebake::Charact
             z.max_weight_error,
             times.len()
         );
+        // What the weights' errors move a vertex, key by key, on the file's deltas: within
+        // the reported motion.
+        let k = c.targets.len();
+        for (key, w) in got.chunks(k).zip(weights.chunks(k)) {
+            for v in 0..c.base.len() {
+                let mut q = [0.0f64; 3];
+                for t in 0..k {
+                    for (j, qj) in q.iter_mut().enumerate() {
+                        *qj += (key[t] - w[t] as f64) * c.targets[t][v][j];
+                    }
+                }
+                let m = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                motion = motion.max(m);
+            }
+        }
     }
+    assert!(
+        motion <= z.weight_bound_mm * 1e-3 + 1e-9,
+        "{name}: the weights move a vertex {motion} m, reported {} mm",
+        z.weight_bound_mm
+    );
+    assert!(
+        motion > 0.0 && z.weight_bound_mm <= 0.03 + 1e-12,
+        "{name}: {motion}"
+    );
     assert!(
         packed.warnings.iter().all(|w| !w.contains("clamped")) || z.clamped_normal_components > 0
     );

@@ -15,7 +15,9 @@
 //!   is clamped: counted, measured and reported);
 //! - indices: UNSIGNED_SHORT where they fit, mode TRIANGLES (INDICES for other modes);
 //! - animation times and transforms: FLOAT; `weights` outputs: FLOAT with the
-//!   EXPONENTIAL filter, each target on the coarsest step the bound allows;
+//!   EXPONENTIAL filter, each target on a power-of-two step, as coarse as keeps the
+//!   motion the rounding causes (measured, or bounded for very large meshes) within the
+//!   tolerance;
 //! - everything else keeps its format; images are copied uncompressed.
 //!
 //! Every view is encoded (vertex codec version 0, the one the extension defines), decoded
@@ -66,8 +68,9 @@ pub struct Stats {
     pub max_texcoord_error: f64,
     /// Largest error of an animated weight.
     pub max_weight_error: f64,
-    /// What the weights' errors move a vertex at most: Σ over targets of the target's
-    /// worst weight error times its largest delta, metres of scene.
+    /// The most the weights' errors move a vertex at any time, metres of scene: measured
+    /// ([`Driven`]), or Σ over targets of the target's worst weight error times its
+    /// largest delta where the mesh is too large to measure.
     pub weight_bound_m: f64,
     /// Triangle primitives renumbered (`output.vertex_order: optimized`).
     pub reordered_primitives: usize,
@@ -407,6 +410,8 @@ pub fn compress(
 
     let accessors = json["accessors"].as_array().cloned().unwrap_or_default();
     let target_max = target_maxima(&json, bin, &mesh_worlds)?;
+    // Per mesh, once its weights are met: the deltas their rounding is measured on.
+    let mut driven: Vec<Option<Option<Driven>>> = (0..mesh_count).map(|_| None).collect();
     let mut stored = Vec::with_capacity(accessors.len());
     // Each accessor's storage (its bytes moved into its group) and its length in bytes.
     let mut stored_meta: Vec<(Stored, usize)> = Vec::with_capacity(accessors.len());
@@ -660,24 +665,37 @@ pub fn compress(
                     .cloned()
                     .unwrap_or_default();
                 let d_at = |t: usize| d.get(t).copied().unwrap_or(0.0);
+                let mesh = weights_mesh(&json, i);
+                if let Some(m) = mesh
+                    && driven[m].is_none()
+                {
+                    driven[m] = Some(Driven::of(&json, bin, m, &mesh_worlds[m], &d)?);
+                }
+                let measure = mesh
+                    .and_then(|m| driven[m].as_ref())
+                    .and_then(Option::as_ref);
                 // A key wider than the codec's 256-byte element is coded value by value,
                 // each against its neighbour target: one exponent for all keeps the
                 // exponent bytes equal, one per target the mantissas small. The smaller
                 // stream is kept.
                 let store = |shared: bool| {
-                    let (bytes, worst) = exp_weights(&v, k, &d_at, tolerance, shared);
+                    let (bytes, worst, motion) =
+                        measured_weights(&v, k, &d_at, tolerance, shared, measure);
                     let st =
                         weights_stored(bytes, FLOAT as u64, 4, count, keys, Some("EXPONENTIAL"));
-                    (st, worst)
+                    (st, worst, motion)
                 };
-                let (mut st, mut worst) = store(false);
+                let (mut st, mut worst, mut motion) = store(false);
                 if 4 * k > 256 {
-                    let (other, w) = store(true);
+                    let (other, w, m) = store(true);
                     if encode(&other)?.len() <= encode(&st)?.len() {
-                        (st, worst) = (other, w);
+                        (st, worst, motion) = (other, w, m);
                     }
                 }
-                note_weights(&mut stats, &worst, &d_at);
+                for &e in &worst {
+                    stats.max_weight_error = stats.max_weight_error.max(e);
+                }
+                stats.weight_bound_m = stats.weight_bound_m.max(motion);
                 st
             }
             Role::Weights => {
@@ -1020,13 +1038,185 @@ fn gcd(a: usize, b: usize) -> usize {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
-/// Records the weights' worst error per target and what it moves a vertex.
-fn note_weights(stats: &mut Stats, worst: &[f64], d_at: &dyn Fn(usize) -> f64) {
-    for &e in worst {
-        stats.max_weight_error = stats.max_weight_error.max(e);
+/// Delta values held per mesh to measure its weights (64 MiB); a mesh with more (a
+/// frames bake's thousand targets) keeps the steps of the sum bound.
+const DRIVEN_LIMIT: usize = 1 << 23;
+
+/// What a mesh's weight errors can move, per primitive: its targets' POSITION deltas and,
+/// per vertex, `g(v) = √Σ_t (|delta_t(v)| / d_t)²` with `d_t` the target's largest delta
+/// (metres of scene). By Cauchy–Schwarz a key's errors ε move vertex v by at most
+/// `‖(ε_t d_t)_t‖ · g(v)`, so only the vertices where that exceeds the tolerance need the
+/// exact sum.
+struct Driven {
+    primitives: Vec<DrivenPrimitive>,
+    worlds: Vec<Affine>,
+    d: Vec<f64>,
+}
+
+struct DrivenPrimitive {
+    /// Target-major: target t's deltas at `t·3n..`, as the accessors hold them (the
+    /// worlds take them to metres of scene).
+    deltas: Vec<f64>,
+    n: usize,
+    g: Vec<f64>,
+}
+
+impl Driven {
+    /// None when the deltas are too many to hold ([`DRIVEN_LIMIT`]) or a target has no
+    /// POSITION.
+    fn of(
+        json: &Value,
+        bin: &[u8],
+        m: usize,
+        worlds: &[Affine],
+        d: &[f64],
+    ) -> Result<Option<Self>, String> {
+        let mut primitives = Vec::new();
+        let mut held = 0usize;
+        for p in json["meshes"][m]["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+        {
+            let mut deltas = Vec::new();
+            let mut n = 0;
+            for target in p["targets"].as_array().into_iter().flatten() {
+                let Some(acc) = target["POSITION"].as_u64() else {
+                    return Ok(None);
+                };
+                let a = &json["accessors"][acc as usize];
+                n = u(&a["count"]);
+                held += 3 * n;
+                if held > DRIVEN_LIMIT {
+                    return Ok(None);
+                }
+                let normalized = a["normalized"].as_bool().unwrap_or(false);
+                deltas.extend(values(
+                    &dense_bytes(json, bin, a)?,
+                    a_component(a),
+                    normalized,
+                ));
+            }
+            let mut g = vec![0.0f64; n];
+            for (t, col) in deltas.chunks_exact((3 * n).max(1)).enumerate() {
+                let dt = d.get(t).copied().unwrap_or(0.0);
+                if dt > 0.0 {
+                    for (gv, q) in g.iter_mut().zip(col.chunks_exact(3)) {
+                        let r = scene_norm(worlds, [q[0], q[1], q[2]]) / dt;
+                        *gv += r * r;
+                    }
+                }
+            }
+            for gv in &mut g {
+                *gv = gv.sqrt();
+            }
+            primitives.push(DrivenPrimitive { deltas, n, g });
+        }
+        Ok(Some(Driven {
+            primitives,
+            worlds: worlds.to_vec(),
+            d: d.to_vec(),
+        }))
     }
-    let bound: f64 = worst.iter().enumerate().map(|(t, e)| e * d_at(t)).sum();
-    stats.weight_bound_m = stats.weight_bound_m.max(bound);
+
+    /// The most weight errors `errors` (keys of `k`) move any vertex at any key, metres
+    /// of scene, if that is within `tolerance` (else None, found as soon as one vertex
+    /// exceeds it): exact where the Cauchy–Schwarz bound exceeds `tolerance`, that bound
+    /// elsewhere. Between two keys the error is their linear blend, so this holds at every
+    /// time. Sums run in target order without fused products (the same bits on every
+    /// CPU); the maxima do not depend on the order they are taken in.
+    fn motion_within(&self, errors: &[f64], k: usize, tolerance: f64) -> Option<f64> {
+        let scaled = errors
+            .chunks(k)
+            .map(|e| {
+                let s: f64 = e
+                    .iter()
+                    .enumerate()
+                    .map(|(t, x)| (x * self.d.get(t).copied().unwrap_or(0.0)).powi(2))
+                    .sum();
+                s.sqrt()
+            })
+            .fold(0.0, f64::max);
+        let mut worst = 0.0f64;
+        for p in &self.primitives {
+            let n3 = 3 * p.n;
+            let (risky, safe): (Vec<usize>, Vec<usize>) =
+                (0..p.n).partition(|&v| scaled * p.g[v] > tolerance);
+            let bounded = safe.iter().map(|&v| scaled * p.g[v]).fold(0.0, f64::max);
+            let exact = risky
+                .par_iter()
+                .map(|&v| {
+                    // This vertex's delta of every target, gathered once.
+                    let own: Vec<[f64; 3]> = p
+                        .deltas
+                        .chunks_exact(n3.max(1))
+                        .map(|col| [col[3 * v], col[3 * v + 1], col[3 * v + 2]])
+                        .collect();
+                    let mut most = 0.0f64;
+                    for e in errors.chunks(k) {
+                        let mut q = [0.0f64; 3];
+                        for (&x, dv) in e.iter().zip(&own) {
+                            for c in 0..3 {
+                                q[c] += x * dv[c];
+                            }
+                        }
+                        most = most.max(scene_norm(&self.worlds, q));
+                        if most > tolerance {
+                            return Err(());
+                        }
+                    }
+                    Ok(most)
+                })
+                .try_reduce(|| 0.0, |a, b| Ok(a.max(b)))
+                .ok()?;
+            worst = worst.max(bounded).max(exact);
+        }
+        Some(worst)
+    }
+}
+
+/// [`exp_weights`] with the motion measured ([`Driven::motion`]) where `measure` is given:
+/// the steps of the sum bound (Σ_t error_t × d_t ≤ `tolerance`) hold, but the errors of
+/// many targets rarely add up at one vertex, so the sum's budget is doubled while the
+/// measured motion stays within `tolerance`. The bytes, each target's worst error, and
+/// the motion (measured, or the sum bound).
+fn measured_weights(
+    v: &[f64],
+    k: usize,
+    d_at: &dyn Fn(usize) -> f64,
+    tolerance: f64,
+    shared: bool,
+    measure: Option<&Driven>,
+) -> (Vec<u8>, Vec<f64>, f64) {
+    let (bytes, worst) = exp_weights(v, k, d_at, tolerance, shared);
+    let sum: f64 = worst.iter().enumerate().map(|(t, e)| e * d_at(t)).sum();
+    let Some(d) = measure else {
+        return (bytes, worst, sum);
+    };
+    let mut best = (bytes, worst, sum);
+    for widen in 1..=20 {
+        let (b, w) = exp_weights(v, k, d_at, tolerance * 2f64.powi(widen), shared);
+        let Some(m) = d.motion_within(&exp_errors(&b, v), k, tolerance) else {
+            break;
+        };
+        best = (b, w, m);
+    }
+    best
+}
+
+/// What the EXPONENTIAL filter decodes `bytes` to (`m · 2^e`, exact in f32), minus the
+/// weights `v`.
+fn exp_errors(bytes: &[u8], v: &[f64]) -> Vec<f64> {
+    bytes
+        .chunks_exact(4)
+        .zip(v)
+        .map(|(b, &x)| {
+            let code = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            let e = (code >> 24) as u8 as i8 as i32;
+            let m = ((code << 8) as i32) >> 8;
+            m as f64 * 2f64.powi(e) - x
+        })
+        .collect()
 }
 
 /// `v` (keys of `k` weights) as the EXPONENTIAL filter's values: weight t of every key
@@ -1331,6 +1521,108 @@ mod tests {
             weights_stored(vec![0; 800], SHORT as u64, 2, 400, 2, None).stride,
             4
         );
+    }
+
+    /// One primitive of `n` vertices and `k` targets with scattered deltas (mm-sized, in
+    /// metres), under the identity.
+    fn driven(n: usize, k: usize) -> Driven {
+        let deltas: Vec<f64> = (0..k * 3 * n)
+            .map(|j| ((j as f64 * 0.37).sin() * 0.004) * if (j / 3) % 7 == 0 { 2.0 } else { 0.3 })
+            .collect();
+        let worlds = vec![Affine::IDENTITY];
+        let d: Vec<f64> = deltas
+            .chunks_exact(3 * n)
+            .map(|c| {
+                c.chunks_exact(3)
+                    .map(|q| geom::norm([q[0], q[1], q[2]]))
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let mut g = vec![0.0; n];
+        for (t, col) in deltas.chunks_exact(3 * n).enumerate() {
+            for (gv, q) in g.iter_mut().zip(col.chunks_exact(3)) {
+                *gv += (geom::norm([q[0], q[1], q[2]]) / d[t]).powi(2);
+            }
+        }
+        let g = g.into_iter().map(f64::sqrt).collect();
+        Driven {
+            primitives: vec![DrivenPrimitive { deltas, n, g }],
+            worlds,
+            d,
+        }
+    }
+
+    /// The most `errors` move a vertex of `dr`, every vertex summed.
+    fn brute_motion(dr: &Driven, errors: &[f64], k: usize) -> f64 {
+        let p = &dr.primitives[0];
+        let mut most = 0.0f64;
+        for e in errors.chunks(k) {
+            for v in 0..p.n {
+                let mut q = [0.0; 3];
+                for (t, x) in e.iter().enumerate() {
+                    for c in 0..3 {
+                        q[c] += x * p.deltas[t * 3 * p.n + 3 * v + c];
+                    }
+                }
+                most = most.max(geom::norm(q));
+            }
+        }
+        most
+    }
+
+    #[test]
+    fn the_weights_motion_is_measured_exactly_where_the_bound_does_not_settle_it() {
+        let (n, k) = (200, 12);
+        let dr = driven(n, k);
+        let errors: Vec<f64> = (0..40 * k)
+            .map(|j| ((j as f64 * 1.7).cos()) * 1e-3)
+            .collect();
+        let exact = brute_motion(&dr, &errors, k);
+        // Within a tolerance above the exact motion: at least it, at most the sum bound.
+        let sum: f64 = (0..k)
+            .map(|t| {
+                errors
+                    .iter()
+                    .skip(t)
+                    .step_by(k)
+                    .fold(0.0f64, |a, x| a.max(x.abs()))
+                    * dr.d[t]
+            })
+            .sum();
+        let got = dr.motion_within(&errors, k, 2.0 * exact).unwrap();
+        assert!(got >= exact - 1e-18 && got <= 2.0 * exact, "{got} {exact}");
+        assert!(got < sum, "{got} {sum}");
+        // A tolerance below the exact motion is refused.
+        assert_eq!(dr.motion_within(&errors, k, 0.99 * exact), None);
+        // The same answer for any thread count.
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let again = one.install(|| dr.motion_within(&errors, k, 2.0 * exact));
+        assert_eq!(again.map(f64::to_bits), Some(got.to_bits()));
+    }
+
+    #[test]
+    fn measured_weights_take_coarser_steps_and_keep_the_motion_within_the_tolerance() {
+        let (n, k) = (150, 20);
+        let dr = driven(n, k);
+        let v: Vec<f64> = (0..60 * k)
+            .map(|j| ((j / k) as f64 * 0.11 + (j % k) as f64).sin() * 0.5 + 0.5)
+            .collect();
+        let d_at = |t: usize| dr.d[t];
+        let tol = 3e-5;
+        let (plain, plain_worst) = exp_weights(&v, k, &d_at, tol, false);
+        let (bytes, worst, motion) = measured_weights(&v, k, &d_at, tol, false, Some(&dr));
+        assert_ne!(bytes, plain, "coarser steps");
+        assert!(worst.iter().zip(&plain_worst).all(|(a, b)| a >= b));
+        assert!(worst.iter().zip(&plain_worst).any(|(a, b)| a > b));
+        let exact = brute_motion(&dr, &exp_errors(&bytes, &v), k);
+        assert!(exact <= motion + 1e-18 && motion <= tol, "{exact} {motion}");
+        // Without deltas to measure on, the sum bound's steps.
+        let (b0, _, m0) = measured_weights(&v, k, &d_at, tol, false, None);
+        assert_eq!(b0, plain);
+        assert!(m0 <= tol);
     }
 
     #[test]

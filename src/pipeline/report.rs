@@ -193,8 +193,9 @@ pub struct CompressionReport {
     /// Largest error of a TEXCOORD component (normalized 16-bit).
     pub max_texcoord_error: f64,
     /// Largest error of an animated weight (each target on its own power-of-two step),
-    /// and the most it moves a vertex (Σ over targets of the error times the target's
-    /// largest delta), mm.
+    /// and the most the errors move a vertex at any time (measured at every key and
+    /// vertex, or for a mesh of more than 8M delta values bounded by Σ over targets of
+    /// the error times the target's largest delta), mm.
     pub max_weight_error: f64,
     pub weight_bound_mm: f64,
     /// Triangle primitives written in meshoptimizer's vertex and triangle order
