@@ -721,12 +721,7 @@ fn optimized_vertex_order_validates_and_plays_in_three_as_the_input_order() {
     };
     let bake_with = |order: &str| {
         let dir = temp_dir(&format!("clients-order-{order}"));
-        let r = util::basis_recipe(&dir, 0.1);
-        let text = std::fs::read_to_string(&r).unwrap().replace(
-            "animations: true ",
-            &format!("animations: true\n  compress: meshopt\n  vertex_order: {order} "),
-        );
-        std::fs::write(&r, text).unwrap();
+        let r = util::meshopt_basis_recipe(&dir, order);
         let plan = facebake::pipeline::recipe::plan::load(&r, Some(&dir)).unwrap();
         let rep = facebake::pipeline::bake::bake(&plan).unwrap();
         PathBuf::from(&rep.characters[0].output)

@@ -241,12 +241,7 @@ fn optimized_vertex_order_keeps_every_vertex_and_triangle_and_makes_the_file_sma
     // The basis bake: 110 targets, whose streams gain from meshoptimizer's order.
     let bake_with = |sub: &str, order: &str| {
         let dir = temp_dir(&format!("meshopt-order-{sub}"));
-        let r = basis_recipe(&dir, 0.1);
-        let text = std::fs::read_to_string(&r).unwrap().replace(
-            "animations: true ",
-            &format!("animations: true\n  compress: meshopt\n  vertex_order: {order} "),
-        );
-        std::fs::write(&r, text).unwrap();
+        let r = util::meshopt_basis_recipe(&dir, order);
         bake_at(&dir, r).characters[0].clone()
     };
     let input = bake_with("input", "input");

@@ -532,6 +532,17 @@ pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {
     )
 }
 
+/// [`basis_recipe`] at 0.1 mm with `compress: meshopt` and `vertex_order: order`.
+pub fn meshopt_basis_recipe(dir: &Path, order: &str) -> PathBuf {
+    let r = basis_recipe(dir, 0.1);
+    let text = std::fs::read_to_string(&r).unwrap().replace(
+        "animations: true ",
+        &format!("animations: true\n  compress: meshopt\n  vertex_order: {order} "),
+    );
+    std::fs::write(&r, text).unwrap();
+    r
+}
+
 /// The demo's solve without the rotation-aware step and the jaw bulge: linear in the
 /// markers.
 pub const LINEAR: (&str, &str) = (

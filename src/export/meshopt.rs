@@ -32,7 +32,7 @@ use serde_json::{Value, json};
 use super::Document;
 use crate::core::geom;
 use crate::io::mesh::buffer::{
-    ARRAY_BUFFER, BYTE, ELEMENT_ARRAY_BUFFER, FLOAT, SHORT, UNSIGNED_SHORT, array_mut,
+    ARRAY_BUFFER, BYTE, ELEMENT_ARRAY_BUFFER, FLOAT, SHORT, UNSIGNED_SHORT, array_mut, index_bytes,
 };
 use crate::io::mesh::gltf_load::QUANTIZATION_EXTENSION;
 use crate::io::mesh::transform::{self, Affine};
@@ -567,17 +567,9 @@ pub fn compress(
                 }
             }
             Role::Indices(triangles) => {
-                let v = vals();
-                let max = v.iter().copied().fold(0.0, f64::max);
-                let short = max < 65535.0;
-                let mut bytes = Vec::with_capacity(v.len() * 4);
-                for &x in &v {
-                    if short {
-                        bytes.extend_from_slice(&(x as u16).to_le_bytes());
-                    } else {
-                        bytes.extend_from_slice(&(x as u32).to_le_bytes());
-                    }
-                }
+                let v: Vec<u32> = vals().into_iter().map(|x| x as u32).collect();
+                let short = v.iter().all(|&x| x < 65535);
+                let bytes = index_bytes(&v, short);
                 Stored {
                     component: if short {
                         UNSIGNED_SHORT as u64
@@ -660,12 +652,12 @@ pub fn compress(
                 let v = vals();
                 let keys = keys_of(&json, i);
                 let k = (count / keys.max(1)).max(1);
-                let d: Vec<f64> = weights_mesh(&json, i)
+                let mesh = weights_mesh(&json, i);
+                let d: Vec<f64> = mesh
                     .and_then(|m| target_max.get(m))
                     .cloned()
                     .unwrap_or_default();
                 let d_at = |t: usize| d.get(t).copied().unwrap_or(0.0);
-                let mesh = weights_mesh(&json, i);
                 if let Some(m) = mesh
                     && driven[m].is_none()
                 {
@@ -942,39 +934,34 @@ fn reorder_primitives(json: &Value, stored: &mut [Stored]) -> Result<usize, Stri
             continue;
         }
         let (renumbered, remap) = super::reorder::plan(&indices, n);
-        let index_bytes: Vec<u8> = if stored[ix].stride == 2 {
-            renumbered
-                .iter()
-                .flat_map(|&i| (i as u16).to_le_bytes())
-                .collect()
-        } else {
-            renumbered.iter().flat_map(|&i| i.to_le_bytes()).collect()
+        // Each stream in the new order, beside the one it would replace.
+        let with = |s: &Stored, bytes: Vec<u8>| Stored {
+            bytes,
+            min_max: None,
+            ..*s
         };
-        let moved: Vec<Vec<u8>> = attrs
-            .iter()
-            .map(|&a| super::reorder::permute(&stored[a].bytes, stored[a].stride, &remap))
-            .collect();
-        let size = |s: &Stored, bytes: Option<&[u8]>| -> Result<usize, String> {
-            let Some(b) = bytes else {
-                return Ok(encode(s)?.len());
-            };
-            let trial = Stored {
-                bytes: b.to_vec(),
-                min_max: None,
-                ..*s
-            };
-            Ok(encode(&trial)?.len())
-        };
-        let mut before = size(&stored[ix], None)?;
-        let mut after = size(&stored[ix], Some(&index_bytes))?;
-        for (&a, b) in attrs.iter().zip(&moved) {
-            before += size(&stored[a], None)?;
-            after += size(&stored[a], Some(b))?;
+        let mut trials = vec![(
+            ix,
+            with(
+                &stored[ix],
+                index_bytes(&renumbered, stored[ix].stride == 2),
+            ),
+        )];
+        for &a in &attrs {
+            let s = &stored[a];
+            trials.push((
+                a,
+                with(s, super::reorder::permute(&s.bytes, s.stride, &remap)),
+            ));
+        }
+        let (mut before, mut after) = (0, 0);
+        for (a, trial) in &trials {
+            before += encode(&stored[*a])?.len();
+            after += encode(trial)?.len();
         }
         if after < before {
-            stored[ix].bytes = index_bytes;
-            for (&a, b) in attrs.iter().zip(moved) {
-                stored[a].bytes = b;
+            for (a, trial) in trials {
+                stored[a].bytes = trial.bytes;
             }
             reordered += 1;
         }
@@ -1175,11 +1162,11 @@ impl Driven {
     }
 }
 
-/// [`exp_weights`] with the motion measured ([`Driven::motion`]) where `measure` is given:
-/// the steps of the sum bound (Σ_t error_t × d_t ≤ `tolerance`) hold, but the errors of
-/// many targets rarely add up at one vertex, so the sum's budget is doubled while the
-/// measured motion stays within `tolerance`. The bytes, each target's worst error, and
-/// the motion (measured, or the sum bound).
+/// [`exp_weights`] with the motion measured ([`Driven::motion_within`]) where `measure` is
+/// given: the steps of the sum bound (Σ_t error_t × d_t ≤ `tolerance`) hold, but the
+/// errors of many targets rarely add up at one vertex, so the sum's budget is doubled
+/// while the measured motion stays within `tolerance`. The bytes, each target's worst
+/// error, and the motion (measured, or the sum bound).
 fn measured_weights(
     v: &[f64],
     k: usize,

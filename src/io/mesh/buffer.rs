@@ -327,13 +327,18 @@ fn is_short(count: usize) -> bool {
 /// The bytes of a sparse accessor's indices (`count` elements): UNSIGNED_SHORT when they
 /// fit, else UNSIGNED_INT.
 fn sparse_indices(nonzero: &[u32], count: usize) -> Vec<u8> {
-    if is_short(count) {
-        nonzero
+    index_bytes(nonzero, is_short(count))
+}
+
+/// `indices` as little-endian UNSIGNED_SHORT (`short`, each below 65,536) or UNSIGNED_INT.
+pub fn index_bytes(indices: &[u32], short: bool) -> Vec<u8> {
+    if short {
+        indices
             .iter()
             .flat_map(|&i| (i as u16).to_le_bytes())
             .collect()
     } else {
-        nonzero.iter().flat_map(|&i| i.to_le_bytes()).collect()
+        indices.iter().flat_map(|&i| i.to_le_bytes()).collect()
     }
 }
 
