@@ -448,11 +448,13 @@ fn a_compressed_bake_and_its_page_are_the_same_bytes_for_any_jobs() {
             jobs,
         ]);
         assert_eq!(code, 0, "{err}");
-        // The summary states the bounds and who cannot load the file.
+        // The summary states the bounds and who cannot load the file, and that the demo
+        // head's TEXCOORD_0, sampled by no material, could go.
         assert!(
             summary.contains("meshopt:")
                 && summary.contains("Blender")
-                && summary.contains("viewer:"),
+                && summary.contains("viewer:")
+                && summary.contains("hint: 1 TEXCOORD set no material samples kept; output.texcoords: used leaves it out"),
             "{summary}"
         );
         files.push((
@@ -461,4 +463,36 @@ fn a_compressed_bake_and_its_page_are_the_same_bytes_for_any_jobs() {
         ));
     }
     assert!(files[0] == files[1], "--jobs 1 and 2 wrote different bytes");
+}
+
+#[test]
+fn texcoords_used_says_what_it_left_out_in_the_summary_and_the_report() {
+    let dir = temp_dir("meshopt-texcoords-report");
+    let recipe = demo_recipe(
+        &dir,
+        &[(
+            "animations: true ",
+            "animations: true\n  compress: meshopt\n  texcoords: used ",
+        )],
+    );
+    let (out, report) = (dir.join("out"), dir.join("report.json"));
+    let (code, summary, err) = util::facebake(&[
+        "bake",
+        util::s(&recipe),
+        "--out",
+        util::s(&out),
+        "--report",
+        util::s(&report),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        summary.contains("texcoords: 1 TEXCOORD set no material samples left out")
+            && !summary.contains("hint:"),
+        "{summary}"
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let t = &r["characters"][0]["texcoords"];
+    assert_eq!(t["unsampled"], 1, "{t}");
+    assert_eq!(t["left_out"], true, "{t}");
 }

@@ -150,6 +150,53 @@ fn renumber(x: &mut Value, map: &[Option<usize>]) {
     }
 }
 
+/// The texture coordinate sets each material samples.
+struct SampledSets(Vec<Vec<u64>>);
+
+impl SampledSets {
+    fn of(json: &Value) -> SampledSets {
+        SampledSets(
+            each(json, "materials")
+                .map(|m| {
+                    let mut sets = Vec::new();
+                    sampled_sets(m, &mut sets);
+                    sets
+                })
+                .collect(),
+        )
+    }
+
+    /// The sets primitive `p`'s material samples (none without a material).
+    fn by(&self, p: &Value) -> &[u64] {
+        p["material"]
+            .as_u64()
+            .and_then(|i| self.0.get(i as usize))
+            .map_or(&[], Vec::as_slice)
+    }
+}
+
+/// Whether attribute `key` is a TEXCOORD_n whose set is not among `sampled`.
+fn unsampled(key: &str, sampled: &[u64]) -> bool {
+    key.strip_prefix("TEXCOORD_")
+        .and_then(|n| n.parse::<u64>().ok())
+        .is_some_and(|n| !sampled.contains(&n))
+}
+
+/// The TEXCOORD_n attributes of primitives (not counting their morph targets') that no
+/// material samples: what `texcoords: used` would leave out.
+pub fn unsampled_count(json: &Value) -> usize {
+    let sampled = SampledSets::of(json);
+    each(json, "meshes")
+        .flat_map(|m| each(m, "primitives"))
+        .map(|p| {
+            let sets = sampled.by(p);
+            p["attributes"]
+                .as_object()
+                .map_or(0, |a| a.keys().filter(|k| unsampled(k, sets)).count())
+        })
+        .sum()
+}
+
 /// Leaves out of `json` and `bin` (the document's one buffer, every view in buffer 0) the
 /// TEXCOORD_n no material samples, per `mode`. Accessors and views that only they used
 /// go too, and the bytes of those views; every other byte keeps its alignment modulo 4.
@@ -169,28 +216,14 @@ pub fn drop_unused(
             ));
         }
     }
-    let materials: Vec<Vec<u64>> = each(json, "materials")
-        .map(|m| {
-            let mut sets = Vec::new();
-            sampled_sets(m, &mut sets);
-            sets
-        })
-        .collect();
+    let sampled = SampledSets::of(json);
     let accessors_before = accessor_uses(json);
     let views_before = view_uses(json);
     let mut dropped = Dropped::default();
     for m in items(json, "meshes") {
         for p in items(m, "primitives") {
-            let sampled = p["material"]
-                .as_u64()
-                .and_then(|i| materials.get(i as usize))
-                .cloned()
-                .unwrap_or_default();
-            let unused = |key: &str| {
-                key.strip_prefix("TEXCOORD_")
-                    .and_then(|n| n.parse::<u64>().ok())
-                    .is_some_and(|n| !sampled.contains(&n))
-            };
+            let sets = sampled.by(p).to_vec();
+            let unused = |key: &str| unsampled(key, &sets);
             if let Some(attrs) = p.get_mut("attributes").and_then(Value::as_object_mut) {
                 let before = attrs.len();
                 attrs.retain(|k, _| !unused(k));
@@ -376,6 +409,19 @@ mod tests {
         assert_eq!(&bin[o..o + 6], &[9u8; 6]);
         assert_eq!(d.bytes, 16, "two 8-byte views");
         assert_eq!(bin.len(), 54 - 16);
+    }
+
+    #[test]
+    fn the_count_is_what_used_leaves_out() {
+        let (mut json, mut bin) = doc();
+        assert_eq!(unsampled_count(&json), 2);
+        let d = drop_unused(&mut json, &mut bin, Texcoords::Used).unwrap();
+        assert_eq!(d.attributes, 2);
+        assert_eq!(unsampled_count(&json), 0);
+        // A material sampling set 0 too: only the second primitive's set is unsampled.
+        let (mut json, _) = doc();
+        json["materials"][0]["normalTexture"] = json!({ "index": 0 });
+        assert_eq!(unsampled_count(&json), 1);
     }
 
     #[test]

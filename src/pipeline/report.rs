@@ -109,6 +109,10 @@ pub struct CharacterReport {
     pub quantization: Option<QuantizationReport>,
     /// `output.compress: meshopt`: what the compressed storage costs beyond `quantization`.
     pub compression: Option<CompressionReport>,
+    /// Texture coordinate sets of the mesh file that no material samples (absent when
+    /// there are none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texcoords: Option<TexcoordsReport>,
     /// `output.viewer`: the page written beside the output.
     pub viewer: Option<String>,
     /// A template set's `points`: how its correspondence points were found on the target.
@@ -168,6 +172,15 @@ pub struct PartReport {
     /// Rigid: worst RMS distance, over the targets, between its markers' goals and the
     /// rigid motion fitted to them (how far they moved from rigid), mm.
     pub marker_rms_mm_max: Option<f64>,
+}
+
+/// TEXCOORD_n attributes no material samples (`output.texcoords`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct TexcoordsReport {
+    /// Such attributes on the mesh file's primitives.
+    pub unsampled: usize,
+    /// Whether they were left out of the file (`used`) or kept (`all`).
+    pub left_out: bool,
 }
 
 /// `output.compress: meshopt` (EXT_meshopt_compression): sizes and the errors of the
@@ -397,6 +410,9 @@ impl BakeReport {
                     z.note
                 );
             }
+            if let Some(t) = &c.texcoords {
+                s += &texcoords_line(t, c.compression.is_some());
+            }
             if let Some(v) = &c.viewer {
                 s += &format!("  viewer: {v}\n");
             }
@@ -489,6 +505,25 @@ impl BakeReport {
             self.peak_memory_mib
         );
         s
+    }
+}
+
+/// The summary's line on unsampled texture coordinates: what was left out, or, in a
+/// compressed bake that kept them, how to leave them out.
+fn texcoords_line(t: &TexcoordsReport, compressed: bool) -> String {
+    let (sets, them) = if t.unsampled == 1 {
+        ("1 TEXCOORD set".to_string(), "it")
+    } else {
+        (format!("{} TEXCOORD sets", t.unsampled), "them")
+    };
+    if t.left_out {
+        format!("  texcoords: {sets} no material samples left out (output.texcoords: used)\n")
+    } else if compressed {
+        format!(
+            "  hint: {sets} no material samples kept; output.texcoords: used leaves {them} out for a smaller file (keep all if textured at run time)\n"
+        )
+    } else {
+        String::new()
     }
 }
 

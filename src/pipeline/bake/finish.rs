@@ -17,7 +17,9 @@ use crate::pipeline::progress::{Progress, Stage};
 use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
 use crate::pipeline::recipe::{ApexSpec, Format, TargetsMode};
 use crate::pipeline::report::CharacterReport;
-use crate::pipeline::report::{BasisReport, CompressionReport, QuantizationReport};
+use crate::pipeline::report::{
+    BasisReport, CompressionReport, QuantizationReport, TexcoordsReport,
+};
 use crate::retarget;
 use crate::retarget::head;
 use crate::solve::Deformer;
@@ -656,6 +658,11 @@ fn document(
         texcoords: plan.output.texcoords,
         grid_tolerance: meshopt.then_some(plan.output.compress_tolerance),
     };
+    let unsampled = export::texcoords::unsampled_count(&asset.json);
+    report.texcoords = (unsampled > 0).then(|| TexcoordsReport {
+        unsampled,
+        left_out: plan.output.texcoords == export::Texcoords::Used,
+    });
     let mut document = export::build(&asset, &bake).map_err(|message| Error::Mesh {
         path: ch.mesh_path.clone(),
         line: None,
