@@ -464,6 +464,70 @@ fn a_quantized_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() 
 }
 
 #[test]
+fn a_compressed_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason() {
+    // `inspect` of a `compress: meshopt` bake used to fail ("Unsupported extension"), and
+    // its animations cannot be read from their compressed views: keys and durations come
+    // from the accessors and must match the uncompressed bake's.
+    let dir = temp_dir("cli-inspect-meshopt");
+    let inspect = |glb: &std::path::Path| -> serde_json::Value {
+        let (code, text, err) = facebake(&["inspect", "--json", s(glb)]);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&text).unwrap()
+    };
+    let plain = demo_recipe(&dir, &[]);
+    let (code, _, err) = facebake(&["bake", s(&plain), "--out", s(&dir.join("plain")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let want = inspect(&dir.join("plain").join("demo_head.glb"));
+    for format in ["glb", "gltf"] {
+        let recipe = demo_recipe(
+            &dir,
+            &[
+                (
+                    "animations: true ",
+                    "animations: true\n  compress: meshopt ",
+                ),
+                ("format: glb", &format!("format: {format}")),
+            ],
+        );
+        let out = dir.join(format!("out-{format}"));
+        let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+        assert_eq!(code, 0, "{err}");
+        let file = out.join(format!("demo_head.{format}"));
+        let j = inspect(&file);
+        assert_eq!(j["meshes"][0]["primitives"][0]["targets"], 6, "{j}");
+        assert_eq!(
+            j["meshes"][0]["target_names"],
+            want["meshes"][0]["target_names"]
+        );
+        assert_eq!(j["animations"], want["animations"], "{format}");
+        assert!(
+            j["extensions_used"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|x| x == "EXT_meshopt_compression"),
+            "{j}"
+        );
+        let (_, text, _) = facebake(&["inspect", s(&file)]);
+        assert!(
+            text.contains("extensions: ") && text.contains("EXT_meshopt_compression"),
+            "{text}"
+        );
+    }
+    // As a target it is refused, and the message says why.
+    let input = dir.join("compressed.glb");
+    std::fs::copy(dir.join("out-glb").join("demo_head.glb"), &input).unwrap();
+    let fixture = crate::util::fixtures().join("demo_head.glb");
+    let again = demo_recipe(&dir, &[(s(&fixture), s(&input))]);
+    let (code, _, err) = facebake(&["check", s(&again)]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("EXT_meshopt_compression") && err.contains("compressed.glb"),
+        "{err}"
+    );
+}
+
+#[test]
 fn check_names_a_bad_far_pull_or_jaw_bulge() {
     let dir = temp_dir("cli-far-pull");
     for (edit, key, says) in [

@@ -152,6 +152,30 @@ fn inspect_gltf(path: &Path) -> Result<GltfSummary> {
     inspect_gltf_bytes(path, &file)
 }
 
+/// Per buffer of the glTF file `file`: whether it is an EXT_meshopt_compression fallback
+/// buffer (no bytes stored: its views are decoded from another buffer's).
+fn meshopt_fallback_buffers(file: &[u8]) -> Vec<bool> {
+    let json: Option<serde_json::Value> = if file.starts_with(b"glTF") {
+        gltf::Glb::from_slice(file)
+            .ok()
+            .and_then(|g| serde_json::from_slice(&g.json).ok())
+    } else {
+        serde_json::from_slice(file).ok()
+    };
+    json.and_then(|j| {
+        j["buffers"].as_array().map(|b| {
+            b.iter()
+                .map(|x| {
+                    x["extensions"][crate::io::mesh::gltf_load::MESHOPT_EXTENSION]["fallback"]
+                        .as_bool()
+                        .unwrap_or(false)
+                })
+                .collect()
+        })
+    })
+    .unwrap_or_default()
+}
+
 /// The summary of a glTF file whose bytes are read (its external buffers are read from
 /// beside `path`).
 pub fn inspect_gltf_bytes(path: &Path, file: &[u8]) -> Result<GltfSummary> {
@@ -161,10 +185,12 @@ pub fn inspect_gltf_bytes(path: &Path, file: &[u8]) -> Result<GltfSummary> {
         message,
     };
     let bytes = file.len() as u64;
-    let g = crate::io::mesh::gltf_load::parse_allowing_quantization(file)
+    let g = crate::io::mesh::gltf_load::parse_for_structure(file)
         .map_err(|e| err(format!("cannot read: {e}")))?;
-    let buffers = crate::io::mesh::gltf_buffers::import(&g.document, path.parent(), g.blob)
-        .map_err(|e| err(format!("cannot read its buffers: {e}")))?;
+    let fallback = meshopt_fallback_buffers(file);
+    let buffers =
+        crate::io::mesh::gltf_buffers::import_except(&g.document, path.parent(), g.blob, &fallback)
+            .map_err(|e| err(format!("cannot read its buffers: {e}")))?;
     let doc = g.document;
     let meshes = doc
         .meshes()
@@ -214,12 +240,15 @@ pub fn inspect_gltf_bytes(path: &Path, file: &[u8]) -> Result<GltfSummary> {
             let mut duration = 0.0f32;
             let mut paths = Vec::new();
             for ch in a.channels() {
-                let r = ch.reader(|b| Some(buffers[b.index()].as_slice()));
-                if let Some(t) = r.read_inputs() {
-                    let t: Vec<f32> = t.collect();
-                    keys = keys.max(t.len());
-                    duration = duration.max(t.last().copied().unwrap_or(0.0));
-                }
+                // From the input accessor's count and max (the spec requires both), not
+                // its data: a compressed view cannot be read as it is stored.
+                let input = ch.sampler().input();
+                keys = keys.max(input.count());
+                let last = input
+                    .max()
+                    .and_then(|m| m.get(0).and_then(|x| x.as_f64()))
+                    .unwrap_or(0.0) as f32;
+                duration = duration.max(last);
                 let p = match ch.target().property() {
                     gltf::animation::Property::Translation => "translation",
                     gltf::animation::Property::Rotation => "rotation",
@@ -292,6 +321,9 @@ impl Summary {
                     g.generator.as_deref().unwrap_or("-"),
                     g.nodes
                 );
+                if !g.extensions_used.is_empty() {
+                    s += &format!("extensions: {}\n", g.extensions_used.join(", "));
+                }
                 for m in &g.meshes {
                     s += &format!(
                         "mesh {} (nodes: {})\n",

@@ -15,11 +15,26 @@ use crate::core::read;
 pub fn import(
     document: &gltf::Document,
     base: Option<&Path>,
+    blob: Option<Vec<u8>>,
+) -> Result<Vec<Vec<u8>>, String> {
+    import_except(document, base, blob, &[])
+}
+
+/// [`import`], with the buffers flagged in `skip` left empty (not read): an
+/// EXT_meshopt_compression fallback buffer has no bytes.
+pub fn import_except(
+    document: &gltf::Document,
+    base: Option<&Path>,
     mut blob: Option<Vec<u8>>,
+    skip: &[bool],
 ) -> Result<Vec<Vec<u8>>, String> {
     let mut out = Vec::new();
     for buffer in document.buffers() {
         let i = buffer.index();
+        if skip.get(i).copied().unwrap_or(false) {
+            out.push(Vec::new());
+            continue;
+        }
         let mut data = match buffer.source() {
             gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
                 format!("buffers[{i}]: names the GLB's BIN chunk, which the file does not have")

@@ -21,6 +21,8 @@ use crate::io::mesh::buffer::{ARRAY_BUFFER, BufferWriter};
 
 /// The glTF extension that lets accessors be integers (quantized positions and deltas).
 pub const QUANTIZATION_EXTENSION: &str = "KHR_mesh_quantization";
+/// Compressed buffer views (a facebake bake with `output.compress: meshopt`, gltfpack).
+pub const MESHOPT_EXTENSION: &str = "EXT_meshopt_compression";
 
 /// Which primitives of the file deform, follow markers rigidly, or stay as they are.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -217,8 +219,16 @@ pub fn load_bytes(
             gltf_guard::check(raw.document.as_json())
                 .map_err(|e| mesh_err(format!("not a valid glTF 2.0 file: {e}")))?;
             let blob = raw.blob;
+            let compressed = raw
+                .document
+                .extensions_required()
+                .any(|x| x == MESHOPT_EXTENSION);
             let document = gltf::Document::from_json(raw.document.into_json()).map_err(|e| {
-                if parse_allowing_quantization(&bytes).is_ok() {
+                if compressed && parse_for_structure(&bytes).is_ok() {
+                    mesh_err(
+                        "is compressed with EXT_meshopt_compression (e.g. a facebake bake with `output.compress: meshopt`, or gltfpack's output): targets must be uncompressed float meshes; bake from the uncompressed file".into(),
+                    )
+                } else if parse_for_structure(&bytes).is_ok() {
                     mesh_err(
                         "uses KHR_mesh_quantization (integer-coded attributes, e.g. a facebake bake with `output.quantize: true`): targets must be float meshes; bake from the unquantized file".into(),
                     )
@@ -825,17 +835,18 @@ fn obj_to_gltf(
     Ok((json, bin.to_vec(), render.iter().map(|c| c.v).collect()))
 }
 
-/// Parses a glTF/GLB, also when its only unsupported required extension is
-/// KHR_mesh_quantization (which the gltf crate does not know): for reading a file's
-/// structure (`facebake inspect` on a quantized bake), not its vertex data.
-pub fn parse_allowing_quantization(bytes: &[u8]) -> Result<gltf::Gltf, String> {
+/// Parses a glTF/GLB, also when its only unsupported required extensions are
+/// KHR_mesh_quantization and EXT_meshopt_compression (which the gltf crate does not know):
+/// for reading a file's structure (`facebake inspect` on a quantized or compressed bake),
+/// not its vertex data.
+pub fn parse_for_structure(bytes: &[u8]) -> Result<gltf::Gltf, String> {
     let g = gltf_guard::parse(bytes)?;
     // The crate's validation is not safe on untrusted input: ours first (gltf_guard).
     gltf_guard::check(g.document.as_json())?;
-    let only_quantization = g
+    let only_known = g
         .document
         .extensions_required()
-        .all(|x| x == QUANTIZATION_EXTENSION);
+        .all(|x| x == QUANTIZATION_EXTENSION || x == MESHOPT_EXTENSION);
     let blob = g.blob;
     let json = g.document.into_json();
     match gltf::Document::from_json(json.clone()) {
@@ -846,7 +857,7 @@ pub fn parse_allowing_quantization(bytes: &[u8]) -> Result<gltf::Gltf, String> {
                 matches!(v, gltf::json::validation::Error::Unsupported)
                     && path.as_str().starts_with("extensionsRequired")
             }));
-            if only_quantization && unsupported_only {
+            if only_known && unsupported_only {
                 Ok(gltf::Gltf {
                     document: gltf::Document::from_json_without_validation(json),
                     blob,
