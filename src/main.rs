@@ -77,6 +77,18 @@ enum Command {
         #[arg(long, value_name = "HZ", value_parser = parse_rate)]
         rate: Option<f64>,
     },
+    /// Write the viewer page for a glTF file on disk (as `output.viewer` writes it beside a
+    /// bake): one self-contained .html with the file inside it, a slider per morph target
+    /// and the clips.
+    View {
+        file: PathBuf,
+        /// The page (default: FILE with `.html`).
+        #[arg(long, short = 'o')]
+        out: Option<PathBuf>,
+        /// Overwrite an existing page.
+        #[arg(long)]
+        force: bool,
+    },
     /// Measure every cloning method against ground truth (an eval recipe): a table on
     /// stdout, JSON with --report, and the Markdown tables and pictures the recipe names.
     Eval(EvalArgs),
@@ -618,6 +630,17 @@ fn run(cli: Cli) -> facebake::Result<()> {
                 &facebake::io::mocap::LoadOptions::with_rate(rate),
             )?;
             print_json_or_text(json, &summary, || summary.text());
+            Ok(())
+        }
+        Command::View { file, out, force } => {
+            let (page, bytes) = facebake::tools::view::view(&file, out.as_deref(), force)?;
+            println!("wrote {} ({:.1} MB)", page.display(), bytes as f64 / 1e6);
+            if bytes > facebake::export::viewer::WARN_BYTES {
+                eprintln!(
+                    "warning: the page is {:.0} MB (the file inside it in base64); a browser may take long to open it, or fail",
+                    bytes as f64 / 1e6
+                );
+            }
             Ok(())
         }
         Command::Eval(args) => eval(args),

@@ -527,6 +527,81 @@ fn a_compressed_bake_can_be_inspected_and_is_refused_as_a_target_with_a_reason()
     );
 }
 
+/// The file a viewer page holds (its `facebake-glb` script, base64).
+fn page_payload(page: &str) -> Vec<u8> {
+    let start = page
+        .find("id=\"facebake-glb\">")
+        .expect("the page holds the file")
+        + 18;
+    let len = page[start..].find("</script>").unwrap();
+    facebake::export::write::base64_decode(page[start..start + len].trim()).unwrap()
+}
+
+#[test]
+fn view_writes_a_self_contained_page_for_a_glb_or_a_gltf_and_keeps_an_existing_one() {
+    let dir = temp_dir("cli-view");
+    let plain = demo_recipe(&dir, &[]);
+    let (code, _, err) = facebake(&["bake", s(&plain), "--out", s(&dir.join("plain")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let glb = dir.join("plain").join("demo_head.glb");
+    let (code, text, err) = facebake(&["view", s(&glb)]);
+    assert_eq!(code, 0, "{err}");
+    let page_path = dir.join("plain").join("demo_head.html");
+    assert!(text.contains("demo_head.html"), "{text}");
+    let page = std::fs::read_to_string(&page_path).unwrap();
+    assert_eq!(page_payload(&page), std::fs::read(&glb).unwrap());
+    assert!(page.contains("[\"targets\",\"6\"]") && page.contains("[\"clips\",\"6\"]"));
+    // An existing page is kept unless --force.
+    std::fs::write(&page_path, "mine").unwrap();
+    let (code, _, err) = facebake(&["view", s(&glb)]);
+    assert_ne!(code, 0);
+    assert!(err.contains("exists") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&page_path).unwrap(), "mine");
+    let (code, _, err) = facebake(&["view", s(&glb), "--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(&page_path).unwrap(), page);
+    // A compressed .gltf with its .bin: the page holds the JSON with the buffer inside it.
+    let recipe = demo_recipe(
+        &dir,
+        &[
+            (
+                "animations: true ",
+                "animations: true\n  compress: meshopt ",
+            ),
+            ("format: glb", "format: gltf"),
+        ],
+    );
+    let out = dir.join("gltf");
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let elsewhere = dir.join("pages").join("compressed.html");
+    std::fs::create_dir_all(elsewhere.parent().unwrap()).unwrap();
+    let (code, _, err) = facebake(&["view", s(&out.join("demo_head.gltf")), "-o", s(&elsewhere)]);
+    assert_eq!(code, 0, "{err}");
+    let page = std::fs::read_to_string(&elsewhere).unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&page_payload(&page)).unwrap();
+    let uri = json["buffers"][0]["uri"].as_str().unwrap();
+    let data = uri
+        .strip_prefix("data:application/octet-stream;base64,")
+        .expect("a data: URI");
+    assert_eq!(
+        facebake::export::write::base64_decode(data).unwrap(),
+        std::fs::read(out.join("demo_head.bin")).unwrap()
+    );
+    assert!(
+        json["buffers"][1].get("uri").is_none(),
+        "the fallback buffer stays without bytes"
+    );
+    assert!(page.contains("EXT_meshopt_compression"));
+    // Not a glTF file: an error naming it, and no page.
+    let bad = dir.join("notes.gltf");
+    std::fs::write(&bad, "not json").unwrap();
+    let (code, _, err) = facebake(&["view", s(&bad)]);
+    assert_ne!(code, 0);
+    assert!(err.contains("notes.gltf"), "{err}");
+    assert!(!dir.join("notes.html").exists());
+}
+
 #[test]
 fn check_names_a_bad_far_pull_or_jaw_bulge() {
     let dir = temp_dir("cli-far-pull");

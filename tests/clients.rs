@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use facebake::tools::fixtures;
 
 use crate::util::demo_recipe;
-use crate::util::{self, clients, temp_dir};
+use crate::util::{self, Clients, clients, temp_dir};
 
 /// Bakes the demo in several variants (and the real-data recipes when present); returns
 /// every file written.
@@ -757,20 +757,9 @@ fn the_viewer_page_loads_offline_and_renders_like_three() {
     // changes the picture, and the frame at a clip time is three.js's own render of it
     // (three's npm build in a bare page, same camera and lights) within 0.1% of the
     // pixels differing by more than 8/255.
-    let Some(c) = clients("viewer page in chromium") else {
+    let Some(c) = viewer_clients("viewer page in chromium") else {
         return;
     };
-    let web = c.cache.join("web/node_modules/playwright-core");
-    let chromium = std::path::Path::new("/usr/bin/chromium");
-    if !web.is_dir() || !chromium.exists() {
-        if std::env::var("FACEBAKE_REQUIRE_CLIENTS").is_ok_and(|v| v == "1") {
-            panic!(
-                "viewer page: the web clients are not installed (bash tests/clients/setup.sh web)"
-            );
-        }
-        util::note("SKIPPED viewer page in chromium: bash tests/clients/setup.sh web");
-        return;
-    }
     let dir = temp_dir("clients-viewer");
     let recipe = demo_recipe(
         &dir,
@@ -782,11 +771,60 @@ fn the_viewer_page_loads_offline_and_renders_like_three() {
     let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir)).unwrap();
     let rep = facebake::pipeline::bake::bake(&plan).unwrap();
     let page = rep.characters[0].viewer.clone().unwrap();
+    assert_viewer_page_works(&c, &page);
+}
+
+#[test]
+fn the_view_command_s_page_of_a_compressed_gltf_loads_offline_and_renders_like_three() {
+    // `facebake view` on a .gltf with its .bin beside it: the page holds them as data:
+    // URIs, makes no request and shows the file as three.js does.
+    let Some(c) = viewer_clients("view page in chromium") else {
+        return;
+    };
+    let dir = temp_dir("clients-view");
+    let recipe = demo_recipe(
+        &dir,
+        &[
+            (
+                "animations: true ",
+                "animations: true\n  compress: meshopt ",
+            ),
+            ("format: glb", "format: gltf"),
+        ],
+    );
+    let out = dir.join("out");
+    let (code, _, err) = util::facebake(&["bake", util::s(&recipe), "--out", util::s(&out), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = util::facebake(&["view", util::s(&out.join("demo_head.gltf"))]);
+    assert_eq!(code, 0, "{err}");
+    assert_viewer_page_works(&c, util::s(&out.join("demo_head.html")));
+}
+
+/// The clients, when the web ones (playwright-core and the system's Chromium) are there
+/// (a skip note otherwise; a failure with FACEBAKE_REQUIRE_CLIENTS=1).
+fn viewer_clients(what: &str) -> Option<Clients> {
+    let c = clients(what)?;
+    let web = c.cache.join("web/node_modules/playwright-core");
+    let chromium = std::path::Path::new("/usr/bin/chromium");
+    if !web.is_dir() || !chromium.exists() {
+        if std::env::var("FACEBAKE_REQUIRE_CLIENTS").is_ok_and(|v| v == "1") {
+            panic!("{what}: the web clients are not installed (bash tests/clients/setup.sh web)");
+        }
+        util::note(&format!("SKIPPED {what}: bash tests/clients/setup.sh web"));
+        return None;
+    }
+    Some(c)
+}
+
+/// Opens `page` in headless Chromium (tests/clients/viewer_check.mjs): no console
+/// message and no request, the demo's targets and clips listed, a slider changing the
+/// picture, and surprise at 0.6 s within 0.1% of the pixels of three.js's own render.
+fn assert_viewer_page_works(c: &Clients, page: &str) {
     let script = util::root().join("tests/clients/viewer_check.mjs");
     let out = std::process::Command::new("node")
         .args([
             script.to_str().unwrap(),
-            &page,
+            page,
             "--clip",
             "surprise",
             "--time",

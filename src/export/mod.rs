@@ -647,18 +647,8 @@ fn embed_images(json: &mut Value, base_dir: &std::path::Path, bin: &mut Bin) -> 
             let path = base_dir.join(percent_decode(uri));
             let bytes = std::fs::read(&path)
                 .map_err(|e| format!("image {i}: cannot read {}: {e}", path.display()))?;
-            let lower = uri.to_ascii_lowercase();
-            let mime = if lower.ends_with(".png") {
-                "image/png"
-            } else if lower.ends_with(".jpg") || lower.ends_with(".jpeg") {
-                "image/jpeg"
-            } else if lower.ends_with(".webp") {
-                "image/webp"
-            } else if lower.ends_with(".ktx2") {
-                "image/ktx2"
-            } else {
-                return Err(format!("image {i}: cannot tell the MIME type of `{uri}`"));
-            };
+            let mime = image_mime_of(uri)
+                .ok_or_else(|| format!("image {i}: cannot tell the MIME type of `{uri}`"))?;
             (bytes, mime.to_string())
         };
         let mut w = BufferWriter { json, bin };
@@ -671,6 +661,21 @@ fn embed_images(json: &mut Value, base_dir: &std::path::Path, bin: &mut Bin) -> 
         obj.insert("mimeType".into(), json!(mime));
     }
     Ok(())
+}
+
+/// The MIME type of an image file, from its name's extension (png, jpeg, webp, ktx2).
+pub fn image_mime_of(uri: &str) -> Option<&'static str> {
+    let lower = uri.to_ascii_lowercase();
+    [
+        (".png", "image/png"),
+        (".jpg", "image/jpeg"),
+        (".jpeg", "image/jpeg"),
+        (".webp", "image/webp"),
+        (".ktx2", "image/ktx2"),
+    ]
+    .iter()
+    .find(|(ext, _)| lower.ends_with(ext))
+    .map(|&(_, mime)| mime)
 }
 
 fn percent_decode(s: &str) -> String {

@@ -20,6 +20,10 @@ const THREE_LICENSE: &str = include_str!("../../assets/viewer/LICENSE-three.txt"
 const PAGE_SCRIPT: &str = include_str!("../../assets/viewer/viewer.js");
 const PAGE_STYLE: &str = include_str!("../../assets/viewer/viewer.css");
 
+/// A page past this many bytes is warned about: the browser holds the base64 text, the
+/// decoded file and three.js's copies of it at once.
+pub const WARN_BYTES: usize = 64 << 20;
+
 /// What the page shows beside the model.
 #[derive(Debug, Clone, Default)]
 pub struct PageInfo {

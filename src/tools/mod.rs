@@ -14,3 +14,4 @@ pub mod init;
 pub mod inspect;
 pub mod markers;
 pub mod preview;
+pub mod view;

@@ -379,13 +379,9 @@ fn bake_combined(
     Ok(())
 }
 
-/// A viewer page past this many bytes is warned about: the browser holds the base64
-/// text, the decoded file and three.js's copies of it at once.
-const VIEWER_WARN_BYTES: usize = 64 << 20;
-
-/// The warning for a page of `bytes`, if it is past [`VIEWER_WARN_BYTES`].
+/// The warning for a page of `bytes`, if it is past [`export::viewer::WARN_BYTES`].
 fn viewer_warning(bytes: usize) -> Option<String> {
-    (bytes > VIEWER_WARN_BYTES).then(|| format!(
+    (bytes > export::viewer::WARN_BYTES).then(|| format!(
         "output.viewer: the page is {:.0} MB (the file inside it in base64); a browser may take long to open it, or fail: view a keyshapes, basis or compress: meshopt bake instead",
         bytes as f64 / 1e6
     ))
@@ -669,7 +665,7 @@ mod tests {
 
     #[test]
     fn only_a_page_past_64_mib_is_warned_about() {
-        assert_eq!(viewer_warning(VIEWER_WARN_BYTES), None);
+        assert_eq!(viewer_warning(export::viewer::WARN_BYTES), None);
         let w = viewer_warning(300_000_000).unwrap();
         assert!(w.starts_with("output.viewer: the page is 300 MB"), "{w}");
     }
