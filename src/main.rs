@@ -635,11 +635,8 @@ fn run(cli: Cli) -> facebake::Result<()> {
         Command::View { file, out, force } => {
             let (page, bytes) = facebake::tools::view::view(&file, out.as_deref(), force)?;
             println!("wrote {} ({:.1} MB)", page.display(), bytes as f64 / 1e6);
-            if bytes > facebake::export::viewer::WARN_BYTES {
-                eprintln!(
-                    "warning: the page is {:.0} MB (the file inside it in base64); a browser may take long to open it, or fail",
-                    bytes as f64 / 1e6
-                );
+            if let Some(w) = facebake::export::viewer::size_warning(bytes) {
+                eprintln!("warning: {w}");
             }
             Ok(())
         }

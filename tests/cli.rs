@@ -561,16 +561,7 @@ fn view_writes_a_self_contained_page_for_a_glb_or_a_gltf_and_keeps_an_existing_o
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read_to_string(&page_path).unwrap(), page);
     // A compressed .gltf with its .bin: the page holds the JSON with the buffer inside it.
-    let recipe = demo_recipe(
-        &dir,
-        &[
-            (
-                "animations: true ",
-                "animations: true\n  compress: meshopt ",
-            ),
-            ("format: glb", "format: gltf"),
-        ],
-    );
+    let recipe = demo_recipe(&dir, crate::util::MESHOPT_GLTF);
     let out = dir.join("gltf");
     let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
     assert_eq!(code, 0, "{err}");

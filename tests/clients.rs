@@ -782,16 +782,7 @@ fn the_view_command_s_page_of_a_compressed_gltf_loads_offline_and_renders_like_t
         return;
     };
     let dir = temp_dir("clients-view");
-    let recipe = demo_recipe(
-        &dir,
-        &[
-            (
-                "animations: true ",
-                "animations: true\n  compress: meshopt ",
-            ),
-            ("format: glb", "format: gltf"),
-        ],
-    );
+    let recipe = demo_recipe(&dir, util::MESHOPT_GLTF);
     let out = dir.join("out");
     let (code, _, err) = util::facebake(&["bake", util::s(&recipe), "--out", util::s(&out), "-q"]);
     assert_eq!(code, 0, "{err}");

@@ -551,6 +551,15 @@ pub const LINEAR: (&str, &str) = (
 );
 
 /// The demo recipe with `output.quantize: true`.
+/// [`demo_recipe`] edits for a `compress: meshopt` bake written as `.gltf` + `.bin`.
+pub const MESHOPT_GLTF: &[(&str, &str)] = &[
+    (
+        "animations: true ",
+        "animations: true\n  compress: meshopt ",
+    ),
+    ("format: glb", "format: gltf"),
+];
+
 pub const QUANTIZE: &[(&str, &str)] =
     &[("animations: true ", "animations: true\n  quantize: true ")];
 

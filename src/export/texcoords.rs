@@ -222,8 +222,8 @@ pub fn drop_unused(
     let mut dropped = Dropped::default();
     for m in items(json, "meshes") {
         for p in items(m, "primitives") {
-            let sets = sampled.by(p).to_vec();
-            let unused = |key: &str| unsampled(key, &sets);
+            let sets = sampled.by(p);
+            let unused = |key: &str| unsampled(key, sets);
             if let Some(attrs) = p.get_mut("attributes").and_then(Value::as_object_mut) {
                 let before = attrs.len();
                 attrs.retain(|k, _| !unused(k));

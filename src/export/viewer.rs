@@ -24,6 +24,16 @@ const PAGE_STYLE: &str = include_str!("../../assets/viewer/viewer.css");
 /// decoded file and three.js's copies of it at once.
 pub const WARN_BYTES: usize = 64 << 20;
 
+/// The warning for a page of `bytes`, if it is past [`WARN_BYTES`].
+pub fn size_warning(bytes: usize) -> Option<String> {
+    (bytes > WARN_BYTES).then(|| {
+        format!(
+            "the page is {:.0} MB (the file inside it in base64); a browser may take long to open it, or fail",
+            bytes as f64 / 1e6
+        )
+    })
+}
+
 /// What the page shows beside the model.
 #[derive(Debug, Clone, Default)]
 pub struct PageInfo {

@@ -14,8 +14,8 @@ use crate::export::viewer::{self, PageInfo};
 use crate::io::mesh::gltf_buffers;
 use crate::tools::inspect::{self, GltfSummary};
 
-/// The page `view` writes for `file`, and the summary its numbers come from.
-pub fn page_for(file: &Path) -> Result<(String, GltfSummary)> {
+/// The page `view` writes for `file`.
+pub fn page_for(file: &Path) -> Result<String> {
     let bytes = crate::io::mesh::gltf_load::read_mesh_file(file)?;
     let summary = inspect::inspect_gltf_bytes(file, &bytes)?;
     let payload = if bytes.starts_with(b"glTF") {
@@ -33,7 +33,7 @@ pub fn page_for(file: &Path) -> Result<(String, GltfSummary)> {
         numbers: numbers(&summary),
         markers: Vec::new(),
     };
-    Ok((viewer::page(&payload, &info), summary))
+    Ok(viewer::page(&payload, &info))
 }
 
 /// Writes the page for `file` to `out` (default: `file` with `.html`); an existing page
@@ -46,7 +46,7 @@ pub fn view(file: &Path, out: Option<&Path>, force: bool) -> Result<(PathBuf, us
             out.display()
         )));
     }
-    let (page, _) = page_for(file)?;
+    let page = page_for(file)?;
     crate::export::write::write_atomic(&out, page.as_bytes()).map_err(|e| Error::io(&out, e))?;
     Ok((out, page.len()))
 }

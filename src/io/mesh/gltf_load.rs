@@ -224,11 +224,12 @@ pub fn load_bytes(
                 .extensions_required()
                 .any(|x| x == MESHOPT_EXTENSION);
             let document = gltf::Document::from_json(raw.document.into_json()).map_err(|e| {
-                if compressed && parse_for_structure(&bytes).is_ok() {
+                let known = parse_for_structure(&bytes).is_ok();
+                if known && compressed {
                     mesh_err(
                         "is compressed with EXT_meshopt_compression (e.g. a facebake bake with `output.compress: meshopt`, or gltfpack's output): targets must be uncompressed float meshes; bake from the uncompressed file".into(),
                     )
-                } else if parse_for_structure(&bytes).is_ok() {
+                } else if known {
                     mesh_err(
                         "uses KHR_mesh_quantization (integer-coded attributes, e.g. a facebake bake with `output.quantize: true`): targets must be float meshes; bake from the unquantized file".into(),
                     )

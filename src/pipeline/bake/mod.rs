@@ -381,10 +381,9 @@ fn bake_combined(
 
 /// The warning for a page of `bytes`, if it is past [`export::viewer::WARN_BYTES`].
 fn viewer_warning(bytes: usize) -> Option<String> {
-    (bytes > export::viewer::WARN_BYTES).then(|| format!(
-        "output.viewer: the page is {:.0} MB (the file inside it in base64); a browser may take long to open it, or fail: view a keyshapes, basis or compress: meshopt bake instead",
-        bytes as f64 / 1e6
-    ))
+    export::viewer::size_warning(bytes).map(|w| {
+        format!("output.viewer: {w}: view a keyshapes, basis or compress: meshopt bake instead")
+    })
 }
 
 /// The viewer page of a baked character: its document as a .glb, and the key numbers.
