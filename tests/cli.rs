@@ -193,6 +193,31 @@ fn inspect_summarises_mocap_and_gltf_and_fails_on_garbage() {
     let (code, _, err) = facebake(&["inspect", s(&bad)]);
     assert_eq!(code, 1);
     assert!(err.contains("bad.trc"), "{err}");
+    // An OBJ saved as .glb: the file is named and said to be no glTF, by inspect, by view
+    // and as a bake's target.
+    let obj_as_glb = dir.join("head.glb");
+    std::fs::write(&obj_as_glb, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    for args in [
+        vec!["inspect", s(&obj_as_glb)],
+        vec!["view", s(&obj_as_glb), "-o", s(&dir.join("head.html"))],
+    ] {
+        let (code, _, err) = facebake(&args);
+        assert_eq!(code, 1, "{args:?}");
+        assert!(
+            err.contains("head.glb")
+                && err.contains(r#"not a glTF file: a .glb starts with "glTF""#),
+            "{err}"
+        );
+    }
+    assert!(!dir.join("head.html").exists());
+    let fixture = crate::util::fixtures().join("demo_head.glb");
+    let recipe = crate::util::demo_recipe(&dir, &[(s(&fixture), s(&obj_as_glb))]);
+    let (code, _, err) = facebake(&["check", s(&recipe)]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("head.glb") && err.contains("not a glTF file"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -70,7 +70,39 @@ pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, String> {
             ));
         }
     }
-    gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())
+    // The spec lets a reader ignore a UTF-8 byte order mark before the JSON.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    // A file that is neither a GLB nor a JSON object would get serde's "expected value at
+    // line 1 column 1", which does not say what is wrong with it.
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+    if !bytes.starts_with(b"glTF") && first != Some(&b'{') {
+        return Err(not_gltf(bytes));
+    }
+    gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| match e {
+        gltf::Error::Deserialize(e) => format!("not valid glTF JSON: {e}"),
+        e => e.to_string(),
+    })
+}
+
+/// Why bytes that start neither with `glTF` nor with `{` are no glTF file.
+fn not_gltf(bytes: &[u8]) -> String {
+    let what = if bytes.is_empty() {
+        "the file is empty".to_string()
+    } else {
+        let head: String = bytes
+            .iter()
+            .take(8)
+            .map(|&b| {
+                if b.is_ascii_graphic() || b == b' ' {
+                    (b as char).to_string()
+                } else {
+                    format!("\\x{b:02X}")
+                }
+            })
+            .collect();
+        format!("it starts with \"{head}\"")
+    };
+    format!("not a glTF file: a .glb starts with \"glTF\" and a .gltf is a JSON object; {what}")
 }
 
 /// [`check`], then the crate's validation: a document safe to read with the crate.
@@ -378,6 +410,27 @@ mod tests {
 
     fn root(text: &str) -> Root {
         serde_json::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn a_file_that_is_no_gltf_says_so() {
+        let e = parse(b"v 1 0 0\nf 1 2 3\n").err().unwrap();
+        assert!(e.starts_with("not a glTF file"), "{e}");
+        assert!(e.contains(r#"it starts with "v 1 0 0\x0A""#), "{e}");
+        assert!(parse(b"").err().unwrap().contains("the file is empty"));
+        assert!(
+            parse(b"\x89PNG\r\n")
+                .err()
+                .unwrap()
+                .contains(r"\x89PNG\x0D\x0A")
+        );
+        // JSON that is no glTF document is named as such, with serde's place.
+        let e = parse(br#"{"asset": }"#).err().unwrap();
+        assert!(e.starts_with("not valid glTF JSON:"), "{e}");
+        assert!(e.contains("line 1 column"), "{e}");
+        // A byte order mark before the JSON is ignored.
+        let doc = b"\xEF\xBB\xBF {\"asset\":{\"version\":\"2.0\"}}";
+        assert!(parse(doc).is_ok());
     }
 
     #[test]
