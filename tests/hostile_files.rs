@@ -1,7 +1,7 @@
 //! Hostile files (issue 28, part 4), generated here: a huge file is refused by its header
 //! or its size before it is read whole, what is not a regular file (a FIFO, a directory,
-//! a symlink to /dev/zero) is refused naming its path, a glTF buffer cannot make the
-//! reader read a device, and C3D warnings are capped.
+//! a symlink to /dev/zero) is refused naming its path, a glTF buffer or image cannot make
+//! the reader read a device, and C3D warnings are capped.
 
 use std::path::{Path, PathBuf};
 
@@ -243,4 +243,78 @@ fn accessor_types_that_the_gltf_crate_cannot_read_are_errors_naming_the_place() 
     let (code, out, err) = facebake(&["inspect", s(&f)]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("3 vertices, 1 triangles"), "{out}");
+}
+
+/// A 1×1 RGB PNG.
+const PNG: &str = "89504e470d0a1a0a0000000d4948445200000001000000010802000000907753de0000000c49444154789c633830a1010003e401d1ef12f3bc0000000049454e44ae426082";
+
+/// The demo head as `head.gltf` + `head.bin` in `dir`, its material's base colour from an
+/// image at `image_uri`; the demo recipe with it as the mesh.
+fn textured_gltf_demo(dir: &Path, image_uri: &str) -> PathBuf {
+    let glb = std::fs::read(fixtures().join("demo_head.glb")).unwrap();
+    let (mut json, bin) = crate::util::glb_parts(&glb);
+    std::fs::write(dir.join("head.bin"), &bin).unwrap();
+    json["buffers"] = serde_json::json!([{ "byteLength": bin.len(), "uri": "head.bin" }]);
+    json["images"] = serde_json::json!([{ "uri": image_uri }]);
+    json["textures"] = serde_json::json!([{ "source": 0 }]);
+    json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] =
+        serde_json::json!({ "index": 0 });
+    let gltf = dir.join("head.gltf");
+    std::fs::write(&gltf, serde_json::to_vec(&json).unwrap()).unwrap();
+    demo_recipe(dir, &[(demo_mesh().as_str(), s(&gltf))])
+}
+
+#[cfg(unix)]
+#[test]
+fn a_gltf_target_s_image_file_is_embedded_and_a_device_or_fifo_is_refused() {
+    let d = temp_dir("hostile-image-uri");
+    let png: Vec<u8> = (0..PNG.len() / 2)
+        .map(|i| u8::from_str_radix(&PNG[2 * i..2 * i + 2], 16).unwrap())
+        .collect();
+    // A real image, its name percent-escaped, goes into the glb as it is.
+    std::fs::write(d.join("skin tone.png"), &png).unwrap();
+    let recipe = textured_gltf_demo(&d, "skin%20tone.png");
+    let out = d.join("out");
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let (json, bin) = crate::util::glb_parts(&std::fs::read(out.join("demo_head.glb")).unwrap());
+    let image = &json["images"][0];
+    assert_eq!(image["mimeType"], "image/png", "{image}");
+    let view = &json["bufferViews"][image["bufferView"].as_u64().unwrap() as usize];
+    let at = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let len = view["byteLength"].as_u64().unwrap() as usize;
+    assert_eq!(&bin[at..at + len], &png[..]);
+
+    // A percent-escape cut inside a UTF-8 character made the image's embedding panic
+    // (it sliced the string there): an error naming the image and its URI.
+    let recipe = textured_gltf_demo(&d, "%a\u{e9}.png");
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&d.join("out-escape")), "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("image 0: `%a\u{e9}.png`: a `%` not followed by two hex digits"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+
+    // An image that is /dev/zero or a FIFO is refused before a byte of it is read, naming
+    // its file and what it is.
+    let zero = d.join("zero.png");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let mut cases = vec![("zero.png", "is a character device (such as /dev/zero)")];
+    if fifo(d.join("pipe.png")).is_some() {
+        cases.push(("pipe.png", "is a FIFO (named pipe)"));
+    } else {
+        crate::util::note("a_gltf_target_s_image_file…: SKIPPED the FIFO case (no mkfifo)");
+    }
+    for (uri, what) in cases {
+        let recipe = textured_gltf_demo(&d, uri);
+        let out = d.join(format!("out-{uri}"));
+        let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+        assert_ne!(code, 0, "{uri}");
+        assert!(
+            err.contains(&format!("{uri}: {what}, not a regular file")),
+            "{uri}: {err}"
+        );
+        assert!(!out.join("demo_head.glb").exists(), "{uri}");
+    }
 }

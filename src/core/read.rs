@@ -25,6 +25,11 @@ pub const MESH: Limit = Limit {
     bytes: 2 * GIB,
     what: "a mesh file",
 };
+/// An image a .gltf target refers to by file, embedded in the bake: 2 GiB.
+pub const IMAGE: Limit = Limit {
+    bytes: 2 * GIB,
+    what: "an image",
+};
 /// A mocap file (.trc, .c3d, .csv, .tsv): 2 GiB.
 pub const MOCAP: Limit = Limit {
     bytes: 2 * GIB,

@@ -644,8 +644,11 @@ fn embed_images(json: &mut Value, base_dir: &std::path::Path, bin: &mut Bin) -> 
                 mime,
             )
         } else {
-            let path = base_dir.join(percent_decode(uri));
-            let bytes = std::fs::read(&path)
+            // Resolved and read as the mesh's buffers are: a FIFO or a device named by an
+            // image must be refused, not read until memory runs out.
+            let path = crate::io::mesh::gltf_buffers::file_of(uri, Some(base_dir))
+                .map_err(|e| format!("image {i}: {e}"))?;
+            let bytes = crate::core::read::read(&path, crate::core::read::IMAGE)
                 .map_err(|e| format!("image {i}: cannot read {}: {e}", path.display()))?;
             let mime = image_mime_of(uri)
                 .ok_or_else(|| format!("image {i}: cannot tell the MIME type of `{uri}`"))?;
@@ -676,25 +679,6 @@ pub fn image_mime_of(uri: &str) -> Option<&'static str> {
     .iter()
     .find(|(ext, _)| lower.ends_with(ext))
     .map(|&(_, mime)| mime)
-}
-
-fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%'
-            && i + 2 < b.len()
-            && let Ok(x) = u8::from_str_radix(&s[i + 1..i + 3], 16)
-        {
-            out.push(x);
-            i += 3;
-            continue;
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// Rewrites the outputs of existing `weights` samplers on the mesh's nodes so that they

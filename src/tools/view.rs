@@ -96,7 +96,12 @@ fn self_contained(file: &Path, bytes: &[u8]) -> Result<Vec<u8>> {
             }
             let path = gltf_buffers::file_of(&uri, base)
                 .map_err(|m| err(format!("{key}[{i}].uri: {m}")))?;
-            let data = read::read(&path, read::MESH)
+            let limit = if key == "buffers" {
+                read::MESH
+            } else {
+                read::IMAGE
+            };
+            let data = read::read(&path, limit)
                 .map_err(|e| err(format!("{key}[{i}].uri: {}: {e}", path.display())))?;
             let mime = if key == "buffers" {
                 "application/octet-stream".to_string()
