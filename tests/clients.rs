@@ -922,3 +922,32 @@ fn texcoords_used_leaves_out_the_unsampled_uvs_and_nothing_else() {
     assert_demo_shape_keys(mesh_object(&j));
     assert_eq!(j["actions"].as_array().unwrap().len(), 6, "{j}");
 }
+
+#[test]
+fn a_textured_gltf_target_s_bake_keeps_its_image_for_three_and_blender() {
+    let Some(c) = clients("textured target in validator/three/blender") else {
+        return;
+    };
+    let dir = temp_dir("clients-textured");
+    std::fs::write(dir.join("skin.png"), util::png_1x1()).unwrap();
+    let recipe = util::textured_gltf_demo(&dir, "skin.png");
+    let plan = facebake::pipeline::recipe::plan::load(&recipe, Some(&dir.join("out"))).unwrap();
+    let rep = facebake::pipeline::bake::bake(&plan).unwrap();
+    let file = PathBuf::from(&rep.characters[0].output);
+    let r = &c.validate(std::slice::from_ref(&file))[0];
+    assert_eq!(
+        (&r["numErrors"], &r["numWarnings"]),
+        (&0.into(), &0.into()),
+        "{r}"
+    );
+    let j = c.three(&file, &[]);
+    assert!(j["messages"].as_array().unwrap().is_empty(), "{j}");
+    assert_eq!(j["meshes"][0]["baseColorMap"], true, "{j}");
+    assert_eq!(j["meshes"][0]["morphPositionCount"], 6, "{j}");
+    let b = c.blender(&file, &[]);
+    assert_demo_shape_keys(mesh_object(&b));
+    let images = b["images"].as_array().unwrap();
+    assert_eq!(images.len(), 1, "{b}");
+    assert_eq!(images[0]["size"], serde_json::json!([1, 1]), "{b}");
+    assert_eq!(images[0]["packed"], true, "{b}");
+}

@@ -245,35 +245,14 @@ fn accessor_types_that_the_gltf_crate_cannot_read_are_errors_naming_the_place() 
     assert!(out.contains("3 vertices, 1 triangles"), "{out}");
 }
 
-/// A 1×1 RGB PNG.
-const PNG: &str = "89504e470d0a1a0a0000000d4948445200000001000000010802000000907753de0000000c49444154789c633830a1010003e401d1ef12f3bc0000000049454e44ae426082";
-
-/// The demo head as `head.gltf` + `head.bin` in `dir`, its material's base colour from an
-/// image at `image_uri`; the demo recipe with it as the mesh.
-fn textured_gltf_demo(dir: &Path, image_uri: &str) -> PathBuf {
-    let glb = std::fs::read(fixtures().join("demo_head.glb")).unwrap();
-    let (mut json, bin) = crate::util::glb_parts(&glb);
-    std::fs::write(dir.join("head.bin"), &bin).unwrap();
-    json["buffers"] = serde_json::json!([{ "byteLength": bin.len(), "uri": "head.bin" }]);
-    json["images"] = serde_json::json!([{ "uri": image_uri }]);
-    json["textures"] = serde_json::json!([{ "source": 0 }]);
-    json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] =
-        serde_json::json!({ "index": 0 });
-    let gltf = dir.join("head.gltf");
-    std::fs::write(&gltf, serde_json::to_vec(&json).unwrap()).unwrap();
-    demo_recipe(dir, &[(demo_mesh().as_str(), s(&gltf))])
-}
-
 #[cfg(unix)]
 #[test]
 fn a_gltf_target_s_image_file_is_embedded_and_a_device_or_fifo_is_refused() {
     let d = temp_dir("hostile-image-uri");
-    let png: Vec<u8> = (0..PNG.len() / 2)
-        .map(|i| u8::from_str_radix(&PNG[2 * i..2 * i + 2], 16).unwrap())
-        .collect();
+    let png = crate::util::png_1x1();
     // A real image, its name percent-escaped, goes into the glb as it is.
     std::fs::write(d.join("skin tone.png"), &png).unwrap();
-    let recipe = textured_gltf_demo(&d, "skin%20tone.png");
+    let recipe = crate::util::textured_gltf_demo(&d, "skin%20tone.png");
     let out = d.join("out");
     let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
     assert_eq!(code, 0, "{err}");
@@ -287,7 +266,7 @@ fn a_gltf_target_s_image_file_is_embedded_and_a_device_or_fifo_is_refused() {
 
     // A percent-escape cut inside a UTF-8 character made the image's embedding panic
     // (it sliced the string there): an error naming the image and its URI.
-    let recipe = textured_gltf_demo(&d, "%a\u{e9}.png");
+    let recipe = crate::util::textured_gltf_demo(&d, "%a\u{e9}.png");
     let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&d.join("out-escape")), "-q"]);
     assert_eq!(code, 1, "{err}");
     assert!(
@@ -307,7 +286,7 @@ fn a_gltf_target_s_image_file_is_embedded_and_a_device_or_fifo_is_refused() {
         crate::util::note("a_gltf_target_s_image_file…: SKIPPED the FIFO case (no mkfifo)");
     }
     for (uri, what) in cases {
-        let recipe = textured_gltf_demo(&d, uri);
+        let recipe = crate::util::textured_gltf_demo(&d, uri);
         let out = d.join(format!("out-{uri}"));
         let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
         assert_ne!(code, 0, "{uri}");

@@ -517,6 +517,38 @@ pub fn demo_recipe(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
     p
 }
 
+/// A 1×1 RGB PNG.
+const PNG_1X1: &str = "89504e470d0a1a0a0000000d4948445200000001000000010802000000907753de0000000c49444154789c633830a1010003e401d1ef12f3bc0000000049454e44ae426082";
+
+/// The demo head as `head.gltf` + `head.bin` in `dir`, its material's base colour from an
+/// image at `image_uri`; the demo recipe with it as the mesh.
+pub fn textured_gltf_demo(dir: &Path, image_uri: &str) -> PathBuf {
+    let glb = std::fs::read(fixtures().join("demo_head.glb")).unwrap();
+    let (mut json, bin) = crate::util::glb_parts(&glb);
+    std::fs::write(dir.join("head.bin"), &bin).unwrap();
+    json["buffers"] = serde_json::json!([{ "byteLength": bin.len(), "uri": "head.bin" }]);
+    json["images"] = serde_json::json!([{ "uri": image_uri }]);
+    json["textures"] = serde_json::json!([{ "source": 0 }]);
+    json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] =
+        serde_json::json!({ "index": 0 });
+    let gltf = dir.join("head.gltf");
+    std::fs::write(&gltf, serde_json::to_vec(&json).unwrap()).unwrap();
+    demo_recipe(
+        dir,
+        &[(
+            format!("{}/demo_head.glb", fixtures().display()).as_str(),
+            s(&gltf),
+        )],
+    )
+}
+
+/// The bytes of a 1×1 RGB PNG.
+pub fn png_1x1() -> Vec<u8> {
+    (0..PNG_1X1.len() / 2)
+        .map(|i| u8::from_str_radix(&PNG_1X1[2 * i..2 * i + 2], 16).unwrap())
+        .collect()
+}
+
 /// The demo baked with `targets: basis` at `tolerance_mm`, in `dir`. The basis is linear in
 /// the markers, so the recipe turns the (non-linear) rotation-aware step and jaw bulge off.
 pub fn basis_recipe(dir: &Path, tolerance_mm: f64) -> PathBuf {

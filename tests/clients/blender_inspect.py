@@ -6,7 +6,8 @@ stdout carries exactly one JSON object (Blender's own output goes to stderr):
   {"blender", "scene_fps",
    "objects": [{"name", "type", "vertices", "shape_keys": ["Basis", ...]}],
    "actions": [{"name", "frame_range": [a, b],
-                "fcurves": [{"data_path", "keyframes", "range": [a, b]}]}]}
+                "fcurves": [{"data_path", "keyframes", "range": [a, b]}]}],
+   "images": [{"name", "size": [w, h], "packed"}]}
 --action NAME makes that action the one the shape keys play (before --frame).
 --frame F sets the scene to frame F (the importer leaves the first glTF
 animation active; glTF time t -> frame t * 24, i.e. 1.5 s -> frame 36) and adds
@@ -135,6 +136,10 @@ def main():
         "fcurves": [{"data_path": fc.data_path, "keyframes": len(fc.keyframe_points),
                      "range": [r7(fc.range()[0]), r7(fc.range()[1])]} for fc in fcurves_of(a)],
     } for a in sorted(bpy.data.actions, key=lambda a: a.name)]
+    # Images the importer made, with the size it decoded (0 x 0: not decoded).
+    out["images"] = [{"name": im.name, "size": list(im.size), "packed": im.packed_file is not None}
+                     for im in sorted(bpy.data.images, key=lambda i: i.name)
+                     if im.type == "IMAGE"]
     print(json.dumps(out))
     return 0
 

@@ -125,6 +125,7 @@ const out = {
       morphTargetInfluences: o.morphTargetInfluences ? Array.from(o.morphTargetInfluences) : null,
       morphTargetsRelative: !!g.morphTargetsRelative,
       morphPositionCount: (g.morphAttributes.position || []).length,
+      baseColorMap: !!(o.material && o.material.map),
     };
   }),
   clips: gltf.animations.map((c) => ({
