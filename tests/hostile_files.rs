@@ -44,7 +44,7 @@ fn a_2_gb_file_named_c3d_trc_or_glb_is_refused_by_its_header() {
         (
             "big.glb",
             &b"\x00\x01"[..],
-            "big.glb: not a valid glTF 2.0 file: it starts with neither the GLB magic",
+            "big.glb: not a glTF file: a .glb starts with \"glTF\"",
         ),
     ] {
         let f = sparse(&d, name, start, 2 * GIB - 1);

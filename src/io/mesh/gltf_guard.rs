@@ -70,39 +70,49 @@ pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, String> {
             ));
         }
     }
-    // The spec lets a reader ignore a UTF-8 byte order mark before the JSON.
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     // A file that is neither a GLB nor a JSON object would get serde's "expected value at
     // line 1 column 1", which does not say what is wrong with it.
-    let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
-    if !bytes.starts_with(b"glTF") && first != Some(&b'{') {
-        return Err(not_gltf(bytes));
+    if bytes.is_empty() {
+        return Err("not a glTF file: the file is empty".into());
     }
+    sniff(bytes)?;
+    // The spec lets a reader ignore a UTF-8 byte order mark before the JSON.
+    let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
     gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| match e {
         gltf::Error::Deserialize(e) => format!("not valid glTF JSON: {e}"),
         e => e.to_string(),
     })
 }
 
-/// Why bytes that start neither with `glTF` nor with `{` are no glTF file.
-fn not_gltf(bytes: &[u8]) -> String {
-    let what = if bytes.is_empty() {
-        "the file is empty".to_string()
-    } else {
-        let head: String = bytes
-            .iter()
-            .take(8)
-            .map(|&b| {
-                if b.is_ascii_graphic() || b == b' ' {
-                    (b as char).to_string()
-                } else {
-                    format!("\\x{b:02X}")
-                }
-            })
-            .collect();
-        format!("it starts with \"{head}\"")
-    };
-    format!("not a glTF file: a .glb starts with \"glTF\" and a .gltf is a JSON object; {what}")
+const BOM: &[u8] = b"\xEF\xBB\xBF";
+
+/// A glTF file's first bytes (its whole or its head): the GLB magic, or JSON's `{` after
+/// any whitespace (and a UTF-8 byte order mark). Only whitespace is not refused here: a
+/// head may stop before the `{`.
+pub fn sniff(head: &[u8]) -> Result<(), String> {
+    if head.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let text = head.strip_prefix(BOM).unwrap_or(head);
+    match text.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(b'{') | None => Ok(()),
+        Some(_) => {
+            let shown: String = text
+                .iter()
+                .take(8)
+                .map(|&b| {
+                    if b.is_ascii_graphic() || b == b' ' {
+                        (b as char).to_string()
+                    } else {
+                        format!("\\x{b:02X}")
+                    }
+                })
+                .collect();
+            Err(format!(
+                "not a glTF file: a .glb starts with \"glTF\" and a .gltf is a JSON object; it starts with \"{shown}\""
+            ))
+        }
+    }
 }
 
 /// [`check`], then the crate's validation: a document safe to read with the crate.

@@ -275,7 +275,7 @@ const HEAD: usize = 4096;
 
 /// The bytes of a mesh file: a regular file within [`read::MESH`]. A glTF file longer
 /// than its head that starts neither with the GLB magic `glTF` nor with JSON's `{` is
-/// refused before the rest is read ([`sniff`]).
+/// refused before the rest is read ([`gltf_guard::sniff`]).
 pub fn read_mesh_file(path: &Path) -> Result<Vec<u8>> {
     let io = |e| Error::io(path, e);
     let mut input = read::open(path, read::MESH).map_err(io)?;
@@ -284,28 +284,13 @@ pub fn read_mesh_file(path: &Path) -> Result<Vec<u8>> {
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
     if gltf && input.len() > HEAD as u64 {
-        sniff(input.head(HEAD).map_err(io)?).map_err(|message| Error::Mesh {
+        gltf_guard::sniff(input.head(HEAD).map_err(io)?).map_err(|message| Error::Mesh {
             path: path.to_path_buf(),
             line: None,
             message,
         })?;
     }
     input.read_all().map_err(io)
-}
-
-/// A glTF file's first bytes: the GLB magic, or JSON's `{` after any whitespace (and a
-/// UTF-8 byte order mark).
-pub fn sniff(head: &[u8]) -> Result<(), String> {
-    if head.starts_with(b"glTF") {
-        return Ok(());
-    }
-    let text = head.strip_prefix("\u{feff}".as_bytes()).unwrap_or(head);
-    match text.iter().find(|b| !b.is_ascii_whitespace()) {
-        Some(b'{') | None => Ok(()),
-        Some(&b) => Err(format!(
-            "not a valid glTF 2.0 file: it starts with neither the GLB magic `glTF` nor a JSON object (first byte 0x{b:02x})"
-        )),
-    }
 }
 
 /// Geometry of one deform primitive, as stored.
