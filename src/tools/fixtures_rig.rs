@@ -269,6 +269,10 @@ fn scene_prims() -> (Vec<Prim>, Prim) {
         let c = fixtures::surface(s * 0.30, 0.15, 0.9);
         eyes.sphere(c, 0.011, 8);
     }
+    // `band` winds a sphere inward (see `eye_prims`): outward, it faces the camera.
+    for t in &mut eyes.triangles {
+        t.swap(1, 2);
+    }
     (vec![skin, scalp, upper, lower, tongue, lashes], eyes)
 }
 
@@ -455,4 +459,29 @@ pub fn rig_marker_map_yaml() -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Twice the volume a closed primitive's triangles enclose, signed: positive when they
+    /// are wound outward.
+    fn signed_volume(p: &Prim) -> f64 {
+        p.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| p.positions[i as usize]);
+                geom::dot(a, geom::cross(b, c))
+            })
+            .sum()
+    }
+
+    #[test]
+    fn the_eyeballs_are_wound_outward() {
+        let (_, eyes) = scene_prims();
+        assert!(signed_volume(&eyes) > 0.0, "{}", signed_volume(&eyes));
+        let [ball, _] = eye_prims(1.0);
+        assert!(signed_volume(&ball) > 0.0, "{}", signed_volume(&ball));
+    }
 }
