@@ -251,6 +251,25 @@ fn analytic_fixture_meets_the_derived_bounds() {
                     .map(|r| r.creases)
                     .sum();
                 assert_eq!(s.creases, sum, "{t} {m}");
+                let sum: usize = rep
+                    .results
+                    .iter()
+                    .filter(|r| r.target == t && r.method == m && r.kind == s.set)
+                    .map(|r| r.creases_not_in_truth)
+                    .sum();
+                assert_eq!(s.creases_not_in_truth, sum, "{t} {m}");
+            }
+            // The folds the truth does not make are among the clone's.
+            for r in rep
+                .results
+                .iter()
+                .filter(|r| r.target == t && r.method == m)
+            {
+                assert!(
+                    r.creases_not_in_truth <= r.creases,
+                    "{t} {m} {}",
+                    r.expression
+                );
             }
             // Linearity: twice the field, twice the error, the same rel.
             let (a, b) = (row(rep, t, m, "linear"), row(rep, t, m, "linear2"));

@@ -541,6 +541,7 @@ fn measure(
             .map(|(c, tr)| mm(c - tr)),
         creases: q.creases,
         deep_creases: q.deep_creases,
+        creases_not_in_truth: t.quality.creases_not_in(solved, truth),
         lip_crossings: q.lip_crossings,
         lid_crossings: q.lid_crossings,
     }
@@ -871,6 +872,7 @@ fn summarize(input: &EvalInput, results: &[ResultRow]) -> Vec<SummaryRow> {
                             .filter_map(|r| r.mouth_opening_err_mm.map(f64::abs)),
                     ),
                     creases: rows.iter().map(|r| r.creases).sum(),
+                    creases_not_in_truth: rows.iter().map(|r| r.creases_not_in_truth).sum(),
                     lip_crossings: sum_some(rows.iter().map(|r| r.lip_crossings)),
                     lid_crossings: sum_some(rows.iter().map(|r| r.lid_crossings)),
                 });

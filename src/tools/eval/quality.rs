@@ -134,9 +134,8 @@ impl QualityMesh {
         }
     }
 
-    /// The numbers of the clone `rest + u` (`u` per input vertex).
-    pub fn measure(&self, rest: &[V3], u: &[V3]) -> Quality {
-        // Welded positions: each welded vertex moves as its first input vertex.
+    /// Welded positions of `rest + u`: each welded vertex moves as its first input vertex.
+    fn moved(&self, u: &[V3]) -> Vec<V3> {
         let mut moved = self.rest.clone();
         let mut seen = vec![false; moved.len()];
         for (i, &w) in self.map.iter().enumerate() {
@@ -145,16 +144,40 @@ impl QualityMesh {
                 moved[w as usize] = geom::add(self.rest[w as usize], u[i]);
             }
         }
+        moved
+    }
+
+    /// Per interior edge, how much its fold angle changed from rest to `moved`, radians
+    /// (None where a triangle is degenerate).
+    fn fold_changes<'a>(&'a self, moved: &'a [V3]) -> impl Iterator<Item = Option<f64>> + 'a {
+        self.edges.iter().map(move |e| {
+            let fold = fold_angle(moved, &self.welded, e.t, e.ends)?;
+            let change = (fold - e.rest_fold).abs();
+            Some(if change > std::f64::consts::PI {
+                2.0 * std::f64::consts::PI - change
+            } else {
+                change
+            })
+        })
+    }
+
+    /// Creases (over [`CREASE_DEG`]) of the clone `rest + u` at edges where the true
+    /// shape `rest + truth` has none: the folds the truth does not make.
+    pub fn creases_not_in(&self, u: &[V3], truth: &[V3]) -> usize {
+        let lo = CREASE_DEG.to_radians();
+        let (clone, real) = (self.moved(u), self.moved(truth));
+        self.fold_changes(&clone)
+            .zip(self.fold_changes(&real))
+            .filter(|&(c, t)| c.is_some_and(|c| c > lo) && !t.is_some_and(|t| t > lo))
+            .count()
+    }
+
+    /// The numbers of the clone `rest + u` (`u` per input vertex).
+    pub fn measure(&self, rest: &[V3], u: &[V3]) -> Quality {
+        let moved = self.moved(u);
         let (lo, hi) = (CREASE_DEG.to_radians(), DEEP_CREASE_DEG.to_radians());
         let (mut creases, mut deep_creases) = (0, 0);
-        for e in &self.edges {
-            let Some(fold) = fold_angle(&moved, &self.welded, e.t, e.ends) else {
-                continue;
-            };
-            let mut change = (fold - e.rest_fold).abs();
-            if change > std::f64::consts::PI {
-                change = 2.0 * std::f64::consts::PI - change;
-            }
+        for change in self.fold_changes(&moved).flatten() {
             creases += usize::from(change > lo);
             deep_creases += usize::from(change > hi);
         }
@@ -371,6 +394,36 @@ mod tests {
         // The same fold at 20°: a crease, not a deep one.
         let q = m.measure(&p, &fold(20.0));
         assert_eq!((q.creases, q.deep_creases), (n, 0));
+    }
+
+    #[test]
+    fn only_the_creases_the_truth_does_not_make_are_counted_against_it() {
+        let (n, h) = (40, 0.01);
+        let (p, t) = grid(n, h);
+        let m = mesh(&p, &t);
+        // Everything right of `at` lifted by 40°, hinged on one column of edges.
+        let fold = |at: f64| -> Vec<V3> {
+            let (s, c) = 40f64.to_radians().sin_cos();
+            p.iter()
+                .map(|q| {
+                    let x = q[0] - at;
+                    if x <= 1e-12 {
+                        [0.0; 3]
+                    } else {
+                        [x * c - x, 0.0, x * s]
+                    }
+                })
+                .collect()
+        };
+        let truth = fold(0.2);
+        // The truth's own fold is not counted; the same fold 5 edges along is: its hinge
+        // is n creases the truth does not make (the truth's hinge it misses is not one).
+        assert_eq!(m.creases_not_in(&truth, &truth), 0);
+        assert_eq!(m.creases_not_in(&fold(0.25), &truth), n);
+        // Against a flat truth every crease counts; a flat clone has none.
+        let flat = vec![[0.0; 3]; p.len()];
+        assert_eq!(m.creases_not_in(&truth, &flat), n);
+        assert_eq!(m.creases_not_in(&flat, &truth), 0);
     }
 
     #[test]

@@ -230,6 +230,8 @@ pub struct ResultRow {
     /// triangles in the lip band and in the eyelid bands (see `definitions`).
     pub creases: usize,
     pub deep_creases: usize,
+    /// Of `creases`, those at edges the true shape does not fold by more than 15°.
+    pub creases_not_in_truth: usize,
     pub lip_crossings: Option<usize>,
     pub lid_crossings: Option<usize>,
 }
@@ -255,6 +257,7 @@ pub struct SummaryRow {
     pub mouth_opening_mean_abs_err_mm: Option<f64>,
     /// Sums over the set.
     pub creases: usize,
+    pub creases_not_in_truth: usize,
     pub lip_crossings: Option<usize>,
     pub lid_crossings: Option<usize>,
 }
@@ -280,6 +283,7 @@ pub fn definitions(far_mm: f64) -> BTreeMap<&'static str, String> {
     d.insert("lips", format!("vertices within {} mm (straight line, rest mesh) of the mouth opening: the boundary loop whose centroid is within {} mm of the `Mouth*` markers' centroid and nearer to it than to either eye's; lips_rms_mm is the RMS error over them (none when the mesh has no mouth opening)", super::regions::LIP_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("eyelids", format!("vertices within {} mm of an eye opening (the boundary loop nearest the `Leye*` or `Reye*` markers' centroid, within {} mm of it); eyelids_rms_mm is the RMS error over them", super::regions::EYELID_BAND_M * 1e3, super::regions::OPENING_RADIUS_M * 1e3));
     d.insert("creases", "edges of the position-welded mesh whose signed fold (dihedral) angle changes by more than 15 degrees (creases) or 30 (deep_creases) from rest; summary rows: the sum over the set. The true shapes fold too: compare against the truth's row".to_string());
+    d.insert("creases_not_in_truth", "of the creases over 15 degrees, those at edges whose fold angle the true shape changes by 15 degrees or less: folds the truth does not make".to_string());
     d.insert("crossings", "lip_crossings / lid_crossings: triangles of the lip band (within 8 mm of the mouth opening) and of the eyelid bands that pass through another triangle of the same band sharing no vertex with it and did not at rest; None without such a band; summary rows: the sum over the set".to_string());
     d.insert("mouth_opening", "distance between the mouth-opening rim vertex nearest the `Mouth_Up` marker and the one nearest `Mouth_Down` (rest mesh), in the deformed mesh, mm; mouth_opening_err_mm = the clone's minus the truth's (negative: the mouth opens too little); summary rows: the mean of its absolute value".to_string());
     d.insert("mean", "summary rows: rms and max are arithmetic means over the expressions of the set (basic: the composed expressions; shape: every single shape); flipped counts are sums; rel and far_rel are pooled over the set, sqrt(sum_e sum_i e_i^2 / sum_e sum_i |U_true_i|^2), so an expression that hardly moves cannot blow them up".to_string());
@@ -640,11 +644,11 @@ impl EvalReport {
                 continue;
             }
             let _ = writeln!(s, "\n**{title}** ({} expressions)\n", rows[0].expressions);
-            *s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | far below RMS | far border RMS | lips RMS | eyelids RMS | mouth opening \\|err\\| | creases >15° | lip / lid crossings |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+            *s += "| target | method | RMS | max | rel | flipped | far RMS | far rel | far flipped | far below RMS | far border RMS | lips RMS | eyelids RMS | mouth opening \\|err\\| | creases >15° | not in the truth | lip / lid crossings |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
             for r in rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
+                    "| {} | {} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
                     r.target,
                     r.method,
                     r.mean_rms_mm,
@@ -660,6 +664,7 @@ impl EvalReport {
                     opt(r.eyelids_mean_rms_mm, 3),
                     opt(r.mouth_opening_mean_abs_err_mm, 2),
                     r.creases,
+                    r.creases_not_in_truth,
                     count(r.lip_crossings),
                     count(r.lid_crossings)
                 );
