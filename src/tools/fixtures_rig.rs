@@ -465,8 +465,8 @@ pub fn rig_marker_map_yaml() -> String {
 mod tests {
     use super::*;
 
-    /// Twice the volume a closed primitive's triangles enclose, signed: positive when they
-    /// are wound outward.
+    /// Six times the signed volume a closed primitive's triangles enclose: positive when
+    /// they are wound outward.
     fn signed_volume(p: &Prim) -> f64 {
         p.triangles
             .iter()
