@@ -170,6 +170,41 @@ fn kill_9_while_writing_leaves_the_old_or_the_new_file_never_a_broken_one() {
     assert_eq!(temps(&out), Vec::<String>::new());
 }
 
+/// A bake killed while writing leaves `.<name>.tmp-<pid>` files. A later bake that finds
+/// the outputs up to date (the killed one was redoing a finished job) writes nothing, and
+/// must still sweep them: a dead process's files go, a live process's stay.
+#[test]
+fn an_up_to_date_bake_sweeps_a_killed_bake_s_temporary_files() {
+    let dir = temp_dir("fault-sweep");
+    let recipe = private_demo(&dir);
+    let out = dir.join("out");
+    let (code, _, err) = facebake(&["bake", s(&recipe), "--out", s(&out), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let glb = std::fs::read(out.join(GLB)).unwrap();
+    let mut dead = Command::new("true").spawn().unwrap();
+    let dead_pid = dead.id();
+    dead.wait().unwrap();
+    let alive = std::process::id();
+    let left = [
+        format!(".{GLB}.tmp-{dead_pid}"),
+        format!(".{LOCK}.tmp-{dead_pid}"),
+    ];
+    let kept = format!(".{GLB}.tmp-{alive}");
+    for name in left.iter().chain([&kept]) {
+        std::fs::write(out.join(name), b"partial").unwrap();
+    }
+    let (code, stdout, err) = facebake(&["bake", s(&recipe), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("up to date"), "{stdout}");
+    assert_eq!(std::fs::read(out.join(GLB)).unwrap(), glb);
+    assert_eq!(
+        temps(&out),
+        vec![kept.clone()],
+        "the dead bake's files go, the live one's stay"
+    );
+    std::fs::remove_file(out.join(kept)).unwrap();
+}
+
 /// The effective user id (`id -u`).
 fn euid() -> u32 {
     let out = Command::new("id").arg("-u").output().unwrap();

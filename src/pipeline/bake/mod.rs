@@ -212,6 +212,14 @@ pub fn bake_each(
         if stale || all {
             todo.push(*ch);
         } else {
+            // A bake killed while writing leaves its temporary files; one that finds the
+            // outputs up to date writes nothing, so it sweeps them here.
+            let stem = combined.unwrap_or(&ch.name);
+            let files = manifest::output_files(plan, stem)
+                .into_iter()
+                .chain(manifest::viewer_file(plan, ch))
+                .chain([manifest::lock_path(plan, ch)]);
+            files.for_each(|path| write::remove_stale_temps(&path));
             report.characters.push(CharacterReport {
                 status: "up to date".into(),
                 ..unbaked(plan, ch)
