@@ -244,20 +244,15 @@ fn analytic_fixture_meets_the_derived_bounds() {
                 .iter()
                 .filter(|s| s.target == t && s.method == m)
             {
-                let sum: usize = rep
-                    .results
-                    .iter()
-                    .filter(|r| r.target == t && r.method == m && r.kind == s.set)
-                    .map(|r| r.creases)
-                    .sum();
-                assert_eq!(s.creases, sum, "{t} {m}");
-                let sum: usize = rep
-                    .results
-                    .iter()
-                    .filter(|r| r.target == t && r.method == m && r.kind == s.set)
-                    .map(|r| r.creases_not_in_truth)
-                    .sum();
-                assert_eq!(s.creases_not_in_truth, sum, "{t} {m}");
+                let rows = || {
+                    rep.results
+                        .iter()
+                        .filter(|r| r.target == t && r.method == m && r.kind == s.set)
+                };
+                let creases: usize = rows().map(|r| r.creases).sum();
+                assert_eq!(s.creases, creases, "{t} {m}");
+                let not_in_truth: usize = rows().map(|r| r.creases_not_in_truth).sum();
+                assert_eq!(s.creases_not_in_truth, not_in_truth, "{t} {m}");
             }
             // The folds the truth does not make are among the clone's.
             for r in rep
