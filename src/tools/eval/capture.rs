@@ -867,11 +867,18 @@ fn write_outputs(
     Ok((written, layout))
 }
 
-/// What the measures of one sheet share: the quality mesh (bands, far region) and the
-/// mouth rim's gap vertices.
+/// What the measures of one sheet share: the quality mesh (bands, far region), the mouth
+/// rim's gap vertices and the markers' rest separation across the mouth.
 struct Measures {
     quality: QualityMesh,
-    mouth_gap: Option<[u32; 2]>,
+    mouth: Option<MouthGap>,
+}
+
+/// The two rim vertices the mouth's opening is measured between, and `Mouth_Up` −
+/// `Mouth_Down` at rest (scene metres).
+struct MouthGap {
+    rim: [u32; 2],
+    markers_apart: V3,
 }
 
 impl Measures {
@@ -883,6 +890,14 @@ impl Measures {
             .collect();
         let bands = super::regions::regions(&sheet.rest, &sheet.triangles, &named);
         let points: Vec<V3> = sheet.markers.iter().map(|(_, p)| *p).collect();
+        let at = |name: &str| named.iter().find(|(n, _)| *n == name).map(|(_, p)| *p);
+        let mouth = bands
+            .mouth_gap
+            .zip(at("Mouth_Up").zip(at("Mouth_Down")))
+            .map(|(rim, (up, down))| MouthGap {
+                rim,
+                markers_apart: geom::sub(up, down),
+            });
         Measures {
             quality: QualityMesh::new(
                 &sheet.rest,
@@ -891,19 +906,26 @@ impl Measures {
                 &bands.eyelids,
                 &points,
             ),
-            mouth_gap: bands.mouth_gap,
+            mouth,
         }
     }
 
-    /// The change of the mouth rim's gap under `u`, scene metres.
-    fn opening(&self, rest: &[V3], u: &[V3]) -> Option<f64> {
-        let [a, b] = self.mouth_gap?;
-        let (a, b) = (a as usize, b as usize);
-        Some(
-            geom::dist(geom::add(rest[a], u[a]), geom::add(rest[b], u[b]))
-                - geom::dist(rest[a], rest[b]),
-        )
+    /// The mouth's opening under `u`, scene metres (see [`rim_opening`]).
+    fn opening(&self, u: &[V3]) -> Option<f64> {
+        let m = self.mouth.as_ref()?;
+        let [a, b] = m.rim;
+        Some(rim_opening(m.markers_apart, u[a as usize], u[b as usize]))
     }
+}
+
+/// How far the mouth opens when its rim's upper vertex moves by `ua` and its lower one by
+/// `ub`: their relative motion applied to the markers' rest separation `apart`
+/// (`|apart + ua − ub| − |apart|`), so that it compares with the markers' own opening
+/// like with like. The rim pair's own distance would not: lips that touch at rest part by
+/// any sliding (a jaw moving 8 mm forward "opens" them 8 mm where markers 14 mm apart
+/// open 2).
+fn rim_opening(apart: V3, ua: V3, ub: V3) -> f64 {
+    geom::norm(geom::add(apart, geom::sub(ua, ub))) - geom::norm(apart)
 }
 
 /// The capture's own mouth opening at a column's apex: the change of the distance
@@ -942,7 +964,7 @@ fn measure(sheet: &CaptureSheet) -> Vec<CaptureRow> {
                     let u = &fields[k];
                     let (max, rms) = motion_norms(u);
                     let q = m.quality.measure(&sheet.rest, u);
-                    let opening = m.opening(&sheet.rest, u);
+                    let opening = m.opening(u);
                     cell.max_mm = Some(c.mm(max));
                     cell.rms_mm = Some(c.mm(rms));
                     cell.flipped = Some(q.flipped);
@@ -988,6 +1010,22 @@ pub fn motion_stats(rest: &[V3], triangles: &[[u32; 3]], u: &[V3]) -> (f64, f64,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rim_opens_as_the_markers_would_moving_as_it_does() {
+        // Markers 14 mm apart (up); the rim's two vertices touch at rest.
+        let apart = [0.0, 0.014, 0.0];
+        // Parting straight up and down by 10 mm: 10 mm, as the markers would.
+        let open = rim_opening(apart, [0.0, 0.004, 0.0], [0.0, -0.006, 0.0]);
+        assert!((open - 0.010).abs() < 1e-15, "{open}");
+        // The lower lip sliding 8 mm forward: what 14 mm-apart markers show (2.1 mm),
+        // not the 8 mm the touching pair's own distance grows by.
+        let slide = rim_opening(apart, [0.0; 3], [0.0, 0.0, 0.008]);
+        let want = (0.014f64.powi(2) + 0.008f64.powi(2)).sqrt() - 0.014;
+        assert!((slide - want).abs() < 1e-15 && slide < 0.0025, "{slide}");
+        // Closing: negative.
+        assert!(rim_opening(apart, [0.0, -0.002, 0.0], [0.0; 3]) < 0.0);
+    }
 
     #[test]
     fn a_capture_recipe_is_told_apart_by_its_capture_key() {

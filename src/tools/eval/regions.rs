@@ -13,7 +13,8 @@
 //!
 //! The mouth's opening is measured between two rim vertices: the one nearest the
 //! `Mouth_Up` marker and the one nearest `Mouth_Down` (the middle of the upper and the
-//! lower lip's edge). A clone that moves the lower lip less than the jaw says opens the
+//! lower lip's edge); on a mesh whose mouth is no opening, across the lips' meeting line
+//! (`closed_mouth_gap`). A clone that moves the lower lip less than the jaw says opens the
 //! mouth too little, which the band's RMS error averages away.
 
 use crate::core::geom::{self, V3};
@@ -30,8 +31,9 @@ pub const EYELID_BAND_M: f64 = 0.006;
 pub struct Regions {
     pub lips: Vec<bool>,
     pub eyelids: Vec<bool>,
-    /// The mouth rim vertices nearest `Mouth_Up` and `Mouth_Down`: the mouth's opening is
-    /// their distance (None without a mouth opening or those markers).
+    /// The mouth rim vertices nearest `Mouth_Up` and `Mouth_Down`, or across the lips'
+    /// meeting line of a closed mouth (`[upper, lower]`): the mouth's opening is measured
+    /// between them (None without those markers).
     pub mouth_gap: Option<[u32; 2]>,
 }
 
@@ -71,7 +73,7 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
     };
     let mouth_gap = match (rim_nearest("Mouth_Up"), rim_nearest("Mouth_Down")) {
         (Some(a), Some(b)) if a != b => Some([a, b]),
-        _ if mouth_loop.is_empty() => closed_mouth_gap(positions, markers),
+        _ if mouth_loop.is_empty() => closed_mouth_gap(positions, triangles, markers),
         _ => None,
     };
     let mouth_rim: Vec<V3> = mouth_loop.iter().map(|&v| positions[v as usize]).collect();
@@ -91,10 +93,17 @@ pub fn regions(positions: &[V3], triangles: &[[u32; 3]], markers: &[(&str, V3)])
 /// The lips' meeting line on a mesh whose mouth is no opening (sealed lips, or lips that
 /// curl into a closed mouth bag): in the face frame of the markers, among the vertices
 /// within a tenth of the mouth's width of its middle, between the heights of `Mouth_Down`
-/// and `Mouth_Up` and in front of the mouth corners (not the mouth bag), the deepest one
-/// is where the lips meet; the gap is measured between the nearest such vertex above it
-/// and the nearest below it. None without the markers or such vertices.
-fn closed_mouth_gap(positions: &[V3], markers: &[(&str, V3)]) -> Option<[u32; 2]> {
+/// and `Mouth_Up` and in front of the mouth corners (not the mouth bag). Lips that are
+/// separate sheets, joined only through the bag, meet where they touch: the gap is
+/// measured between the upper-lip and the lower-lip vertex nearest each other
+/// ([`touching_lips`]). Sealed lips meet in their groove: the deepest such vertex, the
+/// gap measured between the nearest such vertex above it and the nearest below it. None
+/// without the markers or such vertices.
+fn closed_mouth_gap(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    markers: &[(&str, V3)],
+) -> Option<[u32; 2]> {
     let named: Vec<(String, V3)> = markers.iter().map(|(n, p)| (n.to_string(), *p)).collect();
     let frame = crate::retarget::regions::face_frame(&named).ok()?;
     let at = |n: &str| {
@@ -122,6 +131,12 @@ fn closed_mouth_gap(positions: &[V3], markers: &[(&str, V3)]) -> Option<[u32; 2]
                 && q[2] > corner_depth
         })
         .collect();
+    let point = |n: &str| markers.iter().find(|(m, _)| *m == n).map(|(_, p)| *p);
+    let (up_at, down_at) = (point("Mouth_Up")?, point("Mouth_Down")?);
+    let reach = 4.0 * geom::dist(up_at, down_at);
+    if let Some(pair) = touching_lips(positions, triangles, &column, up_at, down_at, reach) {
+        return Some(pair);
+    }
     let deepest = *column.iter().min_by(|&&a, &&b| {
         local[a as usize][2]
             .total_cmp(&local[b as usize][2])
@@ -132,7 +147,11 @@ fn closed_mouth_gap(positions: &[V3], markers: &[(&str, V3)]) -> Option<[u32; 2]
         column
             .iter()
             .copied()
-            .filter(|&v| (local[v as usize][1] > c[1]) == above && v != deepest)
+            .filter(|&v| {
+                // Strictly above or below: the groove's own row runs along it.
+                let h = local[v as usize][1];
+                if above { h > c[1] } else { h < c[1] }
+            })
             .min_by(|&a, &b| {
                 geom::dist(local[a as usize], c)
                     .total_cmp(&geom::dist(local[b as usize], c))
@@ -143,6 +162,81 @@ fn closed_mouth_gap(positions: &[V3], markers: &[(&str, V3)]) -> Option<[u32; 2]
         (Some(a), Some(b)) => Some([a, b]),
         _ => None,
     }
+}
+
+/// How many times farther apart over the surface than in space an upper-lip and a
+/// lower-lip vertex must be to be on separate sheets (lips that touch), not across a
+/// sealed groove (one or two edges apart: the ratio is near 1).
+const SEPARATE_SHEETS: f64 = 4.0;
+
+/// Lips that are separate sheets: each of `column`'s vertices belongs to the lip whose
+/// marker (`up`, `down`: its nearest vertex) is nearer over the edges; of the pairs of an
+/// upper-lip and a lower-lip vertex that are [`SEPARATE_SHEETS`] times farther apart
+/// over the edges than in space (or not joined within `reach`), the pair nearest in
+/// space, `[upper, lower]`. None when every such pair is joined nearby (sealed lips).
+fn touching_lips(
+    positions: &[V3],
+    triangles: &[[u32; 3]],
+    column: &[u32],
+    up: V3,
+    down: V3,
+    reach: f64,
+) -> Option<[u32; 2]> {
+    let mut adjacent = vec![Vec::new(); positions.len()];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            adjacent[a as usize].push(b);
+            adjacent[b as usize].push(a);
+        }
+    }
+    let nearest_vertex = |p: V3| {
+        (0..positions.len() as u32).min_by(|&a, &b| {
+            geom::dist(positions[a as usize], p)
+                .total_cmp(&geom::dist(positions[b as usize], p))
+                .then(a.cmp(&b))
+        })
+    };
+    let (su, sd) = (nearest_vertex(up)?, nearest_vertex(down)?);
+    let from_up = edge_distances(positions, &adjacent, su, f64::INFINITY);
+    let from_down = edge_distances(positions, &adjacent, sd, f64::INFINITY);
+    let upper = |v: u32| from_up[v as usize] <= from_down[v as usize];
+    let mut best: Option<(f64, [u32; 2])> = None;
+    for &a in column.iter().filter(|&&v| upper(v)) {
+        let over = edge_distances(positions, &adjacent, a, reach);
+        for &b in column.iter().filter(|&&v| !upper(v)) {
+            let d = geom::dist(positions[a as usize], positions[b as usize]);
+            if over[b as usize] > SEPARATE_SHEETS * d && best.is_none_or(|(e, _)| d < e) {
+                best = Some((d, [a, b]));
+            }
+        }
+    }
+    best.map(|(_, pair)| pair)
+}
+
+/// Shortest distances over the mesh's edges from `source` (Dijkstra), infinite beyond
+/// `reach`.
+fn edge_distances(positions: &[V3], adjacent: &[Vec<u32>], source: u32, reach: f64) -> Vec<f64> {
+    use std::cmp::Reverse;
+    let mut dist = vec![f64::INFINITY; positions.len()];
+    let mut heap = std::collections::BinaryHeap::new();
+    dist[source as usize] = 0.0;
+    // Non-negative f64s order as their bits.
+    heap.push(Reverse((0.0f64.to_bits(), source)));
+    while let Some(Reverse((bits, v))) = heap.pop() {
+        let d = f64::from_bits(bits);
+        if d > dist[v as usize] {
+            continue;
+        }
+        for &w in &adjacent[v as usize] {
+            let e = d + geom::dist(positions[v as usize], positions[w as usize]);
+            if e < dist[w as usize] && e <= reach {
+                dist[w as usize] = e;
+                heap.push(Reverse((e.to_bits(), w)));
+            }
+        }
+    }
+    dist
 }
 
 /// The vertices of each boundary loop (connected set of boundary edges), in order of
@@ -271,5 +365,113 @@ mod tests {
         let r = regions(&p, &t, &[("Chin", [0.1, 0.01, 0.0])]);
         assert!(r.lips.iter().all(|&x| !x) && r.eyelids.iter().all(|&x| !x));
         assert_eq!(r.mouth_gap, None);
+    }
+
+    /// A face in profile (`(y, z)` from the forehead down to the chin; +y up, +z forward),
+    /// extruded 6 cm across (x, 2 mm steps), with the 41-marker names a face frame needs.
+    fn profile_face(profile: &[(f64, f64)]) -> Face {
+        let columns = 31;
+        let positions: Vec<V3> = profile
+            .iter()
+            .flat_map(|&(y, z)| (0..columns).map(move |i| [-0.03 + 0.002 * i as f64, y, z]))
+            .collect();
+        let at = |i: usize, j: usize| (j * columns + i) as u32;
+        let mut triangles = Vec::new();
+        for j in 0..profile.len() - 1 {
+            for i in 0..columns - 1 {
+                triangles.push([at(i, j), at(i, j + 1), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
+            }
+        }
+        let markers = vec![
+            ("ForeHead_L", [0.02, 0.25, 0.0]),
+            ("ForeHead_R", [-0.02, 0.25, 0.0]),
+            ("Leye_Inside", [0.015, 0.08, 0.0]),
+            ("Reye_Inside", [-0.015, 0.08, 0.0]),
+            ("Leye_Outside", [0.028, 0.08, 0.0]),
+            ("Reye_Outside", [-0.028, 0.08, 0.0]),
+            ("Mouth_Lend", [0.025, 0.0, -0.007]),
+            ("Mouth_Rend", [-0.025, 0.0, -0.007]),
+            ("Mouth_Up", [0.0, 0.012, 0.0]),
+            ("Mouth_Down", [0.0, -0.012, 0.0]),
+            ("Chin", [0.0, -0.05, 0.0]),
+        ];
+        (positions, triangles, markers)
+    }
+
+    const FOREHEAD: [(f64, f64); 8] = [
+        (0.3, 0.0),
+        (0.2, 0.0),
+        (0.1, 0.0),
+        (0.05, 0.0),
+        (0.03, 0.0),
+        (0.015, 0.0),
+        (0.008, 0.0),
+        (0.003, 0.0),
+    ];
+    const CHIN: [(f64, f64); 5] = [
+        (-0.008, 0.0),
+        (-0.015, 0.0),
+        (-0.03, 0.0),
+        (-0.05, 0.0),
+        (-0.07, 0.0),
+    ];
+
+    #[test]
+    fn lips_joined_only_through_a_mouth_bag_are_measured_where_they_touch() {
+        // The upper lip's front ends 0.5 mm above the lower lip's; behind them both curl
+        // into a bag 14 mm deep, its inner lips 4 mm apart and deeper than the front.
+        let bag = [
+            (0.0005, 0.0),
+            (0.002, -0.002),
+            (0.004, -0.004),
+            (0.005, -0.008),
+            (0.004, -0.012),
+            (0.0, -0.014),
+            (-0.004, -0.012),
+            (-0.005, -0.008),
+            (-0.004, -0.004),
+            (-0.002, -0.002),
+            (-0.0005, 0.0),
+        ];
+        let profile: Vec<(f64, f64)> = FOREHEAD.iter().chain(&bag).chain(&CHIN).copied().collect();
+        let (p, t, m) = profile_face(&profile);
+        let r = regions(&p, &t, &m);
+        assert!(r.lips.iter().all(|&x| !x), "a closed mouth has no lip band");
+        let [a, b] = r.mouth_gap.expect("the lips' meeting line is found");
+        let (pa, pb) = (p[a as usize], p[b as usize]);
+        assert!(
+            (pa[1] - 0.0005).abs() < 1e-12 && pa[2] == 0.0,
+            "upper {pa:?}"
+        );
+        assert!(
+            (pb[1] + 0.0005).abs() < 1e-12 && pb[2] == 0.0,
+            "lower {pb:?}"
+        );
+        // Within the mouth's middle tenth of its width (5 mm), one across from the other.
+        assert!(pa[0].abs() < 0.005 && pa[0] == pb[0], "{pa:?} {pb:?}");
+    }
+
+    #[test]
+    fn sealed_lips_are_measured_across_their_groove() {
+        // One sheet: the lips meet in a groove 3 mm deep at y = 0.
+        let groove = [
+            (0.0015, -0.0015),
+            (0.0, -0.003),
+            (-0.0015, -0.0015),
+            (-0.003, 0.0),
+        ];
+        let profile: Vec<(f64, f64)> = FOREHEAD
+            .iter()
+            .chain(&groove)
+            .chain(&CHIN)
+            .copied()
+            .collect();
+        let (p, t, m) = profile_face(&profile);
+        let [a, b] = regions(&p, &t, &m).mouth_gap.expect("the groove is found");
+        let (pa, pb) = (p[a as usize], p[b as usize]);
+        assert_eq!((pa[1], pa[2]), (0.0015, -0.0015), "upper {pa:?}");
+        assert_eq!((pb[1], pb[2]), (-0.0015, -0.0015), "lower {pb:?}");
+        assert!(pa[0].abs() < 0.005 && pa[0] == pb[0], "{pa:?} {pb:?}");
     }
 }
