@@ -32,6 +32,8 @@ fn setup(rbf_prior: f64) -> LaplacianSetup {
         tension: 0.0,
         far_pull: 0.0,
         far_pull_beyond: 1.0,
+        lip_pull: 0.0,
+        lip_line_tension: 1.0,
         incompressible: 0.0,
         fast_math: false,
     }

@@ -78,15 +78,21 @@ methods:
   - { method: uniform, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: uniform_t0.2_p0.2_rot1_far0.4 }
   - { method: cotangent, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, label: cotangent_t0.2_p0.2_rot1_far0.4 }
   # the whole default with its tension changed (fitted: the single shapes' mouth opening), then its jaw bulge
-  - { method: convex, anchor_beyond: 3, tension: 0.05, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.05 }
-  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.1 }
-  - { method: convex, anchor_beyond: 3, tension: 0.15, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.15 }
-  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_tension0.2 }
-  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0, label: default_bulge0 }
-  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.2, label: default_bulge0.2 }
-  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, label: default_bulge0.3 }
-  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.4, label: default_bulge0.4 }
-  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.5, label: default_bulge0.5 }
+  - { method: convex, anchor_beyond: 3, tension: 0.05, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 0, label: default_tension0.05 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 0, label: default_tension0.1 }
+  - { method: convex, anchor_beyond: 3, tension: 0.15, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 0, label: default_tension0.15 }
+  - { method: convex, anchor_beyond: 3, tension: 0.2, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 0, label: default_tension0.2 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0, lip_pull: 0.5, lip_line_tension: 0, label: default_bulge0 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.2, lip_pull: 0.5, lip_line_tension: 0, label: default_bulge0.2 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 0, label: default_bulge0.3 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.4, lip_pull: 0.5, lip_line_tension: 0, label: default_bulge0.4 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.5, lip_pull: 0.5, lip_line_tension: 0, label: default_bulge0.5 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0, lip_line_tension: 1, label: default_lip0 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.25, lip_line_tension: 0, label: default_lip0.25 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 1, lip_line_tension: 0, label: default_lip1 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 2, lip_line_tension: 0, label: default_lip2 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 0.3, label: default_line0.3 }
+  - { method: convex, anchor_beyond: 3, tension: 0.1, rbf_prior: 0.2, rotations: 1, far_pull: 0.4, incompressible: 0.01, jaw_bulge: 0.3, lip_pull: 0.5, lip_line_tension: 1, label: default_line1 }
   - { method: rbf, kernel: multiquadric, label: rbf_multiquadric }
   - { method: rbf, kernel: thin_plate, label: rbf_thin_plate }
   - { method: rbf, kernel: cubic, label: rbf_cubic }

@@ -75,6 +75,28 @@ pub fn lip_flags(features: &[FeaturePoint]) -> Vec<bool> {
         .collect()
 }
 
+/// Which lip a marker is on (what the lip pull blends, `solve::lip_pull`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lip {
+    Upper,
+    Lower,
+    Corner,
+}
+
+/// Which lip each feature point's marker is on (by its name; None: no lip, or a name the
+/// 41-marker layout does not have).
+pub fn lip_kinds(features: &[FeaturePoint]) -> Vec<Option<Lip>> {
+    features
+        .iter()
+        .map(|f| match regions::classify(&f.marker) {
+            Some((_, regions::Region::UpperLip)) => Some(Lip::Upper),
+            Some((_, regions::Region::LowerLip)) => Some(Lip::Lower),
+            Some((_, regions::Region::MouthCorner)) => Some(Lip::Corner),
+            _ => None,
+        })
+        .collect()
+}
+
 /// Resolves every marker spec; on failure, every bad marker with its message.
 pub fn resolve_markers(
     mesh: &TargetMesh,

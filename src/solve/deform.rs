@@ -32,6 +32,7 @@ use crate::core::geom::{self, V3};
 use crate::retarget;
 use crate::solve::basis::ResponseBasis;
 use crate::solve::laplacian::WeightScheme;
+use crate::solve::lip_pull::{self, Lip, PullRow};
 use crate::solve::rbf::{self, RbfKernel};
 use crate::solve::{Constraint, Deformer, Prior, SolveError, UnconstrainedPolicy};
 
@@ -53,6 +54,10 @@ pub struct LaplacianSetup {
     /// every marker are pulled toward rest at weight `κ (h / s)²`, see the module docs.
     pub far_pull: f64,
     pub far_pull_beyond: f64,
+    /// b of the lip pull (0: none) and the share of the tension kept along the lip line
+    /// (1: all), see [`crate::solve::lip_pull`].
+    pub lip_pull: f64,
+    pub lip_line_tension: f64,
     /// ν of the incompressible skin where no marker reaches (0: none), see
     /// [`crate::solve::incompressible`]; applied by `Deformer::refine_incompressible`.
     pub incompressible: f64,
@@ -72,6 +77,8 @@ pub struct Built {
     pub prior_lambda: Option<f64>,
     /// Vertices around the lips the prior leaves out ([`lips_outside_prior`]).
     pub lip_prior_free: usize,
+    /// Vertices the lip pull holds ([`crate::solve::lip_pull`]).
+    pub lip_pulled: usize,
     /// Vertices under the far pull, its weight `κ (h / s)²` and where it starts, metres.
     pub far_pulled: usize,
     pub far_pull_weight: f64,
@@ -173,7 +180,7 @@ pub fn build(
     stencils: &[Vec<(u32, f64)>],
     marker_weight: &[f64],
     points: &[V3],
-    lip: &[bool],
+    lip: &[Option<Lip>],
     setup: &LaplacianSetup,
     policy: UnconstrainedPolicy,
 ) -> Result<Built, DeformError> {
@@ -186,19 +193,21 @@ pub fn build(
         lip,
         setup,
         policy,
+        true,
     )?;
     let prior = if p.lambda > 0.0 {
         Some(rbf::response_basis(positions, points, setup.rbf_kernel)?)
     } else {
         None
     };
-    let mut basis = p
-        .deformer
-        .response_basis_with_prior(prior.map(|field| Prior {
+    let mut basis = p.deformer.response_basis_with(
+        prior.map(|field| Prior {
             field,
             lambda: p.lambda,
             held: &p.held,
-        }));
+        }),
+        &p.pull,
+    );
     basis.set_fast_math(setup.fast_math);
     Ok(Built {
         deformer: p.deformer,
@@ -207,6 +216,7 @@ pub fn build(
         anchor_radius: p.anchor_radius,
         prior_lambda: (p.lambda > 0.0).then_some(p.lambda),
         lip_prior_free: p.lip_prior_free,
+        lip_pulled: p.pull.len(),
         far_pulled: p.far_pulled,
         far_pull_weight: p.far_pull_weight,
         far_pull_radius: p.far_pull_radius,
@@ -232,7 +242,7 @@ pub fn build_per_shape(
     stencils: &[Vec<(u32, f64)>],
     marker_weight: &[f64],
     points: &[V3],
-    lip: &[bool],
+    lip: &[Option<Lip>],
     setup: &LaplacianSetup,
     policy: UnconstrainedPolicy,
 ) -> Result<PerShape, DeformError> {
@@ -245,6 +255,7 @@ pub fn build_per_shape(
         lip,
         setup,
         policy,
+        false,
     )?;
     Ok(PerShape {
         deformer: p.deformer,
@@ -286,9 +297,11 @@ struct Prepared {
     far_pulled: usize,
     far_pull_weight: f64,
     far_pull_radius: f64,
+    pull: Vec<PullRow>,
 }
 
-/// The setup of [`build`] up to the factorization.
+/// The setup of [`build`] up to the factorization; `with_pull`: the lip pull's rows (the
+/// per-frame solve of [`build_per_shape`] has no right-hand side for them).
 #[allow(clippy::too_many_arguments)]
 fn prepare(
     positions: &[V3],
@@ -296,10 +309,12 @@ fn prepare(
     stencils: &[Vec<(u32, f64)>],
     marker_weight: &[f64],
     points: &[V3],
-    lip: &[bool],
+    lip: &[Option<Lip>],
     setup: &LaplacianSetup,
     policy: UnconstrainedPolicy,
+    with_pull: bool,
 ) -> Result<Prepared, DeformError> {
+    let lip_flags: Vec<bool> = lip.iter().map(Option::is_some).collect();
     let constraints: Vec<Constraint> = stencils
         .iter()
         .zip(marker_weight)
@@ -363,14 +378,16 @@ fn prepare(
         }
     }
     // The lips: the prior does not hold them (the far pull still may).
-    let lip_zone = if lambda > 0.0 && !lip.is_empty() {
-        lips_outside_prior(positions, points, lip, spacing)
+    let lip_zone = if !lip.is_empty()
+        && (lambda > 0.0 || setup.lip_pull > 0.0 || setup.lip_line_tension < 1.0)
+    {
+        lips_outside_prior(positions, points, &lip_flags, spacing)
     } else {
         vec![false; positions.len()]
     };
     let mut lip_free = 0;
     for (v, &z) in lip_zone.iter().enumerate() {
-        if z && held[v] {
+        if z && held[v] && lambda > 0.0 {
             held[v] = false;
             lip_free += 1;
         }
@@ -382,13 +399,38 @@ fn prepare(
                 .map(|v| (v, lambda)),
         );
     }
-    let mut deformer = Deformer::with_anchors(
+    // The lip pull: its q² on the diagonal (an anchor term), its field in the basis.
+    let pull = if with_pull && setup.lip_pull > 0.0 {
+        lip_pull::rows(
+            positions,
+            triangles,
+            points,
+            lip,
+            &lip_zone,
+            spacing,
+            setup.lip_pull * scale,
+        )
+    } else {
+        Vec::new()
+    };
+    anchors.extend(pull.iter().map(|r| (r.vertex, r.weight)));
+    let mu = setup.tension.max(0.0) * scale;
+    let axis = (mu > 0.0 && setup.lip_line_tension < 1.0 && lip_zone.iter().any(|&z| z))
+        .then(|| lip_pull::mouth_axis(points, lip))
+        .flatten();
+    let t = setup.lip_line_tension.clamp(0.0, 1.0);
+    let line = |a: u32, b: u32| {
+        lip_pull::edge_factor(positions, &lip_zone, axis.unwrap_or_default(), t, a, b)
+    };
+    let mut deformer = Deformer::with_edge_tension(
         positions,
         triangles,
         setup.weights,
         &constraints,
         &anchors,
-        setup.tension.max(0.0) * scale,
+        mu,
+        axis.is_some()
+            .then_some(&line as &(dyn Fn(u32, u32) -> f64 + Sync)),
         policy,
     )?;
     // `anchors` also holds the far pull's and the prior's diagonal terms.
@@ -414,6 +456,7 @@ fn prepare(
         far_pulled,
         far_pull_weight,
         far_pull_radius,
+        pull,
     })
 }
 

@@ -165,6 +165,32 @@ impl Deformer {
         tension: f64,
         policy: UnconstrainedPolicy,
     ) -> Result<Self, SolveError> {
+        Self::with_edge_tension(
+            positions,
+            triangles,
+            scheme,
+            constraints,
+            anchors,
+            tension,
+            None,
+            policy,
+        )
+    }
+
+    /// Like [`Deformer::with_anchors`], with each edge's tension multiplied by
+    /// `edge_tension(a, b)` (welded vertices; the lip line's tension,
+    /// [`crate::solve::lip_pull`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_edge_tension(
+        positions: &[V3],
+        triangles: &[[u32; 3]],
+        scheme: WeightScheme,
+        constraints: &[Constraint],
+        anchors: &[(u32, f64)],
+        tension: f64,
+        edge_tension: Option<&(dyn Fn(u32, u32) -> f64 + Sync)>,
+        policy: UnconstrainedPolicy,
+    ) -> Result<Self, SolveError> {
         let n = positions.len();
         check_constraints(constraints, n)?;
         let Pieces {
@@ -208,7 +234,16 @@ impl Deformer {
             }
         }
         let anchored = anchor_diag.iter().filter(|&&d| d > 0.0).count();
-        let a = normal_matrix_lower(&lap, &sub_constraints, &anchor_diag, tension);
+        let a = match edge_tension {
+            Some(f) => normal_matrix_lower_scaled(
+                &lap,
+                &sub_constraints,
+                &anchor_diag,
+                tension,
+                &|i, j| f(active[i], active[j]),
+            ),
+            None => normal_matrix_lower(&lap, &sub_constraints, &anchor_diag, tension),
+        };
         let assemble_s = t0.elapsed().as_secs_f64();
         let nnz_a = a.val().len();
 
@@ -686,6 +721,16 @@ impl Deformer {
     /// those rows); the right-hand side gains `λ² P` in the same rows, so
     /// `B = A⁻¹ (Sᵀ W² + λ² P)`: still linear in `d`, still #M solves.
     pub fn response_basis_with_prior(&self, prior: Option<Prior<'_>>) -> ResponseBasis {
+        self.response_basis_with(prior, &[])
+    }
+
+    /// [`Self::response_basis_with_prior`] and the lip pull's right-hand side,
+    /// `q² S_v` per row (its `q²` on the diagonal is among the anchors of `A`).
+    pub fn response_basis_with(
+        &self,
+        prior: Option<Prior<'_>>,
+        pull: &[crate::solve::lip_pull::PullRow],
+    ) -> ResponseBasis {
         let m = self.constraints.len();
         let mut x = self.rhs(m, |k, col| if k == col { 1.0 } else { 0.0 });
         if let Some(Prior {
@@ -704,6 +749,22 @@ impl Deformer {
                 }
                 for k in 0..m {
                     x[(r, k)] += l2 * field.get(v as usize, k);
+                }
+            }
+        }
+        if !pull.is_empty() {
+            let mut reduced = vec![u32::MAX; self.n];
+            for (r, &v) in self.active.iter().enumerate() {
+                reduced[v as usize] = r as u32;
+            }
+            for row in pull {
+                let r = reduced[row.vertex as usize];
+                if r == u32::MAX {
+                    continue;
+                }
+                let q2 = row.weight * row.weight;
+                for &(k, s) in &row.field {
+                    x[(r as usize, k)] += q2 * s;
                 }
             }
         }
@@ -989,6 +1050,18 @@ pub fn normal_matrix_lower(
     diag_extra: &[f64],
     tension: f64,
 ) -> SparseColMat<usize, f64> {
+    normal_matrix_lower_scaled(lap, constraints, diag_extra, tension, &|_, _| 1.0)
+}
+
+/// [`normal_matrix_lower`] with the tension of the edge `(i, j)` (reduced rows)
+/// multiplied by `edge(i, j)`.
+fn normal_matrix_lower_scaled(
+    lap: &Laplacian,
+    constraints: &[Constraint],
+    diag_extra: &[f64],
+    tension: f64,
+    edge: &dyn Fn(usize, usize) -> f64,
+) -> SparseColMat<usize, f64> {
     let n = lap.n;
     // Column access to L: for each column j, the rows r with L[r, j] != 0, ascending.
     let mut col_count = vec![0usize; n + 1];
@@ -1057,7 +1130,7 @@ pub fn normal_matrix_lower(
                 let w_ij = (lap.row_ptr[i]..lap.row_ptr[i + 1])
                     .find(|&q| lap.col[q] as usize == j)
                     .map_or(0.0, |q| lap.val[q].abs());
-                let w = tension * (lap.val[k].abs() + w_ij);
+                let w = tension * (lap.val[k].abs() + w_ij) * edge(i, j);
                 add(i, -w, &mut rows);
                 add(j, w, &mut rows);
             }

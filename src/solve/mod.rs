@@ -4,7 +4,8 @@
 //! supernodal Cholesky factorization and its solves (`ordering`, `tree_llt`, `tree_solve`,
 //! `deformer`), the fixed-order dense kernels and their SIMD families (`dense`, `simd`), the response
 //! basis and its per-frame product (`basis`), RBF cloning (`rbf`), the recipe's clone set-up
-//! (`deform`) and the refinements (`incompressible`, `jaw_bulge`).
+//! (`deform`, with the lips' own terms in `lip_pull`) and the refinements (`incompressible`,
+//! `jaw_bulge`).
 
 pub mod basis;
 pub mod deform;
@@ -14,6 +15,7 @@ pub mod incompressible;
 pub mod jacobi;
 pub mod jaw_bulge;
 pub mod laplacian;
+pub mod lip_pull;
 pub mod lu;
 pub mod ordering;
 pub mod rbf;

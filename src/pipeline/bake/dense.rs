@@ -120,6 +120,8 @@ pub(super) fn build(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<
         tension: 0.0,
         far_pull: 0.0,
         incompressible: 0.0,
+        lip_pull: 0.0,
+        lip_line_tension: 1.0,
         ..plan.solve.laplacian_setup()
     };
     let stencils: Vec<Vec<(u32, f64)>> = f.iter().map(|p| p.stencil.clone()).collect();
@@ -131,7 +133,7 @@ pub(super) fn build(plan: &Plan, ch: &CharacterPlan, target: &Target) -> Result<
         &stencils,
         &weights,
         &points,
-        &vec![false; f.len()],
+        &vec![None; f.len()],
         &setup,
         plan.solve.unconstrained,
     )

@@ -73,7 +73,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                 features.iter().map(|f| f.stencil.clone()).collect();
             let weights: Vec<f64> = features.iter().map(|f| f.weight).collect();
             let tb = Instant::now();
-            let lip = retarget::lip_flags(features);
+            let lip = retarget::lip_kinds(features);
             let built = deform::build(
                 &mesh.positions,
                 &mesh.triangles,

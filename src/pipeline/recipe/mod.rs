@@ -426,6 +426,18 @@ pub struct SolveSpec {
     /// Where the far pull starts, in marker spacings from the nearest marker.
     #[serde(default = "default_far_pull_beyond")]
     pub far_pull_beyond: f64,
+    /// b of the lip pull (Laplacian only; see src/solve/lip_pull.rs): each vertex near the
+    /// lips is pulled softly toward a Shepard blend of its own lip's markers and the mouth
+    /// corners (its lip: the one nearer over the mesh's edges), with weight
+    /// `b (mean edge / marker spacing)²`, fading out at one spacing. Needs the 41-marker
+    /// lip names. 0 off.
+    #[serde(default = "default_lip_pull")]
+    pub lip_pull: f64,
+    /// The share of the tension kept along the lip line near the lips (Laplacian only; see
+    /// src/solve/lip_pull.rs): each edge there has its tension multiplied by
+    /// `1 − (1 − t) cos²θ`, θ its angle to the mouth's width. 1: the tension unchanged.
+    #[serde(default = "default_lip_line_tension")]
+    pub lip_line_tension: f64,
     /// ν of the incompressible skin (Laplacian only; see src/solve/incompressible.rs): beyond 1.5
     /// marker spacings from every marker, the skin's normal motion follows its tangential
     /// compression as over incompressible tissue one marker spacing deep. 0 off. Not set:
@@ -488,6 +500,24 @@ pub const DEFAULT_TENSION: f64 = 0.1;
 
 fn default_tension() -> f64 {
     DEFAULT_TENSION
+}
+
+/// Default b of the lip pull: 0.5, of 0.25 … 2 on the ICT eval's 53 single shapes the
+/// largest gain whose mouth opens no worse than without it (docs/eval.md, where the six
+/// expressions and the real captures report it).
+pub const DEFAULT_LIP_PULL: f64 = 0.5;
+
+/// Default share of the tension along the lip line: 0, of 0, 0.3 and 1 the one whose
+/// capture mouths open most like their markers (docs/eval.md, where the ICT eval reports
+/// it).
+pub const DEFAULT_LIP_LINE_TENSION: f64 = 0.0;
+
+fn default_lip_pull() -> f64 {
+    DEFAULT_LIP_PULL
+}
+
+fn default_lip_line_tension() -> f64 {
+    DEFAULT_LIP_LINE_TENSION
 }
 
 /// Default κ of the far pull: 0.4, from the ICT eval's six expressions (docs/eval.md).
@@ -564,6 +594,8 @@ impl Default for SolveSpec {
             tension: default_tension(),
             far_pull: default_far_pull(),
             far_pull_beyond: default_far_pull_beyond(),
+            lip_pull: default_lip_pull(),
+            lip_line_tension: default_lip_line_tension(),
             incompressible: None,
             jaw_bulge: None,
             fast_math: false,

@@ -143,6 +143,10 @@ pub struct SolvePlan {
     pub far_pull: f64,
     /// Where the far pull starts, in marker spacings from the nearest marker.
     pub far_pull_beyond: f64,
+    /// b of the lip pull (Laplacian only); 0: off.
+    pub lip_pull: f64,
+    /// Share of the tension kept along the lip line (0 … 1; 1: unchanged).
+    pub lip_line_tension: f64,
     /// ν of the incompressible skin for this recipe's output mode
     /// (`SolveSpec::incompressible_for`).
     pub incompressible: f64,
@@ -170,6 +174,8 @@ impl SolvePlan {
             tension: self.tension,
             far_pull: self.far_pull,
             far_pull_beyond: self.far_pull_beyond,
+            lip_pull: self.lip_pull,
+            lip_line_tension: self.lip_line_tension,
             incompressible: self.incompressible,
             fast_math: self.fast_math,
         }
@@ -314,6 +320,8 @@ fn solve_plan(s: &SolveSpec, targets: TargetsMode) -> SolvePlan {
         tension: s.tension,
         far_pull: s.far_pull,
         far_pull_beyond: s.far_pull_beyond,
+        lip_pull: s.lip_pull,
+        lip_line_tension: s.lip_line_tension,
         incompressible: s.incompressible_for(targets),
         incompressible_set: s.incompressible.is_some(),
         jaw_bulge: s.jaw_bulge_for(targets),
@@ -385,6 +393,16 @@ impl Resolver<'_> {
         off_or_positive("solve.rbf_prior", s.rbf_prior)?;
         off_or_positive("solve.tension", s.tension)?;
         off_or_positive("solve.far_pull", s.far_pull)?;
+        off_or_positive("solve.lip_pull", s.lip_pull)?;
+        if !(0.0..=1.0).contains(&s.lip_line_tension) {
+            return Err(self.key_err(
+                "solve.lip_line_tension".into(),
+                format!(
+                    "{} must be a share of the tension from 0 to 1",
+                    s.lip_line_tension
+                ),
+            ));
+        }
         if let Some(nu) = s.incompressible {
             off_or_positive("solve.incompressible", nu)?;
         }

@@ -318,7 +318,7 @@ fn basis(m: &MethodPlan, t: &Target, markers: &[FeaturePoint]) -> Result<MethodS
         });
     };
     let weights: Vec<f64> = markers.iter().map(|f| f.weight).collect();
-    let lip = retarget::lip_flags(markers);
+    let lip = retarget::lip_kinds(markers);
     let built = deform::build(
         &t.positions,
         &t.triangles,
@@ -815,6 +815,9 @@ fn method_info(m: &MethodPlan) -> MethodInfo {
         far_pull_beyond: (m.far_pull > 0.0).then_some(m.far_pull_beyond),
         incompressible: (m.incompressible > 0.0).then_some(m.incompressible),
         jaw_bulge: (m.jaw_bulge > 0.0).then_some(m.jaw_bulge),
+        lip_pull: (m.lip_pull > 0.0).then_some(m.lip_pull),
+        lip_line_tension: (m.tension > 0.0 && m.lip_line_tension < 1.0)
+            .then_some(m.lip_line_tension),
     }
 }
 

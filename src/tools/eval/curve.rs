@@ -215,7 +215,7 @@ fn solve_shapes(
     };
     let stencils: Vec<Vec<(u32, f64)>> = points.iter().map(|f| f.stencil.clone()).collect();
     let weights: Vec<f64> = points.iter().map(|f| f.weight).collect();
-    let lip = retarget::lip_flags(points);
+    let lip = retarget::lip_kinds(points);
     let solver = deform::build_per_shape(
         t.positions,
         t.triangles,

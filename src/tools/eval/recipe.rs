@@ -145,6 +145,11 @@ pub struct MethodSpec {
     pub incompressible: Option<f64>,
     /// Laplacian only: g of the jaw bulge, as `solve.jaw_bulge` (default 0).
     pub jaw_bulge: Option<f64>,
+    /// Laplacian only: b of the lip pull, as `solve.lip_pull` (default 0).
+    pub lip_pull: Option<f64>,
+    /// Laplacian only: the tension's share along the lip line, as
+    /// `solve.lip_line_tension` (default 1: unchanged).
+    pub lip_line_tension: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for MethodSpec {
@@ -173,6 +178,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     far_pull_beyond: None,
                     incompressible: None,
                     jaw_bulge: None,
+                    lip_pull: None,
+                    lip_line_tension: None,
                 })
             }
             fn visit_map<A: MapAccess<'de>>(
@@ -207,6 +214,10 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     incompressible: Option<f64>,
                     #[serde(default)]
                     jaw_bulge: Option<f64>,
+                    #[serde(default)]
+                    lip_pull: Option<f64>,
+                    #[serde(default)]
+                    lip_line_tension: Option<f64>,
                 }
                 let f = Full::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 Ok(MethodSpec {
@@ -223,6 +234,8 @@ impl<'de> Deserialize<'de> for MethodSpec {
                     far_pull_beyond: f.far_pull_beyond,
                     incompressible: f.incompressible,
                     jaw_bulge: f.jaw_bulge,
+                    lip_pull: f.lip_pull,
+                    lip_line_tension: f.lip_line_tension,
                 })
             }
         }
@@ -252,6 +265,8 @@ fn default_methods() -> Vec<MethodSpec> {
         far_pull_beyond: None,
         incompressible: None,
         jaw_bulge: None,
+        lip_pull: None,
+        lip_line_tension: None,
     })
     .collect()
 }
@@ -466,6 +481,10 @@ pub struct MethodPlan {
     pub incompressible: f64,
     /// Laplacian methods: g of the jaw bulge (0: none).
     pub jaw_bulge: f64,
+    /// Laplacian methods: b of the lip pull (0: none) and the tension's share along the
+    /// lip line (1: unchanged).
+    pub lip_pull: f64,
+    pub lip_line_tension: f64,
     /// Resolved from `default`.
     pub is_default: bool,
 }
@@ -491,6 +510,8 @@ impl MethodPlan {
             tension: self.tension,
             far_pull: self.far_pull,
             far_pull_beyond: self.far_pull_beyond,
+            lip_pull: self.lip_pull,
+            lip_line_tension: self.lip_line_tension,
             incompressible: self.incompressible,
             fast_math: false,
         })
@@ -557,6 +578,16 @@ pub fn default_method_plan(label: &str) -> MethodPlan {
             0.0
         } else {
             d.jaw_bulge_for(crate::pipeline::recipe::TargetsMode::Keyshapes)
+        },
+        lip_pull: if method == Method::Rbf {
+            0.0
+        } else {
+            d.lip_pull
+        },
+        lip_line_tension: if method == Method::Rbf {
+            1.0
+        } else {
+            d.lip_line_tension
         },
         is_default: true,
     }
@@ -800,6 +831,8 @@ impl Cx<'_> {
                     || m.far_pull_beyond.is_some()
                     || m.incompressible.is_some()
                     || m.jaw_bulge.is_some()
+                    || m.lip_pull.is_some()
+                    || m.lip_line_tension.is_some()
                 {
                     return Err(self.err(
                         key,
@@ -861,6 +894,19 @@ impl Cx<'_> {
             "the jaw bulge is for the Laplacian methods",
         )?;
         let jaw_bulge = self.non_negative(key, "jaw_bulge", m.jaw_bulge.unwrap_or(0.0))?;
+        only_laplacian(
+            m.lip_pull.is_some() || m.lip_line_tension.is_some(),
+            "lip_pull",
+            "the lip pull is for the Laplacian methods",
+        )?;
+        let lip_pull = self.non_negative(key, "lip_pull", m.lip_pull.unwrap_or(0.0))?;
+        let lip_line_tension = m.lip_line_tension.unwrap_or(1.0);
+        if !(0.0..=1.0).contains(&lip_line_tension) {
+            return Err(self.err(
+                format!("{key}.lip_line_tension"),
+                format!("{lip_line_tension} must be a share of the tension from 0 to 1"),
+            ));
+        }
         let far_pull_beyond = m
             .far_pull_beyond
             .unwrap_or(crate::pipeline::recipe::DEFAULT_FAR_PULL_BEYOND);
@@ -918,6 +964,8 @@ impl Cx<'_> {
             far_pull_beyond,
             incompressible,
             jaw_bulge,
+            lip_pull,
+            lip_line_tension,
             is_default: false,
         })
     }

@@ -17,6 +17,7 @@
 //! (`closed_mouth_gap`). A clone that moves the lower lip less than the jaw says opens the
 //! mouth too little, which the band's RMS error averages away.
 
+use crate::core::edge_paths;
 use crate::core::geom::{self, V3};
 
 /// How near a loop's centroid must be to a marker group's centroid to be its opening.
@@ -182,14 +183,7 @@ fn touching_lips(
     down: V3,
     reach: f64,
 ) -> Option<[u32; 2]> {
-    let mut adjacent = vec![Vec::new(); positions.len()];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            adjacent[a as usize].push(b);
-            adjacent[b as usize].push(a);
-        }
-    }
+    let adjacent = crate::core::edge_paths::adjacency(positions.len(), triangles);
     let nearest_vertex = |p: V3| {
         (0..positions.len() as u32).min_by(|&a, &b| {
             geom::dist(positions[a as usize], p)
@@ -198,12 +192,12 @@ fn touching_lips(
         })
     };
     let (su, sd) = (nearest_vertex(up)?, nearest_vertex(down)?);
-    let from_up = edge_distances(positions, &adjacent, su, f64::INFINITY);
-    let from_down = edge_distances(positions, &adjacent, sd, f64::INFINITY);
+    let from_up = edge_paths::distances(positions, &adjacent, &[su], f64::INFINITY);
+    let from_down = edge_paths::distances(positions, &adjacent, &[sd], f64::INFINITY);
     let upper = |v: u32| from_up[v as usize] <= from_down[v as usize];
     let mut best: Option<(f64, [u32; 2])> = None;
     for &a in column.iter().filter(|&&v| upper(v)) {
-        let over = edge_distances(positions, &adjacent, a, reach);
+        let over = edge_paths::distances(positions, &adjacent, &[a], reach);
         for &b in column.iter().filter(|&&v| !upper(v)) {
             let d = geom::dist(positions[a as usize], positions[b as usize]);
             if over[b as usize] > SEPARATE_SHEETS * d && best.is_none_or(|(e, _)| d < e) {
@@ -212,31 +206,6 @@ fn touching_lips(
         }
     }
     best.map(|(_, pair)| pair)
-}
-
-/// Shortest distances over the mesh's edges from `source` (Dijkstra), infinite beyond
-/// `reach`.
-fn edge_distances(positions: &[V3], adjacent: &[Vec<u32>], source: u32, reach: f64) -> Vec<f64> {
-    use std::cmp::Reverse;
-    let mut dist = vec![f64::INFINITY; positions.len()];
-    let mut heap = std::collections::BinaryHeap::new();
-    dist[source as usize] = 0.0;
-    // Non-negative f64s order as their bits.
-    heap.push(Reverse((0.0f64.to_bits(), source)));
-    while let Some(Reverse((bits, v))) = heap.pop() {
-        let d = f64::from_bits(bits);
-        if d > dist[v as usize] {
-            continue;
-        }
-        for &w in &adjacent[v as usize] {
-            let e = d + geom::dist(positions[v as usize], positions[w as usize]);
-            if e < dist[w as usize] && e <= reach {
-                dist[w as usize] = e;
-                heap.push(Reverse((e.to_bits(), w)));
-            }
-        }
-    }
-    dist
 }
 
 /// The vertices of each boundary loop (connected set of boundary edges), in order of

@@ -127,6 +127,12 @@ pub struct MethodInfo {
     /// g of the jaw bulge, when there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub jaw_bulge: Option<f64>,
+    /// b of the lip pull, when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lip_pull: Option<f64>,
+    /// The tension's share along the lip line, when it is not all of it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lip_line_tension: Option<f64>,
 }
 
 impl MethodInfo {
@@ -156,6 +162,12 @@ impl MethodInfo {
         }
         if let Some(g) = self.jaw_bulge {
             s += &format!(", jaw bulge {g}");
+        }
+        if let Some(b) = self.lip_pull {
+            s += &format!(", lip pull {b}");
+        }
+        if let Some(t) = self.lip_line_tension {
+            s += &format!(", lip line tension {t}");
         }
         if let Some(r) = self.rotations {
             s += &format!(", {r} rotation-aware iterations");
