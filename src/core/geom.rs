@@ -170,6 +170,11 @@ pub fn quaternion_matrix(q: [f64; 4]) -> M3 {
     ]
 }
 
+/// Index of the point of `points` nearest to `p` (the first of equals; None when empty).
+pub fn nearest_point(points: &[V3], p: V3) -> Option<usize> {
+    (0..points.len()).min_by(|&a, &b| dist(points[a], p).total_cmp(&dist(points[b], p)))
+}
+
 /// Mean of a set of points (zero for an empty set).
 pub fn centroid(points: &[V3]) -> V3 {
     if points.is_empty() {

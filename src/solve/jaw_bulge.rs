@@ -148,11 +148,7 @@ fn solved_field(
         .filter(|t| t.iter().all(|&v| local[v as usize] != u32::MAX))
         .map(|t| t.map(|v| local[v as usize]))
         .collect();
-    let nearest_vertex = |p: V3| -> u32 {
-        (0..positions.len())
-            .min_by(|&a, &b| geom::dist(positions[a], p).total_cmp(&geom::dist(positions[b], p)))
-            .unwrap_or(0) as u32
-    };
+    let nearest_vertex = |p: V3| geom::nearest_point(positions, p).unwrap_or(0) as u32;
     let mut constraints: Vec<Constraint> = Vec::new();
     let mut goals: Vec<V3> = Vec::new();
     for &p in markers {

@@ -13,7 +13,7 @@
 //! The tension holds the middle of each lip edge back like a string between the mouth
 //! corners, so an opening mouth opens less than its markers. Near the lips (the vertices
 //! the lip pull holds) each edge's tension is multiplied by `1 − (1 − t) cos²θ`, θ its
-//! angle to the mouth's width (the lip markers' principal axis): `t` of the tension along
+//! angle to the mouth's width (corner to corner, [`mouth_axis`]): `t` of the tension along
 //! the lip line, all of it across.
 
 use crate::core::edge_paths::{adjacency, distances as edge_distances};
@@ -51,21 +51,22 @@ pub fn rows(
     }
     let adjacent = adjacency(positions.len(), triangles);
     let reach = REACH_SPACINGS * spacing;
-    let source: Vec<u32> = points
-        .iter()
-        .map(|&p| nearest_vertex(positions, p))
-        .collect();
-    let from = |which: &dyn Fn(Lip) -> bool| {
-        let s: Vec<u32> = (0..points.len())
-            .filter(|&k| lips[k].is_some_and(which))
-            .map(|k| source[k])
-            .collect();
-        edge_distances(positions, &adjacent, &s, reach)
-    };
-    let (to_upper, to_lower) = (from(&|l| l == Lip::Upper), from(&|l| l == Lip::Lower));
     let per_marker: Vec<Option<Vec<f64>>> = (0..points.len())
-        .map(|k| lips[k].map(|_| edge_distances(positions, &adjacent, &[source[k]], reach)))
+        .map(|k| {
+            lips[k].map(|_| {
+                let source = geom::nearest_point(positions, points[k]).unwrap_or(0) as u32;
+                edge_distances(positions, &adjacent, &[source], reach)
+            })
+        })
         .collect();
+    // Each lip's distance: the nearest of its markers' (what a search from all of them
+    // at once gives, to the bit: rounding is monotone).
+    let to = |lip: Lip, v: usize| {
+        (0..points.len())
+            .filter(|&k| lips[k] == Some(lip))
+            .filter_map(|k| per_marker[k].as_ref().map(|d| d[v]))
+            .fold(f64::INFINITY, f64::min)
+    };
     let lip_points: Vec<V3> = (0..points.len())
         .filter(|&k| lips[k].is_some())
         .map(|k| points[k])
@@ -80,7 +81,7 @@ pub fn rows(
             .map(|&q| geom::dist(p, q))
             .fold(f64::INFINITY, f64::min);
         let fade = 1.0 - r / spacing;
-        let (du, dl) = (to_upper[v], to_lower[v]);
+        let (du, dl) = (to(Lip::Upper, v), to(Lip::Lower, v));
         if !(fade > 0.0) || !(du.min(dl) < f64::INFINITY) {
             continue;
         }
@@ -118,46 +119,35 @@ pub fn rows(
     out
 }
 
-/// The mouth's width direction: the principal axis of the lip and mouth-corner markers
-/// (None with fewer than two).
+/// The mouth's width direction: from one mouth-corner marker to the other (the two
+/// farthest apart; without two corners, the two farthest-apart lip markers). Not the lip
+/// markers' principal axis: a mouth ring as round as Suzanne's has none.
 pub fn mouth_axis(points: &[V3], lips: &[Option<Lip>]) -> Option<V3> {
-    let p: Vec<V3> = points
-        .iter()
-        .zip(lips)
-        .filter(|(_, l)| l.is_some())
-        .map(|(p, _)| *p)
-        .collect();
-    if p.len() < 2 {
-        return None;
-    }
-    let c = geom::centroid(&p);
-    let mut m = [[0.0; 3]; 3];
-    for q in &p {
-        let d = geom::sub(*q, c);
-        for (a, row) in m.iter_mut().enumerate() {
-            for (b, x) in row.iter_mut().enumerate() {
-                *x += d[a] * d[b];
+    let of = |keep: &dyn Fn(Lip) -> bool| -> Vec<V3> {
+        points
+            .iter()
+            .zip(lips)
+            .filter(|(_, l)| l.is_some_and(keep))
+            .map(|(p, _)| *p)
+            .collect()
+    };
+    let corners = of(&|l| l == Lip::Corner);
+    let p = if corners.len() >= 2 {
+        corners
+    } else {
+        of(&|_| true)
+    };
+    let mut best: Option<(f64, V3)> = None;
+    for (k, &a) in p.iter().enumerate() {
+        for &b in &p[k + 1..] {
+            let d = geom::sub(a, b);
+            if best.is_none_or(|(n, _)| geom::norm(d) > n) {
+                best = Some((geom::norm(d), d));
             }
         }
     }
-    // Power iteration from the direction of the two farthest-apart markers.
-    let (mut x, mut far) = ([1.0, 0.0, 0.0], 0.0);
-    for a in &p {
-        for b in &p {
-            let d = geom::sub(*a, *b);
-            if geom::norm(d) > far {
-                (x, far) = (geom::normalize(d), geom::norm(d));
-            }
-        }
-    }
-    for _ in 0..64 {
-        let y = geom::mat_vec(&m, x);
-        if !(geom::norm(y) > 0.0) {
-            break;
-        }
-        x = geom::normalize(y);
-    }
-    Some(x)
+    best.filter(|&(n, _)| n > 0.0)
+        .map(|(_, d)| geom::normalize(d))
 }
 
 /// The tension's factor on the edge `(a, b)` (see the module docs): `1 − (1 − t) cos²θ`
@@ -176,16 +166,6 @@ pub fn edge_factor(positions: &[V3], near: &[bool], axis: V3, t: f64, a: u32, b:
     }
     let c = geom::dot(d, axis) / n;
     1.0 - (1.0 - t) * share * c * c
-}
-
-fn nearest_vertex(positions: &[V3], p: V3) -> u32 {
-    (0..positions.len() as u32)
-        .min_by(|&a, &b| {
-            geom::dist(positions[a as usize], p)
-                .total_cmp(&geom::dist(positions[b as usize], p))
-                .then(a.cmp(&b))
-        })
-        .unwrap_or(0)
 }
 
 #[cfg(test)]
@@ -208,20 +188,7 @@ mod tests {
             (-0.012, 0.0),
             (-0.02, 0.0),
         ];
-        let columns = 31;
-        let positions: Vec<V3> = profile
-            .iter()
-            .flat_map(|&(y, z)| (0..columns).map(move |i| [-0.03 + 0.002 * i as f64, y, z]))
-            .collect();
-        let at = |i: usize, j: usize| (j * columns + i) as u32;
-        let mut triangles = Vec::new();
-        for j in 0..profile.len() - 1 {
-            for i in 0..columns - 1 {
-                triangles.push([at(i, j), at(i, j + 1), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
-            }
-        }
-        (positions, triangles)
+        crate::io::mesh::profile_sheet(&profile)
     }
 
     #[test]

@@ -343,11 +343,7 @@ pub fn marker_map_yaml(nu: usize, nv: usize) -> String {
     for (name, u, v) in MARKERS {
         let p = surface(u, v, 1.0);
         if STABLE_MARKERS.contains(&name) {
-            let nearest = (0..head.positions.len())
-                .min_by(|&a, &b| {
-                    geom::dist(head.positions[a], p).total_cmp(&geom::dist(head.positions[b], p))
-                })
-                .expect("mesh has vertices");
+            let nearest = geom::nearest_point(&head.positions, p).expect("mesh has vertices");
             s += &format!("  {name}: {{ vertex: {nearest} }}\n");
         } else {
             s += &format!(

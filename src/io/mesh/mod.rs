@@ -154,6 +154,27 @@ pub fn vertex_normals(positions: &[V3], triangles: &[[u32; 3]]) -> Vec<V3> {
     acc.into_iter().map(geom::normalize).collect()
 }
 
+/// A sheet 6 cm wide: each `(y, z)` point of `profile`, in order, swept along x at 31
+/// columns 2 mm apart from x = −0.03, two triangles per cell (the lip test meshes: a
+/// profile through the mouth).
+#[cfg(test)]
+pub(crate) fn profile_sheet(profile: &[(f64, f64)]) -> (Vec<V3>, Vec<[u32; 3]>) {
+    let columns = 31;
+    let positions: Vec<V3> = profile
+        .iter()
+        .flat_map(|&(y, z)| (0..columns).map(move |i| [-0.03 + 0.002 * i as f64, y, z]))
+        .collect();
+    let at = |i: usize, j: usize| (j * columns + i) as u32;
+    let mut triangles = Vec::new();
+    for j in 0..profile.len().saturating_sub(1) {
+        for i in 0..columns - 1 {
+            triangles.push([at(i, j), at(i, j + 1), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
+        }
+    }
+    (positions, triangles)
+}
+
 /// Triangles of an n × n grid of squares over (n + 1)² vertices numbered row by row, two
 /// per square (split along the diagonal from its lowest corner), for the squares where
 /// `keep(column, row)` holds: the test meshes of several modules.

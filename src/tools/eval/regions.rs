@@ -107,15 +107,12 @@ fn closed_mouth_gap(
 ) -> Option<[u32; 2]> {
     let named: Vec<(String, V3)> = markers.iter().map(|(n, p)| (n.to_string(), *p)).collect();
     let frame = crate::retarget::regions::face_frame(&named).ok()?;
-    let at = |n: &str| {
-        markers
-            .iter()
-            .find(|(m, _)| *m == n)
-            .map(|(_, p)| frame.local(*p))
-    };
+    let point = |n: &str| markers.iter().find(|(m, _)| *m == n).map(|(_, p)| *p);
+    let (up_at, down_at) = (point("Mouth_Up")?, point("Mouth_Down")?);
+    let at = |n: &str| point(n).map(|p| frame.local(p));
     let (up, down, l, r) = (
-        at("Mouth_Up")?,
-        at("Mouth_Down")?,
+        frame.local(up_at),
+        frame.local(down_at),
         at("Mouth_Lend")?,
         at("Mouth_Rend")?,
     );
@@ -132,8 +129,6 @@ fn closed_mouth_gap(
                 && q[2] > corner_depth
         })
         .collect();
-    let point = |n: &str| markers.iter().find(|(m, _)| *m == n).map(|(_, p)| *p);
-    let (up_at, down_at) = (point("Mouth_Up")?, point("Mouth_Down")?);
     let reach = 4.0 * geom::dist(up_at, down_at);
     if let Some(pair) = touching_lips(positions, triangles, &column, up_at, down_at, reach) {
         return Some(pair);
@@ -184,13 +179,7 @@ fn touching_lips(
     reach: f64,
 ) -> Option<[u32; 2]> {
     let adjacent = crate::core::edge_paths::adjacency(positions.len(), triangles);
-    let nearest_vertex = |p: V3| {
-        (0..positions.len() as u32).min_by(|&a, &b| {
-            geom::dist(positions[a as usize], p)
-                .total_cmp(&geom::dist(positions[b as usize], p))
-                .then(a.cmp(&b))
-        })
-    };
+    let nearest_vertex = |p: V3| geom::nearest_point(positions, p).map(|v| v as u32);
     let (su, sd) = (nearest_vertex(up)?, nearest_vertex(down)?);
     let from_up = edge_paths::distances(positions, &adjacent, &[su], f64::INFINITY);
     let from_down = edge_paths::distances(positions, &adjacent, &[sd], f64::INFINITY);
@@ -339,19 +328,7 @@ mod tests {
     /// A face in profile (`(y, z)` from the forehead down to the chin; +y up, +z forward),
     /// extruded 6 cm across (x, 2 mm steps), with the 41-marker names a face frame needs.
     fn profile_face(profile: &[(f64, f64)]) -> Face {
-        let columns = 31;
-        let positions: Vec<V3> = profile
-            .iter()
-            .flat_map(|&(y, z)| (0..columns).map(move |i| [-0.03 + 0.002 * i as f64, y, z]))
-            .collect();
-        let at = |i: usize, j: usize| (j * columns + i) as u32;
-        let mut triangles = Vec::new();
-        for j in 0..profile.len() - 1 {
-            for i in 0..columns - 1 {
-                triangles.push([at(i, j), at(i, j + 1), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
-            }
-        }
+        let (positions, triangles) = crate::io::mesh::profile_sheet(profile);
         let markers = vec![
             ("ForeHead_L", [0.02, 0.25, 0.0]),
             ("ForeHead_R", [-0.02, 0.25, 0.0]),
