@@ -1225,3 +1225,110 @@ fn a_clean_error_names_the_clip_and_keeps_the_stage_error_as_its_source() {
     );
     assert!(!dir.join("out").exists(), "nothing is written");
 }
+
+/// The demo's capture and map with every marker renamed `P00`, `P01`, ... (in name order, so
+/// the solve sees the markers in the same order), the map's entries given `as:` their old
+/// names or not; the demo recipe reading them.
+fn renamed_layout_recipe(dir: &Path, with_as: bool) -> PathBuf {
+    let map = std::fs::read_to_string(fixture_dir().join("demo_head.markers.yaml")).unwrap();
+    let entries: Vec<(&str, &str)> = map
+        .lines()
+        .filter_map(|l| l.strip_prefix("  ")?.split_once(": "))
+        .collect();
+    let mut names: Vec<&str> = entries.iter().map(|(n, _)| *n).collect();
+    names.sort_unstable();
+    let new = |n: &str| format!("P{:02}", names.iter().position(|m| *m == n).unwrap());
+    let mut out = String::from("markers:\n");
+    for (n, body) in &entries {
+        let body = body
+            .trim()
+            .trim_start_matches('{')
+            .trim_end_matches('}')
+            .trim();
+        let role = if with_as {
+            format!(", as: {n}")
+        } else {
+            String::new()
+        };
+        out += &format!("  {}: {{ {body}{role} }}\n", new(n));
+    }
+    std::fs::write(dir.join("map.yaml"), out).unwrap();
+    let trc = std::fs::read_to_string(fixture_dir().join("demo_expressions.trc")).unwrap();
+    let mut lines: Vec<String> = trc.lines().map(str::to_string).collect();
+    lines[3] = lines[3]
+        .split('\t')
+        .map(|c| {
+            if names.contains(&c) {
+                new(c)
+            } else {
+                c.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\t");
+    std::fs::write(dir.join("take.trc"), lines.join("\n") + "\n").unwrap();
+    let stable = ["ForeHead_M", "ForeHead_L", "ForeHead_R", "NoseTop"].map(new);
+    let fixture = |f: &str| fixture_dir().join(f).to_str().unwrap().to_string();
+    demo_recipe(
+        dir,
+        &[
+            (&fixture("demo_head.markers.yaml"), "map.yaml"),
+            (&fixture("demo_expressions.trc"), "take.trc"),
+            (
+                "[ForeHead_M, ForeHead_L, ForeHead_R, NoseTop]",
+                &format!("[{}]", stable.join(", ")),
+            ),
+        ],
+    )
+}
+
+#[test]
+fn a_map_of_another_layout_gets_the_lip_and_jaw_refinements_through_as() {
+    let dir = temp_dir("other-layout");
+    let (reference, rep) = demo_in(&dir.join("ref"), &[]);
+    let bake_renamed = |name: &str, with_as: bool| {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        glb_of(&renamed_layout_recipe(&d, with_as), &d)
+    };
+    let told = |r: &facebake::pipeline::report::CharacterReport| {
+        r.warnings
+            .iter()
+            .filter(|w| w.contains("has a name of the 41-marker layout"))
+            .count()
+    };
+    // The demo's names: the lip pull and the jaw bulge hold vertices, nothing is told.
+    assert!(rep.lip_pull_vertices.is_some_and(|n| n > 0), "{rep:?}");
+    assert!(rep.jaw_bulge_vertices.is_some_and(|n| n > 0));
+    assert_eq!(told(&rep), 0, "{:?}", rep.warnings);
+    // Names the layout does not know: neither applies, and the bake says so once.
+    let (plain, plain_rep) = bake_renamed("plain", false);
+    assert_eq!(plain_rep.lip_pull_vertices, Some(0));
+    assert_eq!(plain_rep.jaw_bulge_vertices, None);
+    assert_eq!(told(&plain_rep), 1, "{:?}", plain_rep.warnings);
+    assert_ne!(plain, reference);
+    // The same names, each with `as:` its 41-marker name: the demo's bytes.
+    let (with_as, as_rep) = bake_renamed("as", true);
+    assert_eq!(told(&as_rep), 0, "{:?}", as_rep.warnings);
+    assert_eq!(as_rep.lip_pull_vertices, rep.lip_pull_vertices);
+    assert!(with_as == reference, "`as:` bakes the demo's bytes");
+    // An `as:` the layout does not have is an error that names the marker.
+    let d = dir.join("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let recipe = renamed_layout_recipe(&d, true);
+    let map = std::fs::read_to_string(d.join("map.yaml")).unwrap();
+    std::fs::write(
+        d.join("map.yaml"),
+        map.replace("as: Mouth_Up }", "as: Mouth_Top }"),
+    )
+    .unwrap();
+    let plan = plan::load(&recipe, Some(&d)).unwrap();
+    let e = bake::bake_in_memory(&plan)
+        .err()
+        .expect("a bad `as:` fails")
+        .to_string();
+    assert!(
+        e.contains("`as: Mouth_Top` is not a marker of the 41-marker layout"),
+        "{e}"
+    );
+}

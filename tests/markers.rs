@@ -342,6 +342,32 @@ fn region_check_catches_a_swapped_upper_and_lower_lip_marker() {
     };
     assert_eq!(magenta("ok.png"), 0);
     assert!(magenta("swapped.png") > 20, "flagged dots drawn");
+    // Another layout's names with `as:` are checked as the names they stand for, and told
+    // by their own; without `as:` there is nothing to check them against.
+    let other_layout = |with_as: bool| {
+        swap_entries(&map, "Mouth_UpR1", "Mouth_DownR")
+            .lines()
+            .map(
+                |l| match l.strip_prefix("  ").and_then(|l| l.split_once(": {")) {
+                    Some((n, rest)) if with_as => format!("  Q_{n}: {{ as: {n},{rest}"),
+                    Some((n, rest)) => format!("  Q_{n}: {{{rest}"),
+                    None => l.to_string(),
+                },
+            )
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    std::fs::write(dir.join("as.yaml"), other_layout(true)).unwrap();
+    std::fs::write(dir.join("unknown.yaml"), other_layout(false)).unwrap();
+    let (code, text) = run("as.yaml", "as.png");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(
+        text.contains("FLAG Q_Mouth_UpR1: (as Mouth_UpR1) an upper-lip marker"),
+        "{text}"
+    );
+    assert!(magenta("as.png") > 20, "flagged dots drawn");
+    let (_, text) = run("unknown.yaml", "unknown.png");
+    assert!(text.contains("regions: not checked"), "{text}");
 }
 
 #[test]

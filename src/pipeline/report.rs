@@ -88,6 +88,9 @@ pub struct CharacterReport {
     /// Vertices the jaw bulge moves (`solve.jaw_bulge`; absent when it is off or the
     /// marker names give no chin and face frame).
     pub jaw_bulge_vertices: Option<usize>,
+    /// Vertices the lip pull holds (`solve.lip_pull`; absent when it is off; 0 when no
+    /// marker is known as a lip or mouth corner, by its name or its `as:`).
+    pub lip_pull_vertices: Option<usize>,
     /// Seconds: loading the target (reading the mesh, welding and checking it, resolving
     /// the marker map; the clips are read beside it).
     pub load_s: f64,

@@ -187,6 +187,7 @@ pub fn template_points(
             position: template.positions[v as usize],
             weight: 1.0,
             projected_from: None,
+            role: None,
         })
         .collect();
     Ok((out, candidate.iter().filter(|&&c| c).count()))
@@ -352,6 +353,7 @@ fn carry_with(
             position: retarget::surface_point(character, t, b),
             weight: 1.0,
             projected_from: Some(d),
+            role: None,
         })
         .collect();
     let resid = map.residuals();

@@ -42,6 +42,9 @@ pub struct MarkerSpec {
     pub bary: Option<[f64; 3]>,
     pub point: Option<[f64; 3]>,
     pub weight: Option<f64>,
+    /// The 41-marker layout's marker this one stands for (`as:`), for a map of another
+    /// layout: its region turns on what needs one (the lip pull, the jaw bulge).
+    pub as_marker: Option<String>,
 }
 
 /// A marker's place on the target.
@@ -56,10 +59,18 @@ pub struct FeaturePoint {
     pub weight: f64,
     /// For `point:` markers, how far the given point was from the surface (mesh units).
     pub projected_from: Option<f64>,
+    /// The 41-marker layout's name it stands for, when not its own (`as:`).
+    pub role: Option<String>,
 }
 
-/// Each feature point's marker name and rest position (what `markers::regions` and the
-/// jaw bulge read).
+impl FeaturePoint {
+    /// The name whose region this marker has: its `as:`, else its own.
+    pub fn layout_name(&self) -> &str {
+        self.role.as_deref().unwrap_or(&self.marker)
+    }
+}
+
+/// Each feature point's marker name and rest position.
 pub fn named_positions(features: &[FeaturePoint]) -> Vec<(String, V3)> {
     features
         .iter()
@@ -67,11 +78,12 @@ pub fn named_positions(features: &[FeaturePoint]) -> Vec<(String, V3)> {
         .collect()
 }
 
-/// Whether each feature point is a lip or mouth-corner marker (by its name).
-pub fn lip_flags(features: &[FeaturePoint]) -> Vec<bool> {
+/// Each feature point's layout name ([`FeaturePoint::layout_name`]) and rest position:
+/// what the jaw bulge reads its face frame and regions from.
+pub fn layout_positions(features: &[FeaturePoint]) -> Vec<(String, V3)> {
     features
         .iter()
-        .map(|f| regions::is_lip(&f.marker))
+        .map(|f| (f.layout_name().to_string(), f.position))
         .collect()
 }
 
@@ -83,12 +95,12 @@ pub enum Lip {
     Corner,
 }
 
-/// Which lip each feature point's marker is on (by its name; None: no lip, or a name the
-/// 41-marker layout does not have).
+/// Which lip each feature point's marker is on (by its layout name; None: no lip, or a
+/// name the 41-marker layout does not have).
 pub fn lip_kinds(features: &[FeaturePoint]) -> Vec<Option<Lip>> {
     features
         .iter()
-        .map(|f| match regions::classify(&f.marker) {
+        .map(|f| match regions::classify(f.layout_name()) {
             Some((_, regions::Region::UpperLip)) => Some(Lip::Upper),
             Some((_, regions::Region::LowerLip)) => Some(Lip::Lower),
             Some((_, regions::Region::MouthCorner)) => Some(Lip::Corner),
@@ -110,10 +122,11 @@ pub fn resolve_markers(
         .collect();
     let mut ok = Vec::with_capacity(specs.len());
     let mut bad = Vec::new();
-    for ((name, _), r) in specs.iter().zip(resolved) {
+    for ((name, spec), r) in specs.iter().zip(resolved) {
         match r {
             Ok(mut fp) => {
                 fp.marker = name.clone();
+                fp.role = spec.as_marker.clone();
                 ok.push(fp);
             }
             Err(m) => bad.push((name.clone(), m)),
@@ -124,6 +137,13 @@ pub fn resolve_markers(
 
 fn resolve_one(mesh: &TargetMesh, spec: &MarkerSpec) -> Result<FeaturePoint, String> {
     let weight = spec.weight.unwrap_or(1.0);
+    if let Some(a) = &spec.as_marker
+        && regions::classify(a).is_none()
+    {
+        return Err(format!(
+            "`as: {a}` is not a marker of the 41-marker layout (docs/markers.md lists them)"
+        ));
+    }
     if !(weight.is_finite() && weight > 0.0) {
         return Err(format!("weight {weight} must be a positive number"));
     }
@@ -153,6 +173,7 @@ fn resolve_one(mesh: &TargetMesh, spec: &MarkerSpec) -> Result<FeaturePoint, Str
             position: mesh.positions[w as usize],
             weight,
             projected_from: None,
+            role: None,
         });
     }
     if let Some(p) = spec.point {
@@ -168,6 +189,7 @@ fn resolve_one(mesh: &TargetMesh, spec: &MarkerSpec) -> Result<FeaturePoint, Str
             position,
             weight,
             projected_from: Some(d),
+            role: None,
         });
     }
     let (Some(t), Some(b)) = (spec.triangle, spec.bary) else {
@@ -193,6 +215,7 @@ fn resolve_one(mesh: &TargetMesh, spec: &MarkerSpec) -> Result<FeaturePoint, Str
         position,
         weight,
         projected_from: None,
+        role: None,
     })
 }
 

@@ -105,14 +105,6 @@ pub const LAYOUT: [(&str, Side, Region); 41] = {
     ]
 };
 
-/// Whether the marker `name` is on a lip or at a mouth corner.
-pub fn is_lip(name: &str) -> bool {
-    matches!(
-        classify(name),
-        Some((_, Region::UpperLip | Region::LowerLip | Region::MouthCorner))
-    )
-}
-
 /// Side and region of a known marker name.
 pub fn classify(name: &str) -> Option<(Side, Region)> {
     LAYOUT

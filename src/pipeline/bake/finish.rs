@@ -67,6 +67,7 @@ pub(super) fn finish(
     report.solver = solver.stats;
     report.warnings.extend(solver.warnings);
     report.jaw_bulge_vertices = solver.bulge.as_ref().map(|b| b.vertices);
+    report.lip_pull_vertices = solver.lip_pulled;
     let (basis, refiner, bulge) = match solver.response {
         Response::Basis(b) => (b, solver.refiner, solver.bulge),
         Response::PerShape(ps) => {

@@ -6,9 +6,9 @@ use rayon::prelude::*;
 
 use crate::core::error::{Error, Result};
 use crate::core::geom::V3;
-use crate::pipeline::recipe::plan::{CharacterPlan, Plan};
+use crate::pipeline::recipe::plan::{CharacterPlan, Plan, SolvePlan};
 use crate::pipeline::recipe::{Method, TargetsMode};
-use crate::retarget;
+use crate::retarget::{self, FeaturePoint};
 use crate::solve::Deformer;
 use crate::solve::basis::ResponseBasis;
 use crate::solve::deform::{self, PerShape};
@@ -24,6 +24,8 @@ pub(super) struct Solver {
     pub(super) refiner: Option<Deformer>,
     /// Added to every refined shape (keyshapes, frames).
     pub(super) bulge: Option<JawBulge>,
+    /// Vertices the lip pull holds, when it is on (0: no marker is known as a lip).
+    pub(super) lip_pulled: Option<usize>,
     pub(super) stats: Option<crate::solve::DeformerStats>,
     /// Laplacian, normal matrix and factorization (or the RBF solve), seconds.
     pub(super) factor_s: f64,
@@ -51,6 +53,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
             response: Response::PerShape(Box::new(per_shape)),
             refiner: None,
             bulge: None,
+            lip_pulled: None,
             factor_s: t.elapsed().as_secs_f64(),
             basis_s: 0.0,
             warnings,
@@ -66,6 +69,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
     let t = Instant::now();
     let mut refiner: Option<Deformer> = None;
     let mut bulge: Option<JawBulge> = None;
+    let mut lip_pulled = None;
     let basis: ResponseBasis = match plan.solve.method {
         Method::Laplacian => {
             let setup = plan.solve.laplacian_setup();
@@ -85,6 +89,10 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                 plan.solve.unconstrained,
             )
             .map_err(|e| Error::solve(&ch.name, e))?;
+            lip_pulled = (setup.lip_pull > 0.0).then_some(built.lip_pulled);
+            if let Some(w) = unknown_layout_warning(features, &plan.solve) {
+                warnings.push(w);
+            }
             let deformer = built.deformer;
             let st = &deformer.stats;
             factor_s = st.laplacian_s + st.assemble_s + st.factor_s;
@@ -119,7 +127,7 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
                         plan.solve.jaw_bulge
                     ));
                 } else {
-                    let named = retarget::named_positions(features);
+                    let named = retarget::layout_positions(features);
                     match JawBulge::new(
                         &mesh.positions,
                         &mesh.triangles,
@@ -149,10 +157,26 @@ pub(super) fn build_solver(plan: &Plan, ch: &CharacterPlan, target: &Target) -> 
         response: Response::Basis(basis),
         refiner,
         bulge,
+        lip_pulled,
         stats,
         factor_s,
         basis_s,
         warnings,
+    })
+}
+
+/// A map none of whose names (or `as:`) is of the 41-marker layout gets none of the
+/// refinements that need to know the lips, the mouth corners and the chin: said once.
+fn unknown_layout_warning(features: &[FeaturePoint], solve: &SolvePlan) -> Option<String> {
+    let wanted = solve.lip_pull > 0.0 || solve.lip_line_tension < 1.0 || solve.jaw_bulge > 0.0;
+    let known = features
+        .iter()
+        .any(|f| retarget::regions::classify(f.layout_name()).is_some());
+    (wanted && !known && !features.is_empty()).then(|| {
+        format!(
+            "none of the {} markers has a name of the 41-marker layout, so the lip pull, the lip line's tension and the jaw bulge do not apply; give each lip, mouth-corner and chin marker an `as:` (docs/markers.md)",
+            features.len()
+        )
     })
 }
 

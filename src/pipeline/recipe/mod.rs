@@ -152,6 +152,12 @@ pub struct MarkerPlace {
     /// Multiplies `solve.constraint_weight` for this marker (default 1).
     #[serde(default)]
     pub weight: Option<f64>,
+    /// For a map of another marker layout: the marker of the 41-marker layout this one
+    /// stands for (`Mouth_Up`, `Mouth_Lend`, `Chin`, ...). Its region and side turn on the
+    /// refinements that need them: the lip pull, the lip line, the jaw bulge.
+    #[serde(default, rename = "as")]
+    #[schemars(schema_with = "schema::layout_marker")]
+    pub as_marker: Option<String>,
 }
 
 /// A marker map file: `markers:` mapping, as in a character.
@@ -935,6 +941,7 @@ impl<'de> Deserialize<'de> for MarkerSpec {
                     bary: p.bary,
                     point: p.point,
                     weight: p.weight,
+                    as_marker: p.as_marker,
                 })
             }
         }

@@ -29,6 +29,18 @@ impl JsonSchema for MarkerSpec {
     }
 }
 
+/// `as:`: one of the 41-marker layout's names.
+pub(super) fn layout_marker(_: &mut SchemaGenerator) -> Schema {
+    let names: Vec<&str> = crate::retarget::regions::LAYOUT
+        .iter()
+        .map(|(n, _, _)| *n)
+        .collect();
+    json_schema!({
+        "description": "For a map of another marker layout: the marker of the 41-marker layout this one stands for. Its region and side turn on the refinements that need them: the lip pull, the lip line's tension, the jaw bulge.",
+        "enum": names
+    })
+}
+
 /// `auto` or a 0-based row of the mocap file.
 fn auto_or_row(description: &str) -> Schema {
     json_schema!({

@@ -541,7 +541,7 @@ pub fn run_check(target: &TargetSpec, map: &Path) -> Result<Checked> {
     let to_m = target.to_m()?;
     let specs = read_map(map)?;
     let points = resolve(&asset, to_m, &specs, "map")?;
-    let named = crate::retarget::named_positions(&points);
+    let named = crate::retarget::layout_positions(&points);
     let mut text = format!(
         "{} markers of {} on {}\n",
         points.len(),
@@ -560,7 +560,18 @@ pub fn run_check(target: &TargetSpec, map: &Path) -> Result<Checked> {
         text += &format!("points off the surface, projected: {}\n", far.join(", "));
     }
     let (frame, flags) = match regions::check(&named) {
-        Ok((fr, f)) => (Some(fr), f),
+        Ok((fr, mut f)) => {
+            // Told by the map's own names; an `as:` says which layout marker it stands for.
+            for g in &mut f {
+                if let Some(p) = points.iter().find(|p| p.layout_name() == g.marker)
+                    && p.marker != g.marker
+                {
+                    g.message = format!("(as {}) {}", g.marker, g.message);
+                    g.marker = p.marker.clone();
+                }
+            }
+            (Some(fr), f)
+        }
         Err(e) => {
             text += &format!("regions: not checked ({e})\n");
             (None, Vec::new())
@@ -586,7 +597,7 @@ pub fn run_preview(target: &TargetSpec, map: &Path, out: &Path, height: u32) -> 
         .iter()
         .map(|f| {
             let flagged = c.flags.iter().any(|g| g.marker == f.marker);
-            let colour = match regions::classify(&f.marker).map(|x| x.1) {
+            let colour = match regions::classify(f.layout_name()).map(|x| x.1) {
                 _ if flagged => [230, 0, 200, 255],
                 Some(regions::Region::UpperLip) => [220, 30, 30, 255],
                 Some(regions::Region::LowerLip) => [30, 60, 220, 255],
