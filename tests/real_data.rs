@@ -313,3 +313,53 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
         "{e}"
     );
 }
+
+/// Each clip's apex frame in a bake of `recipes/real/{name}.yaml` with its `solve:` line
+/// `  weights: convex` replaced by `solve` (in memory).
+fn real_apexes(
+    data: &std::path::Path,
+    dir: &std::path::Path,
+    name: &str,
+    solve: &str,
+) -> Vec<(String, usize)> {
+    let text = std::fs::read_to_string(util::root().join(format!("recipes/real/{name}.yaml")))
+        .unwrap()
+        .replace("../../../shared/data", data.to_str().unwrap())
+        .replace(
+            "../maps/",
+            &format!("{}/", util::root().join("recipes/maps").display()),
+        );
+    assert!(text.contains("  weights: convex\n"), "{name}");
+    let recipe = dir.join(format!("{name}-{}.yaml", solve.len()));
+    std::fs::write(&recipe, text.replace("  weights: convex\n", solve)).unwrap();
+    let plan = plan::load(&recipe, Some(dir)).unwrap_or_else(|e| panic!("{e}"));
+    bake::bake_in_memory(&plan).unwrap_or_else(|e| panic!("{e}"))[0]
+        .report
+        .clips
+        .iter()
+        .map(|c| (c.name.clone(), c.apex_frame))
+        .collect()
+}
+
+#[test]
+fn a_clips_keyshape_is_one_frame_for_every_solve_and_every_target() {
+    let Some(data) = shared_data("a_clips_keyshape_is_one_frame") else {
+        return;
+    };
+    let dir = temp_dir("real-apex");
+    let default = "  weights: convex\n";
+    let plain = "  weights: convex\n  tension: 0\n  rbf_prior: 0\n  far_pull: 0\n  rotations: 0\n  anchor_beyond: 0\n  incompressible: 0\n  jaw_bulge: 0\n  lip_pull: 0\n  lip_line_tension: 1\n";
+    let rbf = "  method: rbf\n";
+    // The frame of largest vertex motion put the default's and plain convex's cheeks
+    // keyshape on different expressions (frames 246 and 1199).
+    let lps = real_apexes(&data, &dir, "animface_lee_perry_smith", default);
+    assert_eq!(lps.len(), 7);
+    for solve in [plain, rbf] {
+        assert_eq!(
+            real_apexes(&data, &dir, "animface_lee_perry_smith", solve),
+            lps,
+            "{solve}"
+        );
+    }
+    assert_eq!(real_apexes(&data, &dir, "animface_suzanne", default), lps);
+}

@@ -1,7 +1,7 @@
 //! Morph targets and weights tracks from solved frames: which shapes to bake, and the
 //! weights that make the blend of those shapes follow each clip.
 
-use crate::core::geom::V3;
+use crate::core::geom::{self, V3};
 use crate::morph::deltas::Deltas;
 use rayon::prelude::*;
 
@@ -55,9 +55,14 @@ pub fn inner(gram: &[f64], a: &[V3], b: &[V3]) -> f64 {
     e
 }
 
-/// Index of the frame of largest vertex motion (ties: the earliest).
-pub fn apex_frame(gram: &[f64], frames: &[Vec<V3>]) -> usize {
-    let energies: Vec<f64> = frames.par_iter().map(|d| motion_energy(gram, d)).collect();
+/// Index of the frame of largest marker motion, `Σ_k |d_k|²` (ties: the earliest). Not
+/// the vertex motion `|B d|²`: that frame moves with the solve's settings, and in a take
+/// of several expressions it is another expression.
+pub fn apex_frame(frames: &[Vec<V3>]) -> usize {
+    let energies: Vec<f64> = frames
+        .par_iter()
+        .map(|d| d.iter().map(|&x| geom::dot(x, x)).sum())
+        .collect();
     let mut best = (0, f64::NEG_INFINITY);
     for (f, &e) in energies.iter().enumerate() {
         if e > best.1 {
@@ -306,6 +311,6 @@ mod tests {
         // Out of range: clamped to [0, 1], error reported.
         assert_eq!((w[2], w[3]), (1.0, 0.0));
         assert!((rms[1] - ((1.0 + 1.0) / 2.0f64).sqrt()).abs() < 1e-12);
-        assert_eq!(apex_frame(&gram, &frames), 1);
+        assert_eq!(apex_frame(&frames), 1);
     }
 }

@@ -96,7 +96,7 @@ pub(super) fn finish(
     let ts = Instant::now();
     let frames: usize = clips.iter().map(|c| c.disp.len()).sum();
     progress.start(&ch.name, Stage::Solve, frames as u64);
-    place_apexes(plan, &basis, &features, &gram, clips, &mut report)?;
+    place_apexes(plan, &basis, &features, clips, &mut report)?;
     let shape = Shapes {
         basis: &basis,
         refiner: refiner.as_ref(),
@@ -139,7 +139,6 @@ fn place_apexes(
     plan: &Plan,
     basis: &ResponseBasis,
     features: &[retarget::FeaturePoint],
-    gram: &[f64],
     clips: &mut [PreparedClip],
     report: &mut CharacterReport,
 ) -> Result<()> {
@@ -169,7 +168,7 @@ fn place_apexes(
             .fold(0.0, f64::max)
     };
     for clip in clips.iter_mut() {
-        clip.apex = apex_index(plan, clip, Some(gram))?;
+        clip.apex = apex_index(plan, clip)?;
         clip.report.apex_frame = clip.rows[clip.apex];
         clip.report.max_constraint_residual_mm = clip
             .disp
@@ -195,7 +194,7 @@ fn per_shape(
     clips: &mut [PreparedClip],
 ) -> Result<Formed> {
     for clip in clips.iter_mut() {
-        clip.apex = apex_index(plan, clip, None)?;
+        clip.apex = apex_index(plan, clip)?;
         clip.report.apex_frame = clip.rows[clip.apex];
     }
     let shapes = dense::shapes(ch, solver, positions, features, clips)?;
@@ -214,13 +213,11 @@ fn per_shape(
     })
 }
 
-/// Where in `clip` its apex is: the recipe's frame, or found through the Gram matrix
-/// (`gram`; a clip without one has its frame given).
-fn apex_index(plan: &Plan, clip: &PreparedClip, gram: Option<&[f64]>) -> Result<usize> {
-    match (plan.clips[clip.index].apex, gram) {
-        (ApexSpec::Auto, Some(gram)) => Ok(morph::apex_frame(gram, &clip.disp)),
-        (ApexSpec::Auto, None) => unreachable!("an apex found needs the Gram matrix"),
-        (ApexSpec::Frame(f), _) => {
+/// Where in `clip` its apex is: the recipe's frame, or the frame of largest marker motion.
+fn apex_index(plan: &Plan, clip: &PreparedClip) -> Result<usize> {
+    match plan.clips[clip.index].apex {
+        ApexSpec::Auto => Ok(morph::apex_frame(&clip.disp)),
+        ApexSpec::Frame(f) => {
             clip.rows
                 .iter()
                 .position(|&r| r == f)
