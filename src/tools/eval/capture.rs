@@ -4,8 +4,8 @@
 //! A capture recipe (YAML, version 1, recognized by its top-level `capture:` key) names a
 //! bake recipe; each method is that bake run in memory ([`crate::pipeline::bake::solve_in_memory`])
 //! with the recipe's `solve:` section replaced, so every cell shows what `facebake bake`
-//! would write with that method. Columns are the bake's clips at their apex frames (found
-//! once, by the first method, and held for the others so every row shows the same frame).
+//! would write with that method. Columns are the bake's clips at their apex frames (the
+//! frames of largest marker motion: every row shows the same frame).
 //! See docs/eval.md, "The real capture on Lee Perry-Smith and Suzanne".
 //!
 //! ```text
@@ -23,7 +23,7 @@ use super::recipe::Method;
 use crate::core::error::{Error, Result};
 use crate::core::geom::{self, V3};
 use crate::pipeline::bake::{self, Solved};
-use crate::pipeline::recipe::{self, ApexSpec, SolveSpec, TargetsMode};
+use crate::pipeline::recipe::{self, SolveSpec, TargetsMode};
 
 /// The capture recipe file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -645,10 +645,9 @@ impl Capture<'_> {
         Ok(plan)
     }
 
-    /// Bakes every method in memory, in recipe order. The first method finds the apexes;
-    /// the others are held to them.
+    /// Bakes every method in memory, in recipe order. Every method finds the same apexes:
+    /// they are the frames of largest marker motion.
     fn solve_methods(&self) -> Result<Vec<MethodResult>> {
-        let mut apexes: Option<Vec<(usize, usize)>> = None;
         let mut solved: Vec<MethodResult> = Vec::new();
         let rows = self
             .r
@@ -667,27 +666,9 @@ impl Capture<'_> {
                     .map(|v| (v.name.clone(), v.solve.clone())),
             );
         for (m, solve) in rows {
-            let mut plan = self.plan_for(solve)?;
-            if let Some(a) = &apexes {
-                for &(ci, frame) in a {
-                    plan.clips[ci].apex = ApexSpec::Frame(frame);
-                }
-            }
-            let res = bake::solve_in_memory(&plan).map(|mut v| v.remove(0));
-            match res {
-                Ok(b) => {
-                    if apexes.is_none() {
-                        apexes = Some(
-                            plan.characters[0]
-                                .clips
-                                .iter()
-                                .zip(&b.report.clips)
-                                .map(|(&ci, c)| (ci, c.apex_frame))
-                                .collect(),
-                        );
-                    }
-                    solved.push((m, Ok(b)));
-                }
+            let plan = self.plan_for(solve)?;
+            match bake::solve_in_memory(&plan).map(|mut v| v.remove(0)) {
+                Ok(b) => solved.push((m, Ok(b))),
                 // A recipe or data problem fails every method alike: stop on it. Only the
                 // solve itself is allowed to fail one row.
                 Err(e @ Error::Solve { .. }) => solved.push((m, Err(e.to_string()))),
