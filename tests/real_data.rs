@@ -315,11 +315,12 @@ fn blenderface_stimulus_labels_become_clips_with_a_neutral_clip() {
 }
 
 /// Each clip's apex frame in a bake of `recipes/real/{name}.yaml` with its `solve:` line
-/// `  weights: convex` replaced by `solve` (in memory).
+/// `  weights: convex` replaced by `solve` (in memory; the recipe written as `{name}-{label}`).
 fn real_apexes(
     data: &std::path::Path,
     dir: &std::path::Path,
     name: &str,
+    label: &str,
     solve: &str,
 ) -> Vec<(String, usize)> {
     let text = std::fs::read_to_string(util::root().join(format!("recipes/real/{name}.yaml")))
@@ -330,7 +331,7 @@ fn real_apexes(
             &format!("{}/", util::root().join("recipes/maps").display()),
         );
     assert!(text.contains("  weights: convex\n"), "{name}");
-    let recipe = dir.join(format!("{name}-{}.yaml", solve.len()));
+    let recipe = dir.join(format!("{name}-{label}.yaml"));
     std::fs::write(&recipe, text.replace("  weights: convex\n", solve)).unwrap();
     let plan = plan::load(&recipe, Some(dir)).unwrap_or_else(|e| panic!("{e}"));
     bake::bake_in_memory(&plan).unwrap_or_else(|e| panic!("{e}"))[0]
@@ -352,14 +353,17 @@ fn a_clips_keyshape_is_one_frame_for_every_solve_and_every_target() {
     let rbf = "  method: rbf\n";
     // The frame of largest vertex motion put the default's and plain convex's cheeks
     // keyshape on different expressions (frames 246 and 1199).
-    let lps = real_apexes(&data, &dir, "animface_lee_perry_smith", default);
+    let lps = real_apexes(&data, &dir, "animface_lee_perry_smith", "default", default);
     assert_eq!(lps.len(), 7);
-    for solve in [plain, rbf] {
+    for (label, solve) in [("plain", plain), ("rbf", rbf)] {
         assert_eq!(
-            real_apexes(&data, &dir, "animface_lee_perry_smith", solve),
+            real_apexes(&data, &dir, "animface_lee_perry_smith", label, solve),
             lps,
             "{solve}"
         );
     }
-    assert_eq!(real_apexes(&data, &dir, "animface_suzanne", default), lps);
+    assert_eq!(
+        real_apexes(&data, &dir, "animface_suzanne", "default", default),
+        lps
+    );
 }
